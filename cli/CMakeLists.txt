@@ -1,0 +1,2 @@
+add_executable(cdnc main.cpp)
+target_link_libraries(cdnc PRIVATE cdnc::io cdnc_warnings)

@@ -1,0 +1,109 @@
+// cdnc: the simulation core on the command line. Reads a JSON configuration from a file or
+// stdin, prints a JSON result on stdout. Bad input: a message naming the field on stderr and
+// exit status 2.
+
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <iterator>
+#include <sstream>
+#include <string>
+
+#include "cdnc/io/json.hpp"
+
+namespace {
+
+constexpr int kBadInput = 2;
+
+const char* kUsage = R"(usage:
+  cdnc simulate FILE|-              run fixed weights or open-loop torques
+  cdnc tune [--threads N] FILE|-    tune the controller by PSO (offline or online)
+  cdnc config                       print the default configuration
+  cdnc --help
+
+FILE holds a JSON configuration (partial: it merges over the defaults); - reads stdin.
+simulate also needs "weights" (17 numbers) or "torques" ([[tau_right, tau_left], ...]).
+Output on stdout: {"samples": {column: [...]}, "mse": ..., ...}. Exit status 2 on bad input.
+)";
+
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+std::string read_input(const std::string& path) {
+  if (path == "-") return {std::istreambuf_iterator<char>(std::cin), std::istreambuf_iterator<char>()};
+  std::ifstream file(path, std::ios::binary);
+  if (!file) throw UsageError("cannot read " + path + ": " + std::strerror(errno));
+  std::ostringstream text;
+  text << file.rdbuf();
+  return text.str();
+}
+
+int parse_threads(const std::string& text) {
+  std::size_t used = 0;
+  int threads = -1;
+  try {
+    threads = std::stoi(text, &used);
+  } catch (const std::exception&) {
+  }
+  if (used != text.size() || threads < 1 || threads > 256) {
+    throw UsageError("--threads must be an integer between 1 and 256, got " + text);
+  }
+  return threads;
+}
+
+int run(int argc, char** argv) {
+  using namespace cdnc;
+  if (argc < 2) throw UsageError("missing command");
+  const std::string command = argv[1];
+  if (command == "--help" || command == "-h" || command == "help") {
+    std::cout << kUsage;
+    return 0;
+  }
+  if (command == "config" && argc == 2) {
+    std::cout << io::config_to_json(Config{}).dump(2) << "\n";
+    return 0;
+  }
+  if (command == "simulate" && argc == 3) {
+    const auto request = io::simulate_request_from_json(io::parse_document(read_input(argv[2])));
+    std::cout << io::result_to_json(io::run(request)).dump() << "\n";
+    return 0;
+  }
+  if (command == "tune") {
+    TuningOptions options;
+    std::string path;
+    for (int i = 2; i < argc; ++i) {
+      const std::string arg = argv[i];
+      if (arg == "--threads" && i + 1 < argc) {
+        options.threads = parse_threads(argv[++i]);
+      } else if (arg.rfind("--threads=", 0) == 0) {
+        options.threads = parse_threads(arg.substr(10));
+      } else if (path.empty() && (arg == "-" || arg[0] != '-')) {
+        path = arg;
+      } else {
+        throw UsageError("unexpected argument " + arg);
+      }
+    }
+    if (path.empty()) throw UsageError("tune needs FILE or -");
+    const Config config = io::config_from_json(io::parse_document(read_input(path)));
+    std::cout << io::result_to_json(tune(config, {}, options)).dump() << "\n";
+    return 0;
+  }
+  throw UsageError("unknown command or arguments: " + command);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const cdnc::ConfigError& e) {
+    std::cerr << "cdnc: " << (e.field().empty() ? "" : e.field() + ": ") << e.what() << "\n";
+  } catch (const UsageError& e) {
+    std::cerr << "cdnc: " << e.what() << "\n\n" << kUsage;
+  } catch (const std::exception& e) {
+    std::cerr << "cdnc: " << e.what() << "\n";
+  }
+  return kBadInput;
+}

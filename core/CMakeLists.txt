@@ -1,0 +1,13 @@
+add_library(cdnc_core
+  src/config.cpp
+  src/reference.cpp
+  src/robot.cpp
+  src/controller.cpp
+  src/simulation.cpp
+  src/swarm.cpp
+  src/tuning.cpp
+)
+add_library(cdnc::core ALIAS cdnc_core)
+target_include_directories(cdnc_core PUBLIC include PRIVATE src)
+target_compile_features(cdnc_core PUBLIC cxx_std_20)
+target_link_libraries(cdnc_core PRIVATE cdnc_warnings PUBLIC Threads::Threads)

@@ -1,0 +1,120 @@
+#pragma once
+// Every parameter of a run, with the defaults and units of shared/spec/MODEL.md ("paper" preset).
+// Plain structs: fill them in, call validate() once at the boundary, then hand them to the core.
+
+#include <array>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+
+namespace cdnc {
+
+//! Number of controller weights: v11 v12 v13 v24 v25 v26 v37 v38 v39 w11 w12 w13 w21 w22 w23 M1 M2.
+inline constexpr int kWeightCount = 17;
+using Weights = std::array<double, kWeightCount>;
+
+//! Number of terms of the per-sample cost c(k) (eq. 21): e_x², e_y², e_θ², right and left wheel.
+inline constexpr int kCostTerms = 5;
+
+struct RobotParams {
+  double wheel_radius = 0.075;    ///< r [m]
+  double track_width = 0.39;      ///< L, wheel separation [m]
+  double mass = 10.0;             ///< m [kg]
+  double inertia = 0.34;          ///< I, yaw inertia [kg·m²]
+  double max_wheel_speed = 13.33; ///< clamp on each wheel's speed [rad/s]
+};
+
+enum class TrajectoryKind { paper, circle, figure_eight };
+
+struct TrajectoryParams {
+  TrajectoryKind kind = TrajectoryKind::paper;
+  double duration = 120.0; ///< run length [s]; N = round(duration / sample_time) samples
+  double radius = 1.0;     ///< circle radius R [m]
+  double amplitude = 1.0;  ///< figure-eight amplitude A [m]
+  double period = 60.0;    ///< circle and figure-eight period P [s]
+};
+
+struct Pose {
+  double x = 0.2;     ///< [m]
+  double y = 0.0;     ///< [m]
+  double theta = 0.0; ///< [rad]
+};
+
+//! d(t) = amplitude · sin(frequency · t), added to v and ω of the real plant only.
+struct Disturbance {
+  double amplitude = 0.01; ///< [m/s and rad/s]
+  double frequency = 2.0;  ///< [rad/s]
+};
+
+struct ControllerParams {
+  double torque_limit = 3.0; ///< actuator saturation, |τ| ≤ limit [N·m]
+};
+
+struct PsoParams {
+  int particles = 20;
+  int iterations = 25;         ///< per episode (offline) or per sample (online)
+  double inertia = 0.7298;     ///< w, eq. 22
+  double c1 = 1.49618;         ///< cognitive acceleration, eq. 22
+  double c2 = 1.49618;         ///< social acceleration, eq. 22
+  double velocity_clamp = 0.2; ///< |V_d| ≤ velocity_clamp · (upper_d − lower_d)
+  Weights lower = {-3, -3, -3, -3, -3, -3, -3, -3, -3, -3, -3, -3, -3, -3, -3, 0, 0};
+  Weights upper = {3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 0.99, 0.99};
+  std::uint64_t seed = 1;
+};
+
+enum class TuningMode { offline, online };
+
+struct TuningParams {
+  TuningMode mode = TuningMode::online;
+  int horizon = 20; ///< samples predicted per fitness evaluation (online)
+  std::array<double, kCostTerms> cost_weights = {1, 1, 1, 1, 1}; ///< shape the fitness only
+  // Two extensions to MODEL.md's online tuning (README, "Tuning"); warmup_iterations =
+  // pso.iterations with rescatter = false is the contract's plain algorithm.
+  int warmup_iterations = 250; ///< online: PSO iterations at sample 0, robot and swarm both new
+  bool rescatter = true;       ///< online: at each later sample, every particle but the global
+                               ///< best's restarts at a random position at rest (bests are kept)
+};
+
+struct Config {
+  RobotParams robot;
+  TrajectoryParams trajectory;
+  double sample_time = 0.4; ///< Ts [s]
+  int substeps = 10;        ///< RK4 substeps per sample
+  Pose initial_pose;
+  Disturbance disturbance;
+  ControllerParams controller;
+  PsoParams pso;
+  TuningParams tuning;
+};
+
+//! Bad input: `field` is the dotted JSON path (`pso.particles`), `what()` names value and rule.
+class ConfigError : public std::invalid_argument {
+ public:
+  ConfigError(std::string field, const std::string& message)
+      : std::invalid_argument(message), field_(std::move(field)) {}
+  const std::string& field() const { return field_; }
+
+ private:
+  std::string field_;
+};
+
+//! Limits that keep one request from occupying the machine for hours.
+inline constexpr int kMaxSamples = 100000;
+inline constexpr double kMaxSimulationSubsteps = 1e8;  ///< samples × substeps of one run
+inline constexpr double kMaxTuningSubsteps = 2e9;      ///< RK4 substeps of one tuning job
+
+//! Number of samples N = round(duration / sample_time).
+int sample_count(const Config& config);
+
+//! RK4 substeps a tuning job of this configuration integrates (its cost, for the work cap).
+double tuning_work(const Config& config);
+
+//! Throws ConfigError for the first field out of its range; the message names value and rule.
+void validate(const Config& config);
+//! validate() plus the tuning-work cap.
+void validate_for_tuning(const Config& config);
+
+const char* to_string(TrajectoryKind kind);
+const char* to_string(TuningMode mode);
+
+}  // namespace cdnc

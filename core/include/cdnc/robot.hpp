@@ -1,0 +1,62 @@
+#pragma once
+// The differential-drive plant (eqs. 2 and 7): kinematics, torque-driven dynamics, the
+// wheel-speed clamp, integrated by classic RK4 with the torques held over each sample.
+
+#include <span>
+#include <vector>
+
+#include "cdnc/config.hpp"
+
+namespace cdnc {
+
+struct RobotState {
+  double x = 0;     ///< [m]
+  double y = 0;     ///< [m]
+  double theta = 0; ///< heading [rad], not wrapped
+  double v = 0;     ///< linear velocity [m/s]
+  double omega = 0; ///< angular velocity [rad/s]
+};
+
+struct Torques {
+  double right = 0; ///< τ_r [N·m]
+  double left = 0;  ///< τ_l [N·m]
+};
+
+struct WheelSpeeds {
+  double right = 0; ///< [rad/s]
+  double left = 0;  ///< [rad/s]
+};
+
+//! The robot at rest at the given pose.
+RobotState initial_state(const Pose& pose);
+
+//! (v ± ωL/2) / r.
+WheelSpeeds wheel_speeds(const RobotParams& robot, const RobotState& state);
+
+bool is_finite(const RobotState& state);
+
+//! Saturates each wheel at ±max_wheel_speed and recomputes v, ω from the clamped wheels.
+void clamp_wheel_speeds(const RobotParams& robot, RobotState& state);
+
+//! One RK4 substep of length h. `d_start`, `d_mid`, `d_end` are the disturbance d(t) at the
+//! substep's start, middle and end (the caller tabulates them once for the whole run).
+void rk4_substep(const RobotParams& robot, RobotState& state, Torques torques, double h,
+                 double d_start, double d_mid, double d_end);
+
+//! d(t) at every half substep of a run: entry 2·(k·substeps + j) + m is d at t_k + (j + m/2)·h,
+//! for samples k < samples, substeps j, m ∈ {0, 1, 2} (shared with the next substep's start).
+std::vector<double> disturbance_table(const Disturbance& disturbance, double sample_time,
+                                      int substeps, int samples);
+
+//! Advances the real plant over sample k (torques held), using the run's disturbance table.
+void advance_sample(const RobotParams& robot, RobotState& state, Torques torques,
+                    double sample_time, int substeps, std::span<const double> disturbance,
+                    int k);
+
+//! Advances the disturbance-free prediction model over one sample. Same equations as
+//! advance_sample with d = 0, arranged for speed (exact ramps of v, ω, θ; small-angle
+//! rotations instead of fresh sin/cos); agrees with it to ~1e-12.
+void predict_sample(const RobotParams& robot, RobotState& state, Torques torques,
+                    double sample_time, int substeps);
+
+}  // namespace cdnc

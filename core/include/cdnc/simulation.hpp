@@ -1,0 +1,88 @@
+#pragma once
+// One run of the real plant (with disturbance) driven by fixed controller weights or by a list
+// of open-loop torques, recorded one row a sample.
+
+#include <array>
+#include <functional>
+#include <string_view>
+#include <vector>
+
+#include "cdnc/config.hpp"
+#include "cdnc/controller.hpp"
+#include "cdnc/reference.hpp"
+#include "cdnc/robot.hpp"
+
+namespace cdnc {
+
+//! Row k: t_k, the state at t_k, the reference at k, the errors, c(k), and the torques computed
+//! at k (applied over [t_k, t_k + Ts)).
+struct Sample {
+  double t, x, y, theta, v, omega, wheel_right, wheel_left, tau_right, tau_left, x_ref, y_ref,
+      theta_ref, e_x, e_y, e_theta, cost;
+};
+
+struct SampleColumn {
+  std::string_view name;
+  double Sample::*member;
+};
+
+//! The 17 columns of MODEL.md, by name, in their documented order.
+inline constexpr std::array<SampleColumn, 17> kSampleColumns = {{
+    {"t", &Sample::t},
+    {"x", &Sample::x},
+    {"y", &Sample::y},
+    {"theta", &Sample::theta},
+    {"v", &Sample::v},
+    {"omega", &Sample::omega},
+    {"wheel_right", &Sample::wheel_right},
+    {"wheel_left", &Sample::wheel_left},
+    {"tau_right", &Sample::tau_right},
+    {"tau_left", &Sample::tau_left},
+    {"x_ref", &Sample::x_ref},
+    {"y_ref", &Sample::y_ref},
+    {"theta_ref", &Sample::theta_ref},
+    {"e_x", &Sample::e_x},
+    {"e_y", &Sample::e_y},
+    {"e_theta", &Sample::e_theta},
+    {"cost", &Sample::cost},
+}};
+
+//! How a run ended. Not an error: bad input is a ConfigError before anything runs.
+enum class Outcome {
+  completed, ///< every sample was taken
+  cancelled, ///< the cancellation flag was raised
+  diverged,  ///< the state stopped being finite; the samples before it are kept
+};
+
+const char* to_string(Outcome outcome);
+
+struct SimulationResult {
+  std::vector<Sample> samples;
+  double mse = 0; ///< eq. 21: mean of c(k) over the samples taken
+  Outcome outcome = Outcome::completed;
+};
+
+//! Work every run of one configuration shares: the reference (with `extra` samples past the
+//! end for prediction) and the disturbance table of the real plant.
+struct RunGrid {
+  Reference reference;
+  std::vector<double> disturbance;
+  int samples = 0; ///< N
+};
+
+RunGrid make_run_grid(const Config& config, int extra_reference_samples = 0);
+
+//! Closed loop: the controller with these weights drives the real plant for N samples.
+SimulationResult simulate(const Config& config, const Weights& weights);
+SimulationResult simulate(const Config& config, const RunGrid& grid, const Weights& weights);
+
+//! Open loop: one [τ_r, τ_l] pair a sample (saturated at ±torque_limit like the controller's),
+//! as many samples as pairs. Throws ConfigError (field `torques`) for more pairs than N.
+SimulationResult simulate_open_loop(const Config& config, const std::vector<Torques>& torques);
+
+//! Weighted episode cost of a closed-loop run: Σ_k Σ_i cost_weights_i · term_i(k), stopping as
+//! soon as it reaches `bound` (returns +∞ then, or when the state diverges).
+double episode_cost(const Config& config, const RunGrid& grid, const Weights& weights,
+                    double bound);
+
+}  // namespace cdnc

@@ -1,0 +1,47 @@
+#pragma once
+// Tuning the 17 controller weights by global-best PSO (eqs. 22–23): offline over whole
+// episodes, or online (the paper's mode) over a receding horizon at every sample.
+
+#include <atomic>
+#include <functional>
+#include <vector>
+
+#include "cdnc/config.hpp"
+#include "cdnc/simulation.hpp"
+
+namespace cdnc {
+
+//! Offline: one entry per PSO iteration, the best-so-far MSE (never increasing).
+//! Online: one entry per sample, the best particle's predicted mean cost over the horizon.
+struct IterationRecord {
+  int iteration = 0; ///< 1-based
+  double best_mse = 0;
+};
+
+//! Progress reports; either may be empty. Called on the thread that runs tune().
+struct TuningObserver {
+  //! Once per real sample, as the tuned controller drives the plant. `progress` ∈ [0, 1].
+  std::function<void(const Sample&, double progress)> on_sample;
+  //! Once per offline PSO iteration (online runs report per sample instead).
+  std::function<void(const IterationRecord&, double progress)> on_iteration;
+};
+
+struct TuningOptions {
+  int threads = 0; ///< particle-evaluation threads; 0 = one per hardware core
+  const std::atomic<bool>* cancel = nullptr; ///< checked between iterations and samples
+};
+
+struct TuningResult {
+  std::vector<Sample> samples;             ///< the tuned run of the real plant
+  std::vector<IterationRecord> iterations; ///< see IterationRecord
+  Weights weights{};                       ///< offline: the best; online: those of the last sample
+  double mse = 0;                          ///< eq. 21, unweighted, over the samples taken
+  Outcome outcome = Outcome::completed;
+};
+
+//! Runs the configured tuning. The result is bit for bit the same for any `threads`.
+//! Throws ConfigError for a configuration validate_for_tuning() rejects.
+TuningResult tune(const Config& config, const TuningObserver& observer = {},
+                  const TuningOptions& options = {});
+
+}  // namespace cdnc

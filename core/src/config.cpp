@@ -1,0 +1,152 @@
+#include "cdnc/config.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace cdnc {
+namespace {
+
+std::string format(double value) {
+  std::ostringstream out;
+  out.precision(17);
+  out << value;
+  return out.str();
+}
+
+std::string indexed(const std::string& field, int index) {
+  return field + "[" + std::to_string(index) + "]";
+}
+
+void require_finite(const std::string& field, double value) {
+  if (!std::isfinite(value)) throw ConfigError(field, field + " must be a finite number, got " + format(value));
+}
+
+//! lo < value ≤ hi.
+void require_positive_at_most(const std::string& field, double value, double hi) {
+  require_finite(field, value);
+  if (!(value > 0 && value <= hi)) {
+    throw ConfigError(field, field + " must be greater than 0 and at most " + format(hi) + ", got " +
+                                 format(value));
+  }
+}
+
+void require_between(const std::string& field, double value, double lo, double hi) {
+  require_finite(field, value);
+  if (!(value >= lo && value <= hi)) {
+    throw ConfigError(field, field + " must be between " + format(lo) + " and " + format(hi) +
+                                 ", got " + format(value));
+  }
+}
+
+void require_int_between(const std::string& field, int value, int lo, int hi) {
+  if (value < lo || value > hi) {
+    throw ConfigError(field, field + " must be between " + std::to_string(lo) + " and " +
+                                 std::to_string(hi) + ", got " + std::to_string(value));
+  }
+}
+
+}  // namespace
+
+int sample_count(const Config& config) {
+  return static_cast<int>(std::lround(config.trajectory.duration / config.sample_time));
+}
+
+double tuning_work(const Config& config) {
+  const double samples = config.trajectory.duration / config.sample_time;
+  const double evaluations = static_cast<double>(config.pso.particles) * (config.pso.iterations + 1.0);
+  if (config.tuning.mode == TuningMode::online) {
+    const double warmup = static_cast<double>(config.pso.particles) *
+                          std::max(0, config.tuning.warmup_iterations - config.pso.iterations);
+    return (samples * evaluations + warmup) * config.tuning.horizon * config.substeps;
+  }
+  return (evaluations + 1.0) * samples * config.substeps;
+}
+
+void validate(const Config& c) {
+  const RobotParams& r = c.robot;
+  require_positive_at_most("robot.wheel_radius", r.wheel_radius, 10.0);
+  require_positive_at_most("robot.track_width", r.track_width, 100.0);
+  require_positive_at_most("robot.mass", r.mass, 1e6);
+  require_positive_at_most("robot.inertia", r.inertia, 1e6);
+  require_positive_at_most("robot.max_wheel_speed", r.max_wheel_speed, 1e4);
+
+  const TrajectoryParams& p = c.trajectory;
+  require_positive_at_most("trajectory.radius", p.radius, 1e4);
+  require_positive_at_most("trajectory.amplitude", p.amplitude, 1e4);
+  require_positive_at_most("trajectory.period", p.period, 1e6);
+  require_positive_at_most("trajectory.duration", p.duration, 1e6);
+
+  require_positive_at_most("sample_time", c.sample_time, 60.0);
+  require_int_between("substeps", c.substeps, 1, 1000);
+  const double samples = std::round(p.duration / c.sample_time);
+  if (samples < 1 || samples > kMaxSamples) {
+    throw ConfigError("trajectory.duration",
+                      "trajectory.duration / sample_time must give between 1 and " +
+                          std::to_string(kMaxSamples) + " samples, got " + format(samples));
+  }
+  if (samples * c.substeps > kMaxSimulationSubsteps) {
+    throw ConfigError("substeps", "samples × substeps must be at most " +
+                                      format(kMaxSimulationSubsteps) + ", got " +
+                                      format(samples * c.substeps));
+  }
+
+  require_between("initial_pose.x", c.initial_pose.x, -1e6, 1e6);
+  require_between("initial_pose.y", c.initial_pose.y, -1e6, 1e6);
+  require_between("initial_pose.theta", c.initial_pose.theta, -1e3, 1e3);
+  require_between("disturbance.amplitude", c.disturbance.amplitude, -100.0, 100.0);
+  require_between("disturbance.frequency", c.disturbance.frequency, -1e4, 1e4);
+  require_positive_at_most("controller.torque_limit", c.controller.torque_limit, 1e6);
+
+  const PsoParams& s = c.pso;
+  require_int_between("pso.particles", s.particles, 1, 1000);
+  require_int_between("pso.iterations", s.iterations, 1, 10000);
+  require_between("pso.inertia", s.inertia, 0.0, 2.0);
+  require_between("pso.c1", s.c1, 0.0, 10.0);
+  require_between("pso.c2", s.c2, 0.0, 10.0);
+  require_positive_at_most("pso.velocity_clamp", s.velocity_clamp, 10.0);
+  for (int i = 0; i < kWeightCount; ++i) {
+    require_between(indexed("pso.lower", i), s.lower[i], -1e3, 1e3);
+    require_between(indexed("pso.upper", i), s.upper[i], -1e3, 1e3);
+    if (s.lower[i] > s.upper[i]) {
+      throw ConfigError(indexed("pso.upper", i),
+                        indexed("pso.upper", i) + " must be at least pso.lower[" + std::to_string(i) +
+                            "] = " + format(s.lower[i]) + ", got " + format(s.upper[i]));
+    }
+  }
+
+  const TuningParams& t = c.tuning;
+  require_int_between("tuning.horizon", t.horizon, 1, 1000);
+  require_int_between("tuning.warmup_iterations", t.warmup_iterations, 1, 100000);
+  for (int i = 0; i < kCostTerms; ++i) {
+    require_between(indexed("tuning.cost_weights", i), t.cost_weights[i], 0.0, 1e6);
+  }
+}
+
+void validate_for_tuning(const Config& config) {
+  validate(config);
+  const double work = tuning_work(config);
+  if (work > kMaxTuningSubsteps) {
+    throw ConfigError("pso.iterations",
+                      "the tuning job would integrate " + format(work) +
+                          " RK4 substeps (samples × particles × (iterations + 1) × horizon × "
+                          "substeps online, × episodes offline); the cap is " +
+                          format(kMaxTuningSubsteps) + ": lower pso.iterations, pso.particles, "
+                          "tuning.horizon, substeps or trajectory.duration");
+  }
+}
+
+const char* to_string(TrajectoryKind kind) {
+  switch (kind) {
+    case TrajectoryKind::paper: return "paper";
+    case TrajectoryKind::circle: return "circle";
+    case TrajectoryKind::figure_eight: return "figure_eight";
+  }
+  return "?";
+}
+
+const char* to_string(TuningMode mode) {
+  return mode == TuningMode::online ? "online" : "offline";
+}
+
+}  // namespace cdnc

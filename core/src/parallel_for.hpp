@@ -1,0 +1,90 @@
+#pragma once
+// A tiny fork-join pool for evaluating a swarm: run(count, task) calls task(0 … count−1) on the
+// calling thread and the workers, and returns when all are done. Online tuning forks thousands
+// of times a second, so idle workers spin briefly before they sleep.
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <thread>
+#include <vector>
+
+namespace cdnc::detail {
+
+class ParallelFor {
+ public:
+  //! `threads` counts the caller: 1 runs everything inline.
+  explicit ParallelFor(int threads) {
+    acks_ = std::make_unique<std::atomic<std::uint32_t>[]>(threads > 1 ? threads - 1 : 1);
+    for (int w = 0; w + 1 < threads; ++w) {
+      acks_[w].store(0);
+      workers_.emplace_back([this, w] { work(w); });
+    }
+  }
+  ParallelFor(const ParallelFor&) = delete;
+  ParallelFor& operator=(const ParallelFor&) = delete;
+
+  ~ParallelFor() {
+    stop_.store(true, std::memory_order_release);
+    generation_.fetch_add(1, std::memory_order_acq_rel);
+    generation_.notify_all();
+    for (std::thread& t : workers_) t.join();
+  }
+
+  void run(int count, const std::function<void(int)>& task) {
+    if (workers_.empty()) {
+      for (int i = 0; i < count; ++i) task(i);
+      return;
+    }
+    // No worker is inside drain() here: each acknowledged the previous generation.
+    task_ = &task;
+    count_ = count;
+    next_.store(0, std::memory_order_relaxed);
+    const std::uint32_t generation = generation_.fetch_add(1, std::memory_order_acq_rel) + 1;
+    generation_.notify_all();
+    drain();
+    for (std::size_t w = 0; w < workers_.size(); ++w) await(acks_[w], generation);
+  }
+
+ private:
+  static void pause() {
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+  }
+
+  //! Waits until `value` equals `target`: a short spin, then sleep on the atomic.
+  static void await(std::atomic<std::uint32_t>& value, std::uint32_t target) {
+    for (int spin = 0; spin < 20000; ++spin) {
+      if (value.load(std::memory_order_acquire) == target) return;
+      pause();
+    }
+    for (std::uint32_t seen; (seen = value.load(std::memory_order_acquire)) != target;) value.wait(seen);
+  }
+
+  void drain() {
+    for (int i; (i = next_.fetch_add(1, std::memory_order_acq_rel)) < count_;) (*task_)(i);
+  }
+
+  void work(std::size_t w) {
+    for (std::uint32_t seen = 0;;) {
+      await(generation_, seen + 1);
+      seen += 1;
+      if (stop_.load(std::memory_order_acquire)) return;
+      drain();
+      acks_[w].store(seen, std::memory_order_release);
+      acks_[w].notify_one();
+    }
+  }
+
+  std::vector<std::thread> workers_;
+  std::unique_ptr<std::atomic<std::uint32_t>[]> acks_;
+  std::atomic<std::uint32_t> generation_{0};
+  std::atomic<int> next_{0};
+  const std::function<void(int)>* task_ = nullptr;
+  int count_ = 0;
+  std::atomic<bool> stop_{false};
+};
+
+}  // namespace cdnc::detail

@@ -1,0 +1,131 @@
+#include "cdnc/robot.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace cdnc {
+namespace {
+
+struct Derivative {
+  double x, y, theta, v, omega;
+};
+
+//! Eqs. 2 and 7 with the disturbance d on v and ω.
+Derivative derivative(const RobotState& s, double cos_theta, double sin_theta, double accel,
+                      double angular_accel, double d) {
+  return {(s.v + d) * cos_theta, (s.v + d) * sin_theta, s.omega + d, accel, angular_accel};
+}
+
+RobotState advanced(const RobotState& s, const Derivative& k, double h) {
+  return {s.x + h * k.x, s.y + h * k.y, s.theta + h * k.theta, s.v + h * k.v, s.omega + h * k.omega};
+}
+
+Derivative derivative_at(const RobotState& s, double accel, double angular_accel, double d) {
+  return derivative(s, std::cos(s.theta), std::sin(s.theta), accel, angular_accel, d);
+}
+
+//! cos δ and sin δ; Taylor polynomials for the small rotations of one substep, which are
+//! exact to rounding for |δ| ≤ 0.3 and several times cheaper than the library calls.
+struct Rotation {
+  double cos, sin;
+};
+
+Rotation rotation(double delta) {
+  if (std::abs(delta) > 0.3) return {std::cos(delta), std::sin(delta)};
+  const double z = delta * delta;
+  const double sin = delta * (1 - z / 6 * (1 - z / 20 * (1 - z / 42 * (1 - z / 72 * (1 - z / 110 * (1 - z / 156))))));
+  const double cos = 1 - z / 2 * (1 - z / 12 * (1 - z / 30 * (1 - z / 56 * (1 - z / 90 * (1 - z / 132)))));
+  return {cos, sin};
+}
+
+//! cos and sin of θ + δ from those of θ.
+Rotation rotate(const Rotation& base, const Rotation& by) {
+  return {base.cos * by.cos - base.sin * by.sin, base.sin * by.cos + base.cos * by.sin};
+}
+
+}  // namespace
+
+RobotState initial_state(const Pose& pose) { return {pose.x, pose.y, pose.theta, 0.0, 0.0}; }
+
+WheelSpeeds wheel_speeds(const RobotParams& robot, const RobotState& s) {
+  const double half_track = robot.track_width / 2;
+  return {(s.v + s.omega * half_track) / robot.wheel_radius,
+          (s.v - s.omega * half_track) / robot.wheel_radius};
+}
+
+bool is_finite(const RobotState& s) {
+  return std::isfinite(s.x) && std::isfinite(s.y) && std::isfinite(s.theta) && std::isfinite(s.v) &&
+         std::isfinite(s.omega);
+}
+
+void clamp_wheel_speeds(const RobotParams& robot, RobotState& s) {
+  const WheelSpeeds w = wheel_speeds(robot, s);
+  const double right = std::clamp(w.right, -robot.max_wheel_speed, robot.max_wheel_speed);
+  const double left = std::clamp(w.left, -robot.max_wheel_speed, robot.max_wheel_speed);
+  s.v = robot.wheel_radius * (right + left) / 2;
+  s.omega = robot.wheel_radius * (right - left) / robot.track_width;
+}
+
+void rk4_substep(const RobotParams& robot, RobotState& s, Torques tau, double h, double d_start,
+                 double d_mid, double d_end) {
+  const double accel = (tau.right + tau.left) / (robot.mass * robot.wheel_radius);  // eq. 7
+  const double angular_accel =
+      robot.track_width * (tau.right - tau.left) / (2 * robot.wheel_radius * robot.inertia);
+  const Derivative k1 = derivative_at(s, accel, angular_accel, d_start);
+  const Derivative k2 = derivative_at(advanced(s, k1, h / 2), accel, angular_accel, d_mid);
+  const Derivative k3 = derivative_at(advanced(s, k2, h / 2), accel, angular_accel, d_mid);
+  const Derivative k4 = derivative_at(advanced(s, k3, h), accel, angular_accel, d_end);
+  s.x += h / 6 * (k1.x + 2 * k2.x + 2 * k3.x + k4.x);
+  s.y += h / 6 * (k1.y + 2 * k2.y + 2 * k3.y + k4.y);
+  s.theta += h / 6 * (k1.theta + 2 * k2.theta + 2 * k3.theta + k4.theta);
+  s.v += h / 6 * (k1.v + 2 * k2.v + 2 * k3.v + k4.v);
+  s.omega += h / 6 * (k1.omega + 2 * k2.omega + 2 * k3.omega + k4.omega);
+  clamp_wheel_speeds(robot, s);
+}
+
+std::vector<double> disturbance_table(const Disturbance& disturbance, double sample_time,
+                                      int substeps, int samples) {
+  const double half_step = sample_time / substeps / 2;
+  const int points = 2 * substeps * samples + 1;
+  std::vector<double> table(points);
+  for (int i = 0; i < points; ++i) {
+    table[i] = disturbance.amplitude * std::sin(disturbance.frequency * (i * half_step));
+  }
+  return table;
+}
+
+void advance_sample(const RobotParams& robot, RobotState& state, Torques torques,
+                    double sample_time, int substeps, std::span<const double> disturbance, int k) {
+  const double h = sample_time / substeps;
+  const double* d = disturbance.data() + 2 * static_cast<std::size_t>(k) * substeps;
+  for (int j = 0; j < substeps; ++j, d += 2) rk4_substep(robot, state, torques, h, d[0], d[1], d[2]);
+}
+
+void predict_sample(const RobotParams& robot, RobotState& s, Torques tau, double sample_time,
+                    int substeps) {
+  // With d = 0 and torques held, v and ω ramp linearly, so RK4's stage headings are θ plus
+  // known small angles: δ2 = hω/2, δ3 = hω₂/2 and δ4 = hω₂ (ω₂ = ω + hα/2), and θ advances by
+  // exactly δ4. cos/sin of θ are carried along by rotation instead of recomputed.
+  const double h = sample_time / substeps;
+  const double accel = (tau.right + tau.left) / (robot.mass * robot.wheel_radius);
+  const double angular_accel =
+      robot.track_width * (tau.right - tau.left) / (2 * robot.wheel_radius * robot.inertia);
+  Rotation heading{std::cos(s.theta), std::sin(s.theta)};
+  for (int j = 0; j < substeps; ++j) {
+    const double v_mid = s.v + h / 2 * accel;
+    const double v_end = s.v + h * accel;
+    const double omega_mid = s.omega + h / 2 * angular_accel;
+    const Rotation r2 = rotate(heading, rotation(h / 2 * s.omega));
+    const Rotation r3 = rotate(heading, rotation(h / 2 * omega_mid));
+    const Rotation r4 = rotate(heading, rotation(h * omega_mid));
+    s.x += h / 6 * (s.v * heading.cos + 2 * v_mid * (r2.cos + r3.cos) + v_end * r4.cos);
+    s.y += h / 6 * (s.v * heading.sin + 2 * v_mid * (r2.sin + r3.sin) + v_end * r4.sin);
+    s.theta += h * omega_mid;
+    s.v = v_end;
+    s.omega += h * angular_accel;
+    heading = r4;
+    clamp_wheel_speeds(robot, s);
+  }
+}
+
+}  // namespace cdnc

@@ -1,0 +1,81 @@
+#include "cdnc/simulation.hpp"
+
+#include <limits>
+#include <string>
+
+#include "plant_loop.hpp"
+
+namespace cdnc {
+
+const char* to_string(Outcome outcome) {
+  switch (outcome) {
+    case Outcome::completed: return "completed";
+    case Outcome::cancelled: return "cancelled";
+    case Outcome::diverged: return "diverged";
+  }
+  return "?";
+}
+
+RunGrid make_run_grid(const Config& config, int extra_reference_samples) {
+  RunGrid grid;
+  grid.samples = sample_count(config);
+  grid.reference = make_reference(config.trajectory, config.robot, config.sample_time,
+                                  grid.samples + extra_reference_samples);
+  grid.disturbance =
+      disturbance_table(config.disturbance, config.sample_time, config.substeps, grid.samples);
+  return grid;
+}
+
+SimulationResult simulate(const Config& config, const RunGrid& grid, const Weights& weights) {
+  ControllerMemory memory;
+  return detail::run_real_plant(
+      config, grid, grid.samples,
+      [&](int, const RobotState&, const TrackingError& error) -> std::optional<Torques> {
+        return control(weights, error, memory, config.controller.torque_limit);
+      },
+      [](const Sample&) {});
+}
+
+SimulationResult simulate(const Config& config, const Weights& weights) {
+  validate(config);
+  return simulate(config, make_run_grid(config), weights);
+}
+
+SimulationResult simulate_open_loop(const Config& config, const std::vector<Torques>& torques) {
+  validate(config);
+  const RunGrid grid = make_run_grid(config);
+  if (static_cast<int>(torques.size()) > grid.samples) {
+    throw ConfigError("torques", "torques must have at most " + std::to_string(grid.samples) +
+                                     " pairs (one a sample), got " + std::to_string(torques.size()));
+  }
+  return detail::run_real_plant(
+      config, grid, static_cast<int>(torques.size()),
+      [&](int k, const RobotState&, const TrackingError&) -> std::optional<Torques> {
+        return saturate(torques[k], config.controller.torque_limit);
+      },
+      [](const Sample&) {});
+}
+
+double episode_cost(const Config& config, const RunGrid& grid, const Weights& weights,
+                    double bound) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  const Reference& ref = grid.reference;
+  const auto& cost_weights = config.tuning.cost_weights;
+  const double total_bound = bound * grid.samples;
+  RobotState state = initial_state(config.initial_pose);
+  ControllerMemory memory;
+  double total = 0;
+  for (int k = 0; k < grid.samples; ++k) {
+    const TrackingError error = tracking_error(ref, k, state);
+    const auto terms = cost_terms(ref, k, error, wheel_speeds(config.robot, state));
+    for (int i = 0; i < kCostTerms; ++i) total += cost_weights[i] * terms[i];
+    if (total >= total_bound) return kInf;
+    if (k + 1 == grid.samples) break;
+    const Torques tau = control(weights, error, memory, config.controller.torque_limit);
+    advance_sample(config.robot, state, tau, config.sample_time, config.substeps, grid.disturbance, k);
+    if (!is_finite(state)) return kInf;
+  }
+  return total / grid.samples;
+}
+
+}  // namespace cdnc

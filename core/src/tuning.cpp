@@ -1,0 +1,188 @@
+#include "cdnc/tuning.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <thread>
+
+#include "cdnc/swarm.hpp"
+#include "parallel_for.hpp"
+#include "plant_loop.hpp"
+
+namespace cdnc {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+bool cancelled(const TuningOptions& options) {
+  return options.cancel != nullptr && options.cancel->load(std::memory_order_relaxed);
+}
+
+int thread_count(const TuningOptions& options, int particles) {
+  int threads = options.threads > 0 ? options.threads
+                                    : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  return std::clamp(threads, 1, particles);
+}
+
+//! Online fitness: the weighted cost of samples k+1 … k+H predicted by the disturbance-free
+//! model from the current state and controller memory, divided by H. Returns +∞ once the
+//! running total reaches `bound` (such a particle cannot improve on its best, so the rest of
+//! the horizon is not worth integrating) or when the prediction diverges.
+double horizon_cost(const Config& config, const Reference& ref, int k, const RobotState& state,
+                    const TrackingError& error, const ControllerMemory& memory, const Weights& weights,
+                    const std::array<double, kCostTerms>& cost_weights, double bound) {
+  const int horizon = config.tuning.horizon;
+  const double total_bound = bound * horizon;
+  RobotState s = state;
+  ControllerMemory m = memory;
+  TrackingError e = error;
+  double total = 0;
+  for (int j = 1; j <= horizon; ++j) {
+    const Torques tau = control(weights, e, m, config.controller.torque_limit);
+    predict_sample(config.robot, s, tau, config.sample_time, config.substeps);
+    if (!is_finite(s)) return kInf;
+    e = tracking_error(ref, k + j, s);
+    const auto terms = cost_terms(ref, k + j, e, wheel_speeds(config.robot, s));
+    for (int i = 0; i < kCostTerms; ++i) total += cost_weights[i] * terms[i];
+    if (total >= total_bound) return kInf;
+  }
+  return total / horizon;
+}
+
+//! Fitness of every particle in parallel; fitness[p] is written by exactly one task, so the
+//! outcome does not depend on the thread count or on scheduling.
+template <class Fitness>
+void evaluate(detail::ParallelFor& pool, int particles, std::vector<double>& fitness, Fitness&& f) {
+  fitness.resize(particles);
+  pool.run(particles, [&](int p) {
+    const double value = f(p);
+    fitness[p] = std::isnan(value) ? kInf : value;
+  });
+}
+
+TuningResult tune_offline(const Config& config, const TuningObserver& observer,
+                          const TuningOptions& options) {
+  const RunGrid grid = make_run_grid(config);
+  const PsoParams& pso = config.pso;
+  detail::ParallelFor pool(thread_count(options, pso.particles));
+  Random random(pso.seed);
+  Swarm swarm = make_swarm(pso, random);
+  std::vector<double> fitness;
+  const double episodes = pso.iterations + 1.0;  // the initial swarm, then each iteration
+
+  TuningResult result;
+  evaluate(pool, pso.particles, fitness,
+           [&](int p) { return episode_cost(config, grid, swarm.position[p], kInf); });
+  update_bests(swarm, fitness);
+  // The reported best MSE is eq. 21 unweighted, whatever cost_weights shape the fitness.
+  int scored_best = -1;
+  Weights scored_weights{};
+  double best_mse = kInf;
+  for (int iteration = 1; iteration <= pso.iterations; ++iteration) {
+    if (cancelled(options)) {
+      result.outcome = Outcome::cancelled;
+      break;
+    }
+    move_swarm(swarm, pso, random);
+    evaluate(pool, pso.particles, fitness, [&](int p) {
+      return episode_cost(config, grid, swarm.position[p], swarm.best_fitness[p]);
+    });
+    update_bests(swarm, fitness);
+    if (scored_best != swarm.best || scored_weights != swarm.global_best()) {
+      scored_best = swarm.best;
+      scored_weights = swarm.global_best();
+      const SimulationResult run = simulate(config, grid, scored_weights);
+      best_mse = run.outcome == Outcome::completed ? run.mse : kInf;
+    }
+    const IterationRecord record{iteration, best_mse};
+    result.iterations.push_back(record);
+    if (observer.on_iteration) observer.on_iteration(record, iteration / episodes);
+  }
+
+  result.weights = swarm.global_best();
+  if (result.outcome == Outcome::cancelled) return result;
+  const int samples = grid.samples;
+  ControllerMemory memory;
+  SimulationResult run = detail::run_real_plant(
+      config, grid, samples,
+      [&](int, const RobotState&, const TrackingError& error) -> std::optional<Torques> {
+        if (cancelled(options)) return std::nullopt;
+        return control(result.weights, error, memory, config.controller.torque_limit);
+      },
+      [&, taken = 0](const Sample& row) mutable {
+        ++taken;
+        if (observer.on_sample) {
+          observer.on_sample(row, (pso.iterations + static_cast<double>(taken) / samples) / episodes);
+        }
+      });
+  result.samples = std::move(run.samples);
+  result.mse = run.mse;
+  result.outcome = run.outcome;
+  return result;
+}
+
+TuningResult tune_online(const Config& config, const TuningObserver& observer,
+                         const TuningOptions& options) {
+  const int horizon = config.tuning.horizon;
+  const RunGrid grid = make_run_grid(config, horizon);
+  const Reference& ref = grid.reference;
+  const PsoParams& pso = config.pso;
+  const int samples = grid.samples;
+  detail::ParallelFor pool(thread_count(options, pso.particles));
+  Random random(pso.seed);
+  Swarm swarm = make_swarm(pso, random);
+  std::vector<double> fitness;
+  const auto& weighted = config.tuning.cost_weights;
+  const std::array<double, kCostTerms> unweighted = {1, 1, 1, 1, 1};
+
+  TuningResult result;
+  ControllerMemory memory;  // of the real run
+  SimulationResult run = detail::run_real_plant(
+      config, grid, samples,
+      [&](int k, const RobotState& state, const TrackingError& error) -> std::optional<Torques> {
+        auto fitness_of = [&](const Weights& w, double bound) {
+          return horizon_cost(config, ref, k, state, error, memory, w, weighted, bound);
+        };
+        // The state has moved since the last sample: every personal best is scored afresh
+        // (at k = 0 the personal bests are the initial positions).
+        evaluate(pool, pso.particles, fitness,
+                 [&](int p) { return fitness_of(swarm.best_position[p], kInf); });
+        rescore_bests(swarm, fitness);
+        if (k > 0 && config.tuning.rescatter) scatter_swarm(swarm, pso, random, swarm.best);
+        const int iterations = k == 0 ? config.tuning.warmup_iterations : pso.iterations;
+        for (int iteration = 0; iteration < iterations; ++iteration) {
+          if (cancelled(options)) return std::nullopt;
+          move_swarm(swarm, pso, random);
+          evaluate(pool, pso.particles, fitness,
+                   [&](int p) { return fitness_of(swarm.position[p], swarm.best_fitness[p]); });
+          update_bests(swarm, fitness);
+        }
+        const Weights& best = swarm.global_best();
+        const double best_mse =
+            weighted == unweighted
+                ? swarm.global_best_fitness()
+                : horizon_cost(config, ref, k, state, error, memory, best, unweighted, kInf);
+        result.iterations.push_back({k + 1, best_mse});
+        result.weights = best;
+        return control(best, error, memory, config.controller.torque_limit);
+      },
+      [&](const Sample& row) {
+        if (observer.on_sample) {
+          observer.on_sample(row, static_cast<double>(result.iterations.size()) / samples);
+        }
+      });
+  result.samples = std::move(run.samples);
+  result.mse = run.mse;
+  result.outcome = run.outcome;
+  return result;
+}
+
+}  // namespace
+
+TuningResult tune(const Config& config, const TuningObserver& observer, const TuningOptions& options) {
+  validate_for_tuning(config);
+  return config.tuning.mode == TuningMode::offline ? tune_offline(config, observer, options)
+                                                   : tune_online(config, observer, options);
+}
+
+}  // namespace cdnc

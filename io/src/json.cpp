@@ -1,0 +1,348 @@
+#include "cdnc/io/json.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <functional>
+#include <map>
+
+namespace cdnc::io {
+namespace {
+
+using FieldReader = std::function<void(const json& value, const std::string& field)>;
+using FieldTable = std::map<std::string, FieldReader, std::less<>>;
+
+std::string join(const std::string& path, const std::string& key) {
+  return path.empty() ? key : path + "." + key;
+}
+
+std::string type_name(const json& value) {
+  if (value.is_number()) return "a number";
+  if (value.is_boolean()) return "a boolean";
+  if (value.is_string()) return "a string";
+  if (value.is_array()) return "an array";
+  if (value.is_object()) return "an object";
+  return "null";
+}
+
+[[noreturn]] void wrong_type(const std::string& field, const char* expected, const json& value) {
+  throw ConfigError(field, field + " must be " + expected + ", got " + type_name(value));
+}
+
+double read_double(const json& value, const std::string& field) {
+  if (!value.is_number()) wrong_type(field, "a number", value);
+  const double number = value.get<double>();
+  if (!std::isfinite(number)) throw ConfigError(field, field + " must be a finite number");
+  return number;
+}
+
+//! An integer, also when written as 20.0; `lo`/`hi` only guard the conversion, validate()
+//! states the real range.
+long long read_integer(const json& value, const std::string& field, double lo, double hi) {
+  if (value.is_number_integer()) {
+    if (value.is_number_unsigned()) {
+      const auto u = value.get<unsigned long long>();
+      if (static_cast<double>(u) > hi) throw ConfigError(field, field + " is too large, got " + value.dump());
+      return static_cast<long long>(u);
+    }
+    const auto i = value.get<long long>();
+    if (static_cast<double>(i) < lo) throw ConfigError(field, field + " is too small, got " + value.dump());
+    return i;
+  }
+  const double number = read_double(value, field);
+  if (number != std::floor(number)) throw ConfigError(field, field + " must be an integer, got " + value.dump());
+  if (number < lo || number > hi) throw ConfigError(field, field + " is out of range, got " + value.dump());
+  return static_cast<long long>(number);
+}
+
+int read_int(const json& value, const std::string& field) {
+  return static_cast<int>(read_integer(value, field, -2147483648.0, 2147483647.0));
+}
+
+template <std::size_t N>
+std::array<double, N> read_numbers(const json& value, const std::string& field) {
+  if (!value.is_array() || value.size() != N) {
+    throw ConfigError(field, field + " must be an array of " + std::to_string(N) + " numbers, got " +
+                                 (value.is_array() ? std::to_string(value.size()) + " values" : type_name(value)));
+  }
+  std::array<double, N> numbers{};
+  for (std::size_t i = 0; i < N; ++i) numbers[i] = read_double(value[i], field + "[" + std::to_string(i) + "]");
+  return numbers;
+}
+
+//! Reads the keys of `object` through `table`; any other key is an error naming it.
+void read_object(const json& object, const std::string& path, const FieldTable& table,
+                 const std::vector<std::string>& extra_keys = {}) {
+  if (!object.is_object()) wrong_type(path.empty() ? "the document" : path, "an object", object);
+  for (const auto& [key, value] : object.items()) {
+    const std::string field = join(path, key);
+    if (const auto reader = table.find(key); reader != table.end()) {
+      reader->second(value, field);
+    } else if (std::find(extra_keys.begin(), extra_keys.end(), key) == extra_keys.end()) {
+      std::string known;
+      for (const auto& entry : table) known += (known.empty() ? "" : ", ") + entry.first;
+      throw ConfigError(field, "unknown field " + field + " (known here: " + known + ")");
+    }
+  }
+}
+
+FieldReader number_into(double& target) {
+  return [&target](const json& v, const std::string& f) { target = read_double(v, f); };
+}
+FieldReader int_into(int& target) {
+  return [&target](const json& v, const std::string& f) { target = read_int(v, f); };
+}
+FieldReader object_into(FieldTable table) {
+  return [table = std::move(table)](const json& v, const std::string& f) { read_object(v, f, table); };
+}
+
+TrajectoryKind read_kind(const json& value, const std::string& field) {
+  if (!value.is_string()) wrong_type(field, "one of \"paper\", \"circle\", \"figure_eight\"", value);
+  const auto name = value.get<std::string>();
+  for (TrajectoryKind kind : {TrajectoryKind::paper, TrajectoryKind::circle, TrajectoryKind::figure_eight}) {
+    if (name == to_string(kind)) return kind;
+  }
+  throw ConfigError(field, field + " must be one of \"paper\", \"circle\", \"figure_eight\", got \"" + name + "\"");
+}
+
+TuningMode read_mode(const json& value, const std::string& field) {
+  if (value.is_string()) {
+    const auto name = value.get<std::string>();
+    if (name == "online") return TuningMode::online;
+    if (name == "offline") return TuningMode::offline;
+    throw ConfigError(field, field + " must be \"online\" or \"offline\", got \"" + name + "\"");
+  }
+  wrong_type(field, "\"online\" or \"offline\"", value);
+}
+
+void read_config(const json& doc, Config& c, const std::vector<std::string>& extra_keys) {
+  FieldTable robot = {
+      {"wheel_radius", number_into(c.robot.wheel_radius)},
+      {"track_width", number_into(c.robot.track_width)},
+      {"mass", number_into(c.robot.mass)},
+      {"inertia", number_into(c.robot.inertia)},
+      {"max_wheel_speed", number_into(c.robot.max_wheel_speed)},
+  };
+  FieldTable trajectory = {
+      {"kind", [&](const json& v, const std::string& f) { c.trajectory.kind = read_kind(v, f); }},
+      {"duration", number_into(c.trajectory.duration)},
+      {"radius", number_into(c.trajectory.radius)},
+      {"amplitude", number_into(c.trajectory.amplitude)},
+      {"period", number_into(c.trajectory.period)},
+  };
+  FieldTable pose = {
+      {"x", number_into(c.initial_pose.x)},
+      {"y", number_into(c.initial_pose.y)},
+      {"theta", number_into(c.initial_pose.theta)},
+  };
+  FieldTable disturbance = {
+      {"amplitude", number_into(c.disturbance.amplitude)},
+      {"frequency", number_into(c.disturbance.frequency)},
+  };
+  FieldTable controller = {{"torque_limit", number_into(c.controller.torque_limit)}};
+  FieldTable pso = {
+      {"particles", int_into(c.pso.particles)},
+      {"iterations", int_into(c.pso.iterations)},
+      {"inertia", number_into(c.pso.inertia)},
+      {"c1", number_into(c.pso.c1)},
+      {"c2", number_into(c.pso.c2)},
+      {"velocity_clamp", number_into(c.pso.velocity_clamp)},
+      {"lower", [&](const json& v, const std::string& f) { c.pso.lower = read_numbers<kWeightCount>(v, f); }},
+      {"upper", [&](const json& v, const std::string& f) { c.pso.upper = read_numbers<kWeightCount>(v, f); }},
+      {"seed", [&](const json& v, const std::string& f) {
+         c.pso.seed = static_cast<std::uint64_t>(read_integer(v, f, 0, 9007199254740992.0));
+       }},
+  };
+  FieldTable tuning = {
+      {"mode", [&](const json& v, const std::string& f) { c.tuning.mode = read_mode(v, f); }},
+      {"horizon", int_into(c.tuning.horizon)},
+      {"warmup_iterations", int_into(c.tuning.warmup_iterations)},
+      {"rescatter", [&](const json& v, const std::string& f) {
+         if (!v.is_boolean()) wrong_type(f, "true or false", v);
+         c.tuning.rescatter = v.get<bool>();
+       }},
+      {"cost_weights", [&](const json& v, const std::string& f) {
+         c.tuning.cost_weights = read_numbers<kCostTerms>(v, f);
+       }},
+  };
+  const FieldTable top = {
+      {"robot", object_into(std::move(robot))},
+      {"trajectory", object_into(std::move(trajectory))},
+      {"sample_time", number_into(c.sample_time)},
+      {"substeps", int_into(c.substeps)},
+      {"initial_pose", object_into(std::move(pose))},
+      {"disturbance", object_into(std::move(disturbance))},
+      {"controller", object_into(std::move(controller))},
+      {"pso", object_into(std::move(pso))},
+      {"tuning", object_into(std::move(tuning))},
+  };
+  read_object(doc, "", top, extra_keys);
+}
+
+Weights read_weights(const json& value) { return read_numbers<kWeightCount>(value, "weights"); }
+
+std::vector<Torques> read_torques(const json& value) {
+  if (!value.is_array() || value.empty()) {
+    throw ConfigError("torques", "torques must be a non-empty array of [tau_right, tau_left] pairs, got " +
+                                     (value.is_array() ? std::string("an empty array") : type_name(value)));
+  }
+  std::vector<Torques> torques;
+  torques.reserve(value.size());
+  for (std::size_t k = 0; k < value.size(); ++k) {
+    const auto pair = read_numbers<2>(value[k], "torques[" + std::to_string(k) + "]");
+    torques.push_back({pair[0], pair[1]});
+  }
+  return torques;
+}
+
+std::string format_number(double value) {
+  char buffer[32];
+  const auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, value);
+  return ec == std::errc() ? std::string(buffer, end) : std::string("nan");
+}
+
+}  // namespace
+
+json number_or_null(double value) { return std::isfinite(value) ? json(value) : json(nullptr); }
+
+json parse_document(std::string_view text) {
+  json doc;
+  try {
+    doc = json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw ConfigError("", std::string("malformed JSON: ") + e.what());
+  }
+  if (!doc.is_object()) throw ConfigError("", "the document must be a JSON object, got " + type_name(doc));
+  return doc;
+}
+
+Config config_from_json(const json& doc, const std::vector<std::string>& extra_keys) {
+  Config config;
+  read_config(doc, config, extra_keys);
+  validate(config);
+  return config;
+}
+
+json config_to_json(const Config& c) {
+  return {
+      {"robot",
+       {{"wheel_radius", c.robot.wheel_radius},
+        {"track_width", c.robot.track_width},
+        {"mass", c.robot.mass},
+        {"inertia", c.robot.inertia},
+        {"max_wheel_speed", c.robot.max_wheel_speed}}},
+      {"trajectory",
+       {{"kind", to_string(c.trajectory.kind)},
+        {"duration", c.trajectory.duration},
+        {"radius", c.trajectory.radius},
+        {"amplitude", c.trajectory.amplitude},
+        {"period", c.trajectory.period}}},
+      {"sample_time", c.sample_time},
+      {"substeps", c.substeps},
+      {"initial_pose", {{"x", c.initial_pose.x}, {"y", c.initial_pose.y}, {"theta", c.initial_pose.theta}}},
+      {"disturbance", {{"amplitude", c.disturbance.amplitude}, {"frequency", c.disturbance.frequency}}},
+      {"controller", {{"torque_limit", c.controller.torque_limit}}},
+      {"pso",
+       {{"particles", c.pso.particles},
+        {"iterations", c.pso.iterations},
+        {"inertia", c.pso.inertia},
+        {"c1", c.pso.c1},
+        {"c2", c.pso.c2},
+        {"velocity_clamp", c.pso.velocity_clamp},
+        {"lower", c.pso.lower},
+        {"upper", c.pso.upper},
+        {"seed", c.pso.seed}}},
+      {"tuning",
+       {{"mode", to_string(c.tuning.mode)},
+        {"horizon", c.tuning.horizon},
+        {"warmup_iterations", c.tuning.warmup_iterations},
+        {"rescatter", c.tuning.rescatter},
+        {"cost_weights", c.tuning.cost_weights}}},
+  };
+}
+
+SimulateRequest simulate_request_from_json(const json& doc, const std::vector<std::string>& extra_keys) {
+  std::vector<std::string> keys = extra_keys;
+  keys.insert(keys.end(), {"weights", "torques"});
+  SimulateRequest request;
+  request.config = config_from_json(doc, keys);
+  const bool has_weights = doc.contains("weights");
+  const bool has_torques = doc.contains("torques");
+  if (has_weights && has_torques) {
+    throw ConfigError("torques", "give either weights or torques, not both");
+  }
+  if (!has_weights && !has_torques) {
+    throw ConfigError("weights", "give either weights (17 numbers) or torques ([[tau_right, tau_left], ...])");
+  }
+  if (has_weights) request.weights = read_weights(doc["weights"]);
+  if (has_torques) request.torques = read_torques(doc["torques"]);  // the count: simulate_open_loop
+  return request;
+}
+
+SimulationResult run(const SimulateRequest& request) {
+  return request.weights ? simulate(request.config, *request.weights)
+                         : simulate_open_loop(request.config, *request.torques);
+}
+
+json sample_to_json(const Sample& sample) {
+  json row = json::object();
+  for (const SampleColumn& column : kSampleColumns) {
+    row[std::string(column.name)] = number_or_null(sample.*column.member);
+  }
+  return row;
+}
+
+json samples_to_json(const std::vector<Sample>& samples) {
+  json columns = json::object();
+  for (const SampleColumn& column : kSampleColumns) {
+    json values = json::array();
+    for (const Sample& sample : samples) values.push_back(number_or_null(sample.*column.member));
+    columns[std::string(column.name)] = std::move(values);
+  }
+  return columns;
+}
+
+json iterations_to_json(const std::vector<IterationRecord>& iterations) {
+  json index = json::array();
+  json best = json::array();
+  for (const IterationRecord& record : iterations) {
+    index.push_back(record.iteration);
+    best.push_back(number_or_null(record.best_mse));
+  }
+  return {{"iteration", std::move(index)}, {"best_mse", std::move(best)}};
+}
+
+json result_to_json(const SimulationResult& result) {
+  return {{"samples", samples_to_json(result.samples)},
+          {"mse", number_or_null(result.mse)},
+          {"outcome", to_string(result.outcome)}};
+}
+
+json result_to_json(const TuningResult& result) {
+  json weights = json::array();
+  for (double w : result.weights) weights.push_back(number_or_null(w));
+  return {{"samples", samples_to_json(result.samples)},
+          {"iterations", iterations_to_json(result.iterations)},
+          {"weights", std::move(weights)},
+          {"mse", number_or_null(result.mse)},
+          {"outcome", to_string(result.outcome)}};
+}
+
+std::string samples_to_csv(const std::vector<Sample>& samples) {
+  std::string csv;
+  for (std::size_t i = 0; i < kSampleColumns.size(); ++i) {
+    csv += (i ? "," : "");
+    csv += kSampleColumns[i].name;
+  }
+  csv += "\n";
+  for (const Sample& sample : samples) {
+    for (std::size_t i = 0; i < kSampleColumns.size(); ++i) {
+      csv += (i ? "," : "");
+      csv += format_number(sample.*kSampleColumns[i].member);
+    }
+    csv += "\n";
+  }
+  return csv;
+}
+
+}  // namespace cdnc::io
