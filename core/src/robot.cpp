@@ -85,11 +85,15 @@ void rk4_substep(const RobotParams& robot, RobotState& s, Torques tau, double h,
 
 std::vector<double> disturbance_table(const Disturbance& disturbance, double sample_time,
                                       int substeps, int samples) {
-  const double half_step = sample_time / substeps / 2;
-  const int points = 2 * substeps * samples + 1;
-  std::vector<double> table(points);
-  for (int i = 0; i < points; ++i) {
-    table[i] = disturbance.amplitude * std::sin(disturbance.frequency * (i * half_step));
+  const double h = sample_time / substeps;
+  std::vector<double> table;
+  table.reserve(3 * static_cast<std::size_t>(substeps) * samples);
+  auto d = [&](double t) { return disturbance.amplitude * std::sin(disturbance.frequency * t); };
+  for (int k = 0; k < samples; ++k) {
+    for (int j = 0; j < substeps; ++j) {
+      const double t = k * sample_time + j * h;  // time runs on from t_k, as MODEL.md says
+      table.insert(table.end(), {d(t), d(t + h / 2), d(t + h)});
+    }
   }
   return table;
 }
@@ -97,8 +101,8 @@ std::vector<double> disturbance_table(const Disturbance& disturbance, double sam
 void advance_sample(const RobotParams& robot, RobotState& state, Torques torques,
                     double sample_time, int substeps, std::span<const double> disturbance, int k) {
   const double h = sample_time / substeps;
-  const double* d = disturbance.data() + 2 * static_cast<std::size_t>(k) * substeps;
-  for (int j = 0; j < substeps; ++j, d += 2) rk4_substep(robot, state, torques, h, d[0], d[1], d[2]);
+  const double* d = disturbance.data() + 3 * static_cast<std::size_t>(k) * substeps;
+  for (int j = 0; j < substeps; ++j, d += 3) rk4_substep(robot, state, torques, h, d[0], d[1], d[2]);
 }
 
 void predict_sample(const RobotParams& robot, RobotState& s, Torques tau, double sample_time,

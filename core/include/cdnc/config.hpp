@@ -100,7 +100,7 @@ class ConfigError : public std::invalid_argument {
 
 //! Limits that keep one request from occupying the machine for hours.
 inline constexpr int kMaxSamples = 100000;
-inline constexpr double kMaxSimulationSubsteps = 1e8;  ///< samples × substeps of one run
+inline constexpr double kMaxSimulationSubsteps = 2e7;  ///< samples × substeps of one run
 inline constexpr double kMaxTuningSubsteps = 2e9;      ///< RK4 substeps of one tuning job
 
 //! Number of samples N = round(duration / sample_time).

@@ -43,8 +43,8 @@ void clamp_wheel_speeds(const RobotParams& robot, RobotState& state);
 void rk4_substep(const RobotParams& robot, RobotState& state, Torques torques, double h,
                  double d_start, double d_mid, double d_end);
 
-//! d(t) at every half substep of a run: entry 2·(k·substeps + j) + m is d at t_k + (j + m/2)·h,
-//! for samples k < samples, substeps j, m ∈ {0, 1, 2} (shared with the next substep's start).
+//! d(t) at each substep's start, middle and end: entries 3·(k·substeps + j) + {0, 1, 2} hold
+//! d at t, t + h/2 and t + h with t = k·Ts + j·h, for samples k < samples and substeps j.
 std::vector<double> disturbance_table(const Disturbance& disturbance, double sample_time,
                                       int substeps, int samples);
 

@@ -1,0 +1,7 @@
+add_subdirectory(unit)
+add_subdirectory(golden)
+if(CDNC_BUILD_SERVER)
+  add_subdirectory(endpoint)
+  add_subdirectory(browser)
+  add_subdirectory(container)
+endif()

@@ -1,0 +1,252 @@
+"""Independent reference implementation of the simulation in spec/MODEL.md.
+
+Plain Python 3 standard library only.  Written from MODEL.md (the numerical
+contract), not from the C++ sources, so that it can serve as a golden check.
+
+    columns, mse = simulate(config_dict, weights=None, torques=None)
+
+`config_dict` is a partial configuration; it is deep-merged over DEFAULTS.
+Exactly one of `weights` (17 numbers, closed loop) or `torques` (list of
+[tau_right, tau_left] pairs, open loop) must be given.
+"""
+
+import copy
+import math
+
+DEFAULTS = {
+    "robot": {
+        "wheel_radius": 0.075,
+        "track_width": 0.39,
+        "mass": 10.0,
+        "inertia": 0.34,
+        "max_wheel_speed": 13.33,
+    },
+    "sample_time": 0.4,
+    "substeps": 10,
+    "trajectory": {
+        "kind": "paper",
+        "duration": 120.0,
+        "radius": 1.0,
+        "amplitude": 1.0,
+        "period": 60.0,
+    },
+    "initial_pose": {"x": 0.2, "y": 0.0, "theta": 0.0},
+    "disturbance": {"amplitude": 0.01, "frequency": 2.0},
+    "controller": {"torque_limit": 3.0},
+}
+
+COLUMNS = [
+    "t", "x", "y", "theta", "v", "omega", "wheel_right", "wheel_left",
+    "tau_right", "tau_left", "x_ref", "y_ref", "theta_ref", "e_x", "e_y",
+    "e_theta", "cost",
+]
+
+TWO_PI = 2.0 * math.pi
+
+
+def deep_merge(base, override):
+    out = copy.deepcopy(base)
+    for key, value in (override or {}).items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = deep_merge(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def wrap(a):
+    """Wrap an angle into (-pi, pi]."""
+    a = math.fmod(a, TWO_PI)          # (-2pi, 2pi)
+    if a > math.pi:
+        a -= TWO_PI
+    elif a <= -math.pi:
+        a += TWO_PI
+    return a
+
+
+def round_half_away(x):
+    return int(math.floor(x + 0.5)) if x >= 0 else -int(math.floor(-x + 0.5))
+
+
+def path_point(traj, t):
+    kind = traj["kind"]
+    if kind == "paper":
+        return (1.5 * math.cos(math.pi * t / 60.0) - math.cos(5.0 * math.pi * t / 60.0),
+                1.5 * math.sin(math.pi * t / 60.0) - math.sin(4.0 * math.pi * t / 60.0))
+    if kind == "circle":
+        R, P = float(traj["radius"]), float(traj["period"])
+        a = TWO_PI * t / P
+        return (R * math.cos(a), R * math.sin(a))
+    if kind == "figure_eight":
+        A, P = float(traj["amplitude"]), float(traj["period"])
+        a = TWO_PI * t / P
+        return (A * math.sin(a), A * math.sin(a) * math.cos(a))
+    raise ValueError("unknown trajectory kind %r" % kind)
+
+
+def reference(cfg, n):
+    """Reference for k = 0 .. n-1: x_r, y_r, theta_r (unwrapped), v_r, omega_r,
+    and the reference wheel speeds."""
+    ts = float(cfg["sample_time"])
+    r = float(cfg["robot"]["wheel_radius"])
+    L = float(cfg["robot"]["track_width"])
+    traj = cfg["trajectory"]
+    # theta_r(k) needs p_{k+1}; omega_r(n-1) needs theta_r(n) -> points 0..n+1
+    pts = [path_point(traj, k * ts) for k in range(n + 2)]
+    th = []
+    for k in range(n + 1):
+        dx = pts[k + 1][0] - pts[k][0]
+        dy = pts[k + 1][1] - pts[k][1]
+        raw = math.atan2(dy, dx)
+        if k == 0:
+            th.append(raw)
+        else:
+            prev = th[-1]
+            th.append(prev + wrap(raw - prev))  # each step within (-pi, pi]
+    ref = []
+    for k in range(n):
+        dx = pts[k + 1][0] - pts[k][0]
+        dy = pts[k + 1][1] - pts[k][1]
+        vr = math.hypot(dx, dy) / ts
+        wr = (th[k + 1] - th[k]) / ts
+        ref.append({
+            "x": pts[k][0], "y": pts[k][1], "theta": th[k], "v": vr, "omega": wr,
+            "wrr": (vr + wr * L / 2.0) / r,
+            "wrl": (vr - wr * L / 2.0) / r,
+        })
+    return ref
+
+
+class Plant(object):
+    def __init__(self, cfg):
+        rb = cfg["robot"]
+        self.r = float(rb["wheel_radius"])
+        self.L = float(rb["track_width"])
+        self.m = float(rb["mass"])
+        self.I = float(rb["inertia"])
+        self.wmax = float(rb["max_wheel_speed"])
+        self.A = float(cfg["disturbance"]["amplitude"])
+        self.f = float(cfg["disturbance"]["frequency"])
+        self.ts = float(cfg["sample_time"])
+        self.sub = int(cfg["substeps"])
+
+    def deriv(self, t, s, tr, tl):
+        x, y, th, v, w = s
+        d = self.A * math.sin(self.f * t)
+        return (
+            (v + d) * math.cos(th),
+            (v + d) * math.sin(th),
+            w + d,
+            (tr + tl) / (self.m * self.r),
+            self.L * (tr - tl) / (2.0 * self.r * self.I),
+        )
+
+    def wheels(self, v, w):
+        return ((v + w * self.L / 2.0) / self.r, (v - w * self.L / 2.0) / self.r)
+
+    def clamp(self, s):
+        x, y, th, v, w = s
+        wr, wl = self.wheels(v, w)
+        wr = min(max(wr, -self.wmax), self.wmax)
+        wl = min(max(wl, -self.wmax), self.wmax)
+        v = self.r * (wr + wl) / 2.0
+        w = self.r * (wr - wl) / self.L
+        return (x, y, th, v, w)
+
+    def step(self, s, t0, tr, tl):
+        """Advance one sample [t0, t0+Ts) with torques held."""
+        h = self.ts / self.sub
+        for j in range(self.sub):
+            t = t0 + j * h
+            k1 = self.deriv(t, s, tr, tl)
+            s2 = tuple(a + 0.5 * h * b for a, b in zip(s, k1))
+            k2 = self.deriv(t + 0.5 * h, s2, tr, tl)
+            s3 = tuple(a + 0.5 * h * b for a, b in zip(s, k2))
+            k3 = self.deriv(t + 0.5 * h, s3, tr, tl)
+            s4 = tuple(a + h * b for a, b in zip(s, k3))
+            k4 = self.deriv(t + h, s4, tr, tl)
+            s = tuple(a + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+                      for a, b1, b2, b3, b4 in zip(s, k1, k2, k3, k4))
+            s = self.clamp(s)
+        return s
+
+
+def simulate(config_dict=None, weights=None, torques=None):
+    cfg = deep_merge(DEFAULTS, config_dict or {})
+    if (weights is None) == (torques is None):
+        raise ValueError("give exactly one of weights or torques")
+    ts = float(cfg["sample_time"])
+    n = round_half_away(float(cfg["trajectory"]["duration"]) / ts)
+    if torques is not None:
+        if len(torques) > n:
+            raise ValueError("more torque pairs than samples")
+        n_run = len(torques)
+    else:
+        if len(weights) != 17:
+            raise ValueError("need 17 weights")
+        n_run = n
+    ref = reference(cfg, n)
+    plant = Plant(cfg)
+    lim = float(cfg["controller"]["torque_limit"])
+    ip = cfg["initial_pose"]
+    s = (float(ip["x"]), float(ip["y"]), float(ip["theta"]), 0.0, 0.0)
+
+    if weights is not None:
+        (v11, v12, v13, v24, v25, v26, v37, v38, v39,
+         w11, w12, w13, w21, w22, w23, M1, M2) = [float(w) for w in weights]
+
+    cols = dict((c, []) for c in COLUMNS)
+    ex_p = ey_p = eth_p = 0.0
+    tr_p = tl_p = 0.0
+    total = 0.0
+    for k in range(n_run):
+        t = k * ts
+        x, y, th, v, w = s
+        if not all(math.isfinite(q) for q in s):
+            break
+        rf = ref[k]
+        dx, dy = rf["x"] - x, rf["y"] - y
+        c, sn = math.cos(th), math.sin(th)
+        ex = dx * c + dy * sn
+        ey = dy * c - dx * sn
+        eth = wrap(rf["theta"] - th)
+        wR, wL = plant.wheels(v, w)
+        cost = (ex * ex + ey * ey + eth * eth
+                + (rf["wrr"] - wR) ** 2 + (rf["wrl"] - wL) ** 2)
+        if weights is not None:
+            nx = ex * v11 + (ex + ex_p) * v12 + (ex - ex_p) * v13
+            ny = ey * v24 + (ey + ey_p) * v25 + (ey - ey_p) * v26
+            nt = eth * v37 + (eth + eth_p) * v38 + (eth - eth_p) * v39
+            ox, oy, ot = math.tanh(nx / 2.0), math.tanh(ny / 2.0), math.tanh(nt / 2.0)
+            net1 = ox * w11 + oy * w12 + ot * w13
+            net2 = ox * w21 + oy * w22 + ot * w23
+            tr = net1 + M1 * tr_p
+            tl = net2 + M2 * tl_p
+        else:
+            tr, tl = float(torques[k][0]), float(torques[k][1])
+        tr = min(max(tr, -lim), lim)
+        tl = min(max(tl, -lim), lim)
+        row = {
+            "t": t, "x": x, "y": y, "theta": th, "v": v, "omega": w,
+            "wheel_right": wR, "wheel_left": wL, "tau_right": tr, "tau_left": tl,
+            "x_ref": rf["x"], "y_ref": rf["y"], "theta_ref": rf["theta"],
+            "e_x": ex, "e_y": ey, "e_theta": eth, "cost": cost,
+        }
+        for cname in COLUMNS:
+            cols[cname].append(row[cname])
+        total += cost
+        ex_p, ey_p, eth_p, tr_p, tl_p = ex, ey, eth, tr, tl
+        s = plant.step(s, t, tr, tl)
+    m = len(cols["t"])
+    mse = total / m if m else float("nan")
+    return cols, mse
+
+
+if __name__ == "__main__":
+    import json
+    import sys
+    req = json.load(sys.stdin)
+    w = req.pop("weights", None)
+    tq = req.pop("torques", None)
+    cols, mse = simulate(req, weights=w, torques=tq)
+    json.dump({"samples": cols, "mse": mse}, sys.stdout)

@@ -1,0 +1,16 @@
+find_package(doctest REQUIRED)
+include(doctest)
+
+add_executable(cdnc_unit_tests
+  main.cpp
+  test_config.cpp
+  test_reference.cpp
+  test_robot.cpp
+  test_controller.cpp
+  test_simulation.cpp
+  test_swarm.cpp
+  test_tuning.cpp
+  test_json.cpp
+)
+target_link_libraries(cdnc_unit_tests PRIVATE cdnc::io doctest::doctest cdnc_warnings)
+doctest_discover_tests(cdnc_unit_tests TEST_PREFIX "unit.")
