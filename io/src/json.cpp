@@ -211,6 +211,8 @@ json parse_document(std::string_view text) {
     doc = json::parse(text);
   } catch (const json::parse_error& e) {
     throw ConfigError("", std::string("malformed JSON: ") + e.what());
+  } catch (const json::out_of_range& e) {  // 1e999: JSON has no infinity
+    throw ConfigError("", std::string("number out of range: ") + e.what());
   }
   if (!doc.is_object()) throw ConfigError("", "the document must be a JSON object, got " + type_name(doc));
   return doc;
