@@ -1,0 +1,33 @@
+// Thin client for cdnc-server's REST API (issue 3). Every error answer is JSON {error, field}.
+
+export class ApiError extends Error {
+  constructor(status, body) {
+    super(body?.error ?? `HTTP ${status}`);
+    this.status = status;
+    this.field = body?.field ?? '';
+  }
+}
+
+async function request(method, path, body) {
+  const init = { method, headers: { Accept: 'application/json' } };
+  if (body !== undefined) {
+    init.headers['Content-Type'] = 'application/json';
+    init.body = JSON.stringify(body);
+  }
+  const res = await fetch(path, init);
+  const text = await res.text();
+  let json = null;
+  try { json = text ? JSON.parse(text) : null; } catch { json = { error: text.slice(0, 200) }; }
+  if (!res.ok) throw new ApiError(res.status, json);
+  return json;
+}
+
+export const health = () => request('GET', '/api/health');
+export const defaultConfig = () => request('GET', '/api/config');
+export const listRuns = () => request('GET', '/api/runs');
+export const getRun = (id) => request('GET', `/api/runs/${encodeURIComponent(id)}`);
+export const startRun = (body) => request('POST', '/api/runs', body);
+export const cancelRun = (id) => request('DELETE', `/api/runs/${encodeURIComponent(id)}`);
+export const eventsUrl = (id) => `/api/runs/${encodeURIComponent(id)}/events`;
+export const csvUrl = (id) => `/api/runs/${encodeURIComponent(id)}/result.csv`;
+export const jsonUrl = (id) => `/api/runs/${encodeURIComponent(id)}/result`;

@@ -1,0 +1,205 @@
+// The settings form: built from a field table, filled from GET /api/config, read back into the
+// partial configuration that POST /api/runs takes. Each field has an error slot, addressed by the
+// dotted path the server names in a 400 {"error", "field"}.
+
+const TRAJECTORY_KINDS = [['paper', 'paper, eq. 24–25'], ['circle', 'circle'], ['figure_eight', 'figure eight']];
+
+// key: dotted JSON path (or `realtime_factor`, sent beside the config); int: sent as an integer;
+// when: shown only while the predicate on the form's current values holds.
+const GROUPS = [
+  { legend: 'Path', fields: [
+    { key: 'trajectory.kind', label: 'Path', options: TRAJECTORY_KINDS },
+    { key: 'trajectory.duration', label: 'Duration', unit: 's', min: 0 },
+    { key: 'trajectory.radius', label: 'Radius', unit: 'm', when: (v) => v['trajectory.kind'] === 'circle' },
+    { key: 'trajectory.amplitude', label: 'Amplitude', unit: 'm', when: (v) => v['trajectory.kind'] === 'figure_eight' },
+    { key: 'trajectory.period', label: 'Period', unit: 's', when: (v) => v['trajectory.kind'] !== 'paper' },
+  ] },
+  { legend: 'Tuning (PSO)', fields: [
+    { key: 'tuning.mode', label: 'Mode', options: [['online', 'online'], ['offline', 'offline']] },
+    { key: 'tuning.horizon', label: 'Horizon', unit: 'samples', int: true, when: (v) => v['tuning.mode'] === 'online' },
+    { key: 'pso.particles', label: 'Particles', int: true },
+    { key: 'pso.iterations', label: 'Iterations', unit: 'per step', int: true },
+    { key: 'pso.seed', label: 'Seed', int: true },
+  ] },
+  { legend: 'Robot and disturbance', fields: [
+    { key: 'robot.mass', label: 'Mass m', unit: 'kg' },
+    { key: 'robot.inertia', label: 'Inertia I', unit: 'kg·m²' },
+    { key: 'disturbance.amplitude', label: 'Disturbance A', unit: 'm/s, rad/s' },
+    { key: 'disturbance.frequency', label: 'Disturbance f', unit: 'rad/s' },
+  ] },
+  { legend: 'Playback', fields: [
+    { key: 'realtime_factor', label: 'Speed', unit: '× real time (0 = max)', min: 0 },
+  ] },
+  { legend: 'More', details: true, fields: [
+    { key: 'sample_time', label: 'Sample time Ts', unit: 's' },
+    { key: 'substeps', label: 'RK4 substeps', int: true },
+    { key: 'initial_pose.x', label: 'Initial x', unit: 'm' },
+    { key: 'initial_pose.y', label: 'Initial y', unit: 'm' },
+    { key: 'initial_pose.theta', label: 'Initial θ', unit: 'rad' },
+    { key: 'controller.torque_limit', label: 'Torque limit', unit: 'N·m' },
+    { key: 'robot.wheel_radius', label: 'Wheel radius r', unit: 'm' },
+    { key: 'robot.track_width', label: 'Track width L', unit: 'm' },
+    { key: 'robot.max_wheel_speed', label: 'Max wheel speed', unit: 'rad/s' },
+  ] },
+];
+const FIELDS = GROUPS.flatMap((g) => g.fields);
+
+//! A playback speed at which the default 120 s run takes 12 s: visibly animated, well under 20 s.
+export const DEFAULT_REALTIME_FACTOR = 10;
+
+const get = (obj, path) => path.split('.').reduce((o, k) => (o == null ? undefined : o[k]), obj);
+function set(obj, path, value) {
+  const keys = path.split('.');
+  let o = obj;
+  for (const k of keys.slice(0, -1)) o = o[k] ??= {};
+  o[keys[keys.length - 1]] = value;
+}
+const cssId = (key) => `f-${key.replace(/[^a-z0-9]+/gi, '-')}`;
+
+export class SettingsForm {
+  constructor(form) {
+    this.form = form;
+    this.inputs = {};
+    const host = form.querySelector('[data-fields]');
+    for (const group of GROUPS) {
+      const box = document.createElement(group.details ? 'details' : 'fieldset');
+      if (group.details) {
+        box.className = 'more';
+        box.innerHTML = `<summary>${group.legend}: sample time, initial pose, limits</summary>`;
+      } else {
+        box.innerHTML = `<legend>${group.legend}</legend>`;
+      }
+      for (const f of group.fields) box.append(this.fieldRow(f));
+      host.append(box);
+    }
+    form.addEventListener('input', (e) => {
+      const key = e.target?.dataset?.field;
+      if (key) this.clearError(key);
+      this.applyVisibility();
+    });
+  }
+
+  fieldRow(f) {
+    const row = document.createElement('div');
+    row.className = 'field';
+    row.dataset.fieldRow = f.key;
+    const label = document.createElement('label');
+    label.htmlFor = cssId(f.key);
+    label.innerHTML = f.unit ? `${f.label} <span class="unit">[${f.unit}]</span>` : f.label;
+    let input;
+    if (f.options) {
+      input = document.createElement('select');
+      for (const [value, text] of f.options) input.append(new Option(text, value));
+    } else {
+      input = document.createElement('input');
+      input.type = 'number';
+      input.step = f.int ? '1' : 'any';
+      input.inputMode = f.int ? 'numeric' : 'decimal';
+    }
+    input.id = cssId(f.key);
+    input.name = f.key;
+    input.dataset.field = f.key;
+    const err = document.createElement('div');
+    err.className = 'field-error';
+    err.dataset.errorFor = f.key;
+    err.setAttribute('role', 'alert');
+    input.setAttribute('aria-describedby', `${input.id}-err`);
+    err.id = `${input.id}-err`;
+    row.append(label, input, err);
+    this.inputs[f.key] = input;
+    return row;
+  }
+
+  //! Fills every field from a full configuration (GET /api/config).
+  fill(config, realtimeFactor = DEFAULT_REALTIME_FACTOR) {
+    for (const f of FIELDS) {
+      const v = f.key === 'realtime_factor' ? realtimeFactor : get(config, f.key);
+      if (v !== undefined) this.inputs[f.key].value = String(v);
+    }
+    this.clearErrors();
+    this.applyVisibility();
+  }
+
+  values() {
+    return Object.fromEntries(FIELDS.map((f) => [f.key, this.inputs[f.key].value]));
+  }
+
+  applyVisibility() {
+    const v = this.values();
+    for (const f of FIELDS) {
+      if (f.when) this.inputs[f.key].closest('.field').hidden = !f.when(v);
+    }
+  }
+
+  //! The POST /api/runs body, or null after marking the fields that are not numbers.
+  body() {
+    this.clearErrors();
+    const body = {};
+    let ok = true;
+    const v = this.values();
+    for (const f of FIELDS) {
+      if (f.when && !f.when(v)) continue;          // hidden parameters keep the server's value
+      const raw = this.inputs[f.key].value.trim();
+      if (f.options) { set(body, f.key, raw); continue; }
+      if (raw === '') { this.showError(f.key, 'a number is required'); ok = false; continue; }
+      const n = Number(raw);
+      if (!Number.isFinite(n)) { this.showError(f.key, 'not a number'); ok = false; continue; }
+      set(body, f.key, n);
+    }
+    return ok ? body : null;
+  }
+
+  //! The form's configuration as far as it parses, quietly (for the preview of the path).
+  draft(defaults) {
+    const config = structuredClone(defaults);
+    const v = this.values();
+    for (const f of FIELDS) {
+      if (f.key === 'realtime_factor') continue;
+      const raw = v[f.key].trim();
+      if (f.options) set(config, f.key, raw);
+      else if (raw !== '' && Number.isFinite(Number(raw))) set(config, f.key, Number(raw));
+    }
+    return config;
+  }
+
+  //! Shows a server error next to the field it names; returns the key used ('' = whole form).
+  showError(field, message) {
+    const key = this.resolve(field);
+    const slot = this.form.querySelector(`[data-error-for="${CSS.escape(key)}"]`);
+    slot.textContent = key === field || !field ? message : `${field}: ${message}`;
+    if (key) {
+      const input = this.inputs[key];
+      input.setAttribute('aria-invalid', 'true');
+      const row = input.closest('.field');
+      if (row.hidden) row.hidden = false;
+      const more = input.closest('details');
+      if (more) more.open = true;
+      input.focus({ preventScroll: false });
+    }
+    return key;
+  }
+
+  // `pso.lower[3]` or `pso.lower` → nearest field we show; otherwise the form-wide slot.
+  resolve(field) {
+    if (!field) return '';
+    if (this.inputs[field]) return field;
+    const parts = field.replace(/\[\d+\]/g, '').split('.');
+    while (parts.length) {
+      const k = parts.join('.');
+      if (this.inputs[k]) return k;
+      parts.pop();
+    }
+    return '';
+  }
+
+  clearError(key) {
+    const slot = this.form.querySelector(`[data-error-for="${CSS.escape(key)}"]`);
+    if (slot) slot.textContent = '';
+    this.inputs[key]?.removeAttribute('aria-invalid');
+  }
+
+  clearErrors() {
+    for (const slot of this.form.querySelectorAll('[data-error-for]')) slot.textContent = '';
+    for (const input of Object.values(this.inputs)) input.removeAttribute('aria-invalid');
+  }
+}

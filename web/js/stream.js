@@ -1,0 +1,64 @@
+// Follows a run's server-sent events into a Run.
+//
+// EventSource reconnects by itself after a dropped connection and sends Last-Event-ID, so the
+// server resumes after the last event we saw. If the browser gives up instead (readyState CLOSED,
+// e.g. the server answered 5xx during a restart), we open a fresh stream after a pause and ask for
+// the events after our cursor with `?last_event_id=` (cdnc-server's query form of the header, for a
+// first connection). Run.apply() also skips any id it has already applied, so even a server that
+// replayed from id 1 would duplicate nothing; a skipped id is counted in Run.gaps. The stream is closed on `done`, the last event, so that EventSource does
+// not reconnect to a finished run.
+
+import { eventsUrl } from './api.js';
+
+const TYPES = ['sample', 'iteration', 'status', 'done'];
+
+export class RunStream {
+  constructor(run, onChange) {
+    this.run = run;
+    this.onChange = onChange;
+    this.source = null;
+    this.closed = false;
+    this.retryTimer = null;
+  }
+
+  open() {
+    if (this.closed) return;
+    const after = this.run.lastEventId;
+    const es = new EventSource(after > 0 ? `${eventsUrl(this.run.id)}?last_event_id=${after}` : eventsUrl(this.run.id));
+    this.source = es;
+    this.run.connects++;
+    for (const type of TYPES) {
+      es.addEventListener(type, (e) => this.handle(type, e));
+    }
+    es.onerror = () => {
+      if (this.closed || es !== this.source) return;
+      if (es.readyState === EventSource.CLOSED) {
+        clearTimeout(this.retryTimer);
+        this.retryTimer = setTimeout(() => this.open(), 1500);
+      }
+      this.onChange(this.run, 'reconnecting');
+    };
+  }
+
+  handle(type, e) {
+    let data;
+    try { data = JSON.parse(e.data); } catch { return; }
+    const id = Number.parseInt(e.lastEventId, 10);
+    if (!this.run.apply(id, type, data)) return;
+    if (type === 'done') this.close();
+    this.onChange(this.run, type);
+  }
+
+  //! Simulates a dropped connection (used by the browser test): the next stream must resume.
+  drop() {
+    if (this.closed || !this.source) return;
+    this.source.close();
+    this.open();
+  }
+
+  close() {
+    this.closed = true;
+    clearTimeout(this.retryTimer);
+    if (this.source) this.source.close();
+  }
+}
