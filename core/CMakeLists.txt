@@ -2,6 +2,7 @@ add_library(cdnc_core
   src/config.cpp
   src/reference.cpp
   src/robot.cpp
+  src/prediction.cpp
   src/controller.cpp
   src/simulation.cpp
   src/swarm.cpp

@@ -24,25 +24,6 @@ Derivative derivative_at(const RobotState& s, double accel, double angular_accel
   return derivative(s, std::cos(s.theta), std::sin(s.theta), accel, angular_accel, d);
 }
 
-//! cos δ and sin δ; Taylor polynomials for the small rotations of one substep, which are
-//! exact to rounding for |δ| ≤ 0.3 and several times cheaper than the library calls.
-struct Rotation {
-  double cos, sin;
-};
-
-Rotation rotation(double delta) {
-  if (std::abs(delta) > 0.3) return {std::cos(delta), std::sin(delta)};
-  const double z = delta * delta;
-  const double sin = delta * (1 - z / 6 * (1 - z / 20 * (1 - z / 42 * (1 - z / 72 * (1 - z / 110 * (1 - z / 156))))));
-  const double cos = 1 - z / 2 * (1 - z / 12 * (1 - z / 30 * (1 - z / 56 * (1 - z / 90 * (1 - z / 132)))));
-  return {cos, sin};
-}
-
-//! cos and sin of θ + δ from those of θ.
-Rotation rotate(const Rotation& base, const Rotation& by) {
-  return {base.cos * by.cos - base.sin * by.sin, base.sin * by.cos + base.cos * by.sin};
-}
-
 }  // namespace
 
 RobotState initial_state(const Pose& pose) { return {pose.x, pose.y, pose.theta, 0.0, 0.0}; }
@@ -103,33 +84,6 @@ void advance_sample(const RobotParams& robot, RobotState& state, Torques torques
   const double h = sample_time / substeps;
   const double* d = disturbance.data() + 3 * static_cast<std::size_t>(k) * substeps;
   for (int j = 0; j < substeps; ++j, d += 3) rk4_substep(robot, state, torques, h, d[0], d[1], d[2]);
-}
-
-void predict_sample(const RobotParams& robot, RobotState& s, Torques tau, double sample_time,
-                    int substeps) {
-  // With d = 0 and torques held, v and ω ramp linearly, so RK4's stage headings are θ plus
-  // known small angles: δ2 = hω/2, δ3 = hω₂/2 and δ4 = hω₂ (ω₂ = ω + hα/2), and θ advances by
-  // exactly δ4. cos/sin of θ are carried along by rotation instead of recomputed.
-  const double h = sample_time / substeps;
-  const double accel = (tau.right + tau.left) / (robot.mass * robot.wheel_radius);
-  const double angular_accel =
-      robot.track_width * (tau.right - tau.left) / (2 * robot.wheel_radius * robot.inertia);
-  Rotation heading{std::cos(s.theta), std::sin(s.theta)};
-  for (int j = 0; j < substeps; ++j) {
-    const double v_mid = s.v + h / 2 * accel;
-    const double v_end = s.v + h * accel;
-    const double omega_mid = s.omega + h / 2 * angular_accel;
-    const Rotation r2 = rotate(heading, rotation(h / 2 * s.omega));
-    const Rotation r3 = rotate(heading, rotation(h / 2 * omega_mid));
-    const Rotation r4 = rotate(heading, rotation(h * omega_mid));
-    s.x += h / 6 * (s.v * heading.cos + 2 * v_mid * (r2.cos + r3.cos) + v_end * r4.cos);
-    s.y += h / 6 * (s.v * heading.sin + 2 * v_mid * (r2.sin + r3.sin) + v_end * r4.sin);
-    s.theta += h * omega_mid;
-    s.v = v_end;
-    s.omega += h * angular_accel;
-    heading = r4;
-    clamp_wheel_speeds(robot, s);
-  }
 }
 
 }  // namespace cdnc

@@ -5,6 +5,7 @@
 #include <limits>
 #include <thread>
 
+#include "cdnc/prediction.hpp"
 #include "cdnc/swarm.hpp"
 #include "parallel_for.hpp"
 #include "plant_loop.hpp"
@@ -28,21 +29,23 @@ int thread_count(const TuningOptions& options, int particles) {
 //! model from the current state and controller memory, divided by H. Returns +∞ once the
 //! running total reaches `bound` (such a particle cannot improve on its best, so the rest of
 //! the horizon is not worth integrating) or when the prediction diverges.
-double horizon_cost(const Config& config, const Reference& ref, int k, const RobotState& state,
-                    const TrackingError& error, const ControllerMemory& memory, const Weights& weights,
-                    const std::array<double, kCostTerms>& cost_weights, double bound) {
+double horizon_cost(const Config& config, const PredictionModel& model, const Reference& ref, int k,
+                    const RobotState& state, const TrackingError& error, const ControllerMemory& memory,
+                    const Weights& weights, const std::array<double, kCostTerms>& cost_weights,
+                    double bound) {
   const int horizon = config.tuning.horizon;
   const double total_bound = bound * horizon;
   RobotState s = state;
+  Heading heading = Heading::of(s.theta);
   ControllerMemory m = memory;
   TrackingError e = error;
   double total = 0;
   for (int j = 1; j <= horizon; ++j) {
     const Torques tau = control(weights, e, m, config.controller.torque_limit);
-    predict_sample(config.robot, s, tau, config.sample_time, config.substeps);
+    model.advance(s, heading, tau);
     if (!is_finite(s)) return kInf;
-    e = tracking_error(ref, k + j, s);
-    const auto terms = cost_terms(ref, k + j, e, wheel_speeds(config.robot, s));
+    e = tracking_error(ref, k + j, s, heading.cos, heading.sin);
+    const auto terms = cost_terms(ref, k + j, e, model.wheel_speeds(s));
     for (int i = 0; i < kCostTerms; ++i) total += cost_weights[i] * terms[i];
     if (total >= total_bound) return kInf;
   }
@@ -128,6 +131,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
   const Reference& ref = grid.reference;
   const PsoParams& pso = config.pso;
   const int samples = grid.samples;
+  const PredictionModel model(config.robot, config.sample_time, config.substeps);
   detail::ParallelFor pool(thread_count(options, pso.particles));
   Random random(pso.seed);
   Swarm swarm = make_swarm(pso, random);
@@ -141,7 +145,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
       config, grid, samples,
       [&](int k, const RobotState& state, const TrackingError& error) -> std::optional<Torques> {
         auto fitness_of = [&](const Weights& w, double bound) {
-          return horizon_cost(config, ref, k, state, error, memory, w, weighted, bound);
+          return horizon_cost(config, model, ref, k, state, error, memory, w, weighted, bound);
         };
         // The state has moved since the last sample: every personal best is scored afresh
         // (at k = 0 the personal bests are the initial positions).
@@ -161,7 +165,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
         const double best_mse =
             weighted == unweighted
                 ? swarm.global_best_fitness()
-                : horizon_cost(config, ref, k, state, error, memory, best, unweighted, kInf);
+                : horizon_cost(config, model, ref, k, state, error, memory, best, unweighted, kInf);
         result.iterations.push_back({k + 1, best_mse});
         result.weights = best;
         return control(best, error, memory, config.controller.torque_limit);

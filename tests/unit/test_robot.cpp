@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "cdnc/prediction.hpp"
 #include "cdnc/robot.hpp"
 
 using namespace cdnc;
@@ -67,11 +68,14 @@ TEST_CASE("the prediction model agrees with the plant without disturbance") {
   const auto d = calm(6);
   RobotState plant{0.2, 0.1, 0.3, 0.2, 0.5};
   RobotState model = plant;
+  Heading heading = Heading::of(model.theta);
+  const PredictionModel prediction(robot, 0.4, 10);
   const Torques torques[] = {{1.0, -0.5}, {3, 3}, {-3, 3}, {0.2, 0.1}, {3, -3}, {-0.7, -2}};
   for (int k = 0; k < 6; ++k) {
     advance_sample(robot, plant, torques[k], 0.4, 10, d, k);
-    predict_sample(robot, model, torques[k], 0.4, 10);
+    prediction.advance(model, heading, torques[k]);
     CAPTURE(k);
+    CHECK(heading.cos == doctest::Approx(std::cos(model.theta)).epsilon(1e-12));
     CHECK(model.x == doctest::Approx(plant.x).epsilon(1e-12));
     CHECK(model.y == doctest::Approx(plant.y).epsilon(1e-12));
     CHECK(model.theta == doctest::Approx(plant.theta).epsilon(1e-12));
@@ -85,8 +89,9 @@ TEST_CASE("the prediction model also holds for long substeps") {
   const auto d = calm(3, 1);
   RobotState plant{0, 0, 1.0, 0.5, 2.0};
   RobotState model = plant;
+  Heading heading = Heading::of(model.theta);
   advance_sample(robot, plant, {0.3, -0.2}, 0.4, 1, d, 0);  // δ = 0.8 rad: library sin/cos path
-  predict_sample(robot, model, {0.3, -0.2}, 0.4, 1);
+  PredictionModel(robot, 0.4, 1).advance(model, heading, {0.3, -0.2});
   CHECK(model.x == doctest::Approx(plant.x).epsilon(1e-12));
   CHECK(model.y == doctest::Approx(plant.y).epsilon(1e-12));
 }

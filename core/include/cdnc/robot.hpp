@@ -53,10 +53,4 @@ void advance_sample(const RobotParams& robot, RobotState& state, Torques torques
                     double sample_time, int substeps, std::span<const double> disturbance,
                     int k);
 
-//! Advances the disturbance-free prediction model over one sample. Same equations as
-//! advance_sample with d = 0, arranged for speed (exact ramps of v, ω, θ; small-angle
-//! rotations instead of fresh sin/cos); agrees with it to ~1e-12.
-void predict_sample(const RobotParams& robot, RobotState& state, Torques torques,
-                    double sample_time, int substeps);
-
 }  // namespace cdnc

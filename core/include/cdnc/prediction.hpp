@@ -1,0 +1,42 @@
+#pragma once
+// The disturbance-free model online tuning predicts with: the plant's equations with d = 0,
+// arranged for speed, since it integrates millions of samples per run. Agrees with
+// advance_sample (disturbance zero) to ~1e-12.
+
+#include "cdnc/config.hpp"
+#include "cdnc/robot.hpp"
+
+namespace cdnc {
+
+//! cos θ and sin θ, carried along with the state so the model never calls sin/cos.
+struct Heading {
+  double cos = 1;
+  double sin = 0;
+  static Heading of(double theta);
+};
+
+class PredictionModel {
+ public:
+  PredictionModel(const RobotParams& robot, double sample_time, int substeps);
+
+  //! One sample with the torques held: `substeps` RK4 steps and the wheel clamp after each.
+  //! `heading` must hold cos/sin of state.theta and is kept in step with it.
+  void advance(RobotState& state, Heading& heading, Torques torques) const;
+
+  WheelSpeeds wheel_speeds(const RobotState& state) const;
+
+ private:
+  void clamp(RobotState& state) const;
+
+  int substeps_;
+  double h_;                 ///< substep [s]
+  double accel_per_torque_;  ///< 1 / (m r)
+  double alpha_per_torque_;  ///< L / (2 r I)
+  double inv_radius_;        ///< 1 / r
+  double half_track_;        ///< L / 2
+  double max_wheel_speed_;
+  double half_radius_;       ///< r / 2
+  double radius_over_track_; ///< r / L
+};
+
+}  // namespace cdnc
