@@ -27,14 +27,20 @@ simulate also needs "weights" (17 numbers) or "torques" ([[tau_right, tau_left],
 Output on stdout: {"samples": {column: [...]}, "mse": ..., ...}. Exit status 2 on bad input.
 )";
 
+//! Wrong command-line words: the message, then the usage text.
 struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+//! A file that cannot be read: the message alone.
+struct InputError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
 std::string read_input(const std::string& path) {
   if (path == "-") return {std::istreambuf_iterator<char>(std::cin), std::istreambuf_iterator<char>()};
   std::ifstream file(path, std::ios::binary);
-  if (!file) throw UsageError("cannot read " + path + ": " + std::strerror(errno));
+  if (!file) throw InputError("cannot read " + path + ": " + std::strerror(errno));
   std::ostringstream text;
   text << file.rdbuf();
   return text.str();
@@ -99,7 +105,7 @@ int main(int argc, char** argv) {
   try {
     return run(argc, argv);
   } catch (const cdnc::ConfigError& e) {
-    std::cerr << "cdnc: " << (e.field().empty() ? "" : e.field() + ": ") << e.what() << "\n";
+    std::cerr << "cdnc: " << e.what() << "\n";  // the message names the field
   } catch (const UsageError& e) {
     std::cerr << "cdnc: " << e.what() << "\n\n" << kUsage;
   } catch (const std::exception& e) {

@@ -1,5 +1,6 @@
 add_subdirectory(unit)
 add_subdirectory(golden)
+add_subdirectory(cli)
 if(CDNC_BUILD_SERVER)
   add_subdirectory(endpoint)
   add_subdirectory(browser)

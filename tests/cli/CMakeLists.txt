@@ -1,0 +1,3 @@
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+add_test(NAME cli.end_to_end
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_cli.py $<TARGET_FILE:cdnc>)
