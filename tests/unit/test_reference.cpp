@@ -75,7 +75,7 @@ TEST_CASE("reference past the run's end follows the same formula") {
   }
 }
 
-TEST_CASE("wrap_angle maps into (-pi, pi]") {
+TEST_CASE("wrap_angle maps into the interval from -pi (open) to pi (closed)") {
   CHECK(wrap_angle(pi) == doctest::Approx(pi));
   CHECK(wrap_angle(-pi) == doctest::Approx(pi));
   CHECK(wrap_angle(3 * pi / 2) == doctest::Approx(-pi / 2));

@@ -6,7 +6,7 @@
 
 using namespace cdnc;
 
-TEST_CASE("random numbers are reproducible and in [0, 1)") {
+TEST_CASE("random numbers are reproducible and uniform from 0 (closed) to 1 (open)") {
   Random a(42), b(42), c(43);
   for (int i = 0; i < 1000; ++i) {
     const double x = a.uniform();

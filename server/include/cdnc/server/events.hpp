@@ -1,0 +1,57 @@
+#pragma once
+// A run's server-sent events: an append-only log that every subscriber reads from its own
+// cursor, so a slow or late subscriber loses nothing and never holds up the run or the others.
+
+#include <chrono>
+#include <condition_variable>
+#include <cstddef>
+#include <cstdint>
+#include <mutex>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace cdnc::server {
+
+enum class EventType { sample, iteration, status, done };
+
+const char* to_string(EventType type);
+
+//! One SSE message: "id: <id>\nevent: <type>\ndata: <data>\n\n". `data` must be one line.
+std::string format_event(std::uint64_t id, EventType type, std::string_view data);
+
+//! The comment that keeps an idle stream (and the proxies on its way) from timing out.
+inline constexpr std::string_view kKeepAliveComment = ": keep-alive\n\n";
+
+//! Events of one run, ids 1, 2, 3 …; the `done` event is the last.
+class EventLog {
+ public:
+  //! What a subscriber at `cursor` (the last id it has) gets next.
+  struct Batch {
+    std::string text;          ///< formatted events after the cursor (possibly none)
+    std::uint64_t last_id = 0; ///< the new cursor
+    bool finished = false;     ///< the log is closed and the subscriber has every event
+  };
+
+  //! Appends an event; returns its id, or 0 once the log is closed.
+  std::uint64_t append(EventType type, std::string_view data);
+  //! Appends a last `status` event and the `done` event together (a subscriber woken by one
+  //! sees both) and closes the log; false if it was already closed.
+  bool close(std::string_view status_data, std::string_view done_data);
+
+  //! The events after `cursor` (at most `max_bytes` of them, at least one if any), waiting up
+  //! to `timeout` for one to arrive.
+  Batch read_after(std::uint64_t cursor, std::chrono::milliseconds timeout,
+                   std::size_t max_bytes = 256 * 1024) const;
+
+  std::uint64_t size() const;
+  bool closed() const;
+
+ private:
+  mutable std::mutex mutex_;
+  mutable std::condition_variable appended_;
+  std::vector<std::string> events_; ///< formatted; events_[i] has id i + 1
+  bool closed_ = false;
+};
+
+}  // namespace cdnc::server

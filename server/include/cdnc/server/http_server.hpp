@@ -1,0 +1,52 @@
+#pragma once
+// cdnc-server's HTTP side: the REST API and event streams of routes.cpp, the static files of
+// the web root at `/`, one log line per request, around one RunManager.
+
+#include <atomic>
+#include <memory>
+
+#include "cdnc/server/run_manager.hpp"
+#include "cdnc/server/server_config.hpp"
+
+namespace httplib {
+class Server;
+}
+
+namespace cdnc::server {
+
+//! The web root used when ServerConfig::web_root is empty: the source tree's web/.
+const char* default_web_root();
+
+//! The version /api/health reports (the CMake project's).
+const char* version();
+
+class HttpServer {
+ public:
+  explicit HttpServer(const ServerConfig& config);
+  ~HttpServer();
+  HttpServer(const HttpServer&) = delete;
+  HttpServer& operator=(const HttpServer&) = delete;
+
+  //! Binds host:port (port 0: any free port). Returns the bound port; throws
+  //! std::runtime_error if the address cannot be bound.
+  int bind();
+  //! Serves until stop(); false if the server could not listen.
+  bool listen();
+  //! Cancels every run, lets the open event streams send their last events (for at most
+  //! 300 ms), ends them and makes listen() return. Any thread.
+  void stop();
+  //! Event streams being served.
+  int open_streams() const { return open_streams_.load(); }
+
+  bool is_running() const;
+  const ServerConfig& config() const { return config_; }
+  RunManager& runs() { return runs_; }
+
+ private:
+  ServerConfig config_;
+  RunManager runs_;
+  std::atomic<int> open_streams_{0};
+  std::unique_ptr<httplib::Server> http_;
+};
+
+}  // namespace cdnc::server

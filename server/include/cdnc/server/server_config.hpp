@@ -1,0 +1,30 @@
+#pragma once
+// Everything cdnc-server can be told on its command line, with the defaults it runs with.
+
+#include <chrono>
+#include <cstddef>
+#include <string>
+
+namespace cdnc::server {
+
+//! Hardware threads, at least 1.
+int hardware_cores();
+
+struct ServerConfig {
+  std::string host = "127.0.0.1";
+  int port = 8080;                     ///< 0 = any free port (printed on stdout)
+  std::string web_root;                ///< static files at `/`; empty = the bundled web/ dir
+  int max_concurrent_runs = 0;         ///< worker threads; 0 = one per hardware core
+  int max_queued_runs = 64;            ///< POST /api/runs answers 503 beyond this many queued
+  int max_finished_runs = 32;          ///< finished runs kept; the oldest is dropped first
+  int tuning_threads = 0;              ///< particle threads per run; 0 = cores / max runs
+  int http_threads = 128;              ///< HTTP pool: every open event stream holds one
+  std::size_t max_body_bytes = 1 << 20; ///< larger request bodies get 413
+  std::chrono::milliseconds keep_alive_interval{15000}; ///< SSE comment on idle streams
+  std::chrono::milliseconds stream_poll{100}; ///< how often a stream checks for shutdown
+};
+
+//! Fills in the "0 = automatic" fields.
+ServerConfig resolved(ServerConfig config);
+
+}  // namespace cdnc::server

@@ -1,0 +1,205 @@
+// cdnc-server: the tuning service and live dashboard host. Flags → ServerConfig → HttpServer;
+// SIGTERM or SIGINT stop it within a second, open event streams included.
+#include <pthread.h>
+#include <signal.h>
+#include <spdlog/spdlog.h>
+
+#include <charconv>
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <mutex>
+#include <string>
+#include <string_view>
+#include <thread>
+
+#include "cdnc/server/http_server.hpp"
+
+namespace {
+
+using cdnc::server::ServerConfig;
+
+//! After SIGTERM, cdnc-server exits when every thread is done or this much later, whichever
+//! comes first. What may remain then is an idle keep-alive connection (httplib waits for its
+//! timeout) or a core iteration that has not reached its next cancellation check.
+constexpr std::chrono::milliseconds kStopDeadline{500};
+
+void print_help(const ServerConfig& d) {
+  std::printf(
+      "Usage: cdnc-server [options]\n"
+      "\n"
+      "Tuning service for the cognitive dynamic neural controller: REST API under /api,\n"
+      "live server-sent events per run, and the dashboard's static files at /.\n"
+      "\n"
+      "Options:\n"
+      "  --host HOST            address to listen on (default %s; 0.0.0.0 for all)\n"
+      "  --port PORT            TCP port (default %d; 0 picks a free port, see the log)\n"
+      "  --web-root DIR         static files served at / (default %s)\n"
+      "  --max-runs N           runs executing at once (default: hardware cores, %d here)\n"
+      "  --max-queued N         runs waiting at most; beyond, POST /api/runs is 503 (default %d)\n"
+      "  --max-finished N       finished runs kept, oldest dropped first (default %d)\n"
+      "  --tuning-threads N     particle-evaluation threads per run (default: cores / max-runs)\n"
+      "  --http-threads N       HTTP worker threads; each open event stream holds one\n"
+      "                         (default %d)\n"
+      "  --keep-alive SECONDS   comment sent on idle event streams (default %.0f)\n"
+      "  --log-level LEVEL      trace, debug, info, warn, error or off (default info)\n"
+      "  --version              print the version and exit\n"
+      "  -h, --help             print this help and exit\n",
+      d.host.c_str(), d.port, cdnc::server::default_web_root(), cdnc::server::hardware_cores(),
+      d.max_queued_runs, d.max_finished_runs, d.http_threads,
+      std::chrono::duration<double>(d.keep_alive_interval).count());
+}
+
+[[noreturn]] void usage_error(const std::string& message) {
+  std::fprintf(stderr, "cdnc-server: %s (see --help)\n", message.c_str());
+  std::exit(2);
+}
+
+int parse_int(std::string_view flag, std::string_view text, int min, int max) {
+  int value = 0;
+  auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (text.empty() || ec != std::errc() || ptr != text.data() + text.size() || value < min ||
+      value > max) {
+    usage_error(std::string(flag) + " takes an integer in [" + std::to_string(min) + ", " +
+                std::to_string(max) + "], got \"" + std::string(text) + "\"");
+  }
+  return value;
+}
+
+double parse_seconds(std::string_view flag, const std::string& text) {
+  char* end = nullptr;
+  const double value = std::strtod(text.c_str(), &end);
+  if (text.empty() || end != text.c_str() + text.size() || !(value >= 0.01) ||
+      !(value <= 3600)) {
+    usage_error(std::string(flag) + " takes seconds in [0.01, 3600], got \"" + text + "\"");
+  }
+  return value;
+}
+
+ServerConfig parse_flags(int argc, char** argv) {
+  ServerConfig config;
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view flag = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) usage_error(std::string(flag) + " needs a value");
+      return argv[++i];
+    };
+    if (flag == "-h" || flag == "--help") {
+      print_help(config);
+      std::exit(0);
+    } else if (flag == "--version") {
+      std::printf("cdnc-server %s\n", cdnc::server::version());
+      std::exit(0);
+    } else if (flag == "--host") {
+      config.host = value();
+    } else if (flag == "--port") {
+      config.port = parse_int(flag, value(), 0, 65535);
+    } else if (flag == "--web-root") {
+      config.web_root = value();
+      if (!std::filesystem::is_directory(config.web_root)) {
+        usage_error("--web-root " + config.web_root + " is not a directory");
+      }
+    } else if (flag == "--max-runs") {
+      config.max_concurrent_runs = parse_int(flag, value(), 1, 256);
+    } else if (flag == "--max-queued") {
+      config.max_queued_runs = parse_int(flag, value(), 0, 10000);
+    } else if (flag == "--max-finished") {
+      config.max_finished_runs = parse_int(flag, value(), 0, 10000);
+    } else if (flag == "--tuning-threads") {
+      config.tuning_threads = parse_int(flag, value(), 1, 256);
+    } else if (flag == "--http-threads") {
+      config.http_threads = parse_int(flag, value(), 8, 4096);
+    } else if (flag == "--keep-alive") {
+      config.keep_alive_interval = std::chrono::milliseconds(
+          static_cast<long long>(parse_seconds(flag, value()) * 1000.0));
+    } else if (flag == "--log-level") {
+      const std::string level = value();
+      const auto parsed = spdlog::level::from_str(level);
+      if (parsed == spdlog::level::off && level != "off") {
+        usage_error("--log-level takes trace, debug, info, warn, error or off, got \"" + level +
+                    "\"");
+      }
+      spdlog::set_level(parsed);
+    } else {
+      usage_error("unknown option \"" + std::string(flag) + "\"");
+    }
+  }
+  return config;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const ServerConfig config = parse_flags(argc, argv);
+
+  // Signals are taken by sigwait() below: block them before any thread starts so that every
+  // thread inherits the mask. A client that goes away must not kill the process either.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGTERM);
+  sigaddset(&stop_signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+
+  cdnc::server::HttpServer server(config);
+  int port = 0;
+  try {
+    port = server.bind();
+  } catch (const std::exception& e) {
+    spdlog::critical("{}", e.what());
+    return 1;
+  }
+  const ServerConfig& used = server.config();
+  spdlog::info("cdnc-server {} listening on http://{}:{} (web root {}, {} concurrent runs, {} "
+               "tuning threads each, {} HTTP threads)",
+               cdnc::server::version(), used.host, port, used.web_root, used.max_concurrent_runs,
+               used.tuning_threads, used.http_threads);
+  spdlog::default_logger()->flush();
+
+  bool listen_failed = false;
+  std::thread listener([&] {
+    listen_failed = !server.listen();
+    // If listening ends on its own, wake the signal wait below.
+    kill(getpid(), SIGTERM);
+  });
+
+  int signal_number = 0;
+  sigwait(&stop_signals, &signal_number);
+  const auto stop_start = std::chrono::steady_clock::now();
+  spdlog::info("stopping (signal {})", signal_number);
+
+  // A watchdog keeps the promise of stopping within a second even if an idle keep-alive
+  // connection or a long core iteration would hold a thread longer. Runs are cancelled and
+  // streams have sent their last events by then.
+  std::mutex mutex;
+  std::condition_variable stopped_cv;
+  bool stopped = false;
+  std::thread watchdog([&] {
+    std::unique_lock lock(mutex);
+    if (!stopped_cv.wait_for(lock, kStopDeadline, [&] { return stopped; })) {
+      spdlog::info("exiting after {} ms with idle connections or a run still winding down",
+                   kStopDeadline.count());
+      spdlog::default_logger()->flush();
+      std::_Exit(0);
+    }
+  });
+
+  server.stop();         // cancels the runs, lets the streams finish, stops listening
+  server.runs().stop();  // joins the run workers
+  listener.join();       // joins the HTTP threads
+  {
+    std::lock_guard lock(mutex);
+    stopped = true;
+  }
+  stopped_cv.notify_all();
+  watchdog.join();
+  spdlog::info("stopped in {:.0f} ms",
+               std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() -
+                                                         stop_start)
+                   .count());
+  spdlog::default_logger()->flush();
+  return listen_failed ? 1 : 0;
+}

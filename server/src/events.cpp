@@ -1,0 +1,76 @@
+#include "cdnc/server/events.hpp"
+
+namespace cdnc::server {
+
+const char* to_string(EventType type) {
+  switch (type) {
+    case EventType::sample: return "sample";
+    case EventType::iteration: return "iteration";
+    case EventType::status: return "status";
+    case EventType::done: return "done";
+  }
+  return "unknown";
+}
+
+std::string format_event(std::uint64_t id, EventType type, std::string_view data) {
+  std::string text;
+  text.reserve(data.size() + 48);
+  text += "id: ";
+  text += std::to_string(id);
+  text += "\nevent: ";
+  text += to_string(type);
+  text += "\ndata: ";
+  text += data;
+  text += "\n\n";
+  return text;
+}
+
+std::uint64_t EventLog::append(EventType type, std::string_view data) {
+  std::uint64_t id = 0;
+  {
+    std::lock_guard lock(mutex_);
+    if (closed_) return 0;
+    id = events_.size() + 1;
+    events_.push_back(format_event(id, type, data));
+  }
+  appended_.notify_all();
+  return id;
+}
+
+bool EventLog::close(std::string_view status_data, std::string_view done_data) {
+  {
+    std::lock_guard lock(mutex_);
+    if (closed_) return false;
+    events_.push_back(format_event(events_.size() + 1, EventType::status, status_data));
+    events_.push_back(format_event(events_.size() + 1, EventType::done, done_data));
+    closed_ = true;
+  }
+  appended_.notify_all();
+  return true;
+}
+
+EventLog::Batch EventLog::read_after(std::uint64_t cursor, std::chrono::milliseconds timeout,
+                                     std::size_t max_bytes) const {
+  std::unique_lock lock(mutex_);
+  appended_.wait_for(lock, timeout, [&] { return closed_ || events_.size() > cursor; });
+  Batch batch;
+  batch.last_id = cursor;
+  while (batch.last_id < events_.size() && (batch.text.empty() || batch.text.size() < max_bytes)) {
+    batch.text += events_[batch.last_id];
+    ++batch.last_id;
+  }
+  batch.finished = closed_ && batch.last_id >= events_.size();
+  return batch;
+}
+
+std::uint64_t EventLog::size() const {
+  std::lock_guard lock(mutex_);
+  return events_.size();
+}
+
+bool EventLog::closed() const {
+  std::lock_guard lock(mutex_);
+  return closed_;
+}
+
+}  // namespace cdnc::server

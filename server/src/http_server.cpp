@@ -1,0 +1,180 @@
+#include "cdnc/server/http_server.hpp"
+
+// cdnc headers before <httplib.h> (see NOTES.md: <resolv.h> macros).
+#include "cdnc/io/json.hpp"
+#include "routes.hpp"
+
+#include <httplib.h>
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+#include <optional>
+#include <stdexcept>
+#include <thread>
+
+#ifndef CDNC_VERSION
+#define CDNC_VERSION "0.0.0"
+#endif
+#ifndef CDNC_DEFAULT_WEB_ROOT
+#define CDNC_DEFAULT_WEB_ROOT "web"
+#endif
+
+namespace cdnc::server {
+
+namespace {
+
+using SteadyClock = std::chrono::steady_clock;
+
+//! When the request being served on this thread arrived (httplib serves a request, its
+//! handlers and its logger on one thread).
+thread_local std::optional<SteadyClock::time_point> request_start;
+
+constexpr const char* kPlaceholderPage = R"(<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>cdnc-server</title></head>
+<body><h1>cdnc-server</h1>
+<p>The dashboard is not installed in this web root. The API is at
+<a href="/api/health">/api/health</a>, <a href="/api/config">/api/config</a> and
+<a href="/api/runs">/api/runs</a>.</p></body></html>
+)";
+
+//! httplib::Server with a deeper accept queue: the library listens with a backlog of 5, so a
+//! burst of connections (64 subscribers at once, a browser opening a page) overflows it and
+//! the kernel drops SYNs, which the clients only retry after a second.
+class Listener : public httplib::Server {
+ public:
+  void widen_backlog() {
+    const auto socket = svr_sock_.load();
+    if (socket != INVALID_SOCKET) ::listen(socket, SOMAXCONN);  // Linux: updates the backlog
+  }
+};
+
+bool is_api(const std::string& path) { return path == "/api" || path.rfind("/api/", 0) == 0; }
+
+}  // namespace
+
+const char* default_web_root() { return CDNC_DEFAULT_WEB_ROOT; }
+
+const char* version() { return CDNC_VERSION; }
+
+HttpServer::HttpServer(const ServerConfig& config)
+    : config_(resolved(config)), runs_(config_), http_(std::make_unique<Listener>()) {
+  if (config_.web_root.empty()) config_.web_root = default_web_root();
+  auto& http = *http_;
+
+  // Every open event stream holds one of these threads (the library's default pool is 8).
+  const auto threads = static_cast<std::size_t>(config_.http_threads);
+  http.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
+  http.set_tcp_nodelay(true);
+  http.set_payload_max_length(config_.max_body_bytes);
+  // An idle keep-alive connection holds its thread until this expires, also across stop().
+  http.set_keep_alive_timeout(2);
+
+  http.set_pre_routing_handler([](const httplib::Request&, httplib::Response&) {
+    request_start = SteadyClock::now();
+    return httplib::Server::HandlerResponse::Unhandled;
+  });
+  http.set_logger([](const httplib::Request& req, const httplib::Response& res) {
+    double ms = 0;
+    if (request_start) {
+      ms = std::chrono::duration<double, std::milli>(SteadyClock::now() - *request_start).count();
+      request_start.reset();
+    }
+    spdlog::info("{} {} {} {:.1f} ms", req.method, req.path, res.status, ms);
+  });
+
+  // Statuses the routes did not fill in (the library's own 404, 413, 400 …) get a JSON body
+  // under /api and a short text elsewhere.
+  const std::string too_large = "request body too large (the limit is " +
+                                std::to_string(config_.max_body_bytes) + " bytes)";
+  http.set_error_handler(httplib::Server::HandlerWithResponse(
+      [too_large](const httplib::Request& req, httplib::Response& res) {
+    if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
+    std::string message;
+    switch (res.status) {
+      case 404: message = "not found: " + req.path; break;
+      case 413: message = too_large; break;
+      case 400: message = "bad request"; break;
+      default: message = "HTTP status " + std::to_string(res.status); break;
+    }
+    if (is_api(req.path) || res.status == 413) {
+      send_error(res, res.status, message);
+    } else {
+      res.set_content(message + "\n", "text/plain");
+    }
+    return httplib::Server::HandlerResponse::Handled;
+  }));
+  http.set_exception_handler(
+      [](const httplib::Request& req, httplib::Response& res, std::exception_ptr error) {
+        std::string what = "unknown exception";
+        try {
+          std::rethrow_exception(error);
+        } catch (const std::exception& e) {
+          what = e.what();
+        } catch (...) {
+        }
+        spdlog::error("{} {}: {}", req.method, req.path, what);
+        send_error(res, 500, "internal error: " + what);
+      });
+
+  install_routes(http, runs_, config_, open_streams_);
+
+  // Static files: httplib's mount point refuses paths with `..` segments, so nothing outside
+  // the web root can be read.
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const bool has_root = fs::is_directory(config_.web_root, ec);
+  if (has_root) {
+    http.set_mount_point("/", config_.web_root, {{"Cache-Control", "no-cache"}});
+    http.set_file_extension_and_mimetype_mapping("mjs", "text/javascript");
+    http.set_file_extension_and_mimetype_mapping("js", "text/javascript");
+    http.set_file_extension_and_mimetype_mapping("map", "application/json");
+  } else {
+    spdlog::warn("web root {} is not a directory; serving a placeholder page at /",
+                 config_.web_root);
+  }
+  if (!has_root || !fs::is_regular_file(fs::path(config_.web_root) / "index.html", ec)) {
+    // The mount point answers `/` first when index.html exists; otherwise this does.
+    http.Get("/", [](const httplib::Request&, httplib::Response& res) {
+      res.set_content(kPlaceholderPage, "text/html");
+    });
+  }
+}
+
+HttpServer::~HttpServer() {
+  stop();
+  runs_.stop();
+}
+
+int HttpServer::bind() {
+  int port = config_.port;
+  if (port == 0) {
+    port = http_->bind_to_any_port(config_.host);
+    if (port < 0) port = 0;
+  } else if (!http_->bind_to_port(config_.host, port)) {
+    port = 0;
+  }
+  if (port <= 0) {
+    throw std::runtime_error("cannot listen on " + config_.host + ":" +
+                             std::to_string(config_.port));
+  }
+  static_cast<Listener&>(*http_).widen_backlog();
+  config_.port = port;
+  return port;
+}
+
+bool HttpServer::listen() { return http_->listen_after_bind(); }
+
+void HttpServer::stop() {
+  // Cancelling closes every run's log, so each stream writes its last events and ends by
+  // itself; httplib's stop() would otherwise cut them at their next poll.
+  runs_.begin_stop();
+  const auto deadline = SteadyClock::now() + std::chrono::milliseconds(300);
+  while (open_streams_.load() > 0 && SteadyClock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  http_->stop();
+}
+
+bool HttpServer::is_running() const { return http_->is_running(); }
+
+}  // namespace cdnc::server

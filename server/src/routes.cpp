@@ -1,0 +1,348 @@
+// The REST API of cdnc-server. Every JSON conversion goes through cdnc::io; this file only maps
+// requests to RunManager calls and errors to status codes.
+#include "routes.hpp"
+
+// cdnc headers before <httplib.h>: httplib pulls in <resolv.h>, whose macros break Eigen.
+#include "cdnc/io/json.hpp"
+#include "cdnc/server/http_server.hpp"
+
+#include <httplib.h>
+#include <spdlog/spdlog.h>
+
+#include <charconv>
+#include <ctime>
+#include <regex>
+
+namespace cdnc::server {
+
+namespace {
+
+using io::json;
+using SystemClock = std::chrono::system_clock;
+
+void send_json(httplib::Response& res, int status, const json& body) {
+  res.status = status;
+  res.set_content(body.dump(), "application/json");
+}
+
+//! ISO 8601 UTC with milliseconds, or null for a time that has not come yet.
+json timestamp(SystemClock::time_point time) {
+  if (time == SystemClock::time_point{}) return nullptr;
+  const auto since_epoch = time.time_since_epoch();
+  const std::time_t seconds =
+      std::chrono::duration_cast<std::chrono::seconds>(since_epoch).count();
+  const auto millis =
+      std::chrono::duration_cast<std::chrono::milliseconds>(since_epoch).count() % 1000;
+  std::tm tm{};
+  gmtime_r(&seconds, &tm);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%S", &tm);
+  char full[40];
+  std::snprintf(full, sizeof full, "%s.%03dZ", text, static_cast<int>(millis));
+  return full;
+}
+
+json optional_number(const std::optional<double>& value) {
+  return value ? io::number_or_null(*value) : json(nullptr);
+}
+
+json run_summary(const Run& run) {
+  const RunSnapshot s = run.snapshot();
+  return {{"id", s.id},
+          {"status", to_string(s.status)},
+          {"progress", s.progress},
+          {"mse", optional_number(s.mse)},
+          {"created", timestamp(s.created)}};
+}
+
+json run_detail(const Run& run) {
+  const RunSnapshot s = run.snapshot();
+  json doc{{"id", s.id},
+           {"status", to_string(s.status)},
+           {"progress", s.progress},
+           {"config", io::config_to_json(run.config())},
+           {"realtime_factor", run.realtime_factor()},
+           {"mse", optional_number(s.mse)},
+           {"weights", nullptr},
+           {"outcome", s.outcome ? json(to_string(*s.outcome)) : json(nullptr)},
+           {"created", timestamp(s.created)},
+           {"started", timestamp(s.started)},
+           {"finished", timestamp(s.finished)}};
+  if (s.weights) {
+    json weights = json::array();
+    for (double w : *s.weights) weights.push_back(io::number_or_null(w));
+    doc["weights"] = std::move(weights);
+  }
+  if (!s.error.empty()) doc["error"] = s.error;
+  return doc;
+}
+
+//! The request body as a JSON object; an empty body is the empty object (all defaults).
+json parse_body(const httplib::Request& req) {
+  if (req.body.find_first_not_of(" \t\r\n") == std::string::npos) return json::object();
+  return io::parse_document(req.body);
+}
+
+double realtime_factor_from(const json& doc, const Config& config) {
+  double factor = 0;
+  if (auto it = doc.find("realtime_factor"); it != doc.end()) {
+    if (!it->is_number()) {
+      throw ConfigError("realtime_factor",
+                        "realtime_factor must be a number, got " + it->dump());
+    }
+    factor = it->get<double>();
+  }
+  validate_realtime_factor(factor, config);
+  return factor;
+}
+
+//! The id in the path, or a 404 already written.
+std::shared_ptr<Run> find_run(const RunManager& runs, const httplib::Request& req,
+                              httplib::Response& res) {
+  const std::string id = req.matches[1];
+  auto run = runs.find(id);
+  if (!run) send_error(res, 404, "no run with id \"" + id + "\" (unknown, or dropped)");
+  return run;
+}
+
+//! Answers 409 unless the run is done; returns its result otherwise.
+std::shared_ptr<const TuningResult> finished_result(const Run& run, httplib::Response& res) {
+  auto result = run.result();
+  if (!result) {
+    const RunStatus status = run.snapshot().status;
+    json body{{"error", "run " + run.id() + " is " + to_string(status) +
+                            "; a result exists only once it is done"},
+              {"field", nullptr},
+              {"status", to_string(status)}};
+    send_json(res, 409, body);
+  }
+  return result;
+}
+
+//! Parses Last-Event-ID (header, or `last_event_id` in the query for a first connection).
+std::uint64_t resume_cursor(const httplib::Request& req) {
+  std::string text;
+  std::string field;
+  if (req.has_header("Last-Event-ID")) {
+    text = req.get_header_value("Last-Event-ID");
+    field = "Last-Event-ID";
+  } else if (req.has_param("last_event_id")) {
+    text = req.get_param_value("last_event_id");
+    field = "last_event_id";
+  } else {
+    return 0;
+  }
+  std::uint64_t cursor = 0;
+  const char* end = text.data() + text.size();
+  auto [ptr, ec] = std::from_chars(text.data(), end, cursor);
+  if (text.empty() || ec != std::errc() || ptr != end) {
+    throw ConfigError(field, field + " must be an event id (a non-negative integer), got \"" +
+                                 text + "\"");
+  }
+  return cursor;
+}
+
+using Handler = std::function<void(const httplib::Request&, httplib::Response&)>;
+
+//! Maps a handler's exceptions to error documents: ConfigError → 400 naming the field.
+Handler guarded(Handler handler) {
+  return [handler = std::move(handler)](const httplib::Request& req, httplib::Response& res) {
+    try {
+      handler(req, res);
+    } catch (const ConfigError& e) {
+      send_error(res, 400, e.what(), e.field());
+    } catch (const json::exception& e) {
+      // parse_document reports syntax errors as ConfigError; nlohmann throws out_of_range for
+      // a number it cannot hold (1e999), which is malformed input all the same.
+      send_error(res, 400, std::string("malformed JSON: ") + e.what());
+    } catch (const QueueFull& e) {
+      send_error(res, 503, e.what());
+    } catch (const std::exception& e) {
+      spdlog::error("{} {}: {}", req.method, req.path, e.what());
+      send_error(res, 500, std::string("internal error: ") + e.what());
+    }
+  };
+}
+
+//! One subscriber: its run and its cursor into the run's log. Counted while it lives (httplib
+//! keeps it until the response is destroyed).
+struct StreamState {
+  StreamState(std::shared_ptr<Run> r, std::uint64_t c, std::atomic<int>& open)
+      : run(std::move(r)), cursor(c), open_streams(open) {
+    ++open_streams;
+  }
+  ~StreamState() { --open_streams; }
+  StreamState(const StreamState&) = delete;
+  StreamState& operator=(const StreamState&) = delete;
+
+  std::shared_ptr<Run> run;
+  std::uint64_t cursor = 0;
+  std::chrono::steady_clock::time_point last_write;
+  std::atomic<int>& open_streams;
+};
+
+void stream_events(const httplib::Request& req, httplib::Response& res, const RunManager& runs,
+                   const ServerConfig& config, std::atomic<int>& open_streams) {
+  auto run = find_run(runs, req, res);
+  if (!run) return;
+  auto state = std::make_shared<StreamState>(run, resume_cursor(req), open_streams);
+  state->last_write = std::chrono::steady_clock::now();
+  res.set_header("Cache-Control", "no-cache");
+  res.set_header("X-Accel-Buffering", "no");
+  const auto poll = config.stream_poll;
+  const auto keep_alive = config.keep_alive_interval;
+  // The provider returns at least every `poll` so that httplib can notice stop(); it writes
+  // whatever the log holds past this subscriber's cursor.
+  res.set_chunked_content_provider(
+      "text/event-stream",
+      [state, poll, keep_alive](std::size_t, httplib::DataSink& sink) {
+        auto batch = state->run->events().read_after(state->cursor, poll);
+        const auto now = std::chrono::steady_clock::now();
+        if (!batch.text.empty()) {
+          if (!sink.write(batch.text.data(), batch.text.size())) return false;
+          state->cursor = batch.last_id;
+          state->last_write = now;
+        } else if (now - state->last_write >= keep_alive) {
+          if (!sink.write(kKeepAliveComment.data(), kKeepAliveComment.size())) return false;
+          state->last_write = now;
+        }
+        if (batch.finished) sink.done();
+        return true;
+      },
+      [state](bool success) {
+        spdlog::debug("run {}: subscriber left at event {} ({})", state->run->id(),
+                      state->cursor, success ? "stream complete" : "disconnected");
+      });
+}
+
+struct Route {
+  std::regex pattern;
+  std::string allow;
+};
+
+const std::vector<Route>& api_routes() {
+  static const std::vector<Route> routes = {
+      {std::regex(R"(/api/health)"), "GET"},
+      {std::regex(R"(/api/config)"), "GET"},
+      {std::regex(R"(/api/simulate)"), "POST"},
+      {std::regex(R"(/api/runs)"), "GET, POST"},
+      {std::regex(R"(/api/runs/[^/]+)"), "GET, DELETE"},
+      {std::regex(R"(/api/runs/[^/]+/result)"), "GET"},
+      {std::regex(R"(/api/runs/[^/]+/result\.csv)"), "GET"},
+      {std::regex(R"(/api/runs/[^/]+/events)"), "GET"},
+  };
+  return routes;
+}
+
+//! Anything under /api no route took: 405 (with Allow) for a known path, else 404.
+void unmatched_api(const httplib::Request& req, httplib::Response& res) {
+  for (const Route& route : api_routes()) {
+    if (std::regex_match(req.path, route.pattern)) {
+      res.set_header("Allow", route.allow);
+      if (req.method == "OPTIONS") {
+        res.status = 204;
+        return;
+      }
+      send_error(res, 405, req.method + " is not allowed on " + req.path + " (allowed: " +
+                               route.allow + ")");
+      return;
+    }
+  }
+  send_error(res, 404, "no API endpoint " + req.path);
+}
+
+}  // namespace
+
+void send_error(httplib::Response& res, int status, const std::string& message,
+                const std::string& field) {
+  send_json(res, status,
+            json{{"error", message}, {"field", field.empty() ? json(nullptr) : json(field)}});
+}
+
+void install_routes(httplib::Server& http, RunManager& runs, const ServerConfig& config,
+                    std::atomic<int>& open_streams) {
+  http.Get("/api/health", guarded([](const httplib::Request&, httplib::Response& res) {
+    send_json(res, 200, {{"status", "ok"}, {"version", version()}});
+  }));
+
+  http.Get("/api/config", guarded([](const httplib::Request&, httplib::Response& res) {
+    send_json(res, 200, io::config_to_json(Config{}));
+  }));
+
+  http.Post("/api/simulate", guarded([](const httplib::Request& req, httplib::Response& res) {
+    const io::SimulateRequest request = io::simulate_request_from_json(parse_body(req));
+    send_json(res, 200, io::result_to_json(io::run(request)));
+  }));
+
+  http.Post("/api/runs", guarded([&runs](const httplib::Request& req, httplib::Response& res) {
+    const json doc = parse_body(req);
+    const Config run_config = io::config_from_json(doc, {"realtime_factor"});
+    validate_for_tuning(run_config);
+    const double factor = realtime_factor_from(doc, run_config);
+    auto run = runs.submit(run_config, factor);
+    res.set_header("Location", "/api/runs/" + run->id());
+    send_json(res, 201, {{"id", run->id()}, {"status", to_string(run->snapshot().status)}});
+  }));
+
+  http.Get("/api/runs", guarded([&runs](const httplib::Request&, httplib::Response& res) {
+    json list = json::array();
+    for (const auto& run : runs.list()) list.push_back(run_summary(*run));
+    send_json(res, 200, {{"runs", std::move(list)}});
+  }));
+
+  http.Get(R"(/api/runs/([^/]+))",
+           guarded([&runs](const httplib::Request& req, httplib::Response& res) {
+             if (auto run = find_run(runs, req, res)) send_json(res, 200, run_detail(*run));
+           }));
+
+  http.Delete(R"(/api/runs/([^/]+))",
+              guarded([&runs](const httplib::Request& req, httplib::Response& res) {
+                auto run = find_run(runs, req, res);
+                if (!run) return;
+                if (!runs.cancel(run)) {
+                  const RunStatus status = run->snapshot().status;
+                  send_json(res, 409,
+                            {{"error", "run " + run->id() + " is already " + to_string(status)},
+                             {"field", nullptr},
+                             {"status", to_string(status)}});
+                  return;
+                }
+                send_json(res, 200, run_detail(*run));
+              }));
+
+  http.Get(R"(/api/runs/([^/]+)/result)",
+           guarded([&runs](const httplib::Request& req, httplib::Response& res) {
+             auto run = find_run(runs, req, res);
+             if (!run) return;
+             if (auto result = finished_result(*run, res)) {
+               send_json(res, 200, io::result_to_json(*result));
+             }
+           }));
+
+  http.Get(R"(/api/runs/([^/]+)/result\.csv)",
+           guarded([&runs](const httplib::Request& req, httplib::Response& res) {
+             auto run = find_run(runs, req, res);
+             if (!run) return;
+             if (auto result = finished_result(*run, res)) {
+               res.set_header("Content-Disposition",
+                              "attachment; filename=\"cdnc-run-" + run->id() + ".csv\"");
+               res.set_content(io::samples_to_csv(result->samples), "text/csv");
+             }
+           }));
+
+  http.Get(R"(/api/runs/([^/]+)/events)",
+           guarded([&runs, &config, &open_streams](const httplib::Request& req,
+                                                   httplib::Response& res) {
+             stream_events(req, res, runs, config, open_streams);
+           }));
+
+  const std::string any_api = R"(/api(/.*)?)";
+  http.Get(any_api, unmatched_api);
+  http.Post(any_api, unmatched_api);
+  http.Put(any_api, unmatched_api);
+  http.Patch(any_api, unmatched_api);
+  http.Delete(any_api, unmatched_api);
+  http.Options(any_api, unmatched_api);
+}
+
+}  // namespace cdnc::server

@@ -1,0 +1,25 @@
+#pragma once
+// The REST API and the event streams (private to cdnc_server).
+
+#include <atomic>
+
+#include "cdnc/server/run_manager.hpp"
+#include "cdnc/server/server_config.hpp"
+
+namespace httplib {
+class Server;
+struct Response;
+}
+
+namespace cdnc::server {
+
+//! Registers every /api route, then the catch-alls that answer 405 or 404 under /api.
+//! `open_streams` counts the event streams being served (it must outlive them).
+void install_routes(httplib::Server& http, RunManager& runs, const ServerConfig& config,
+                    std::atomic<int>& open_streams);
+
+//! {"error": message, "field": field or null} with this status.
+void send_error(httplib::Response& res, int status, const std::string& message,
+                const std::string& field = {});
+
+}  // namespace cdnc::server

@@ -1,0 +1,26 @@
+# Endpoint tests: each test case starts the real cdnc-server on a free loopback port, talks
+# HTTP and SSE to it, and stops it.
+find_package(doctest REQUIRED)
+find_package(PkgConfig REQUIRED)
+if(NOT TARGET PkgConfig::HTTPLIB)
+  pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+endif()
+include(doctest)
+
+add_executable(endpoint_tests
+  main.cpp
+  server_process.cpp
+  test_api.cpp
+  test_errors.cpp
+  test_events.cpp
+  test_lifecycle.cpp
+)
+target_compile_features(endpoint_tests PRIVATE cxx_std_20)
+target_compile_definitions(endpoint_tests PRIVATE CDNC_SERVER_BIN="$<TARGET_FILE:cdnc-server>")
+target_link_libraries(endpoint_tests PRIVATE
+  doctest::doctest PkgConfig::HTTPLIB nlohmann_json::nlohmann_json Threads::Threads cdnc_warnings)
+add_dependencies(endpoint_tests cdnc-server)
+
+doctest_discover_tests(endpoint_tests
+  TEST_PREFIX "endpoint: "
+  PROPERTIES LABELS endpoint TIMEOUT 60)

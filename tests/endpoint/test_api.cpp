@@ -1,0 +1,245 @@
+// Every endpoint's happy path: health, config, simulate, runs and their results, static files.
+#include <doctest/doctest.h>
+
+#include <filesystem>
+#include <sstream>
+
+#include "server_process.hpp"
+
+using namespace endpoint;
+
+namespace {
+
+const std::vector<std::string> kColumns = {
+    "t",         "x",        "y",        "theta",     "v",     "omega",
+    "wheel_right", "wheel_left", "tau_right", "tau_left", "x_ref", "y_ref",
+    "theta_ref", "e_x",      "e_y",      "e_theta",   "cost"};
+
+void check_columns(const json& samples, std::size_t rows) {
+  REQUIRE(samples.is_object());
+  CHECK(samples.size() == kColumns.size());
+  for (const auto& column : kColumns) {
+    CAPTURE(column);
+    REQUIRE(samples.contains(column));
+    CHECK(samples[column].size() == rows);
+  }
+}
+
+}  // namespace
+
+TEST_CASE("GET /api/health answers ok with the version") {
+  ServerProcess server;
+  auto client = server.client();
+  auto result = client->Get("/api/health");
+  REQUIRE(result);
+  CHECK(result->status == 200);
+  CHECK(result->get_header_value("Content-Type") == "application/json");
+  CHECK(body_json(result) == json{{"status", "ok"}, {"version", "0.1.0"}});
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("GET /api/config returns the default configuration with every field") {
+  ServerProcess server;
+  auto client = server.client();
+  auto result = client->Get("/api/config");
+  REQUIRE(result);
+  CHECK(result->status == 200);
+  const json config = body_json(result);
+  CHECK(config["robot"]["wheel_radius"] == 0.075);
+  CHECK(config["robot"]["track_width"] == 0.39);
+  CHECK(config["robot"]["mass"] == 10.0);
+  CHECK(config["sample_time"] == 0.4);
+  CHECK(config["substeps"] == 10);
+  CHECK(config["trajectory"]["kind"] == "paper");
+  CHECK(config["trajectory"]["duration"] == 120.0);
+  CHECK(config["pso"]["particles"] == 20);
+  CHECK(config["pso"]["iterations"] == 25);
+  CHECK(config["pso"]["lower"].size() == 17);
+  CHECK(config["tuning"]["mode"] == "online");
+  CHECK(config["tuning"]["cost_weights"].size() == 5);
+  for (const char* key : {"robot", "trajectory", "sample_time", "substeps", "initial_pose",
+                          "disturbance", "controller", "pso", "tuning"}) {
+    CAPTURE(key);
+    CHECK(config.contains(key));
+  }
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("POST /api/simulate runs closed and open loop") {
+  ServerProcess server;
+  auto client = server.client();
+
+  SUBCASE("closed loop with 17 weights") {
+    json body = {{"trajectory", {{"duration", 2.0}}}, {"sample_time", 0.1}};
+    body["weights"] = json::array();
+    for (int i = 0; i < 17; ++i) body["weights"].push_back(i < 15 ? 0.5 : 0.3);
+    auto result = client->Post("/api/simulate", body.dump(), "application/json");
+    REQUIRE(result);
+    REQUIRE_MESSAGE(result->status == 200, result->body);
+    const json doc = body_json(result);
+    check_columns(doc["samples"], 20);
+    CHECK(doc["mse"].is_number());
+    CHECK(doc["samples"]["t"][1] == doctest::Approx(0.1));
+  }
+  SUBCASE("open loop with torques, one a sample") {
+    const json body = {{"trajectory", {{"duration", 2.0}}},
+                       {"sample_time", 0.1},
+                       {"torques", {{0.1, 0.1}, {0.2, -0.2}, {0.0, 0.0}}}};
+    auto result = client->Post("/api/simulate", body.dump(), "application/json");
+    REQUIRE(result);
+    REQUIRE_MESSAGE(result->status == 200, result->body);
+    const json doc = body_json(result);
+    check_columns(doc["samples"], 3);
+    CHECK(doc["samples"]["tau_right"][1] == doctest::Approx(0.2));
+    CHECK(doc["samples"]["tau_left"][1] == doctest::Approx(-0.2));
+    CHECK(doc["mse"].is_number());
+  }
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("a run goes from POST /api/runs to its result, CSV and detail") {
+  ServerProcess server;
+  auto client = server.client();
+  const std::string id = start_run(*client, offline_small());
+  REQUIRE(wait_for_status(*client, id, {"done", "failed", "cancelled"}) == "done");
+
+  SUBCASE("GET /api/runs/{id}") {
+    const json run = body_json(client->Get("/api/runs/" + id));
+    CHECK(run["id"] == id);
+    CHECK(run["status"] == "done");
+    CHECK(run["progress"] == 1.0);
+    CHECK(run["mse"].is_number());
+    CHECK(run["weights"].size() == 17);
+    CHECK(run["config"]["pso"]["particles"] == 4);
+    CHECK(run["config"]["tuning"]["mode"] == "offline");
+    CHECK(run["created"].is_string());
+    CHECK_FALSE(run.contains("error"));
+  }
+  SUBCASE("GET /api/runs/{id}/result is the document cdnc tune prints") {
+    auto result = client->Get("/api/runs/" + id + "/result");
+    REQUIRE(result);
+    CHECK(result->status == 200);
+    const json doc = body_json(result);
+    check_columns(doc["samples"], 20);
+    CHECK(doc["iterations"]["iteration"] == json{1, 2, 3});
+    CHECK(doc["iterations"]["best_mse"].size() == 3);
+    CHECK(doc["weights"].size() == 17);
+    CHECK(doc["outcome"] == "completed");
+    const json run = body_json(client->Get("/api/runs/" + id));
+    CHECK(doc["mse"] == run["mse"]);
+  }
+  SUBCASE("GET /api/runs/{id}/result.csv has a header and one row a sample") {
+    auto result = client->Get("/api/runs/" + id + "/result.csv");
+    REQUIRE(result);
+    CHECK(result->status == 200);
+    CHECK(result->get_header_value("Content-Type").rfind("text/csv", 0) == 0);
+    std::istringstream lines(result->body);
+    std::string header;
+    std::getline(lines, header);
+    std::string expected;
+    for (const auto& column : kColumns) expected += (expected.empty() ? "" : ",") + column;
+    CHECK(header == expected);
+    int rows = 0;
+    for (std::string line; std::getline(lines, line);) {
+      if (!line.empty()) ++rows;
+    }
+    CHECK(rows == 20);
+  }
+  SUBCASE("GET /api/runs lists it") {
+    const json list = body_json(client->Get("/api/runs"));
+    REQUIRE(list["runs"].size() == 1);
+    const json& entry = list["runs"][0];
+    CHECK(entry["id"] == id);
+    CHECK(entry["status"] == "done");
+    CHECK(entry["progress"] == 1.0);
+    CHECK(entry["mse"].is_number());
+    CHECK(entry["created"].is_string());
+  }
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("an online run reports its samples and no iterations") {
+  ServerProcess server;
+  auto client = server.client();
+  const std::string id = start_run(*client, online_small());
+  REQUIRE(wait_for_status(*client, id, {"done", "failed", "cancelled"}) == "done");
+  const json doc = body_json(client->Get("/api/runs/" + id + "/result"));
+  check_columns(doc["samples"], 10);
+  CHECK(doc["outcome"] == "completed");
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("an empty POST /api/runs body starts a run with the defaults") {
+  ServerProcess server;
+  auto client = server.client();
+  auto result = client->Post("/api/runs", "", "application/json");
+  REQUIRE(result);
+  CHECK(result->status == 201);
+  const json doc = body_json(result);
+  CHECK((doc["status"] == "queued" || doc["status"] == "running"));
+  const json run = body_json(client->Get("/api/runs/" + doc["id"].get<std::string>()));
+  CHECK(run["config"]["pso"]["particles"] == 20);
+  CHECK(run["realtime_factor"] == 0.0);
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("runs are listed newest first and finished runs are capped, oldest dropped first") {
+  ServerProcess server({"--max-finished", "2"});
+  auto client = server.client();
+  std::vector<std::string> ids;
+  for (int i = 0; i < 3; ++i) {
+    ids.push_back(start_run(*client, online_small()));
+    REQUIRE(wait_for_status(*client, ids.back(), {"done"}) == "done");
+  }
+  const json list = body_json(client->Get("/api/runs"));
+  REQUIRE(list["runs"].size() == 2);
+  CHECK(list["runs"][0]["id"] == ids[2]);
+  CHECK(list["runs"][1]["id"] == ids[1]);
+  auto dropped = client->Get("/api/runs/" + ids[0]);
+  REQUIRE(dropped);
+  CHECK(dropped->status == 404);
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("static files come from the web root and nothing outside it can be read") {
+  ServerProcess server;
+  auto client = server.client();
+  auto index = client->Get("/");
+  REQUIRE(index);
+  CHECK(index->status == 200);
+  CHECK(index->get_header_value("Content-Type").rfind("text/html", 0) == 0);
+  CHECK(index->body.find("endpoint test page") != std::string::npos);
+
+  auto script = client->Get("/js/app.js");
+  REQUIRE(script);
+  CHECK(script->status == 200);
+  CHECK(script->get_header_value("Content-Type").find("javascript") != std::string::npos);
+
+  auto missing = client->Get("/missing.html");
+  REQUIRE(missing);
+  CHECK(missing->status == 404);
+
+  for (const char* path : {"/../secret.txt", "/%2e%2e/secret.txt", "/js/../../secret.txt",
+                           "/..%2fsecret.txt", "/js/%2e%2e/%2e%2e/secret.txt"}) {
+    CAPTURE(path);
+    auto escape = client->Get(path);
+    if (escape) {
+      CHECK(escape->status != 200);
+      CHECK(escape->body.find("TOP SECRET") == std::string::npos);
+    }
+  }
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("a web root without index.html gets a placeholder page at /") {
+  ServerProcess probe;  // only for a fresh directory
+  const std::string empty = probe.dir() + "/empty";
+  std::filesystem::create_directories(empty);
+  ServerProcess server({"--web-root", empty});
+  auto result = server.client()->Get("/");
+  REQUIRE(result);
+  CHECK(result->status == 200);
+  CHECK(result->body.find("cdnc-server") != std::string::npos);
+  CHECK(server.stop(SIGTERM, 2s));
+  CHECK(probe.stop(SIGTERM, 2s));
+}

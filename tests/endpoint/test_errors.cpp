@@ -1,0 +1,196 @@
+// Every error class of the API: 400 naming the field, 413, 404 and 405.
+#include <doctest/doctest.h>
+
+#include "server_process.hpp"
+
+using namespace endpoint;
+
+namespace {
+
+struct Expected {
+  int status;
+  json field;  ///< the dotted path, or null
+};
+
+void check_error(const httplib::Result& result, const Expected& expected) {
+  REQUIRE(result);
+  CHECK(result->status == expected.status);
+  CHECK(result->get_header_value("Content-Type") == "application/json");
+  const json doc = body_json(result);
+  REQUIRE(doc.is_object());
+  CHECK(doc["error"].is_string());
+  CHECK_FALSE(doc["error"].get<std::string>().empty());
+  CHECK(doc.contains("field"));
+  CHECK(doc["field"] == expected.field);
+}
+
+json with_weights(std::size_t count) {
+  json body = {{"trajectory", {{"duration", 0.8}}}};
+  body["weights"] = json::array();
+  for (std::size_t i = 0; i < count; ++i) body["weights"].push_back(0.1);
+  return body;
+}
+
+}  // namespace
+
+TEST_CASE("bad configurations are 400 with the dotted field") {
+  ServerProcess server;
+  auto client = server.client();
+  auto post = [&](const std::string& path, const std::string& body) {
+    return client->Post(path.c_str(), body, "application/json");
+  };
+
+  SUBCASE("malformed JSON") {
+    check_error(post("/api/runs", R"({"robot": {"mass": 1)"), {400, nullptr});
+    check_error(post("/api/simulate", "not json"), {400, nullptr});
+    check_error(post("/api/runs", "[1, 2]"), {400, nullptr});
+  }
+  SUBCASE("a wrong type") {
+    check_error(post("/api/runs", R"({"robot": {"mass": "heavy"}})"), {400, "robot.mass"});
+    check_error(post("/api/runs", R"({"pso": {"particles": 2.5}})"), {400, "pso.particles"});
+    check_error(post("/api/runs", R"({"realtime_factor": "fast"})"), {400, "realtime_factor"});
+  }
+  SUBCASE("a value out of range") {
+    check_error(post("/api/runs", R"({"pso": {"particles": 0}})"), {400, "pso.particles"});
+    check_error(post("/api/runs", R"({"sample_time": 0})"), {400, "sample_time"});
+    check_error(post("/api/runs", R"({"robot": {"mass": -1}})"), {400, "robot.mass"});
+    check_error(post("/api/runs", R"({"realtime_factor": -1})"), {400, "realtime_factor"});
+    check_error(post("/api/runs", R"({"realtime_factor": 1e6})"), {400, "realtime_factor"});
+    // 120 s of trajectory at 0.01× real time would take hours.
+    check_error(post("/api/runs", R"({"realtime_factor": 0.01})"), {400, "realtime_factor"});
+  }
+  SUBCASE("NaN or infinity") {
+    // JSON has no NaN literal, and 1e999 does not fit a double: both are rejected as input.
+    check_error(post("/api/runs", R"({"robot": {"mass": NaN}})"), {400, nullptr});
+    check_error(post("/api/runs", R"({"robot": {"mass": Infinity}})"), {400, nullptr});
+    check_error(post("/api/runs", R"({"robot": {"mass": 1e999}})"), {400, nullptr});
+    check_error(post("/api/simulate", R"({"weights": [1e999]})"), {400, nullptr});
+  }
+  SUBCASE("an unknown field") {
+    check_error(post("/api/runs", R"({"bogus": 1})"), {400, "bogus"});
+    check_error(post("/api/runs", R"({"robot": {"colour": "red"}})"), {400, "robot.colour"});
+    // realtime_factor belongs to runs, not to simulate.
+    json body = with_weights(17);
+    body["realtime_factor"] = 1;
+    check_error(post("/api/simulate", body.dump()), {400, "realtime_factor"});
+  }
+  SUBCASE("an unknown trajectory kind") {
+    check_error(post("/api/runs", R"({"trajectory": {"kind": "spiral"}})"),
+                {400, "trajectory.kind"});
+    check_error(post("/api/simulate", R"({"trajectory": {"kind": "spiral"}, "torques": [[0, 0]]})"),
+                {400, "trajectory.kind"});
+  }
+  SUBCASE("weight lists of another length") {
+    check_error(post("/api/simulate", with_weights(16).dump()), {400, "weights"});
+    check_error(post("/api/simulate", with_weights(18).dump()), {400, "weights"});
+    check_error(post("/api/runs", R"({"pso": {"lower": [1, 2]}})"), {400, "pso.lower"});
+  }
+  SUBCASE("more torques than samples") {
+    // 0.8 s at Ts 0.4 is two samples.
+    check_error(post("/api/simulate",
+                     R"({"trajectory": {"duration": 0.8}, "torques": [[0, 0], [0, 0], [0, 0]]})"),
+                {400, "torques"});
+  }
+  SUBCASE("a tuning job over the work cap") {
+    check_error(post("/api/runs", R"({"pso": {"particles": 1000, "iterations": 10000}})"),
+                {400, "pso.iterations"});
+  }
+  SUBCASE("a bad Last-Event-ID") {
+    const std::string id = start_run(*client, online_small());
+    auto result = client->Get(("/api/runs/" + id + "/events").c_str(),
+                              httplib::Headers{{"Last-Event-ID", "abc"}});
+    check_error(result, {400, "Last-Event-ID"});
+  }
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("a body over 1 MiB is 413") {
+  ServerProcess server;
+  auto client = server.client();
+  // Just under the limit is read (and rejected for its content); just over is 413.
+  const std::size_t limit = 1 << 20;
+  const std::string prefix = R"({"bogus": ")";
+  const std::string suffix = R"("})";
+  const std::string under = prefix + std::string(limit - prefix.size() - suffix.size(), 'a') + suffix;
+  REQUIRE(under.size() == limit);
+  check_error(client->Post("/api/runs", under, "application/json"), {400, "bogus"});
+  const std::string over = prefix + std::string(limit, 'a') + suffix;
+  check_error(client->Post("/api/runs", over, "application/json"), {413, nullptr});
+  check_error(client->Post("/api/simulate", over, "application/json"), {413, nullptr});
+  // The server is still fine.
+  auto health = client->Get("/api/health");
+  REQUIRE(health);
+  CHECK(health->status == 200);
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("unknown runs and API paths are 404") {
+  ServerProcess server;
+  auto client = server.client();
+  for (const char* path : {"/api/runs/999", "/api/runs/999/result", "/api/runs/999/result.csv",
+                           "/api/runs/999/events", "/api/runs/abc", "/api/runs/01",
+                           "/api/nope", "/api", "/api/runs/1/nope", "/api/health/x"}) {
+    CAPTURE(path);
+    check_error(client->Get(path), {404, nullptr});
+  }
+  check_error(client->Delete("/api/runs/999"), {404, nullptr});
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("a wrong method is 405 with an Allow header") {
+  ServerProcess server;
+  auto client = server.client();
+  struct Case {
+    httplib::Result result;
+    std::string allow;
+  };
+  std::vector<Case> cases;
+  cases.push_back({client->Delete("/api/health"), "GET"});
+  cases.push_back({client->Post("/api/config", "{}", "application/json"), "GET"});
+  cases.push_back({client->Get("/api/simulate"), "POST"});
+  cases.push_back({client->Put("/api/runs", "{}", "application/json"), "GET, POST"});
+  cases.push_back({client->Patch("/api/runs/1", "{}", "application/json"), "GET, DELETE"});
+  cases.push_back({client->Post("/api/runs/1/result", "{}", "application/json"), "GET"});
+  cases.push_back({client->Delete("/api/runs/1/events"), "GET"});
+  for (auto& c : cases) {
+    CAPTURE(c.allow);
+    check_error(c.result, {405, nullptr});
+    CHECK(c.result->get_header_value("Allow") == c.allow);
+  }
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("a finished run cannot be cancelled and has no result until done") {
+  ServerProcess server;
+  auto client = server.client();
+  json paced = long_paced();
+  const std::string id = start_run(*client, paced);
+  REQUIRE(wait_for_status(*client, id, {"running"}) == "running");
+  auto early = client->Get(("/api/runs/" + id + "/result").c_str());
+  check_error(early, {409, nullptr});
+  CHECK(body_json(early)["status"] == "running");
+  check_error(client->Get(("/api/runs/" + id + "/result.csv").c_str()), {409, nullptr});
+
+  REQUIRE(client->Delete(("/api/runs/" + id).c_str()));
+  auto again = client->Delete(("/api/runs/" + id).c_str());
+  check_error(again, {409, nullptr});
+  CHECK(body_json(again)["status"] == "cancelled");
+  // A cancelled run keeps no result.
+  check_error(client->Get(("/api/runs/" + id + "/result").c_str()), {409, nullptr});
+
+  const std::string quick = start_run(*client, online_small());
+  REQUIRE(wait_for_status(*client, quick, {"done"}) == "done");
+  check_error(client->Delete(("/api/runs/" + quick).c_str()), {409, nullptr});
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("the queue is capped: 503 beyond --max-queued") {
+  ServerProcess server({"--max-runs", "1", "--max-queued", "1"});
+  auto client = server.client();
+  const std::string running = start_run(*client, long_paced());
+  REQUIRE(wait_for_status(*client, running, {"running"}) == "running");
+  const std::string queued = start_run(*client, long_paced());
+  CHECK(wait_for_status(*client, queued, {"queued"}) == "queued");
+  check_error(client->Post("/api/runs", long_paced().dump(), "application/json"), {503, nullptr});
+  CHECK(server.stop(SIGTERM, 2s));
+}

@@ -1,0 +1,295 @@
+// Server-sent events: the order and content of a run's events, replay for a late subscriber,
+// Last-Event-ID, pacing, keep-alive, many subscribers, and subscribers that leave early.
+#include <doctest/doctest.h>
+
+#include <atomic>
+#include <thread>
+
+#include "server_process.hpp"
+
+using namespace endpoint;
+
+namespace {
+
+//! Ids 1, 2, 3 … in order, `done` last and only once, every data line JSON.
+void check_well_formed(const SseStream& stream) {
+  CHECK(stream.status == 200);
+  CHECK(stream.content_type.rfind("text/event-stream", 0) == 0);
+  CHECK_FALSE(stream.malformed);
+  REQUIRE_FALSE(stream.events.empty());
+  for (std::size_t i = 0; i < stream.events.size(); ++i) {
+    CAPTURE(i);
+    CHECK(stream.events[i].id == i + 1);
+    CHECK(stream.events[i].data.is_object());
+    if (i + 1 < stream.events.size()) CHECK(stream.events[i].event != "done");
+  }
+  CHECK(stream.saw_done);
+  CHECK(stream.events.back().event == "done");
+}
+
+std::vector<std::uint64_t> ids_of(const SseStream& stream) {
+  std::vector<std::uint64_t> ids;
+  for (const auto& e : stream.events) ids.push_back(e.id);
+  return ids;
+}
+
+std::vector<const SseEvent*> of_type(const SseStream& stream, const std::string& type) {
+  std::vector<const SseEvent*> events;
+  for (const auto& e : stream.events) {
+    if (e.event == type) events.push_back(&e);
+  }
+  return events;
+}
+
+}  // namespace
+
+TEST_CASE("an offline run streams status, iterations, then the samples of the best run, then done") {
+  ServerProcess server;
+  auto client = server.client();
+  const std::string id = start_run(*client, offline_small());
+  const SseStream stream = read_events(server.port(), id);
+  check_well_formed(stream);
+
+  const auto& events = stream.events;
+  CHECK(events[0].event == "status");
+  CHECK(events[0].data["status"] == "queued");
+  CHECK(events[1].event == "status");
+  CHECK(events[1].data["status"] == "running");
+
+  const auto iterations = of_type(stream, "iteration");
+  const auto samples = of_type(stream, "sample");
+  REQUIRE(iterations.size() == 3);
+  REQUIRE(samples.size() == 20);
+  double previous = 1e300;
+  for (std::size_t i = 0; i < iterations.size(); ++i) {
+    CHECK(iterations[i]->data["iteration"] == i + 1);
+    const double best = iterations[i]->data["best_mse"].get<double>();
+    CHECK(best <= previous);
+    previous = best;
+  }
+  CHECK(iterations.back()->id < samples.front()->id);  // search first, then the tuned run
+
+  const json result = body_json(client->Get("/api/runs/" + id + "/result"));
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    CAPTURE(k);
+    const json& row = samples[k]->data;
+    CHECK(row.size() == 17);
+    for (const auto& [column, values] : result["samples"].items()) {
+      CAPTURE(column);
+      CHECK(row[column] == values[k]);
+    }
+  }
+
+  double progress = 0;
+  for (const auto* status : of_type(stream, "status")) {
+    CHECK(status->data["progress"].get<double>() >= progress);
+    progress = status->data["progress"].get<double>();
+  }
+  const auto& last_status = events[events.size() - 2];
+  CHECK(last_status.event == "status");
+  CHECK(last_status.data == json{{"status", "done"}, {"progress", 1.0}});
+  CHECK(events.back().data["status"] == "done");
+  CHECK(events.back().data["mse"] == result["mse"]);
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("an online run sends one sample event per sample") {
+  ServerProcess server;
+  auto client = server.client();
+  const std::string id = start_run(*client, online_small());
+  const SseStream stream = read_events(server.port(), id);
+  check_well_formed(stream);
+  CHECK(of_type(stream, "sample").size() == 10);
+  CHECK(of_type(stream, "iteration").empty());
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("Last-Event-ID resumes after that id") {
+  ServerProcess server;
+  auto client = server.client();
+  const std::string id = start_run(*client, offline_small());
+  const SseStream full = read_events(server.port(), id);
+  check_well_formed(full);
+  REQUIRE(full.events.size() > 10);
+
+  for (std::uint64_t after : {std::uint64_t{0}, std::uint64_t{3}, std::uint64_t{10},
+                              static_cast<std::uint64_t>(full.events.size() - 1)}) {
+    CAPTURE(after);
+    const SseStream header =
+        read_events(server.port(), id, {{"Last-Event-ID", std::to_string(after)}});
+    const SseStream query = read_events(server.port(), id, {}, SIZE_MAX,
+                                        "?last_event_id=" + std::to_string(after));
+    for (const SseStream* resumed : {&header, &query}) {
+      REQUIRE(resumed->events.size() == full.events.size() - after);
+      CHECK(resumed->events.front().id == after + 1);
+      CHECK(resumed->events.back().event == "done");
+      for (std::size_t i = 0; i < resumed->events.size(); ++i) {
+        CHECK(resumed->events[i].data == full.events[after + i].data);
+      }
+    }
+  }
+  // Resuming after the last event: nothing more, the stream just closes.
+  const SseStream after_all =
+      read_events(server.port(), id, {{"Last-Event-ID", std::to_string(full.events.size())}});
+  CHECK(after_all.status == 200);
+  CHECK(after_all.events.empty());
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("a late subscriber gets the whole history, then live events, and samples are paced") {
+  ServerProcess server;
+  auto client = server.client();
+  json body = offline_small();
+  body["realtime_factor"] = 4.0;  // 20 samples 0.1 s apart: 0.475 s from first to last
+  const auto posted = Clock::now();
+  const std::string id = start_run(*client, body);
+
+  SseStream early;
+  std::thread early_reader([&] { early = read_events(server.port(), id); });
+  // Join once some samples have gone out, so that part of the stream is history.
+  const auto deadline = Clock::now() + 5s;
+  while (Clock::now() < deadline) {
+    const json run = body_json(client->Get("/api/runs/" + id));
+    if (run["progress"].get<double>() > 0.85 && run["status"] == "running") break;
+    std::this_thread::sleep_for(5ms);
+  }
+  const json mid = body_json(client->Get("/api/runs/" + id));
+  CHECK(mid["status"] == "running");
+  const SseStream late = read_events(server.port(), id);
+  early_reader.join();
+
+  check_well_formed(early);
+  check_well_formed(late);
+  CHECK(ids_of(late) == ids_of(early));
+  for (std::size_t i = 0; i < late.events.size() && i < early.events.size(); ++i) {
+    CHECK(late.events[i].data == early.events[i].data);
+  }
+
+  // Pacing: sample k goes out no earlier than t_k / factor after the first, which itself goes
+  // out after the POST. (Measured from the first arrival, a late first delivery would skew it.)
+  const auto samples = of_type(early, "sample");
+  REQUIRE(samples.size() == 20);
+  const double t0 = samples.front()->data["t"].get<double>();
+  for (const auto* sample : samples) {
+    const double due = (sample->data["t"].get<double>() - t0) / 4.0;
+    const double seen = std::chrono::duration<double>(sample->received - posted).count();
+    CAPTURE(due);
+    CHECK(seen >= due);
+  }
+  const double span =
+      std::chrono::duration<double>(samples.back()->received - samples.front()->received).count();
+  CHECK(span > 0.3);  // unpaced, 20 samples would take a few milliseconds
+  CHECK(span < 2.0);
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("an idle stream gets keep-alive comments") {
+  // One worker busy with a long run: the second stays queued, and its stream is idle.
+  ServerProcess server({"--max-runs", "1"});
+  auto client = server.client();
+  const std::string busy = start_run(*client, long_paced());
+  const std::string idle = start_run(*client, online_small());
+  REQUIRE(wait_for_status(*client, idle, {"queued"}) == "queued");
+
+  SseStream stream;
+  std::thread reader([&] { stream = read_events(server.port(), idle); });
+  std::this_thread::sleep_for(700ms);  // keep-alive every 0.2 s in these tests
+  REQUIRE(client->Delete("/api/runs/" + idle));
+  reader.join();
+  check_well_formed(stream);
+  CHECK(stream.keep_alive_comments >= 2);
+  CHECK(stream.events.front().data["status"] == "queued");
+  CHECK(stream.events.back().data["status"] == "cancelled");
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("64 subscribers each receive every event while /api/health answers within 250 ms") {
+  ServerProcess server;
+  auto client = server.client();
+  json body = offline_small();
+  body["realtime_factor"] = 2.0;  // about a second of samples
+  const std::string id = start_run(*client, body);
+
+  constexpr int kSubscribers = 64;
+  std::vector<SseStream> streams(kSubscribers);
+  std::atomic<int> finished{0};
+  std::vector<std::thread> readers;
+  for (int i = 0; i < kSubscribers; ++i) {
+    readers.emplace_back([&, i] {
+      streams[i] = read_events(server.port(), id);
+      ++finished;
+    });
+  }
+  double worst_ms = 0;
+  int probes = 0;
+  while (finished.load() < kSubscribers) {
+    const auto start = Clock::now();
+    auto health = client->Get("/api/health");
+    const double ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+    REQUIRE(health);
+    CHECK(health->status == 200);
+    worst_ms = std::max(worst_ms, ms);
+    ++probes;
+    std::this_thread::sleep_for(10ms);
+  }
+  for (auto& reader : readers) reader.join();
+  CAPTURE(probes);
+  CHECK(worst_ms < 250.0);
+  CHECK(probes > 5);
+  const SseStream reference = read_events(server.port(), id);
+  check_well_formed(reference);
+  for (int i = 0; i < kSubscribers; ++i) {
+    CAPTURE(i);
+    check_well_formed(streams[i]);
+    CHECK(ids_of(streams[i]) == ids_of(reference));
+  }
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("clients that disconnect mid-stream do not disturb the run or other subscribers") {
+  ServerProcess server({"--log-level", "debug"});
+  auto client = server.client();
+  const std::string id = start_run(*client, long_paced());  // a sample every 0.1 s
+  REQUIRE(wait_for_status(*client, id, {"running"}) == "running");
+
+  constexpr int kLeavers = 8;
+  std::vector<std::thread> leavers;
+  std::vector<SseStream> partial(kLeavers);
+  for (int i = 0; i < kLeavers; ++i) {
+    leavers.emplace_back([&, i] { partial[i] = read_events(server.port(), id, {}, 2 + i); });
+  }
+  for (auto& t : leavers) t.join();
+  for (int i = 0; i < kLeavers; ++i) {
+    CAPTURE(i);
+    CHECK(partial[i].events.size() == static_cast<std::size_t>(2 + i));
+    CHECK_FALSE(partial[i].saw_done);
+  }
+
+  // The server notices each departure at its next writes (events or keep-alive comments) and
+  // frees the stream's thread.
+  auto departures = [&] {
+    const std::string log = server.log();
+    int count = 0;
+    for (std::size_t at = 0; (at = log.find("disconnected", at)) != std::string::npos; ++at) ++count;
+    return count;
+  };
+  const auto deadline = Clock::now() + 3s;
+  while (departures() < kLeavers && Clock::now() < deadline) std::this_thread::sleep_for(20ms);
+  CHECK(departures() == kLeavers);
+
+  // The run is still live: a new subscriber gets the history and then new samples.
+  const json before = body_json(client->Get("/api/runs/" + id));
+  CHECK(before["status"] == "running");
+  const auto live_from = Clock::now();
+  const SseStream next = read_events(server.port(), id, {}, 1);
+  const SseStream later = read_events(server.port(), id, {}, 60);
+  REQUIRE(later.events.size() == 60);
+  CHECK(later.events.back().received - live_from > 200ms);  // some had to be waited for
+  CHECK(next.events.front().id == 1);
+
+  auto health = client->Get("/api/health");
+  REQUIRE(health);
+  CHECK(health->status == 200);
+  REQUIRE(client->Delete("/api/runs/" + id));
+  CHECK(server.stop(SIGTERM, 2s));
+}
