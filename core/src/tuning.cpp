@@ -152,10 +152,13 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
         evaluate(pool, pso.particles, fitness,
                  [&](int p) { return fitness_of(swarm.best_position[p], kInf); });
         rescore_bests(swarm, fitness);
-        if (k > 0 && config.tuning.rescatter) scatter_swarm(swarm, pso, random, swarm.best);
         const int iterations = k == 0 ? config.tuning.warmup_iterations : pso.iterations;
         for (int iteration = 0; iteration < iterations; ++iteration) {
           if (cancelled(options)) return std::nullopt;
+          // Every pso.iterations moves (so once a sample, and every round of the warm-up) the
+          // search starts afresh around the best found; the initial swarm is already fresh.
+          const bool fresh_round = iteration % pso.iterations == 0 && (k > 0 || iteration > 0);
+          if (config.tuning.rescatter && fresh_round) scatter_swarm(swarm, pso, random, swarm.best);
           move_swarm(swarm, pso, random);
           evaluate(pool, pso.particles, fitness,
                    [&](int p) { return fitness_of(swarm.position[p], swarm.best_fitness[p]); });

@@ -100,7 +100,7 @@ TEST_CASE("every validation message names the field, the value and the rule") {
 TEST_CASE("the tuning-work cap counts what the run integrates") {
   Config c;
   // 300 samples × 20 particles × 26 evaluations × 20 horizon × 10 substeps, plus the warm-up.
-  CHECK(tuning_work(c) == doctest::Approx((300.0 * 20 * 26 + 20 * (250 - 25)) * 20 * 10));
+  CHECK(tuning_work(c) == doctest::Approx((300.0 * 20 * 26 + 20 * (375 - 25)) * 20 * 10));
   c.tuning.mode = TuningMode::offline;
   CHECK(tuning_work(c) == doctest::Approx((20.0 * 26 + 1) * 300 * 10));
 }

@@ -70,9 +70,10 @@ struct TuningParams {
   std::array<double, kCostTerms> cost_weights = {1, 1, 1, 1, 1}; ///< shape the fitness only
   // Two extensions to MODEL.md's online tuning (README, "Tuning"); warmup_iterations =
   // pso.iterations with rescatter = false is the contract's plain algorithm.
-  int warmup_iterations = 250; ///< online: PSO iterations at sample 0, robot and swarm both new
-  bool rescatter = true;       ///< online: at each later sample, every particle but the global
-                               ///< best's restarts at a random position at rest (bests are kept)
+  int warmup_iterations = 375; ///< online: PSO iterations at sample 0, robot and swarm both new
+  bool rescatter = true;       ///< online: every pso.iterations moves, every particle but the
+                               ///< global best's restarts at a random position at rest (personal
+                               ///< bests are kept): once a sample, and each warm-up round
 };
 
 struct Config {
