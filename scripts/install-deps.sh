@@ -14,8 +14,15 @@ case "${1:-build}" in
   *) echo "usage: $0 build|test" >&2; exit 2 ;;
 esac
 
+# A Node.js from elsewhere (e.g. NodeSource, which bundles npm) conflicts with Debian's npm.
+if command -v node >/dev/null && command -v npm >/dev/null; then
+  wanted=("${wanted[@]/#nodejs/}")
+  wanted=("${wanted[@]/#npm/}")
+fi
+
 missing=()
 for package in "${wanted[@]}"; do
+  [ -n "$package" ] || continue
   dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q 'install ok installed' || missing+=("$package")
 done
 [ ${#missing[@]} -eq 0 ] && exit 0
