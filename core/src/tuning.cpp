@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <thread>
 
 #include "cdnc/prediction.hpp"
@@ -78,8 +79,7 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
            [&](int p) { return episode_cost(config, grid, swarm.position[p], kInf); });
   update_bests(swarm, fitness);
   // The reported best MSE is eq. 21 unweighted, whatever cost_weights shape the fitness.
-  int scored_best = -1;
-  Weights scored_weights{};
+  std::optional<Weights> scored;  // the weights best_mse belongs to
   double best_mse = kInf;
   for (int iteration = 1; iteration <= pso.iterations; ++iteration) {
     if (cancelled(options)) {
@@ -91,10 +91,9 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
       return episode_cost(config, grid, swarm.position[p], swarm.best_fitness[p]);
     });
     update_bests(swarm, fitness);
-    if (scored_best != swarm.best || scored_weights != swarm.global_best()) {
-      scored_best = swarm.best;
-      scored_weights = swarm.global_best();
-      const SimulationResult run = simulate(config, grid, scored_weights);
+    if (scored != swarm.global_best()) {
+      scored = swarm.global_best();
+      const SimulationResult run = simulate(config, grid, *scored);
       best_mse = run.outcome == Outcome::completed ? run.mse : kInf;
     }
     const IterationRecord record{iteration, best_mse};
