@@ -6,11 +6,6 @@
 namespace cdnc {
 namespace {
 
-void pick_global_best(Swarm& swarm) {
-  swarm.best = static_cast<int>(
-      std::min_element(swarm.best_fitness.begin(), swarm.best_fitness.end()) - swarm.best_fitness.begin());
-}
-
 Weights random_position(const PsoParams& pso, Random& random) {
   Weights y;
   for (int d = 0; d < kWeightCount; ++d) y[d] = pso.lower[d] + random.uniform() * (pso.upper[d] - pso.lower[d]);
@@ -37,30 +32,46 @@ void scatter_swarm(Swarm& swarm, const PsoParams& pso, Random& random, int keep)
   }
 }
 
-void move_swarm(Swarm& swarm, const PsoParams& pso, Random& random) {
-  const Weights& global = swarm.global_best();
-  for (int p = 0; p < swarm.size(); ++p) {
-    Weights& y = swarm.position[p];
-    Weights& v = swarm.velocity[p];
-    const Weights& personal = swarm.best_position[p];
-    for (int d = 0; d < kWeightCount; ++d) {
-      const double r1 = random.uniform();
-      const double r2 = random.uniform();
-      const double v_max = pso.velocity_clamp * (pso.upper[d] - pso.lower[d]);
-      v[d] = pso.inertia * v[d] + pso.c1 * r1 * (personal[d] - y[d]) + pso.c2 * r2 * (global[d] - y[d]);
-      v[d] = std::clamp(v[d], -v_max, v_max);
-      y[d] = std::clamp(y[d] + v[d], pso.lower[d], pso.upper[d]);
-    }
+void draw_move(int particles, Random& random, std::vector<double>& draws) {
+  draws.resize(2 * kWeightCount * static_cast<std::size_t>(particles));
+  for (double& r : draws) r = random.uniform();
+}
+
+void move_particle(Swarm& swarm, int p, const PsoParams& pso, const double* draws, const Weights& global) {
+  Weights& y = swarm.position[p];
+  Weights& v = swarm.velocity[p];
+  const Weights& personal = swarm.best_position[p];
+  for (int d = 0; d < kWeightCount; ++d) {
+    const double r1 = draws[2 * d];
+    const double r2 = draws[2 * d + 1];
+    const double v_max = pso.velocity_clamp * (pso.upper[d] - pso.lower[d]);
+    v[d] = pso.inertia * v[d] + pso.c1 * r1 * (personal[d] - y[d]) + pso.c2 * r2 * (global[d] - y[d]);
+    v[d] = std::clamp(v[d], -v_max, v_max);
+    y[d] = std::clamp(y[d] + v[d], pso.lower[d], pso.upper[d]);
   }
 }
 
-void update_bests(Swarm& swarm, const std::vector<double>& fitness) {
-  for (int p = 0; p < swarm.size(); ++p) {
-    if (fitness[p] < swarm.best_fitness[p]) {
-      swarm.best_fitness[p] = fitness[p];
-      swarm.best_position[p] = swarm.position[p];
-    }
+void offer(Swarm& swarm, int p, double fitness) {
+  if (fitness < swarm.best_fitness[p]) {
+    swarm.best_fitness[p] = fitness;
+    swarm.best_position[p] = swarm.position[p];
   }
+}
+
+void pick_global_best(Swarm& swarm) {
+  swarm.best = static_cast<int>(
+      std::min_element(swarm.best_fitness.begin(), swarm.best_fitness.end()) - swarm.best_fitness.begin());
+}
+
+void move_swarm(Swarm& swarm, const PsoParams& pso, Random& random) {
+  std::vector<double> draws;
+  draw_move(swarm.size(), random, draws);
+  const Weights global = swarm.global_best();
+  for (int p = 0; p < swarm.size(); ++p) move_particle(swarm, p, pso, &draws[2 * kWeightCount * p], global);
+}
+
+void update_bests(Swarm& swarm, const std::vector<double>& fitness) {
+  for (int p = 0; p < swarm.size(); ++p) offer(swarm, p, fitness[p]);
   pick_global_best(swarm);
 }
 

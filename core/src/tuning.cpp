@@ -64,6 +64,21 @@ void evaluate(detail::ParallelFor& pool, int particles, std::vector<double>& fit
   });
 }
 
+//! One PSO iteration: the draws on this thread, then each particle moved, scored (f(p), its
+//! personal best as the bound) and offered its personal best in parallel.
+template <class Fitness>
+void iterate(detail::ParallelFor& pool, Swarm& swarm, const PsoParams& pso, Random& random,
+             std::vector<double>& draws, Fitness&& f) {
+  draw_move(swarm.size(), random, draws);
+  const Weights global = swarm.global_best();  // a copy: personal bests change meanwhile
+  pool.run(swarm.size(), [&](int p) {
+    move_particle(swarm, p, pso, &draws[2 * kWeightCount * static_cast<std::size_t>(p)], global);
+    const double value = f(p);
+    offer(swarm, p, std::isnan(value) ? kInf : value);
+  });
+  pick_global_best(swarm);
+}
+
 TuningResult tune_offline(const Config& config, const TuningObserver& observer,
                           const TuningOptions& options) {
   const RunGrid grid = make_run_grid(config);
@@ -71,7 +86,7 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
   detail::ParallelFor pool(thread_count(options, pso.particles));
   Random random(pso.seed);
   Swarm swarm = make_swarm(pso, random);
-  std::vector<double> fitness;
+  std::vector<double> fitness, draws;
   const double episodes = pso.iterations + 1.0;  // the initial swarm, then each iteration
 
   TuningResult result;
@@ -86,11 +101,9 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
       result.outcome = Outcome::cancelled;
       break;
     }
-    move_swarm(swarm, pso, random);
-    evaluate(pool, pso.particles, fitness, [&](int p) {
+    iterate(pool, swarm, pso, random, draws, [&](int p) {
       return episode_cost(config, grid, swarm.position[p], swarm.best_fitness[p]);
     });
-    update_bests(swarm, fitness);
     if (scored != swarm.global_best()) {
       scored = swarm.global_best();
       const SimulationResult run = simulate(config, grid, *scored);
@@ -134,7 +147,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
   detail::ParallelFor pool(thread_count(options, pso.particles));
   Random random(pso.seed);
   Swarm swarm = make_swarm(pso, random);
-  std::vector<double> fitness;
+  std::vector<double> fitness, draws;
   const auto& weighted = config.tuning.cost_weights;
   const std::array<double, kCostTerms> unweighted = {1, 1, 1, 1, 1};
 
@@ -158,10 +171,8 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
           // search starts afresh around the best found; the initial swarm is already fresh.
           const bool fresh_round = iteration % pso.iterations == 0 && (k > 0 || iteration > 0);
           if (config.tuning.rescatter && fresh_round) scatter_swarm(swarm, pso, random, swarm.best);
-          move_swarm(swarm, pso, random);
-          evaluate(pool, pso.particles, fitness,
-                   [&](int p) { return fitness_of(swarm.position[p], swarm.best_fitness[p]); });
-          update_bests(swarm, fitness);
+          iterate(pool, swarm, pso, random, draws,
+                  [&](int p) { return fitness_of(swarm.position[p], swarm.best_fitness[p]); });
         }
         const Weights& best = swarm.global_best();
         const double best_mse =

@@ -28,12 +28,25 @@ Swarm make_swarm(const PsoParams& pso, Random& random);
 //! personal bests stay. Online tuning uses it to keep the swarm exploring as the robot moves.
 void scatter_swarm(Swarm& swarm, const PsoParams& pso, Random& random, int keep);
 
-//! Eqs. 22–23 with per-dimension r1, r2 ∈ [0, 1): velocities clamped to ±velocity_clamp × range,
-//! positions clamped to the box.
+//! Draws the random factors of one move of the whole swarm into `draws`: r1, r2 ∈ [0, 1) for
+//! each particle and dimension, in that order. Drawing them apart from the arithmetic lets the
+//! particles move on any thread while the numbers stay those of one sequential stream.
+void draw_move(int particles, Random& random, std::vector<double>& draws);
+
+//! Eqs. 22–23 for particle p, with its 2 × 17 draws and the global best of this iteration:
+//! velocity clamped to ±velocity_clamp × range, position clamped to the box.
+void move_particle(Swarm& swarm, int p, const PsoParams& pso, const double* draws, const Weights& global);
+
+//! A strictly better fitness makes the particle's position its personal best.
+void offer(Swarm& swarm, int p, double fitness);
+
+//! The global best: the first of the lowest personal bests.
+void pick_global_best(Swarm& swarm);
+
+//! Every particle moved (draw_move, then move_particle for each).
 void move_swarm(Swarm& swarm, const PsoParams& pso, Random& random);
 
-//! Takes the fitness of every current position: a strictly better one becomes the personal
-//! best; the global best is the first of the lowest personal bests.
+//! Every particle offered its fitness, then pick_global_best.
 void update_bests(Swarm& swarm, const std::vector<double>& fitness);
 
 //! Replaces every personal best's score (the problem changed under the swarm) and picks the
