@@ -1,7 +1,8 @@
 #pragma once
 // A tiny fork-join pool for evaluating a swarm: run(count, task) calls task(0 … count−1) on the
 // calling thread and the workers, and returns when all are done. Online tuning forks thousands
-// of times a second, so idle workers spin briefly before they sleep.
+// of times a second, so idle workers spin briefly before they sleep, and each thread takes a
+// fixed block of indices, so a particle's data stays in one core's cache from fork to fork.
 
 #include <atomic>
 #include <cstdint>
@@ -33,17 +34,12 @@ class ParallelFor {
   }
 
   void run(int count, const std::function<void(int)>& task) {
-    if (workers_.empty()) {
-      for (int i = 0; i < count; ++i) task(i);
-      return;
-    }
-    // No worker is inside drain() here: each acknowledged the previous generation.
+    // No worker is running a block here: each acknowledged the previous generation.
     task_ = &task;
     count_ = count;
-    next_.store(0, std::memory_order_relaxed);
     const std::uint32_t generation = generation_.fetch_add(1, std::memory_order_acq_rel) + 1;
-    generation_.notify_all();
-    drain();
+    if (!workers_.empty()) generation_.notify_all();
+    run_block(0);
     for (std::size_t w = 0; w < workers_.size(); ++w) await(acks_[w], generation);
   }
 
@@ -63,16 +59,20 @@ class ParallelFor {
     for (std::uint32_t seen; (seen = value.load(std::memory_order_acquire)) != target;) value.wait(seen);
   }
 
-  void drain() {
-    for (int i; (i = next_.fetch_add(1, std::memory_order_acq_rel)) < count_;) (*task_)(i);
+  //! Participant t of threads() runs indices [count·t/threads, count·(t+1)/threads).
+  void run_block(int t) {
+    const int threads = static_cast<int>(workers_.size()) + 1;
+    const int begin = count_ * t / threads;
+    const int end = count_ * (t + 1) / threads;
+    for (int i = begin; i < end; ++i) (*task_)(i);
   }
 
-  void work(std::size_t w) {
+  void work(int w) {
     for (std::uint32_t seen = 0;;) {
       await(generation_, seen + 1);
       seen += 1;
       if (stop_.load(std::memory_order_acquire)) return;
-      drain();
+      run_block(w + 1);
       acks_[w].store(seen, std::memory_order_release);
       acks_[w].notify_one();
     }
@@ -81,7 +81,6 @@ class ParallelFor {
   std::vector<std::thread> workers_;
   std::unique_ptr<std::atomic<std::uint32_t>[]> acks_;
   std::atomic<std::uint32_t> generation_{0};
-  std::atomic<int> next_{0};
   const std::function<void(int)>* task_ = nullptr;
   int count_ = 0;
   std::atomic<bool> stop_{false};
