@@ -16,6 +16,9 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
+//! A fitness for comparisons: NaN (an evaluation gone wrong) never wins.
+double comparable(double fitness) { return std::isnan(fitness) ? kInf : fitness; }
+
 bool cancelled(const TuningOptions& options) {
   return options.cancel != nullptr && options.cancel->load(std::memory_order_relaxed);
 }
@@ -58,10 +61,7 @@ double horizon_cost(const Config& config, const PredictionModel& model, const Re
 template <class Fitness>
 void evaluate(detail::ParallelFor& pool, int particles, std::vector<double>& fitness, Fitness&& f) {
   fitness.resize(particles);
-  pool.run(particles, [&](int p) {
-    const double value = f(p);
-    fitness[p] = std::isnan(value) ? kInf : value;
-  });
+  pool.run(particles, [&](int p) { fitness[p] = comparable(f(p)); });
 }
 
 //! One PSO iteration: the draws on this thread, then each particle moved, scored (f(p), its
@@ -73,8 +73,7 @@ void iterate(detail::ParallelFor& pool, Swarm& swarm, const PsoParams& pso, Rand
   const Weights global = swarm.global_best();  // a copy: personal bests change meanwhile
   pool.run(swarm.size(), [&](int p) {
     move_particle(swarm, p, pso, &draws[2 * kWeightCount * static_cast<std::size_t>(p)], global);
-    const double value = f(p);
-    offer(swarm, p, std::isnan(value) ? kInf : value);
+    offer(swarm, p, comparable(f(p)));
   });
   pick_global_best(swarm);
 }
