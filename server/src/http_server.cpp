@@ -69,8 +69,14 @@ HttpServer::HttpServer(const ServerConfig& config)
   // An idle keep-alive connection holds its thread until this expires, also across stop().
   http.set_keep_alive_timeout(2);
 
-  http.set_pre_routing_handler([](const httplib::Request&, httplib::Response&) {
+  http.set_pre_routing_handler([](const httplib::Request& req, httplib::Response& res) {
     request_start = SteadyClock::now();
+    // httplib answers 400 to a POST, PUT or PATCH without Content-Length before any route
+    // sees it (curl -X PUT sends none), so a wrong method is answered here already.
+    const bool bodiless = !req.has_header("Content-Length") && !req.has_header("Transfer-Encoding");
+    if (bodiless && is_api(req.path) && answer_disallowed_method(req, res)) {
+      return httplib::Server::HandlerResponse::Handled;
+    }
     return httplib::Server::HandlerResponse::Unhandled;
   });
   http.set_logger([](const httplib::Request& req, const httplib::Response& res) {
@@ -93,7 +99,11 @@ HttpServer::HttpServer(const ServerConfig& config)
     switch (res.status) {
       case 404: message = "not found: " + req.path; break;
       case 413: message = too_large; break;
-      case 400: message = "bad request"; break;
+      case 400:
+        message = req.has_header("Content-Length") || req.has_header("Transfer-Encoding")
+                      ? "bad request"
+                      : "bad request: a " + req.method + " needs a Content-Length (send {} for the defaults)";
+        break;
       default: message = "HTTP status " + std::to_string(res.status); break;
     }
     if (is_api(req.path) || res.status == 413) {

@@ -236,22 +236,25 @@ const std::vector<Route>& api_routes() {
 
 //! Anything under /api no route took: 405 (with Allow) for a known path, else 404.
 void unmatched_api(const httplib::Request& req, httplib::Response& res) {
-  for (const Route& route : api_routes()) {
-    if (std::regex_match(req.path, route.pattern)) {
-      res.set_header("Allow", route.allow);
-      if (req.method == "OPTIONS") {
-        res.status = 204;
-        return;
-      }
-      send_error(res, 405, req.method + " is not allowed on " + req.path + " (allowed: " +
-                               route.allow + ")");
-      return;
-    }
-  }
-  send_error(res, 404, "no API endpoint " + req.path);
+  if (!answer_disallowed_method(req, res)) send_error(res, 404, "no API endpoint " + req.path);
 }
 
 }  // namespace
+
+bool answer_disallowed_method(const httplib::Request& req, httplib::Response& res) {
+  for (const Route& route : api_routes()) {
+    if (!std::regex_match(req.path, route.pattern)) continue;
+    if ((" " + route.allow + ",").find(" " + req.method + ",") != std::string::npos) return false;
+    res.set_header("Allow", route.allow);
+    if (req.method == "OPTIONS") {
+      res.status = 204;
+    } else {
+      send_error(res, 405, req.method + " is not allowed on " + req.path + " (allowed: " + route.allow + ")");
+    }
+    return true;
+  }
+  return false;
+}
 
 void send_error(httplib::Response& res, int status, const std::string& message,
                 const std::string& field) {

@@ -1,6 +1,11 @@
 // Every error class of the API: 400 naming the field, 413, 404 and 405.
 #include <doctest/doctest.h>
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include "server_process.hpp"
 
 using namespace endpoint;
@@ -29,6 +34,23 @@ json with_weights(std::size_t count) {
   body["weights"] = json::array();
   for (std::size_t i = 0; i < count; ++i) body["weights"].push_back(0.1);
   return body;
+}
+
+//! Sends `request` as written (no header added) and returns the whole response.
+std::string raw_exchange(int port, const std::string& request) {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  REQUIRE(fd >= 0);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_port = htons(static_cast<std::uint16_t>(port));
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  REQUIRE(::connect(fd, reinterpret_cast<sockaddr*>(&address), sizeof address) == 0);
+  REQUIRE(::send(fd, request.data(), request.size(), 0) == static_cast<ssize_t>(request.size()));
+  std::string response;
+  char buffer[4096];
+  for (ssize_t n; (n = ::recv(fd, buffer, sizeof buffer, 0)) > 0;) response.append(buffer, static_cast<std::size_t>(n));
+  ::close(fd);
+  return response;
 }
 
 }  // namespace
@@ -157,6 +179,22 @@ TEST_CASE("a wrong method is 405 with an Allow header") {
     check_error(c.result, {405, nullptr});
     CHECK(c.result->get_header_value("Allow") == c.allow);
   }
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("a wrong method without a body (curl -X PUT) is 405 too, not the library's 400") {
+  ServerProcess server;
+  for (const char* method : {"PUT", "PATCH", "POST"}) {
+    CAPTURE(method);
+    const std::string response = raw_exchange(
+        server.port(), std::string(method) + " /api/health HTTP/1.1\r\nHost: test\r\nConnection: close\r\n\r\n");
+    CHECK(response.rfind("HTTP/1.1 405", 0) == 0);
+    CHECK(response.find("Allow: GET\r\n") != std::string::npos);
+  }
+  const std::string post = raw_exchange(
+      server.port(), "POST /api/runs HTTP/1.1\r\nHost: test\r\nConnection: close\r\n\r\n");
+  CHECK(post.rfind("HTTP/1.1 400", 0) == 0);
+  CHECK(post.find("needs a Content-Length") != std::string::npos);
   CHECK(server.stop(SIGTERM, 2s));
 }
 
