@@ -71,10 +71,15 @@ HttpServer::HttpServer(const ServerConfig& config)
 
   http.set_pre_routing_handler([](const httplib::Request& req, httplib::Response& res) {
     request_start = SteadyClock::now();
-    // httplib answers 400 to a POST, PUT or PATCH without Content-Length before any route
-    // sees it (curl -X PUT sends none), so a wrong method is answered here already.
+    // For a POST, PUT or PATCH without Content-Length (curl -X PUT sends none) httplib waits
+    // for a body until its read timeout, then answers 400 before any route sees it. Under
+    // /api such a request is answered here at once: 405 for a wrong method, else 411.
     const bool bodiless = !req.has_header("Content-Length") && !req.has_header("Transfer-Encoding");
-    if (bodiless && is_api(req.path) && answer_disallowed_method(req, res)) {
+    const bool expects_body = req.method == "POST" || req.method == "PUT" || req.method == "PATCH";
+    if (bodiless && expects_body && is_api(req.path)) {
+      if (!answer_disallowed_method(req, res)) {
+        send_error(res, 411, "a " + req.method + " needs a Content-Length header (send {} for the defaults)");
+      }
       return httplib::Server::HandlerResponse::Handled;
     }
     return httplib::Server::HandlerResponse::Unhandled;
@@ -99,11 +104,7 @@ HttpServer::HttpServer(const ServerConfig& config)
     switch (res.status) {
       case 404: message = "not found: " + req.path; break;
       case 413: message = too_large; break;
-      case 400:
-        message = req.has_header("Content-Length") || req.has_header("Transfer-Encoding")
-                      ? "bad request"
-                      : "bad request: a " + req.method + " needs a Content-Length (send {} for the defaults)";
-        break;
+      case 400: message = "bad request"; break;
       default: message = "HTTP status " + std::to_string(res.status); break;
     }
     if (is_api(req.path) || res.status == 413) {

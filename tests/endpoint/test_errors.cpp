@@ -182,7 +182,7 @@ TEST_CASE("a wrong method is 405 with an Allow header") {
   CHECK(server.stop(SIGTERM, 2s));
 }
 
-TEST_CASE("a wrong method without a body (curl -X PUT) is 405 too, not the library's 400") {
+TEST_CASE("a request without Content-Length is answered at once: 405 for a wrong method, else 411") {
   ServerProcess server;
   for (const char* method : {"PUT", "PATCH", "POST"}) {
     CAPTURE(method);
@@ -193,8 +193,8 @@ TEST_CASE("a wrong method without a body (curl -X PUT) is 405 too, not the libra
   }
   const std::string post = raw_exchange(
       server.port(), "POST /api/runs HTTP/1.1\r\nHost: test\r\nConnection: close\r\n\r\n");
-  CHECK(post.rfind("HTTP/1.1 400", 0) == 0);
-  CHECK(post.find("needs a Content-Length") != std::string::npos);
+  CHECK(post.rfind("HTTP/1.1 411", 0) == 0);
+  CHECK(post.find("needs a Content-Length header") != std::string::npos);
   CHECK(server.stop(SIGTERM, 2s));
 }
 
