@@ -69,21 +69,6 @@ HttpServer::HttpServer(const ServerConfig& config)
   // An idle keep-alive connection holds its thread until this expires, also across stop().
   http.set_keep_alive_timeout(2);
 
-  http.set_pre_routing_handler([](const httplib::Request& req, httplib::Response& res) {
-    request_start = SteadyClock::now();
-    // For a POST, PUT or PATCH without Content-Length (curl -X PUT sends none) httplib waits
-    // for a body until its read timeout, then answers 400 before any route sees it. Under
-    // /api such a request is answered here at once: 405 for a wrong method, else 411.
-    const bool bodiless = !req.has_header("Content-Length") && !req.has_header("Transfer-Encoding");
-    const bool expects_body = req.method == "POST" || req.method == "PUT" || req.method == "PATCH";
-    if (bodiless && expects_body && is_api(req.path)) {
-      if (!answer_disallowed_method(req, res)) {
-        send_error(res, 411, "a " + req.method + " needs a Content-Length header (send {} for the defaults)");
-      }
-      return httplib::Server::HandlerResponse::Handled;
-    }
-    return httplib::Server::HandlerResponse::Unhandled;
-  });
   http.set_logger([](const httplib::Request& req, const httplib::Response& res) {
     double ms = 0;
     if (request_start) {
@@ -127,7 +112,22 @@ HttpServer::HttpServer(const ServerConfig& config)
         send_error(res, 500, "internal error: " + what);
       });
 
-  install_routes(http, runs_, config_, open_streams_);
+  const auto api = install_routes(http, runs_, config_, open_streams_);
+  http.set_pre_routing_handler([api](const httplib::Request& req, httplib::Response& res) {
+    request_start = SteadyClock::now();
+    // For a POST, PUT or PATCH without Content-Length (curl -X PUT sends none) httplib waits
+    // for a body until its read timeout, then answers 400 before any route sees it. Under
+    // /api such a request is answered here at once: 405 for a wrong method, else 411.
+    const bool bodiless = !req.has_header("Content-Length") && !req.has_header("Transfer-Encoding");
+    const bool expects_body = req.method == "POST" || req.method == "PUT" || req.method == "PATCH";
+    if (bodiless && expects_body && is_api(req.path)) {
+      if (!api->answer_disallowed_method(req, res)) {
+        send_error(res, 411, "a " + req.method + " needs a Content-Length header (send {} for the defaults)");
+      }
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    return httplib::Server::HandlerResponse::Unhandled;
+  });
 
   // Static files: httplib's mount point refuses paths with `..` segments, so nothing outside
   // the web root can be read.

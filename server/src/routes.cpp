@@ -9,6 +9,7 @@
 #include <httplib.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <charconv>
 #include <ctime>
 #include <regex>
@@ -142,7 +143,7 @@ std::uint64_t resume_cursor(const httplib::Request& req) {
   return cursor;
 }
 
-using Handler = std::function<void(const httplib::Request&, httplib::Response&)>;
+using Handler = ApiRoutes::Handler;
 
 //! Maps a handler's exceptions to error documents: ConfigError → 400 naming the field.
 Handler guarded(Handler handler) {
@@ -215,41 +216,40 @@ void stream_events(const httplib::Request& req, httplib::Response& res, const Ru
       });
 }
 
-struct Route {
-  std::regex pattern;
-  std::string allow;
-};
-
-const std::vector<Route>& api_routes() {
-  static const std::vector<Route> routes = {
-      {std::regex(R"(/api/health)"), "GET"},
-      {std::regex(R"(/api/config)"), "GET"},
-      {std::regex(R"(/api/simulate)"), "POST"},
-      {std::regex(R"(/api/runs)"), "GET, POST"},
-      {std::regex(R"(/api/runs/[^/]+)"), "GET, DELETE"},
-      {std::regex(R"(/api/runs/[^/]+/result)"), "GET"},
-      {std::regex(R"(/api/runs/[^/]+/result\.csv)"), "GET"},
-      {std::regex(R"(/api/runs/[^/]+/events)"), "GET"},
-  };
-  return routes;
-}
-
-//! Anything under /api no route took: 405 (with Allow) for a known path, else 404.
-void unmatched_api(const httplib::Request& req, httplib::Response& res) {
-  if (!answer_disallowed_method(req, res)) send_error(res, 404, "no API endpoint " + req.path);
-}
-
 }  // namespace
 
-bool answer_disallowed_method(const httplib::Request& req, httplib::Response& res) {
-  for (const Route& route : api_routes()) {
-    if (!std::regex_match(req.path, route.pattern)) continue;
-    if ((" " + route.allow + ",").find(" " + req.method + ",") != std::string::npos) return false;
-    res.set_header("Allow", route.allow);
+void ApiRoutes::add(httplib::Server& http, const std::string& method, const std::string& pattern,
+                    Handler handler) {
+  if (method == "GET") {
+    http.Get(pattern, std::move(handler));
+  } else if (method == "POST") {
+    http.Post(pattern, std::move(handler));
+  } else if (method == "DELETE") {
+    http.Delete(pattern, std::move(handler));
+  } else {
+    throw std::logic_error("ApiRoutes::add: no registration for method " + method);
+  }
+  auto path = std::find_if(paths_.begin(), paths_.end(), [&](const Path& p) { return p.source == pattern; });
+  if (path == paths_.end()) path = paths_.insert(paths_.end(), {pattern, std::regex(pattern), {}, {}});
+  path->methods.push_back(method);
+  // Allow lists the methods in one fixed order, whatever order the routes were added in.
+  static const std::vector<std::string> kOrder = {"GET", "POST", "DELETE"};
+  path->allow.clear();
+  for (const std::string& known : kOrder) {
+    if (std::find(path->methods.begin(), path->methods.end(), known) == path->methods.end()) continue;
+    path->allow += (path->allow.empty() ? "" : ", ") + known;
+  }
+}
+
+bool ApiRoutes::answer_disallowed_method(const httplib::Request& req, httplib::Response& res) const {
+  for (const Path& path : paths_) {
+    if (!std::regex_match(req.path, path.pattern)) continue;
+    if (std::find(path.methods.begin(), path.methods.end(), req.method) != path.methods.end()) return false;
+    res.set_header("Allow", path.allow);
     if (req.method == "OPTIONS") {
       res.status = 204;
     } else {
-      send_error(res, 405, req.method + " is not allowed on " + req.path + " (allowed: " + route.allow + ")");
+      send_error(res, 405, req.method + " is not allowed on " + req.path + " (allowed: " + path.allow + ")");
     }
     return true;
   }
@@ -262,22 +262,28 @@ void send_error(httplib::Response& res, int status, const std::string& message,
             json{{"error", message}, {"field", field.empty() ? json(nullptr) : json(field)}});
 }
 
-void install_routes(httplib::Server& http, RunManager& runs, const ServerConfig& config,
-                    std::atomic<int>& open_streams) {
-  http.Get("/api/health", guarded([](const httplib::Request&, httplib::Response& res) {
+std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManager& runs,
+                                                const ServerConfig& config,
+                                                std::atomic<int>& open_streams) {
+  auto api = std::make_shared<ApiRoutes>();
+  auto add = [&](const char* method, const std::string& pattern, Handler handler) {
+    api->add(http, method, pattern, guarded(std::move(handler)));
+  };
+
+  add("GET", "/api/health", [](const httplib::Request&, httplib::Response& res) {
     send_json(res, 200, {{"status", "ok"}, {"version", version()}});
-  }));
+  });
 
-  http.Get("/api/config", guarded([](const httplib::Request&, httplib::Response& res) {
+  add("GET", "/api/config", [](const httplib::Request&, httplib::Response& res) {
     send_json(res, 200, io::config_to_json(Config{}));
-  }));
+  });
 
-  http.Post("/api/simulate", guarded([](const httplib::Request& req, httplib::Response& res) {
+  add("POST", "/api/simulate", [](const httplib::Request& req, httplib::Response& res) {
     const io::SimulateRequest request = io::simulate_request_from_json(parse_body(req));
     send_json(res, 200, io::result_to_json(io::run(request)));
-  }));
+  });
 
-  http.Post("/api/runs", guarded([&runs](const httplib::Request& req, httplib::Response& res) {
+  add("POST", "/api/runs", [&runs](const httplib::Request& req, httplib::Response& res) {
     const json doc = parse_body(req);
     const Config run_config = io::config_from_json(doc, {"realtime_factor"});
     validate_for_tuning(run_config);
@@ -285,67 +291,71 @@ void install_routes(httplib::Server& http, RunManager& runs, const ServerConfig&
     auto run = runs.submit(run_config, factor);
     res.set_header("Location", "/api/runs/" + run->id());
     send_json(res, 201, {{"id", run->id()}, {"status", to_string(run->snapshot().status)}});
-  }));
+  });
 
-  http.Get("/api/runs", guarded([&runs](const httplib::Request&, httplib::Response& res) {
+  add("GET", "/api/runs", [&runs](const httplib::Request&, httplib::Response& res) {
     json list = json::array();
     for (const auto& run : runs.list()) list.push_back(run_summary(*run));
     send_json(res, 200, {{"runs", std::move(list)}});
-  }));
+  });
 
-  http.Get(R"(/api/runs/([^/]+))",
-           guarded([&runs](const httplib::Request& req, httplib::Response& res) {
-             if (auto run = find_run(runs, req, res)) send_json(res, 200, run_detail(*run));
-           }));
+  add("GET", R"(/api/runs/([^/]+))",
+      [&runs](const httplib::Request& req, httplib::Response& res) {
+        if (auto run = find_run(runs, req, res)) send_json(res, 200, run_detail(*run));
+      });
 
-  http.Delete(R"(/api/runs/([^/]+))",
-              guarded([&runs](const httplib::Request& req, httplib::Response& res) {
-                auto run = find_run(runs, req, res);
-                if (!run) return;
-                if (!runs.cancel(run)) {
-                  const RunStatus status = run->snapshot().status;
-                  send_json(res, 409,
-                            {{"error", "run " + run->id() + " is already " + to_string(status)},
-                             {"field", nullptr},
-                             {"status", to_string(status)}});
-                  return;
-                }
-                send_json(res, 200, run_detail(*run));
-              }));
+  add("DELETE", R"(/api/runs/([^/]+))",
+      [&runs](const httplib::Request& req, httplib::Response& res) {
+        auto run = find_run(runs, req, res);
+        if (!run) return;
+        if (!runs.cancel(run)) {
+          const RunStatus status = run->snapshot().status;
+          send_json(res, 409,
+                    {{"error", "run " + run->id() + " is already " + to_string(status)},
+                     {"field", nullptr},
+                     {"status", to_string(status)}});
+          return;
+        }
+        send_json(res, 200, run_detail(*run));
+      });
 
-  http.Get(R"(/api/runs/([^/]+)/result)",
-           guarded([&runs](const httplib::Request& req, httplib::Response& res) {
-             auto run = find_run(runs, req, res);
-             if (!run) return;
-             if (auto result = finished_result(*run, res)) {
-               send_json(res, 200, io::result_to_json(*result));
-             }
-           }));
+  add("GET", R"(/api/runs/([^/]+)/result)",
+      [&runs](const httplib::Request& req, httplib::Response& res) {
+        auto run = find_run(runs, req, res);
+        if (!run) return;
+        if (auto result = finished_result(*run, res)) {
+          send_json(res, 200, io::result_to_json(*result));
+        }
+      });
 
-  http.Get(R"(/api/runs/([^/]+)/result\.csv)",
-           guarded([&runs](const httplib::Request& req, httplib::Response& res) {
-             auto run = find_run(runs, req, res);
-             if (!run) return;
-             if (auto result = finished_result(*run, res)) {
-               res.set_header("Content-Disposition",
-                              "attachment; filename=\"cdnc-run-" + run->id() + ".csv\"");
-               res.set_content(io::samples_to_csv(result->samples), "text/csv");
-             }
-           }));
+  add("GET", R"(/api/runs/([^/]+)/result\.csv)",
+      [&runs](const httplib::Request& req, httplib::Response& res) {
+        auto run = find_run(runs, req, res);
+        if (!run) return;
+        if (auto result = finished_result(*run, res)) {
+          res.set_header("Content-Disposition",
+                         "attachment; filename=\"cdnc-run-" + run->id() + ".csv\"");
+          res.set_content(io::samples_to_csv(result->samples), "text/csv");
+        }
+      });
 
-  http.Get(R"(/api/runs/([^/]+)/events)",
-           guarded([&runs, &config, &open_streams](const httplib::Request& req,
-                                                   httplib::Response& res) {
-             stream_events(req, res, runs, config, open_streams);
-           }));
+  add("GET", R"(/api/runs/([^/]+)/events)",
+      [&runs, &config, &open_streams](const httplib::Request& req, httplib::Response& res) {
+        stream_events(req, res, runs, config, open_streams);
+      });
 
+  // Anything under /api no route took: 405 (with Allow) for a known path, else 404.
+  const auto unmatched = [api](const httplib::Request& req, httplib::Response& res) {
+    if (!api->answer_disallowed_method(req, res)) send_error(res, 404, "no API endpoint " + req.path);
+  };
   const std::string any_api = R"(/api(/.*)?)";
-  http.Get(any_api, unmatched_api);
-  http.Post(any_api, unmatched_api);
-  http.Put(any_api, unmatched_api);
-  http.Patch(any_api, unmatched_api);
-  http.Delete(any_api, unmatched_api);
-  http.Options(any_api, unmatched_api);
+  http.Get(any_api, unmatched);
+  http.Post(any_api, unmatched);
+  http.Put(any_api, unmatched);
+  http.Patch(any_api, unmatched);
+  http.Delete(any_api, unmatched);
+  http.Options(any_api, unmatched);
+  return api;
 }
 
 }  // namespace cdnc::server
