@@ -96,23 +96,22 @@ FieldReader object_into(FieldTable table) {
   return [table = std::move(table)](const json& v, const std::string& f) { read_object(v, f, table); };
 }
 
-TrajectoryKind read_kind(const json& value, const std::string& field) {
-  if (!value.is_string()) wrong_type(field, "one of \"paper\", \"circle\", \"figure_eight\"", value);
+//! One of a fixed set of names, those to_string() gives the enum's values.
+template <class Enum>
+Enum read_choice(const json& value, const std::string& field, std::initializer_list<Enum> choices) {
+  std::string rule;  // `"a" or "b"`, or `one of "a", "b", "c"`
+  std::size_t i = 0;
+  for (Enum choice : choices) {
+    rule += (i == 0 ? "" : choices.size() == 2 ? " or " : ", ") + std::string("\"") + to_string(choice) + "\"";
+    ++i;
+  }
+  if (choices.size() > 2) rule = "one of " + rule;
+  if (!value.is_string()) wrong_type(field, rule.c_str(), value);
   const auto name = value.get<std::string>();
-  for (TrajectoryKind kind : {TrajectoryKind::paper, TrajectoryKind::circle, TrajectoryKind::figure_eight}) {
-    if (name == to_string(kind)) return kind;
+  for (Enum choice : choices) {
+    if (name == to_string(choice)) return choice;
   }
-  throw ConfigError(field, field + " must be one of \"paper\", \"circle\", \"figure_eight\", got \"" + name + "\"");
-}
-
-TuningMode read_mode(const json& value, const std::string& field) {
-  if (value.is_string()) {
-    const auto name = value.get<std::string>();
-    if (name == "online") return TuningMode::online;
-    if (name == "offline") return TuningMode::offline;
-    throw ConfigError(field, field + " must be \"online\" or \"offline\", got \"" + name + "\"");
-  }
-  wrong_type(field, "\"online\" or \"offline\"", value);
+  throw ConfigError(field, field + " must be " + rule + ", got \"" + name + "\"");
 }
 
 void read_config(const json& doc, Config& c, const std::vector<std::string>& extra_keys) {
@@ -124,7 +123,10 @@ void read_config(const json& doc, Config& c, const std::vector<std::string>& ext
       {"max_wheel_speed", number_into(c.robot.max_wheel_speed)},
   };
   FieldTable trajectory = {
-      {"kind", [&](const json& v, const std::string& f) { c.trajectory.kind = read_kind(v, f); }},
+      {"kind", [&](const json& v, const std::string& f) {
+         c.trajectory.kind =
+             read_choice(v, f, {TrajectoryKind::paper, TrajectoryKind::circle, TrajectoryKind::figure_eight});
+       }},
       {"duration", number_into(c.trajectory.duration)},
       {"radius", number_into(c.trajectory.radius)},
       {"amplitude", number_into(c.trajectory.amplitude)},
@@ -154,7 +156,9 @@ void read_config(const json& doc, Config& c, const std::vector<std::string>& ext
        }},
   };
   FieldTable tuning = {
-      {"mode", [&](const json& v, const std::string& f) { c.tuning.mode = read_mode(v, f); }},
+      {"mode", [&](const json& v, const std::string& f) {
+         c.tuning.mode = read_choice(v, f, {TuningMode::online, TuningMode::offline});
+       }},
       {"horizon", int_into(c.tuning.horizon)},
       {"warmup_iterations", int_into(c.tuning.warmup_iterations)},
       {"rescatter", [&](const json& v, const std::string& f) {
