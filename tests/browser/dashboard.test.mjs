@@ -4,67 +4,21 @@
 //   node tests/browser/dashboard.test.mjs --server build/server/cdnc-server --web-root web \
 //        [--artifacts test-artifacts/browser] [--base-url http://127.0.0.1:8080 (use a running server)]
 //
-// Environment fallbacks: CDNC_SERVER, CDNC_WEB_ROOT, CDNC_ARTIFACTS, CDNC_BASE_URL, CHROMIUM.
+// Environment fallbacks and the shared set-up: harness.mjs.
 // Screenshots and downloaded files go to the artefacts directory.
 
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { spawn } from 'node:child_process';
 import fs from 'node:fs';
 import net from 'node:net';
-import os from 'node:os';
 import path from 'node:path';
-import { fileURLToPath } from 'node:url';
+import * as harness from './harness.mjs';
 
-const here = path.dirname(fileURLToPath(import.meta.url));
-const repo = path.resolve(here, '..', '..');
-
-function arg(name, env, fallback) {
-  const i = process.argv.indexOf(`--${name}`);
-  if (i >= 0 && i + 1 < process.argv.length) return process.argv[i + 1];
-  return process.env[env] ?? fallback;
-}
-const SERVER = arg('server', 'CDNC_SERVER', path.join(repo, 'build', 'server', 'cdnc-server'));
-const WEB_ROOT = path.resolve(arg('web-root', 'CDNC_WEB_ROOT', path.join(repo, 'web')));
-const ARTIFACTS = path.resolve(arg('artifacts', 'CDNC_ARTIFACTS', path.join(repo, 'test-artifacts', 'browser')));
-const EXTERNAL = arg('base-url', 'CDNC_BASE_URL', '');
-const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
-const FIGURES = ['4a', '4b', '5', '6a', '6b', '7', '8'];
+const { ARTIFACTS, FIGURES } = harness;
 const TIME_FIGURES = ['4a', '4b', '5', '6a', '6b', '7'];
-
-// ---- prerequisites, with a message that says what to run -----------------------------------------
-
-function need(ok, message) {
-  if (!ok) {
-    console.error(`dashboard test: ${message}`);
-    process.exit(1);
-  }
-}
-need(fs.existsSync(path.join(WEB_ROOT, 'vendor', 'uPlot.esm.js')), `${WEB_ROOT}/vendor/uPlot.esm.js is missing: run \`npm ci && npm run vendor\` in ${repo}`);
-need(fs.existsSync(CHROMIUM), `${CHROMIUM} is missing: apt-get install -y chromium`);
-need(EXTERNAL || fs.existsSync(SERVER), `cdnc-server not found at ${SERVER}`);
-let chromium;
-try {
-  ({ chromium } = await import('playwright-core'));
-} catch {
-  need(false, `playwright-core is not installed: run \`npm ci\` in ${repo}`);
-}
-fs.mkdirSync(ARTIFACTS, { recursive: true });
+const chromium = await harness.prerequisites();
 
 // ---- the server ----------------------------------------------------------------------------------
-
-async function waitForHealth(base, child, ms) {
-  const deadline = Date.now() + ms;
-  while (Date.now() < deadline) {
-    if (child && child.exitCode !== null) throw new Error(`cdnc-server exited with ${child.exitCode}`);
-    try {
-      const res = await fetch(`${base}/api/health`);
-      if (res.ok) return;
-    } catch { /* not listening yet */ }
-    await new Promise((r) => setTimeout(r, 100));
-  }
-  throw new Error(`cdnc-server did not answer /api/health within ${ms} ms`);
-}
 
 //! A TCP relay between the browser and the server whose connections the test can cut, so that
 //! EventSource meets a real network drop and reconnects by itself, sending Last-Event-ID.
@@ -87,72 +41,34 @@ function startRelay(target) {
   })));
 }
 
-let server = null, serverLog = '', base = EXTERNAL.replace(/\/$/, '');
-let context, page, relay;
-const consoleErrors = [];
+let server = null, base = '';
+let browser, page, relay;
+let consoleErrors = [];
 let expectedHttpErrors = 0;   // "Failed to load resource" lines we cause on purpose (the 400 test)
 let dropsCaused = 0;          // connections the test cut on purpose
 
 before(async () => {
-  if (!base) {
-    // --port 0: the server picks a free port and logs "listening on http://127.0.0.1:PORT".
-    server = spawn(SERVER, ['--host', '127.0.0.1', '--port', '0', '--web-root', WEB_ROOT], { stdio: ['ignore', 'pipe', 'pipe'] });
-    const port = await new Promise((resolve, reject) => {
-      const timer = setTimeout(() => reject(new Error(`cdnc-server did not log its port within 10 s:\n${serverLog}`)), 10000);
-      const scan = (d) => {
-        serverLog += d;
-        const m = serverLog.match(/listening on http:\/\/[^\s:]+:(\d+)/);
-        if (m) { clearTimeout(timer); resolve(Number(m[1])); }
-      };
-      server.stdout.on('data', scan);
-      server.stderr.on('data', scan);
-      server.once('exit', (code) => { clearTimeout(timer); reject(new Error(`cdnc-server exited with ${code}:\n${serverLog}`)); });
-    });
-    base = `http://127.0.0.1:${port}`;
-    await waitForHealth(base, server, 10000);
-  }
-  const profile = fs.mkdtempSync(path.join(os.tmpdir(), 'cdnc-chromium-'));
-  context = await chromium.launchPersistentContext(profile, {
-    executablePath: CHROMIUM,
-    headless: true,
-    args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking',
-      '--disable-component-update', '--disable-sync'],
-    viewport: { width: 1400, height: 1000 },
-    acceptDownloads: true,
-  });
-  page = context.pages()[0] ?? await context.newPage();
-  page.on('console', (msg) => {
-    if (msg.type() === 'error') consoleErrors.push(msg.text());
-  });
-  page.on('pageerror', (err) => consoleErrors.push(`pageerror: ${err.message}`));
+  const started = await harness.startServer('server.log');
+  base = started.base;
+  server = started.child ? started : null;
+  browser = await harness.launchBrowser(chromium);
+  ({ page } = browser);
+  consoleErrors = browser.errors;
   relay = await startRelay(new URL(base));
   await page.goto(`${relay.url}/`);
   await page.waitForSelector('body[data-ready="true"]', { timeout: 10000 });
 });
 
 after(async () => {
-  await context?.close();
+  await browser?.close();
   relay?.close();
-  if (server) {
-    server.kill('SIGTERM');
-    await new Promise((r) => { if (server.exitCode !== null) r(); else server.once('exit', r); setTimeout(r, 3000); });
-    fs.writeFileSync(path.join(ARTIFACTS, 'server.log'), serverLog);
-  }
+  await server?.stop();
 });
 
 // ---- helpers -------------------------------------------------------------------------------------
 
-async function setField(key, value) {
-  const sel = `[data-field="${key}"]`;
-  if (!(await page.isVisible(sel))) return;         // e.g. the horizon of an offline run
-  const tag = await page.$eval(sel, (e) => e.tagName);
-  if (tag === 'SELECT') await page.selectOption(sel, String(value));
-  else await page.fill(sel, String(value));
-}
-
-async function setFields(values) {
-  for (const [k, v] of Object.entries(values)) await setField(k, v);
-}
+const setField = (key, value) => harness.setField(page, key, value);
+const setFields = (values) => harness.setFields(page, values);
 
 const status = () => page.textContent('[data-status]');
 
@@ -183,10 +99,7 @@ function inkedPixels(id) {
   }, id);
 }
 
-async function shot(name, fullPage = false) {
-  await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
-  await page.screenshot({ path: path.join(ARTIFACTS, `${name}.png`), fullPage });
-}
+const shot = (name, fullPage = false) => harness.shot(page, name, fullPage);
 
 const SMALL = {
   'trajectory.kind': 'paper', 'trajectory.duration': 12, 'tuning.mode': 'online', 'tuning.horizon': 5,
@@ -321,7 +234,7 @@ test('a dropped stream resumes with nothing duplicated or lost, and the second r
   assert.equal(ids.length, r.last, 'the page applied every event of the log');
   assert.equal(ids[ids.length - 1], r.last);
   if (server) {
-    const subscriptions = serverLog.split('\n').filter((l) => l.includes(`/api/runs/${id}/events`)).length;
+    const subscriptions = server.log().split('\n').filter((l) => l.includes(`/api/runs/${id}/events`)).length;
     assert.ok(subscriptions >= 3, `three subscriptions in the server log (${subscriptions})`);
   }
   assert.equal(r.compare, first, 'the previous run is overlaid');

@@ -23,10 +23,13 @@ async function request(method, path, body) {
 }
 
 export const health = () => request('GET', '/api/health');
-export const defaultConfig = () => request('GET', '/api/config');
-export const listRuns = () => request('GET', '/api/runs');
+export const defaultConfig = (kind) => request('GET', kind ? `/api/config?kind=${encodeURIComponent(kind)}` : '/api/config');
+export const controllers = () => request('GET', '/api/controllers');
+export const listRuns = (group) => request('GET', group != null ? `/api/runs?group=${encodeURIComponent(group)}` : '/api/runs');
 export const getRun = (id) => request('GET', `/api/runs/${encodeURIComponent(id)}`);
 export const startRun = (body) => request('POST', '/api/runs', body);
+//! One run per controller kind on the same settings: 201 {group, runs: [ids]}.
+export const startCompare = (body) => request('POST', '/api/compare', body);
 export const cancelRun = (id) => request('DELETE', `/api/runs/${encodeURIComponent(id)}`);
 export const eventsUrl = (id) => `/api/runs/${encodeURIComponent(id)}/events`;
 export const csvUrl = (id) => `/api/runs/${encodeURIComponent(id)}/result.csv`;

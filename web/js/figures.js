@@ -1,9 +1,11 @@
-// The paper's figures 4-8 as uPlot charts, fed from Run columns.
+// The paper's figures 4-8 as uPlot charts, fed from the columns of up to four Runs.
 //
-// One colour per quantity in every figure: the robot's own motion (x–y, θ, v, ω) is blue, its
-// reference orange; the right wheel (τ_r, ω_R) green, the left wheel (τ_l, ω_L) purple, their
-// references the same hue dashed; the performance index red-brown. A comparison run is drawn in
-// the same colours, faded and dotted.
+// One run: one colour per quantity in every figure. The robot's own motion (x–y, θ, v, ω) is blue,
+// its reference orange dashed; the right wheel (τ_r, ω_R) green, the left wheel (τ_l, ω_L) purple,
+// their references the same hue dashed; the performance index red-brown.
+// Two to four runs (a comparison): one colour per RUN instead, the same in every figure and in the
+// scorecard (RUN_COLORS, by position in the list of shown runs). Within a run the left wheel is
+// dashed; the reference, shared by runs that follow the same path, is grey and dotted.
 
 import uPlot from '../vendor/uPlot.esm.js';
 
@@ -14,9 +16,17 @@ export const COLOR = {
   left: '#8e44ad',
   cost: '#b03a2e',
 };
+//! Colours of the shown runs, by position: blue, vermilion, green, purple (told apart by
+//! colour-blind viewers too; Okabe–Ito's vermilion keeps clear of the single-run orange reference).
+export const RUN_COLORS = ['#1f6fb4', '#d55e00', '#1b9e57', '#8e44ad'];
+export const MAX_RUNS = RUN_COLORS.length;
 const REF_DASH = [7, 4];
-const CMP_DASH = [2, 3];
-const fade = (hex) => `${hex}80`;
+const MULTI_REF_DASH = [2, 3];
+const MULTI_REF_GREYS = ['#4b5563', '#9ca3af'];    // first / second reference of a figure
+const OWN_DASH = [undefined, [9, 4]];               // first / second quantity of a run (right, left wheel)
+
+//! How a run is named in legends and table headers: its id and its controller.
+export const runName = (run) => (run?.id ? `run ${run.id} (${run.kind})` : 'preview');
 
 const fmt = (v) => (v == null || !Number.isFinite(v) ? '–' : Math.abs(v) >= 1e4 || (v !== 0 && Math.abs(v) < 1e-3) ? v.toExponential(2) : v.toFixed(3));
 const SYNC = uPlot.sync('cdnc-time');
@@ -42,17 +52,50 @@ const TIME_FIGURES = {
     { label: 'ω_rl', col: 'wheel_left_ref', color: COLOR.left, ref: true }] },
 };
 
-function seriesOpts(label, color, { ref = false, cmp = false, points = false } = {}) {
+function seriesOpts(label, color, { ref = false, dash, width, points = false } = {}) {
   return {
     label,
-    stroke: cmp ? fade(color) : color,
-    width: cmp ? 1.5 : ref ? 1.5 : 2,
-    dash: cmp ? CMP_DASH : ref ? REF_DASH : undefined,
+    stroke: color,
+    width: width ?? (ref ? 1.5 : 2),
+    dash: dash ?? (ref ? REF_DASH : undefined),
     spanGaps: true,
     points: { show: points, size: 5, fill: color },
     value: (u, v) => fmt(v),
   };
 }
+
+//! Runs grouped by the reference they follow (path, Ts, wheel geometry): a shared reference is
+//! drawn once, from the run of the group that has streamed furthest.
+function referenceGroups(runs) {
+  const groups = new Map();
+  runs.forEach((run, index) => {
+    const c = run.config ?? {};
+    const key = JSON.stringify([c.trajectory, c.sample_time, c.robot?.wheel_radius, c.robot?.track_width, c.initial_pose]);
+    const g = groups.get(key);
+    if (!g) groups.set(key, { run, index });
+    else if (run.length > g.run.length) g.run = run;
+  });
+  return [...groups.values()];
+}
+
+//! [x, ...columns] of one run, or empty columns for no run.
+const table = (run, cols, x = 't') => (run ? [run.cols[x], ...cols.map((c) => run.cols[c])] : [[], ...cols.map(() => [])]);
+
+//! Joins tables [x, ...ys] on x (uPlot.join); an empty table becomes null columns.
+function joinTables(tables) {
+  if (tables.length === 1) return tables[0];
+  const filled = tables.filter((t) => t[0].length);
+  const joined = filled.length > 1 ? uPlot.join(filled) : filled.length === 1 ? filled[0] : [[]];
+  const x = joined[0];
+  const out = [x];
+  let k = 1;
+  for (const t of tables) {
+    for (let c = 1; c < t.length; c++) out.push(t[0].length ? joined[k++] : x.map(() => null));
+  }
+  return out;
+}
+
+const lengths = (runs) => runs.map((r) => r.length).join(',');
 
 function logRange(u, min, max) {
   if (min == null || !Number.isFinite(min) || min <= 0) return [1e-3, 1];
@@ -70,7 +113,7 @@ const decadeLabel = (u, splits) => splits.map((v) => (v == null ? null : v >= 1e
 
 const positive = (arr) => arr.map((v) => (v > 0 && Number.isFinite(v) ? v : null));
 
-//! One chart in one panel; `describe(primary, compare)` returns its series, data and axes.
+//! One chart in one panel; `describe(runs)` returns its series, data and axes.
 class Figure {
   constructor(panel, describe) {
     this.panel = panel;
@@ -99,8 +142,9 @@ class Figure {
     }
   }
 
-  update(primary, compare) {
-    const d = this.describe(primary, compare);
+  //! Redraws from the shown runs (first = the current run); an empty list draws empty axes.
+  update(runs) {
+    const d = this.describe(runs);
     if (d.signature !== this.signature || !this.u) {
       this.u?.destroy();
       this.signature = d.signature;
@@ -113,8 +157,11 @@ class Figure {
       this.u.setData(d.data, d.resetScales ?? true);
     }
     this.afterData?.(this.u);
+    // For tests and the console: samples drawn of the current run, of the first overlay, of each.
     this.panel.dataset.points = String(d.points);
     this.panel.dataset.comparePoints = String(d.comparePoints ?? 0);
+    this.panel.dataset.runPoints = d.runPoints ?? '';
+    this.panel.dataset.runs = String(d.runs ?? 0);
   }
 
   drawn() {
@@ -122,15 +169,28 @@ class Figure {
     this.panel.dataset.draws = String(this.draws);
   }
 
-  //! The chart as a PNG data URL: white background, title, canvas, and a legend line.
-  png(runId) {
+  //! The chart as a PNG data URL: white background, title, canvas, and the legend (wrapped).
+  png(runsLabel) {
     const u = this.u;
     const canvas = u.ctx.canvas;
     const dpr = canvas.width / u.width;
     const caption = this.panel.querySelector('figcaption')?.cloneNode(true);
     caption?.querySelectorAll('.dim').forEach((n) => n.remove());
-    const title = `${caption?.textContent.trim() ?? ''}${runId ? ` — run ${runId}` : ''}`;
-    const legendH = 22 * dpr, titleH = 26 * dpr;
+    const title = `${caption?.textContent.trim() ?? ''}${runsLabel ? ` — ${runsLabel}` : ''}`;
+    const measure = document.createElement('canvas').getContext('2d');
+    measure.font = `${12 * dpr}px system-ui, sans-serif`;
+    // Lay the legend entries out in rows that fit the canvas width.
+    const entries = [];
+    let x = 8 * dpr, row = 0;
+    u.series.forEach((s, i) => {
+      if (i === 0 || !s.label || !s.show) return;
+      const w = 22 * dpr + measure.measureText(s.label).width + 14 * dpr;
+      if (x + w > canvas.width && x > 8 * dpr) { row++; x = 8 * dpr; }
+      entries.push({ s, i, x, row });
+      x += w;
+    });
+    const rowH = 18 * dpr, titleH = 26 * dpr;
+    const legendH = (row + 1) * rowH + 6 * dpr;
     const out = document.createElement('canvas');
     out.width = canvas.width;
     out.height = canvas.height + titleH + legendH;
@@ -141,44 +201,53 @@ class Figure {
     g.font = `600 ${13 * dpr}px system-ui, sans-serif`;
     g.fillText(title, 8 * dpr, 18 * dpr);
     g.drawImage(canvas, 0, titleH);
-    let x = 8 * dpr;
-    const y = titleH + canvas.height + 14 * dpr;
     g.font = `${12 * dpr}px system-ui, sans-serif`;
-    u.series.forEach((s, i) => {
-      if (i === 0 || !s.label || !s.show) return;
+    for (const { s, i, x: ex, row: r } of entries) {
+      const y = titleH + canvas.height + 14 * dpr + r * rowH;
       const stroke = typeof s.stroke === 'function' ? s.stroke(u, i) : s.stroke;
       g.strokeStyle = stroke;
       g.lineWidth = 2 * dpr;
       g.setLineDash((s.dash ?? []).map((v) => v * dpr));
-      g.beginPath(); g.moveTo(x, y - 4 * dpr); g.lineTo(x + 18 * dpr, y - 4 * dpr); g.stroke();
+      g.beginPath(); g.moveTo(ex, y - 4 * dpr); g.lineTo(ex + 18 * dpr, y - 4 * dpr); g.stroke();
       g.setLineDash([]);
       g.fillStyle = '#1d2330';
-      g.fillText(s.label, x + 22 * dpr, y);
-      x += 22 * dpr + g.measureText(s.label).width + 14 * dpr;
-    });
+      g.fillText(s.label, ex + 22 * dpr, y);
+    }
     return out.toDataURL('image/png');
   }
 }
 
 function timeFigure(id) {
   const spec = TIME_FIGURES[id];
-  return (primary, compare) => {
-    const cmpSeries = compare ? spec.series.filter((s) => !s.ref) : [];
-    const series = [{ label: 't [s]', value: (u, v) => fmt(v) },
-      ...spec.series.map((s) => seriesOpts(s.label, s.color, { ref: s.ref })),
-      ...cmpSeries.map((s) => seriesOpts(`${s.label} (run ${compare.id})`, s.color, { cmp: true }))];
-    const main = primary ? [primary.cols.t, ...spec.series.map((s) => primary.cols[s.col])] : [[], ...spec.series.map(() => [])];
-    let data = main;
-    if (compare) {
-      const other = [compare.cols.t, ...cmpSeries.map((s) => compare.cols[s.col])];
-      data = main[0].length && other[0].length ? uPlot.join([main, other]) : main[0].length ? [...main, ...cmpSeries.map(() => main[0].map(() => null))] : [other[0], ...spec.series.map(() => other[0].map(() => null)), ...other.slice(1)];
+  const own = spec.series.filter((s) => !s.ref);
+  const refs = spec.series.filter((s) => s.ref);
+  return (runs) => {
+    const series = [{ label: 't [s]', value: (u, v) => fmt(v) }];
+    const tables = [];
+    if (runs.length <= 1) {
+      series.push(...spec.series.map((s) => seriesOpts(s.label, s.color, { ref: s.ref })));
+      tables.push(table(runs[0], spec.series.map((s) => s.col)));
+    } else {
+      runs.forEach((run, i) => {
+        own.forEach((s, j) => series.push(seriesOpts(`${s.label} · ${runName(run)}`, RUN_COLORS[i], { dash: OWN_DASH[j] })));
+        tables.push(table(run, own.map((s) => s.col)));
+      });
+      const groups = referenceGroups(runs);
+      for (const g of groups) {
+        refs.forEach((s, j) => series.push(groups.length > 1
+          ? seriesOpts(`${s.label} · run ${g.run.id}`, RUN_COLORS[g.index], { ref: true, dash: MULTI_REF_DASH })
+          : seriesOpts(s.label, MULTI_REF_GREYS[j], { ref: true, dash: MULTI_REF_DASH })));
+        tables.push(table(g.run, refs.map((s) => s.col)));
+      }
     }
-    const tEnd = Math.max(primary ? primary.config.trajectory.duration : 0, compare ? compare.config.trajectory.duration : 0) || 1;
+    const tEnd = Math.max(0, ...runs.map((r) => r.config?.trajectory?.duration ?? 0)) || 1;
     return {
-      signature: `${id}|${compare?.id ?? ''}`,
-      points: primary ? primary.length : 0,
-      comparePoints: compare ? compare.length : 0,
-      data,
+      signature: `${id}|${series.map((s) => s.label).join('|')}`,
+      points: runs[0]?.length ?? 0,
+      comparePoints: runs[1]?.length ?? 0,
+      runPoints: lengths(runs),
+      runs: runs.length,
+      data: joinTables(tables),
       opts: {
         series,
         scales: { x: { time: false, range: (u, min, max) => [0, Math.max(tEnd, max ?? 0)] } },
@@ -191,31 +260,32 @@ function timeFigure(id) {
 }
 
 function performanceFigure(modeLabel) {
-  return (primary, compare) => {
-    const mode = primary?.mode ?? 'online';
+  return (runs) => {
+    const mode = runs[0]?.mode ?? 'online';
     const offline = mode === 'offline';
-    const cmp = compare && compare.mode === mode ? compare : null;
+    // A run tuned the other way has another x axis (iterations vs seconds): it is left out here.
+    const drawn = runs.filter((r) => r.mode === mode);
     const xOf = (r) => (offline ? r.iter.iteration : r.cols.t);
     const yOf = (r) => positive(offline ? r.iter.best_mse : r.cols.cost);
+    const count = (r) => (offline ? r.iter.iteration.length : r.length);
     const label = offline ? 'best MSE' : 'cost c(k)';
-    const series = [{ label: offline ? 'iteration' : 't [s]', value: (u, v) => fmt(v) },
-      seriesOpts(label, COLOR.cost, { points: offline })];
-    let data = primary ? [xOf(primary), yOf(primary)] : [[], []];
-    if (cmp) {
-      series.push(seriesOpts(`${label} (run ${cmp.id})`, COLOR.cost, { cmp: true, points: offline }));
-      const other = [xOf(cmp), yOf(cmp)];
-      data = data[0].length && other[0].length ? uPlot.join([data, other]) : data[0].length ? [...data, data[0].map(() => null)] : [other[0], other[0].map(() => null), other[1]];
-    }
-    modeLabel.textContent = offline
-      ? '(offline: best-so-far MSE per PSO iteration, eq. 21, log scale)'
-      : '(online: per-sample cost c(k), eq. 21, log scale)';
-    const xEnd = offline ? Math.max(primary?.config.pso.iterations ?? 1, cmp?.config.pso.iterations ?? 1)
-      : Math.max(primary?.config.trajectory.duration ?? 1, cmp?.config.trajectory.duration ?? 0);
+    const series = [{ label: offline ? 'iteration' : 't [s]', value: (u, v) => fmt(v) }];
+    if (runs.length <= 1) series.push(seriesOpts(label, COLOR.cost, { points: offline }));
+    else for (const r of drawn) series.push(seriesOpts(`${label} · ${runName(r)}`, RUN_COLORS[runs.indexOf(r)], { points: offline }));
+    const tables = runs.length <= 1 ? [runs[0] ? [xOf(runs[0]), yOf(runs[0])] : [[], []]] : drawn.map((r) => [xOf(r), yOf(r)]);
+    const left = runs.length - drawn.length;
+    modeLabel.textContent = (offline
+      ? '(offline: best-so-far MSE per PSO iteration, eq. 21, log scale'
+      : '(online: per-sample cost c(k), eq. 21, log scale') + (left ? `; ${left} run${left > 1 ? 's' : ''} tuned the other way not drawn)` : ')');
+    const xEnd = offline ? Math.max(1, ...drawn.map((r) => r.config?.pso?.iterations ?? 1))
+      : Math.max(1, ...drawn.map((r) => r.config?.trajectory?.duration ?? 1));
     return {
-      signature: `8|${mode}|${cmp?.id ?? ''}`,
-      points: primary ? (offline ? primary.iter.iteration.length : primary.length) : 0,
-      comparePoints: cmp ? (offline ? cmp.iter.iteration.length : cmp.length) : 0,
-      data,
+      signature: `8|${mode}|${series.map((s) => s.label).join('|')}`,
+      points: runs[0] ? count(runs[0]) : 0,
+      comparePoints: runs[1] && runs[1].mode === mode ? count(runs[1]) : 0,
+      runPoints: runs.map((r) => (r.mode === mode ? count(r) : 0)).join(','),
+      runs: runs.length <= 1 ? runs.length : drawn.length,
+      data: joinTables(tables),
       opts: {
         series,
         scales: {
@@ -281,39 +351,49 @@ function drawPose(u, x, y, theta, color, size) {
 }
 
 function pathFigure() {
-  let state = { primary: null, compare: null };
+  let shown = [];
   const poseHook = (u) => {
-    for (const [run, color, size] of [[state.compare, fade(COLOR.actual), 9], [state.primary, COLOR.actual, 11]]) {
-      if (!run || !run.length) continue;
+    // The current run's triangle last, on top.
+    for (let i = shown.length - 1; i >= 0; i--) {
+      const run = shown[i];
+      if (!run.length) continue;
       const k = run.length - 1;
-      drawPose(u, run.cols.x[k], run.cols.y[k], run.cols.theta[k], color, size);
+      drawPose(u, run.cols.x[k], run.cols.y[k], run.cols.theta[k], shown.length > 1 ? RUN_COLORS[i] : COLOR.actual, i === 0 ? 11 : 9);
     }
   };
-  return (primary, compare) => {
-    state = { primary, compare };
-    const desired = primary ? [primary.desired.x, primary.desired.y] : [[], []];
-    const actual = primary ? [primary.cols.x, primary.cols.y] : [[], []];
-    // The desired path is drawn last, dashed on top of the actual one, so both stay visible.
+  return (runs) => {
+    shown = runs;
+    // x–y pairs per series; the desired path is drawn last, dashed on top of the actual ones.
     const facets = () => [{ scale: 'x', auto: false }, { scale: 'y', auto: false }];
-    const series = [{}, { ...seriesOpts('actual x, y', COLOR.actual), facets: facets() }];
-    const data = [null, actual];
-    if (compare) {
-      series.push({ ...seriesOpts(`actual (run ${compare.id})`, COLOR.actual, { cmp: true }), facets: facets() });
-      data.push([compare.cols.x, compare.cols.y]);
-      if (!primary || primary.config.trajectory.kind !== compare.config.trajectory.kind) {
-        series.push({ ...seriesOpts(`desired (run ${compare.id})`, COLOR.reference, { cmp: true }), facets: facets() });
-        data.push([compare.desired.x, compare.desired.y]);
+    const series = [{}];
+    const data = [null];
+    if (runs.length <= 1) {
+      const run = runs[0];
+      series.push({ ...seriesOpts('actual x, y', COLOR.actual), facets: facets() });
+      data.push(run ? [run.cols.x, run.cols.y] : [[], []]);
+      series.push({ ...seriesOpts('desired x_r, y_r', COLOR.reference, { ref: true }), facets: facets() });
+      data.push(run ? [run.desired.x, run.desired.y] : [[], []]);
+    } else {
+      runs.forEach((run, i) => {
+        series.push({ ...seriesOpts(`x, y · ${runName(run)}`, RUN_COLORS[i]), facets: facets() });
+        data.push([run.cols.x, run.cols.y]);
+      });
+      const groups = referenceGroups(runs);
+      for (const g of groups) {
+        series.push({ ...(groups.length > 1
+          ? seriesOpts(`desired · run ${g.run.id}`, RUN_COLORS[g.index], { ref: true, dash: MULTI_REF_DASH })
+          : seriesOpts('desired x_r, y_r', MULTI_REF_GREYS[0], { ref: true, dash: REF_DASH })), facets: facets() });
+        data.push([g.run.desired.x, g.run.desired.y]);
       }
     }
-    series.push({ ...seriesOpts('desired x_r, y_r', COLOR.reference, { ref: true }), facets: facets() });
-    data.push(desired);
-    const pairs = data.slice(1);
     for (const s of series.slice(1)) s.paths = uPlot.paths.linear();
-    const bounds = bboxOf(pairs);
+    const bounds = bboxOf(data.slice(1));
     return {
       signature: `4a|${series.map((s) => s.label).join('|')}`,
-      points: primary ? primary.length : 0,
-      comparePoints: compare ? compare.length : 0,
+      points: runs[0]?.length ?? 0,
+      comparePoints: runs[1]?.length ?? 0,
+      runPoints: lengths(runs),
+      runs: runs.length,
       data,
       resetScales: false,
       afterData: (u) => equalAxes(u, bounds),
@@ -341,8 +421,10 @@ export class Figures {
     }
   }
 
-  update(primary, compare) {
-    for (const f of Object.values(this.items)) f.update(primary, compare);
+  //! Draws the shown runs (at most MAX_RUNS; the first is the current run) in every figure.
+  update(runs) {
+    const list = runs.filter(Boolean).slice(0, MAX_RUNS);
+    for (const f of Object.values(this.items)) f.update(list);
   }
 
   png(id, runId) { return this.items[id].png(runId); }

@@ -1,6 +1,14 @@
 // The settings form: built from a field table, filled from GET /api/config, read back into the
 // partial configuration that POST /api/runs takes. Each field has an error slot, addressed by the
 // dotted path the server names in a 400 {"error", "field"}.
+//
+// The controller kind (`controller.kind`) picks the PSO search box shown under "More": one row
+// per parameter of that kind (names, units and default box from GET /api/controllers), with
+// `pso.lower` / `pso.upper` inputs. Each kind keeps its own box: switching away and back restores
+// what was typed for it.
+
+//! How the controller selector names each kind (a kind the server adds later shows its bare name).
+export const KIND_LABEL = { cdnc: 'CDNC (neural, paper)', kanayama: 'Kanayama (1990)', ramsete: 'Ramsete (WPILib)' };
 
 const TRAJECTORY_KINDS = [['paper', 'paper, eq. 24–25'], ['circle', 'circle'], ['figure_eight', 'figure eight']];
 
@@ -14,7 +22,8 @@ const GROUPS = [
     { key: 'trajectory.amplitude', label: 'Amplitude', unit: 'm', when: (v) => v['trajectory.kind'] === 'figure_eight' },
     { key: 'trajectory.period', label: 'Period', unit: 's', when: (v) => v['trajectory.kind'] !== 'paper' },
   ] },
-  { legend: 'Tuning (PSO)', fields: [
+  { legend: 'Controller and tuning (PSO)', fields: [
+    { key: 'controller.kind', label: 'Controller', options: [['cdnc', KIND_LABEL.cdnc]] },
     { key: 'tuning.mode', label: 'Mode', options: [['online', 'online'], ['offline', 'offline']] },
     { key: 'tuning.horizon', label: 'Horizon', unit: 'samples', int: true, when: (v) => v['tuning.mode'] === 'online' },
     { key: 'pso.particles', label: 'Particles', int: true },
@@ -65,18 +74,102 @@ export class SettingsForm {
       const box = document.createElement(group.details ? 'details' : 'fieldset');
       if (group.details) {
         box.className = 'more';
-        box.innerHTML = `<summary>${group.legend}: sample time, initial pose, limits</summary>`;
+        box.innerHTML = `<summary>${group.legend}: sample time, initial pose, limits, PSO box</summary>`;
       } else {
         box.innerHTML = `<legend>${group.legend}</legend>`;
       }
       for (const f of group.fields) box.append(this.fieldRow(f));
+      if (group.details) box.append(this.boxBlock());
       host.append(box);
     }
+    this.catalogue = new Map();       // kind → {parameters, units, defaults, lower, upper}
+    this.boxes = new Map();           // kind → {lower, upper} as last typed for that kind
+    this.boxKind = null;              // the kind whose box the inputs hold
+    this.kindsKnown = false;          // GET /api/controllers answered: kind and box are sent
     form.addEventListener('input', (e) => {
       const key = e.target?.dataset?.field;
       if (key) this.clearError(key);
+      if (e.target?.dataset?.bound) this.clearError('pso.box');
       this.applyVisibility();
     });
+    this.inputs['controller.kind'].addEventListener('change', () => this.showBox(this.kind));
+  }
+
+  get kind() { return this.inputs['controller.kind'].value; }
+
+  boxBlock() {
+    const block = document.createElement('div');
+    block.className = 'box';
+    block.dataset.box = '';
+    block.innerHTML = `<div class="box-title">PSO search box <span class="dim" data-box-kind></span></div>
+      <table class="box-table"><thead><tr><th scope="col">parameter</th><th scope="col" data-box-default>default</th>
+      <th scope="col">lower</th><th scope="col">upper</th></tr></thead><tbody data-box-rows></tbody></table>
+      <div class="field-error" data-error-for="pso.box" role="alert"></div>`;
+    this.boxEl = block;
+    return block;
+  }
+
+  //! The kinds the server offers (GET /api/controllers): fills the selector and the box.
+  setCatalogue(controllers) {
+    this.catalogue = new Map(controllers.map((c) => [c.kind, c]));
+    this.kindsKnown = true;
+    const select = this.inputs['controller.kind'];
+    const keep = select.value;
+    select.replaceChildren(...controllers.map((c) => new Option(KIND_LABEL[c.kind] ?? c.kind, c.kind)));
+    if (this.catalogue.has(keep)) select.value = keep;
+    this.boxKind = null;
+    this.showBox(select.value);
+  }
+
+  //! Shows kind's box: what was typed for it before, else the box the server gave.
+  showBox(kind, box) {
+    if (this.boxKind && this.boxKind !== kind) this.boxes.set(this.boxKind, this.boxValues());
+    const entry = this.catalogue.get(kind);
+    const rows = this.boxEl.querySelector('[data-box-rows]');
+    this.boxKind = kind;
+    this.boxInputs = { lower: [], upper: [] };
+    this.boxEl.dataset.boxKind = kind;
+    if (!entry) { rows.replaceChildren(); this.boxEl.hidden = true; return; }
+    this.boxEl.hidden = false;
+    const saved = box ?? this.boxes.get(kind) ?? { lower: entry.lower.map(String), upper: entry.upper.map(String) };
+    const hasDefaults = Array.isArray(entry.defaults);
+    this.boxEl.querySelector('[data-box-default]').hidden = !hasDefaults;
+    this.boxEl.querySelector('[data-box-kind]').textContent =
+      `(${KIND_LABEL[kind] ?? kind}: ${entry.parameters.length} parameters, pso.lower / pso.upper)`;
+    rows.replaceChildren(...entry.parameters.map((name, i) => {
+      const tr = document.createElement('tr');
+      tr.dataset.param = name;
+      const unit = entry.units?.[i];
+      const th = document.createElement('th');
+      th.scope = 'row';
+      th.innerHTML = '<span class="name"></span> <span class="unit"></span>';
+      th.querySelector('.name').textContent = name;
+      th.querySelector('.unit').textContent = unit && unit !== '1' ? `[${unit}]` : '';
+      tr.append(th);
+      if (hasDefaults) {
+        const td = tr.insertCell();
+        td.className = 'dflt';
+        td.textContent = String(entry.defaults[i]);
+      }
+      for (const bound of ['lower', 'upper']) {
+        const input = document.createElement('input');
+        input.type = 'number';
+        input.step = 'any';
+        input.inputMode = 'decimal';
+        input.name = `pso.${bound}[${i}]`;
+        input.dataset.field = `pso.${bound}[${i}]`;
+        input.dataset.bound = bound;
+        input.setAttribute('aria-label', `${name} ${bound} bound`);
+        input.value = saved[bound][i] ?? '';
+        this.boxInputs[bound].push(input);
+        tr.insertCell().append(input);
+      }
+      return tr;
+    }));
+  }
+
+  boxValues() {
+    return { lower: this.boxInputs.lower.map((i) => i.value), upper: this.boxInputs.upper.map((i) => i.value) };
   }
 
   fieldRow(f) {
@@ -116,6 +209,19 @@ export class SettingsForm {
       const v = f.key === 'realtime_factor' ? realtimeFactor : get(config, f.key);
       if (v !== undefined) this.inputs[f.key].value = String(v);
     }
+    this.boxes.clear();
+    this.boxKind = null;
+    const kind = config.controller?.kind ?? 'cdnc';
+    this.inputs['controller.kind'].value = kind;
+    if (!this.catalogue.has(kind) && Array.isArray(config.pso?.lower)) {
+      // No catalogue (an older server): the box of the configuration, parameters by position.
+      this.catalogue.set(kind, { kind, parameters: config.pso.lower.map((_, i) => `w${i + 1}`), units: [], defaults: null,
+        lower: config.pso.lower, upper: config.pso.upper });
+    }
+    const box = Array.isArray(config.pso?.lower) && Array.isArray(config.pso?.upper)
+      && config.pso.lower.length === this.catalogue.get(kind)?.parameters.length
+      ? { lower: config.pso.lower.map(String), upper: config.pso.upper.map(String) } : undefined;
+    this.showBox(kind, box);
     this.clearErrors();
     this.applyVisibility();
   }
@@ -139,6 +245,7 @@ export class SettingsForm {
     const v = this.values();
     for (const f of FIELDS) {
       if (f.when && !f.when(v)) continue;          // hidden parameters keep the server's value
+      if (f.key === 'controller.kind' && !this.kindsKnown) continue;   // a server without kinds
       const raw = this.inputs[f.key].value.trim();
       if (f.options) { set(body, f.key, raw); continue; }
       if (raw === '') { this.showError(f.key, 'a number is required'); ok = false; continue; }
@@ -146,7 +253,32 @@ export class SettingsForm {
       if (!Number.isFinite(n)) { this.showError(f.key, 'not a number'); ok = false; continue; }
       set(body, f.key, n);
     }
+    if (this.kindsKnown && this.boxInputs?.lower.length) {
+      for (const bound of ['lower', 'upper']) {
+        const values = this.boxInputs[bound].map((input, i) => {
+          const n = input.value.trim() === '' ? NaN : Number(input.value);
+          if (!Number.isFinite(n)) {
+            this.showError(`pso.${bound}[${i}]`, `pso.${bound}[${i}] (${this.catalogue.get(this.boxKind)?.parameters[i]}) is not a number`);
+            ok = false;
+          }
+          return n;
+        });
+        set(body, `pso.${bound}`, values);
+      }
+    }
     return ok ? body : null;
+  }
+
+  //! The POST /api/compare body: the same settings without what is per kind (the kind itself,
+  //! its box and its weights: each run of a comparison uses its own kind's default box).
+  compareBody() {
+    const body = this.body();
+    if (!body) return null;
+    delete body.weights;
+    delete body.controller?.kind;
+    if (body.controller && !Object.keys(body.controller).length) delete body.controller;
+    if (body.pso) { delete body.pso.lower; delete body.pso.upper; }
+    return body;
   }
 
   //! The form's configuration as far as it parses, quietly (for the preview of the path).
@@ -164,6 +296,17 @@ export class SettingsForm {
 
   //! Shows a server error next to the field it names; returns the key used ('' = whole form).
   showError(field, message) {
+    const boxMatch = /^(pso\.(lower|upper)|weights)(\[(\d+)\])?$/.exec(field ?? '');
+    if (boxMatch && this.boxEl && !this.boxEl.hidden) {
+      this.form.querySelector('[data-error-for="pso.box"]').textContent = message;
+      const inputs = boxMatch[2] ? this.boxInputs[boxMatch[2]] : [];
+      const marked = boxMatch[4] !== undefined ? [inputs[Number(boxMatch[4])]].filter(Boolean) : inputs;
+      for (const input of marked) input.setAttribute('aria-invalid', 'true');
+      this.boxEl.closest('details').open = true;
+      (marked[0] ?? this.boxEl).scrollIntoView?.({ block: 'nearest' });
+      marked[0]?.focus({ preventScroll: true });
+      return 'pso.box';
+    }
     const key = this.resolve(field);
     const slot = this.form.querySelector(`[data-error-for="${CSS.escape(key)}"]`);
     slot.textContent = key === field || !field ? message : `${field}: ${message}`;
@@ -196,10 +339,11 @@ export class SettingsForm {
     const slot = this.form.querySelector(`[data-error-for="${CSS.escape(key)}"]`);
     if (slot) slot.textContent = '';
     this.inputs[key]?.removeAttribute('aria-invalid');
+    if (key === 'pso.box') for (const input of this.boxEl.querySelectorAll('input')) input.removeAttribute('aria-invalid');
   }
 
   clearErrors() {
     for (const slot of this.form.querySelectorAll('[data-error-for]')) slot.textContent = '';
-    for (const input of Object.values(this.inputs)) input.removeAttribute('aria-invalid');
+    for (const input of this.form.querySelectorAll('[aria-invalid]')) input.removeAttribute('aria-invalid');
   }
 }

@@ -24,6 +24,9 @@ export class Run {
     this.status = 'queued';
     this.progress = 0;
     this.mse = null;
+    this.metrics = null;       // the scorecard (BASELINES.md), from `done` or GET /api/runs/{id}
+    this.kind = config?.controller?.kind ?? 'cdnc';
+    this.group = null;         // compare group id, or null
     this.error = null;
     this.version = 0;          // bumped on every change; figures redraw when it moves
   }
@@ -31,6 +34,18 @@ export class Run {
   get mode() { return this.config?.tuning?.mode ?? 'online'; }
   get length() { return this.cols.t.length; }
   get finished() { return TERMINAL.has(this.status); }
+
+  //! Takes what GET /api/runs/{id} (or a runs-list entry) says about the run.
+  absorb(info) {
+    if (!info) return;
+    if (info.status && !this.finished) this.status = info.status;
+    if (Number.isFinite(info.mse)) this.mse = info.mse;
+    if (info.metrics) this.metrics = info.metrics;
+    if (info.kind) this.kind = info.kind;
+    if (info.group !== undefined) this.group = info.group;
+    if (info.error) this.error = info.error;
+    this.version++;
+  }
 
   //! Applies one SSE event; returns false if it was a duplicate (id already seen).
   apply(id, type, data) {
@@ -50,6 +65,7 @@ export class Run {
     } else if (type === 'done') {
       if (data.status) this.status = data.status;
       if (data.mse !== undefined) this.mse = data.mse;
+      if (data.metrics) this.metrics = data.metrics;
       if (data.error) this.error = data.error;
       if (this.status === 'done') this.progress = 1;
     }

@@ -1,0 +1,128 @@
+// The scorecard table: one column per shown run, one row per metric of BASELINES.md, the best
+// value of each row marked, and the same table as CSV. It only displays the `metrics` the server
+// computed (a run's scorecard is null until it is done); nothing is recomputed here.
+
+import { RUN_COLORS, runName } from './figures.js';
+
+//! The metrics, in the order of BASELINES.md; lower is better for every one of them.
+export const METRICS = [
+  { key: 'mse', label: 'MSE (eq. 21)', unit: '', title: 'mean of c(k), eq. 21' },
+  { key: 'rms_position', label: 'RMS position error', unit: 'm', settled: true, title: 'sqrt(mean of e_p²) over the settled samples' },
+  { key: 'max_position', label: 'max position error', unit: 'm', settled: true, title: 'max of e_p over the settled samples' },
+  { key: 'rms_heading', label: 'RMS heading error', unit: 'rad', settled: true, title: 'sqrt(mean of e_θ²) over the settled samples' },
+  { key: 'iae_position', label: 'IAE position', unit: 'm·s', title: 'Σ e_p · Ts over all samples' },
+  { key: 'effort', label: 'effort', unit: 'N²·m²', title: 'mean of τ_r² + τ_l² (applied torques)' },
+  { key: 'saturated', label: 'torque saturated', unit: 'fraction', title: 'fraction of samples at which the controller asked for more than the torque limit' },
+  { key: 'wheel_limited', label: 'wheel speed at limit', unit: 'fraction', title: 'fraction of samples with a wheel speed at the clamp' },
+];
+
+const fmt = (v) => (v === 0 ? '0' : Math.abs(v) >= 1e5 || Math.abs(v) < 1e-3 ? v.toExponential(3) : v.toPrecision(4));
+
+//! Which columns hold the row's lowest value (all of them on a tie); none with fewer than two values.
+export function bestOf(values) {
+  const nums = values.filter((v) => typeof v === 'number' && Number.isFinite(v));
+  if (nums.length < 2) return values.map(() => false);
+  const min = Math.min(...nums);
+  return values.map((v) => v === min);
+}
+
+const csvField = (s) => (/[",\n]/.test(s) ? `"${s.replace(/"/g, '""')}"` : s);
+
+export class Scorecard {
+  constructor(root) {
+    this.root = root;                         // the [data-scorecard] section
+    this.table = root.querySelector('table');
+    this.note = root.querySelector('[data-scorecard-note]');
+    this.signature = '';
+    this.runs = [];
+  }
+
+  //! Rebuilds the table when the shown runs, their status or their metrics changed.
+  update(runs) {
+    const signature = runs.map((r) => `${r.id}:${r.kind}:${r.status}:${r.metrics ? 'm' : '-'}`).join('|');
+    if (signature === this.signature) return;
+    this.signature = signature;
+    this.runs = runs;
+    this.root.hidden = runs.length === 0;
+    this.root.dataset.runs = String(runs.length);
+    this.root.querySelector('[data-action="scorecard-csv"]').disabled = !runs.some((r) => r.metrics);
+    const multi = runs.length > 1;
+
+    const head = document.createElement('thead');
+    const hr = head.insertRow();
+    const corner = document.createElement('th');
+    corner.scope = 'col';
+    corner.textContent = 'metric [unit]';
+    hr.append(corner);
+    runs.forEach((run, i) => {
+      const th = document.createElement('th');
+      th.scope = 'col';
+      th.dataset.runId = run.id;
+      th.dataset.kind = run.kind;
+      th.innerHTML = '<span class="swatch" aria-hidden="true"></span><span class="run-id"></span><span class="kind"></span>';
+      th.querySelector('.swatch').style.background = multi ? RUN_COLORS[i] : 'transparent';
+      th.querySelector('.run-id').textContent = `run ${run.id}`;
+      th.querySelector('.kind').textContent = run.kind;
+      hr.append(th);
+    });
+
+    const body = document.createElement('tbody');
+    for (const m of METRICS) {
+      const tr = body.insertRow();
+      tr.dataset.metric = m.key;
+      const th = document.createElement('th');
+      th.scope = 'row';
+      th.title = m.title;
+      th.innerHTML = m.unit ? `${m.label} <span class="unit">[${m.unit}]</span>` : m.label;
+      tr.append(th);
+      const values = runs.map((r) => (r.metrics ? r.metrics[m.key] : undefined));
+      const best = bestOf(values);
+      values.forEach((v, i) => {
+        const td = tr.insertCell();
+        if (typeof v === 'number' && Number.isFinite(v)) {
+          td.textContent = fmt(v);
+          td.dataset.value = String(v);
+        } else if (v === null) {
+          td.textContent = 'n/a';
+          td.title = m.settled ? 'no sample after the settle time' : 'not reported';
+          td.className = 'na';
+        } else {
+          td.textContent = runs[i].finished ? '–' : '…';
+          td.title = runs[i].finished ? `run ${runs[i].status}: no scorecard` : 'the scorecard comes when the run is done';
+          td.className = 'pending';
+        }
+        if (best[i]) {
+          td.classList.add('best');
+          td.dataset.best = 'true';
+          const mark = document.createElement('span');
+          mark.className = 'mark';
+          mark.textContent = '★';
+          mark.setAttribute('aria-label', 'best');
+          mark.title = 'best (lowest) in this row';
+          td.prepend(mark);
+        }
+      });
+    }
+    this.table.replaceChildren(head, body);
+    const settle = runs.find((r) => r.config?.scorecard?.settle_time != null)?.config.scorecard.settle_time ?? 10;
+    this.note.textContent = `${multi ? '★ best in the row; ' : ''}lower is better in every row. `
+      + `RMS and max errors count samples from t = ${settle} s on (scorecard.settle_time).`;
+  }
+
+  //! The table as CSV: the raw numbers the server sent (full precision), a `best` column.
+  csv() {
+    const header = ['metric', 'unit', ...this.runs.map((r) => runName(r)), 'best'];
+    const lines = [header.map(csvField).join(',')];
+    for (const m of METRICS) {
+      const values = this.runs.map((r) => (r.metrics ? r.metrics[m.key] : undefined));
+      const best = bestOf(values);
+      const bestIds = this.runs.filter((r, i) => best[i]).map((r) => r.id).join(' ');
+      lines.push([m.key, m.unit, ...values.map((v) => (typeof v === 'number' ? String(v) : '')), bestIds].map(csvField).join(','));
+    }
+    return `${lines.join('\n')}\n`;
+  }
+
+  fileName() {
+    return `cdnc-scorecard-${this.runs.map((r) => r.id).join('-') || 'empty'}.csv`;
+  }
+}
