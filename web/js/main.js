@@ -87,6 +87,7 @@ function renderRunPanel() {
       a.setAttribute('aria-disabled', 'true');
     }
   }
+  $('[data-download-run]').textContent = state.shown.length > 1 && run ? `run ${run.id}:` : '';
   renderShown();
   for (const li of el.runs.children) {
     const shown = state.runs.get(li.dataset.runId);
@@ -111,7 +112,7 @@ function renderShown() {
     const li = document.createElement('li');
     li.dataset.runId = run.id;
     li.dataset.kind = run.kind;
-    li.innerHTML = `<span class="swatch" aria-hidden="true"></span><span class="who"><code></code> <span class="kind"></span></span>
+    li.innerHTML = `<span class="swatch" aria-hidden="true"></span><span class="who">run <code></code> · <span class="kind"></span></span>
       <span class="st"></span><span class="val"></span>
       <button type="button" class="link" data-action="remove-shown" title="stop showing this run">remove</button>`;
     li.querySelector('.swatch').style.background = RUN_COLORS[i];
@@ -366,6 +367,7 @@ window.cdnc = {
   figures,
   scorecard,
   streams: state.streams,
+  redraw: () => requestDraw(),
   ready: null,
 };
 
