@@ -19,12 +19,18 @@ constexpr int kBadInput = 2;
 const char* kUsage = R"(usage:
   cdnc simulate FILE|-              run fixed weights or open-loop torques
   cdnc tune [--threads N] FILE|-    tune the controller by PSO (offline or online)
-  cdnc config                       print the default configuration
+  cdnc compare [--threads N] FILE|- tune every controller kind on one configuration
+  cdnc config [--kind KIND]         print the default configuration (of a kind)
   cdnc --help
 
 FILE holds a JSON configuration (partial: it merges over the defaults); - reads stdin.
-simulate also needs "weights" (17 numbers) or "torques" ([[tau_right, tau_left], ...]).
-Output on stdout: {"samples": {column: [...]}, "mse": ..., ...}. Exit status 2 on bad input.
+controller.kind is cdnc (default), kanayama or ramsete; weights, pso.lower and pso.upper have
+its length (17, 5, 4). simulate needs "weights" or "torques" ([[tau_right, tau_left], ...]),
+except that kanayama and ramsete default to their textbook gains.
+compare takes no weights, pso.lower, pso.upper or controller.kind: each kind has its own.
+Output on stdout: {"samples": {column: [...]}, "mse": ..., "metrics": {...}, ...};
+compare prints {"controllers": [{"kind", "weights", "mse", "metrics", "outcome"}, ...]}.
+Exit status 2 on bad input.
 )";
 
 //! Wrong command-line words: the message, then the usage text.
@@ -67,8 +73,9 @@ int run(int argc, char** argv) {
     std::cout << kUsage;
     return 0;
   }
-  if (command == "config" && argc == 2) {
-    std::cout << io::config_to_json(Config{}).dump(2) << "\n";
+  if (command == "config" && (argc == 2 || (argc == 4 && std::string(argv[2]) == "--kind"))) {
+    const ControllerKind kind = argc == 4 ? io::kind_from_string(argv[3], "--kind") : ControllerKind::cdnc;
+    std::cout << io::config_to_json(default_config(kind)).dump(2) << "\n";
     return 0;
   }
   if (command == "simulate" && argc == 3) {
@@ -76,7 +83,7 @@ int run(int argc, char** argv) {
     std::cout << io::result_to_json(io::run(request)).dump() << "\n";
     return 0;
   }
-  if (command == "tune") {
+  if (command == "tune" || command == "compare") {
     TuningOptions options;
     std::string path;
     for (int i = 2; i < argc; ++i) {
@@ -91,9 +98,17 @@ int run(int argc, char** argv) {
         throw UsageError("unexpected argument " + arg);
       }
     }
-    if (path.empty()) throw UsageError("tune needs FILE or -");
-    const Config config = io::config_from_json(io::parse_document(read_input(path)));
-    std::cout << io::result_to_json(tune(config, {}, options)).dump() << "\n";
+    if (path.empty()) throw UsageError(command + " needs FILE or -");
+    const io::json doc = io::parse_document(read_input(path));
+    if (command == "tune") {
+      std::cout << io::result_to_json(tune(io::config_from_json(doc), {}, options)).dump() << "\n";
+      return 0;
+    }
+    io::json controllers = io::json::array();
+    for (const Config& config : io::compare_configs_from_json(doc)) {
+      controllers.push_back(io::compare_entry_to_json(tune(config, {}, options)));
+    }
+    std::cout << io::json{{"controllers", std::move(controllers)}}.dump() << "\n";
     return 0;
   }
   throw UsageError("unknown command or arguments: " + command);

@@ -3,7 +3,12 @@ add_library(cdnc_core
   src/reference.cpp
   src/robot.cpp
   src/prediction.cpp
+  src/controller_kind.cpp
   src/controller.cpp
+  src/cdnc_network.cpp
+  src/kanayama.cpp
+  src/ramsete.cpp
+  src/scorecard.cpp
   src/simulation.cpp
   src/swarm.cpp
   src/tuning.cpp

@@ -9,6 +9,7 @@ add_library(cdnc_server
   src/events.cpp
   src/http_server.cpp
   src/routes.cpp
+  src/routes_controllers.cpp
   src/run_manager.cpp
   src/server_config.cpp
 )

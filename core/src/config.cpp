@@ -105,7 +105,9 @@ void validate(const Config& c) {
   require_between("pso.c1", s.c1, 0.0, 10.0);
   require_between("pso.c2", s.c2, 0.0, 10.0);
   require_positive_at_most("pso.velocity_clamp", s.velocity_clamp, 10.0);
-  for (int i = 0; i < kWeightCount; ++i) {
+  require_parameter_count("pso.lower", c.controller.kind, s.lower.size());
+  require_parameter_count("pso.upper", c.controller.kind, s.upper.size());
+  for (int i = 0; i < s.lower.size(); ++i) {
     require_between(indexed("pso.lower", i), s.lower[i], -1e3, 1e3);
     require_between(indexed("pso.upper", i), s.upper[i], -1e3, 1e3);
     if (s.lower[i] > s.upper[i]) {
@@ -121,6 +123,28 @@ void validate(const Config& c) {
   for (int i = 0; i < kCostTerms; ++i) {
     require_between(indexed("tuning.cost_weights", i), t.cost_weights[i], 0.0, 1e6);
   }
+  require_between("scorecard.settle_time", c.scorecard.settle_time, 0.0, 1e6);
+}
+
+void require_parameter_count(const std::string& field, ControllerKind kind, int count) {
+  const int expected = parameter_count(kind);
+  if (count != expected) {
+    throw ConfigError(field, field + " must have " + std::to_string(expected) +
+                                 " values for controller.kind " + to_string(kind) + ", got " +
+                                 std::to_string(count));
+  }
+}
+
+void use_kind(Config& config, ControllerKind kind) {
+  config.controller.kind = kind;
+  config.pso.lower = controller_info(kind).lower;
+  config.pso.upper = controller_info(kind).upper;
+}
+
+Config default_config(ControllerKind kind) {
+  Config config;
+  use_kind(config, kind);
+  return config;
 }
 
 void validate_for_tuning(const Config& config) {

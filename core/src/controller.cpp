@@ -1,20 +1,11 @@
 #include "cdnc/controller.hpp"
 
+#include "cdnc/laws.hpp"
+
 #include <algorithm>
 #include <cmath>
 
 namespace cdnc {
-namespace {
-
-//! Bipolar sigmoid 2/(1+e^(−x)) − 1 (eqs. 14–16), written as tanh(x/2) so it cannot overflow.
-double bipolar_sigmoid(double x) { return std::tanh(x / 2); }
-
-//! One input neuron (eqs. 11–13): the error, its sum and its difference with the last one.
-double neuron_input(double e, double e_prev, double w_error, double w_sum, double w_diff) {
-  return e * w_error + (e + e_prev) * w_sum + (e - e_prev) * w_diff;
-}
-
-}  // namespace
 
 TrackingError tracking_error(const Reference& ref, int k, const RobotState& s, double cos_theta,
                              double sin_theta) {
@@ -33,19 +24,35 @@ Torques saturate(Torques tau, double limit) {
   return {std::clamp(tau.right, -limit, limit), std::clamp(tau.left, -limit, limit)};
 }
 
-Torques control(const Weights& w, const TrackingError& e, ControllerMemory& memory,
-                double torque_limit) {
-  const TrackingError& prev = memory.error;
-  const double o_x = bipolar_sigmoid(neuron_input(e.x, prev.x, w[0], w[1], w[2]));
-  const double o_y = bipolar_sigmoid(neuron_input(e.y, prev.y, w[3], w[4], w[5]));
-  const double o_theta = bipolar_sigmoid(neuron_input(e.theta, prev.theta, w[6], w[7], w[8]));
-  const double net1 = o_x * w[9] + o_y * w[10] + o_theta * w[11];   // eq. 17
-  const double net2 = o_x * w[12] + o_y * w[13] + o_theta * w[14];  // eq. 18
-  const Torques tau = saturate({net1 + w[15] * memory.torques.right,    // eq. 19
-                                net2 + w[16] * memory.torques.left},    // eq. 20
-                               torque_limit);
-  memory = {e, tau};
-  return tau;
+// The one place that picks the law. The baselines' gains end with k_v, k_ω of the inversion.
+Torques requested_torques(const Config& config, const Weights& w, const ControlInput& in,
+                          ControllerMemory& memory) {
+  switch (config.controller.kind) {
+    case ControllerKind::kanayama:
+      return dynamic_inversion(config.robot, w[3], w[4], kanayama_command(w, in), in.v, in.omega);
+    case ControllerKind::ramsete:
+      return dynamic_inversion(config.robot, w[2], w[3], ramsete_command(w, in), in.v, in.omega);
+    case ControllerKind::cdnc:
+      break;
+  }
+  return cdnc_network(w, in.error, memory, config.controller.torque_limit);
+}
+
+Torques control(const Config& config, const Weights& w, const ControlInput& in,
+                ControllerMemory& memory) {
+  return saturate(requested_torques(config, w, in, memory), config.controller.torque_limit);
+}
+
+// BASELINES.md: the velocity loop's accelerations, then v̇ = (τ_r + τ_l)/(m r) and
+// ω̇ = L (τ_r − τ_l)/(2 r I) (MODEL.md) solved for the torques.
+Torques dynamic_inversion(const RobotParams& robot, double k_v, double k_omega,
+                          VelocityCommand command, double v, double omega) {
+  const double a = k_v * (command.v - v);
+  const double alpha = k_omega * (command.omega - omega);
+  const double r = robot.wheel_radius;
+  const double linear = robot.mass * r * a;
+  const double angular = 2 * r * robot.inertia * alpha / robot.track_width;
+  return {(linear + angular) / 2, (linear - angular) / 2};
 }
 
 std::array<double, kCostTerms> cost_terms(const Reference& ref, int k, const TrackingError& e,

@@ -8,8 +8,9 @@
 
 namespace cdnc::detail {
 
-//! Policy: std::optional<Torques>(int k, const RobotState&, const TrackingError&); an empty
-//! answer cancels the run. OnSample: void(const Sample&).
+//! Policy: std::optional<Torques>(int k, const RobotState&, const TrackingError&), the torques
+//! requested at k before the actuator limit (applied here); an empty answer cancels the run.
+//! OnSample: void(const Sample&). The result carries the scorecard of its rows.
 template <class Policy, class OnSample>
 SimulationResult run_real_plant(const Config& config, const RunGrid& grid, int samples,
                                 Policy&& policy, OnSample&& on_sample) {
@@ -21,20 +22,22 @@ SimulationResult run_real_plant(const Config& config, const RunGrid& grid, int s
   for (int k = 0; k < samples; ++k) {
     const TrackingError error = tracking_error(ref, k, state);
     const WheelSpeeds wheels = wheel_speeds(config.robot, state);
-    const std::optional<Torques> torques = policy(k, state, error);
-    if (!torques) {
+    const std::optional<Torques> requested = policy(k, state, error);
+    if (!requested) {
       result.outcome = Outcome::cancelled;
       break;
     }
+    if (exceeds(*requested, config.controller.torque_limit)) ++result.saturated_samples;
+    const Torques torques = saturate(*requested, config.controller.torque_limit);
     const Sample row{k * config.sample_time, state.x, state.y, state.theta, state.v, state.omega,
-                     wheels.right, wheels.left, torques->right, torques->left, ref.x[k], ref.y[k],
+                     wheels.right, wheels.left, torques.right, torques.left, ref.x[k], ref.y[k],
                      ref.theta[k], error.x, error.y, error.theta,
                      sample_cost(cost_terms(ref, k, error, wheels))};
     result.samples.push_back(row);
     total_cost += row.cost;
     on_sample(row);
     if (k + 1 == samples) break;
-    advance_sample(config.robot, state, *torques, config.sample_time, config.substeps,
+    advance_sample(config.robot, state, torques, config.sample_time, config.substeps,
                    grid.disturbance, k);
     if (!is_finite(state)) {
       result.outcome = Outcome::diverged;
@@ -42,6 +45,7 @@ SimulationResult run_real_plant(const Config& config, const RunGrid& grid, int s
     }
   }
   result.mse = result.samples.empty() ? 0.0 : total_cost / static_cast<double>(result.samples.size());
+  result.metrics = scorecard(config, result.samples, result.saturated_samples);
   return result;
 }
 

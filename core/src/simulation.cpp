@@ -30,14 +30,15 @@ SimulationResult simulate(const Config& config, const RunGrid& grid, const Weigh
   ControllerMemory memory;
   return detail::run_real_plant(
       config, grid, grid.samples,
-      [&](int, const RobotState&, const TrackingError& error) -> std::optional<Torques> {
-        return control(weights, error, memory, config.controller.torque_limit);
+      [&](int k, const RobotState& state, const TrackingError& error) -> std::optional<Torques> {
+        return requested_torques(config, weights, control_input(grid.reference, k, state, error), memory);
       },
       [](const Sample&) {});
 }
 
 SimulationResult simulate(const Config& config, const Weights& weights) {
   validate(config);
+  require_parameter_count("weights", config.controller.kind, weights.size());
   return simulate(config, make_run_grid(config), weights);
 }
 
@@ -51,7 +52,7 @@ SimulationResult simulate_open_loop(const Config& config, const std::vector<Torq
   return detail::run_real_plant(
       config, grid, static_cast<int>(torques.size()),
       [&](int k, const RobotState&, const TrackingError&) -> std::optional<Torques> {
-        return saturate(torques[k], config.controller.torque_limit);
+        return torques[k];  // run_real_plant applies the actuator limit
       },
       [](const Sample&) {});
 }
@@ -71,7 +72,7 @@ double episode_cost(const Config& config, const RunGrid& grid, const Weights& we
     for (int i = 0; i < kCostTerms; ++i) total += cost_weights[i] * terms[i];
     if (total >= total_bound) return kInf;
     if (k + 1 == grid.samples) break;
-    const Torques tau = control(weights, error, memory, config.controller.torque_limit);
+    const Torques tau = control(config, weights, control_input(ref, k, state, error), memory);
     advance_sample(config.robot, state, tau, config.sample_time, config.substeps, grid.disturbance, k);
     if (!is_finite(state)) return kInf;
   }

@@ -7,8 +7,8 @@ namespace cdnc {
 namespace {
 
 Weights random_position(const PsoParams& pso, Random& random) {
-  Weights y;
-  for (int d = 0; d < kWeightCount; ++d) y[d] = pso.lower[d] + random.uniform() * (pso.upper[d] - pso.lower[d]);
+  Weights y(pso.lower.size());
+  for (int d = 0; d < y.size(); ++d) y[d] = pso.lower[d] + random.uniform() * (pso.upper[d] - pso.lower[d]);
   return y;
 }
 
@@ -17,7 +17,7 @@ Weights random_position(const PsoParams& pso, Random& random) {
 Swarm make_swarm(const PsoParams& pso, Random& random) {
   Swarm swarm;
   swarm.position.resize(pso.particles);
-  swarm.velocity.assign(pso.particles, Weights{});
+  swarm.velocity.assign(pso.particles, Weights(pso.lower.size()));
   for (Weights& y : swarm.position) y = random_position(pso, random);
   swarm.best_position = swarm.position;
   swarm.best_fitness.assign(pso.particles, std::numeric_limits<double>::infinity());
@@ -28,12 +28,12 @@ void scatter_swarm(Swarm& swarm, const PsoParams& pso, Random& random, int keep)
   for (int p = 0; p < swarm.size(); ++p) {
     if (p == keep) continue;
     swarm.position[p] = random_position(pso, random);
-    swarm.velocity[p] = Weights{};
+    swarm.velocity[p] = Weights(pso.lower.size());
   }
 }
 
-void draw_move(int particles, Random& random, std::vector<double>& draws) {
-  draws.resize(2 * kWeightCount * static_cast<std::size_t>(particles));
+void draw_move(int particles, int dimensions, Random& random, std::vector<double>& draws) {
+  draws.resize(2 * static_cast<std::size_t>(dimensions) * static_cast<std::size_t>(particles));
   for (double& r : draws) r = random.uniform();
 }
 
@@ -41,7 +41,7 @@ void move_particle(Swarm& swarm, int p, const PsoParams& pso, const double* draw
   Weights& y = swarm.position[p];
   Weights& v = swarm.velocity[p];
   const Weights& personal = swarm.best_position[p];
-  for (int d = 0; d < kWeightCount; ++d) {
+  for (int d = 0; d < y.size(); ++d) {
     const double r1 = draws[2 * d];
     const double r2 = draws[2 * d + 1];
     const double v_max = pso.velocity_clamp * (pso.upper[d] - pso.lower[d]);
@@ -65,9 +65,12 @@ void pick_global_best(Swarm& swarm) {
 
 void move_swarm(Swarm& swarm, const PsoParams& pso, Random& random) {
   std::vector<double> draws;
-  draw_move(swarm.size(), random, draws);
+  const int dimensions = swarm.dimensions();
+  draw_move(swarm.size(), dimensions, random, draws);
   const Weights global = swarm.global_best();
-  for (int p = 0; p < swarm.size(); ++p) move_particle(swarm, p, pso, &draws[2 * kWeightCount * p], global);
+  for (int p = 0; p < swarm.size(); ++p) {
+    move_particle(swarm, p, pso, &draws[2 * static_cast<std::size_t>(dimensions) * p], global);
+  }
 }
 
 void update_bests(Swarm& swarm, const std::vector<double>& fitness) {

@@ -45,7 +45,7 @@ double horizon_cost(const Config& config, const PredictionModel& model, const Re
   TrackingError e = error;
   double total = 0;
   for (int j = 1; j <= horizon; ++j) {
-    const Torques tau = control(weights, e, m, config.controller.torque_limit);
+    const Torques tau = control(config, weights, control_input(ref, k + j - 1, s, e), m);
     model.advance(s, heading, tau);
     if (!is_finite(s)) return kInf;
     e = tracking_error(ref, k + j, s, heading.cos, heading.sin);
@@ -69,10 +69,11 @@ void evaluate(detail::ParallelFor& pool, int particles, std::vector<double>& fit
 template <class Fitness>
 void iterate(detail::ParallelFor& pool, Swarm& swarm, const PsoParams& pso, Random& random,
              std::vector<double>& draws, Fitness&& f) {
-  draw_move(swarm.size(), random, draws);
+  const auto dimensions = static_cast<std::size_t>(swarm.dimensions());
+  draw_move(swarm.size(), swarm.dimensions(), random, draws);
   const Weights global = swarm.global_best();  // a copy: personal bests change meanwhile
   pool.run(swarm.size(), [&](int p) {
-    move_particle(swarm, p, pso, &draws[2 * kWeightCount * static_cast<std::size_t>(p)], global);
+    move_particle(swarm, p, pso, &draws[2 * dimensions * static_cast<std::size_t>(p)], global);
     offer(swarm, p, comparable(f(p)));
   });
   pick_global_best(swarm);
@@ -119,9 +120,10 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
   ControllerMemory memory;
   SimulationResult run = detail::run_real_plant(
       config, grid, samples,
-      [&](int, const RobotState&, const TrackingError& error) -> std::optional<Torques> {
+      [&](int k, const RobotState& state, const TrackingError& error) -> std::optional<Torques> {
         if (cancelled(options)) return std::nullopt;
-        return control(result.weights, error, memory, config.controller.torque_limit);
+        return requested_torques(config, result.weights, control_input(grid.reference, k, state, error),
+                                 memory);
       },
       [&, taken = 0](const Sample& row) mutable {
         ++taken;
@@ -132,6 +134,7 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
   result.samples = std::move(run.samples);
   result.mse = run.mse;
   result.outcome = run.outcome;
+  result.metrics = run.metrics;
   return result;
 }
 
@@ -180,7 +183,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
                 : horizon_cost(config, model, ref, k, state, error, memory, best, unweighted, kInf);
         result.iterations.push_back({k + 1, best_mse});
         result.weights = best;
-        return control(best, error, memory, config.controller.torque_limit);
+        return requested_torques(config, best, control_input(ref, k, state, error), memory);
       },
       [&](const Sample& row) {
         if (observer.on_sample) {
@@ -190,6 +193,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
   result.samples = std::move(run.samples);
   result.mse = run.mse;
   result.outcome = run.outcome;
+  result.metrics = run.metrics;
   return result;
 }
 
@@ -197,8 +201,11 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
 
 TuningResult tune(const Config& config, const TuningObserver& observer, const TuningOptions& options) {
   validate_for_tuning(config);
-  return config.tuning.mode == TuningMode::offline ? tune_offline(config, observer, options)
-                                                   : tune_online(config, observer, options);
+  TuningResult result = config.tuning.mode == TuningMode::offline
+                            ? tune_offline(config, observer, options)
+                            : tune_online(config, observer, options);
+  result.kind = config.controller.kind;
+  return result;
 }
 
 }  // namespace cdnc

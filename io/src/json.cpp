@@ -70,6 +70,22 @@ std::array<double, N> read_numbers(const json& value, const std::string& field) 
   return numbers;
 }
 
+//! A parameter vector: an array of exactly the kind's parameter count of numbers.
+Weights read_parameters(const json& value, const std::string& field, ControllerKind kind) {
+  const int expected = parameter_count(kind);
+  if (!value.is_array()) {
+    throw ConfigError(field, field + " must be an array of " + std::to_string(expected) +
+                                 " numbers for controller.kind " + to_string(kind) + ", got " +
+                                 type_name(value));
+  }
+  require_parameter_count(field, kind, static_cast<int>(value.size()));
+  Weights numbers;
+  for (std::size_t i = 0; i < value.size(); ++i) {
+    numbers.push_back(read_double(value[i], field + "[" + std::to_string(i) + "]"));
+  }
+  return numbers;
+}
+
 //! Reads the keys of `object` through `table`; any other key is an error naming it.
 void read_object(const json& object, const std::string& path, const FieldTable& table,
                  const std::vector<std::string>& extra_keys = {}) {
@@ -114,7 +130,20 @@ Enum read_choice(const json& value, const std::string& field, std::initializer_l
   throw ConfigError(field, field + " must be " + rule + ", got \"" + name + "\"");
 }
 
+ControllerKind read_kind(const json& value, const std::string& field) {
+  return read_choice(value, field, {ControllerKind::cdnc, ControllerKind::kanayama, ControllerKind::ramsete});
+}
+
 void read_config(const json& doc, Config& c, const std::vector<std::string>& extra_keys) {
+  // The kind fixes the length of pso.lower/upper and their defaults, wherever it stands in the
+  // document: resolve it first.
+  if (doc.is_object()) {
+    if (auto controller = doc.find("controller"); controller != doc.end() && controller->is_object()) {
+      if (auto kind = controller->find("kind"); kind != controller->end()) {
+        use_kind(c, read_kind(*kind, "controller.kind"));
+      }
+    }
+  }
   FieldTable robot = {
       {"wheel_radius", number_into(c.robot.wheel_radius)},
       {"track_width", number_into(c.robot.track_width)},
@@ -141,7 +170,10 @@ void read_config(const json& doc, Config& c, const std::vector<std::string>& ext
       {"amplitude", number_into(c.disturbance.amplitude)},
       {"frequency", number_into(c.disturbance.frequency)},
   };
-  FieldTable controller = {{"torque_limit", number_into(c.controller.torque_limit)}};
+  FieldTable controller = {
+      {"kind", [](const json&, const std::string&) {}},  // read above
+      {"torque_limit", number_into(c.controller.torque_limit)},
+  };
   FieldTable pso = {
       {"particles", int_into(c.pso.particles)},
       {"iterations", int_into(c.pso.iterations)},
@@ -149,8 +181,8 @@ void read_config(const json& doc, Config& c, const std::vector<std::string>& ext
       {"c1", number_into(c.pso.c1)},
       {"c2", number_into(c.pso.c2)},
       {"velocity_clamp", number_into(c.pso.velocity_clamp)},
-      {"lower", [&](const json& v, const std::string& f) { c.pso.lower = read_numbers<kWeightCount>(v, f); }},
-      {"upper", [&](const json& v, const std::string& f) { c.pso.upper = read_numbers<kWeightCount>(v, f); }},
+      {"lower", [&](const json& v, const std::string& f) { c.pso.lower = read_parameters(v, f, c.controller.kind); }},
+      {"upper", [&](const json& v, const std::string& f) { c.pso.upper = read_parameters(v, f, c.controller.kind); }},
       {"seed", [&](const json& v, const std::string& f) {
          c.pso.seed = static_cast<std::uint64_t>(read_integer(v, f, 0, 9007199254740992.0));
        }},
@@ -179,11 +211,16 @@ void read_config(const json& doc, Config& c, const std::vector<std::string>& ext
       {"controller", object_into(std::move(controller))},
       {"pso", object_into(std::move(pso))},
       {"tuning", object_into(std::move(tuning))},
+      {"scorecard", object_into({{"settle_time", number_into(c.scorecard.settle_time)}})},
   };
   read_object(doc, "", top, extra_keys);
 }
 
-Weights read_weights(const json& value) { return read_numbers<kWeightCount>(value, "weights"); }
+json numbers_to_json(const Weights& values) {
+  json array = json::array();
+  for (double v : values) array.push_back(number_or_null(v));
+  return array;
+}
 
 std::vector<Torques> read_torques(const json& value) {
   if (!value.is_array() || value.empty()) {
@@ -247,7 +284,7 @@ json config_to_json(const Config& c) {
       {"substeps", c.substeps},
       {"initial_pose", {{"x", c.initial_pose.x}, {"y", c.initial_pose.y}, {"theta", c.initial_pose.theta}}},
       {"disturbance", {{"amplitude", c.disturbance.amplitude}, {"frequency", c.disturbance.frequency}}},
-      {"controller", {{"torque_limit", c.controller.torque_limit}}},
+      {"controller", {{"kind", to_string(c.controller.kind)}, {"torque_limit", c.controller.torque_limit}}},
       {"pso",
        {{"particles", c.pso.particles},
         {"iterations", c.pso.iterations},
@@ -255,8 +292,8 @@ json config_to_json(const Config& c) {
         {"c1", c.pso.c1},
         {"c2", c.pso.c2},
         {"velocity_clamp", c.pso.velocity_clamp},
-        {"lower", c.pso.lower},
-        {"upper", c.pso.upper},
+        {"lower", numbers_to_json(c.pso.lower)},
+        {"upper", numbers_to_json(c.pso.upper)},
         {"seed", c.pso.seed}}},
       {"tuning",
        {{"mode", to_string(c.tuning.mode)},
@@ -264,6 +301,7 @@ json config_to_json(const Config& c) {
         {"warmup_iterations", c.tuning.warmup_iterations},
         {"rescatter", c.tuning.rescatter},
         {"cost_weights", c.tuning.cost_weights}}},
+      {"scorecard", {{"settle_time", c.scorecard.settle_time}}},
   };
 }
 
@@ -277,10 +315,17 @@ SimulateRequest simulate_request_from_json(const json& doc, const std::vector<st
   if (has_weights && has_torques) {
     throw ConfigError("torques", "give either weights or torques, not both");
   }
+  const ControllerKind kind = request.config.controller.kind;
   if (!has_weights && !has_torques) {
-    throw ConfigError("weights", "give either weights (17 numbers) or torques ([[tau_right, tau_left], ...])");
+    // The baselines have textbook gains; the CDNC has no default weights.
+    if (const auto& defaults = controller_info(kind).defaults) {
+      request.weights = *defaults;
+      return request;
+    }
+    throw ConfigError("weights", "give either weights (" + std::to_string(parameter_count(kind)) +
+                                     " numbers) or torques ([[tau_right, tau_left], ...])");
   }
-  if (has_weights) request.weights = read_weights(doc["weights"]);
+  if (has_weights) request.weights = read_parameters(doc["weights"], "weights", kind);
   if (has_torques) request.torques = read_torques(doc["torques"]);  // the count: simulate_open_loop
   return request;
 }
@@ -318,20 +363,87 @@ json iterations_to_json(const std::vector<IterationRecord>& iterations) {
   return {{"iteration", std::move(index)}, {"best_mse", std::move(best)}};
 }
 
+json weights_to_json(const Weights& weights) { return numbers_to_json(weights); }
+
+json metrics_to_json(const Metrics& m) {
+  auto settled = [](const std::optional<double>& value) { return value ? number_or_null(*value) : json(nullptr); };
+  return {{"mse", number_or_null(m.mse)},
+          {"rms_position", settled(m.rms_position)},
+          {"max_position", settled(m.max_position)},
+          {"rms_heading", settled(m.rms_heading)},
+          {"iae_position", number_or_null(m.iae_position)},
+          {"effort", number_or_null(m.effort)},
+          {"saturated", number_or_null(m.saturated)},
+          {"wheel_limited", number_or_null(m.wheel_limited)}};
+}
+
 json result_to_json(const SimulationResult& result) {
   return {{"samples", samples_to_json(result.samples)},
           {"mse", number_or_null(result.mse)},
+          {"metrics", metrics_to_json(result.metrics)},
           {"outcome", to_string(result.outcome)}};
 }
 
 json result_to_json(const TuningResult& result) {
-  json weights = json::array();
-  for (double w : result.weights) weights.push_back(number_or_null(w));
-  return {{"samples", samples_to_json(result.samples)},
+  return {{"kind", to_string(result.kind)},
+          {"samples", samples_to_json(result.samples)},
           {"iterations", iterations_to_json(result.iterations)},
-          {"weights", std::move(weights)},
+          {"weights", weights_to_json(result.weights)},
           {"mse", number_or_null(result.mse)},
+          {"metrics", metrics_to_json(result.metrics)},
           {"outcome", to_string(result.outcome)}};
+}
+
+std::vector<Config> compare_configs_from_json(const json& doc, const std::vector<std::string>& extra_keys) {
+  // These fields belong to one kind; compare runs each kind with its own box.
+  if (doc.contains("weights")) {
+    throw ConfigError("weights", "weights cannot be given to compare: each controller kind is tuned with its own");
+  }
+  for (const auto& [object, key] : {std::pair{"pso", "lower"}, {"pso", "upper"}, {"controller", "kind"}}) {
+    if (auto it = doc.find(object); it != doc.end() && it->is_object() && it->contains(key)) {
+      const std::string field = std::string(object) + "." + key;
+      throw ConfigError(field, field + " cannot be given to compare: it runs every controller kind, each "
+                                       "with its own default box");
+    }
+  }
+  const Config base = config_from_json(doc, extra_keys);
+  std::vector<Config> configs;
+  for (ControllerKind kind : kControllerKinds) {
+    Config config = base;
+    use_kind(config, kind);
+    validate_for_tuning(config);
+    configs.push_back(config);
+  }
+  return configs;
+}
+
+json compare_entry_to_json(const TuningResult& result) {
+  return {{"kind", to_string(result.kind)},
+          {"weights", weights_to_json(result.weights)},
+          {"mse", number_or_null(result.mse)},
+          {"metrics", metrics_to_json(result.metrics)},
+          {"outcome", to_string(result.outcome)}};
+}
+
+json controllers_to_json() {
+  json list = json::array();
+  for (ControllerKind kind : kControllerKinds) {
+    const ControllerInfo& info = controller_info(kind);
+    json names = json::array(), units = json::array();
+    for (auto name : info.parameters) names.push_back(std::string(name));
+    for (auto unit : info.units) units.push_back(std::string(unit));
+    list.push_back({{"kind", to_string(kind)},
+                    {"parameters", std::move(names)},
+                    {"units", std::move(units)},
+                    {"defaults", info.defaults ? weights_to_json(*info.defaults) : json(nullptr)},
+                    {"lower", weights_to_json(info.lower)},
+                    {"upper", weights_to_json(info.upper)}});
+  }
+  return {{"controllers", std::move(list)}};
+}
+
+ControllerKind kind_from_string(const std::string& name, const std::string& field) {
+  return read_kind(json(name), field);
 }
 
 std::string samples_to_csv(const std::vector<Sample>& samples) {

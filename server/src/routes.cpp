@@ -21,11 +21,6 @@ namespace {
 using io::json;
 using SystemClock = std::chrono::system_clock;
 
-void send_json(httplib::Response& res, int status, const json& body) {
-  res.status = status;
-  res.set_content(body.dump(), "application/json");
-}
-
 //! ISO 8601 UTC with milliseconds, or null for a time that has not come yet.
 json timestamp(SystemClock::time_point time) {
   if (time == SystemClock::time_point{}) return nullptr;
@@ -47,13 +42,24 @@ json optional_number(const std::optional<double>& value) {
   return value ? io::number_or_null(*value) : json(nullptr);
 }
 
+json optional_metrics(const std::optional<Metrics>& metrics) {
+  return metrics ? io::metrics_to_json(*metrics) : json(nullptr);
+}
+
+json optional_group(const Run& run) {
+  return run.group() ? json(*run.group()) : json(nullptr);
+}
+
 json run_summary(const Run& run) {
   const RunSnapshot s = run.snapshot();
   return {{"id", s.id},
           {"status", to_string(s.status)},
           {"progress", s.progress},
           {"mse", optional_number(s.mse)},
-          {"created", timestamp(s.created)}};
+          {"created", timestamp(s.created)},
+          {"kind", to_string(run.kind())},
+          {"group", optional_group(run)},
+          {"metrics", optional_metrics(s.metrics)}};
 }
 
 json run_detail(const Run& run) {
@@ -65,36 +71,16 @@ json run_detail(const Run& run) {
            {"realtime_factor", run.realtime_factor()},
            {"mse", optional_number(s.mse)},
            {"weights", nullptr},
+           {"kind", to_string(run.kind())},
+           {"group", optional_group(run)},
+           {"metrics", optional_metrics(s.metrics)},
            {"outcome", s.outcome ? json(to_string(*s.outcome)) : json(nullptr)},
            {"created", timestamp(s.created)},
            {"started", timestamp(s.started)},
            {"finished", timestamp(s.finished)}};
-  if (s.weights) {
-    json weights = json::array();
-    for (double w : *s.weights) weights.push_back(io::number_or_null(w));
-    doc["weights"] = std::move(weights);
-  }
+  if (s.weights) doc["weights"] = io::weights_to_json(*s.weights);
   if (!s.error.empty()) doc["error"] = s.error;
   return doc;
-}
-
-//! The request body as a JSON object; an empty body is the empty object (all defaults).
-json parse_body(const httplib::Request& req) {
-  if (req.body.find_first_not_of(" \t\r\n") == std::string::npos) return json::object();
-  return io::parse_document(req.body);
-}
-
-double realtime_factor_from(const json& doc, const Config& config) {
-  double factor = 0;
-  if (auto it = doc.find("realtime_factor"); it != doc.end()) {
-    if (!it->is_number()) {
-      throw ConfigError("realtime_factor",
-                        "realtime_factor must be a number, got " + it->dump());
-    }
-    factor = it->get<double>();
-  }
-  validate_realtime_factor(factor, config);
-  return factor;
 }
 
 //! The id in the path, or a 404 already written.
@@ -144,6 +130,19 @@ std::uint64_t resume_cursor(const httplib::Request& req) {
 }
 
 using Handler = ApiRoutes::Handler;
+
+//! `?group=G` of GET /api/runs: a positive integer, or none.
+std::optional<std::uint64_t> group_filter(const httplib::Request& req) {
+  if (!req.has_param("group")) return std::nullopt;
+  const std::string text = req.get_param_value("group");
+  std::uint64_t group = 0;
+  const char* end = text.data() + text.size();
+  auto [ptr, ec] = std::from_chars(text.data(), end, group);
+  if (text.empty() || ec != std::errc() || ptr != end || group == 0) {
+    throw ConfigError("group", "group must be a compare group id (a positive integer), got \"" + text + "\"");
+  }
+  return group;
+}
 
 //! Maps a handler's exceptions to error documents: ConfigError → 400 naming the field.
 Handler guarded(Handler handler) {
@@ -218,6 +217,30 @@ void stream_events(const httplib::Request& req, httplib::Response& res, const Ru
 
 }  // namespace
 
+void send_json(httplib::Response& res, int status, const json& body) {
+  res.status = status;
+  res.set_content(body.dump(), "application/json");
+}
+
+//! The request body as a JSON object; an empty body is the empty object (all defaults).
+json parse_body(const httplib::Request& req) {
+  if (req.body.find_first_not_of(" \t\r\n") == std::string::npos) return json::object();
+  return io::parse_document(req.body);
+}
+
+double realtime_factor_from(const json& doc, const Config& config) {
+  double factor = 0;
+  if (auto it = doc.find("realtime_factor"); it != doc.end()) {
+    if (!it->is_number()) {
+      throw ConfigError("realtime_factor",
+                        "realtime_factor must be a number, got " + it->dump());
+    }
+    factor = it->get<double>();
+  }
+  validate_realtime_factor(factor, config);
+  return factor;
+}
+
 void ApiRoutes::add(httplib::Server& http, const std::string& method, const std::string& pattern,
                     Handler handler) {
   if (method == "GET") {
@@ -274,8 +297,10 @@ std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManage
     send_json(res, 200, {{"status", "ok"}, {"version", version()}});
   });
 
-  add("GET", "/api/config", [](const httplib::Request&, httplib::Response& res) {
-    send_json(res, 200, io::config_to_json(Config{}));
+  add("GET", "/api/config", [](const httplib::Request& req, httplib::Response& res) {
+    const ControllerKind kind =
+        req.has_param("kind") ? io::kind_from_string(req.get_param_value("kind"), "kind") : ControllerKind::cdnc;
+    send_json(res, 200, io::config_to_json(default_config(kind)));
   });
 
   add("POST", "/api/simulate", [](const httplib::Request& req, httplib::Response& res) {
@@ -293,9 +318,12 @@ std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManage
     send_json(res, 201, {{"id", run->id()}, {"status", to_string(run->snapshot().status)}});
   });
 
-  add("GET", "/api/runs", [&runs](const httplib::Request&, httplib::Response& res) {
+  add("GET", "/api/runs", [&runs](const httplib::Request& req, httplib::Response& res) {
+    const std::optional<std::uint64_t> group = group_filter(req);
     json list = json::array();
-    for (const auto& run : runs.list()) list.push_back(run_summary(*run));
+    for (const auto& run : runs.list()) {
+      if (!group || run->group() == group) list.push_back(run_summary(*run));
+    }
     send_json(res, 200, {{"runs", std::move(list)}});
   });
 
@@ -343,6 +371,8 @@ std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManage
       [&runs, &config, &open_streams](const httplib::Request& req, httplib::Response& res) {
         stream_events(req, res, runs, config, open_streams);
       });
+
+  install_controller_routes(add, runs);
 
   // Anything under /api no route took: 405 (with Allow) for a known path, else 404.
   const auto unmatched = [api](const httplib::Request& req, httplib::Response& res) {

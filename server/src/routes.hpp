@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "cdnc/server/run_manager.hpp"
 #include "cdnc/server/server_config.hpp"
 
@@ -47,6 +49,20 @@ class ApiRoutes {
 std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManager& runs,
                                                 const ServerConfig& config,
                                                 std::atomic<int>& open_streams);
+
+//! Registers a guarded handler (ConfigError → 400 naming the field, QueueFull → 503, …).
+using AddRoute = std::function<void(const char* method, const std::string& pattern, ApiRoutes::Handler)>;
+
+//! GET /api/controllers and POST /api/compare (routes_controllers.cpp).
+void install_controller_routes(const AddRoute& add, RunManager& runs);
+
+//! The request body as a JSON object; an empty body is the empty object (all defaults).
+nlohmann::json parse_body(const httplib::Request& req);
+
+//! `realtime_factor` of a run request (0 when absent), validated against the configuration.
+double realtime_factor_from(const nlohmann::json& doc, const Config& config);
+
+void send_json(httplib::Response& res, int status, const nlohmann::json& body);
 
 //! {"error": message, "field": field or null} with this status.
 void send_error(httplib::Response& res, int status, const std::string& message,

@@ -57,8 +57,8 @@ void validate_realtime_factor(double factor, const Config& config) {
 // ---------------------------------------------------------------------------------------------
 // Run
 
-Run::Run(std::string id, Config config, double realtime_factor)
-    : id_(std::move(id)), config_(std::move(config)), realtime_factor_(realtime_factor) {
+Run::Run(std::string id, Config config, double realtime_factor, std::optional<std::uint64_t> group)
+    : id_(std::move(id)), config_(std::move(config)), realtime_factor_(realtime_factor), group_(group) {
   state_.id = id_;
   state_.created = std::chrono::system_clock::now();
 }
@@ -91,7 +91,8 @@ void Run::finish_locked(RunStatus status) {
   state_.finished = std::chrono::system_clock::now();
   if (status == RunStatus::done) state_.progress = 1.0;
   json done{{"status", to_string(status)},
-            {"mse", state_.mse ? io::number_or_null(*state_.mse) : json(nullptr)}};
+            {"mse", state_.mse ? io::number_or_null(*state_.mse) : json(nullptr)},
+            {"metrics", state_.metrics ? io::metrics_to_json(*state_.metrics) : json(nullptr)}};
   if (!state_.error.empty()) done["error"] = state_.error;
   events_.close(status_data(state_), done.dump());
 }
@@ -107,28 +108,49 @@ RunManager::RunManager(const ServerConfig& config) : config_(resolved(config)) {
 RunManager::~RunManager() { stop(); }
 
 std::shared_ptr<Run> RunManager::submit(const Config& config, double realtime_factor) {
-  std::shared_ptr<Run> run;
+  return submit_group_impl({config}, realtime_factor, false).front();
+}
+
+std::vector<std::shared_ptr<Run>> RunManager::submit_group(const std::vector<Config>& configs,
+                                                           double realtime_factor) {
+  return submit_group_impl(configs, realtime_factor, true);
+}
+
+std::vector<std::shared_ptr<Run>> RunManager::submit_group_impl(const std::vector<Config>& configs,
+                                                                double realtime_factor,
+                                                                bool grouped) {
+  std::vector<std::shared_ptr<Run>> runs;
   {
     std::lock_guard lock(mutex_);
     if (stopping_) throw std::runtime_error("the server is shutting down");
-    if (static_cast<int>(queue_.size()) >= config_.max_queued_runs) {
+    if (static_cast<int>(queue_.size() + configs.size()) > config_.max_queued_runs) {
       throw QueueFull("too many queued runs (at most " + std::to_string(config_.max_queued_runs) +
+                      (configs.size() > 1 ? ", and this group needs " + std::to_string(configs.size()) : std::string()) +
                       "); try again when one has started");
     }
-    const std::uint64_t number = next_id_++;
-    run = std::make_shared<Run>(std::to_string(number), config, realtime_factor);
-    {
-      std::lock_guard run_lock(run->mutex_);
-      run->publish_status_locked();
+    const std::optional<std::uint64_t> group =
+        grouped ? std::optional<std::uint64_t>(next_group_++) : std::nullopt;
+    for (const Config& config : configs) {
+      const std::uint64_t number = next_id_++;
+      auto run = std::make_shared<Run>(std::to_string(number), config, realtime_factor, group);
+      {
+        std::lock_guard run_lock(run->mutex_);
+        run->publish_status_locked();
+      }
+      runs_.emplace(number, run);
+      queue_.push_back(run);
+      runs.push_back(run);
     }
-    runs_.emplace(number, run);
-    queue_.push_back(run);
   }
-  queued_.notify_one();
-  spdlog::info("run {} queued ({}, {} particles, {} iterations, {} samples, realtime_factor {})",
-               run->id(), to_string(config.tuning.mode), config.pso.particles,
-               config.pso.iterations, sample_count(config), realtime_factor);
-  return run;
+  for (const auto& run : runs) {
+    queued_.notify_one();
+    const Config& config = run->config();
+    spdlog::info("run {} queued ({}, {}, {} particles, {} iterations, {} samples, realtime_factor {}{})",
+                 run->id(), to_string(config.controller.kind), to_string(config.tuning.mode),
+                 config.pso.particles, config.pso.iterations, sample_count(config), realtime_factor,
+                 run->group() ? fmt::format(", group {}", *run->group()) : std::string());
+  }
+  return runs;
 }
 
 std::shared_ptr<Run> RunManager::find(const std::string& id) const {
@@ -285,6 +307,7 @@ void RunManager::execute(const std::shared_ptr<Run>& run) {
       } else {
         run->state_.mse = result->mse;
         run->state_.weights = result->weights;
+        run->state_.metrics = result->metrics;
         run->result_ = result;
         run->finish_locked(RunStatus::done);
       }

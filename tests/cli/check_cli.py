@@ -44,7 +44,20 @@ BAD = [
     (["tune", "-"], {"robot": {"mas": 10}}, "unknown field robot.mas"),
     (["tune", "-"], {"trajectory": {"kind": "spiral"}}, "trajectory.kind must be one of"),
     (["tune", "-"], {"robot": {"mass": "heavy"}}, "robot.mass must be a number"),
-    (["simulate", "-"], {"weights": [1, 2, 3]}, "weights must be an array of 17 numbers"),
+    (["simulate", "-"], {"weights": [1, 2, 3]}, "weights must have 17 values for controller.kind cdnc, got 3"),
+    (["simulate", "-"], {"controller": {"kind": "kanayama"}, "weights": [0.1] * 17},
+     "weights must have 5 values for controller.kind kanayama, got 17"),
+    (["tune", "-"], {"pso": {"lower": [0] * 5}, "controller": {"kind": "ramsete"}},
+     "pso.lower must have 4 values for controller.kind ramsete, got 5"),
+    (["tune", "-"], {"controller": {"kind": "pid"}}, 'controller.kind must be one of "cdnc", "kanayama", "ramsete"'),
+    (["tune", "-"], {"scorecard": {"settle_time": -1}}, "scorecard.settle_time must be between 0 and 1000000"),
+    (["compare", "-"], {"weights": [1, 4, 2, 2.5, 2.5]}, "weights cannot be given to compare"),
+    (["compare", "-"], {"pso": {"lower": [0] * 17}}, "pso.lower cannot be given to compare"),
+    (["compare", "-"], {"pso": {"upper": [1] * 5}}, "pso.upper cannot be given to compare"),
+    (["compare", "-"], {"controller": {"kind": "ramsete"}}, "controller.kind cannot be given to compare"),
+    (["compare", "-"], {"pso": {"particles": 0}}, "pso.particles must be between 1 and 1000, got 0"),
+    (["compare"], None, "compare needs FILE or -"),
+    (["config", "--kind", "pid"], None, "--kind must be one of"),
     (["simulate", "-"], {"torques": [[0, 0]] * 301}, "torques must have at most 300 pairs"),
     (["simulate", "-"], {}, "give either weights"),
     (["tune", "--threads", "0", "-"], {}, "--threads must be an integer"),
@@ -58,5 +71,49 @@ for args, body, message in BAD:
           f"exit {out.returncode}, stderr {out.stderr[:200]!r}")
 out = run(["simulate", "-"], "{\"weights\": [1, 2")
 check("malformed JSON -> exit 2", out.returncode == 2 and "malformed JSON" in out.stderr, out.stderr)
+
+METRICS = {"mse", "rms_position", "max_position", "rms_heading", "iae_position", "effort", "saturated",
+           "wheel_limited"}
+
+for kind, mse in (("kanayama", 0.4010), ("ramsete", 0.3177)):
+    out = run(["simulate", "-"], json.dumps({"controller": {"kind": kind}}))
+    doc = json.loads(out.stdout) if out.returncode == 0 else {}
+    check(f"simulate {kind} with its textbook gains gives BASELINES.md's mse {mse}",
+          out.returncode == 0 and abs(doc["mse"] - mse) < 1e-4 and set(doc["metrics"]) == METRICS
+          and doc["metrics"]["mse"] == doc["mse"], out.stderr + str(doc.get("mse")))
+
+for kind, count in (("cdnc", 17), ("kanayama", 5), ("ramsete", 4)):
+    out = run(["config", "--kind", kind])
+    doc = json.loads(out.stdout) if out.returncode == 0 else {}
+    check(f"config --kind {kind} has the kind and a box of {count}",
+          out.returncode == 0 and doc["controller"]["kind"] == kind and len(doc["pso"]["lower"]) == count
+          and len(doc["pso"]["upper"]) == count and doc["scorecard"]["settle_time"] == 10, out.stderr)
+
+for mode in ("online", "offline"):
+    config = json.dumps({**small, "tuning": {**small["tuning"], "mode": mode}, "controller": {"kind": "kanayama"}})
+    outputs = [run(["tune", *threads, "-"], config) for threads in ([], ["--threads", "1"], ["--threads", "2"])]
+    doc = json.loads(outputs[0].stdout) if outputs[0].returncode == 0 else {}
+    check(f"tune kanayama {mode}: kind, 5 weights, metrics; byte-identical for any threads",
+          all(o.returncode == 0 for o in outputs) and len({o.stdout for o in outputs}) == 1
+          and doc["kind"] == "kanayama" and len(doc["weights"]) == 5 and set(doc["metrics"]) == METRICS,
+          outputs[0].stderr)
+
+compare_config = json.dumps({**small, "tuning": {**small["tuning"], "mode": "offline"}})
+outputs = [run(["compare", *threads, "-"], compare_config) for threads in ([], ["--threads", "1"], ["--threads", "2"])]
+check("compare exits 0 and is byte-identical for default, 1 and 2 threads",
+      all(o.returncode == 0 for o in outputs) and len({o.stdout for o in outputs}) == 1, outputs[0].stderr)
+doc = json.loads(outputs[0].stdout) if outputs[0].returncode == 0 else {"controllers": []}
+entries = doc["controllers"]
+check("compare lists cdnc, kanayama, ramsete with weights of their lengths and metrics",
+      [e["kind"] for e in entries] == ["cdnc", "kanayama", "ramsete"]
+      and [len(e["weights"]) for e in entries] == [17, 5, 4]
+      and all(set(e["metrics"]) == METRICS and e["metrics"]["mse"] == e["mse"] for e in entries), str(doc)[:300])
+# Each entry is what `tune` gives for that kind on the same configuration.
+for entry in entries:
+    one = run(["tune", "-"], json.dumps({**json.loads(compare_config), "controller": {"kind": entry["kind"]}}))
+    tuned = json.loads(one.stdout) if one.returncode == 0 else {}
+    check(f"compare's {entry['kind']} entry equals tune with controller.kind {entry['kind']}",
+          one.returncode == 0 and tuned["weights"] == entry["weights"] and tuned["mse"] == entry["mse"]
+          and tuned["metrics"] == entry["metrics"], one.stderr)
 
 sys.exit(1 if failures else 0)

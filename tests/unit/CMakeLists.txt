@@ -7,6 +7,10 @@ add_executable(cdnc_unit_tests
   test_reference.cpp
   test_robot.cpp
   test_controller.cpp
+  test_cdnc_network.cpp
+  test_kanayama.cpp
+  test_ramsete.cpp
+  test_scorecard.cpp
   test_simulation.cpp
   test_swarm.cpp
   test_tuning.cpp

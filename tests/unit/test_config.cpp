@@ -86,6 +86,11 @@ TEST_CASE("every validation message names the field, the value and the rule") {
       {"tuning.warmup_iterations", [](Config& c) { c.tuning.warmup_iterations = 0; }, "tuning.warmup_iterations must be between 1 and 100000, got 0"},
       {"tuning.cost_weights[4]", [](Config& c) { c.tuning.cost_weights[4] = -1; }, "tuning.cost_weights[4] must be between 0 and 1000000, got -1"},
       {"pso.iterations", [](Config& c) { c.pso.particles = 1000; c.pso.iterations = 1000; }, "the cap is"},
+      {"pso.lower", [](Config& c) { c.controller.kind = ControllerKind::kanayama; }, "pso.lower must have 5 values for controller.kind kanayama, got 17"},
+      {"pso.upper", [](Config& c) { use_kind(c, ControllerKind::ramsete); c.pso.upper = Weights{1, 1, 1}; }, "pso.upper must have 4 values for controller.kind ramsete, got 3"},
+      {"pso.upper[1]", [](Config& c) { use_kind(c, ControllerKind::ramsete); c.pso.upper[1] = -1; }, "pso.upper[1] must be at least pso.lower[1] = 0, got -1"},
+      {"scorecard.settle_time", [](Config& c) { c.scorecard.settle_time = nan; }, "scorecard.settle_time must be a finite number"},
+      {"scorecard.settle_time", [](Config& c) { c.scorecard.settle_time = 2e6; }, "scorecard.settle_time must be between 0 and 1000000, got 2000000"},
   };
   for (const Case& test : cases) {
     std::string field;
@@ -103,4 +108,28 @@ TEST_CASE("the tuning-work cap counts what the run integrates") {
   CHECK(tuning_work(c) == doctest::Approx((300.0 * 20 * 26 + 20 * (375 - 25)) * 20 * 10));
   c.tuning.mode = TuningMode::offline;
   CHECK(tuning_work(c) == doctest::Approx((20.0 * 26 + 1) * 300 * 10));
+}
+
+TEST_CASE("each kind has its parameter count, default box and textbook gains (BASELINES.md)") {
+  CHECK(parameter_count(ControllerKind::cdnc) == 17);
+  CHECK(parameter_count(ControllerKind::kanayama) == 5);
+  CHECK(parameter_count(ControllerKind::ramsete) == 4);
+  const Config k = default_config(ControllerKind::kanayama);
+  CHECK(k.controller.kind == ControllerKind::kanayama);
+  CHECK(k.pso.lower == Weights{0, 0, 0, 0, 0});
+  CHECK(k.pso.upper == Weights{10, 20, 10, 5, 5});
+  CHECK(*controller_info(ControllerKind::kanayama).defaults == Weights{1, 4, 2, 2.5, 2.5});
+  const Config r = default_config(ControllerKind::ramsete);
+  CHECK(r.pso.upper == Weights{10, 1, 5, 5});
+  CHECK(*controller_info(ControllerKind::ramsete).defaults == Weights{2, 0.7, 2.5, 2.5});
+  CHECK_FALSE(controller_info(ControllerKind::cdnc).defaults);
+  CHECK(Config{}.scorecard.settle_time == 10.0);
+  for (ControllerKind kind : kControllerKinds) {
+    CAPTURE(to_string(kind));
+    const ControllerInfo& info = controller_info(kind);
+    CHECK(info.parameters.size() == static_cast<std::size_t>(parameter_count(kind)));
+    CHECK(info.units.size() == info.parameters.size());
+    CHECK(info.upper.size() == info.lower.size());
+    CHECK_NOTHROW(validate_for_tuning(default_config(kind)));
+  }
 }

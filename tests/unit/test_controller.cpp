@@ -3,58 +3,9 @@
 #include <cmath>
 
 #include "cdnc/controller.hpp"
+#include "cdnc/laws.hpp"
 
 using namespace cdnc;
-
-TEST_CASE("zero weights give zero torque") {
-  ControllerMemory memory;
-  const Torques tau = control(Weights{}, {0.3, -0.2, 1.0}, memory, 3.0);
-  CHECK(tau.right == 0.0);
-  CHECK(tau.left == 0.0);
-}
-
-TEST_CASE("network output by hand (eqs. 11-20)") {
-  Weights w{};
-  w[0] = 1.0;   // v11: e_x
-  w[1] = 0.5;   // v12: e_x + e_x(k-1)
-  w[2] = 2.0;   // v13: e_x - e_x(k-1)
-  w[6] = 1.0;   // v37: e_theta
-  w[9] = 2.0;   // w11: o_x -> net1
-  w[14] = -1.0; // w23: o_theta -> net2
-  w[15] = 0.5;  // M1
-  w[16] = 0.25; // M2
-  ControllerMemory memory;
-  const TrackingError e0{0.4, 0.0, 0.2};
-  const Torques t0 = control(w, e0, memory, 3.0);
-  const double ox0 = 2 / (1 + std::exp(-(0.4 + 0.5 * 0.4 + 2 * 0.4))) - 1;  // bipolar sigmoid
-  const double ot0 = 2 / (1 + std::exp(-0.2)) - 1;
-  CHECK(t0.right == doctest::Approx(2 * ox0).epsilon(1e-14));
-  CHECK(t0.left == doctest::Approx(-ot0).epsilon(1e-14));
-  CHECK(memory.error.x == 0.4);
-  CHECK(memory.torques.right == t0.right);
-
-  const TrackingError e1{0.1, 0.0, -0.3};
-  const Torques t1 = control(w, e1, memory, 3.0);
-  const double ox1 = 2 / (1 + std::exp(-(0.1 + 0.5 * (0.1 + 0.4) + 2 * (0.1 - 0.4)))) - 1;
-  const double ot1 = 2 / (1 + std::exp(0.3)) - 1;
-  CHECK(t1.right == doctest::Approx(2 * ox1 + 0.5 * t0.right).epsilon(1e-14));
-  CHECK(t1.left == doctest::Approx(-ot1 + 0.25 * t0.left).epsilon(1e-14));
-}
-
-TEST_CASE("torques saturate and the network remembers the clamped value") {
-  Weights w{};
-  w[0] = 3;
-  w[9] = 3;   // net1 up to 3
-  w[12] = -3; // net2 down to -3
-  w[15] = 0.99;
-  w[16] = 0.99;
-  ControllerMemory memory;
-  Torques tau{};
-  for (int k = 0; k < 50; ++k) tau = control(w, {5.0, 0, 0}, memory, 2.5);
-  CHECK(tau.right == 2.5);
-  CHECK(tau.left == -2.5);
-  CHECK(memory.torques.right == 2.5);
-}
 
 TEST_CASE("tracking error in the robot frame (eqs. 8-10)") {
   Reference ref;
@@ -79,4 +30,61 @@ TEST_CASE("cost terms of eq. 21") {
   CHECK(terms[3] == doctest::Approx(0.25));
   CHECK(terms[4] == doctest::Approx(4.0));
   CHECK(sample_cost(terms) == doctest::Approx(4.39));
+}
+
+TEST_CASE("dynamic inversion by hand (BASELINES.md)") {
+  RobotParams robot;  // m 10, I 0.34, r 0.075, L 0.39
+  // a = 2 (0.5 − 0.1) = 0.8, α = 3 (0.2 − (−0.1)) = 0.9
+  const Torques tau = dynamic_inversion(robot, 2.0, 3.0, {0.5, 0.2}, 0.1, -0.1);
+  const double linear = 10 * 0.075 * 0.8;              // m r a = 0.6
+  const double angular = 2 * 0.075 * 0.34 * 0.9 / 0.39; // 2 r I α / L = 0.11769…
+  CHECK(tau.right == doctest::Approx((linear + angular) / 2).epsilon(1e-15));
+  CHECK(tau.left == doctest::Approx((linear - angular) / 2).epsilon(1e-15));
+  CHECK(tau.right == doctest::Approx(0.358846153846154).epsilon(1e-13));
+  // the plant's own equations give back the accelerations asked for
+  CHECK((tau.right + tau.left) / (robot.mass * robot.wheel_radius) == doctest::Approx(0.8).epsilon(1e-14));
+  CHECK(robot.track_width * (tau.right - tau.left) / (2 * robot.wheel_radius * robot.inertia) ==
+        doctest::Approx(0.9).epsilon(1e-14));
+}
+
+TEST_CASE("control picks the law of controller.kind and applies the torque limit") {
+  Config config;
+  const ControlInput in{{0.3, -0.2, 0.1}, 0.4, 0.05, 0.0, 0.0};
+  ControllerMemory memory;
+  SUBCASE("cdnc") {
+    Weights w(kWeightCount);
+    w[0] = 1.0;
+    w[9] = 2.0;
+    const Torques tau = control(config, w, in, memory);
+    CHECK(tau.right == doctest::Approx(2 * std::tanh(0.3 / 2)).epsilon(1e-14));
+    CHECK(memory.error.x == 0.3);  // the network's memory moved
+  }
+  SUBCASE("kanayama") {
+    use_kind(config, ControllerKind::kanayama);
+    const Weights w{1, 4, 2, 2.5, 2.5};
+    const Torques tau = control(config, w, in, memory);
+    const Torques expected = dynamic_inversion(config.robot, 2.5, 2.5, kanayama_command(w, in), 0, 0);
+    CHECK(tau.right == expected.right);
+    CHECK(tau.left == expected.left);
+    CHECK(memory.error.x == 0.0);  // memoryless
+  }
+  SUBCASE("ramsete") {
+    use_kind(config, ControllerKind::ramsete);
+    const Weights w{2, 0.7, 1.5, 3.5};
+    const Torques tau = control(config, w, in, memory);
+    const Torques expected = dynamic_inversion(config.robot, 1.5, 3.5, ramsete_command(w, in), 0, 0);
+    CHECK(tau.right == expected.right);
+    CHECK(tau.left == expected.left);
+  }
+  SUBCASE("the limit clamps what the law asks") {
+    use_kind(config, ControllerKind::kanayama);
+    config.controller.torque_limit = 0.01;
+    const Weights w{10, 20, 10, 5, 5};
+    const Torques asked = requested_torques(config, w, in, memory);
+    CHECK(exceeds(asked, 0.01));
+    const Torques tau = control(config, w, in, memory);
+    CHECK(std::abs(tau.right) == 0.01);
+    CHECK(tau.right == std::clamp(asked.right, -0.01, 0.01));
+    CHECK(tau.left == std::clamp(asked.left, -0.01, 0.01));
+  }
 }

@@ -44,7 +44,7 @@ TEST_CASE("input errors name the dotted field") {
   CHECK(field_of(config(R"({"robot": 3})")) == "robot: robot must be an object, got a number");
   CHECK(field_of(config(R"({"pso": {"particles": 2.5}})")) == "pso.particles: pso.particles must be an integer, got 2.5");
   CHECK(field_of(config(R"({"pso": {"particles": 0}})")) == "pso.particles: pso.particles must be between 1 and 1000, got 0");
-  CHECK(field_of(config(R"({"pso": {"lower": [1, 2]}})")) == "pso.lower: pso.lower must be an array of 17 numbers, got 2 values");
+  CHECK(field_of(config(R"({"pso": {"lower": [1, 2]}})")) == "pso.lower: pso.lower must have 17 values for controller.kind cdnc, got 2");
   CHECK(field_of(config(R"({"sample_time": 1e999})")).rfind(": number out of range", 0) == 0);
   CHECK(field_of(config(R"({"trajectory": {"kind": "square"}})")).find("trajectory.kind must be one of") != std::string::npos);
   CHECK(field_of(config(R"({"tuning": {"mode": "sometimes"}})")).find("tuning.mode must be \"online\" or \"offline\"") != std::string::npos);
@@ -58,7 +58,7 @@ TEST_CASE("input errors name the dotted field") {
 TEST_CASE("simulate requests take weights or torques") {
   auto request = [](const char* text) { return [text] { io::simulate_request_from_json(io::parse_document(text)); }; };
   CHECK(field_of(request("{}")).rfind("weights: give either weights", 0) == 0);
-  CHECK(field_of(request(R"({"weights": [1, 2, 3]})")) == "weights: weights must be an array of 17 numbers, got 3 values");
+  CHECK(field_of(request(R"({"weights": [1, 2, 3]})")) == "weights: weights must have 17 values for controller.kind cdnc, got 3");
   CHECK(field_of(request(R"({"torques": [[1, 2], [3]]})")) == "torques[1]: torques[1] must be an array of 2 numbers, got 1 values");
   CHECK(field_of(request(R"({"torques": []})")).rfind("torques: torques must be a non-empty array", 0) == 0);
   CHECK(field_of(request(R"({"torques": [[0, 0]], "weights": []})")).rfind("torques: give either", 0) == 0);
@@ -81,4 +81,109 @@ TEST_CASE("results as columns and CSV") {
   CHECK(csv.rfind("t,x,y,theta,v,omega,wheel_right,wheel_left,tau_right,tau_left,x_ref,y_ref,theta_ref,e_x,e_y,e_theta,cost\n0,0.2,0,", 0) == 0);
   CHECK(std::count(csv.begin(), csv.end(), '\n') == 3);
   CHECK(io::sample_to_json(result.samples[0])["x"] == 0.2);
+}
+
+TEST_CASE("controller.kind is read first and fixes the length and default box") {
+  auto config = [](const char* text) { return io::config_from_json(io::parse_document(text)); };
+  // The box comes before the kind in the document: still read as the kind's.
+  const Config k = config(R"({"pso": {"lower": [0, 1, 0, 0, 0]}, "controller": {"kind": "kanayama"}})");
+  CHECK(k.controller.kind == ControllerKind::kanayama);
+  CHECK(k.pso.lower == Weights{0, 1, 0, 0, 0});
+  CHECK(k.pso.upper == Weights{10, 20, 10, 5, 5});  // the kind's default
+  const Config r = config(R"({"controller": {"kind": "ramsete"}})");
+  CHECK(r.pso.lower == Weights{0, 0, 0, 0});
+  CHECK(r.pso.upper == Weights{10, 1, 5, 5});
+  CHECK(config("{}").pso.lower.size() == 17);
+
+  auto error = [](const char* text) { return field_of([text] { io::config_from_json(io::parse_document(text)); }); };
+  CHECK(error(R"({"controller": {"kind": "pid"}})") ==
+        "controller.kind: controller.kind must be one of \"cdnc\", \"kanayama\", \"ramsete\", got \"pid\"");
+  CHECK(error(R"({"controller": {"kind": 3}})").rfind("controller.kind: controller.kind must be one of", 0) == 0);
+  CHECK(error(R"({"controller": {"kind": "kanayama"}, "pso": {"upper": [1, 2, 3, 4]}})") ==
+        "pso.upper: pso.upper must have 5 values for controller.kind kanayama, got 4");
+  CHECK(error(R"({"controller": {"kind": "ramsete"}, "pso": {"lower": [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]}})") ==
+        "pso.lower: pso.lower must have 4 values for controller.kind ramsete, got 20");
+  CHECK(error(R"({"pso": {"lower": 1}})") == "pso.lower: pso.lower must be an array of 17 numbers for controller.kind cdnc, got a number");
+  CHECK(error(R"({"scorecard": {"settle_time": -1}})") ==
+        "scorecard.settle_time: scorecard.settle_time must be between 0 and 1000000, got -1");
+  CHECK(error(R"({"scorecard": {"settle": 1}})").rfind("scorecard.settle: unknown field", 0) == 0);
+}
+
+TEST_CASE("config JSON carries the kind and the scorecard and round-trips for every kind") {
+  for (ControllerKind kind : kControllerKinds) {
+    CAPTURE(to_string(kind));
+    Config c = default_config(kind);
+    c.scorecard.settle_time = 12.5;
+    const json doc = io::config_to_json(c);
+    CHECK(doc["controller"]["kind"] == to_string(kind));
+    CHECK(doc["pso"]["lower"].size() == static_cast<std::size_t>(parameter_count(kind)));
+    CHECK(doc["scorecard"]["settle_time"] == 12.5);
+    CHECK(io::config_to_json(io::config_from_json(doc)) == doc);
+  }
+}
+
+TEST_CASE("simulate requests: weights of the kind's length, baselines default to their gains") {
+  auto request = [](const char* text) { return io::simulate_request_from_json(io::parse_document(text)); };
+  CHECK(field_of([&] { request(R"({"controller": {"kind": "kanayama"}, "weights": [0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1]})"); }) ==
+        "weights: weights must have 5 values for controller.kind kanayama, got 17");
+  CHECK(field_of([&] { request(R"({"weights": [1, 2, 3, 4], "controller": {"kind": "ramsete"}, "torques": [[0, 0]]})"); })
+            .rfind("torques: give either", 0) == 0);
+  const auto k = request(R"({"controller": {"kind": "kanayama"}})");
+  REQUIRE(k.weights);
+  CHECK(*k.weights == Weights{1, 4, 2, 2.5, 2.5});
+  const auto r = request(R"({"controller": {"kind": "ramsete"}, "weights": [1, 0.5, 2, 2]})");
+  CHECK(*r.weights == Weights{1, 0.5, 2, 2});
+  const json doc = io::result_to_json(io::run(k));
+  CHECK(doc["metrics"]["mse"] == doc["mse"]);
+  for (const char* key : {"mse", "rms_position", "max_position", "rms_heading", "iae_position", "effort",
+                          "saturated", "wheel_limited"}) {
+    CAPTURE(key);
+    CHECK(doc["metrics"][key].is_number());
+  }
+  CHECK(doc["metrics"].size() == 8);
+}
+
+TEST_CASE("the settled figures are null when no sample is settled") {
+  const auto request = io::simulate_request_from_json(
+      io::parse_document(R"({"controller": {"kind": "ramsete"}, "trajectory": {"duration": 4}})"));
+  const json metrics = io::result_to_json(io::run(request))["metrics"];
+  CHECK(metrics["rms_position"].is_null());
+  CHECK(metrics["max_position"].is_null());
+  CHECK(metrics["rms_heading"].is_null());
+  CHECK(metrics["iae_position"].is_number());
+}
+
+TEST_CASE("compare configurations: one per kind, with the kind's box; per-kind fields refused") {
+  const auto configs = io::compare_configs_from_json(io::parse_document(R"({"pso": {"seed": 4}, "tuning": {"mode": "offline"}})"));
+  REQUIRE(configs.size() == 3);
+  for (std::size_t i = 0; i < configs.size(); ++i) {
+    CHECK(configs[i].controller.kind == kControllerKinds[i]);
+    CHECK(configs[i].pso.seed == 4);
+    CHECK(configs[i].tuning.mode == TuningMode::offline);
+    CHECK(configs[i].pso.upper == controller_info(kControllerKinds[i]).upper);
+  }
+  auto error = [](const char* text) { return field_of([text] { io::compare_configs_from_json(io::parse_document(text)); }); };
+  CHECK(error(R"({"weights": [1]})").rfind("weights: weights cannot be given to compare", 0) == 0);
+  CHECK(error(R"({"pso": {"lower": [1]}})").rfind("pso.lower: pso.lower cannot be given to compare", 0) == 0);
+  CHECK(error(R"({"pso": {"upper": [1]}})").rfind("pso.upper: pso.upper cannot be given to compare", 0) == 0);
+  CHECK(error(R"({"controller": {"kind": "cdnc"}})").rfind("controller.kind: controller.kind cannot be given", 0) == 0);
+  CHECK(error(R"({"pso": {"particles": 0}})").rfind("pso.particles:", 0) == 0);
+}
+
+TEST_CASE("the controller catalogue lists every kind with names, units, defaults and box") {
+  const json doc = io::controllers_to_json()["controllers"];
+  REQUIRE(doc.size() == 3);
+  CHECK(doc[0]["kind"] == "cdnc");
+  CHECK(doc[0]["defaults"].is_null());
+  CHECK(doc[0]["parameters"].size() == 17);
+  CHECK(doc[0]["parameters"][16] == "M2");
+  CHECK(doc[1]["kind"] == "kanayama");
+  CHECK(doc[1]["parameters"] == json{"k_x", "k_y", "k_theta", "k_v", "k_omega"});
+  CHECK(doc[1]["units"][1] == "1/m²");
+  CHECK(doc[1]["defaults"] == json{1, 4, 2, 2.5, 2.5});
+  CHECK(doc[1]["upper"] == json{10, 20, 10, 5, 5});
+  CHECK(doc[2]["parameters"] == json{"b", "zeta", "k_v", "k_omega"});
+  CHECK(doc[2]["defaults"] == json{2, 0.7, 2.5, 2.5});
+  CHECK(doc[2]["lower"] == json{0, 0, 0, 0});
+  CHECK(doc[2]["upper"] == json{10, 1, 5, 5});
 }

@@ -81,9 +81,9 @@ TEST_CASE("episode cost with unit weights is the run's MSE, and the bound cuts i
 TEST_CASE("a duration that is not a multiple of the sample time rounds to the nearest sample") {
   Config config;
   config.trajectory.duration = 10.1;  // 25.25 samples
-  CHECK(simulate(config, Weights{}).samples.size() == 25);
+  CHECK(simulate(config, Weights(kWeightCount)).samples.size() == 25);
   config.trajectory.duration = 10.3;  // 25.75
-  CHECK(simulate(config, Weights{}).samples.size() == 26);
+  CHECK(simulate(config, Weights(kWeightCount)).samples.size() == 26);
 }
 
 // Golden series from tests/golden/reference_model.py, an independent Python implementation of
@@ -113,4 +113,36 @@ TEST_CASE("golden closed-loop series: fixed weights, default configuration") {
   CHECK(s[299].x == doctest::Approx(1.2785789069804041e+00).epsilon(1e-7));
   CHECK(s[299].cost == doctest::Approx(2.6929810455533851e+02).epsilon(1e-7));
   CHECK(run.mse == doctest::Approx(2.7299288237182935e+02).epsilon(1e-8));
+}
+
+TEST_CASE("reference figures of BASELINES.md: textbook gains on the default configuration") {
+  for (auto [kind, mse] : {std::pair{ControllerKind::kanayama, 0.4010}, {ControllerKind::ramsete, 0.3177}}) {
+    CAPTURE(to_string(kind));
+    const Config config = default_config(kind);
+    const SimulationResult run = simulate(config, *controller_info(kind).defaults);
+    CHECK(run.outcome == Outcome::completed);
+    CHECK(run.samples.size() == 300);
+    CHECK(run.mse == doctest::Approx(mse).epsilon(2e-4));
+    CHECK(run.metrics.mse == run.mse);
+  }
+}
+
+TEST_CASE("simulate refuses weights of another kind's length") {
+  Config config = default_config(ControllerKind::ramsete);
+  CHECK_THROWS_WITH_AS(simulate(config, Weights{1, 4, 2, 2.5, 2.5}),
+                       "weights must have 4 values for controller.kind ramsete, got 5", ConfigError);
+  CHECK_THROWS_WITH_AS(simulate(Config{}, Weights{2, 0.7, 2.5, 2.5}),
+                       "weights must have 17 values for controller.kind cdnc, got 4", ConfigError);
+}
+
+TEST_CASE("a baseline's episode cost is its simulate MSE") {
+  for (ControllerKind kind : {ControllerKind::kanayama, ControllerKind::ramsete}) {
+    CAPTURE(to_string(kind));
+    Config config = default_config(kind);
+    config.trajectory.duration = 20;
+    const RunGrid grid = make_run_grid(config);
+    const Weights& gains = *controller_info(kind).defaults;
+    const double mse = simulate(config, grid, gains).mse;
+    CHECK(episode_cost(config, grid, gains, INFINITY) == doctest::Approx(mse).epsilon(1e-12));
+  }
 }

@@ -22,7 +22,7 @@ TEST_CASE("particles start in the box at rest and stay in the box") {
   Random random(7);
   Swarm swarm = make_swarm(pso, random);
   REQUIRE(swarm.size() == 20);
-  for (const Weights& v : swarm.velocity) CHECK(v == Weights{});
+  for (const Weights& v : swarm.velocity) CHECK(v == Weights(kWeightCount));
   for (int step = 0; step < 50; ++step) {
     std::vector<double> fitness(swarm.size());
     for (int p = 0; p < swarm.size(); ++p) fitness[p] = swarm.position[p][0] * swarm.position[p][0];

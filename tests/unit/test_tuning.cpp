@@ -28,7 +28,8 @@ bool same_bits(const TuningResult& a, const TuningResult& b) {
   for (std::size_t i = 0; i < a.iterations.size(); ++i) {
     if (std::memcmp(&a.iterations[i].best_mse, &b.iterations[i].best_mse, sizeof(double)) != 0) return false;
   }
-  return std::memcmp(a.weights.data(), b.weights.data(), sizeof(Weights)) == 0 &&
+  return a.weights.size() == b.weights.size() &&
+         std::memcmp(a.weights.data(), b.weights.data(), a.weights.size() * sizeof(double)) == 0 &&
          std::memcmp(&a.mse, &b.mse, sizeof(double)) == 0;
 }
 
@@ -47,6 +48,39 @@ TEST_CASE("tuning is bit for bit the same for any thread count and any run") {
       CHECK(same_bits(one, tune(config, {}, {.threads = 1})));
     }
   }
+}
+
+TEST_CASE("every kind tunes bit for bit the same for any thread count, in both modes") {
+  for (ControllerKind kind : {ControllerKind::kanayama, ControllerKind::ramsete}) {
+    for (TuningMode mode : {TuningMode::online, TuningMode::offline}) {
+      Config config = small(mode);
+      use_kind(config, kind);
+      CAPTURE(to_string(kind));
+      CAPTURE(to_string(mode));
+      const TuningResult one = tune(config, {}, {.threads = 1});
+      CHECK(one.kind == kind);
+      CHECK(one.outcome == Outcome::completed);
+      REQUIRE(one.weights.size() == parameter_count(kind));
+      for (int d = 0; d < one.weights.size(); ++d) {
+        CHECK(one.weights[d] >= config.pso.lower[d]);
+        CHECK(one.weights[d] <= config.pso.upper[d]);
+      }
+      CHECK(one.metrics.mse == one.mse);
+      CHECK(same_bits(one, tune(config, {}, {.threads = 2})));
+      CHECK(same_bits(one, tune(config, {}, {.threads = 3})));
+    }
+  }
+}
+
+TEST_CASE("offline tuning of a baseline beats its textbook gains on the default path") {
+  Config config = default_config(ControllerKind::kanayama);
+  config.tuning.mode = TuningMode::offline;
+  config.pso.particles = 10;
+  config.pso.iterations = 10;
+  const double textbook = simulate(config, *controller_info(ControllerKind::kanayama).defaults).mse;
+  const TuningResult tuned = tune(config);
+  CHECK(tuned.mse < textbook);
+  CHECK(tuned.mse == simulate(config, tuned.weights).mse);
 }
 
 TEST_CASE("a different seed gives a different swarm") {
@@ -109,7 +143,7 @@ TEST_CASE("online tuning: one callback and one record per sample") {
 TEST_CASE("online tuning beats doing nothing on the paper path") {
   Config config;
   config.trajectory.duration = 40;
-  const double idle = simulate(config, Weights{}).mse;
+  const double idle = simulate(config, Weights(kWeightCount)).mse;
   const TuningResult tuned = tune(config);
   CHECK(tuned.mse < idle / 5);
 }

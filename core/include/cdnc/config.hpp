@@ -7,11 +7,14 @@
 #include <stdexcept>
 #include <string>
 
+#include "cdnc/controller_kind.hpp"
+#include "cdnc/weights.hpp"
+
 namespace cdnc {
 
-//! Number of controller weights: v11 v12 v13 v24 v25 v26 v37 v38 v39 w11 w12 w13 w21 w22 w23 M1 M2.
+//! Number of CDNC weights: v11 v12 v13 v24 v25 v26 v37 v38 v39 w11 w12 w13 w21 w22 w23 M1 M2.
+//! Other kinds have their own count (parameter_count); Weights holds any of them.
 inline constexpr int kWeightCount = 17;
-using Weights = std::array<double, kWeightCount>;
 
 //! Number of terms of the per-sample cost c(k) (eq. 21): e_x², e_y², e_θ², right and left wheel.
 inline constexpr int kCostTerms = 5;
@@ -47,6 +50,7 @@ struct Disturbance {
 };
 
 struct ControllerParams {
+  ControllerKind kind = ControllerKind::cdnc; ///< the law (BASELINES.md); fixes the weights' length
   double torque_limit = 3.0; ///< actuator saturation, |τ| ≤ limit [N·m]
 };
 
@@ -57,8 +61,8 @@ struct PsoParams {
   double c1 = 1.49618;         ///< cognitive acceleration, eq. 22
   double c2 = 1.49618;         ///< social acceleration, eq. 22
   double velocity_clamp = 0.2; ///< |V_d| ≤ velocity_clamp · (upper_d − lower_d)
-  Weights lower = {-3, -3, -3, -3, -3, -3, -3, -3, -3, -3, -3, -3, -3, -3, -3, 0, 0};
-  Weights upper = {3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 0.99, 0.99};
+  Weights lower = controller_info(ControllerKind::cdnc).lower; ///< the kind's length and box
+  Weights upper = controller_info(ControllerKind::cdnc).upper; ///< (use_kind sets both)
   std::uint64_t seed = 1;
 };
 
@@ -76,6 +80,11 @@ struct TuningParams {
                                ///< bests are kept): once a sample, and each warm-up round
 };
 
+//! The figures that judge a run (BASELINES.md, "Scorecard").
+struct ScorecardParams {
+  double settle_time = 10.0; ///< samples with t_k ≥ settle_time count as settled [s]
+};
+
 struct Config {
   RobotParams robot;
   TrajectoryParams trajectory;
@@ -86,7 +95,14 @@ struct Config {
   ControllerParams controller;
   PsoParams pso;
   TuningParams tuning;
+  ScorecardParams scorecard;
 };
+
+//! Sets controller.kind and the PSO box to that kind's default box.
+void use_kind(Config& config, ControllerKind kind);
+
+//! The default configuration for a kind (its box filled in).
+Config default_config(ControllerKind kind);
 
 //! Bad input: `field` is the dotted JSON path (`pso.particles`), `what()` names value and rule.
 class ConfigError : public std::invalid_argument {
@@ -109,6 +125,10 @@ int sample_count(const Config& config);
 
 //! RK4 substeps a tuning job of this configuration integrates (its cost, for the work cap).
 double tuning_work(const Config& config);
+
+//! Throws ConfigError(field) unless `count` is the kind's parameter count; the message reads
+//! "weights must have 5 values for controller.kind kanayama, got 17".
+void require_parameter_count(const std::string& field, ControllerKind kind, int count);
 
 //! Throws ConfigError for the first field out of its range; the message names value and rule.
 void validate(const Config& config);

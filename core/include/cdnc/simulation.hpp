@@ -11,6 +11,7 @@
 #include "cdnc/controller.hpp"
 #include "cdnc/reference.hpp"
 #include "cdnc/robot.hpp"
+#include "cdnc/scorecard.hpp"
 
 namespace cdnc {
 
@@ -60,6 +61,8 @@ struct SimulationResult {
   std::vector<Sample> samples;
   double mse = 0; ///< eq. 21: mean of c(k) over the samples taken
   Outcome outcome = Outcome::completed;
+  int saturated_samples = 0; ///< rows at which the requested torque exceeded the limit
+  Metrics metrics;           ///< the scorecard of `samples`
 };
 
 //! Work every run of one configuration shares: the reference (with `extra` samples past the
@@ -72,7 +75,8 @@ struct RunGrid {
 
 RunGrid make_run_grid(const Config& config, int extra_reference_samples = 0);
 
-//! Closed loop: the controller with these weights drives the real plant for N samples.
+//! Closed loop: the configured controller with these weights (the kind's length, else a
+//! ConfigError for `weights`) drives the real plant for N samples.
 SimulationResult simulate(const Config& config, const Weights& weights);
 SimulationResult simulate(const Config& config, const RunGrid& grid, const Weights& weights);
 

@@ -1,5 +1,6 @@
 #pragma once
-// Global-best particle swarm (eqs. 22–23) over the 17 controller weights. The swarm only moves
+// Global-best particle swarm (eqs. 22–23) over a controller's parameters (as many dimensions
+// as the PSO box has). The swarm only moves
 // and keeps score; the caller evaluates fitness (lower is better), so evaluation can run in
 // parallel while every random draw stays on one thread, in a fixed order.
 
@@ -17,6 +18,7 @@ struct Swarm {
   std::vector<double> best_fitness;    ///< fitness of best_position (+∞ until scored)
   int best = 0;                        ///< index of G_best in best_position
   int size() const { return static_cast<int>(position.size()); }
+  int dimensions() const { return position.empty() ? 0 : position.front().size(); }
   const Weights& global_best() const { return best_position[best]; }
   double global_best_fitness() const { return best_fitness[best]; }
 };
@@ -31,9 +33,9 @@ void scatter_swarm(Swarm& swarm, const PsoParams& pso, Random& random, int keep)
 //! Draws the random factors of one move of the whole swarm into `draws`: r1, r2 ∈ [0, 1) for
 //! each particle and dimension, in that order. Drawing them apart from the arithmetic lets the
 //! particles move on any thread while the numbers stay those of one sequential stream.
-void draw_move(int particles, Random& random, std::vector<double>& draws);
+void draw_move(int particles, int dimensions, Random& random, std::vector<double>& draws);
 
-//! Eqs. 22–23 for particle p, with its 2 × 17 draws and the global best of this iteration:
+//! Eqs. 22–23 for particle p, with its 2 × dimensions draws and the global best of this iteration:
 //! velocity clamped to ±velocity_clamp × range, position clamped to the box.
 void move_particle(Swarm& swarm, int p, const PsoParams& pso, const double* draws, const Weights& global);
 

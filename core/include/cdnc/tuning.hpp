@@ -1,5 +1,5 @@
 #pragma once
-// Tuning the 17 controller weights by global-best PSO (eqs. 22–23): offline over whole
+// Tuning a controller's parameters (the CDNC's 17 weights or a baseline's gains) by global-best PSO (eqs. 22–23): offline over whole
 // episodes, or online (the paper's mode) over a receding horizon at every sample.
 
 #include <atomic>
@@ -34,9 +34,11 @@ struct TuningOptions {
 struct TuningResult {
   std::vector<Sample> samples;             ///< the tuned run of the real plant
   std::vector<IterationRecord> iterations; ///< see IterationRecord
-  Weights weights{};                       ///< offline: the best; online: those of the last sample
+  ControllerKind kind = ControllerKind::cdnc; ///< the controller tuned
+  Weights weights;                         ///< offline: the best; online: those of the last sample
   double mse = 0;                          ///< eq. 21, unweighted, over the samples taken
   Outcome outcome = Outcome::completed;
+  Metrics metrics;                         ///< the scorecard of `samples`
 };
 
 //! Runs the configured tuning. The result is bit for bit the same for any `threads`.

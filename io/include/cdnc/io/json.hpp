@@ -27,7 +27,8 @@ Config config_from_json(const json& doc, const std::vector<std::string>& extra_k
 //! Every configuration field, filled in.
 json config_to_json(const Config& config);
 
-//! A configuration plus either `weights` (17 numbers) or `torques` ([[τ_r, τ_l], …]).
+//! A configuration plus either `weights` (the kind's parameter count of numbers) or `torques`
+//! ([[τ_r, τ_l], …]). For a baseline kind with neither, the kind's default gains.
 struct SimulateRequest {
   Config config;
   std::optional<Weights> weights;
@@ -47,10 +48,27 @@ json samples_to_json(const std::vector<Sample>& samples);
 //! {"iteration": [...], "best_mse": [...]}.
 json iterations_to_json(const std::vector<IterationRecord>& iterations);
 
-//! `cdnc simulate` output: {"samples", "mse", "outcome"}.
+//! An array of numbers (non-finite as null).
+json weights_to_json(const Weights& weights);
+//! The scorecard: {"mse", "rms_position", …, "wheel_limited"} (settled figures null if none).
+json metrics_to_json(const Metrics& metrics);
+
+//! `cdnc simulate` output: {"samples", "mse", "metrics", "outcome"}.
 json result_to_json(const SimulationResult& result);
-//! `cdnc tune` output: {"samples", "iterations", "weights", "mse", "outcome"}.
+//! `cdnc tune` output: {"kind", "samples", "iterations", "weights", "mse", "metrics", "outcome"}.
 json result_to_json(const TuningResult& result);
+
+//! The configurations of a comparison, one per kind in kControllerKinds order, each with its
+//! kind's default box, each validated for tuning. `weights`, `pso.lower`, `pso.upper` and
+//! `controller.kind` belong to one kind: any of them is a ConfigError naming it.
+std::vector<Config> compare_configs_from_json(const json& doc, const std::vector<std::string>& extra_keys = {});
+//! One entry of `cdnc compare`: {"kind", "weights", "mse", "metrics", "outcome"}.
+json compare_entry_to_json(const TuningResult& result);
+
+//! GET /api/controllers: {"controllers": [{"kind", "parameters", "units", "defaults", "lower", "upper"}…]}.
+json controllers_to_json();
+//! A kind by name; an unknown name is a ConfigError for `field` listing the kinds.
+ControllerKind kind_from_string(const std::string& name, const std::string& field);
 
 //! A header row of the 17 column names, then one row per sample.
 std::string samples_to_csv(const std::vector<Sample>& samples);

@@ -44,6 +44,7 @@ struct RunSnapshot {
   std::chrono::system_clock::time_point created, started, finished; ///< started/finished: 0 if not yet
   std::optional<double> mse;      ///< once done
   std::optional<Weights> weights; ///< once done
+  std::optional<Metrics> metrics; ///< once done
   std::optional<Outcome> outcome; ///< once done or cancelled by the core
   std::string error;              ///< why it failed
 };
@@ -52,10 +53,14 @@ class RunManager;
 
 class Run {
  public:
-  Run(std::string id, Config config, double realtime_factor);
+  Run(std::string id, Config config, double realtime_factor,
+      std::optional<std::uint64_t> group = std::nullopt);
 
   const std::string& id() const { return id_; }
   const Config& config() const { return config_; }
+  ControllerKind kind() const { return config_.controller.kind; }
+  //! The compare group the run belongs to (POST /api/compare), if any.
+  std::optional<std::uint64_t> group() const { return group_; }
   double realtime_factor() const { return realtime_factor_; }
   const EventLog& events() const { return events_; }
 
@@ -75,6 +80,7 @@ class Run {
   const std::string id_;
   const Config config_;
   const double realtime_factor_;
+  const std::optional<std::uint64_t> group_;
   std::atomic<bool> cancel_{false};
 
   mutable std::mutex mutex_;
@@ -100,6 +106,10 @@ class RunManager {
 
   //! Queues a validated configuration. Throws QueueFull, or std::runtime_error once stopping.
   std::shared_ptr<Run> submit(const Config& config, double realtime_factor);
+  //! Queues one run per configuration as a new group (ids 1, 2, …), all or none: QueueFull if
+  //! the queue cannot take every one.
+  std::vector<std::shared_ptr<Run>> submit_group(const std::vector<Config>& configs,
+                                                 double realtime_factor);
 
   //! The run with this id, or null (unknown or dropped).
   std::shared_ptr<Run> find(const std::string& id) const;
@@ -119,6 +129,8 @@ class RunManager {
   const ServerConfig& config() const { return config_; }
 
  private:
+  std::vector<std::shared_ptr<Run>> submit_group_impl(const std::vector<Config>& configs,
+                                                      double realtime_factor, bool grouped);
   void work();
   void execute(const std::shared_ptr<Run>& run);
   void drop_old_runs();
@@ -129,6 +141,7 @@ class RunManager {
   std::deque<std::shared_ptr<Run>> queue_;
   std::map<std::uint64_t, std::shared_ptr<Run>> runs_; ///< by id, i.e. oldest first
   std::uint64_t next_id_ = 1;
+  std::uint64_t next_group_ = 1;
   bool stopping_ = false;
   std::vector<std::thread> workers_;
 };

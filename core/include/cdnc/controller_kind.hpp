@@ -1,0 +1,35 @@
+#pragma once
+// The controller kinds (shared/spec/BASELINES.md) and what the API and PSO need to know of
+// each: its parameter names and units, default values and default search box.
+
+#include <array>
+#include <optional>
+#include <string_view>
+#include <vector>
+
+#include "cdnc/weights.hpp"
+
+namespace cdnc {
+
+enum class ControllerKind { cdnc, kanayama, ramsete };
+
+//! Every kind, in the order compare runs them.
+inline constexpr std::array<ControllerKind, 3> kControllerKinds = {
+    ControllerKind::cdnc, ControllerKind::kanayama, ControllerKind::ramsete};
+
+struct ControllerInfo {
+  ControllerKind kind;
+  std::vector<std::string_view> parameters; ///< names, in weight order
+  std::vector<std::string_view> units;      ///< one per parameter
+  std::optional<Weights> defaults;          ///< textbook gains; none for the CDNC
+  Weights lower, upper;                     ///< the default PSO box
+};
+
+const ControllerInfo& controller_info(ControllerKind kind);
+
+//! Length of the kind's parameter vector: cdnc 17, kanayama 5, ramsete 4.
+inline int parameter_count(ControllerKind kind) { return controller_info(kind).lower.size(); }
+
+const char* to_string(ControllerKind kind);
+
+}  // namespace cdnc

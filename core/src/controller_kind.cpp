@@ -1,0 +1,44 @@
+#include "cdnc/controller_kind.hpp"
+
+namespace cdnc {
+
+const ControllerInfo& controller_info(ControllerKind kind) {
+  // Tables of BASELINES.md ("Controller kinds") and MODEL.md ("Tuning", search box).
+  static const ControllerInfo kCdnc{
+      ControllerKind::cdnc,
+      {"v11", "v12", "v13", "v24", "v25", "v26", "v37", "v38", "v39", "w11", "w12", "w13", "w21",
+       "w22", "w23", "M1", "M2"},
+      std::vector<std::string_view>(17, "1"),
+      std::nullopt,
+      {-3, -3, -3, -3, -3, -3, -3, -3, -3, -3, -3, -3, -3, -3, -3, 0, 0},
+      {3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 0.99, 0.99}};
+  static const ControllerInfo kKanayama{ControllerKind::kanayama,
+                                        {"k_x", "k_y", "k_theta", "k_v", "k_omega"},
+                                        {"1/s", "1/m²", "1/m", "1/s", "1/s"},
+                                        Weights{1, 4, 2, 2.5, 2.5},
+                                        {0, 0, 0, 0, 0},
+                                        {10, 20, 10, 5, 5}};
+  static const ControllerInfo kRamsete{ControllerKind::ramsete,
+                                       {"b", "zeta", "k_v", "k_omega"},
+                                       {"rad²/m²", "1", "1/s", "1/s"},
+                                       Weights{2, 0.7, 2.5, 2.5},
+                                       {0, 0, 0, 0},
+                                       {10, 1, 5, 5}};
+  switch (kind) {
+    case ControllerKind::kanayama: return kKanayama;
+    case ControllerKind::ramsete: return kRamsete;
+    case ControllerKind::cdnc: break;
+  }
+  return kCdnc;
+}
+
+const char* to_string(ControllerKind kind) {
+  switch (kind) {
+    case ControllerKind::cdnc: return "cdnc";
+    case ControllerKind::kanayama: return "kanayama";
+    case ControllerKind::ramsete: return "ramsete";
+  }
+  return "?";
+}
+
+}  // namespace cdnc
