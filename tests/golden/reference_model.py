@@ -1,13 +1,19 @@
-"""Independent reference implementation of the simulation in spec/MODEL.md.
+"""Independent reference implementation of the simulation in spec/MODEL.md
+and of the baseline controllers and scorecard in spec/BASELINES.md.
 
-Plain Python 3 standard library only.  Written from MODEL.md (the numerical
-contract), not from the C++ sources, so that it can serve as a golden check.
+Plain Python 3 standard library only.  Written from MODEL.md and BASELINES.md
+(the numerical contracts), not from the C++ sources, so that it can serve as a
+golden check.
 
     columns, mse = simulate(config_dict, weights=None, torques=None)
+    result = run(config_dict, weights=None, torques=None)
+        # {"samples": columns, "mse": ..., "metrics": {...}, "outcome": ...}
 
 `config_dict` is a partial configuration; it is deep-merged over DEFAULTS.
-Exactly one of `weights` (17 numbers, closed loop) or `torques` (list of
-[tau_right, tau_left] pairs, open loop) must be given.
+`controller.kind` picks the law: "cdnc" (17 weights), "kanayama" (5 gains) or
+"ramsete" (4 gains).  At most one of `weights` (closed loop) or `torques`
+(list of [tau_right, tau_left] pairs, open loop) may be given; with neither,
+a baseline kind runs on its default gains (the cdnc kind needs one of them).
 """
 
 import copy
@@ -32,8 +38,22 @@ DEFAULTS = {
     },
     "initial_pose": {"x": 0.2, "y": 0.0, "theta": 0.0},
     "disturbance": {"amplitude": 0.01, "frequency": 2.0},
-    "controller": {"torque_limit": 3.0},
+    "controller": {"kind": "cdnc", "torque_limit": 3.0},
+    "scorecard": {"settle_time": 10.0},
 }
+
+# BASELINES.md: parameter count and default gains of each kind
+PARAMETER_COUNT = {"cdnc": 17, "kanayama": 5, "ramsete": 4}
+DEFAULT_GAINS = {
+    "kanayama": [1.0, 4.0, 2.0, 2.5, 2.5],   # k_x k_y k_theta k_v k_omega
+    "ramsete": [2.0, 0.7, 2.5, 2.5],          # b zeta k_v k_omega
+}
+
+METRIC_KEYS = ["mse", "rms_position", "max_position", "rms_heading",
+               "iae_position", "effort", "saturated", "wheel_limited"]
+
+SETTLE_TOL = 1e-9   # BASELINES.md: k*Ts >= settle_time - 1e-9
+WHEEL_TOL = 1e-9    # BASELINES.md: |omega_wheel| >= max_wheel_speed - 1e-9
 
 COLUMNS = [
     "t", "x", "y", "theta", "v", "omega", "wheel_right", "wheel_left",
@@ -171,10 +191,82 @@ class Plant(object):
         return s
 
 
-def simulate(config_dict=None, weights=None, torques=None):
+def sinc(x):
+    """sin(x)/x with sinc(0) = 1 (BASELINES.md)."""
+    return 1.0 if x == 0.0 else math.sin(x) / x
+
+
+def dynamic_inversion(rb, vc, wc, v, w, kv, kw):
+    """BASELINES.md: velocity command -> torques (before the clamp)."""
+    m, I = float(rb["mass"]), float(rb["inertia"])
+    r, L = float(rb["wheel_radius"]), float(rb["track_width"])
+    a = kv * (vc - v)
+    al = kw * (wc - w)
+    tr = (m * r * a + 2.0 * r * I * al / L) / 2.0
+    tl = (m * r * a - 2.0 * r * I * al / L) / 2.0
+    return tr, tl
+
+
+def kanayama(gains, ex, ey, eth, vr, wr):
+    kx, ky, kth = gains[0], gains[1], gains[2]
+    vc = vr * math.cos(eth) + kx * ex
+    wc = wr + vr * (ky * ey + kth * math.sin(eth))
+    return vc, wc
+
+
+def ramsete(gains, ex, ey, eth, vr, wr):
+    b, zeta = gains[0], gains[1]
+    k = 2.0 * zeta * math.sqrt(wr * wr + b * vr * vr)
+    vc = vr * math.cos(eth) + k * ex
+    wc = wr + k * eth + b * vr * sinc(eth) * ey
+    return vc, wc
+
+
+def scorecard(cfg, cols, requested):
+    """BASELINES.md scorecard over the samples taken.  `requested` holds the
+    (tau_right, tau_left) pairs before the clamp, one a sample."""
+    ts = float(cfg["sample_time"])
+    settle = float(cfg["scorecard"]["settle_time"])
+    lim = float(cfg["controller"]["torque_limit"])
+    wmax = float(cfg["robot"]["max_wheel_speed"])
+    n = len(cols["t"])
+    if n == 0:
+        return dict((k, None) for k in METRIC_KEYS)
+    ep = [math.sqrt((cols["x_ref"][k] - cols["x"][k]) ** 2
+                    + (cols["y_ref"][k] - cols["y"][k]) ** 2) for k in range(n)]
+    settled = [k for k in range(n) if k * ts >= settle - SETTLE_TOL]
+    out = {"mse": sum(cols["cost"]) / n}
+    if settled:
+        out["rms_position"] = math.sqrt(sum(ep[k] ** 2 for k in settled) / len(settled))
+        out["max_position"] = max(ep[k] for k in settled)
+        out["rms_heading"] = math.sqrt(sum(cols["e_theta"][k] ** 2 for k in settled)
+                                       / len(settled))
+    else:
+        out["rms_position"] = out["max_position"] = out["rms_heading"] = None
+    out["iae_position"] = sum(e * ts for e in ep)
+    out["effort"] = sum(cols["tau_right"][k] ** 2 + cols["tau_left"][k] ** 2
+                        for k in range(n)) / n
+    out["saturated"] = sum(1 for (a, b) in requested
+                           if abs(a) > lim or abs(b) > lim) / float(n)
+    out["wheel_limited"] = sum(
+        1 for k in range(n)
+        if abs(cols["wheel_right"][k]) >= wmax - WHEEL_TOL
+        or abs(cols["wheel_left"][k]) >= wmax - WHEEL_TOL) / float(n)
+    return out
+
+
+def run(config_dict=None, weights=None, torques=None):
+    """Full run: {"samples", "mse", "metrics", "outcome"}."""
     cfg = deep_merge(DEFAULTS, config_dict or {})
-    if (weights is None) == (torques is None):
-        raise ValueError("give exactly one of weights or torques")
+    kind = cfg["controller"]["kind"]
+    if kind not in PARAMETER_COUNT:
+        raise ValueError("unknown controller.kind %r" % kind)
+    if weights is not None and torques is not None:
+        raise ValueError("give at most one of weights or torques")
+    if weights is None and torques is None:
+        if kind == "cdnc":
+            raise ValueError("the cdnc kind needs weights or torques")
+        weights = DEFAULT_GAINS[kind]
     ts = float(cfg["sample_time"])
     n = round_half_away(float(cfg["trajectory"]["duration"]) / ts)
     if torques is not None:
@@ -182,8 +274,8 @@ def simulate(config_dict=None, weights=None, torques=None):
             raise ValueError("more torque pairs than samples")
         n_run = len(torques)
     else:
-        if len(weights) != 17:
-            raise ValueError("need 17 weights")
+        if len(weights) != PARAMETER_COUNT[kind]:
+            raise ValueError("need %d weights for %s" % (PARAMETER_COUNT[kind], kind))
         n_run = n
     ref = reference(cfg, n)
     plant = Plant(cfg)
@@ -192,17 +284,22 @@ def simulate(config_dict=None, weights=None, torques=None):
     s = (float(ip["x"]), float(ip["y"]), float(ip["theta"]), 0.0, 0.0)
 
     if weights is not None:
-        (v11, v12, v13, v24, v25, v26, v37, v38, v39,
-         w11, w12, w13, w21, w22, w23, M1, M2) = [float(w) for w in weights]
+        gains = [float(w) for w in weights]
+        if kind == "cdnc":
+            (v11, v12, v13, v24, v25, v26, v37, v38, v39,
+             w11, w12, w13, w21, w22, w23, M1, M2) = gains
 
     cols = dict((c, []) for c in COLUMNS)
+    requested = []
     ex_p = ey_p = eth_p = 0.0
     tr_p = tl_p = 0.0
     total = 0.0
+    outcome = "completed"
     for k in range(n_run):
         t = k * ts
         x, y, th, v, w = s
         if not all(math.isfinite(q) for q in s):
+            outcome = "diverged"
             break
         rf = ref[k]
         dx, dy = rf["x"] - x, rf["y"] - y
@@ -213,7 +310,9 @@ def simulate(config_dict=None, weights=None, torques=None):
         wR, wL = plant.wheels(v, w)
         cost = (ex * ex + ey * ey + eth * eth
                 + (rf["wrr"] - wR) ** 2 + (rf["wrl"] - wL) ** 2)
-        if weights is not None:
+        if torques is not None:
+            tr, tl = float(torques[k][0]), float(torques[k][1])
+        elif kind == "cdnc":
             nx = ex * v11 + (ex + ex_p) * v12 + (ex - ex_p) * v13
             ny = ey * v24 + (ey + ey_p) * v25 + (ey - ey_p) * v26
             nt = eth * v37 + (eth + eth_p) * v38 + (eth - eth_p) * v39
@@ -223,7 +322,10 @@ def simulate(config_dict=None, weights=None, torques=None):
             tr = net1 + M1 * tr_p
             tl = net2 + M2 * tl_p
         else:
-            tr, tl = float(torques[k][0]), float(torques[k][1])
+            law = kanayama if kind == "kanayama" else ramsete
+            vc, wc = law(gains, ex, ey, eth, rf["v"], rf["omega"])
+            tr, tl = dynamic_inversion(cfg["robot"], vc, wc, v, w, gains[-2], gains[-1])
+        requested.append((tr, tl))
         tr = min(max(tr, -lim), lim)
         tl = min(max(tl, -lim), lim)
         row = {
@@ -239,7 +341,17 @@ def simulate(config_dict=None, weights=None, torques=None):
         s = plant.step(s, t, tr, tl)
     m = len(cols["t"])
     mse = total / m if m else float("nan")
-    return cols, mse
+    return {"samples": cols, "mse": mse, "metrics": scorecard(cfg, cols, requested),
+            "outcome": outcome}
+
+
+def simulate(config_dict=None, weights=None, torques=None):
+    """MODEL.md run: (columns, mse).  Kept for check_simulate.py."""
+    if (weights is None) == (torques is None) and \
+            (config_dict or {}).get("controller", {}).get("kind", "cdnc") == "cdnc":
+        raise ValueError("give exactly one of weights or torques")
+    out = run(config_dict, weights=weights, torques=torques)
+    return out["samples"], out["mse"]
 
 
 if __name__ == "__main__":
@@ -248,5 +360,4 @@ if __name__ == "__main__":
     req = json.load(sys.stdin)
     w = req.pop("weights", None)
     tq = req.pop("torques", None)
-    cols, mse = simulate(req, weights=w, torques=tq)
-    json.dump({"samples": cols, "mse": mse}, sys.stdout)
+    json.dump(run(req, weights=w, torques=tq), sys.stdout)
