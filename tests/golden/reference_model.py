@@ -257,6 +257,11 @@ def scorecard(cfg, cols, requested):
 
 def run(config_dict=None, weights=None, torques=None):
     """Full run: {"samples", "mse", "metrics", "outcome"}."""
+    return run_with_requests(config_dict, weights, torques)[0]
+
+
+def run_with_requests(config_dict=None, weights=None, torques=None):
+    """run(), and the (tau_right, tau_left) pairs asked for before the clamp."""
     cfg = deep_merge(DEFAULTS, config_dict or {})
     kind = cfg["controller"]["kind"]
     if kind not in PARAMETER_COUNT:
@@ -341,8 +346,8 @@ def run(config_dict=None, weights=None, torques=None):
         s = plant.step(s, t, tr, tl)
     m = len(cols["t"])
     mse = total / m if m else float("nan")
-    return {"samples": cols, "mse": mse, "metrics": scorecard(cfg, cols, requested),
-            "outcome": outcome}
+    return ({"samples": cols, "mse": mse, "metrics": scorecard(cfg, cols, requested),
+             "outcome": outcome}, requested)
 
 
 def simulate(config_dict=None, weights=None, torques=None):
