@@ -45,6 +45,18 @@ W_SAT = [3.0, 1.0, 2.0, 3.0, 1.0, 2.0, 3.0, 1.0, 2.0,
          3.0, 2.5, 3.0, 3.0, -2.5, -3.0, 0.5, 0.5]
 
 
+def torque_list(n, scale, seed):
+    """Deterministic pseudo-random torque pairs in [-scale, scale]."""
+    out, s = [], seed
+    for _ in range(n):
+        pair = []
+        for _ in range(2):
+            s = (1103515245 * s + 12345) % (1 << 31)
+            pair.append(round(scale * (2.0 * s / (1 << 31) - 1.0), 6))
+        out.append(pair)
+    return out
+
+
 def kind(k, extra=None):
     """A configuration fragment selecting controller kind k."""
     cfg = {"controller": {"kind": k}}
@@ -119,12 +131,31 @@ CASES = [
                                      "duration": 30.0},
                       "initial_pose": {"x": -0.5, "y": 1.0, "theta": 7.5}}),
      None, None),
+    ("ramsete_box_upper_gains_paper",
+     kind("ramsete", {"trajectory": {"duration": 60.0}}), [10.0, 1.0, 5.0, 5.0], None),
+    ("ramsete_box_upper_gains_figure8",
+     kind("ramsete", {"trajectory": {"kind": "figure_eight", "duration": 40.0}}),
+     [10.0, 1.0, 5.0, 5.0], None),
+    ("kanayama_duration_37.3_Ts0.3_sub5",
+     kind("kanayama", {"trajectory": {"kind": "circle", "radius": 2.0, "period": 40.0,
+                                      "duration": 37.3},
+                       "sample_time": 0.3, "substeps": 5}),
+     [2.0, 6.0, 3.0, 4.0, 1.5], None),
+    ("ramsete_one_sample_settle0",
+     kind("ramsete", {"trajectory": {"duration": 0.4}, "scorecard": {"settle_time": 0.0}}),
+     None, None),
+    # open-loop torques replace a baseline law just as they replace the CDNC
+    ("kanayama_kind_openloop_torques",
+     kind("kanayama", {"trajectory": {"duration": 20.0}, "scorecard": {"settle_time": 2.0}}),
+     None, torque_list(30, 4.0, 99)),
     ("ramsete_zeta0_b0_feedforward_only",
      kind("ramsete", {"trajectory": {"kind": "circle", "duration": 30.0}}),
      [0.0, 0.0, 2.5, 2.5], None),
     # torque-saturating gains: the clamp bites, `saturated` > 0
     # (harder gains, e.g. [5, 10, 5, 2.5, 2.5] at 0.3-0.5 N m, are chaotic:
     # 1e-14 in the initial pose moves the run by 1e-5 .. 1e-1; see --screen)
+    # (the kanayama box's upper corner [10, 20, 10, 5, 5] is chaotic on every
+    # path at the default limit too: --screen sensitivity 0.5 .. 2)
     ("kanayama_torque_saturating_limit1",
      kind("kanayama", {"trajectory": {"kind": "circle", "duration": 30.0},
                        "controller": {"torque_limit": 1.0}}),
@@ -201,8 +232,38 @@ CASES = [
 ]
 
 
-def run_binary(exe, request):
-    proc = subprocess.run([exe, "simulate", "-"], input=json.dumps(request),
+# `cdnc tune` run documents.  Offline, the best weights drive the reported run,
+# so the model reproduces it from the returned weights.  Online, the weights
+# change every sample; the scorecard is recomputed from the reported samples
+# (saturated: an applied torque on the limit).
+# (name, configuration)
+TUNE_CASES = [
+    ("tune_offline_kanayama",
+     kind("kanayama", {"trajectory": {"duration": 16.0}, "scorecard": {"settle_time": 4.0},
+                       "pso": {"particles": 6, "iterations": 4},
+                       "tuning": {"mode": "offline"}})),
+    ("tune_offline_ramsete_circle",
+     kind("ramsete", {"trajectory": {"kind": "circle", "duration": 16.0},
+                      "pso": {"particles": 6, "iterations": 4},
+                      "tuning": {"mode": "offline"}})),
+    ("tune_offline_cdnc",
+     {"trajectory": {"duration": 12.0}, "scorecard": {"settle_time": 4.0},
+      "pso": {"particles": 6, "iterations": 4}, "tuning": {"mode": "offline"}}),
+    ("tune_online_kanayama",
+     kind("kanayama", {"trajectory": {"duration": 12.0}, "scorecard": {"settle_time": 4.0},
+                       "pso": {"particles": 4, "iterations": 2},
+                       "tuning": {"mode": "online", "horizon": 4}})),
+    ("tune_online_ramsete_limit0.05_saturating",
+     kind("ramsete", {"trajectory": {"duration": 12.0},
+                      "controller": {"torque_limit": 0.05},
+                      "scorecard": {"settle_time": 4.0},
+                      "pso": {"particles": 4, "iterations": 2},
+                      "tuning": {"mode": "online", "horizon": 4}})),
+]
+
+
+def run_binary(exe, request, command="simulate"):
+    proc = subprocess.run([exe, command, "-"], input=json.dumps(request),
                           stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                           universal_newlines=True, timeout=60)
     if proc.returncode != 0:
@@ -257,14 +318,14 @@ def check_reference_figures():
     return ok
 
 
-def check_case(exe, name, config, weights, torques):
-    out = run_binary(exe, request_of(config, weights, torques))
-    ref = rm.run(config, weights=weights, torques=torques)
+def compare(out, ref, columns=True):
+    """Compare a run document with the model's; (worst, where, mworst, mwhere,
+    problems)."""
     cols = ref["samples"]
     worst, where = 0.0, "-"
     problems = []
     samples = out.get("samples", {})
-    for c in rm.COLUMNS:
+    for c in rm.COLUMNS if columns else []:
         got = samples.get(c)
         if got is None:
             problems.append("missing column %s" % c)
@@ -299,11 +360,51 @@ def check_case(exe, name, config, weights, torques):
                     key, fmt(metrics[key]), fmt(ref["metrics"][key]))
     if out.get("outcome") != ref["outcome"]:
         problems.append("outcome cdnc %r, ref %r" % (out.get("outcome"), ref["outcome"]))
+    return worst, where, mworst, mwhere, problems
+
+
+def report(name, rows, worst, where, mworst, mwhere, problems):
     ok = not problems and worst <= TOL and mworst <= TOL
     print("%s %-44s rows=%4d max_diff=%.3e at %s; metrics max_rel=%.3e at %s%s" % (
-        "PASS" if ok else "FAIL", name, len(cols["t"]), worst, where, mworst, mwhere,
+        "PASS" if ok else "FAIL", name, rows, worst, where, mworst, mwhere,
         ("\n     " + "\n     ".join(problems)) if problems else ""))
-    return ok, worst, mworst
+    return ok
+
+
+def check_case(exe, name, config, weights, torques):
+    out = run_binary(exe, request_of(config, weights, torques))
+    ref = rm.run(config, weights=weights, torques=torques)
+    res = compare(out, ref)
+    return report(name, len(ref["samples"]["t"]), *res), res[0], res[2]
+
+
+def check_tune(exe, name, config):
+    out = run_binary(exe, config, "tune")
+    k = config.get("controller", {}).get("kind", "cdnc")
+    cfg = rm.deep_merge(rm.DEFAULTS, config)
+    weights = out.get("weights") or []
+    problems = []
+    if out.get("kind", "cdnc") != k:
+        problems.append("kind %r, expected %r" % (out.get("kind"), k))
+    if len(weights) != rm.PARAMETER_COUNT[k]:
+        problems.append("%d weights, expected %d" % (len(weights), rm.PARAMETER_COUNT[k]))
+    elif k in rm.BOXES:
+        lo, hi = rm.BOXES[k]
+        if not all(a <= w <= b for w, a, b in zip(weights, lo, hi)):
+            problems.append("weights %r outside the %s box" % (weights, k))
+    if problems:
+        return report(name, 0, 0.0, "-", 0.0, "-", problems), 0.0, 0.0
+    if cfg["tuning"]["mode"] == "offline":
+        ref = rm.run(config, weights=weights)
+        res = compare(out, ref)
+    else:
+        samples = out.get("samples", {})
+        ref = {"samples": samples, "outcome": out.get("outcome"),
+               "mse": (sum(samples["cost"]) / len(samples["cost"])
+                       if samples.get("cost") else float("nan")),
+               "metrics": rm.scorecard(cfg, samples)}
+        res = compare(out, ref, columns=False)
+    return report(name, len(out.get("samples", {}).get("t", [])), *res), res[0], res[2]
 
 
 def screen_case(name, config, weights, torques):
@@ -369,8 +470,18 @@ def main():
         except Exception as exc:  # noqa: BLE001
             print("FAIL %-44s error: %s" % (name, exc))
             failures += 1
+    for name, config in TUNE_CASES:
+        try:
+            ok, w, mw = check_tune(exe, name, config)
+            worst, mworst = max(worst, w), max(mworst, mw)
+            if not ok:
+                failures += 1
+        except Exception as exc:  # noqa: BLE001
+            print("FAIL %-44s error: %s" % (name, exc))
+            failures += 1
+    total = len(CASES) + len(TUNE_CASES) + 1
     print("%d/%d cases passed in %.1f s; worst column diff %.3e, worst metric rel diff %.3e"
-          % (len(CASES) + 1 - failures, len(CASES) + 1, time.time() - start, worst, mworst))
+          % (total - failures, total, time.time() - start, worst, mworst))
     return 1 if failures else 0
 
 

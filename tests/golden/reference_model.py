@@ -49,6 +49,12 @@ DEFAULT_GAINS = {
     "ramsete": [2.0, 0.7, 2.5, 2.5],          # b zeta k_v k_omega
 }
 
+# BASELINES.md: the default search box of each baseline kind
+BOXES = {
+    "kanayama": ([0.0, 0.0, 0.0, 0.0, 0.0], [10.0, 20.0, 10.0, 5.0, 5.0]),
+    "ramsete": ([0.0, 0.0, 0.0, 0.0], [10.0, 1.0, 5.0, 5.0]),
+}
+
 METRIC_KEYS = ["mse", "rms_position", "max_position", "rms_heading",
                "iae_position", "effort", "saturated", "wheel_limited"]
 
@@ -222,9 +228,13 @@ def ramsete(gains, ex, ey, eth, vr, wr):
     return vc, wc
 
 
-def scorecard(cfg, cols, requested):
+def scorecard(cfg, cols, requested=None):
     """BASELINES.md scorecard over the samples taken.  `requested` holds the
-    (tau_right, tau_left) pairs before the clamp, one a sample."""
+    (tau_right, tau_left) pairs before the clamp, one a sample.  Without it
+    (a run document from elsewhere, e.g. an online tune), a sample counts as
+    saturated when an applied torque sits on the limit: a request beyond the
+    limit is clamped onto it, and a request of exactly the limit is the only
+    (measure-zero) way to land there without one."""
     ts = float(cfg["sample_time"])
     settle = float(cfg["scorecard"]["settle_time"])
     lim = float(cfg["controller"]["torque_limit"])
@@ -246,8 +256,12 @@ def scorecard(cfg, cols, requested):
     out["iae_position"] = sum(e * ts for e in ep)
     out["effort"] = sum(cols["tau_right"][k] ** 2 + cols["tau_left"][k] ** 2
                         for k in range(n)) / n
-    out["saturated"] = sum(1 for (a, b) in requested
-                           if abs(a) > lim or abs(b) > lim) / float(n)
+    if requested is not None:
+        sat = [abs(a) > lim or abs(b) > lim for (a, b) in requested]
+    else:
+        sat = [abs(a) >= lim or abs(b) >= lim
+               for (a, b) in zip(cols["tau_right"], cols["tau_left"])]
+    out["saturated"] = sum(1 for q in sat if q) / float(n)
     out["wheel_limited"] = sum(
         1 for k in range(n)
         if abs(cols["wheel_right"][k]) >= wmax - WHEEL_TOL
