@@ -1,4 +1,4 @@
-# The browser test of the dashboard (web/): Debian's chromium, headless, driven by playwright-core
+# The browser tests of the dashboard (web/): Debian's chromium, headless, driven by playwright-core
 # from npm, against the real cdnc-server on a free loopback port. Needs, before ctest:
 #   apt-get install -y chromium nodejs npm
 #   npm ci && npm run vendor        # in the repository root: playwright-core, uPlot → web/vendor/
@@ -15,4 +15,16 @@ set_tests_properties(browser.dashboard PROPERTIES
   LABELS browser
   TIMEOUT 240
   # It times the default run (issue 4: done within 20 s): keep other tests off the 2 cores.
+  RUN_SERIAL TRUE)
+
+# The controller comparison (issue 8): kind selector, Compare controllers, scorecard and its CSV.
+add_test(NAME browser.compare
+  COMMAND ${NODE_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/compare.test.mjs
+          --server $<TARGET_FILE:cdnc-server>
+          --web-root ${PROJECT_SOURCE_DIR}/web
+          --artifacts ${PROJECT_SOURCE_DIR}/test-artifacts/browser
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(browser.compare PROPERTIES
+  LABELS browser
+  TIMEOUT 240
   RUN_SERIAL TRUE)

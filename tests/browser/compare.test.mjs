@@ -20,7 +20,7 @@ const chromium = await harness.prerequisites();
 
 let server, browser, page, base;
 let catalogue;
-let expected404 = 0;
+let provoked400 = 0;   // "Failed to load resource ... 400" lines we cause on purpose
 
 before(async () => {
   server = await harness.startServer('server-compare.log');
@@ -107,7 +107,6 @@ test('the controller selector offers the kinds of GET /api/controllers and shows
     assert.deepEqual(box.rows.map((r) => Number(r.upper)), want.upper, `${kind}: upper bounds`);
     assert.deepEqual(box.rows.map((r) => r.unit), want.units.map((u) => (u && u !== '1' ? `[${u}]` : '')), `${kind}: units`);
     if (kind === 'kanayama') {
-      await page.locator('[data-box] [data-bound="upper"]').first().screenshot({ path: path.join(ARTIFACTS, 'compare-box-input.png') });
       await page.locator('[data-box]').screenshot({ path: path.join(ARTIFACTS, 'compare-box-kanayama.png') });
     }
   }
@@ -123,6 +122,26 @@ test('the controller selector offers the kinds of GET /api/controllers and shows
   await page.waitForFunction(() => document.querySelector('[data-field="pso.upper[0]"]').value !== '7.5');
   assert.equal(await page.inputValue('[data-field="controller.kind"]'), 'kanayama');
   assert.equal((await boxShown()).rows[0].upper, String(catalogue.get('kanayama').upper[0]));
+});
+
+test('a server 400 on a box bound is shown under the box, the input marked', async () => {
+  // kanayama is selected (the previous test); an upper bound below its lower bound of 0.
+  await page.fill('[data-field="pso.upper[0]"]', '-1');
+  const [response] = await Promise.all([
+    page.waitForResponse((r) => r.url().endsWith('/api/runs') && r.request().method() === 'POST'),
+    page.click('[data-action="start"]'),
+  ]);
+  provoked400++;
+  assert.equal(response.status(), 400);
+  const body = await response.json();
+  assert.equal(body.field, 'pso.upper[0]');
+  await page.waitForFunction(() => document.querySelector('[data-error-for="pso.box"]').textContent.length > 0);
+  assert.equal(await page.textContent('[data-error-for="pso.box"]'), body.error);
+  assert.equal(await page.getAttribute('[data-field="pso.upper[0]"]', 'aria-invalid'), 'true');
+  assert.equal(await page.textContent('[data-error-for=""]'), '', 'not shown form-wide');
+  await page.locator('[data-box]').screenshot({ path: path.join(ARTIFACTS, 'compare-box-400.png') });
+  await page.click('[data-action="reset"]');
+  await page.waitForFunction(() => document.querySelector('[data-error-for="pso.box"]').textContent === '');
 });
 
 test('a box bound that is not a number is refused beside the box, before any request', async () => {
@@ -201,6 +220,7 @@ test('Compare controllers starts one run per kind with the form\'s settings and 
   const midFig = (await seriesByFigure())['6a'];
   assert.equal(midFig.runs, 3, 'three runs in figure 6a while streaming');
   assert.ok(midFig.runPoints.split(',').map(Number).some((n) => n > 5 && n < SAMPLES), `6a part-way: ${midFig.runPoints}`);
+  await page.evaluate(() => window.scrollTo(0, 0));
   await shot('compare-streaming-1400');
 
   await page.waitForFunction(() => window.cdnc.shown.length === 3 && window.cdnc.shown.every((r) => r.status === 'done' && r.metrics),
@@ -238,6 +258,7 @@ test('every figure draws the three runs, each in its own colour, the legend nami
   assert.deepEqual(key.map((k) => k.kind), KINDS);
   const hex = (rgb) => `#${rgb.match(/\d+/g).slice(0, 3).map((v) => Number(v).toString(16).padStart(2, '0')).join('')}`;
   assert.deepEqual(key.map((k) => hex(k.colour)), [0, 1, 2].map((i) => colourOf[i]));
+  await page.evaluate(() => window.scrollTo(0, 0));
   await shot('compare-done-1400');
   await shot('compare-done-1400-full', true);
   for (const f of ['4a', '5', '7', '8']) await page.locator(`[data-figure="${f}"]`).screenshot({ path: path.join(ARTIFACTS, `compare-fig${f}.png`) });
@@ -380,5 +401,7 @@ test('layouts: 1400x1000 without horizontal scrolling, 390x844 with the scorecar
 
 test('the console has no errors', async () => {
   console.log(`# console errors: ${JSON.stringify(browser.errors)}`);
-  assert.deepEqual(browser.errors.filter((t) => !(expected404 && /status of 404/.test(t))), []);
+  const of400 = browser.errors.filter((t) => /status of 400/.test(t));
+  assert.ok(of400.length <= provoked400, `400 lines: ${of400.length} for ${provoked400} provoked`);
+  assert.deepEqual(browser.errors.filter((t) => !of400.includes(t)), []);
 });
