@@ -8,7 +8,7 @@
 // what was typed for it.
 
 //! How the controller selector names each kind (a kind the server adds later shows its bare name).
-export const KIND_LABEL = { cdnc: 'CDNC (neural, paper)', kanayama: 'Kanayama (1990)', ramsete: 'Ramsete (WPILib)' };
+export const KIND_LABEL = { cdnc: 'CDNC (neural)', kanayama: 'Kanayama', ramsete: 'Ramsete' };
 
 const TRAJECTORY_KINDS = [['paper', 'paper, eq. 24–25'], ['circle', 'circle'], ['figure_eight', 'figure eight']];
 

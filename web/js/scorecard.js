@@ -59,10 +59,11 @@ export class Scorecard {
       th.scope = 'col';
       th.dataset.runId = run.id;
       th.dataset.kind = run.kind;
-      th.innerHTML = '<span class="swatch" aria-hidden="true"></span><span class="run-id"></span><span class="kind"></span>';
+      th.innerHTML = '<span class="swatch" aria-hidden="true"></span><span class="run-id"></span><span class="kind"></span><span class="state"></span>';
       th.querySelector('.swatch').style.background = multi ? RUN_COLORS[i] : 'transparent';
       th.querySelector('.run-id').textContent = `run ${run.id}`;
       th.querySelector('.kind').textContent = run.kind;
+      th.querySelector('.state').textContent = run.status === 'done' ? '' : run.status;
       hr.append(th);
     });
 
