@@ -1,6 +1,7 @@
-// Benchmark: plant steps per second (the real plant and the prediction model) and the wall
-// time of the default offline and online tuning runs, each the median of several runs.
-//   cdnc_bench [--runs N] [--threads N]
+// Benchmark: plant steps per second (the real plant and the prediction model), then for each
+// controller kind the time per simulated sample and the wall time of the default offline and
+// online tuning runs, each the median of several runs.
+//   cdnc_bench [--runs N] [--threads N] [--kind K]
 
 #include <algorithm>
 #include <cmath>
@@ -10,11 +11,13 @@
 #include <cstring>
 #include <string>
 #include <thread>
+#include <ctime>
 #include <vector>
 
 #include "cdnc/config.hpp"
 #include "cdnc/prediction.hpp"
 #include "cdnc/robot.hpp"
+#include "cdnc/simulation.hpp"
 #include "cdnc/tuning.hpp"
 
 namespace {
@@ -60,18 +63,56 @@ double median_tuning_seconds(const cdnc::Config& config, int runs, int threads, 
   return median(times);
 }
 
+//! CPU time of the calling thread [s]: on a shared machine it counts only our own work.
+double thread_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+//! Microseconds of thread CPU time per sample of a closed-loop simulate (rows recorded and
+//! scored), median over `runs`.
+double simulate_us_per_sample(const cdnc::Config& config, const cdnc::Weights& weights, int runs, double& mse) {
+  const cdnc::RunGrid grid = cdnc::make_run_grid(config);
+  constexpr int kRepeats = 50;
+  std::vector<double> times;
+  for (int r = 0; r < runs; ++r) {
+    const double start = thread_cpu_seconds();
+    for (int i = 0; i < kRepeats; ++i) mse = cdnc::simulate(config, grid, weights).mse;
+    times.push_back((thread_cpu_seconds() - start) * 1e6 / (kRepeats * grid.samples));
+  }
+  return median(times);
+}
+
+//! Weights for a kind's simulate: the textbook gains, or the CDNC weights of the unit tests.
+cdnc::Weights bench_weights(cdnc::ControllerKind kind) {
+  if (const auto& defaults = cdnc::controller_info(kind).defaults) return *defaults;
+  return {0.5, 0.1, 0.2, 0.3, 0.1, 0.2, 1.0, 0.2, 0.3, 1.5, 0.5, 1.0, 1.5, -0.5, -1.0, 0.3, 0.3};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   int runs = 5;
   int threads = 0;
+  std::vector<cdnc::ControllerKind> kinds(cdnc::kControllerKinds.begin(), cdnc::kControllerKinds.end());
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--runs") && i + 1 < argc) {
       runs = std::max(1, std::atoi(argv[++i]));
     } else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) {
       threads = std::max(0, std::atoi(argv[++i]));
+    } else if (!std::strcmp(argv[i], "--kind") && i + 1 < argc) {
+      const std::string name = argv[++i];
+      kinds.clear();
+      for (cdnc::ControllerKind kind : cdnc::kControllerKinds) {
+        if (name == cdnc::to_string(kind)) kinds.push_back(kind);
+      }
+      if (kinds.empty()) {
+        std::fprintf(stderr, "cdnc_bench: --kind must be cdnc, kanayama or ramsete\n");
+        return 2;
+      }
     } else {
-      std::fprintf(stderr, "usage: cdnc_bench [--runs N] [--threads N]\n");
+      std::fprintf(stderr, "usage: cdnc_bench [--runs N] [--threads N] [--kind cdnc|kanayama|ramsete]\n");
       return 2;
     }
   }
@@ -96,13 +137,24 @@ int main(int argc, char** argv) {
   std::printf("prediction model (no disturbance):          %.3g plant steps/s (%.3g substeps/s)\n",
               model, model * config.substeps);
 
-  double mse = 0;
-  cdnc::Config offline = config;
-  offline.tuning.mode = cdnc::TuningMode::offline;
-  const double offline_s = median_tuning_seconds(offline, runs, threads, mse);
-  std::printf("default offline tuning: %.3f s (MSE %.4f)\n", offline_s, mse);
-  const double online_s = median_tuning_seconds(config, runs, threads, mse);
-  std::printf("default online tuning:  %.3f s (MSE %.4f, %.3g plant steps predicted)\n", online_s, mse,
-              cdnc::tuning_work(config) / config.substeps);
+  // Per kind: simulate per sample, then the default tuning runs (the kind's default box).
+  // "evaluations/s" counts fitness evaluations: whole episodes offline, horizons online.
+  for (cdnc::ControllerKind kind : kinds) {
+    const cdnc::Config kind_config = cdnc::default_config(kind);
+    double mse = 0;
+    const double us = simulate_us_per_sample(kind_config, bench_weights(kind), runs, mse);
+    std::printf("%-8s simulate: %.3f us CPU/sample (MSE %.4f with %s)\n", cdnc::to_string(kind), us, mse,
+                kind == cdnc::ControllerKind::cdnc ? "fixed weights" : "textbook gains");
+    cdnc::Config offline = kind_config;
+    offline.tuning.mode = cdnc::TuningMode::offline;
+    const double offline_s = median_tuning_seconds(offline, runs, threads, mse);
+    const double offline_evaluations = offline.pso.particles * (offline.pso.iterations + 1.0);
+    std::printf("%-8s default offline tuning: %.3f s (MSE %.4f, %.0f episodes/s)\n", cdnc::to_string(kind),
+                offline_s, mse, offline_evaluations / offline_s);
+    const double online_s = median_tuning_seconds(kind_config, runs, threads, mse);
+    std::printf("%-8s default online tuning:  %.3f s (MSE %.4f, %.3g plant steps predicted, %.3g/s)\n",
+                cdnc::to_string(kind), online_s, mse, cdnc::tuning_work(kind_config) / kind_config.substeps,
+                cdnc::tuning_work(kind_config) / kind_config.substeps / online_s);
+  }
   return sink == 12345.678 ? 1 : 0;
 }

@@ -6,7 +6,7 @@
 
 #include <atomic>
 #include <cstdint>
-#include <functional>
+#include <type_traits>
 #include <memory>
 #include <thread>
 #include <vector>
@@ -33,9 +33,13 @@ class ParallelFor {
     for (std::thread& t : workers_) t.join();
   }
 
-  void run(int count, const std::function<void(int)>& task) {
+  //! Calls task(i) for i in [0, count). The task is borrowed, not copied (no std::function,
+  //! so a fork allocates nothing however much the task captures).
+  template <class Task>
+  void run(int count, Task&& task) {
     // No worker is running a block here: each acknowledged the previous generation.
-    task_ = &task;
+    task_context_ = static_cast<void*>(&task);
+    task_ = [](void* context, int i) { (*static_cast<std::remove_reference_t<Task>*>(context))(i); };
     count_ = count;
     const std::uint32_t generation = generation_.fetch_add(1, std::memory_order_acq_rel) + 1;
     if (!workers_.empty()) generation_.notify_all();
@@ -64,7 +68,7 @@ class ParallelFor {
     const int threads = static_cast<int>(workers_.size()) + 1;
     const int begin = count_ * t / threads;
     const int end = count_ * (t + 1) / threads;
-    for (int i = begin; i < end; ++i) (*task_)(i);
+    for (int i = begin; i < end; ++i) task_(task_context_, i);
   }
 
   void work(int w) {
@@ -81,7 +85,8 @@ class ParallelFor {
   std::vector<std::thread> workers_;
   std::unique_ptr<std::atomic<std::uint32_t>[]> acks_;
   std::atomic<std::uint32_t> generation_{0};
-  const std::function<void(int)>* task_ = nullptr;
+  void (*task_)(void*, int) = nullptr;  ///< calls the borrowed task at task_context_
+  void* task_context_ = nullptr;
   int count_ = 0;
   std::atomic<bool> stop_{false};
 };

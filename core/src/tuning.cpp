@@ -90,6 +90,7 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
   const double episodes = pso.iterations + 1.0;  // the initial swarm, then each iteration
 
   TuningResult result;
+  result.iterations.reserve(static_cast<std::size_t>(pso.iterations));
   evaluate(pool, pso.particles, fitness,
            [&](int p) { return episode_cost(config, grid, swarm.position[p], kInf); });
   update_bests(swarm, fitness);
@@ -154,6 +155,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
   const std::array<double, kCostTerms> unweighted = {1, 1, 1, 1, 1};
 
   TuningResult result;
+  result.iterations.reserve(static_cast<std::size_t>(samples));
   ControllerMemory memory;  // of the real run
   SimulationResult run = detail::run_real_plant(
       config, grid, samples,
