@@ -11,6 +11,7 @@ add_executable(cdnc_unit_tests
   test_kanayama.cpp
   test_ramsete.cpp
   test_scorecard.cpp
+  test_allocation.cpp
   test_simulation.cpp
   test_swarm.cpp
   test_tuning.cpp
