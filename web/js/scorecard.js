@@ -98,6 +98,7 @@ export class Scorecard {
           const mark = document.createElement('span');
           mark.className = 'mark';
           mark.textContent = '★';
+          mark.setAttribute('role', 'img');          // so that screen readers say its label
           mark.setAttribute('aria-label', 'best');
           mark.title = 'best (lowest) in this row';
           td.prepend(mark);
