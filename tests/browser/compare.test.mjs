@@ -399,6 +399,36 @@ test('layouts: 1400x1000 without horizontal scrolling, 390x844 with the scorecar
   await page.setViewportSize({ width: 1400, height: 1000 });
 });
 
+test('a comparison the queue cannot take is refused whole, and the page says why', async () => {
+  // A server that holds one running and one queued run cannot take a group of three: 503, no run.
+  const small = await harness.startServer('server-compare-503.log', ['--max-runs', '1', '--max-queued', '1']);
+  const other = await browser.context.newPage();
+  try {
+    await other.goto(`${small.base}/`);
+    await other.waitForSelector('body[data-ready="true"]', { timeout: 10000 });
+    await harness.setFields(other, SHORT);
+    // Before any run the figures preview the form's settings: the time axes end at its 20 s.
+    await other.waitForFunction(() => ['4b', '5', '6a', '6b', '7', '8'].every((f) => window.cdnc.figures.items[f].u.scales.x.max === 20),
+      null, { timeout: 5000 });
+    const [response] = await Promise.all([
+      other.waitForResponse((r) => r.url().endsWith('/api/compare') && r.request().method() === 'POST'),
+      other.click('[data-action="compare"]'),
+    ]);
+    assert.equal(response.status(), 503);
+    const body = await response.json();
+    await other.waitForFunction(() => document.querySelector('[data-error-for=""]').textContent.length > 0);
+    assert.equal(await other.textContent('[data-error-for=""]'), body.error);
+    assert.equal(await other.evaluate(() => window.cdnc.shown.length), 0, 'nothing shown');
+    assert.deepEqual((await (await fetch(`${small.base}/api/runs`)).json()).runs, [], 'no run started');
+    assert.ok(await other.isEnabled('[data-action="compare"]'), 'the button can be pressed again');
+    assert.ok(await other.isHidden('[data-scorecard]'), 'no scorecard without runs');
+    await other.screenshot({ path: path.join(ARTIFACTS, 'compare-503.png') });
+  } finally {
+    await other.close();
+    await small.stop();
+  }
+});
+
 test('the console has no errors', async () => {
   console.log(`# console errors: ${JSON.stringify(browser.errors)}`);
   const of400 = browser.errors.filter((t) => /status of 400/.test(t));

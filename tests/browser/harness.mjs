@@ -64,10 +64,11 @@ async function waitForHealth(base, child, ms) {
 }
 
 //! The server under test: --base-url's, or a fresh cdnc-server on a free port (--port 0: it picks
-//! one and logs "listening on http://127.0.0.1:PORT"). `stop()` ends it and saves its log as `logName`.
-export async function startServer(logName = 'server.log') {
-  if (EXTERNAL) return { base: EXTERNAL.replace(/\/$/, ''), child: null, log: () => '', stop: async () => {} };
-  const child = spawn(SERVER, ['--host', '127.0.0.1', '--port', '0', '--web-root', WEB_ROOT], { stdio: ['ignore', 'pipe', 'pipe'] });
+//! one and logs "listening on http://127.0.0.1:PORT"), with `extraArgs` after the usual ones.
+//! `stop()` ends it and saves its log as `logName`.
+export async function startServer(logName = 'server.log', extraArgs = []) {
+  if (EXTERNAL && !extraArgs.length) return { base: EXTERNAL.replace(/\/$/, ''), child: null, log: () => '', stop: async () => {} };
+  const child = spawn(SERVER, ['--host', '127.0.0.1', '--port', '0', '--web-root', WEB_ROOT, ...extraArgs], { stdio: ['ignore', 'pipe', 'pipe'] });
   let log = '';
   const port = await new Promise((resolve, reject) => {
     const timer = setTimeout(() => reject(new Error(`cdnc-server did not log its port within 10 s:\n${log}`)), 10000);

@@ -221,6 +221,8 @@ function timeFigure(id) {
   const spec = TIME_FIGURES[id];
   const own = spec.series.filter((s) => !s.ref);
   const refs = spec.series.filter((s) => s.ref);
+  // The x range is read when uPlot rescales; a chart outlives one describe(), so it reads this.
+  let tEnd = 1;
   return (runs) => {
     const series = [{ label: 't [s]', value: (u, v) => fmt(v) }];
     const tables = [];
@@ -240,7 +242,7 @@ function timeFigure(id) {
         tables.push(table(g.run, refs.map((s) => s.col)));
       }
     }
-    const tEnd = Math.max(0, ...runs.map((r) => r.config?.trajectory?.duration ?? 0)) || 1;
+    tEnd = Math.max(0, ...runs.map((r) => r.config?.trajectory?.duration ?? 0)) || 1;
     return {
       signature: `${id}|${series.map((s) => s.label).join('|')}`,
       points: runs[0]?.length ?? 0,
@@ -260,6 +262,7 @@ function timeFigure(id) {
 }
 
 function performanceFigure(modeLabel) {
+  let xEnd = 1;     // read by the x range function, which outlives one describe()
   return (runs) => {
     const mode = runs[0]?.mode ?? 'online';
     const offline = mode === 'offline';
@@ -277,7 +280,7 @@ function performanceFigure(modeLabel) {
     modeLabel.textContent = (offline
       ? '(offline: best-so-far MSE per PSO iteration, eq. 21, log scale'
       : '(online: per-sample cost c(k), eq. 21, log scale') + (left ? `; ${left} run${left > 1 ? 's' : ''} tuned the other way not drawn)` : ')');
-    const xEnd = offline ? Math.max(1, ...drawn.map((r) => r.config?.pso?.iterations ?? 1))
+    xEnd = offline ? Math.max(1, ...drawn.map((r) => r.config?.pso?.iterations ?? 1))
       : Math.max(1, ...drawn.map((r) => r.config?.trajectory?.duration ?? 1));
     return {
       signature: `8|${mode}|${series.map((s) => s.label).join('|')}`,

@@ -346,6 +346,7 @@ function updatePreview() {
 
 el.form.addEventListener('submit', start);
 el.form.addEventListener('change', updatePreview);
+el.form.addEventListener('input', updatePreview);
 el.compare.addEventListener('click', compare);
 el.stop.addEventListener('click', stop);
 el.reset.addEventListener('click', async () => {
