@@ -262,6 +262,14 @@ test('every figure draws the three runs, each in its own colour, the legend nami
   await shot('compare-done-1400');
   await shot('compare-done-1400-full', true);
   for (const f of ['4a', '5', '7', '8']) await page.locator(`[data-figure="${f}"]`).screenshot({ path: path.join(ARTIFACTS, `compare-fig${f}.png`) });
+  // A figure's PNG of a comparison is named after the three runs.
+  const [download] = await Promise.all([page.waitForEvent('download'), page.click('[data-figure="7"] [data-action="png"]')]);
+  assert.equal(download.suggestedFilename(), `cdnc-fig7-${ids.join('-')}.png`);
+  const file = path.join(ARTIFACTS, `download-${download.suggestedFilename()}`);
+  await download.saveAs(file);
+  const png = fs.readFileSync(file);
+  assert.equal(png.subarray(1, 4).toString(), 'PNG');
+  assert.ok(png.length > 5000, 'the PNG has content');
 });
 
 //! The scorecard as the page shows it.

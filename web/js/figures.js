@@ -176,8 +176,13 @@ class Figure {
     const dpr = canvas.width / u.width;
     const caption = this.panel.querySelector('figcaption')?.cloneNode(true);
     caption?.querySelectorAll('.dim').forEach((n) => n.remove());
-    const title = `${caption?.textContent.trim() ?? ''}${runsLabel ? ` — ${runsLabel}` : ''}`;
     const measure = document.createElement('canvas').getContext('2d');
+    const titleFont = `600 ${13 * dpr}px system-ui, sans-serif`;
+    measure.font = titleFont;
+    // The title names the runs; when that is wider than the chart, the runs go on a second line.
+    const caption1 = caption?.textContent.trim() ?? '';
+    const oneLine = `${caption1}${runsLabel ? ` — ${runsLabel}` : ''}`;
+    const titleLines = measure.measureText(oneLine).width <= canvas.width - 16 * dpr ? [oneLine] : [caption1, runsLabel];
     measure.font = `${12 * dpr}px system-ui, sans-serif`;
     // Lay the legend entries out in rows that fit the canvas width.
     const entries = [];
@@ -189,7 +194,7 @@ class Figure {
       entries.push({ s, i, x, row });
       x += w;
     });
-    const rowH = 18 * dpr, titleH = 26 * dpr;
+    const rowH = 18 * dpr, titleH = (8 + 18 * titleLines.length) * dpr;
     const legendH = (row + 1) * rowH + 6 * dpr;
     const out = document.createElement('canvas');
     out.width = canvas.width;
@@ -198,8 +203,8 @@ class Figure {
     g.fillStyle = '#fff';
     g.fillRect(0, 0, out.width, out.height);
     g.fillStyle = '#1d2330';
-    g.font = `600 ${13 * dpr}px system-ui, sans-serif`;
-    g.fillText(title, 8 * dpr, 18 * dpr);
+    g.font = titleFont;
+    titleLines.forEach((line, i) => g.fillText(line, 8 * dpr, (18 + 18 * i) * dpr));
     g.drawImage(canvas, 0, titleH);
     g.font = `${12 * dpr}px system-ui, sans-serif`;
     for (const { s, i, x: ex, row: r } of entries) {
