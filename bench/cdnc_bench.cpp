@@ -71,17 +71,26 @@ double thread_cpu_seconds() {
 }
 
 //! Microseconds of thread CPU time per sample of a closed-loop simulate (rows recorded and
-//! scored), median over `runs`.
-double simulate_us_per_sample(const cdnc::Config& config, const cdnc::Weights& weights, int runs, double& mse) {
-  const cdnc::RunGrid grid = cdnc::make_run_grid(config);
-  constexpr int kRepeats = 50;
-  std::vector<double> times;
-  for (int r = 0; r < runs; ++r) {
-    const double start = thread_cpu_seconds();
-    for (int i = 0; i < kRepeats; ++i) mse = cdnc::simulate(config, grid, weights).mse;
-    times.push_back((thread_cpu_seconds() - start) * 1e6 / (kRepeats * grid.samples));
+//! scored), for each kind, median over 8 × `runs` trials with the kinds interleaved, so that a
+//! change in the machine's load hits every kind alike.
+std::vector<double> simulate_us_per_sample(const std::vector<cdnc::Config>& configs,
+                                           const std::vector<cdnc::Weights>& weights, int runs,
+                                           std::vector<double>& mse) {
+  constexpr int kRepeats = 20;
+  std::vector<cdnc::RunGrid> grids;
+  for (const cdnc::Config& config : configs) grids.push_back(cdnc::make_run_grid(config));
+  std::vector<std::vector<double>> times(configs.size());
+  mse.assign(configs.size(), 0.0);
+  for (int trial = 0; trial < 8 * runs; ++trial) {
+    for (std::size_t i = 0; i < configs.size(); ++i) {
+      const double start = thread_cpu_seconds();
+      for (int r = 0; r < kRepeats; ++r) mse[i] = cdnc::simulate(configs[i], grids[i], weights[i]).mse;
+      times[i].push_back((thread_cpu_seconds() - start) * 1e6 / (kRepeats * grids[i].samples));
+    }
   }
-  return median(times);
+  std::vector<double> medians;
+  for (auto& t : times) medians.push_back(median(t));
+  return medians;
 }
 
 //! Weights for a kind's simulate: the textbook gains, or the CDNC weights of the unit tests.
@@ -137,24 +146,33 @@ int main(int argc, char** argv) {
   std::printf("prediction model (no disturbance):          %.3g plant steps/s (%.3g substeps/s)\n",
               model, model * config.substeps);
 
-  // Per kind: simulate per sample, then the default tuning runs (the kind's default box).
-  // "evaluations/s" counts fitness evaluations: whole episodes offline, horizons online.
+  // Simulate per sample, every kind interleaved; then each kind's default tuning runs (its
+  // default box). "episodes/s" counts offline fitness evaluations (whole runs).
+  std::vector<cdnc::Config> configs;
+  std::vector<cdnc::Weights> weights;
   for (cdnc::ControllerKind kind : kinds) {
-    const cdnc::Config kind_config = cdnc::default_config(kind);
+    configs.push_back(cdnc::default_config(kind));
+    weights.push_back(bench_weights(kind));
+  }
+  std::vector<double> mses;
+  const std::vector<double> us = simulate_us_per_sample(configs, weights, runs, mses);
+  for (std::size_t i = 0; i < kinds.size(); ++i) {
+    std::printf("%-8s simulate: %.3f us CPU/sample (MSE %.4f with %s)\n", cdnc::to_string(kinds[i]), us[i],
+                mses[i], kinds[i] == cdnc::ControllerKind::cdnc ? "fixed weights" : "textbook gains");
+  }
+  for (const cdnc::Config& kind_config : configs) {
+    const char* name = cdnc::to_string(kind_config.controller.kind);
     double mse = 0;
-    const double us = simulate_us_per_sample(kind_config, bench_weights(kind), runs, mse);
-    std::printf("%-8s simulate: %.3f us CPU/sample (MSE %.4f with %s)\n", cdnc::to_string(kind), us, mse,
-                kind == cdnc::ControllerKind::cdnc ? "fixed weights" : "textbook gains");
     cdnc::Config offline = kind_config;
     offline.tuning.mode = cdnc::TuningMode::offline;
     const double offline_s = median_tuning_seconds(offline, runs, threads, mse);
     const double offline_evaluations = offline.pso.particles * (offline.pso.iterations + 1.0);
-    std::printf("%-8s default offline tuning: %.3f s (MSE %.4f, %.0f episodes/s)\n", cdnc::to_string(kind),
-                offline_s, mse, offline_evaluations / offline_s);
+    std::printf("%-8s default offline tuning: %.3f s (MSE %.4f, %.0f episodes/s)\n", name, offline_s, mse,
+                offline_evaluations / offline_s);
     const double online_s = median_tuning_seconds(kind_config, runs, threads, mse);
-    std::printf("%-8s default online tuning:  %.3f s (MSE %.4f, %.3g plant steps predicted, %.3g/s)\n",
-                cdnc::to_string(kind), online_s, mse, cdnc::tuning_work(kind_config) / kind_config.substeps,
-                cdnc::tuning_work(kind_config) / kind_config.substeps / online_s);
+    const double predicted = cdnc::tuning_work(kind_config) / kind_config.substeps;
+    std::printf("%-8s default online tuning:  %.3f s (MSE %.4f, at most %.3g plant steps predicted, %.3g/s)\n",
+                name, online_s, mse, predicted, predicted / online_s);
   }
   return sink == 12345.678 ? 1 : 0;
 }

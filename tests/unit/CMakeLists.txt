@@ -6,6 +6,7 @@ add_executable(cdnc_unit_tests
   test_config.cpp
   test_reference.cpp
   test_robot.cpp
+  test_controller_kind.cpp
   test_controller.cpp
   test_cdnc_network.cpp
   test_kanayama.cpp
