@@ -4,14 +4,19 @@
 usage: check_baselines.py PATH/TO/cdnc     compare the binary with the model
        check_baselines.py --screen         screen the cases with the model alone
 
-For every case, runs `cdnc simulate` on the request and reference_model.run on
-the same configuration, then compares
+For every simulate case, runs `cdnc simulate` on the request and
+reference_model.run on the same configuration, then compares
   - every column of every row and the mse, as check_simulate.py does:
     |a - b| <= 1e-9 * max(1, |a|, |b|);
   - every figure of `metrics`, relative as BASELINES.md asks:
     |a - b| <= 1e-9 * max(|a|, |b|); a null must be null on both sides, and
     the object must have exactly the eight keys;
   - the outcome.
+`cdnc tune` and `cdnc compare` documents are checked too: offline runs are
+re-run by the model from the returned weights (at a tolerance widened only
+when the model shows those weights to be ill-conditioned, see tolerance_for),
+online runs have their scorecard recomputed from the reported samples, and
+each compare entry must equal `cdnc tune` of its kind on the same document.
 Before any case it checks the model against the reference figures at the end
 of BASELINES.md (default gains, default configuration: mse 0.4010 kanayama,
 0.3177 ramsete, to the four digits given).  Prints one PASS/FAIL line per
@@ -262,6 +267,27 @@ TUNE_CASES = [
 ]
 
 
+# `cdnc compare` documents: the kinds in order cdnc, kanayama, ramsete, each
+# tuned with its own kind's box; each entry must equal `cdnc tune` of that kind
+# on the same document, and (offline) the model re-derives its mse and metrics
+# from its weights.
+COMPARE_CASES = [
+    ("compare_offline_paper",
+     {"trajectory": {"duration": 12.0}, "scorecard": {"settle_time": 4.0},
+      "pso": {"particles": 4, "iterations": 3}, "tuning": {"mode": "offline"}}),
+    ("compare_offline_circle_limit0.5",
+     {"trajectory": {"kind": "circle", "duration": 16.0},
+      "controller": {"torque_limit": 0.5},
+      "pso": {"particles": 5, "iterations": 3, "seed": 7}, "tuning": {"mode": "offline"}}),
+    ("compare_online_figure8",
+     {"trajectory": {"kind": "figure_eight", "duration": 8.0},
+      "scorecard": {"settle_time": 2.0},
+      "pso": {"particles": 3, "iterations": 2}, "tuning": {"mode": "online", "horizon": 3}}),
+]
+
+KIND_ORDER = ["cdnc", "kanayama", "ramsete"]
+
+
 def run_binary(exe, request, command="simulate"):
     proc = subprocess.run([exe, command, "-"], input=json.dumps(request),
                           stdout=subprocess.PIPE, stderr=subprocess.PIPE,
@@ -318,7 +344,7 @@ def check_reference_figures():
     return ok
 
 
-def compare(out, ref, columns=True):
+def compare(out, ref, columns=True, tol=TOL):
     """Compare a run document with the model's; (worst, where, mworst, mwhere,
     problems)."""
     cols = ref["samples"]
@@ -352,7 +378,7 @@ def compare(out, ref, columns=True):
             if key not in metrics:
                 continue
             d = metric_diff(metrics[key], ref["metrics"][key])
-            if d > TOL:
+            if d > tol:
                 problems.append("metrics.%s cdnc %s, ref %s" % (
                     key, fmt(metrics[key]), fmt(ref["metrics"][key])))
             if d > mworst:
@@ -363,10 +389,11 @@ def compare(out, ref, columns=True):
     return worst, where, mworst, mwhere, problems
 
 
-def report(name, rows, worst, where, mworst, mwhere, problems):
-    ok = not problems and worst <= TOL and mworst <= TOL
-    print("%s %-44s rows=%4d max_diff=%.3e at %s; metrics max_rel=%.3e at %s%s" % (
+def report(name, rows, worst, where, mworst, mwhere, problems, tol=TOL, note=""):
+    ok = not problems and worst <= tol and mworst <= tol
+    print("%s %-44s rows=%4d max_diff=%.3e at %s; metrics max_rel=%.3e at %s%s%s" % (
         "PASS" if ok else "FAIL", name, rows, worst, where, mworst, mwhere,
+        ("  [%s]" % note) if note else "",
         ("\n     " + "\n     ".join(problems)) if problems else ""))
     return ok
 
@@ -394,9 +421,16 @@ def check_tune(exe, name, config):
             problems.append("weights %r outside the %s box" % (weights, k))
     if problems:
         return report(name, 0, 0.0, "-", 0.0, "-", problems), 0.0, 0.0
+    tol, note = TOL, ""
     if cfg["tuning"]["mode"] == "offline":
         ref = rm.run(config, weights=weights)
-        res = compare(out, ref)
+        tol, sens = tolerance_for(config, weights)
+        if tol > TOL:
+            note = "ill-conditioned weights: sensitivity %.1e, tolerance %.1e" % (sens, tol)
+        res = compare(out, ref, tol=tol)
+        if tol > TOL:   # keep the summary's worst figures for the 1e-9 checks
+            ok = report(name, len(ref["samples"]["t"]), *res, tol=tol, note=note)
+            return ok, 0.0, 0.0
     else:
         samples = out.get("samples", {})
         ref = {"samples": samples, "outcome": out.get("outcome"),
@@ -404,13 +438,70 @@ def check_tune(exe, name, config):
                        if samples.get("cost") else float("nan")),
                "metrics": rm.scorecard(cfg, samples)}
         res = compare(out, ref, columns=False)
-    return report(name, len(out.get("samples", {}).get("t", [])), *res), res[0], res[2]
+    return (report(name, len(out.get("samples", {}).get("t", [])), *res, tol=tol, note=note),
+            res[0], res[2])
 
 
-def screen_case(name, config, weights, torques):
-    """Rounding sensitivity and threshold margins of one case, model only."""
-    base, requested = rm.run_with_requests(config, weights=weights, torques=torques)
+def check_compare(exe, name, config):
+    out = run_binary(exe, config, "compare")
     cfg = rm.deep_merge(rm.DEFAULTS, config)
+    entries = out.get("controllers") or []
+    kinds = [e.get("kind") for e in entries]
+    problems, notes = [], []
+    worst = mworst = 0.0          # over the entries checked to 1e-9
+    where = mwhere = "-"
+    if kinds != KIND_ORDER:
+        problems.append("kinds %r, expected %r" % (kinds, KIND_ORDER))
+        entries = []
+    for e in entries:
+        k, weights = e["kind"], e.get("weights") or []
+        cfg_k = rm.deep_merge(config, {"controller": {"kind": k}})
+        lo, hi = rm.BOXES[k]
+        if len(weights) != rm.PARAMETER_COUNT[k]:
+            problems.append("%s: %d weights, expected %d" % (k, len(weights),
+                                                             rm.PARAMETER_COUNT[k]))
+            continue
+        if not all(a <= w <= b for w, a, b in zip(weights, lo, hi)):
+            problems.append("%s: weights %r outside its box" % (k, weights))
+        tuned = run_binary(exe, cfg_k, "tune")
+        for key in ("weights", "mse", "metrics"):
+            if tuned.get(key) != e.get(key):
+                problems.append("%s: compare %s %r differs from tune's %r" % (
+                    k, key, e.get(key), tuned.get(key)))
+        tol = TOL
+        if cfg["tuning"]["mode"] == "offline":
+            ref = rm.run(cfg_k, weights=weights)
+            tol, sens = tolerance_for(cfg_k, weights)
+        else:
+            # a compare entry has no samples: use the tune document's, which
+            # must be the same run (checked above)
+            samples = tuned.get("samples", {})
+            ref = {"samples": samples, "outcome": tuned.get("outcome"),
+                   "mse": sum(samples["cost"]) / len(samples["cost"]),
+                   "metrics": rm.scorecard(cfg, samples)}
+        if "outcome" not in e:
+            e = dict(e, outcome=ref["outcome"])
+        w, wh, mw, mwh, pr = compare(e, ref, columns=False, tol=tol)
+        problems += ["%s: %s" % (k, p) for p in pr]
+        if tol > TOL:
+            notes.append("%s ill-conditioned (sensitivity %.1e): %.3e within %.1e"
+                         % (k, sens, max(w, mw), tol))
+            if w > tol:
+                problems.append("%s: mse differs by %.3e" % (k, w))
+            continue
+        if w > worst:
+            worst, where = w, "%s %s" % (k, wh)
+        if mw > mworst:
+            mworst, mwhere = mw, "%s %s" % (k, mwh)
+    return (report(name, len(kinds), worst, where, mworst, mwhere, problems,
+                   note="; ".join(notes)), worst, mworst)
+
+
+def sensitivity(config, weights, torques=None, base=None):
+    """How far 1e-14 in initial_pose.x moves the model's run: (columns, metrics)."""
+    cfg = rm.deep_merge(rm.DEFAULTS, config)
+    if base is None:
+        base = rm.run(config, weights=weights, torques=torques)
     worst = mworst = 0.0
     for eps in (1e-14, -1e-14):
         pert = rm.deep_merge(config, {"initial_pose": {
@@ -424,6 +515,26 @@ def screen_case(name, config, weights, torques):
                 worst = max(worst, col_diff(a, b))
         for key in rm.METRIC_KEYS:
             mworst = max(mworst, metric_diff(base["metrics"][key], other["metrics"][key]))
+    return worst, mworst
+
+
+def tolerance_for(config, weights):
+    """The tolerance for a run whose weights come from the binary's own PSO.
+
+    The fixed cases are screened to be well conditioned; tuned weights are not
+    chosen by this script and may sit where rounding-level differences grow
+    (e.g. a saturating CDNC).  Such a run is checked to 100x the spread the
+    model itself shows under a 1e-14 perturbation, never tighter than 1e-9."""
+    worst, mworst = sensitivity(config, weights)
+    sens = max(worst, mworst)
+    return max(TOL, 100.0 * sens), sens
+
+
+def screen_case(name, config, weights, torques):
+    """Rounding sensitivity and threshold margins of one case, model only."""
+    base, requested = rm.run_with_requests(config, weights=weights, torques=torques)
+    cfg = rm.deep_merge(rm.DEFAULTS, config)
+    worst, mworst = sensitivity(config, weights, torques, base)
     # margins to the thresholds the scorecard counts
     cols = base["samples"]
     lim = float(cfg["controller"]["torque_limit"])
@@ -479,7 +590,16 @@ def main():
         except Exception as exc:  # noqa: BLE001
             print("FAIL %-44s error: %s" % (name, exc))
             failures += 1
-    total = len(CASES) + len(TUNE_CASES) + 1
+    for name, config in COMPARE_CASES:
+        try:
+            ok, w, mw = check_compare(exe, name, config)
+            worst, mworst = max(worst, w), max(mworst, mw)
+            if not ok:
+                failures += 1
+        except Exception as exc:  # noqa: BLE001
+            print("FAIL %-44s error: %s" % (name, exc))
+            failures += 1
+    total = len(CASES) + len(TUNE_CASES) + len(COMPARE_CASES) + 1
     print("%d/%d cases passed in %.1f s; worst column diff %.3e, worst metric rel diff %.3e"
           % (total - failures, total, time.time() - start, worst, mworst))
     return 1 if failures else 0

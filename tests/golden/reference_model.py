@@ -49,8 +49,9 @@ DEFAULT_GAINS = {
     "ramsete": [2.0, 0.7, 2.5, 2.5],          # b zeta k_v k_omega
 }
 
-# BASELINES.md: the default search box of each baseline kind
+# the default search box of each kind (MODEL.md for cdnc, BASELINES.md for the others)
 BOXES = {
+    "cdnc": ([-3.0] * 15 + [0.0, 0.0], [3.0] * 15 + [0.99, 0.99]),
     "kanayama": ([0.0, 0.0, 0.0, 0.0, 0.0], [10.0, 20.0, 10.0, 5.0, 5.0]),
     "ramsete": ([0.0, 0.0, 0.0, 0.0], [10.0, 1.0, 5.0, 5.0]),
 }
