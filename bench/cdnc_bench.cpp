@@ -52,15 +52,23 @@ double samples_per_second(int runs, Step&& step, double& sink) {
   return median(rates);
 }
 
-double median_tuning_seconds(const cdnc::Config& config, int runs, int threads, double& mse) {
-  std::vector<double> times;
+//! Wall time and process CPU time of one tuning run, medians over `runs`. With one thread the
+//! CPU time is the work itself, whatever else the machine runs.
+struct TuningTime {
+  double wall = 0, cpu = 0;
+};
+
+TuningTime median_tuning_seconds(const cdnc::Config& config, int runs, int threads, double& mse) {
+  std::vector<double> walls, cpus;
   for (int r = 0; r < runs; ++r) {
     const auto start = Clock::now();
+    const std::clock_t cpu_start = std::clock();
     const cdnc::TuningResult result = cdnc::tune(config, {}, {.threads = threads});
-    times.push_back(seconds_since(start));
+    cpus.push_back(static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC);
+    walls.push_back(seconds_since(start));
     mse = result.mse;
   }
-  return median(times);
+  return {median(walls), median(cpus)};
 }
 
 //! CPU time of the calling thread [s]: on a shared machine it counts only our own work.
@@ -165,14 +173,15 @@ int main(int argc, char** argv) {
     double mse = 0;
     cdnc::Config offline = kind_config;
     offline.tuning.mode = cdnc::TuningMode::offline;
-    const double offline_s = median_tuning_seconds(offline, runs, threads, mse);
+    const TuningTime offline_s = median_tuning_seconds(offline, runs, threads, mse);
     const double offline_evaluations = offline.pso.particles * (offline.pso.iterations + 1.0);
-    std::printf("%-8s default offline tuning: %.3f s (MSE %.4f, %.0f episodes/s)\n", name, offline_s, mse,
-                offline_evaluations / offline_s);
-    const double online_s = median_tuning_seconds(kind_config, runs, threads, mse);
+    std::printf("%-8s default offline tuning: %.3f s wall, %.3f s CPU (MSE %.4f, %.0f episodes/s wall)\n", name,
+                offline_s.wall, offline_s.cpu, mse, offline_evaluations / offline_s.wall);
+    const TuningTime online_s = median_tuning_seconds(kind_config, runs, threads, mse);
     const double predicted = cdnc::tuning_work(kind_config) / kind_config.substeps;
-    std::printf("%-8s default online tuning:  %.3f s (MSE %.4f, at most %.3g plant steps predicted, %.3g/s)\n",
-                name, online_s, mse, predicted, predicted / online_s);
+    std::printf("%-8s default online tuning:  %.3f s wall, %.3f s CPU (MSE %.4f, at most %.3g plant steps "
+                "predicted, %.3g/s wall)\n",
+                name, online_s.wall, online_s.cpu, mse, predicted, predicted / online_s.wall);
   }
   return sink == 12345.678 ? 1 : 0;
 }

@@ -1,8 +1,8 @@
 #pragma once
-// Global-best particle swarm (eqs. 22–23) over a controller's parameters (as many dimensions
-// as the PSO box has). The swarm only moves
-// and keeps score; the caller evaluates fitness (lower is better), so evaluation can run in
-// parallel while every random draw stays on one thread, in a fixed order.
+// Global-best particle swarm (eqs. 22–23) over a controller's parameters, with as many
+// dimensions as the PSO box has. The swarm only moves and keeps score; the caller evaluates
+// fitness (lower is better), so evaluation can run in parallel while every random draw stays
+// on one thread, in a fixed order.
 
 #include <vector>
 
