@@ -238,14 +238,15 @@ export class SettingsForm {
   }
 
   //! The POST /api/runs body, or null after marking the fields that are not numbers.
-  body() {
+  //! `perKind: false` leaves out the kind and its box (and does not check the box).
+  body({ perKind = true } = {}) {
     this.clearErrors();
     const body = {};
     let ok = true;
     const v = this.values();
     for (const f of FIELDS) {
       if (f.when && !f.when(v)) continue;          // hidden parameters keep the server's value
-      if (f.key === 'controller.kind' && !this.kindsKnown) continue;   // a server without kinds
+      if (f.key === 'controller.kind' && !(perKind && this.kindsKnown)) continue;   // compare, or a server without kinds
       const raw = this.inputs[f.key].value.trim();
       if (f.options) { set(body, f.key, raw); continue; }
       if (raw === '') { this.showError(f.key, 'a number is required'); ok = false; continue; }
@@ -253,7 +254,7 @@ export class SettingsForm {
       if (!Number.isFinite(n)) { this.showError(f.key, 'not a number'); ok = false; continue; }
       set(body, f.key, n);
     }
-    if (this.kindsKnown && this.boxInputs?.lower.length) {
+    if (perKind && this.kindsKnown && this.boxInputs?.lower.length) {
       for (const bound of ['lower', 'upper']) {
         const values = this.boxInputs[bound].map((input, i) => {
           const n = input.value.trim() === '' ? NaN : Number(input.value);
@@ -272,13 +273,7 @@ export class SettingsForm {
   //! The POST /api/compare body: the same settings without what is per kind (the kind itself,
   //! its box and its weights: each run of a comparison uses its own kind's default box).
   compareBody() {
-    const body = this.body();
-    if (!body) return null;
-    delete body.weights;
-    delete body.controller?.kind;
-    if (body.controller && !Object.keys(body.controller).length) delete body.controller;
-    if (body.pso) { delete body.pso.lower; delete body.pso.upper; }
-    return body;
+    return this.body({ perKind: false });
   }
 
   //! The form's configuration as far as it parses, quietly (for the preview of the path).
