@@ -407,7 +407,9 @@ test('layouts: 1400x1000 without horizontal scrolling, 390x844 with the scorecar
   await page.setViewportSize({ width: 1400, height: 1000 });
 });
 
-test('a comparison the queue cannot take is refused whole, and the page says why', async () => {
+const ownServer = !harness.EXTERNAL || fs.existsSync(harness.SERVER);
+test('a comparison the queue cannot take is refused whole, and the page says why',
+  { skip: ownServer ? false : 'needs a cdnc-server binary to start with --max-queued 1' }, async () => {
   // A server that holds one running and one queued run cannot take a group of three: 503, no run.
   const small = await harness.startServer('server-compare-503.log', ['--max-runs', '1', '--max-queued', '1']);
   const other = await browser.context.newPage();
