@@ -13,6 +13,7 @@ add_executable(cdnc_unit_tests
   test_ramsete.cpp
   test_scorecard.cpp
   test_allocation.cpp
+  test_parallel_for.cpp
   test_simulation.cpp
   test_swarm.cpp
   test_tuning.cpp
