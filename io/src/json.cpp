@@ -181,8 +181,12 @@ void read_config(const json& doc, Config& c, const std::vector<std::string>& ext
       {"c1", number_into(c.pso.c1)},
       {"c2", number_into(c.pso.c2)},
       {"velocity_clamp", number_into(c.pso.velocity_clamp)},
-      {"lower", [&](const json& v, const std::string& f) { c.pso.lower = read_parameters(v, f, c.controller.kind); }},
-      {"upper", [&](const json& v, const std::string& f) { c.pso.upper = read_parameters(v, f, c.controller.kind); }},
+      {"lower", [&](const json& v, const std::string& f) {
+         c.pso.lower = read_parameters(v, f, c.controller.kind);
+       }},
+      {"upper", [&](const json& v, const std::string& f) {
+         c.pso.upper = read_parameters(v, f, c.controller.kind);
+       }},
       {"seed", [&](const json& v, const std::string& f) {
          c.pso.seed = static_cast<std::uint64_t>(read_integer(v, f, 0, 9007199254740992.0));
        }},

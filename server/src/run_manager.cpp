@@ -124,9 +124,10 @@ std::vector<std::shared_ptr<Run>> RunManager::submit_group_impl(const std::vecto
     std::lock_guard lock(mutex_);
     if (stopping_) throw std::runtime_error("the server is shutting down");
     if (static_cast<int>(queue_.size() + configs.size()) > config_.max_queued_runs) {
+      const std::string group_size =
+          configs.size() > 1 ? ", and this group needs " + std::to_string(configs.size()) : std::string();
       throw QueueFull("too many queued runs (at most " + std::to_string(config_.max_queued_runs) +
-                      (configs.size() > 1 ? ", and this group needs " + std::to_string(configs.size()) : std::string()) +
-                      "); try again when one has started");
+                      group_size + "); try again when one has started");
     }
     const std::optional<std::uint64_t> group =
         grouped ? std::optional<std::uint64_t>(next_group_++) : std::nullopt;

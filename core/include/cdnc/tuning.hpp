@@ -1,6 +1,7 @@
 #pragma once
-// Tuning a controller's parameters (the CDNC's 17 weights or a baseline's gains) by global-best PSO (eqs. 22–23): offline over whole
-// episodes, or online (the paper's mode) over a receding horizon at every sample.
+// Tuning a controller's parameters (the CDNC's 17 weights or a baseline's gains) by global-best
+// PSO (eqs. 22–23): offline over whole episodes, or online (the paper's mode) over a receding
+// horizon at every sample.
 
 #include <atomic>
 #include <functional>
