@@ -6,6 +6,7 @@ add_library(cdnc_core
   src/controller.cpp
   src/simulation.cpp
   src/swarm.cpp
+  src/task_pool.cpp
   src/tuning.cpp
 )
 add_library(cdnc::core ALIAS cdnc_core)

@@ -57,7 +57,7 @@ SimulationResult simulate_open_loop(const Config& config, const std::vector<Torq
 }
 
 double episode_cost(const Config& config, const RunGrid& grid, const Weights& weights,
-                    double bound) {
+                    double bound, std::uint64_t* advances) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   const Reference& ref = grid.reference;
   const auto& cost_weights = config.tuning.cost_weights;
@@ -73,6 +73,7 @@ double episode_cost(const Config& config, const RunGrid& grid, const Weights& we
     if (k + 1 == grid.samples) break;
     const Torques tau = control(weights, error, memory, config.controller.torque_limit);
     advance_sample(config.robot, state, tau, config.sample_time, config.substeps, grid.disturbance, k);
+    if (advances != nullptr) ++*advances;
     if (!is_finite(state)) return kInf;
   }
   return total / grid.samples;

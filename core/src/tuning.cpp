@@ -2,13 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <optional>
 #include <thread>
 
 #include "cdnc/prediction.hpp"
 #include "cdnc/swarm.hpp"
-#include "parallel_for.hpp"
+#include "cdnc/task_pool.hpp"
 #include "plant_loop.hpp"
 
 namespace cdnc {
@@ -18,6 +19,13 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 //! A fitness for comparisons: NaN (an evaluation gone wrong) never wins.
 double comparable(double fitness) { return std::isnan(fitness) ? kInf : fitness; }
+
+//! RK4 substeps of a real-plant run: it advances after every row but a completed run's last.
+std::uint64_t real_plant_substeps(const Config& config, const SimulationResult& run) {
+  std::uint64_t advanced = run.samples.size();
+  if (run.outcome == Outcome::completed && advanced > 0) --advanced;
+  return advanced * static_cast<std::uint64_t>(config.substeps);
+}
 
 bool cancelled(const TuningOptions& options) {
   return options.cancel != nullptr && options.cancel->load(std::memory_order_relaxed);
@@ -29,6 +37,15 @@ int thread_count(const TuningOptions& options, int particles) {
   return std::clamp(threads, 1, particles);
 }
 
+//! The shared pool of the options, or one of this run's own.
+struct PoolChoice {
+  PoolChoice(const TuningOptions& options, int particles) {
+    if (options.pool == nullptr) own.emplace(thread_count(options, particles));
+  }
+  TaskPool& get(const TuningOptions& options) { return own ? *own : *options.pool; }
+  std::optional<TaskPool> own;
+};
+
 //! Online fitness: the weighted cost of samples k+1 … k+H predicted by the disturbance-free
 //! model from the current state and controller memory, divided by H. Returns +∞ once the
 //! running total reaches `bound` (such a particle cannot improve on its best, so the rest of
@@ -36,7 +53,7 @@ int thread_count(const TuningOptions& options, int particles) {
 double horizon_cost(const Config& config, const PredictionModel& model, const Reference& ref, int k,
                     const RobotState& state, const TrackingError& error, const ControllerMemory& memory,
                     const Weights& weights, const std::array<double, kCostTerms>& cost_weights,
-                    double bound) {
+                    double bound, std::uint64_t& advances) {
   const int horizon = config.tuning.horizon;
   const double total_bound = bound * horizon;
   RobotState s = state;
@@ -47,6 +64,7 @@ double horizon_cost(const Config& config, const PredictionModel& model, const Re
   for (int j = 1; j <= horizon; ++j) {
     const Torques tau = control(weights, e, m, config.controller.torque_limit);
     model.advance(s, heading, tau);
+    ++advances;
     if (!is_finite(s)) return kInf;
     e = tracking_error(ref, k + j, s, heading.cos, heading.sin);
     const auto terms = cost_terms(ref, k + j, e, model.wheel_speeds(s));
@@ -59,7 +77,7 @@ double horizon_cost(const Config& config, const PredictionModel& model, const Re
 //! Fitness of every particle in parallel; fitness[p] is written by exactly one task, so the
 //! outcome does not depend on the thread count or on scheduling.
 template <class Fitness>
-void evaluate(detail::ParallelFor& pool, int particles, std::vector<double>& fitness, Fitness&& f) {
+void evaluate(TaskPool& pool, int particles, std::vector<double>& fitness, Fitness&& f) {
   fitness.resize(particles);
   pool.run(particles, [&](int p) { fitness[p] = comparable(f(p)); });
 }
@@ -67,7 +85,7 @@ void evaluate(detail::ParallelFor& pool, int particles, std::vector<double>& fit
 //! One PSO iteration: the draws on this thread, then each particle moved, scored (f(p), its
 //! personal best as the bound) and offered its personal best in parallel.
 template <class Fitness>
-void iterate(detail::ParallelFor& pool, Swarm& swarm, const PsoParams& pso, Random& random,
+void iterate(TaskPool& pool, Swarm& swarm, const PsoParams& pso, Random& random,
              std::vector<double>& draws, Fitness&& f) {
   draw_move(swarm.size(), random, draws);
   const Weights global = swarm.global_best();  // a copy: personal bests change meanwhile
@@ -82,15 +100,19 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
                           const TuningOptions& options) {
   const RunGrid grid = make_run_grid(config);
   const PsoParams& pso = config.pso;
-  detail::ParallelFor pool(thread_count(options, pso.particles));
+  PoolChoice choice(options, pso.particles);
+  TaskPool& pool = choice.get(options);
   Random random(pso.seed);
   Swarm swarm = make_swarm(pso, random);
   std::vector<double> fitness, draws;
   const double episodes = pso.iterations + 1.0;  // the initial swarm, then each iteration
 
   TuningResult result;
-  evaluate(pool, pso.particles, fitness,
-           [&](int p) { return episode_cost(config, grid, swarm.position[p], kInf); });
+  // Samples advanced by each particle's episodes (one slot a particle: no data race).
+  std::vector<std::uint64_t> advances(pso.particles, 0);
+  evaluate(pool, pso.particles, fitness, [&](int p) {
+    return episode_cost(config, grid, swarm.position[p], kInf, &advances[p]);
+  });
   update_bests(swarm, fitness);
   // The reported best MSE is eq. 21 unweighted, whatever cost_weights shape the fitness.
   std::optional<Weights> scored;  // the weights best_mse belongs to
@@ -101,11 +123,12 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
       break;
     }
     iterate(pool, swarm, pso, random, draws, [&](int p) {
-      return episode_cost(config, grid, swarm.position[p], swarm.best_fitness[p]);
+      return episode_cost(config, grid, swarm.position[p], swarm.best_fitness[p], &advances[p]);
     });
     if (scored != swarm.global_best()) {
       scored = swarm.global_best();
       const SimulationResult run = simulate(config, grid, *scored);
+      result.substeps += real_plant_substeps(config, run);
       best_mse = run.outcome == Outcome::completed ? run.mse : kInf;
     }
     const IterationRecord record{iteration, best_mse};
@@ -114,6 +137,7 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
   }
 
   result.weights = swarm.global_best();
+  for (std::uint64_t a : advances) result.substeps += a * static_cast<std::uint64_t>(config.substeps);
   if (result.outcome == Outcome::cancelled) return result;
   const int samples = grid.samples;
   ControllerMemory memory;
@@ -129,6 +153,7 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
           observer.on_sample(row, (pso.iterations + static_cast<double>(taken) / samples) / episodes);
         }
       });
+  result.substeps += real_plant_substeps(config, run);
   result.samples = std::move(run.samples);
   result.mse = run.mse;
   result.outcome = run.outcome;
@@ -143,25 +168,28 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
   const PsoParams& pso = config.pso;
   const int samples = grid.samples;
   const PredictionModel model(config.robot, config.sample_time, config.substeps);
-  detail::ParallelFor pool(thread_count(options, pso.particles));
+  PoolChoice choice(options, pso.particles);
+  TaskPool& pool = choice.get(options);
   Random random(pso.seed);
   Swarm swarm = make_swarm(pso, random);
   std::vector<double> fitness, draws;
   const auto& weighted = config.tuning.cost_weights;
   const std::array<double, kCostTerms> unweighted = {1, 1, 1, 1, 1};
+  std::vector<std::uint64_t> advances(pso.particles + 1, 0);  // the last: the calling thread's
 
   TuningResult result;
   ControllerMemory memory;  // of the real run
   SimulationResult run = detail::run_real_plant(
       config, grid, samples,
       [&](int k, const RobotState& state, const TrackingError& error) -> std::optional<Torques> {
-        auto fitness_of = [&](const Weights& w, double bound) {
-          return horizon_cost(config, model, ref, k, state, error, memory, w, weighted, bound);
+        auto fitness_of = [&](int p, const Weights& w, double bound) {
+          return horizon_cost(config, model, ref, k, state, error, memory, w, weighted, bound,
+                              advances[p]);
         };
         // The state has moved since the last sample: every personal best is scored afresh
         // (at k = 0 the personal bests are the initial positions).
         evaluate(pool, pso.particles, fitness,
-                 [&](int p) { return fitness_of(swarm.best_position[p], kInf); });
+                 [&](int p) { return fitness_of(p, swarm.best_position[p], kInf); });
         rescore_bests(swarm, fitness);
         const int iterations = k == 0 ? config.tuning.warmup_iterations : pso.iterations;
         for (int iteration = 0; iteration < iterations; ++iteration) {
@@ -171,13 +199,14 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
           const bool fresh_round = iteration % pso.iterations == 0 && (k > 0 || iteration > 0);
           if (config.tuning.rescatter && fresh_round) scatter_swarm(swarm, pso, random, swarm.best);
           iterate(pool, swarm, pso, random, draws,
-                  [&](int p) { return fitness_of(swarm.position[p], swarm.best_fitness[p]); });
+                  [&](int p) { return fitness_of(p, swarm.position[p], swarm.best_fitness[p]); });
         }
         const Weights& best = swarm.global_best();
         const double best_mse =
             weighted == unweighted
                 ? swarm.global_best_fitness()
-                : horizon_cost(config, model, ref, k, state, error, memory, best, unweighted, kInf);
+                : horizon_cost(config, model, ref, k, state, error, memory, best, unweighted, kInf,
+                           advances[pso.particles]);
         result.iterations.push_back({k + 1, best_mse});
         result.weights = best;
         return control(best, error, memory, config.controller.torque_limit);
@@ -187,6 +216,8 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
           observer.on_sample(row, static_cast<double>(result.iterations.size()) / samples);
         }
       });
+  for (std::uint64_t a : advances) result.substeps += a * static_cast<std::uint64_t>(config.substeps);
+  result.substeps += real_plant_substeps(config, run);
   result.samples = std::move(run.samples);
   result.mse = run.mse;
   result.outcome = run.outcome;

@@ -3,6 +3,7 @@
 // of open-loop torques, recorded one row a sample.
 
 #include <array>
+#include <cstdint>
 #include <functional>
 #include <string_view>
 #include <vector>
@@ -81,8 +82,9 @@ SimulationResult simulate(const Config& config, const RunGrid& grid, const Weigh
 SimulationResult simulate_open_loop(const Config& config, const std::vector<Torques>& torques);
 
 //! Weighted episode cost of a closed-loop run: Σ_k Σ_i cost_weights_i · term_i(k), stopping as
-//! soon as it reaches `bound` (returns +∞ then, or when the state diverges).
+//! soon as it reaches `bound` (returns +∞ then, or when the state diverges). Adds the samples it
+//! advanced the plant by to `*advances` if given.
 double episode_cost(const Config& config, const RunGrid& grid, const Weights& weights,
-                    double bound);
+                    double bound, std::uint64_t* advances = nullptr);
 
 }  // namespace cdnc

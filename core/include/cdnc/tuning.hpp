@@ -3,6 +3,7 @@
 // episodes, or online (the paper's mode) over a receding horizon at every sample.
 
 #include <atomic>
+#include <cstdint>
 #include <functional>
 #include <vector>
 
@@ -26,8 +27,12 @@ struct TuningObserver {
   std::function<void(const IterationRecord&, double progress)> on_iteration;
 };
 
+class TaskPool;
+
 struct TuningOptions {
-  int threads = 0; ///< particle-evaluation threads; 0 = one per hardware core
+  int threads = 0; ///< particle-evaluation threads; 0 = one per hardware core (without `pool`)
+  TaskPool* pool = nullptr; ///< shared evaluation threads (e.g. of a server); null = a pool of
+                            ///< `threads` for this run alone
   const std::atomic<bool>* cancel = nullptr; ///< checked between iterations and samples
 };
 
@@ -37,6 +42,7 @@ struct TuningResult {
   Weights weights{};                       ///< offline: the best; online: those of the last sample
   double mse = 0;                          ///< eq. 21, unweighted, over the samples taken
   Outcome outcome = Outcome::completed;
+  std::uint64_t substeps = 0; ///< RK4 substeps integrated, plant and prediction model together
 };
 
 //! Runs the configured tuning. The result is bit for bit the same for any `threads`.

@@ -1,0 +1,145 @@
+#include "cdnc/task_pool.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cstdint>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace cdnc {
+
+namespace {
+
+void pause() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#endif
+}
+
+//! Online tuning forks thousands of times a second: a waiter spins this long before it sleeps.
+constexpr int kSpins = 20000;
+
+//! One call of run(): its indices cut into blocks that any participant may claim.
+struct Job {
+  const std::function<void(int)>* task = nullptr;
+  int count = 0;
+  int blocks = 0;
+  std::atomic<int> next{0};     ///< the next unclaimed block
+  std::atomic<int> done{0};     ///< blocks finished
+  std::atomic<int> helpers{0};  ///< workers holding a pointer to this job
+
+  //! Claims and runs blocks until none is left; true if it ran any.
+  bool work() {
+    bool ran = false;
+    for (int b; (b = next.fetch_add(1, std::memory_order_relaxed)) < blocks;) {
+      const int begin = static_cast<int>(static_cast<long long>(count) * b / blocks);
+      const int end = static_cast<int>(static_cast<long long>(count) * (b + 1) / blocks);
+      for (int i = begin; i < end; ++i) (*task)(i);
+      done.fetch_add(1, std::memory_order_acq_rel);
+      ran = true;
+    }
+    if (ran) done.notify_all();
+    return ran;
+  }
+};
+
+}  // namespace
+
+struct TaskPool::Impl {
+  explicit Impl(int count) : threads(std::max(1, count)) {
+    for (int w = 0; w + 1 < threads; ++w) workers.emplace_back([this] { serve(); });
+  }
+
+  ~Impl() {
+    stop.store(true, std::memory_order_release);
+    generation.fetch_add(1, std::memory_order_acq_rel);
+    generation.notify_all();
+    for (auto& t : workers) t.join();
+  }
+
+  //! A job with unclaimed blocks, taken in turn from the open jobs (fair between callers).
+  Job* take() {
+    std::lock_guard lock(mutex);
+    for (std::size_t n = 0; n < jobs.size(); ++n) {
+      Job* job = jobs[(turn + n) % jobs.size()];
+      if (job->next.load(std::memory_order_relaxed) < job->blocks) {
+        turn = (turn + n + 1) % jobs.size();
+        job->helpers.fetch_add(1, std::memory_order_relaxed);
+        return job;
+      }
+    }
+    return nullptr;
+  }
+
+  void serve() {
+    std::uint32_t seen = generation.load(std::memory_order_acquire);
+    for (;;) {
+      if (stop.load(std::memory_order_acquire)) return;
+      if (Job* job = take()) {
+        // The job's remaining blocks (a caller's own share); then take() picks the next job in
+        // turn, so with several callers every job gets a worker's help.
+        job->work();
+        job->helpers.fetch_sub(1, std::memory_order_release);
+        continue;
+      }
+      // Nothing open: wait for the next run() (spin, then sleep on the generation counter).
+      bool changed = false;
+      for (int spin = 0; spin < kSpins && !changed; ++spin) {
+        changed = generation.load(std::memory_order_acquire) != seen;
+        if (!changed) pause();
+      }
+      if (!changed) generation.wait(seen, std::memory_order_acquire);
+      seen = generation.load(std::memory_order_acquire);
+    }
+  }
+
+  void run(int count, const std::function<void(int)>& task) {
+    if (count <= 0) return;
+    if (workers.empty() || count == 1) {
+      for (int i = 0; i < count; ++i) task(i);
+      return;
+    }
+    Job job;
+    job.task = &task;
+    job.count = count;
+    job.blocks = std::min(count, threads);  // fixed blocks: a particle's data stays in one cache
+    {
+      std::lock_guard lock(mutex);
+      jobs.push_back(&job);
+    }
+    generation.fetch_add(1, std::memory_order_acq_rel);
+    generation.notify_all();
+    job.work();
+    for (int spin = 0;; ++spin) {
+      const int finished = job.done.load(std::memory_order_acquire);
+      if (finished == job.blocks) break;
+      if (spin < kSpins) {
+        pause();
+      } else {
+        job.done.wait(finished, std::memory_order_acquire);
+      }
+    }
+    {
+      std::lock_guard lock(mutex);
+      jobs.erase(std::find(jobs.begin(), jobs.end(), &job));
+    }
+    // A worker that took the job just before it was closed lets go of it at once.
+    while (job.helpers.load(std::memory_order_acquire) != 0) pause();
+  }
+
+  const int threads;
+  std::vector<std::thread> workers;
+  std::mutex mutex;
+  std::vector<Job*> jobs;  ///< open calls of run()
+  std::size_t turn = 0;
+  std::atomic<std::uint32_t> generation{0};
+  std::atomic<bool> stop{false};
+};
+
+TaskPool::TaskPool(int threads) : impl_(std::make_unique<Impl>(threads)) {}
+TaskPool::~TaskPool() = default;
+int TaskPool::threads() const { return impl_->threads; }
+void TaskPool::run(int count, const std::function<void(int)>& task) { impl_->run(count, task); }
+
+}  // namespace cdnc
