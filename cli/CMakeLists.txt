@@ -1,2 +1,3 @@
 add_executable(cdnc main.cpp)
 target_link_libraries(cdnc PRIVATE cdnc::io cdnc_warnings)
+install(TARGETS cdnc RUNTIME DESTINATION bin)

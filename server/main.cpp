@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <string_view>
@@ -41,15 +42,19 @@ void print_help(const ServerConfig& d) {
       "  --max-runs N           runs executing at once (default: hardware cores, %d here)\n"
       "  --max-queued N         runs waiting at most; beyond, POST /api/runs is 503 (default %d)\n"
       "  --max-finished N       finished runs kept, oldest dropped first (default %d)\n"
-      "  --tuning-threads N     particle-evaluation threads per run (default: cores / max-runs)\n"
+      "  --max-data-mb N        stored runs take at most N MiB, oldest finished dropped first\n"
+      "                         (default %d; 0 = no limit)\n"
+      "  --data-dir DIR         keep runs in DIR/runs.sqlite3 across restarts (default %s,\n"
+      "                         relative to the working directory); \"\" keeps them in memory\n"
+      "  --tuning-threads N     threads of the tuning pool every run shares (default: cores)\n"
       "  --http-threads N       HTTP worker threads; each open event stream holds one\n"
       "                         (default %d)\n"
       "  --keep-alive SECONDS   comment sent on idle event streams (default %.0f)\n"
       "  --log-level LEVEL      trace, debug, info, warn, error or off (default info)\n"
       "  --version              print the version and exit\n"
       "  -h, --help             print this help and exit\n",
-      d.host.c_str(), d.port, cdnc::server::default_web_root(), cdnc::server::hardware_cores(),
-      d.max_queued_runs, d.max_finished_runs, d.http_threads,
+      d.host.c_str(), d.port, cdnc::server::default_web_root().c_str(), cdnc::server::hardware_cores(),
+      d.max_queued_runs, d.max_finished_runs, d.max_data_mb, d.data_dir.c_str(), d.http_threads,
       std::chrono::duration<double>(d.keep_alive_interval).count());
 }
 
@@ -107,7 +112,11 @@ ServerConfig parse_flags(int argc, char** argv) {
     } else if (flag == "--max-queued") {
       config.max_queued_runs = parse_int(flag, value(), 0, 10000);
     } else if (flag == "--max-finished") {
-      config.max_finished_runs = parse_int(flag, value(), 0, 10000);
+      config.max_finished_runs = parse_int(flag, value(), 0, 1000000);
+    } else if (flag == "--max-data-mb") {
+      config.max_data_mb = parse_int(flag, value(), 0, 1 << 20);
+    } else if (flag == "--data-dir") {
+      config.data_dir = value();
     } else if (flag == "--tuning-threads") {
       config.tuning_threads = parse_int(flag, value(), 1, 256);
     } else if (flag == "--http-threads") {
@@ -144,7 +153,17 @@ int main(int argc, char** argv) {
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
   signal(SIGPIPE, SIG_IGN);
 
-  cdnc::server::HttpServer server(config);
+  // A data directory that is damaged or cannot be written stops the server here: no silent
+  // fallback to memory.
+  std::unique_ptr<cdnc::server::HttpServer> server_ptr;
+  try {
+    server_ptr = std::make_unique<cdnc::server::HttpServer>(config);
+  } catch (const std::exception& e) {
+    spdlog::critical("cannot use the data directory \"{}\": {}", config.data_dir, e.what());
+    spdlog::default_logger()->flush();
+    return 1;
+  }
+  cdnc::server::HttpServer& server = *server_ptr;
   int port = 0;
   try {
     port = server.bind();
@@ -153,10 +172,11 @@ int main(int argc, char** argv) {
     return 1;
   }
   const ServerConfig& used = server.config();
-  spdlog::info("cdnc-server {} listening on http://{}:{} (web root {}, {} concurrent runs, {} "
-               "tuning threads each, {} HTTP threads)",
-               cdnc::server::version(), used.host, port, used.web_root, used.max_concurrent_runs,
-               used.tuning_threads, used.http_threads);
+  spdlog::info("cdnc-server {} listening on http://{}:{} (web root {}, runs in {}, {} concurrent "
+               "runs sharing {} tuning threads, {} HTTP threads)",
+               cdnc::server::version(), used.host, port, used.web_root,
+               server.runs().store_location(), used.max_concurrent_runs, used.tuning_threads,
+               used.http_threads);
   spdlog::default_logger()->flush();
 
   bool listen_failed = false;

@@ -63,6 +63,14 @@ EventLog::Batch EventLog::read_after(std::uint64_t cursor, std::chrono::millisec
   return batch;
 }
 
+EventLog::EventLog(std::vector<std::string> events) : events_(std::move(events)), closed_(true) {}
+
+std::vector<std::string> EventLog::events_after(std::uint64_t count) const {
+  std::lock_guard lock(mutex_);
+  if (count >= events_.size()) return {};
+  return {events_.begin() + static_cast<std::ptrdiff_t>(count), events_.end()};
+}
+
 std::uint64_t EventLog::size() const {
   std::lock_guard lock(mutex_);
   return events_.size();

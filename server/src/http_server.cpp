@@ -3,6 +3,7 @@
 // cdnc headers before <httplib.h> (see NOTES.md: <resolv.h> macros).
 #include "cdnc/io/json.hpp"
 #include "routes.hpp"
+#include "run_store.hpp"
 
 #include <httplib.h>
 #include <spdlog/spdlog.h>
@@ -14,9 +15,6 @@
 
 #ifndef CDNC_VERSION
 #define CDNC_VERSION "0.0.0"
-#endif
-#ifndef CDNC_DEFAULT_WEB_ROOT
-#define CDNC_DEFAULT_WEB_ROOT "web"
 #endif
 
 namespace cdnc::server {
@@ -50,14 +48,34 @@ class Listener : public httplib::Server {
 
 bool is_api(const std::string& path) { return path == "/api" || path.rfind("/api/", 0) == 0; }
 
+std::unique_ptr<RunStore> open_store(const ServerConfig& config) {
+  if (config.data_dir.empty()) return make_memory_store();
+  return open_sqlite_store(config.data_dir);
+}
+
+RunViews api_views() {
+  return {[](const Run& run) { return run_summary(run).dump(); },
+          [](const Run& run) { return run_detail(run).dump(); }};
+}
+
 }  // namespace
 
-const char* default_web_root() { return CDNC_DEFAULT_WEB_ROOT; }
+std::string default_web_root() {
+  // Installed: <prefix>/bin/cdnc-server and <prefix>/share/cdnc/web. The build tree mirrors it
+  // (build/share/cdnc/web links to the source's web/), so no path is baked in at build time.
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) return "share/cdnc/web";
+  return (exe.parent_path().parent_path() / "share" / "cdnc" / "web").lexically_normal().string();
+}
 
 const char* version() { return CDNC_VERSION; }
 
 HttpServer::HttpServer(const ServerConfig& config)
-    : config_(resolved(config)), runs_(config_), http_(std::make_unique<Listener>()) {
+    : config_(resolved(config)),
+      runs_(config_, open_store(config_), api_views()),
+      http_(std::make_unique<Listener>()) {
   if (config_.web_root.empty()) config_.web_root = default_web_root();
   auto& http = *http_;
 

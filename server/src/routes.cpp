@@ -5,6 +5,7 @@
 // cdnc headers before <httplib.h>: httplib pulls in <resolv.h>, whose macros break Eigen.
 #include "cdnc/io/json.hpp"
 #include "cdnc/server/http_server.hpp"
+#include "run_store.hpp"
 
 #include <httplib.h>
 #include <spdlog/spdlog.h>
@@ -47,7 +48,10 @@ json optional_number(const std::optional<double>& value) {
   return value ? io::number_or_null(*value) : json(nullptr);
 }
 
+}  // namespace
+
 json run_summary(const Run& run) {
+  if (const RunRecord* stored = run.stored()) return json::parse(stored->summary);
   const RunSnapshot s = run.snapshot();
   return {{"id", s.id},
           {"status", to_string(s.status)},
@@ -57,6 +61,7 @@ json run_summary(const Run& run) {
 }
 
 json run_detail(const Run& run) {
+  if (const RunRecord* stored = run.stored()) return json::parse(stored->detail);
   const RunSnapshot s = run.snapshot();
   json doc{{"id", s.id},
            {"status", to_string(s.status)},
@@ -77,6 +82,8 @@ json run_detail(const Run& run) {
   if (!s.error.empty()) doc["error"] = s.error;
   return doc;
 }
+
+namespace {
 
 //! The request body as a JSON object; an empty body is the empty object (all defaults).
 json parse_body(const httplib::Request& req) {
@@ -106,9 +113,9 @@ std::shared_ptr<Run> find_run(const RunManager& runs, const httplib::Request& re
   return run;
 }
 
-//! Answers 409 unless the run is done; returns its result otherwise.
-std::shared_ptr<const TuningResult> finished_result(const Run& run, httplib::Response& res) {
-  auto result = run.result();
+//! Answers 409 unless the run is done; returns its result (document or CSV) otherwise.
+std::optional<std::string> finished_result(const Run& run, httplib::Response& res, bool csv) {
+  auto result = csv ? run.result_csv() : run.result_document();
   if (!result) {
     const RunStatus status = run.snapshot().status;
     json body{{"error", "run " + run.id() + " is " + to_string(status) +
@@ -143,6 +150,25 @@ std::uint64_t resume_cursor(const httplib::Request& req) {
   return cursor;
 }
 
+//! GET /api/runs pages: this many runs unless ?limit= says otherwise, and at most kMaxPageSize.
+constexpr std::uint64_t kDefaultPageSize = 100;
+constexpr std::uint64_t kMaxPageSize = 1000;
+
+//! A query parameter that must be an integer in [min, max]; `fallback` when absent.
+std::uint64_t query_integer(const httplib::Request& req, const std::string& name,
+                            std::uint64_t fallback, std::uint64_t min, std::uint64_t max) {
+  if (!req.has_param(name)) return fallback;
+  const std::string text = req.get_param_value(name);
+  std::uint64_t value = 0;
+  const char* end = text.data() + text.size();
+  auto [ptr, ec] = std::from_chars(text.data(), end, value);
+  if (text.empty() || ec != std::errc() || ptr != end || value < min || value > max) {
+    throw ConfigError(name, name + " must be an integer in [" + std::to_string(min) + ", " +
+                                std::to_string(max) + "], got \"" + text + "\"");
+  }
+  return value;
+}
+
 using Handler = ApiRoutes::Handler;
 
 //! Maps a handler's exceptions to error documents: ConfigError → 400 naming the field.
@@ -157,6 +183,9 @@ Handler guarded(Handler handler) {
       // a number it cannot hold (1e999), which is malformed input all the same.
       send_error(res, 400, std::string("malformed JSON: ") + e.what());
     } catch (const QueueFull& e) {
+      send_error(res, 503, e.what());
+    } catch (const StoreError& e) {
+      spdlog::error("{} {}: {}", req.method, req.path, e.what());
       send_error(res, 503, e.what());
     } catch (const std::exception& e) {
       spdlog::error("{} {}: {}", req.method, req.path, e.what());
@@ -293,10 +322,20 @@ std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManage
     send_json(res, 201, {{"id", run->id()}, {"status", to_string(run->snapshot().status)}});
   });
 
-  add("GET", "/api/runs", [&runs](const httplib::Request&, httplib::Response& res) {
+  add("GET", "/api/runs", [&runs](const httplib::Request& req, httplib::Response& res) {
+    const std::uint64_t limit = query_integer(req, "limit", kDefaultPageSize, 1, kMaxPageSize);
+    const std::uint64_t before = query_integer(req, "before", 0, 1, UINT64_MAX);
+    // One more than asked tells whether there is a next page.
+    auto page = runs.page(before, static_cast<std::size_t>(limit) + 1);
+    const bool more = page.size() > limit;
+    if (more) page.pop_back();
     json list = json::array();
-    for (const auto& run : runs.list()) list.push_back(run_summary(*run));
-    send_json(res, 200, {{"runs", std::move(list)}});
+    for (const auto& entry : page) {
+      list.push_back(entry.live ? run_summary(*entry.live) : json::parse(entry.summary));
+    }
+    json next = nullptr;
+    if (more && !list.empty()) next = list.back()["id"];
+    send_json(res, 200, {{"runs", std::move(list)}, {"next_before", std::move(next)}});
   });
 
   add("GET", R"(/api/runs/([^/]+))",
@@ -323,8 +362,8 @@ std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManage
       [&runs](const httplib::Request& req, httplib::Response& res) {
         auto run = find_run(runs, req, res);
         if (!run) return;
-        if (auto result = finished_result(*run, res)) {
-          send_json(res, 200, io::result_to_json(*result));
+        if (auto result = finished_result(*run, res, false)) {
+          res.set_content(*result, "application/json");
         }
       });
 
@@ -332,10 +371,10 @@ std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManage
       [&runs](const httplib::Request& req, httplib::Response& res) {
         auto run = find_run(runs, req, res);
         if (!run) return;
-        if (auto result = finished_result(*run, res)) {
+        if (auto csv = finished_result(*run, res, true)) {
           res.set_header("Content-Disposition",
                          "attachment; filename=\"cdnc-run-" + run->id() + ".csv\"");
-          res.set_content(io::samples_to_csv(result->samples), "text/csv");
+          res.set_content(*csv, "text/csv");
         }
       });
 

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "cdnc/io/json.hpp"
 #include "cdnc/server/run_manager.hpp"
 #include "cdnc/server/server_config.hpp"
 
@@ -47,6 +48,10 @@ class ApiRoutes {
 std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManager& runs,
                                                 const ServerConfig& config,
                                                 std::atomic<int>& open_streams);
+
+//! GET /api/runs entry and GET /api/runs/{id} of a run (as stored for a run from the store).
+nlohmann::json run_summary(const Run& run);
+nlohmann::json run_detail(const Run& run);
 
 //! {"error": message, "field": field or null} with this status.
 void send_error(httplib::Response& res, int status, const std::string& message,

@@ -5,8 +5,12 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <ctime>
+#include <limits>
+#include <set>
 
 #include "cdnc/io/json.hpp"
+#include "run_store.hpp"
 
 namespace cdnc::server {
 
@@ -29,13 +33,22 @@ const char* to_string(RunStatus status) {
     case RunStatus::done: return "done";
     case RunStatus::failed: return "failed";
     case RunStatus::cancelled: return "cancelled";
+    case RunStatus::interrupted: return "interrupted";
   }
   return "unknown";
 }
 
+std::optional<RunStatus> run_status_from(const std::string& name) {
+  for (RunStatus s : {RunStatus::queued, RunStatus::running, RunStatus::done, RunStatus::failed,
+                      RunStatus::cancelled, RunStatus::interrupted}) {
+    if (name == to_string(s)) return s;
+  }
+  return std::nullopt;
+}
+
 bool is_final(RunStatus status) {
   return status == RunStatus::done || status == RunStatus::failed ||
-         status == RunStatus::cancelled;
+         status == RunStatus::cancelled || status == RunStatus::interrupted;
 }
 
 void validate_realtime_factor(double factor, const Config& config) {
@@ -61,6 +74,33 @@ Run::Run(std::string id, Config config, double realtime_factor)
     : id_(std::move(id)), config_(std::move(config)), realtime_factor_(realtime_factor) {
   state_.id = id_;
   state_.created = std::chrono::system_clock::now();
+}
+
+Run::Run(const RunRecord& record, std::vector<std::string> events)
+    : id_(std::to_string(record.id)),
+      realtime_factor_(0),
+      events_(std::move(events)),
+      stored_(std::make_shared<const RunRecord>(record)) {
+  state_.id = id_;
+  state_.status = run_status_from(record.status).value_or(RunStatus::interrupted);
+  stored_events_ = events_.size();
+  stored_result_ = true;
+}
+
+Run::~Run() = default;
+
+std::optional<std::string> Run::result_document() const {
+  if (stored_) return stored_->result;
+  auto result = this->result();
+  if (!result) return std::nullopt;
+  return io::result_to_json(*result).dump();
+}
+
+std::optional<std::string> Run::result_csv() const {
+  if (stored_) return stored_->csv;
+  auto result = this->result();
+  if (!result) return std::nullopt;
+  return io::samples_to_csv(result->samples);
 }
 
 RunSnapshot Run::snapshot() const {
@@ -99,12 +139,96 @@ void Run::finish_locked(RunStatus status) {
 // ---------------------------------------------------------------------------------------------
 // RunManager
 
-RunManager::RunManager(const ServerConfig& config) : config_(resolved(config)) {
+namespace {
+
+//! Finished runs kept in memory after the store has them, so that a client that just watched a
+//! run finish reads its result without a trip to the store.
+constexpr std::size_t kRecentRuns = 16;
+//! The writer gathers a run's events for this long before it writes them in one transaction.
+constexpr std::chrono::milliseconds kWriteInterval{100};
+//! After a failed write, the next try waits this long.
+constexpr std::chrono::milliseconds kRetryInterval{1000};
+
+constexpr const char* kInterruptedError =
+    "the server stopped before the run finished (it was killed or crashed)";
+
+std::uint64_t parse_id(const std::string& id) {
+  std::uint64_t number = 0;
+  const auto* end = id.data() + id.size();
+  auto [ptr, ec] = std::from_chars(id.data(), end, number);
+  if (id.empty() || ec != std::errc() || ptr != end || id[0] == '0') return 0;
+  return number;
+}
+
+std::string now_timestamp() {
+  const auto now = std::chrono::system_clock::now().time_since_epoch();
+  const std::time_t seconds = std::chrono::duration_cast<std::chrono::seconds>(now).count();
+  const auto millis = std::chrono::duration_cast<std::chrono::milliseconds>(now).count() % 1000;
+  std::tm tm{};
+  gmtime_r(&seconds, &tm);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%S", &tm);
+  char full[40];
+  std::snprintf(full, sizeof full, "%s.%03dZ", text, static_cast<int>(millis));
+  return full;
+}
+
+}  // namespace
+
+RunManager::RunManager(const ServerConfig& config, std::unique_ptr<RunStore> store, RunViews views)
+    : config_(resolved(config)),
+      store_(store ? std::move(store) : make_memory_store()),
+      views_(std::move(views)),
+      pool_(config_.tuning_threads) {
+  recover();
+  writer_ = std::thread([this] { write_loop(); });
   workers_.reserve(static_cast<std::size_t>(config_.max_concurrent_runs));
   for (int i = 0; i < config_.max_concurrent_runs; ++i) workers_.emplace_back([this] { work(); });
 }
 
 RunManager::~RunManager() { stop(); }
+
+std::string RunManager::store_location() const { return store_->location(); }
+
+void RunManager::recover() {
+  next_id_ = std::max<std::uint64_t>(store_->next_id(), 1);
+  WriteBatch batch;
+  for (std::uint64_t id : store_->unfinished()) {
+    auto record = store_->load(id);
+    if (!record) continue;
+    const std::uint64_t events = store_->events(id).size();
+    next_id_ = std::max(next_id_, id + 1);
+    // The stored documents say what was last known; only the status and the error change.
+    json summary = json::parse(record->summary);
+    json detail = json::parse(record->detail);
+    const std::string was = record->status;
+    const json progress = detail.value("progress", json(0.0));
+    summary["status"] = detail["status"] = to_string(RunStatus::interrupted);
+    detail["finished"] = now_timestamp();
+    detail["error"] = kInterruptedError;
+    record->status = to_string(RunStatus::interrupted);
+    record->final = true;
+    record->summary = summary.dump();
+    record->detail = detail.dump();
+    RunWrite write{*record, events + 1, {}};
+    write.events.push_back(format_event(
+        events + 1, EventType::status,
+        json{{"status", to_string(RunStatus::interrupted)}, {"progress", progress}}.dump()));
+    write.events.push_back(format_event(events + 2, EventType::done,
+                                        json{{"status", to_string(RunStatus::interrupted)},
+                                             {"mse", nullptr},
+                                             {"error", kInterruptedError}}
+                                            .dump()));
+    batch.runs.push_back(std::move(write));
+    spdlog::warn("run {} was {} when the server stopped: now interrupted", id, was);
+  }
+  batch.next_id = next_id_;
+  store_->write(batch);
+  for (std::uint64_t id : store_->finished()) finished_.insert(id);
+  enforce_retention();
+  spdlog::info("runs kept in {}: {} finished, next id {}", store_->location(),
+               store_->finished().size(), next_id_);
+}
 
 std::shared_ptr<Run> RunManager::submit(const Config& config, double realtime_factor) {
   std::shared_ptr<Run> run;
@@ -121,7 +245,16 @@ std::shared_ptr<Run> RunManager::submit(const Config& config, double realtime_fa
       std::lock_guard run_lock(run->mutex_);
       run->publish_status_locked();
     }
-    runs_.emplace(number, run);
+    active_.emplace(number, run);
+  }
+  touch(run);
+  // The run is in the store (and its id taken for good) before anyone hears of it.
+  if (!flush_and_wait()) {
+    cancel(run);
+    throw StoreError("cannot store the run in " + store_->location() + " (see the server log)");
+  }
+  {
+    std::lock_guard lock(mutex_);
     queue_.push_back(run);
   }
   queued_.notify_one();
@@ -132,21 +265,60 @@ std::shared_ptr<Run> RunManager::submit(const Config& config, double realtime_fa
 }
 
 std::shared_ptr<Run> RunManager::find(const std::string& id) const {
-  std::uint64_t number = 0;
-  const auto* end = id.data() + id.size();
-  auto [ptr, ec] = std::from_chars(id.data(), end, number);
-  if (id.empty() || ec != std::errc() || ptr != end || id[0] == '0') return nullptr;
+  const std::uint64_t number = parse_id(id);
+  if (number == 0) return nullptr;
+  {
+    std::lock_guard lock(mutex_);
+    const auto over = over_cap_locked();
+    if (std::find(over.begin(), over.end(), number) != over.end()) return nullptr;
+    if (auto it = active_.find(number); it != active_.end()) return it->second;
+    for (const auto& run : recent_) {
+      if (run->id() == id) return run;
+    }
+  }
+  auto record = store_->load(number);
+  if (!record) return nullptr;
+  auto run = std::make_shared<Run>(*record, store_->events(number));
   std::lock_guard lock(mutex_);
-  auto it = runs_.find(number);
-  return it == runs_.end() ? nullptr : it->second;
+  recent_.push_back(run);
+  if (recent_.size() > kRecentRuns) recent_.pop_front();
+  return run;
 }
 
-std::vector<std::shared_ptr<Run>> RunManager::list() const {
+std::vector<RunListing> RunManager::page(std::uint64_t before, std::size_t limit) const {
+  std::vector<RunListing> listing;
+  auto records = store_->list(before, limit);
   std::lock_guard lock(mutex_);
-  std::vector<std::shared_ptr<Run>> runs;
-  runs.reserve(runs_.size());
-  for (auto it = runs_.rbegin(); it != runs_.rend(); ++it) runs.push_back(it->second);
-  return runs;
+  const auto over = over_cap_locked();
+  for (auto& record : records) {
+    if (std::find(over.begin(), over.end(), record.id) != over.end()) continue;
+    RunListing entry;
+    if (auto it = active_.find(record.id); it != active_.end()) entry.live = it->second;
+    if (!entry.live) entry.summary = std::move(record.summary);
+    listing.push_back(std::move(entry));
+  }
+  return listing;
+}
+
+RunCounts RunManager::counts() const {
+  RunCounts counts;
+  for (RunStatus s : {RunStatus::queued, RunStatus::running, RunStatus::done, RunStatus::failed,
+                      RunStatus::cancelled, RunStatus::interrupted}) {
+    counts.by_status[to_string(s)] = 0;
+  }
+  std::set<std::uint64_t> live;
+  {
+    std::lock_guard lock(mutex_);
+    counts.queued = queue_.size();
+    for (const auto& [id, run] : active_) {
+      ++counts.by_status[to_string(run->snapshot().status)];
+      live.insert(id);
+    }
+  }
+  for (const auto& [id, status] : store_->statuses()) {
+    if (!live.count(id)) ++counts.by_status[status];
+  }
+  return counts;
 }
 
 bool RunManager::cancel(const std::shared_ptr<Run>& run) {
@@ -163,8 +335,8 @@ bool RunManager::cancel(const std::shared_ptr<Run>& run) {
     std::lock_guard lock(mutex_);
     queue_.erase(std::remove(queue_.begin(), queue_.end(), run), queue_.end());
   }
+  touch(run);
   spdlog::info("run {} cancelled (was {})", run->id(), to_string(previous));
-  drop_old_runs();
   return true;
 }
 
@@ -174,7 +346,7 @@ void RunManager::begin_stop() {
     std::lock_guard lock(mutex_);
     if (stopping_) return;
     stopping_ = true;
-    for (auto& [number, run] : runs_) runs.push_back(run);
+    for (auto& [number, run] : active_) runs.push_back(run);
   }
   queued_.notify_all();
   for (auto& run : runs) cancel(run);
@@ -185,6 +357,12 @@ void RunManager::stop() {
   for (auto& worker : workers_) {
     if (worker.joinable()) worker.join();
   }
+  {
+    std::lock_guard lock(write_mutex_);
+    writer_stop_ = true;
+  }
+  write_wanted_.notify_all();
+  if (writer_.joinable()) writer_.join();
 }
 
 void RunManager::work() {
@@ -201,6 +379,175 @@ void RunManager::work() {
   }
 }
 
+void RunManager::touch(const std::shared_ptr<Run>& run) {
+  if (run->dirty_.exchange(true)) return;
+  bool wake = false;
+  {
+    std::lock_guard lock(write_mutex_);
+    wake = changed_.empty();
+    changed_.emplace(parse_id(run->id()), run);
+  }
+  if (wake) write_wanted_.notify_one();
+}
+
+bool RunManager::flush_and_wait() {
+  std::unique_lock lock(write_mutex_);
+  const std::uint64_t ticket = ++write_requested_;
+  urgent_ = true;
+  write_wanted_.notify_one();
+  written_.wait(lock, [&] { return write_done_ >= ticket || writer_stop_; });
+  return write_done_ >= ticket && !write_failed_;
+}
+
+void RunManager::write_loop() {
+  std::unique_lock lock(write_mutex_);
+  for (;;) {
+    write_wanted_.wait(lock, [&] {
+      return writer_stop_ || !changed_.empty() || write_requested_ > write_done_;
+    });
+    // Gather more changes for a while unless a request waits or the server stops.
+    if (!urgent_ && !writer_stop_) {
+      write_wanted_.wait_for(lock, kWriteInterval, [&] { return urgent_ || writer_stop_; });
+    }
+    const bool stopping = writer_stop_;
+    auto changed = std::move(changed_);
+    changed_.clear();
+    const std::uint64_t ticket = write_requested_;
+    urgent_ = false;
+    lock.unlock();
+    bool failed = false;
+    try {
+      write_changes(std::move(changed));
+    } catch (const std::exception& e) {
+      failed = true;
+      spdlog::error("cannot write runs to {}: {}", store_->location(), e.what());
+    }
+    lock.lock();
+    write_failed_ = failed;
+    write_done_ = ticket;
+    written_.notify_all();
+    if (failed && !stopping) {
+      write_wanted_.wait_for(lock, kRetryInterval, [&] { return writer_stop_; });
+    }
+    if (stopping && changed_.empty()) return;
+  }
+}
+
+void RunManager::write_changes(std::map<std::uint64_t, std::shared_ptr<Run>> changed) {
+  if (changed.empty()) return;
+  WriteBatch batch;
+  std::vector<std::pair<std::shared_ptr<Run>, RunWrite*>> written;
+  std::vector<bool> finals;
+  batch.runs.reserve(changed.size());
+  for (auto& [id, run] : changed) {
+    run->dirty_ = false;  // before reading: a change from now on marks it again
+    RunWrite w;
+    const RunSnapshot state = run->snapshot();
+    w.record.id = id;
+    w.record.status = to_string(state.status);
+    w.record.final = is_final(state.status);
+    w.record.summary = views_.summary(*run);
+    w.record.detail = views_.detail(*run);
+    // A final status is set and the log closed under one lock: the events read now are all.
+    w.first_event = run->stored_events_ + 1;
+    w.events = run->events_.events_after(run->stored_events_);
+    if (state.status == RunStatus::done && !run->stored_result_) {
+      w.record.result = run->result_document();
+      w.record.csv = run->result_csv();
+    }
+    batch.runs.push_back(std::move(w));
+    finals.push_back(is_final(state.status));
+  }
+  {
+    std::lock_guard lock(mutex_);
+    batch.next_id = next_id_;
+  }
+  try {
+    store_->write(batch);
+  } catch (...) {
+    // Nothing was written: every run is written whole on the next try.
+    for (auto& [id, run] : changed) touch(run);
+    throw;
+  }
+  bool any_final = false;
+  std::size_t i = 0;
+  for (auto& [id, run] : changed) {
+    const RunWrite& w = batch.runs[i];
+    run->stored_events_ += w.events.size();
+    if (w.record.result) run->stored_result_ = true;
+    if (finals[i]) {
+      any_final = true;
+      std::lock_guard lock(mutex_);
+      finished_.insert(id);
+      if (active_.erase(id) > 0) {
+        recent_.push_back(run);
+        if (recent_.size() > kRecentRuns) recent_.pop_front();
+      }
+    }
+    ++i;
+  }
+  if (any_final) enforce_retention();
+}
+
+std::vector<std::uint64_t> RunManager::over_cap_locked() const {
+  // The finished runs are those in the store and those of this process that reached a final
+  // status the writer has not stored yet: a client that saw a run finish sees the cap applied.
+  std::vector<std::uint64_t> finished(finished_.begin(), finished_.end());
+  for (const auto& [id, run] : active_) {
+    if (!finished_.count(id) && is_final(run->snapshot().status)) finished.push_back(id);
+  }
+  const auto cap = static_cast<std::size_t>(std::max(config_.max_finished_runs, 0));
+  if (finished.size() <= cap) return {};
+  std::sort(finished.begin(), finished.end());
+  finished.resize(finished.size() - cap);
+  return finished;
+}
+
+void RunManager::enforce_retention() {
+  const std::size_t max_bytes = static_cast<std::size_t>(config_.max_data_mb) << 20;
+  auto drop = [&](std::vector<std::uint64_t> ids, const char* why) {
+    if (ids.empty()) return;
+    WriteBatch batch;
+    {
+      std::lock_guard lock(mutex_);
+      batch.next_id = next_id_;
+    }
+    batch.removed = std::move(ids);
+    store_->write(batch);
+    std::lock_guard lock(mutex_);
+    for (std::uint64_t id : batch.removed) {
+      finished_.erase(id);
+      active_.erase(id);
+      spdlog::info("run {} dropped ({})", id, why);
+    }
+    recent_.erase(std::remove_if(recent_.begin(), recent_.end(),
+                                 [&](const std::shared_ptr<Run>& run) {
+                                   return std::find(batch.removed.begin(), batch.removed.end(),
+                                                    parse_id(run->id())) != batch.removed.end();
+                                 }),
+                  recent_.end());
+  };
+  std::vector<std::uint64_t> over;
+  {
+    std::lock_guard lock(mutex_);
+    over = over_cap_locked();
+    // Only runs whose final state is stored: the others are dropped once it is.
+    over.erase(std::remove_if(over.begin(), over.end(),
+                              [&](std::uint64_t id) { return !finished_.count(id); }),
+               over.end());
+  }
+  drop(std::move(over), "finished runs are capped by --max-finished");
+  while (max_bytes > 0 && store_->data_bytes() > max_bytes) {
+    std::uint64_t oldest = 0;
+    {
+      std::lock_guard lock(mutex_);
+      if (finished_.empty()) break;
+      oldest = *finished_.begin();
+    }
+    drop({oldest}, "stored runs are capped by --max-data-mb");
+  }
+}
+
 void RunManager::execute(const std::shared_ptr<Run>& run) {
   {
     std::lock_guard lock(run->mutex_);
@@ -209,6 +556,7 @@ void RunManager::execute(const std::shared_ptr<Run>& run) {
     run->state_.started = std::chrono::system_clock::now();
     run->publish_status_locked();
   }
+  touch(run);
   spdlog::info("run {} running (waited {:.3f} s)", run->id(),
                seconds_between(run->state_.created, run->state_.started));
 
@@ -246,27 +594,34 @@ void RunManager::execute(const std::shared_ptr<Run>& run) {
       }
     }
     const std::string data = io::sample_to_json(sample).dump();
-    std::lock_guard lock(run->mutex_);
-    run->publish_locked(EventType::sample, data);
-    report_progress(progress);
+    {
+      std::lock_guard lock(run->mutex_);
+      run->publish_locked(EventType::sample, data);
+      report_progress(progress);
+    }
+    touch(run);
   };
   observer.on_iteration = [&](const IterationRecord& record, double progress) {
     const std::string data =
         json{{"iteration", record.iteration}, {"best_mse", io::number_or_null(record.best_mse)}}
             .dump();
-    std::lock_guard lock(run->mutex_);
-    run->publish_locked(EventType::iteration, data);
-    report_progress(progress);
+    {
+      std::lock_guard lock(run->mutex_);
+      run->publish_locked(EventType::iteration, data);
+      report_progress(progress);
+    }
+    touch(run);
   };
 
   TuningOptions options;
-  options.threads = config_.tuning_threads;
+  options.pool = &pool_;
   options.cancel = &run->cancel_;
 
   std::shared_ptr<TuningResult> result;
   std::string error;
   try {
     result = std::make_shared<TuningResult>(tune(run->config(), observer, options));
+    substeps_ += result->substeps;
   } catch (const std::exception& e) {
     error = e.what();
   }
@@ -291,6 +646,7 @@ void RunManager::execute(const std::shared_ptr<Run>& run) {
     }
     final_state = run->state_;
   }
+  touch(run);
   spdlog::info("run {} {} in {:.3f} s{}", run->id(), to_string(final_state.status),
                seconds_between(final_state.started, final_state.finished),
                final_state.status == RunStatus::failed
@@ -298,26 +654,6 @@ void RunManager::execute(const std::shared_ptr<Run>& run) {
                    : (final_state.mse ? fmt::format(", mse {:.6g} ({})", *final_state.mse,
                                                     to_string(*final_state.outcome))
                                       : std::string()));
-  drop_old_runs();
-}
-
-void RunManager::drop_old_runs() {
-  std::vector<std::shared_ptr<Run>> dropped;  // released outside the lock
-  {
-    std::lock_guard lock(mutex_);
-    std::vector<std::uint64_t> finished;  // oldest first
-    for (auto& [number, run] : runs_) {
-      std::lock_guard run_lock(run->mutex_);
-      if (is_final(run->state_.status)) finished.push_back(number);
-    }
-    const auto keep = static_cast<std::size_t>(std::max(config_.max_finished_runs, 0));
-    for (std::size_t i = 0; i + keep < finished.size(); ++i) {
-      dropped.push_back(runs_.at(finished[i]));
-      runs_.erase(finished[i]);
-    }
-  }
-  for (auto& run : dropped) spdlog::info("run {} dropped (finished runs are capped at {})",
-                                         run->id(), config_.max_finished_runs);
 }
 
 }  // namespace cdnc::server

@@ -11,9 +11,7 @@ int hardware_cores() {
 
 ServerConfig resolved(ServerConfig config) {
   if (config.max_concurrent_runs <= 0) config.max_concurrent_runs = hardware_cores();
-  if (config.tuning_threads <= 0) {
-    config.tuning_threads = std::max(1, hardware_cores() / config.max_concurrent_runs);
-  }
+  if (config.tuning_threads <= 0) config.tuning_threads = hardware_cores();
   config.http_threads = std::max(config.http_threads, 8);
   return config;
 }

@@ -52,7 +52,8 @@ ServerProcess::ServerProcess(const std::vector<std::string>& args) {
   log_path_ = dir_ + "/server.log";
 
   std::vector<std::string> argv_strings = {CDNC_SERVER_BIN, "--host", "127.0.0.1", "--port", "0",
-                                           "--web-root", web.string(), "--keep-alive", "0.2"};
+                                           "--web-root", web.string(), "--keep-alive", "0.2",
+                                           "--data-dir", ""};
   argv_strings.insert(argv_strings.end(), args.begin(), args.end());
   std::vector<char*> argv;
   for (auto& s : argv_strings) argv.push_back(s.data());

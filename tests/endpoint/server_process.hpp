@@ -23,7 +23,8 @@ using Clock = std::chrono::steady_clock;
 //! whatever is still running, so every test stops what it starts.
 class ServerProcess {
  public:
-  //! `args` are appended to `--host 127.0.0.1 --port 0 --web-root <tmp> --keep-alive 0.2`.
+  //! `args` are appended to `--host 127.0.0.1 --port 0 --web-root <tmp> --keep-alive 0.2
+  //! --data-dir ""` (a later flag wins).
   explicit ServerProcess(const std::vector<std::string>& args = {});
   ~ServerProcess();
   ServerProcess(const ServerProcess&) = delete;

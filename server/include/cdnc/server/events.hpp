@@ -26,6 +26,10 @@ inline constexpr std::string_view kKeepAliveComment = ": keep-alive\n\n";
 //! Events of one run, ids 1, 2, 3 …; the `done` event is the last.
 class EventLog {
  public:
+  EventLog() = default;
+  //! A closed log of stored events (formatted as format_event made them).
+  explicit EventLog(std::vector<std::string> events);
+
   //! What a subscriber at `cursor` (the last id it has) gets next.
   struct Batch {
     std::string text;          ///< formatted events after the cursor (possibly none)
@@ -43,6 +47,9 @@ class EventLog {
   //! to `timeout` for one to arrive.
   Batch read_after(std::uint64_t cursor, std::chrono::milliseconds timeout,
                    std::size_t max_bytes = 256 * 1024) const;
+
+  //! Copies of the formatted events after the first `count`.
+  std::vector<std::string> events_after(std::uint64_t count) const;
 
   std::uint64_t size() const;
   bool closed() const;

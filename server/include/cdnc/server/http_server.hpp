@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <memory>
+#include <string>
 
 #include "cdnc/server/run_manager.hpp"
 #include "cdnc/server/server_config.hpp"
@@ -14,14 +15,17 @@ class Server;
 
 namespace cdnc::server {
 
-//! The web root used when ServerConfig::web_root is empty: the source tree's web/.
-const char* default_web_root();
+//! The web root used when ServerConfig::web_root is empty: ../share/cdnc/web from the
+//! executable (the installed layout, mirrored in the build tree).
+std::string default_web_root();
 
 //! The version /api/health reports (the CMake project's).
 const char* version();
 
 class HttpServer {
  public:
+  //! Opens the run store of config.data_dir; throws StoreError (naming the path) if it is
+  //! damaged or cannot be written.
   explicit HttpServer(const ServerConfig& config);
   ~HttpServer();
   HttpServer(const HttpServer&) = delete;

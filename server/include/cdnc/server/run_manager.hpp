@@ -1,16 +1,21 @@
 #pragma once
-// Tuning runs on a fixed set of worker threads: a queue, a status per run, an event log per run,
-// cancellation through the core's atomic flag, and a cap on the finished runs kept.
+// Tuning runs on a fixed set of worker threads that share one TaskPool: a queue, a status per
+// run, an event log per run, cancellation through the core's atomic flag. Every run is kept in
+// a RunStore (SQLite in the data directory, or memory) by a writer thread that batches each
+// run's changes, so the tuning threads never wait for a disk; finished runs are served from the
+// store, and the oldest are dropped beyond --max-finished or --max-data-mb.
 
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -19,15 +24,23 @@
 #include "cdnc/config.hpp"
 #include "cdnc/server/events.hpp"
 #include "cdnc/server/server_config.hpp"
+#include "cdnc/task_pool.hpp"
 #include "cdnc/tuning.hpp"
 
 namespace cdnc::server {
 
-enum class RunStatus { queued, running, done, failed, cancelled };
+//! `interrupted`: the server stopped without a chance to finish the run (killed, crashed, power
+//! cut); a run found queued or running in the store at start becomes interrupted.
+enum class RunStatus { queued, running, done, failed, cancelled, interrupted };
 
 const char* to_string(RunStatus status);
-//! done, failed and cancelled are final.
+//! The status of this name, or nullopt.
+std::optional<RunStatus> run_status_from(const std::string& name);
+//! done, failed, cancelled and interrupted are final.
 bool is_final(RunStatus status);
+
+class RunStore;
+struct RunRecord;
 
 //! realtime_factor: 0 (as fast as possible) or a finite factor ≤ kMaxRealtimeFactor, and the
 //! paced run may last at most kMaxPacedSeconds of wall time.
@@ -53,6 +66,9 @@ class RunManager;
 class Run {
  public:
   Run(std::string id, Config config, double realtime_factor);
+  //! A finished run read back from the store: its documents and events as they were served.
+  Run(const RunRecord& record, std::vector<std::string> events);
+  ~Run();
 
   const std::string& id() const { return id_; }
   const Config& config() const { return config_; }
@@ -60,8 +76,14 @@ class Run {
   const EventLog& events() const { return events_; }
 
   RunSnapshot snapshot() const;
-  //! The tuning result, only once the run is done.
+  //! The tuning result, only once the run is done (null for a run read from the store).
   std::shared_ptr<const TuningResult> result() const;
+  //! The result document and the CSV as served, once the run is done; nullopt otherwise.
+  std::optional<std::string> result_document() const;
+  std::optional<std::string> result_csv() const;
+  //! The stored record of a run read back from the store (its summary and detail are served
+  //! as stored); null for a run of this process.
+  const RunRecord* stored() const { return stored_.get(); }
 
  private:
   friend class RunManager;
@@ -83,6 +105,30 @@ class Run {
   std::shared_ptr<const TuningResult> result_;
   int reported_percent_ = -1;
   EventLog events_;
+  std::shared_ptr<const RunRecord> stored_;
+
+  // The store writer's side (its thread only, but for `dirty_`).
+  std::atomic<bool> dirty_{false};  ///< changed since the writer last looked
+  std::uint64_t stored_events_ = 0; ///< events already in the store
+  bool stored_result_ = false;      ///< result and CSV already in the store
+};
+
+//! How the API renders a run (routes.cpp); the store keeps these documents.
+struct RunViews {
+  std::function<std::string(const Run&)> summary;
+  std::function<std::string(const Run&)> detail;
+};
+
+//! One entry of a page of GET /api/runs: a run of this process, or a stored summary.
+struct RunListing {
+  std::shared_ptr<Run> live;
+  std::string summary; ///< when `live` is null
+};
+
+//! The figures /metrics reports.
+struct RunCounts {
+  std::map<std::string, std::size_t> by_status; ///< every status, 0 included
+  std::size_t queued = 0;
 };
 
 //! POST /api/runs beyond ServerConfig::max_queued_runs.
@@ -93,7 +139,9 @@ class QueueFull : public std::runtime_error {
 
 class RunManager {
  public:
-  explicit RunManager(const ServerConfig& config);
+  //! Takes the runs of `store` over: queued or running ones (the previous process did not
+  //! finish them) become interrupted. Throws StoreError if the store fails meanwhile.
+  RunManager(const ServerConfig& config, std::unique_ptr<RunStore> store, RunViews views);
   ~RunManager();
   RunManager(const RunManager&) = delete;
   RunManager& operator=(const RunManager&) = delete;
@@ -103,8 +151,16 @@ class RunManager {
 
   //! The run with this id, or null (unknown or dropped).
   std::shared_ptr<Run> find(const std::string& id) const;
-  //! Every run kept, newest first.
-  std::vector<std::shared_ptr<Run>> list() const;
+  //! Up to `limit` runs with ids below `before` (0: from the newest), newest first.
+  std::vector<RunListing> page(std::uint64_t before, std::size_t limit) const;
+  //! Runs per status (in the store) and the queue's length.
+  RunCounts counts() const;
+  //! RK4 substeps integrated by the runs of this process.
+  std::uint64_t substeps() const { return substeps_.load(); }
+  //! Adds substeps integrated elsewhere (POST /api/simulate).
+  void add_substeps(std::uint64_t n) { substeps_ += n; }
+  //! Where the runs are kept ("memory" or the database file).
+  std::string store_location() const;
 
   //! Cancels a queued or running run: its status is `cancelled` on return, its stream gets
   //! the final events at once, and a running worker stops at the core's next check (between
@@ -113,7 +169,7 @@ class RunManager {
 
   //! Cancels every run and stops taking new ones; returns at once.
   void begin_stop();
-  //! begin_stop(), then waits for the workers.
+  //! begin_stop(), then waits for the workers and writes what the store does not have yet.
   void stop();
 
   const ServerConfig& config() const { return config_; }
@@ -121,16 +177,48 @@ class RunManager {
  private:
   void work();
   void execute(const std::shared_ptr<Run>& run);
-  void drop_old_runs();
+  //! Marks a run changed for the writer (cheap when it is already marked).
+  void touch(const std::shared_ptr<Run>& run);
+  //! Writes the changed runs now and waits until the store has them; false if it failed.
+  bool flush_and_wait();
+  void write_loop();
+  //! One batch: every changed run's record and new events. Runs whose final state it stored
+  //! leave the active set.
+  void write_changes(std::map<std::uint64_t, std::shared_ptr<Run>> changed);
+  //! Drops the oldest finished runs beyond the limits.
+  void enforce_retention();
+  //! Finished runs beyond --max-finished, oldest first: hidden at once, deleted by the writer.
+  std::vector<std::uint64_t> over_cap_locked() const;
+  void recover();
 
   const ServerConfig config_;
+  const std::unique_ptr<RunStore> store_;
+  const RunViews views_;
+  TaskPool pool_;
+  std::atomic<std::uint64_t> substeps_{0};
+
   mutable std::mutex mutex_;
   std::condition_variable queued_;
   std::deque<std::shared_ptr<Run>> queue_;
-  std::map<std::uint64_t, std::shared_ptr<Run>> runs_; ///< by id, i.e. oldest first
+  //! Runs of this process the store does not have in their final state yet, by id.
+  std::map<std::uint64_t, std::shared_ptr<Run>> active_;
+  //! Finished runs recently read from (or written to) the store, newest use last.
+  mutable std::deque<std::shared_ptr<Run>> recent_;
+  std::set<std::uint64_t> finished_; ///< ids of the finished runs in the store
   std::uint64_t next_id_ = 1;
   bool stopping_ = false;
   std::vector<std::thread> workers_;
+
+  std::mutex write_mutex_;
+  std::condition_variable write_wanted_;
+  std::condition_variable written_;
+  std::map<std::uint64_t, std::shared_ptr<Run>> changed_;
+  std::uint64_t write_requested_ = 0; ///< tickets: a flush_and_wait() waits for its own
+  std::uint64_t write_done_ = 0;
+  bool write_failed_ = false;  ///< the last batch failed
+  bool urgent_ = false;        ///< a request waits: write without the batching delay
+  bool writer_stop_ = false;
+  std::thread writer_;
 };
 
 }  // namespace cdnc::server

@@ -16,8 +16,11 @@ struct ServerConfig {
   std::string web_root;                ///< static files at `/`; empty = the bundled web/ dir
   int max_concurrent_runs = 0;         ///< worker threads; 0 = one per hardware core
   int max_queued_runs = 64;            ///< POST /api/runs answers 503 beyond this many queued
-  int max_finished_runs = 32;          ///< finished runs kept; the oldest is dropped first
-  int tuning_threads = 0;              ///< particle threads per run; 0 = cores / max runs
+  int max_finished_runs = 1000;        ///< finished runs kept; the oldest is dropped first
+  int max_data_mb = 1024;              ///< stored runs at most this many MiB; the oldest finished
+                                       ///< is dropped first; 0 = no limit
+  std::string data_dir = "data";       ///< the runs' SQLite database; empty = memory only
+  int tuning_threads = 0;              ///< threads of the one tuning pool all runs share; 0 = cores
   int http_threads = 128;              ///< HTTP pool: every open event stream holds one
   std::size_t max_body_bytes = 1 << 20; ///< larger request bodies get 413
   std::chrono::milliseconds keep_alive_interval{15000}; ///< SSE comment on idle streams

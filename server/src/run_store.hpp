@@ -1,0 +1,91 @@
+#pragma once
+// Where runs are kept: the one interface between RunManager and storage. A run is stored as the
+// documents the API serves (summary, detail, result, CSV) and its formatted event stream, so
+// that whatever a document holds (controller kind, compare group, scorecard) is kept without a
+// column per field, and a restart serves the same bytes. Two implementations: SQLite in a data
+// directory (run_store_sqlite.cpp, the only file with SQL) and memory (`--data-dir ""`).
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace cdnc::server {
+
+//! One run as stored. Documents are JSON text as served.
+struct RunRecord {
+  std::uint64_t id = 0;
+  std::string status;   ///< RunStatus name
+  bool final = false;   ///< the status is final (done, failed, cancelled, interrupted)
+  std::string summary;  ///< GET /api/runs entry
+  std::string detail;   ///< GET /api/runs/{id}
+  std::optional<std::string> result; ///< GET /api/runs/{id}/result, once done
+  std::optional<std::string> csv;    ///< GET /api/runs/{id}/result.csv, once done
+};
+
+//! What a run adds to the store in one batch: its record (written whole) and the events that
+//! follow those stored, formatted as sent.
+struct RunWrite {
+  RunRecord record;
+  std::uint64_t first_event = 0;    ///< id of events.front() (1-based); 0 if none
+  std::vector<std::string> events;  ///< consecutive ids from first_event
+};
+
+//! One transaction.
+struct WriteBatch {
+  std::vector<RunWrite> runs;
+  std::vector<std::uint64_t> removed; ///< runs to delete with their events
+  std::uint64_t next_id = 0;          ///< the next run id to hand out (never decreases)
+};
+
+//! The store failed (I/O error, corrupt file, full disk). The message names the path.
+class StoreError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class RunStore {
+ public:
+  virtual ~RunStore() = default;
+
+  //! Applies the batch atomically. Throws StoreError.
+  virtual void write(const WriteBatch& batch) = 0;
+
+  //! Records newest first with ids below `before` (0: from the newest), at most `limit`;
+  //! summary and status only (no detail, result or CSV).
+  virtual std::vector<RunRecord> list(std::uint64_t before, std::size_t limit) const = 0;
+  //! The whole record, or nothing if there is no such run.
+  virtual std::optional<RunRecord> load(std::uint64_t id) const = 0;
+  //! The run's events in id order (ids 1, 2, …).
+  virtual std::vector<std::string> events(std::uint64_t id) const = 0;
+
+  //! Ids of the runs whose status is not final, oldest first.
+  virtual std::vector<std::uint64_t> unfinished() const = 0;
+  //! Every run's id and status, oldest first.
+  virtual std::vector<std::pair<std::uint64_t, std::string>> statuses() const = 0;
+  //! Ids of the runs whose status is final, oldest first.
+  virtual std::vector<std::uint64_t> finished() const = 0;
+  //! Bytes the stored runs take (live pages for SQLite).
+  virtual std::size_t data_bytes() const = 0;
+  //! The first id never handed out (1 for an empty store).
+  virtual std::uint64_t next_id() const = 0;
+  //! Where the data lives, for messages ("memory" or the database file).
+  virtual std::string location() const = 0;
+};
+
+//! Everything in this process's memory, lost at exit.
+std::unique_ptr<RunStore> make_memory_store();
+
+//! The SQLite database `runs.sqlite3` in `data_dir` (created with the directory if missing), in
+//! WAL mode. Throws StoreError naming the path if the directory cannot be created or written,
+//! or the file is not a sound database.
+std::unique_ptr<RunStore> open_sqlite_store(const std::string& data_dir);
+
+//! Splits concatenated formatted events ("id: …\n…\n\n" each) back into single events.
+std::vector<std::string> split_events(const std::string& text);
+
+}  // namespace cdnc::server
