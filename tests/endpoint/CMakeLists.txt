@@ -6,6 +6,7 @@ if(NOT TARGET PkgConfig::HTTPLIB)
   pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 endif()
 include(doctest)
+find_package(SQLite3 REQUIRED)
 
 add_executable(endpoint_tests
   main.cpp
@@ -14,11 +15,12 @@ add_executable(endpoint_tests
   test_errors.cpp
   test_events.cpp
   test_lifecycle.cpp
+  test_persistence.cpp
 )
 target_compile_features(endpoint_tests PRIVATE cxx_std_20)
 target_compile_definitions(endpoint_tests PRIVATE CDNC_SERVER_BIN="$<TARGET_FILE:cdnc-server>")
 target_link_libraries(endpoint_tests PRIVATE
-  doctest::doctest PkgConfig::HTTPLIB nlohmann_json::nlohmann_json Threads::Threads cdnc_warnings)
+  doctest::doctest PkgConfig::HTTPLIB SQLite::SQLite3 nlohmann_json::nlohmann_json Threads::Threads cdnc_warnings)
 add_dependencies(endpoint_tests cdnc-server)
 
 doctest_discover_tests(endpoint_tests
