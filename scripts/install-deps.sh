@@ -5,8 +5,9 @@
 set -euo pipefail
 
 build_packages=(cmake g++ make pkg-config libcpp-httplib-dev nlohmann-json3-dev libspdlog-dev
-                doctest-dev nodejs npm python3)
-test_packages=(chromium podman buildah runc debootstrap curl)
+                libsqlite3-dev doctest-dev nodejs npm python3)
+test_packages=(chromium podman buildah runc debootstrap curl python3-jsonschema
+               python3-prometheus-client)
 
 case "${1:-build}" in
   build) wanted=("${build_packages[@]}") ;;

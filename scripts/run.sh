@@ -9,4 +9,5 @@ npm ci --no-audit --no-fund --omit=dev   # uPlot, copied into web/vendor
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
 cmake --build build -j"$(nproc)" --target cdnc cdnc-server
 echo "dashboard: http://127.0.0.1:8080 (Ctrl-C stops it)"
-exec build/server/cdnc-server --web-root "$PWD/web" "$@"
+# Runs are kept in data/ (SQLite) across restarts; --data-dir "" keeps them in memory.
+exec build/server/cdnc-server --web-root "$PWD/web" --data-dir "$PWD/data" "$@"

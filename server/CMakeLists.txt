@@ -9,6 +9,7 @@ find_package(SQLite3 REQUIRED)
 add_library(cdnc_server
   src/events.cpp
   src/http_server.cpp
+  src/metrics.cpp
   src/routes.cpp
   src/run_manager.cpp
   src/run_store_memory.cpp

@@ -2,6 +2,7 @@
 
 // cdnc headers before <httplib.h> (see NOTES.md: <resolv.h> macros).
 #include "cdnc/io/json.hpp"
+#include "metrics.hpp"
 #include "routes.hpp"
 #include "run_store.hpp"
 
@@ -9,6 +10,8 @@
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <optional>
 #include <stdexcept>
 #include <thread>
@@ -53,6 +56,41 @@ std::unique_ptr<RunStore> open_store(const ServerConfig& config) {
   return open_sqlite_store(config.data_dir);
 }
 
+//! A file of the web root, or nothing.
+std::optional<std::string> read_file(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::nullopt;
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+//! /metrics, /api/openapi.json (web/openapi.json) and /api/docs (web/api-docs.html).
+void add_service_routes(ApiRoutes& api, httplib::Server& http, RunManager& runs,
+                        const Metrics& metrics, const std::atomic<int>& open_streams,
+                        const std::string& web_root) {
+  api.add(http, "GET", "/metrics",
+          [&runs, &metrics, &open_streams](const httplib::Request&, httplib::Response& res) {
+            res.set_content(metrics.render(runs.counts(), open_streams.load(), runs.substeps(),
+                                           version()),
+                            Metrics::kContentType);
+          });
+  const auto file_route = [&](const char* path, const char* file, const char* type) {
+    const auto full = std::filesystem::path(web_root) / file;
+    auto text = std::make_shared<const std::optional<std::string>>(read_file(full));
+    if (!*text) spdlog::warn("{} is missing: {} answers 404", full.string(), path);
+    api.add(http, "GET", path, [text, type, full](const httplib::Request&, httplib::Response& res) {
+      if (*text) {
+        res.set_content(**text, type);
+      } else {
+        send_error(res, 404, full.string() + " is not installed");
+      }
+    });
+  };
+  file_route("/api/openapi.json", "openapi.json", "application/json");
+  file_route("/api/docs", "api-docs.html", "text/html");
+}
+
 RunViews api_views() {
   return {[](const Run& run) { return run_summary(run).dump(); },
           [](const Run& run) { return run_detail(run).dump(); }};
@@ -75,6 +113,7 @@ const char* version() { return CDNC_VERSION; }
 HttpServer::HttpServer(const ServerConfig& config)
     : config_(resolved(config)),
       runs_(config_, open_store(config_), api_views()),
+      metrics_(std::make_shared<Metrics>()),
       http_(std::make_unique<Listener>()) {
   if (config_.web_root.empty()) config_.web_root = default_web_root();
   auto& http = *http_;
@@ -87,13 +126,20 @@ HttpServer::HttpServer(const ServerConfig& config)
   // An idle keep-alive connection holds its thread until this expires, also across stop().
   http.set_keep_alive_timeout(2);
 
-  http.set_logger([](const httplib::Request& req, const httplib::Response& res) {
+  // Filled in below, once the routes are registered; the logger runs only after listen().
+  auto api_table = std::make_shared<std::shared_ptr<const ApiRoutes>>();
+  http.set_logger([metrics = metrics_, api_table](const httplib::Request& req,
+                                                  const httplib::Response& res) {
     double ms = 0;
     if (request_start) {
       ms = std::chrono::duration<double, std::milli>(SteadyClock::now() - *request_start).count();
       request_start.reset();
     }
     spdlog::info("{} {} {} {:.1f} ms", req.method, req.path, res.status, ms);
+    // Metrics by route pattern; a path no route matches is "unmatched" (API) or "static".
+    std::string route = *api_table ? (*api_table)->route_of(req.path) : std::string();
+    if (route.empty()) route = is_api(req.path) ? "unmatched" : "static";
+    metrics->observe(req.method, route, res.status, ms / 1000.0);
   });
 
   // Statuses the routes did not fill in (the library's own 404, 413, 400 …) get a JSON body
@@ -130,7 +176,10 @@ HttpServer::HttpServer(const ServerConfig& config)
         send_error(res, 500, "internal error: " + what);
       });
 
-  const auto api = install_routes(http, runs_, config_, open_streams_);
+  const auto api = install_routes(http, runs_, config_, open_streams_, [&](ApiRoutes& routes) {
+    add_service_routes(routes, http, runs_, *metrics_, open_streams_, config_.web_root);
+  });
+  *api_table = api;
   http.set_pre_routing_handler([api](const httplib::Request& req, httplib::Response& res) {
     request_start = SteadyClock::now();
     // For a POST, PUT or PATCH without Content-Length (curl -X PUT sends none) httplib waits

@@ -259,7 +259,13 @@ void ApiRoutes::add(httplib::Server& http, const std::string& method, const std:
     throw std::logic_error("ApiRoutes::add: no registration for method " + method);
   }
   auto path = std::find_if(paths_.begin(), paths_.end(), [&](const Path& p) { return p.source == pattern; });
-  if (path == paths_.end()) path = paths_.insert(paths_.end(), {pattern, std::regex(pattern), {}, {}});
+  if (path == paths_.end()) {
+    // The display name: each capture group is the run id, escaped dots are dots.
+    std::string name = std::regex_replace(pattern, std::regex(R"(\(\[\^/\]\+\))"), "{id}");
+    name = std::regex_replace(name, std::regex(R"(\\\.)"), ".");
+    path = paths_.insert(paths_.end(), {pattern, name, std::regex(pattern), {}, {}});
+  }
+  spdlog::debug("route {} {}", method, path->name);
   path->methods.push_back(method);
   // Allow lists the methods in one fixed order, whatever order the routes were added in.
   static const std::vector<std::string> kOrder = {"GET", "POST", "DELETE"};
@@ -285,6 +291,13 @@ bool ApiRoutes::answer_disallowed_method(const httplib::Request& req, httplib::R
   return false;
 }
 
+std::string ApiRoutes::route_of(const std::string& path) const {
+  for (const Path& p : paths_) {
+    if (std::regex_match(path, p.pattern)) return p.name;
+  }
+  return {};
+}
+
 void send_error(httplib::Response& res, int status, const std::string& message,
                 const std::string& field) {
   send_json(res, status,
@@ -293,7 +306,8 @@ void send_error(httplib::Response& res, int status, const std::string& message,
 
 std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManager& runs,
                                                 const ServerConfig& config,
-                                                std::atomic<int>& open_streams) {
+                                                std::atomic<int>& open_streams,
+                                                const std::function<void(ApiRoutes&)>& more) {
   auto api = std::make_shared<ApiRoutes>();
   auto add = [&](const char* method, const std::string& pattern, Handler handler) {
     api->add(http, method, pattern, guarded(std::move(handler)));
@@ -307,9 +321,12 @@ std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManage
     send_json(res, 200, io::config_to_json(Config{}));
   });
 
-  add("POST", "/api/simulate", [](const httplib::Request& req, httplib::Response& res) {
+  add("POST", "/api/simulate", [&runs](const httplib::Request& req, httplib::Response& res) {
     const io::SimulateRequest request = io::simulate_request_from_json(parse_body(req));
-    send_json(res, 200, io::result_to_json(io::run(request)));
+    const auto result = io::run(request);
+    if (result.samples.size() > 1) runs.add_substeps((result.samples.size() - 1) *
+                                                 static_cast<std::uint64_t>(request.config.substeps));
+    send_json(res, 200, io::result_to_json(result));
   });
 
   add("POST", "/api/runs", [&runs](const httplib::Request& req, httplib::Response& res) {
@@ -327,14 +344,14 @@ std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManage
     const std::uint64_t before = query_integer(req, "before", 0, 1, UINT64_MAX);
     // One more than asked tells whether there is a next page.
     auto page = runs.page(before, static_cast<std::size_t>(limit) + 1);
-    const bool more = page.size() > limit;
-    if (more) page.pop_back();
+    const bool has_more = page.size() > limit;
+    if (has_more) page.pop_back();
     json list = json::array();
     for (const auto& entry : page) {
       list.push_back(entry.live ? run_summary(*entry.live) : json::parse(entry.summary));
     }
     json next = nullptr;
-    if (more && !list.empty()) next = list.back()["id"];
+    if (has_more && !list.empty()) next = list.back()["id"];
     send_json(res, 200, {{"runs", std::move(list)}, {"next_before", std::move(next)}});
   });
 
@@ -382,6 +399,8 @@ std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManage
       [&runs, &config, &open_streams](const httplib::Request& req, httplib::Response& res) {
         stream_events(req, res, runs, config, open_streams);
       });
+
+  if (more) more(*api);
 
   // Anything under /api no route took: 405 (with Allow) for a known path, else 404.
   const auto unmatched = [api](const httplib::Request& req, httplib::Response& res) {

@@ -33,9 +33,13 @@ class ApiRoutes {
   //! leaving `res` alone, when the path is unknown or the method is allowed.
   bool answer_disallowed_method(const httplib::Request& req, httplib::Response& res) const;
 
+  //! The route pattern a path matches, as OpenAPI writes it ("/api/runs/{id}"); empty if none.
+  std::string route_of(const std::string& path) const;
+
  private:
   struct Path {
     std::string source;
+    std::string name;  ///< "/api/runs/{id}"
     std::regex pattern;
     std::vector<std::string> methods;
     std::string allow;  ///< the Allow header: "GET, DELETE"
@@ -45,9 +49,11 @@ class ApiRoutes {
 
 //! Registers every /api route, then the catch-alls that answer 405 or 404 under /api.
 //! `open_streams` counts the event streams being served (it must outlive them).
+//! `more` registers further routes (metrics, docs) before the catch-alls.
 std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManager& runs,
                                                 const ServerConfig& config,
-                                                std::atomic<int>& open_streams);
+                                                std::atomic<int>& open_streams,
+                                                const std::function<void(ApiRoutes&)>& more = {});
 
 //! GET /api/runs entry and GET /api/runs/{id} of a run (as stored for a run from the store).
 nlohmann::json run_summary(const Run& run);

@@ -7,7 +7,7 @@ import { desiredPath, referenceAt, sampleCount } from './reference.js';
 export const COLUMNS = ['t', 'x', 'y', 'theta', 'v', 'omega', 'wheel_right', 'wheel_left', 'tau_right',
   'tau_left', 'x_ref', 'y_ref', 'theta_ref', 'e_x', 'e_y', 'e_theta', 'cost'];
 export const DERIVED = ['v_r', 'omega_r', 'wheel_right_ref', 'wheel_left_ref'];
-export const TERMINAL = new Set(['done', 'failed', 'cancelled']);
+export const TERMINAL = new Set(['done', 'failed', 'cancelled', 'interrupted']);
 
 export class Run {
   constructor(id, config) {

@@ -15,6 +15,8 @@ class Server;
 
 namespace cdnc::server {
 
+class Metrics;
+
 //! The web root used when ServerConfig::web_root is empty: ../share/cdnc/web from the
 //! executable (the installed layout, mirrored in the build tree).
 std::string default_web_root();
@@ -49,6 +51,7 @@ class HttpServer {
  private:
   ServerConfig config_;
   RunManager runs_;
+  std::shared_ptr<Metrics> metrics_;
   std::atomic<int> open_streams_{0};
   std::unique_ptr<httplib::Server> http_;
 };

@@ -1,0 +1,95 @@
+#include "metrics.hpp"
+
+#include <algorithm>
+#include <cstdio>
+
+namespace cdnc::server {
+
+namespace {
+
+//! A label value with \, " and newline escaped.
+std::string escaped(const std::string& value) {
+  std::string out;
+  for (char c : value) {
+    if (c == '\\' || c == '"') {
+      out += '\\';
+      out += c;
+    } else if (c == '\n') {
+      out += "\\n";
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+std::string number(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.10g", value);
+  return text;
+}
+
+}  // namespace
+
+void Metrics::observe(const std::string& method, const std::string& route, int status,
+                      double seconds) {
+  std::lock_guard lock(mutex_);
+  ++requests_[{method, route, status}];
+  Histogram& h = durations_[{method, route}];
+  const auto bucket = std::lower_bound(kBuckets.begin(), kBuckets.end(), seconds);
+  if (bucket != kBuckets.end()) ++h.counts[static_cast<std::size_t>(bucket - kBuckets.begin())];
+  ++h.count;
+  h.sum += seconds;
+}
+
+std::string Metrics::render(const RunCounts& runs, int open_streams, std::uint64_t substeps,
+                            const std::string& version) const {
+  std::string out;
+  out += "# HELP cdnc_runs Tuning runs kept, by status.\n# TYPE cdnc_runs gauge\n";
+  for (const auto& [status, count] : runs.by_status) {
+    out += "cdnc_runs{status=\"" + escaped(status) + "\"} " + std::to_string(count) + "\n";
+  }
+  out += "# HELP cdnc_run_queue_depth Runs waiting for a worker.\n"
+         "# TYPE cdnc_run_queue_depth gauge\n"
+         "cdnc_run_queue_depth " + std::to_string(runs.queued) + "\n";
+  out += "# HELP cdnc_event_streams_open Server-sent event streams being served.\n"
+         "# TYPE cdnc_event_streams_open gauge\n"
+         "cdnc_event_streams_open " + std::to_string(open_streams) + "\n";
+  out += "# HELP cdnc_plant_substeps_total RK4 substeps integrated (plant and prediction model) "
+         "by tuning runs and simulations since the server started.\n"
+         "# TYPE cdnc_plant_substeps_total counter\n"
+         "cdnc_plant_substeps_total " + std::to_string(substeps) + "\n";
+  out += "# HELP cdnc_build_info The server's version.\n# TYPE cdnc_build_info gauge\n"
+         "cdnc_build_info{version=\"" + escaped(version) + "\"} 1\n";
+
+  std::lock_guard lock(mutex_);
+  out += "# HELP cdnc_http_requests_total HTTP requests answered, by method, route pattern and "
+         "status.\n# TYPE cdnc_http_requests_total counter\n";
+  for (const auto& [key, count] : requests_) {
+    const auto& [method, route, status] = key;
+    out += "cdnc_http_requests_total{method=\"" + escaped(method) + "\",route=\"" +
+           escaped(route) + "\",status=\"" + std::to_string(status) + "\"} " +
+           std::to_string(count) + "\n";
+  }
+  out += "# HELP cdnc_http_request_duration_seconds Time from a request's arrival to the end of "
+         "its response (an event stream's whole life), by method and route pattern.\n"
+         "# TYPE cdnc_http_request_duration_seconds histogram\n";
+  for (const auto& [key, h] : durations_) {
+    const std::string labels =
+        "method=\"" + escaped(key.first) + "\",route=\"" + escaped(key.second) + "\"";
+    std::uint64_t cumulative = 0;
+    for (std::size_t i = 0; i < kBuckets.size(); ++i) {
+      cumulative += h.counts[i];
+      out += "cdnc_http_request_duration_seconds_bucket{" + labels + ",le=\"" +
+             number(kBuckets[i]) + "\"} " + std::to_string(cumulative) + "\n";
+    }
+    out += "cdnc_http_request_duration_seconds_bucket{" + labels + ",le=\"+Inf\"} " +
+           std::to_string(h.count) + "\n";
+    out += "cdnc_http_request_duration_seconds_sum{" + labels + "} " + number(h.sum) + "\n";
+    out += "cdnc_http_request_duration_seconds_count{" + labels + "} " +
+           std::to_string(h.count) + "\n";
+  }
+  return out;
+}
+
+}  // namespace cdnc::server

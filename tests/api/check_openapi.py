@@ -1,0 +1,183 @@
+#!/usr/bin/python3
+"""The OpenAPI document against the real server: every registered route is documented, every
+documented route answers, and real responses (successes and errors) validate against the
+documented schemas, for the statuses the document lists.
+   check_openapi.py CDNC_SERVER WEB_ROOT"""
+import json
+import sys
+
+import jsonschema
+
+from cdnc_server import Server
+
+# Routes documented for issue 8 (controller kinds), which this build may not have yet. Once
+# they are registered they are checked like every other route.
+PENDING = {("GET", "/api/controllers"), ("POST", "/api/compare")}
+
+failures = []
+
+
+def fail(message):
+    failures.append(message)
+    print("FAIL:", message)
+
+
+def main(binary, web_root):
+    with open(f"{web_root}/openapi.json", encoding="utf-8") as f:
+        spec = json.load(f)
+    assert spec["openapi"].startswith("3.1"), spec["openapi"]
+    components = spec["components"]
+    for name, schema in components["schemas"].items():
+        jsonschema.Draft202012Validator.check_schema(schema)
+
+    def validator(schema):
+        return jsonschema.Draft202012Validator(dict(schema, components=components))
+
+    def schema_of(name):
+        return validator({"$ref": f"#/components/schemas/{name}"})
+
+    documented = {(m.upper(), p) for p, item in spec["paths"].items() for m in item if m != "parameters"}
+
+    server = Server(binary, web_root, "--max-runs", "1")
+    try:
+        served = json.loads(server.request("GET", "/api/openapi.json")[2])
+        if served != spec:
+            fail("GET /api/openapi.json is not the document in the web root")
+        registered = server.routes()
+        if not registered:
+            fail("no routes found in the server's debug log")
+        for route in sorted(registered - documented):
+            fail(f"registered but not documented: {route}")
+        for route in sorted(documented - registered - PENDING):
+            fail(f"documented but not registered: {route}")
+        live = documented & registered
+
+        # Runs to point {id} at: one done, one cancelled (for the 409s).
+        small = {"trajectory": {"duration": 1.0}, "sample_time": 0.1, "substeps": 2,
+                 "pso": {"particles": 3, "iterations": 2}, "tuning": {"horizon": 3}}
+        run_request = schema_of("RunRequest")
+        run_request.validate(small)
+        status, _, body = server.request("POST", "/api/runs", small)
+        assert status == 201, body
+        done = json.loads(body)["id"]
+        server.wait_for(done, {"done"})
+        status, _, body = server.request("POST", "/api/runs", dict(small, realtime_factor=1.0,
+                                                                     trajectory={"duration": 60}))
+        cancelled = json.loads(body)["id"]
+        server.request("DELETE", f"/api/runs/{cancelled}", raw=b"")
+
+        def check(method, path_pattern, path, body=None, raw=None, headers=None, expect=None):
+            """One request, its status documented for the route, its body valid."""
+            operation = spec["paths"][path_pattern][method.lower()]
+            status, res_headers, payload = server.request(method, path, body, headers, raw)
+            where = f"{method} {path} → {status}"
+            if expect is not None and status != expect:
+                fail(f"{where}: expected {expect}: {payload[:300]!r}")
+            response = operation["responses"].get(str(status))
+            if response is None:
+                fail(f"{where}: status {status} is not documented")
+                return status, payload
+            if "$ref" in response:
+                response = components["responses"][response["$ref"].split("/")[-1]]
+            content = response.get("content", {})
+            ctype = res_headers.get("Content-Type", "").split(";")[0].strip()
+            if content and ctype not in content:
+                fail(f"{where}: Content-Type {ctype} not among {list(content)}")
+                return status, payload
+            if ctype == "application/json":
+                try:
+                    document = json.loads(payload)
+                except ValueError:
+                    fail(f"{where}: not JSON")
+                    return status, payload
+                errors = list(validator(content[ctype]["schema"]).iter_errors(document))
+                for e in errors[:3]:
+                    fail(f"{where}: {e.message} at {list(e.absolute_path)}")
+            return status, payload
+
+        for method, pattern in sorted(live):
+            path = pattern.replace("{id}", done)
+            body = {} if method == "POST" else None
+            if (method, pattern) == ("DELETE", "/api/runs/{id}"):
+                continue  # below, on a run of its own
+            if (method, pattern) == ("POST", "/api/simulate"):
+                body = {"trajectory": {"duration": 0.8}, "weights": [0.0] * 17}
+            if (method, pattern) == ("POST", "/api/runs"):
+                body = small
+            if (method, pattern) == ("GET", "/api/runs/{id}/events"):
+                continue  # a stream: below
+            status, _ = check(method, pattern, path, body)
+            if status >= 400:
+                fail(f"{method} {path}: documented route answered {status}")
+
+        # The event stream of the finished run: documented event types, data valid.
+        status, headers, payload = server.request("GET", f"/api/runs/{done}/events")
+        if status != 200 or not headers.get("Content-Type", "").startswith("text/event-stream"):
+            fail(f"events: {status} {headers.get('Content-Type')}")
+        description = spec["paths"]["/api/runs/{id}/events"]["get"]["description"]
+        sample = schema_of("Sample")
+        run_status = schema_of("RunStatus")
+        for block in payload.decode().strip().split("\n\n"):
+            lines = dict(line.split(": ", 1) for line in block.split("\n"))
+            if f"`{lines['event']}`" not in description:
+                fail(f"event type {lines['event']} is not described")
+            data = json.loads(lines["data"])
+            if lines["event"] == "sample":
+                sample.validate(data)
+            else:
+                run_status.validate(data["status"])
+
+        # Error documents, each with a status the route documents.
+        check("GET", "/api/runs/{id}", "/api/runs/999999", expect=404)
+        check("GET", "/api/runs/{id}/result", f"/api/runs/{cancelled}/result", expect=409)
+        check("GET", "/api/runs/{id}/result.csv", f"/api/runs/{cancelled}/result.csv", expect=409)
+        check("DELETE", "/api/runs/{id}", f"/api/runs/{cancelled}", raw=b"", expect=409)
+        status, _, body = server.request("POST", "/api/runs", dict(small, realtime_factor=1.0,
+                                                                     trajectory={"duration": 60}))
+        victim = json.loads(body)["id"]
+        check("DELETE", "/api/runs/{id}", f"/api/runs/{victim}", raw=b"", expect=200)
+        check("POST", "/api/runs", "/api/runs", {"pso": {"particles": 0}}, expect=400)
+        check("POST", "/api/runs", "/api/runs", raw=b"{not json", expect=400)
+        check("POST", "/api/runs", "/api/runs", raw=b" " * (2 << 20), expect=413)
+        check("POST", "/api/simulate", "/api/simulate", {"nonsense": 1}, expect=400)
+        check("GET", "/api/runs", "/api/runs?limit=0", expect=400)
+        check("GET", "/api/runs", "/api/runs?limit=1", expect=200)
+        check("PUT" if False else "GET", "/api/runs/{id}/events", f"/api/runs/{done}/events?last_event_id=x", expect=400)
+        status, headers, payload = server.request("PUT", "/api/runs", raw=b"{}")
+        if status != 405 or "405" not in spec["paths"]["/api/runs"]["post"]["responses"]:
+            fail(f"PUT /api/runs → {status}: 405 must be documented")
+        else:
+            validator({"$ref": "#/components/schemas/Error"}).validate(json.loads(payload))
+
+        # The schema's ranges agree with the server's validation: a value past a documented
+        # bound is refused by both, one at the bound accepted by both.
+        config = json.loads(server.request("GET", "/api/config")[2])
+        schema_of("Config").validate(config)
+        for field, bad, good in [(("pso", "particles"), 1001, 1000), (("substeps",), 0, 1),
+                                 (("pso", "inertia"), 2.5, 2.0), (("sample_time",), 0, 0.4),
+                                 (("trajectory", "kind"), "square", "circle")]:
+            for value, accepted in ((bad, False), (good, True)):
+                doc = {"trajectory": {"duration": 0.8}, "weights": [0.0] * 17}
+                target = doc
+                for key in field[:-1]:
+                    target = target.setdefault(key, {})
+                target[field[-1]] = value
+                schema_ok = not list(schema_of("SimulateRequest").iter_errors(doc))
+                status, _, payload = server.request("POST", "/api/simulate", doc)
+                name = ".".join(field)
+                if schema_ok != accepted or (status == 200) != accepted:
+                    fail(f"{name} = {value}: schema {'accepts' if schema_ok else 'refuses'}, "
+                         f"server {status}")
+                if not accepted and json.loads(payload).get("field") != name:
+                    fail(f"{name} = {value}: error field {json.loads(payload).get('field')}")
+    finally:
+        server.stop()
+    if failures:
+        print(f"{len(failures)} failure(s)")
+        return 1
+    print(f"ok: {len(live)} routes checked, {len(documented)} documented")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1], sys.argv[2]))
