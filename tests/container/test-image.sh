@@ -28,7 +28,7 @@ image=${CDNC_IMAGE:-cdnc}
 stop_limit=${CDNC_STOP_LIMIT:-5}
 base=docker.io/library/debian:bookworm-slim
 container=cdnc-test-$$
-web_root=/usr/share/cdnc/web   # where the Dockerfile puts web/
+web_root=/usr/local/share/cdnc/web   # where `cmake --install` puts web/ (prefix /usr/local)
 
 failures=0
 pass() { echo "PASS: $*"; }
@@ -238,6 +238,27 @@ done
 
 get "$base_url/api/config"
 if [[ $code == 200 ]]; then pass "GET /api/config is 200"; else fail "GET /api/config gave $code"; fi
+# The server found its web root from its install prefix (the image passes no --web-root).
+for path in /api/openapi.json /api/docs /metrics vendor/swagger-ui/swagger-ui-bundle.js; do
+  get "$base_url/${path#/}"
+  if [[ $code == 200 && -s $work/body ]]; then pass "GET /${path#/} is 200"; else fail "GET /${path#/} gave $code"; fi
+done
+volumes=$(podman image inspect --format '{{range $k, $v := .Config.Volumes}}{{$k}} {{end}}' "$image")
+if [[ $volumes == *"/data"* ]]; then pass "image declares VOLUME /data"; else fail "no VOLUME /data (got '$volumes')"; fi
+
+# A run that finishes before the restart below: it must come back identical.
+kept_id=
+code=$(curl -sS --max-time 5 -o "$work/body" -w '%{http_code}' -H 'Content-Type: application/json' \
+  -d '{"trajectory": {"duration": 4}}' "$base_url/api/runs" 2>"$work/curl.err") || code=000
+kept_id=$(sed -nE 's/.*"id"[[:space:]]*:[[:space:]]*"([^"]+)".*/\1/p' "$work/body")
+for _ in $(seq 100); do
+  get "$base_url/api/runs/$kept_id"
+  grep -q '"status":"done"' "$work/body" && break
+  sleep 0.1
+done
+get "$base_url/api/runs/$kept_id/result"
+kept_result=$(md5sum <"$work/body")
+if [[ $code == 200 ]]; then pass "run $kept_id done before the restart"; else fail "run $kept_id result gave $code"; fi
 
 uid=$(podman exec "$container" id -u 2>&1)
 if [[ $uid =~ ^[0-9]+$ && $uid -ne 0 ]]; then
@@ -331,6 +352,36 @@ if ((stream_open)); then
   else
     pass "the open event stream ended with the server ($(grep -c '^event:' "$work/events") events received)"
   fi
+fi
+# Runs live in the volume: the same container started again lists them.
+if podman start "$container" >/dev/null 2>>"$work/run.err"; then
+  up=0
+  for _ in $(seq 120); do
+    get "$base_url/api/health"
+    [[ $code == 200 ]] && { up=1; break; }
+    sleep 0.25
+  done
+  if ((up)); then
+    get "$base_url/api/runs/$kept_id/result"
+    if [[ $code == 200 && $(md5sum <"$work/body") == "$kept_result" ]]; then
+      pass "after a restart run $kept_id has the same result (kept in /data)"
+    else
+      fail "after a restart run $kept_id gave $code or a different result"
+    fi
+    if [[ -n ${run_id:-} ]]; then
+      get "$base_url/api/runs/$run_id"
+      if grep -q '"status":"cancelled"' "$work/body"; then
+        pass "the run streaming at the stop is listed as cancelled after the restart"
+      else
+        fail "run $run_id after the restart: $(head -c 200 "$work/body")"
+      fi
+    fi
+  else
+    fail "the restarted container never answered /api/health"
+  fi
+  podman stop -t 5 "$container" >/dev/null 2>&1
+else
+  fail "podman start of the stopped container failed: $(tail -n 3 "$work/run.err")"
 fi
 if ((failures)); then show_logs; fi
 
