@@ -96,7 +96,7 @@ let dropsCaused = 0;          // connections the test cut on purpose
 before(async () => {
   if (!base) {
     // --port 0: the server picks a free port and logs "listening on http://127.0.0.1:PORT".
-    server = spawn(SERVER, ['--host', '127.0.0.1', '--port', '0', '--web-root', WEB_ROOT], { stdio: ['ignore', 'pipe', 'pipe'] });
+    server = spawn(SERVER, ['--host', '127.0.0.1', '--port', '0', '--web-root', WEB_ROOT, '--data-dir', ''], { stdio: ['ignore', 'pipe', 'pipe'] });
     const port = await new Promise((resolve, reject) => {
       const timer = setTimeout(() => reject(new Error(`cdnc-server did not log its port within 10 s:\n${serverLog}`)), 10000);
       const scan = (d) => {

@@ -16,6 +16,7 @@ add_executable(endpoint_tests
   test_events.cpp
   test_lifecycle.cpp
   test_persistence.cpp
+  test_pool.cpp
 )
 target_compile_features(endpoint_tests PRIVATE cxx_std_20)
 target_compile_definitions(endpoint_tests PRIVATE CDNC_SERVER_BIN="$<TARGET_FILE:cdnc-server>")

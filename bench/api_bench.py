@@ -1,0 +1,101 @@
+#!/usr/bin/python3
+"""Through the API against `cdnc tune`: the default run's wall time, median of N each.
+   api_bench.py BUILD_DIR [--runs N]
+Starts cdnc-server (memory store) on a free port; a run's time is from POST /api/runs to its
+`done` event on the event stream. Also times two and four runs started together (each run's
+time, and the whole batch), and checks that every result equals the CLI's output byte for byte."""
+import argparse
+import http.client
+import json
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+
+p = argparse.ArgumentParser()
+p.add_argument("build")
+p.add_argument("--runs", type=int, default=5)
+args = p.parse_args()
+cli = f"{args.build}/cli/cdnc"
+server_bin = f"{args.build}/server/cdnc-server"
+
+cli_times, cli_out = [], None
+for _ in range(args.runs):
+    t0 = time.perf_counter()
+    out = subprocess.run([cli, "tune", "-"], input=b"{}", capture_output=True, check=True).stdout
+    cli_times.append(time.perf_counter() - t0)
+    cli_out = out
+
+log = tempfile.NamedTemporaryFile(prefix="cdnc-bench-", suffix=".log")
+server = subprocess.Popen([server_bin, "--port", "0", "--data-dir", "", "--log-level", "warn"],
+                          stdout=log, stderr=subprocess.STDOUT)
+# warn level hides the "listening" line: ask the OS for the port instead.
+port = None
+for _ in range(200):
+    text = subprocess.run(["ss", "-ltnpH"], capture_output=True, text=True).stdout
+    m = re.search(rf"127\.0\.0\.1:(\d+)\s.*pid={server.pid},", text)
+    if m:
+        port = int(m.group(1))
+        break
+    time.sleep(0.02)
+assert port, "server did not start"
+
+
+def one_run(times, results):
+    conn = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
+    t0 = time.perf_counter()
+    conn.request("POST", "/api/runs", body=b"{}", headers={"Content-Type": "application/json"})
+    run_id = json.loads(conn.getresponse().read())["id"]
+    conn.request("GET", f"/api/runs/{run_id}/events")
+    res = conn.getresponse()
+    buffer = b""
+    while b"event: done" not in buffer:
+        chunk = res.read1(65536)
+        if not chunk:
+            break
+        buffer = buffer[-64:] + chunk
+    times.append(time.perf_counter() - t0)
+    conn.close()
+    conn = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
+    conn.request("GET", f"/api/runs/{run_id}/result")
+    results.append(conn.getresponse().read())
+
+
+def batch(n):
+    times, results = [], []
+    threads = [threading.Thread(target=one_run, args=(times, results)) for _ in range(n)]
+    t0 = time.perf_counter()
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    return times, time.perf_counter() - t0, results
+
+
+try:
+    api_times, identical = [], True
+    for _ in range(args.runs):
+        times, _, results = batch(1)
+        api_times += times
+        identical &= all(r + b"\n" == cli_out for r in results)  # the CLI adds a newline
+    print(f"cdnc tune (process):      median {statistics.median(cli_times):.3f} s of {args.runs}")
+    print(f"POST /api/runs → done:    median {statistics.median(api_times):.3f} s of {args.runs}"
+          f" ({100 * (statistics.median(api_times) / statistics.median(cli_times) - 1):+.1f} %)")
+    # --max-runs defaults to the cores (2 here): of 4 runs, 2 wait in the queue.
+    for n in (2, 4):
+        per_run, wall = [], []
+        for _ in range(max(1, args.runs // 2)):
+            times, total, results = batch(n)
+            per_run += times
+            wall.append(total)
+            identical &= all(r + b"\n" == cli_out for r in results)
+        print(f"{n} runs at once:            median run {statistics.median(per_run):.3f} s, "
+              f"slowest/fastest {max(per_run) / min(per_run):.2f}, batch {statistics.median(wall):.3f} s")
+    print("results identical to cdnc tune:", "yes" if identical else "NO")
+finally:
+    server.terminate()
+    server.wait()
+sys.exit(0 if identical else 1)
