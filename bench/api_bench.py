@@ -2,7 +2,7 @@
 """Through the API against `cdnc tune`: the default run's wall time, median of N each.
    api_bench.py BUILD_DIR [--runs N]
 Starts cdnc-server (memory store) on a free port; a run's time is from POST /api/runs to its
-`done` event on the event stream. Also times two and four runs started together (each run's
+`done` event on the event stream, the CLI's the whole process; the two alternate. Also times two and four runs started together (each run's
 time, and the whole batch), and checks that every result equals the CLI's output byte for byte."""
 import argparse
 import http.client
@@ -23,11 +23,17 @@ cli = f"{args.build}/cli/cdnc"
 server_bin = f"{args.build}/server/cdnc-server"
 
 cli_times, cli_out = [], None
-for _ in range(args.runs):
+
+
+def cli_run():
+    global cli_out
     t0 = time.perf_counter()
-    out = subprocess.run([cli, "tune", "-"], input=b"{}", capture_output=True, check=True).stdout
+    cli_out = subprocess.run([cli, "tune", "-"], input=b"{}", capture_output=True, check=True).stdout
     cli_times.append(time.perf_counter() - t0)
-    cli_out = out
+
+
+cli_run()  # warm the page cache; not counted
+cli_times.clear()
 
 log = tempfile.NamedTemporaryFile(prefix="cdnc-bench-", suffix=".log")
 server = subprocess.Popen([server_bin, "--port", "0", "--data-dir", "", "--log-level", "warn"],
@@ -77,7 +83,9 @@ def batch(n):
 
 try:
     api_times, identical = [], True
+    # CLI and API runs alternate, so that a change in the machine's load hits both alike.
     for _ in range(args.runs):
+        cli_run()
         times, _, results = batch(1)
         api_times += times
         identical &= all(r + b"\n" == cli_out for r in results)  # the CLI adds a newline
@@ -86,14 +94,16 @@ try:
           f" ({100 * (statistics.median(api_times) / statistics.median(cli_times) - 1):+.1f} %)")
     # --max-runs defaults to the cores (2 here): of 4 runs, 2 wait in the queue.
     for n in (2, 4):
-        per_run, wall = [], []
+        per_run, wall, spread = [], [], []
         for _ in range(max(1, args.runs // 2)):
             times, total, results = batch(n)
             per_run += times
             wall.append(total)
+            spread.append(max(times) / min(times))
             identical &= all(r + b"\n" == cli_out for r in results)
         print(f"{n} runs at once:            median run {statistics.median(per_run):.3f} s, "
-              f"slowest/fastest {max(per_run) / min(per_run):.2f}, batch {statistics.median(wall):.3f} s")
+              f"slowest/fastest in a batch {statistics.median(spread):.2f} (median), "
+              f"batch {statistics.median(wall):.3f} s")
     print("results identical to cdnc tune:", "yes" if identical else "NO")
 finally:
     server.terminate()
