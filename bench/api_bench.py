@@ -18,6 +18,7 @@ import time
 p = argparse.ArgumentParser()
 p.add_argument("build")
 p.add_argument("--runs", type=int, default=5)
+p.add_argument("--no-data-dir", action="store_true", help="for a server before --data-dir existed")
 args = p.parse_args()
 cli = f"{args.build}/cli/cdnc"
 server_bin = f"{args.build}/server/cdnc-server"
@@ -36,7 +37,8 @@ cli_run()  # warm the page cache; not counted
 cli_times.clear()
 
 log = tempfile.NamedTemporaryFile(prefix="cdnc-bench-", suffix=".log")
-server = subprocess.Popen([server_bin, "--port", "0", "--data-dir", "", "--log-level", "warn"],
+store = [] if args.no_data_dir else ["--data-dir", ""]
+server = subprocess.Popen([server_bin, "--port", "0", *store, "--log-level", "warn"],
                           stdout=log, stderr=subprocess.STDOUT)
 # warn level hides the "listening" line: ask the OS for the port instead.
 port = None

@@ -9,6 +9,7 @@ add_executable(cdnc_unit_tests
   test_controller.cpp
   test_simulation.cpp
   test_swarm.cpp
+  test_task_pool.cpp
   test_tuning.cpp
   test_json.cpp
 )

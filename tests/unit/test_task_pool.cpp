@@ -1,0 +1,65 @@
+// TaskPool: every index exactly once, from one caller or several at once, and a tuning result
+// that does not depend on sharing the pool.
+#include <doctest/doctest.h>
+
+#include <atomic>
+#include <thread>
+#include <vector>
+
+#include "cdnc/task_pool.hpp"
+#include "cdnc/tuning.hpp"
+
+using namespace cdnc;
+
+TEST_CASE("TaskPool runs every index exactly once, for one caller and for several at once") {
+  for (int threads : {1, 2, 4}) {
+    CAPTURE(threads);
+    TaskPool pool(threads);
+    CHECK(pool.threads() == threads);
+    constexpr int kCallers = 3;
+    std::vector<std::thread> callers;
+    std::vector<int> bad(kCallers, 0);
+    for (int c = 0; c < kCallers; ++c) {
+      callers.emplace_back([&, c] {
+        for (int round = 0; round < 2000; ++round) {
+          const int count = 1 + (round * 7 + c) % 29;
+          std::vector<std::atomic<int>> hits(count);
+          pool.run(count, [&](int i) { hits[i].fetch_add(1); });
+          for (auto& h : hits) bad[c] += h.load() != 1;
+        }
+      });
+    }
+    for (auto& t : callers) t.join();
+    for (int c = 0; c < kCallers; ++c) CHECK(bad[c] == 0);
+  }
+}
+
+TEST_CASE("a tuning run gives the same result on its own pool and on a pool shared with others") {
+  Config config;
+  config.trajectory.duration = 4.0;
+  config.pso.particles = 9;
+  config.pso.iterations = 4;
+  config.tuning.warmup_iterations = 8;
+  const TuningResult alone = tune(config, {}, {.threads = 1});
+
+  TaskPool pool(3);
+  std::vector<TuningResult> shared(3);
+  std::vector<std::thread> runs;
+  for (int r = 0; r < 3; ++r) {
+    runs.emplace_back([&, r] {
+      Config c = config;
+      if (r == 2) c.pso.seed = 7;  // an unlike job in the pool at the same time
+      shared[r] = tune(c, {}, {.pool = &pool});
+    });
+  }
+  for (auto& t : runs) t.join();
+  for (int r = 0; r < 2; ++r) {
+    CAPTURE(r);
+    CHECK(shared[r].mse == alone.mse);
+    CHECK(shared[r].weights == alone.weights);
+    CHECK(shared[r].substeps == alone.substeps);
+    CHECK(shared[r].samples.size() == alone.samples.size());
+  }
+  CHECK(shared[2].weights != alone.weights);
+  CHECK(alone.substeps > 0);
+}
