@@ -113,6 +113,8 @@ TEST_CASE("a server killed mid-run comes back with its runs, the unfinished ones
     }
     CHECK(server.stop(SIGKILL, 2s));
   }
+  // The file as the kill left it (its WAL not checkpointed) is sound.
+  CHECK(integrity(data.path + "/runs.sqlite3") == "ok");
 
   ServerProcess server(args);
   auto client = server.client();
