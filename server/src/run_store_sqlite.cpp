@@ -1,5 +1,5 @@
 // The SQLite RunStore: the only file with SQL. A thin RAII wrapper of our own over the C API
-// (one handle type, one statement type) rather than SQLiteCpp: it needs six statements, and the
+// (one handle type, one statement type) rather than SQLiteCpp: it runs a dozen fixed statements, and the
 // C API through Debian's libsqlite3-dev is one dependency fewer for the image and the build.
 //
 // Layout: runs(id, status, final, summary, detail, result, csv), events(run_id, first_event,
