@@ -52,6 +52,14 @@ for _ in range(200):
 assert port, "server did not start"
 
 
+server_side = []  # created → finished as the server recorded them [s]
+
+
+def stamp(text):
+    from datetime import datetime
+    return datetime.strptime(text, "%Y-%m-%dT%H:%M:%S.%fZ").timestamp()
+
+
 def one_run(times, results):
     conn = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
     t0 = time.perf_counter()
@@ -70,6 +78,9 @@ def one_run(times, results):
     conn = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
     conn.request("GET", f"/api/runs/{run_id}/result")
     results.append(conn.getresponse().read())
+    conn.request("GET", f"/api/runs/{run_id}")
+    detail = json.loads(conn.getresponse().read())
+    server_side.append(stamp(detail["finished"]) - stamp(detail["created"]))
 
 
 def batch(n):
@@ -94,6 +105,7 @@ try:
     print(f"cdnc tune (process):      median {statistics.median(cli_times):.3f} s of {args.runs}")
     print(f"POST /api/runs → done:    median {statistics.median(api_times):.3f} s of {args.runs}"
           f" ({100 * (statistics.median(api_times) / statistics.median(cli_times) - 1):+.1f} %)")
+    print(f"  created → finished:     median {statistics.median(server_side):.3f} s (the server's own timestamps)")
     # --max-runs defaults to the cores (2 here): of 4 runs, 2 wait in the queue.
     for n in (2, 4):
         per_run, wall, spread = [], [], []
