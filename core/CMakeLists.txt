@@ -11,6 +11,7 @@ add_library(cdnc_core
   src/scorecard.cpp
   src/simulation.cpp
   src/swarm.cpp
+  src/task_pool.cpp
   src/tuning.cpp
 )
 add_library(cdnc::core ALIAS cdnc_core)

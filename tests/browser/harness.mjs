@@ -68,7 +68,7 @@ async function waitForHealth(base, child, ms) {
 //! `stop()` ends it and saves its log as `logName`.
 export async function startServer(logName = 'server.log', extraArgs = []) {
   if (EXTERNAL && !extraArgs.length) return { base: EXTERNAL.replace(/\/$/, ''), child: null, log: () => '', stop: async () => {} };
-  const child = spawn(SERVER, ['--host', '127.0.0.1', '--port', '0', '--web-root', WEB_ROOT, ...extraArgs], { stdio: ['ignore', 'pipe', 'pipe'] });
+  const child = spawn(SERVER, ['--host', '127.0.0.1', '--port', '0', '--web-root', WEB_ROOT, '--data-dir', '', ...extraArgs], { stdio: ['ignore', 'pipe', 'pipe'] });
   let log = '';
   const port = await new Promise((resolve, reject) => {
     const timer = setTimeout(() => reject(new Error(`cdnc-server did not log its port within 10 s:\n${log}`)), 10000);

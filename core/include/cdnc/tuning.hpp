@@ -4,6 +4,7 @@
 // horizon at every sample.
 
 #include <atomic>
+#include <cstdint>
 #include <functional>
 #include <vector>
 
@@ -27,8 +28,12 @@ struct TuningObserver {
   std::function<void(const IterationRecord&, double progress)> on_iteration;
 };
 
+class TaskPool;
+
 struct TuningOptions {
-  int threads = 0; ///< particle-evaluation threads; 0 = one per hardware core
+  int threads = 0; ///< particle-evaluation threads; 0 = one per hardware core (without `pool`)
+  TaskPool* pool = nullptr; ///< shared evaluation threads (e.g. of a server); null = a pool of
+                            ///< `threads` for this run alone
   const std::atomic<bool>* cancel = nullptr; ///< checked between iterations and samples
 };
 
@@ -40,6 +45,7 @@ struct TuningResult {
   double mse = 0;                          ///< eq. 21, unweighted, over the samples taken
   Outcome outcome = Outcome::completed;
   Metrics metrics;                         ///< the scorecard of `samples`
+  std::uint64_t substeps = 0; ///< RK4 substeps integrated, plant and prediction model together
 };
 
 //! Runs the configured tuning. The result is bit for bit the same for any `threads`.
