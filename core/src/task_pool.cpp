@@ -58,14 +58,19 @@ struct TaskPool::Impl {
     for (auto& t : workers) t.join();
   }
 
+  //! Workers that may help now: the threads the leased runs do not occupy themselves.
+  int spare() const { return threads - std::max(1, leases.load(std::memory_order_relaxed)); }
+
   //! A job with unclaimed blocks, taken in turn from the open jobs (fair between callers).
   Job* take() {
     std::lock_guard lock(mutex);
+    if (helping >= spare()) return nullptr;
     for (std::size_t n = 0; n < jobs.size(); ++n) {
       Job* job = jobs[(turn + n) % jobs.size()];
       if (job->next.load(std::memory_order_relaxed) < job->blocks) {
         turn = (turn + n + 1) % jobs.size();
         job->helpers.fetch_add(1, std::memory_order_relaxed);
+        ++helping;
         return job;
       }
     }
@@ -80,6 +85,10 @@ struct TaskPool::Impl {
         // The job's remaining blocks (a caller's own share); then take() picks the next job in
         // turn, so with several callers every job gets a worker's help.
         job->work();
+        {
+          std::lock_guard lock(mutex);
+          --helping;
+        }
         job->helpers.fetch_sub(1, std::memory_order_release);
         continue;
       }
@@ -96,7 +105,7 @@ struct TaskPool::Impl {
 
   void run(int count, const std::function<void(int)>& task) {
     if (count <= 0) return;
-    if (workers.empty() || count == 1) {
+    if (workers.empty() || count == 1 || spare() <= 0) {
       for (int i = 0; i < count; ++i) task(i);
       return;
     }
@@ -133,6 +142,8 @@ struct TaskPool::Impl {
   std::mutex mutex;
   std::vector<Job*> jobs;  ///< open calls of run()
   std::size_t turn = 0;
+  int helping = 0;                ///< workers inside a job (guarded by mutex)
+  std::atomic<int> leases{0};
   std::atomic<std::uint32_t> generation{0};
   std::atomic<bool> stop{false};
 };
@@ -140,6 +151,11 @@ struct TaskPool::Impl {
 TaskPool::TaskPool(int threads) : impl_(std::make_unique<Impl>(threads)) {}
 TaskPool::~TaskPool() = default;
 int TaskPool::threads() const { return impl_->threads; }
+
+TaskPool::Lease::Lease(TaskPool& pool) : pool_(pool) {
+  pool_.impl_->leases.fetch_add(1, std::memory_order_relaxed);
+}
+TaskPool::Lease::~Lease() { pool_.impl_->leases.fetch_sub(1, std::memory_order_relaxed); }
 void TaskPool::run(int count, const std::function<void(int)>& task) { impl_->run(count, task); }
 
 }  // namespace cdnc

@@ -37,13 +37,18 @@ int thread_count(const TuningOptions& options, int particles) {
   return std::clamp(threads, 1, particles);
 }
 
-//! The shared pool of the options, or one of this run's own.
+//! The shared pool of the options (leased for the run), or one of this run's own.
 struct PoolChoice {
   PoolChoice(const TuningOptions& options, int particles) {
-    if (options.pool == nullptr) own.emplace(thread_count(options, particles));
+    if (options.pool == nullptr) {
+      own.emplace(thread_count(options, particles));
+    } else {
+      lease.emplace(*options.pool);
+    }
   }
   TaskPool& get(const TuningOptions& options) { return own ? *own : *options.pool; }
   std::optional<TaskPool> own;
+  std::optional<TaskPool::Lease> lease;
 };
 
 //! Online fitness: the weighted cost of samples k+1 … k+H predicted by the disturbance-free

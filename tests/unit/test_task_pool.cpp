@@ -42,24 +42,30 @@ TEST_CASE("a tuning run gives the same result on its own pool and on a pool shar
   config.tuning.warmup_iterations = 8;
   const TuningResult alone = tune(config, {}, {.threads = 1});
 
-  TaskPool pool(3);
-  std::vector<TuningResult> shared(3);
-  std::vector<std::thread> runs;
-  for (int r = 0; r < 3; ++r) {
-    runs.emplace_back([&, r] {
-      Config c = config;
-      if (r == 2) c.pso.seed = 7;  // an unlike job in the pool at the same time
-      shared[r] = tune(c, {}, {.pool = &pool});
-    });
+  // 3 runs on a pool of 3: each computes alone; on 5: two workers help whichever run is open.
+  for (int threads : {3, 5}) {
+    CAPTURE(threads);
+    TaskPool pool(threads);
+    std::vector<TuningResult> shared(3);
+    std::vector<std::thread> runs;
+    for (int r = 0; r < 3; ++r) {
+      runs.emplace_back([&, r] {
+        Config c = config;
+        if (r == 2) c.pso.seed = 7;  // an unlike job in the pool at the same time
+        shared[r] = tune(c, {}, {.pool = &pool});
+      });
+    }
+    for (auto& t : runs) t.join();
+    for (int r = 0; r < 2; ++r) {
+      CAPTURE(r);
+      CHECK(shared[r].mse == alone.mse);
+      CHECK(shared[r].weights == alone.weights);
+      CHECK(shared[r].substeps == alone.substeps);
+      CHECK(shared[r].samples.size() == alone.samples.size());
+    }
+    CHECK(shared[2].weights != alone.weights);
+    // Alone on the shared pool, a run has every thread and the same result.
+    CHECK(tune(config, {}, {.pool = &pool}).weights == alone.weights);
   }
-  for (auto& t : runs) t.join();
-  for (int r = 0; r < 2; ++r) {
-    CAPTURE(r);
-    CHECK(shared[r].mse == alone.mse);
-    CHECK(shared[r].weights == alone.weights);
-    CHECK(shared[r].substeps == alone.substeps);
-    CHECK(shared[r].samples.size() == alone.samples.size());
-  }
-  CHECK(shared[2].weights != alone.weights);
   CHECK(alone.substeps > 0);
 }

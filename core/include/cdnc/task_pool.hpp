@@ -1,9 +1,10 @@
 #pragma once
 // A fork-join pool that several tuning runs can share: run(count, task) calls task(0 … count−1)
 // on the calling thread and the pool's workers and returns when all are done. Callers on
-// different threads may call run() at once; idle workers then serve their jobs in turn, so
-// concurrent runs share the cores and a lone run gets all of them. Which thread runs which
-// index never changes a result: each task writes only its own slot.
+// different threads may call run() at once. A run holds a Lease while it lasts, and the workers
+// only help while the leased runs leave cores free: a lone run gets every core, two runs on two
+// cores get one each (no forking at all then), and a run left alone gets the others back. Which
+// thread runs which index never changes a result: each task writes only its own slot.
 
 #include <functional>
 #include <memory>
@@ -20,6 +21,19 @@ class TaskPool {
 
   //! Threads a lone caller computes with (the workers plus itself).
   int threads() const;
+
+  //! A run using the pool, for as long as the lease lives: N leases leave threads() − N
+  //! workers to help them.
+  class Lease {
+   public:
+    explicit Lease(TaskPool& pool);
+    ~Lease();
+    Lease(const Lease&) = delete;
+    Lease& operator=(const Lease&) = delete;
+
+   private:
+    TaskPool& pool_;
+  };
 
   //! Calls task(i) for every i in [0, count) and returns when all calls have returned.
   //! Thread-safe; a task must not call run() on the same pool.
