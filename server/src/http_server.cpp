@@ -137,8 +137,12 @@ HttpServer::HttpServer(const ServerConfig& config)
     }
     spdlog::info("{} {} {} {:.1f} ms", req.method, req.path, res.status, ms);
     // Metrics by route pattern; a path no route matches is "unmatched" (API) or "static".
-    std::string route = *api_table ? (*api_table)->route_of(req.path) : std::string();
-    if (route.empty()) route = is_api(req.path) ? "unmatched" : "static";
+    // Only API paths and /metrics are routes; the patterns are not tried on static files.
+    const bool api_path = is_api(req.path);
+    std::string route = (api_path || req.path == "/metrics") && *api_table
+                            ? (*api_table)->route_of(req.path)
+                            : std::string();
+    if (route.empty()) route = api_path ? "unmatched" : "static";
     metrics->observe(req.method, route, res.status, ms / 1000.0);
   });
 
