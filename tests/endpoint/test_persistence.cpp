@@ -222,3 +222,47 @@ TEST_CASE("a damaged or unwritable data directory stops the server at start, nam
   CHECK(status2 == 1);
   CHECK(output2.find(blocked) != std::string::npos);
 }
+
+TEST_CASE("compare groups survive a restart: listed by ?group=, and never handed out again") {
+  TempDir data;
+  const std::vector<std::string> args = {"--data-dir", data.path};
+  json group_runs;
+  std::uint64_t group = 0;
+  {
+    ServerProcess server(args);
+    auto client = server.client();
+    // A plain run first, so the group's ids do not start at 1.
+    REQUIRE(wait_for_status(*client, start_run(*client, online_small()), {"done"}) == "done");
+    auto res = client->Post("/api/compare", online_small().dump(), "application/json");
+    REQUIRE(res);
+    REQUIRE(res->status == 201);
+    const json answer = json::parse(res->body);
+    group = answer["group"].get<std::uint64_t>();
+    for (const auto& id : answer["runs"]) {
+      REQUIRE(wait_for_status(*client, id.get<std::string>(), {"done"}) == "done");
+    }
+    group_runs = body_json(client->Get("/api/runs?group=" + std::to_string(group)))["runs"];
+    REQUIRE(group_runs.size() == 3);
+    // The writer stores a batch every 100 ms: give it the last one before the kill.
+    std::this_thread::sleep_for(500ms);
+    CHECK(server.stop(SIGKILL, 2s));
+  }
+  ServerProcess server(args);
+  auto client = server.client();
+  CHECK(body_json(client->Get("/api/runs?group=" + std::to_string(group)))["runs"] == group_runs);
+  // A page smaller than the group still finds all of it, page by page.
+  const json first = body_json(client->Get("/api/runs?limit=2&group=" + std::to_string(group)));
+  REQUIRE(first["runs"].size() == 2);
+  const json rest = body_json(client->Get("/api/runs?limit=2&group=" + std::to_string(group) +
+                                          "&before=" + first["next_before"].get<std::string>()));
+  REQUIRE(rest["runs"].size() == 1);
+  CHECK(rest["next_before"].is_null());
+  auto res = client->Post("/api/compare", online_small().dump(), "application/json");
+  REQUIRE(res);
+  REQUIRE(res->status == 201);
+  CHECK(json::parse(res->body)["group"].get<std::uint64_t>() == group + 1);
+  for (const auto& id : json::parse(res->body)["runs"]) {
+    REQUIRE(wait_for_status(*client, id.get<std::string>(), {"done"}) == "done");
+  }
+  CHECK(server.stop(SIGTERM, 2s));
+}
