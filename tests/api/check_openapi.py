@@ -10,10 +10,6 @@ import jsonschema
 
 from cdnc_server import Server
 
-# Routes documented for issue 8 (controller kinds), which this build may not have yet. Once
-# they are registered they are checked like every other route.
-PENDING = {("GET", "/api/controllers"), ("POST", "/api/compare")}
-
 failures = []
 
 
@@ -48,7 +44,7 @@ def main(binary, web_root):
             fail("no routes found in the server's debug log")
         for route in sorted(registered - documented):
             fail(f"registered but not documented: {route}")
-        for route in sorted(documented - registered - PENDING):
+        for route in sorted(documented - registered):
             fail(f"documented but not registered: {route}")
         live = documented & registered
 
@@ -102,7 +98,7 @@ def main(binary, web_root):
                 continue  # below, on a run of its own
             if (method, pattern) == ("POST", "/api/simulate"):
                 body = {"trajectory": {"duration": 0.8}, "weights": [0.0] * 17}
-            if (method, pattern) == ("POST", "/api/runs"):
+            if (method, pattern) in {("POST", "/api/runs"), ("POST", "/api/compare")}:
                 body = small
             if (method, pattern) == ("GET", "/api/runs/{id}/events"):
                 continue  # a stream: below
@@ -142,6 +138,10 @@ def main(binary, web_root):
         check("POST", "/api/simulate", "/api/simulate", {"nonsense": 1}, expect=400)
         check("GET", "/api/runs", "/api/runs?limit=0", expect=400)
         check("GET", "/api/runs", "/api/runs?limit=1", expect=200)
+        check("GET", "/api/runs", "/api/runs?group=x", expect=400)
+        check("GET", "/api/config", "/api/config?kind=kanayama", expect=200)
+        check("GET", "/api/config", "/api/config?kind=pid", expect=400)
+        check("POST", "/api/compare", "/api/compare", dict(small, weights=[0.0] * 17), expect=400)
         check("PUT" if False else "GET", "/api/runs/{id}/events", f"/api/runs/{done}/events?last_event_id=x", expect=400)
         status, headers, payload = server.request("PUT", "/api/runs", raw=b"{}")
         if status != 405 or "405" not in spec["paths"]["/api/runs"]["post"]["responses"]:
