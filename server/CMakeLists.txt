@@ -7,6 +7,7 @@ find_package(spdlog REQUIRED)
 
 add_library(cdnc_server
   src/events.cpp
+  src/connection_server.cpp
   src/http_server.cpp
   src/routes.cpp
   src/run_manager.cpp

@@ -2,6 +2,7 @@
 // SIGTERM or SIGINT stop it within a second, open event streams included.
 #include <pthread.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <spdlog/spdlog.h>
 
 #include <charconv>
@@ -42,14 +43,22 @@ void print_help(const ServerConfig& d) {
       "  --max-queued N         runs waiting at most; beyond, POST /api/runs is 503 (default %d)\n"
       "  --max-finished N       finished runs kept, oldest dropped first (default %d)\n"
       "  --tuning-threads N     particle-evaluation threads per run (default: cores / max-runs)\n"
-      "  --http-threads N       HTTP worker threads; each open event stream holds one\n"
-      "                         (default %d)\n"
+      "  --http-threads N       worker threads for requests other than event streams\n"
+      "                         (default %d; made on demand, retired when idle)\n"
+      "  --max-streams N        open event streams at most; beyond, 503 with Retry-After\n"
+      "                         (default %d; each holds a thread of its own)\n"
+      "  --read-timeout SECONDS a request head must arrive within this, an idle connection\n"
+      "                         is closed after it (default %.0f)\n"
+      "  --write-timeout SECONDS a client that takes nothing for this long is dropped, an\n"
+      "                         event stream that stopped reading included (default %.0f)\n"
       "  --keep-alive SECONDS   comment sent on idle event streams (default %.0f)\n"
       "  --log-level LEVEL      trace, debug, info, warn, error or off (default info)\n"
       "  --version              print the version and exit\n"
       "  -h, --help             print this help and exit\n",
       d.host.c_str(), d.port, cdnc::server::default_web_root(), cdnc::server::hardware_cores(),
-      d.max_queued_runs, d.max_finished_runs, d.http_threads,
+      d.max_queued_runs, d.max_finished_runs, d.http_threads, d.max_streams,
+      std::chrono::duration<double>(d.read_timeout).count(),
+      std::chrono::duration<double>(d.write_timeout).count(),
       std::chrono::duration<double>(d.keep_alive_interval).count());
 }
 
@@ -112,6 +121,14 @@ ServerConfig parse_flags(int argc, char** argv) {
       config.tuning_threads = parse_int(flag, value(), 1, 256);
     } else if (flag == "--http-threads") {
       config.http_threads = parse_int(flag, value(), 8, 4096);
+    } else if (flag == "--max-streams") {
+      config.max_streams = parse_int(flag, value(), 1, 100000);
+    } else if (flag == "--read-timeout") {
+      config.read_timeout = std::chrono::milliseconds(
+          static_cast<long long>(parse_seconds(flag, value()) * 1000.0));
+    } else if (flag == "--write-timeout") {
+      config.write_timeout = std::chrono::milliseconds(
+          static_cast<long long>(parse_seconds(flag, value()) * 1000.0));
     } else if (flag == "--keep-alive") {
       config.keep_alive_interval = std::chrono::milliseconds(
           static_cast<long long>(parse_seconds(flag, value()) * 1000.0));
@@ -130,10 +147,34 @@ ServerConfig parse_flags(int argc, char** argv) {
   return config;
 }
 
+//! Every connection is a descriptor: raise the soft limit to the hard one (often 1024 and
+//! 1048576) and say what it is, with a warning if it cannot hold the configured streams.
+void raise_open_file_limit(const ServerConfig& config) {
+  rlimit limit{};
+  if (getrlimit(RLIMIT_NOFILE, &limit) != 0) return;
+  const rlim_t before = limit.rlim_cur;
+  if (limit.rlim_cur != limit.rlim_max) {
+    limit.rlim_cur = limit.rlim_max;
+    if (setrlimit(RLIMIT_NOFILE, &limit) != 0) getrlimit(RLIMIT_NOFILE, &limit);
+  }
+  spdlog::info("open files: soft limit {} (was {}, hard limit {})",
+               static_cast<unsigned long long>(limit.rlim_cur),
+               static_cast<unsigned long long>(before),
+               static_cast<unsigned long long>(limit.rlim_max));
+  const auto wanted = static_cast<rlim_t>(config.max_streams + config.http_threads + 64);
+  if (limit.rlim_cur != RLIM_INFINITY && limit.rlim_cur < wanted) {
+    spdlog::warn("open files: {} descriptors cannot hold {} streams and {} other requests; "
+                 "raise the hard limit (ulimit -Hn) or lower --max-streams",
+                 static_cast<unsigned long long>(limit.rlim_cur), config.max_streams,
+                 config.http_threads);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const ServerConfig config = parse_flags(argc, argv);
+  raise_open_file_limit(config);
 
   // Signals are taken by sigwait() below: block them before any thread starts so that every
   // thread inherits the mask. A client that goes away must not kill the process either.
@@ -154,9 +195,9 @@ int main(int argc, char** argv) {
   }
   const ServerConfig& used = server.config();
   spdlog::info("cdnc-server {} listening on http://{}:{} (web root {}, {} concurrent runs, {} "
-               "tuning threads each, {} HTTP threads)",
+               "tuning threads each, up to {} event streams and {} other requests at once)",
                cdnc::server::version(), used.host, port, used.web_root, used.max_concurrent_runs,
-               used.tuning_threads, used.http_threads);
+               used.tuning_threads, used.max_streams, used.http_threads);
   spdlog::default_logger()->flush();
 
   bool listen_failed = false;

@@ -1,4 +1,5 @@
 #include "cdnc/io/json.hpp"
+#include "cdnc/io/text.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -210,6 +211,7 @@ std::string format_number(double value) {
 json number_or_null(double value) { return std::isfinite(value) ? json(value) : json(nullptr); }
 
 json parse_document(std::string_view text) {
+  check_document_text(text);  // UTF-8 and nesting depth, before any message quotes the input
   json doc;
   try {
     doc = json::parse(text);

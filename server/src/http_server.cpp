@@ -2,6 +2,7 @@
 
 // cdnc headers before <httplib.h> (see NOTES.md: <resolv.h> macros).
 #include "cdnc/io/json.hpp"
+#include "connection_server.hpp"
 #include "routes.hpp"
 
 #include <httplib.h>
@@ -37,16 +38,17 @@ constexpr const char* kPlaceholderPage = R"(<!doctype html>
 <a href="/api/runs">/api/runs</a>.</p></body></html>
 )";
 
-//! httplib::Server with a deeper accept queue: the library listens with a backlog of 5, so a
-//! burst of connections (64 subscribers at once, a browser opening a page) overflows it and
-//! the kernel drops SYNs, which the clients only retry after a second.
-class Listener : public httplib::Server {
- public:
-  void widen_backlog() {
-    const auto socket = svr_sock_.load();
-    if (socket != INVALID_SOCKET) ::listen(socket, SOMAXCONN);  // Linux: updates the backlog
-  }
-};
+ConnectionLimits limits_from(const ServerConfig& config) {
+  ConnectionLimits limits;
+  limits.read_timeout = config.read_timeout;
+  limits.write_timeout = config.write_timeout;
+  limits.keep_alive_timeout = config.keep_alive_timeout;
+  // Streams are capped at max_streams by their route, so http_threads always remain for the
+  // short requests.
+  limits.max_threads = static_cast<std::size_t>(config.max_streams) +
+                       static_cast<std::size_t>(config.http_threads);
+  return limits;
+}
 
 bool is_api(const std::string& path) { return path == "/api" || path.rfind("/api/", 0) == 0; }
 
@@ -57,17 +59,15 @@ const char* default_web_root() { return CDNC_DEFAULT_WEB_ROOT; }
 const char* version() { return CDNC_VERSION; }
 
 HttpServer::HttpServer(const ServerConfig& config)
-    : config_(resolved(config)), runs_(config_), http_(std::make_unique<Listener>()) {
+    : config_(resolved(config)),
+      runs_(config_),
+      http_(std::make_unique<ConnectionServer>(limits_from(config_))) {
   if (config_.web_root.empty()) config_.web_root = default_web_root();
   auto& http = *http_;
 
-  // Every open event stream holds one of these threads (the library's default pool is 8).
-  const auto threads = static_cast<std::size_t>(config_.http_threads);
-  http.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
+  // Connections, threads and timeouts: connection_server.hpp.
   http.set_tcp_nodelay(true);
   http.set_payload_max_length(config_.max_body_bytes);
-  // An idle keep-alive connection holds its thread until this expires, also across stop().
-  http.set_keep_alive_timeout(2);
 
   http.set_logger([](const httplib::Request& req, const httplib::Response& res) {
     double ms = 0;
@@ -108,8 +108,8 @@ HttpServer::HttpServer(const ServerConfig& config)
           what = e.what();
         } catch (...) {
         }
-        spdlog::error("{} {}: {}", req.method, req.path, what);
-        send_error(res, 500, "internal error: " + what);
+        spdlog::error("{} {}: unexpected exception: {}", req.method, req.path, what);
+        send_error(res, 500, kInternalErrorMessage);
       });
 
   const auto api = install_routes(http, runs_, config_, open_streams_);
@@ -168,12 +168,16 @@ int HttpServer::bind() {
     throw std::runtime_error("cannot listen on " + config_.host + ":" +
                              std::to_string(config_.port));
   }
-  static_cast<Listener&>(*http_).widen_backlog();
+  static_cast<ConnectionServer&>(*http_).widen_backlog();
   config_.port = port;
   return port;
 }
 
-bool HttpServer::listen() { return http_->listen_after_bind(); }
+bool HttpServer::listen() {
+  const bool ok = http_->listen_after_bind();
+  static_cast<ConnectionServer&>(*http_).shutdown_connections();
+  return ok;
+}
 
 void HttpServer::stop() {
   // Cancelling closes every run's log, so each stream writes its last events and ends by

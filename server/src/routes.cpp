@@ -23,7 +23,9 @@ using SystemClock = std::chrono::system_clock;
 
 void send_json(httplib::Response& res, int status, const json& body) {
   res.status = status;
-  res.set_content(body.dump(), "application/json");
+  // Strings echo the request (paths, header values, keys): replace what is not UTF-8 rather
+  // than throw while answering.
+  res.set_content(body.dump(-1, ' ', false, json::error_handler_t::replace), "application/json");
 }
 
 //! ISO 8601 UTC with milliseconds, or null for a time that has not come yet.
@@ -159,8 +161,8 @@ Handler guarded(Handler handler) {
     } catch (const QueueFull& e) {
       send_error(res, 503, e.what());
     } catch (const std::exception& e) {
-      spdlog::error("{} {}: {}", req.method, req.path, e.what());
-      send_error(res, 500, std::string("internal error: ") + e.what());
+      spdlog::error("{} {}: unexpected exception: {}", req.method, req.path, e.what());
+      send_error(res, 500, kInternalErrorMessage);
     }
   };
 }
@@ -168,10 +170,9 @@ Handler guarded(Handler handler) {
 //! One subscriber: its run and its cursor into the run's log. Counted while it lives (httplib
 //! keeps it until the response is destroyed).
 struct StreamState {
+  //! Takes over a slot already counted in `open` (see stream_events).
   StreamState(std::shared_ptr<Run> r, std::uint64_t c, std::atomic<int>& open)
-      : run(std::move(r)), cursor(c), open_streams(open) {
-    ++open_streams;
-  }
+      : run(std::move(r)), cursor(c), open_streams(open) {}
   ~StreamState() { --open_streams; }
   StreamState(const StreamState&) = delete;
   StreamState& operator=(const StreamState&) = delete;
@@ -186,7 +187,17 @@ void stream_events(const httplib::Request& req, httplib::Response& res, const Ru
                    const ServerConfig& config, std::atomic<int>& open_streams) {
   auto run = find_run(runs, req, res);
   if (!run) return;
-  auto state = std::make_shared<StreamState>(run, resume_cursor(req), open_streams);
+  const std::uint64_t cursor = resume_cursor(req);
+  // Each open stream holds a worker thread; past the cap a subscriber is told to come back
+  // rather than left waiting.
+  if (open_streams.fetch_add(1) >= config.max_streams) {
+    --open_streams;
+    res.set_header("Retry-After", "5");
+    send_error(res, 503, "too many open event streams (the limit is " +
+                             std::to_string(config.max_streams) + "); retry later");
+    return;
+  }
+  auto state = std::make_shared<StreamState>(run, cursor, open_streams);
   state->last_write = std::chrono::steady_clock::now();
   res.set_header("Cache-Control", "no-cache");
   res.set_header("X-Accel-Buffering", "no");

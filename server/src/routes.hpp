@@ -48,7 +48,11 @@ std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManage
                                                 const ServerConfig& config,
                                                 std::atomic<int>& open_streams);
 
-//! {"error": message, "field": field or null} with this status.
+//! The whole message of a 500: what went wrong goes to the log, not to the client.
+inline constexpr const char* kInternalErrorMessage = "internal error (the server log has the details)";
+
+//! {"error": message, "field": field or null} with this status. Bytes of `message` or `field`
+//! that are not UTF-8 are replaced by U+FFFD, so the document is always valid JSON.
 void send_error(httplib::Response& res, int status, const std::string& message,
                 const std::string& field = {});
 

@@ -18,7 +18,11 @@ struct ServerConfig {
   int max_queued_runs = 64;            ///< POST /api/runs answers 503 beyond this many queued
   int max_finished_runs = 32;          ///< finished runs kept; the oldest is dropped first
   int tuning_threads = 0;              ///< particle threads per run; 0 = cores / max runs
-  int http_threads = 128;              ///< HTTP pool: every open event stream holds one
+  int http_threads = 128;              ///< worker threads for requests other than event streams
+  int max_streams = 1000;              ///< open event streams at most; beyond, 503 + Retry-After
+  std::chrono::milliseconds read_timeout{5000};  ///< a request head must arrive within this
+  std::chrono::milliseconds write_timeout{5000}; ///< a client that reads nothing for this is dropped
+  std::chrono::milliseconds keep_alive_timeout{5000}; ///< idle time between requests on a connection
   std::size_t max_body_bytes = 1 << 20; ///< larger request bodies get 413
   std::chrono::milliseconds keep_alive_interval{15000}; ///< SSE comment on idle streams
   std::chrono::milliseconds stream_poll{100}; ///< how often a stream checks for shutdown

@@ -1,0 +1,164 @@
+#pragma once
+// How cdnc-server holds its connections (private to cdnc_server).
+//
+// cpp-httplib 0.11.4 gives every connection a pool thread for its whole life: an idle keep-alive
+// socket, a client that sends half a request and waits, and an event stream each hold one, so a
+// few hundred of them starve /api/health. Here the library keeps its routing and its request
+// parser (process_request), and this file takes over the socket around them:
+//
+//  - HeadWaiter: one epoll thread holds every connection that has no complete request head yet
+//    (new, idle between keep-alive requests, or half-sent). It peeks at the bytes that arrived,
+//    answers 414 / 431 for a request line or header block over the limit, drops a connection
+//    whose head is not complete within the read timeout (408 if it had sent anything), and
+//    hands a connection to a worker only once its whole head is in the socket buffer.
+//  - WorkerPool: threads made on demand up to a cap, retired after a while idle. A worker
+//    serves one request (an event stream holds its worker until the stream ends), then gives
+//    the connection back to the HeadWaiter for its next request.
+//  - ConnectionStream: the httplib::Stream a worker reads and writes through: reads never
+//    block longer than the read timeout nor past the request's deadline, writes never longer
+//    than the write timeout (a subscriber that stops reading is dropped after it).
+
+#include <httplib.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <cstddef>
+#include <deque>
+#include <functional>
+#include <map>
+#include <mutex>
+#include <set>
+#include <string>
+#include <thread>
+#include <utility>
+#include <vector>
+
+namespace cdnc::server {
+
+using std::chrono::milliseconds;
+using SteadyTime = std::chrono::steady_clock::time_point;
+
+struct ConnectionLimits {
+  milliseconds read_timeout{5000};       ///< a request head must be complete within this
+  milliseconds body_timeout{30000};      ///< …and its body within this after the head
+  milliseconds write_timeout{5000};      ///< a write that makes no progress for this fails
+  milliseconds keep_alive_timeout{5000}; ///< idle time allowed between requests
+  int max_requests_per_connection = 100;
+  std::size_t max_request_line = 8192;   ///< bytes, without CRLF; beyond: 414
+  std::size_t max_header_bytes = 32768;  ///< the header lines after the request line; beyond: 431
+  std::size_t max_threads = 1128;        ///< worker threads at most
+  std::size_t kept_threads = 4;          ///< idle workers kept instead of retired
+  milliseconds retire_after{30000};      ///< an idle worker beyond kept_threads exits after this
+};
+
+//! Threads made on demand up to a cap; jobs wait in order when all are busy.
+class WorkerPool {
+ public:
+  WorkerPool(std::size_t max_threads, std::size_t kept_threads, milliseconds retire_after);
+  ~WorkerPool();
+  WorkerPool(const WorkerPool&) = delete;
+  WorkerPool& operator=(const WorkerPool&) = delete;
+
+  //! Queues a job; false once shut down (the job is not run).
+  bool submit(std::function<void()> job);
+  //! Runs the jobs still queued, then joins every thread. Idempotent.
+  void shutdown();
+
+  std::size_t threads() const;
+  std::size_t busy() const;
+
+ private:
+  void work();
+  void join_retired_locked();
+
+  const std::size_t max_threads_;
+  const std::size_t kept_threads_;
+  const milliseconds retire_after_;
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;
+  std::deque<std::function<void()>> jobs_;
+  std::map<std::thread::id, std::thread> threads_;
+  std::vector<std::thread::id> retired_;  ///< exited their loop; joined at the next spawn
+  std::size_t idle_ = 0;
+  bool stopped_ = false;
+};
+
+//! The epoll thread that holds connections until their next request head is complete.
+class HeadWaiter {
+ public:
+  //! Called (on the waiter's thread) with a socket whose head of `head_bytes` is buffered;
+  //! `served` is the number of requests the connection has had before.
+  using Ready = std::function<void(int socket, std::size_t head_bytes, int served)>;
+
+  HeadWaiter(const ConnectionLimits& limits, Ready ready);
+  ~HeadWaiter();
+  HeadWaiter(const HeadWaiter&) = delete;
+  HeadWaiter& operator=(const HeadWaiter&) = delete;
+
+  //! Holds `socket` until its next head is complete, or until `timeout` passes. Closes it and
+  //! returns false once stopped. Any thread.
+  bool add(int socket, milliseconds timeout, int served);
+  //! Stops the thread and closes every socket held. Idempotent.
+  void stop();
+  //! Connections held.
+  std::size_t size() const;
+
+ private:
+  struct Entry {
+    SteadyTime deadline;
+    int served = 0;
+    bool got_bytes = false;  ///< part of a head arrived: a timeout then answers 408
+    bool lingering = false;  ///< answered; reading and discarding until the peer closes
+  };
+
+  void loop();
+  void on_readable(int socket);
+  void on_deadline(int socket);
+  //! Sends a short error response, shuts down writing and lingers briefly so that the client
+  //! reads the answer instead of a reset (caller holds mutex_).
+  void reply_and_linger_locked(int socket, Entry& entry, int status, const std::string& message);
+  void set_deadline_locked(int socket, Entry& entry, SteadyTime deadline);
+  void close_locked(int socket);
+
+  const ConnectionLimits limits_;
+  const Ready ready_;
+  int epoll_ = -1;
+  int wake_ = -1;  ///< eventfd that interrupts epoll_wait
+  mutable std::mutex mutex_;
+  std::map<int, Entry> entries_;
+  std::set<std::pair<SteadyTime, int>> deadlines_;
+  std::vector<char> peek_;
+  bool stopped_ = false;
+  std::thread thread_;
+};
+
+//! httplib::Server whose connections are held as described at the top of this file.
+class ConnectionServer : public httplib::Server {
+ public:
+  explicit ConnectionServer(const ConnectionLimits& limits);
+  ~ConnectionServer() override;
+
+  //! httplib listens with a backlog of 5; a burst of connections would overflow it and the
+  //! kernel would drop SYNs, which clients retry only after a second. Call after binding.
+  void widen_backlog();
+  //! After listen_after_bind() has returned: closes the waiting connections and joins the
+  //! workers (event streams end at their next chunk once the server is stopped).
+  void shutdown_connections();
+
+  const ConnectionLimits& limits() const { return limits_; }
+  std::size_t worker_threads() const { return workers_.threads(); }
+  std::size_t waiting_connections() const { return waiter_.size(); }
+
+ private:
+  //! Called by httplib's accept loop (through an inline task queue) for each new socket.
+  bool process_and_close_socket(socket_t sock) override;
+  //! A worker: one request on a connection whose head is buffered.
+  void serve(int socket, std::size_t head_bytes, int served);
+  bool stopping() const { return svr_sock_ == INVALID_SOCKET; }
+
+  const ConnectionLimits limits_;
+  WorkerPool workers_;
+  HeadWaiter waiter_;
+};
+
+}  // namespace cdnc::server
