@@ -4,6 +4,10 @@ project(cdnc VERSION 0.1.0 DESCRIPTION "Cognitive dynamic neural controller: sim
 option(CDNC_BUILD_SERVER "Build cdnc-server (needs cpp-httplib and spdlog)" ON)
 option(CDNC_BUILD_TESTS "Build the unit, endpoint, browser and container tests" ON)
 option(CDNC_BUILD_BENCH "Build the benchmark program" ON)
+set(CDNC_SANITIZE "" CACHE STRING
+    "Build everything with these sanitizers: address,undefined or thread (empty: none)")
+option(CDNC_FUZZ "Build the libFuzzer targets (needs clang; tests/fuzz)" OFF)
+set(CDNC_FUZZ_SECONDS 60 CACHE STRING "How long the fuzz test runs each target")
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -13,6 +17,20 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 # Warnings travel with an INTERFACE target rather than global flags.
 add_library(cdnc_warnings INTERFACE)
 target_compile_options(cdnc_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+
+# Sanitizers apply to every target, so that a report anywhere (core, server, tests) fails the
+# run; they stop at the first report and exit with a code of their own (tests/CMakeLists.txt).
+if(CDNC_SANITIZE)
+  add_compile_options(-fsanitize=${CDNC_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=${CDNC_SANITIZE})
+endif()
+if(CDNC_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "CDNC_FUZZ needs clang (libFuzzer), e.g. -DCMAKE_CXX_COMPILER=clang++-14")
+  endif()
+  # Coverage feedback from the library code the fuzz targets drive.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 find_package(Threads REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)

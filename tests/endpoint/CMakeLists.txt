@@ -13,6 +13,8 @@ add_executable(endpoint_tests
   test_api.cpp
   test_errors.cpp
   test_events.cpp
+  test_hardening.cpp
+  test_capacity.cpp
   test_lifecycle.cpp
 )
 target_compile_features(endpoint_tests PRIVATE cxx_std_20)

@@ -3,9 +3,18 @@
 #include <doctest/doctest.h>
 #include <fcntl.h>
 #include <signal.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <poll.h>
 #include <spawn.h>
+#include <sys/resource.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
 
 #include <cstdlib>
 #include <filesystem>
@@ -91,11 +100,151 @@ ServerProcess::ServerProcess(const std::vector<std::string>& args) {
 
 ServerProcess::~ServerProcess() {
   if (pid_ > 0) {
-    kill(pid_, SIGKILL);
-    waitpid(pid_, &exit_status_, 0);
+    // SIGTERM first, so that a sanitizer's exit-time checks (LeakSanitizer) run and report.
+    kill(pid_, SIGTERM);
+    const auto deadline = Clock::now() + 5s;
+    bool exited = false;
+    while (!exited && Clock::now() < deadline) {
+      exited = waitpid(pid_, &exit_status_, WNOHANG) == pid_;
+      if (!exited) std::this_thread::sleep_for(2ms);
+    }
+    if (!exited) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, &exit_status_, 0);
+    }
+    pid_ = -1;
   }
+  check_sanitizer_report();
   std::error_code ec;
   fs::remove_all(dir_, ec);
+}
+
+long ServerProcess::rss_kib() const {
+  if (pid_ <= 0) return 0;
+  std::ifstream in("/proc/" + std::to_string(pid_) + "/status");
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6));
+  }
+  return 0;
+}
+
+void ServerProcess::check_sanitizer_report() const {
+  const std::string report = find_sanitizer_report(log());
+  CHECK_MESSAGE(report.empty(), "cdnc-server reported:\n" << report);
+  if (exit_status_ != -1 && WIFEXITED(exit_status_)) {
+    static const std::array<int, 6> kSanitizerExitCodes = {86, 87, 88, 89, 23, 66};
+    const int code = WEXITSTATUS(exit_status_);
+    CHECK_MESSAGE(std::find(kSanitizerExitCodes.begin(), kSanitizerExitCodes.end(), code) ==
+                      kSanitizerExitCodes.end(),
+                  "cdnc-server exited with status " << code << ", a sanitizer's; its log:\n"
+                                                    << log());
+  }
+}
+
+std::string find_sanitizer_report(const std::string& log) {
+  static const std::array<const char*, 6> kMarkers = {
+      "ERROR: AddressSanitizer", "ERROR: LeakSanitizer", "WARNING: ThreadSanitizer",
+      "ThreadSanitizer: ", "runtime error: ", "SUMMARY: UndefinedBehaviorSanitizer"};
+  for (const char* marker : kMarkers) {
+    const auto at = log.find(marker);
+    if (at == std::string::npos) continue;
+    const auto start = log.rfind('\n', at);
+    return log.substr(start == std::string::npos ? 0 : start + 1, 4000);
+  }
+  return {};
+}
+
+bool sanitized_build() {
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  return true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+  return true;
+#else
+  return false;
+#endif
+#else
+  return false;
+#endif
+}
+
+long raise_open_file_limit() {
+  rlimit limit{};
+  if (getrlimit(RLIMIT_NOFILE, &limit) != 0) return -1;
+  limit.rlim_cur = limit.rlim_max;
+  setrlimit(RLIMIT_NOFILE, &limit);
+  getrlimit(RLIMIT_NOFILE, &limit);
+  return static_cast<long>(limit.rlim_cur);
+}
+
+int connect_raw(int port, int receive_buffer) {
+  const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return -1;
+  if (receive_buffer > 0) {
+    ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &receive_buffer, sizeof receive_buffer);
+  }
+  const int on = 1;
+  ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &on, sizeof on);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_port = htons(static_cast<std::uint16_t>(port));
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (::connect(fd, reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0) {
+    ::close(fd);
+    return -1;
+  }
+  return fd;
+}
+
+bool send_all(int fd, const std::string& data) {
+  std::size_t sent = 0;
+  while (sent < data.size()) {
+    const ssize_t n = ::send(fd, data.data() + sent, data.size() - sent, MSG_NOSIGNAL);
+    if (n <= 0) return false;
+    sent += static_cast<std::size_t>(n);
+  }
+  return true;
+}
+
+std::string read_until_close(int fd, std::chrono::milliseconds timeout, bool* closed) {
+  std::string text;
+  if (closed) *closed = false;
+  const auto deadline = Clock::now() + timeout;
+  char buffer[65536];
+  while (Clock::now() < deadline) {
+    pollfd pfd{fd, POLLIN, 0};
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+    if (::poll(&pfd, 1, static_cast<int>(std::max<long long>(1, left.count()))) <= 0) continue;
+    const ssize_t n = ::recv(fd, buffer, sizeof buffer, 0);
+    if (n <= 0) {
+      if (closed) *closed = true;
+      break;
+    }
+    text.append(buffer, static_cast<std::size_t>(n));
+  }
+  return text;
+}
+
+std::vector<double> request_latencies(int port, const std::string& path, int count) {
+  std::vector<double> latencies;
+  for (int i = 0; i < count; ++i) {
+    httplib::Client client("127.0.0.1", port);
+    client.set_connection_timeout(5s);
+    client.set_read_timeout(5s);
+    const auto start = Clock::now();
+    auto result = client.Get(path);
+    const double ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+    if (!result || result->status != 200) continue;
+    latencies.push_back(ms);
+  }
+  return latencies;
+}
+
+double percentile(std::vector<double> values, double p) {
+  if (values.empty()) return INFINITY;
+  std::sort(values.begin(), values.end());
+  const auto rank = static_cast<std::size_t>(std::ceil(p / 100.0 * static_cast<double>(values.size())));
+  return values[std::clamp<std::size_t>(rank, 1, values.size()) - 1];
 }
 
 std::unique_ptr<httplib::Client> ServerProcess::client(std::chrono::milliseconds read_timeout) const {
@@ -113,6 +262,7 @@ std::optional<std::chrono::milliseconds> ServerProcess::stop(int signal,
   while (Clock::now() - start < timeout) {
     if (waitpid(pid_, &exit_status_, WNOHANG) == pid_) {
       pid_ = -1;
+      check_sanitizer_report();
       return std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - start);
     }
     std::this_thread::sleep_for(1ms);
@@ -120,6 +270,7 @@ std::optional<std::chrono::milliseconds> ServerProcess::stop(int signal,
   kill(pid_, SIGKILL);
   waitpid(pid_, &exit_status_, 0);
   pid_ = -1;
+  check_sanitizer_report();
   return std::nullopt;
 }
 

@@ -19,8 +19,10 @@ using nlohmann::json;
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 
-//! One cdnc-server process with its own temporary web root and log file. The destructor kills
-//! whatever is still running, so every test stops what it starts.
+//! One cdnc-server process with its own temporary web root and log file. The destructor stops
+//! whatever is still running (SIGTERM, then SIGKILL), so every test stops what it starts.
+//! Whenever the process has ended, its log and exit status are checked for sanitizer reports:
+//! a report fails the test that started the server.
 class ServerProcess {
  public:
   //! `args` are appended to `--host 127.0.0.1 --port 0 --web-root <tmp> --keep-alive 0.2`.
@@ -41,8 +43,16 @@ class ServerProcess {
 
   std::string log() const;
   const std::string& dir() const { return dir_; }
+  pid_t pid() const { return pid_; }
+  //! Resident memory of the process [KiB], from /proc; 0 if unknown.
+  long rss_kib() const;
 
  private:
+  //! Fails the current test if the log holds a sanitizer report or the exit status is one of
+  //! the sanitizer exit codes (scripts/test.sh: 86 ASan, 87 UBSan, 88 TSan, 89 LSan; and the
+  //! runtimes' defaults 23 and 66).
+  void check_sanitizer_report() const;
+
   std::string dir_;
   std::string log_path_;
   pid_t pid_ = -1;
@@ -70,6 +80,30 @@ struct SseStream {
 //! events.
 SseStream read_events(int port, const std::string& run_id, const httplib::Headers& headers = {},
                       std::size_t stop_after = SIZE_MAX, const std::string& query = "");
+
+//! Finds a sanitizer report ("ERROR: AddressSanitizer", "runtime error:", …) in a log; the
+//! report's first lines, or empty.
+std::string find_sanitizer_report(const std::string& log);
+
+//! True when this build runs under a sanitizer (test sizes are scaled down there).
+bool sanitized_build();
+
+//! Raises this process's soft RLIMIT_NOFILE to the hard limit; returns the new soft limit.
+long raise_open_file_limit();
+
+//! A blocking TCP connection to 127.0.0.1:port (-1 on failure). `receive_buffer` > 0 sets
+//! SO_RCVBUF before connecting (a small window for a client that will stop reading).
+int connect_raw(int port, int receive_buffer = 0);
+//! Sends all of `data`; false on error.
+bool send_all(int fd, const std::string& data);
+//! Reads until the peer closes or `timeout` passes; `closed` says which.
+std::string read_until_close(int fd, std::chrono::milliseconds timeout, bool* closed = nullptr);
+
+//! Milliseconds of `count` GET `path` requests, each on a new connection (nothing if any
+//! fails: the test then sees fewer than `count`).
+std::vector<double> request_latencies(int port, const std::string& path, int count);
+//! The nearest-rank percentile p ∈ (0, 100] of `values`.
+double percentile(std::vector<double> values, double p);
 
 //! The body as JSON (null if it is not JSON).
 json body_json(const httplib::Result& result);

@@ -74,7 +74,8 @@ TEST_CASE("an offline run streams status, iterations, then the samples of the be
     CAPTURE(k);
     const json& row = samples[k]->data;
     CHECK(row.size() == 17);
-    for (const auto& [column, values] : result["samples"].items()) {
+    for (const auto& [name, values] : result["samples"].items()) {
+      const std::string& column = name;  // clang 14 cannot capture a structured binding
       CAPTURE(column);
       CHECK(row[column] == values[k]);
     }

@@ -1,0 +1,248 @@
+// Capacity: a thousand live event streams, a thousand idle or half-sent connections, the cap on
+// streams, and a subscriber that stops reading. Each test opens its sockets from one thread
+// with poll(), closes them all and stops its server; figures are printed for the README.
+#include <doctest/doctest.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdio>
+#include <thread>
+
+#include "server_process.hpp"
+
+using namespace endpoint;
+
+namespace {
+
+//! Sockets held open, closed by the destructor.
+struct Sockets {
+  std::vector<int> fds;
+  ~Sockets() {
+    for (int fd : fds) ::close(fd);
+  }
+};
+
+//! Drains every socket of `fds` on a thread of its own until stopped; counts what arrived.
+class Drainer {
+ public:
+  explicit Drainer(const std::vector<int>& fds) : fds_(fds), received_(fds.size()), closed_(fds.size()) {
+    thread_ = std::thread([this] { run(); });
+  }
+  ~Drainer() { stop(); }
+  void stop() {
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+  }
+  //! Sockets whose bytes so far contain `text`.
+  std::size_t containing(const std::string& text) {
+    std::lock_guard lock(mutex_);
+    std::size_t n = 0;
+    for (const auto& r : received_) n += r.find(text) != std::string::npos;
+    return n;
+  }
+  std::size_t closed() {
+    std::lock_guard lock(mutex_);
+    std::size_t n = 0;
+    for (bool c : closed_) n += c;
+    return n;
+  }
+
+ private:
+  void run() {
+    std::vector<pollfd> pfds;
+    for (int fd : fds_) pfds.push_back({fd, POLLIN, 0});
+    char buffer[16384];
+    while (!stop_) {
+      if (::poll(pfds.data(), pfds.size(), 50) <= 0) continue;
+      std::lock_guard lock(mutex_);
+      for (std::size_t i = 0; i < pfds.size(); ++i) {
+        if (!(pfds[i].revents & (POLLIN | POLLHUP | POLLERR))) continue;
+        const ssize_t n = ::recv(pfds[i].fd, buffer, sizeof buffer, MSG_DONTWAIT);
+        if (n > 0) {
+          // Keep the head and the first events only: enough to check, bounded in memory.
+          if (received_[i].size() < 4096) received_[i].append(buffer, static_cast<std::size_t>(n));
+        } else if (n == 0 || (errno != EAGAIN && errno != EINTR)) {
+          closed_[i] = true;
+          pfds[i].fd = -1;  // poll ignores it from now on
+        }
+      }
+    }
+  }
+
+  std::vector<int> fds_;
+  std::mutex mutex_;
+  std::vector<std::string> received_;
+  std::vector<bool> closed_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+//! Waits until `done()` or `timeout`.
+template <class Done>
+bool eventually(Done done, std::chrono::milliseconds timeout) {
+  const auto deadline = Clock::now() + timeout;
+  while (Clock::now() < deadline) {
+    if (done()) return true;
+    std::this_thread::sleep_for(20ms);
+  }
+  return done();
+}
+
+//! 100 requests: 60 health checks and 40 short API requests (list, config, one run), each on a
+//! new connection; their latencies [ms].
+std::vector<double> short_request_latencies(int port, const std::string& run_id) {
+  std::vector<double> all = request_latencies(port, "/api/health", 60);
+  for (const std::string& path : std::vector<std::string>{"/api/runs", "/api/config", "/api/runs/" + run_id}) {
+    const auto more = request_latencies(port, path, path == "/api/runs" ? 14 : 13);
+    all.insert(all.end(), more.begin(), more.end());
+  }
+  return all;
+}
+
+int stream_count() { return sanitized_build() ? 300 : 1000; }
+
+}  // namespace
+
+TEST_CASE("with 1000 live event streams open, short requests answer within 250 ms and the next stream gets 503") {
+  REQUIRE(raise_open_file_limit() > 2200);
+  const int streams = stream_count();
+  ServerProcess server({"--max-streams", std::to_string(streams)});
+  auto client = server.client();
+  // A paced run that lasts longer than the test: ten sample events a second to every stream.
+  json paced = long_paced();
+  const std::string id = start_run(*client, paced);
+  const long rss_before = server.rss_kib();
+
+  Sockets sockets;
+  const std::string request = "GET /api/runs/" + id + "/events HTTP/1.1\r\nHost: x\r\n\r\n";
+  for (int i = 0; i < streams; ++i) {
+    const int fd = connect_raw(server.port());
+    REQUIRE(fd >= 0);
+    sockets.fds.push_back(fd);
+    REQUIRE(send_all(fd, request));
+  }
+  Drainer drainer(sockets.fds);
+  // Every stream answered and live: a sample event arrived on each.
+  CHECK(eventually([&] { return drainer.containing("event: sample") == static_cast<std::size_t>(streams); }, 30s));
+  CHECK(drainer.containing("HTTP/1.1 200") == static_cast<std::size_t>(streams));
+  const long rss_held = server.rss_kib();
+
+  const std::vector<double> latencies = short_request_latencies(server.port(), id);
+  CHECK(latencies.size() == 100);
+  const double p99 = percentile(latencies, 99);
+  const double p50 = percentile(latencies, 50);
+  CHECK_MESSAGE(p99 < 250.0, "p99 " << p99 << " ms");
+
+  // One stream more than the cap: 503 with Retry-After, at once.
+  const auto start = Clock::now();
+  auto refused = server.client(2s)->Get("/api/runs/" + id + "/events");
+  const double refused_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+  REQUIRE(refused);
+  CHECK(refused->status == 503);
+  CHECK(refused->has_header("Retry-After"));
+  CHECK(body_json(refused)["error"].get<std::string>().find("event streams") != std::string::npos);
+  CHECK(refused_ms < 250.0);
+  CHECK(drainer.closed() == 0);  // the streams held are unaffected
+
+  std::printf("[capacity] %d live event streams held: short requests p50 %.1f ms, p99 %.1f ms; "
+              "stream %d refused with 503 in %.1f ms; server RSS %ld KiB before, %ld KiB with the "
+              "streams: %.1f KiB per open stream\n",
+              streams, p50, p99, streams + 1, refused_ms, rss_before, rss_held,
+              static_cast<double>(rss_held - rss_before) / streams);
+  std::fflush(stdout);
+
+  // Closing the streams frees their slots: a new stream is accepted again.
+  drainer.stop();
+  for (int fd : sockets.fds) ::close(fd);
+  sockets.fds.clear();
+  CHECK(eventually([&] {
+    auto again = server.client(2s)->Get("/api/runs/" + id);
+    return again && again->status == 200;
+  }, 5s));
+  CHECK(eventually([&] {
+    const SseStream stream = read_events(server.port(), id, {}, 1);
+    return stream.status == 200;
+  }, 10s));
+  client->Delete("/api/runs/" + id);
+}
+
+TEST_CASE("with 1000 idle and half-sent connections held, health answers within 250 ms; they are dropped after the read timeout") {
+  REQUIRE(raise_open_file_limit() > 2200);
+  const int count = stream_count();
+  ServerProcess server({"--read-timeout", "3"});
+  const long rss_before = server.rss_kib();
+  Sockets sockets;
+  const auto opened = Clock::now();
+  for (int i = 0; i < count; ++i) {
+    const int fd = connect_raw(server.port());
+    REQUIRE(fd >= 0);
+    sockets.fds.push_back(fd);
+    // Half of them send part of a request and wait; the others send nothing.
+    if (i % 2) REQUIRE(send_all(fd, "POST /api/runs HTTP/1.1\r\nHost: x\r\nContent-Len"));
+  }
+  std::this_thread::sleep_for(100ms);
+  const long rss_held = server.rss_kib();
+  const std::vector<double> latencies = request_latencies(server.port(), "/api/health", 100);
+  const double held_for = std::chrono::duration<double>(Clock::now() - opened).count();
+  CHECK(latencies.size() == 100);
+  const double p99 = percentile(latencies, 99);
+  CHECK_MESSAGE(p99 < 250.0, "p99 " << p99 << " ms");
+  CHECK(held_for < 2.5);  // measured while every connection was still held
+
+  Drainer drainer(sockets.fds);
+  CHECK(eventually([&] { return drainer.closed() == static_cast<std::size_t>(count); }, 8s));
+  const double dropped_after = std::chrono::duration<double>(Clock::now() - opened).count();
+  CHECK(dropped_after >= 2.5);
+  CHECK(drainer.containing("HTTP/1.1 408") == static_cast<std::size_t>(count / 2));
+  std::printf("[capacity] %d idle or half-sent connections held: health p50 %.1f ms, p99 %.1f ms; "
+              "server RSS %ld KiB before, %ld KiB with them; all dropped %.1f s after opening "
+              "(read timeout 3 s)\n",
+              count, percentile(latencies, 50), p99, rss_before, rss_held, dropped_after);
+  std::fflush(stdout);
+  CHECK(server.client()->Get("/api/health")->status == 200);
+}
+
+TEST_CASE("a subscriber that stops reading is dropped after the write timeout without slowing the run or the others") {
+  ServerProcess server({"--write-timeout", "1"});
+  auto client = server.client();
+  // 30000 sample events, about 13 MB: far more than the socket buffers of a stalled reader hold.
+  const json big = {{"trajectory", {{"duration", 3000.0}}},
+                    {"sample_time", 0.1},
+                    {"substeps", 1},
+                    {"pso", {{"particles", 1}, {"iterations", 1}}},
+                    {"tuning", {{"mode", "offline"}}},
+                    {"realtime_factor", 1000}};  // 3000 s of samples in 3 s
+  const std::string id = start_run(*client, big);
+
+  // The stalled subscriber: a 4 KiB receive window, and it never reads.
+  const int stalled = connect_raw(server.port(), 4096);
+  REQUIRE(stalled >= 0);
+  REQUIRE(send_all(stalled, "GET /api/runs/" + id + "/events HTTP/1.1\r\nHost: x\r\n\r\n"));
+
+  // A reading subscriber alongside it gets every event, in time with the pacing.
+  const auto start = Clock::now();
+  const SseStream reader = read_events(server.port(), id);
+  const double reader_seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  CHECK(reader.status == 200);
+  CHECK(reader.saw_done);
+  CHECK(reader.events.size() > 30000);
+  CHECK(reader_seconds < 8.0);  // 3 s of pacing; a stalled peer must not hold it up
+  const json run = body_json(client->Get("/api/runs/" + id));
+  CHECK(run["status"] == "done");
+
+  // By now the stalled subscriber has been dropped: what it can still read ends in EOF, and
+  // the final event never reached it.
+  bool closed = false;
+  const std::string got = read_until_close(stalled, 10s, &closed);
+  ::close(stalled);
+  CHECK(closed);
+  CHECK(got.rfind("HTTP/1.1 200", 0) == 0);
+  CHECK(got.find("event: done") == std::string::npos);
+  CHECK(got.size() < 13'000'000);
+  std::printf("[capacity] stalled subscriber dropped; reading subscriber got %zu events in %.2f s; "
+              "the stalled one had %zu bytes buffered\n",
+              reader.events.size(), reader_seconds, got.size());
+  std::fflush(stdout);
+}
