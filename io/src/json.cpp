@@ -216,9 +216,10 @@ json parse_document(std::string_view text) {
   try {
     doc = json::parse(text);
   } catch (const json::parse_error& e) {
-    throw ConfigError("", std::string("malformed JSON: ") + e.what());
+    // The message quotes the last token read, which may end inside a multibyte character.
+    throw ConfigError("", to_valid_utf8(std::string("malformed JSON: ") + e.what()));
   } catch (const json::out_of_range& e) {  // 1e999: JSON has no infinity
-    throw ConfigError("", std::string("number out of range: ") + e.what());
+    throw ConfigError("", to_valid_utf8(std::string("number out of range: ") + e.what()));
   }
   if (!doc.is_object()) throw ConfigError("", "the document must be a JSON object, got " + type_name(doc));
   return doc;

@@ -101,6 +101,10 @@ void check_document_text(std::string_view text) {
   // A structural scan that tracks the path only; the parser reports syntax errors later, so
   // malformed input merely gives a rougher path here, never an error of its own.
   std::vector<Level> levels;
+  // A raw control character inside a string is malformed JSON: from there on the path is a
+  // guess, so errors name no field (and never quote a key holding a NUL).
+  bool path_known = true;
+  const auto field = [&] { return path_known ? path_of(levels) : std::string(); };
   for (std::size_t i = 0; i < text.size();) {
     const char c = text[i];
     if (c == '"') {
@@ -108,15 +112,15 @@ void check_document_text(std::string_view text) {
       std::string value;
       std::size_t j = i + 1;
       for (; j < text.size() && text[j] != '"';) {
-        if (text[j] == '\\') {
+        if (text[j] == '\\' && j + 1 < text.size() &&
+            static_cast<unsigned char>(text[j + 1]) < 0x80) {  // an escape: two ASCII bytes
           if (is_key) value.append(text.substr(j, 2));
           j += 2;
           continue;
         }
+        if (static_cast<unsigned char>(text[j]) < 0x20) path_known = false;
         const std::size_t length = utf8_sequence_length(text, j);
-        if (length == 0) {
-          invalid_utf8(text, j, path_of(levels), is_key ? "in a key, " : "");
-        }
+        if (length == 0) invalid_utf8(text, j, field(), is_key ? "in a key, " : "");
         if (is_key) value.append(text.substr(j, length));
         j += length;
       }
@@ -128,13 +132,13 @@ void check_document_text(std::string_view text) {
       continue;
     }
     const std::size_t length = utf8_sequence_length(text, i);
-    if (length == 0) invalid_utf8(text, i, path_of(levels), "");
+    if (length == 0) invalid_utf8(text, i, field(), "");
     switch (c) {
       case '{':
       case '[':
         if (static_cast<int>(levels.size()) >= kMaxNestingDepth) {
-          const std::string field = path_of(levels);
-          throw ConfigError(field, (field.empty() ? std::string("the document") : field) +
+          const std::string where = field();
+          throw ConfigError(where, (where.empty() ? std::string("the document") : where) +
                                        " nests arrays and objects deeper than " +
                                        std::to_string(kMaxNestingDepth) + " levels");
         }

@@ -7,6 +7,8 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cmath>
+#include <ctime>
 #include <cstdio>
 #include <thread>
 
@@ -102,6 +104,20 @@ std::vector<double> short_request_latencies(int port, const std::string& run_id)
 }
 
 int stream_count() { return sanitized_build() ? 300 : 1000; }
+
+//! Seconds since the epoch of the server's "2026-12-13T18:48:01.123Z".
+double iso_seconds(const json& text) {
+  std::tm tm{};
+  int millis = 0;
+  if (!text.is_string() ||
+      std::sscanf(text.get<std::string>().c_str(), "%d-%d-%dT%d:%d:%d.%dZ", &tm.tm_year, &tm.tm_mon,
+                  &tm.tm_mday, &tm.tm_hour, &tm.tm_min, &tm.tm_sec, &millis) != 7) {
+    return NAN;
+  }
+  tm.tm_year -= 1900;
+  tm.tm_mon -= 1;
+  return static_cast<double>(timegm(&tm)) + millis / 1000.0;
+}
 
 }  // namespace
 
@@ -228,9 +244,13 @@ TEST_CASE("a subscriber that stops reading is dropped after the write timeout wi
   CHECK(reader.status == 200);
   CHECK(reader.saw_done);
   CHECK(reader.events.size() > 30000);
-  CHECK(reader_seconds < 8.0);  // 3 s of pacing; a stalled peer must not hold it up
+  CHECK(reader_seconds < 30.0);
   const json run = body_json(client->Get("/api/runs/" + id));
   CHECK(run["status"] == "done");
+  // The run kept its pace: 3 s of samples, not held up by the stalled subscriber's full socket.
+  const double run_seconds = iso_seconds(run["finished"]) - iso_seconds(run["started"]);
+  CHECK(run_seconds >= 2.9);
+  CHECK(run_seconds < 4.0);
 
   // By now the stalled subscriber has been dropped: what it can still read ends in EOF, and
   // the final event never reached it.
@@ -241,8 +261,9 @@ TEST_CASE("a subscriber that stops reading is dropped after the write timeout wi
   CHECK(got.rfind("HTTP/1.1 200", 0) == 0);
   CHECK(got.find("event: done") == std::string::npos);
   CHECK(got.size() < 13'000'000);
-  std::printf("[capacity] stalled subscriber dropped; reading subscriber got %zu events in %.2f s; "
-              "the stalled one had %zu bytes buffered\n",
-              reader.events.size(), reader_seconds, got.size());
+  std::printf("[capacity] stalled subscriber dropped; the run took %.2f s (3 s of paced samples); "
+              "the reading subscriber got %zu events in %.2f s; the stalled one had %zu bytes "
+              "buffered\n",
+              run_seconds, reader.events.size(), reader_seconds, got.size());
   std::fflush(stdout);
 }

@@ -74,3 +74,27 @@ TEST_CASE("to_valid_utf8 replaces each bad byte with U+FFFD and keeps the rest")
   CHECK(io::to_valid_utf8("\xC3\xA9") == "\xC3\xA9");
   CHECK(io::find_invalid_utf8(io::to_valid_utf8("\xED\xA0\x80\xE2\x82")) == std::string_view::npos);
 }
+
+TEST_CASE("a raw control character in a key leaves the field unnamed rather than quote a NUL") {
+  // Found by the fuzzer: the field began with NUL bytes, so the message's what() was empty.
+  const std::string text("{\"\0\0tuning\": {\"mode\": \"\xE2\x82\"}}", 31);
+  const std::string result = checked(text);
+  CHECK(result.rfind(" | the body is not valid UTF-8", 0) == 0);
+}
+
+TEST_CASE("a parse error that quotes half of a valid character is made valid UTF-8") {
+  // Found by the fuzzer: nlohmann's "last read: '123456789\xD0'" cut the character D0 82.
+  try {
+    io::parse_document("{\"pso\":{\"seed\":123456789\xD0\x82}");
+    FAIL("accepted");
+  } catch (const ConfigError& e) {
+    CHECK(std::string(e.what()).find("malformed JSON") == 0);
+    CHECK(io::find_invalid_utf8(e.what()) == std::string_view::npos);
+  }
+}
+
+TEST_CASE("a byte after a backslash is checked too") {
+  // Found by the fuzzer: "\\\x9C" in a key skipped the check as if it were an escape.
+  CHECK(checked("{\"tuning\": {\"m\\\x9C\": 1}}").rfind("tuning | tuning is not valid UTF-8 (in a key, byte 0x9C", 0) == 0);
+  CHECK(checked("{\"a\\\"\\u00e9\": \"\\\\\"}") == "(accepted)");
+}
