@@ -151,6 +151,33 @@ class ConnectionStream : public httplib::Stream {
   std::size_t head_offset_ = 0;
 };
 
+//! A request from a string, the response into a string: for prime_library().
+class MemoryStream : public httplib::Stream {
+ public:
+  explicit MemoryStream(std::string request) : request_(std::move(request)) {}
+  bool is_readable() const override { return true; }
+  bool is_writable() const override { return true; }
+  ssize_t read(char* ptr, size_t size) override {
+    const std::size_t n = std::min(size, request_.size() - offset_);
+    std::memcpy(ptr, request_.data() + offset_, n);
+    offset_ += n;
+    return static_cast<ssize_t>(n);
+  }
+  ssize_t write(const char* ptr, size_t size) override {
+    response_.append(ptr, size);
+    return static_cast<ssize_t>(size);
+  }
+  void get_remote_ip_and_port(std::string& ip, int& port) const override { ip = "127.0.0.1", port = 0; }
+  void get_local_ip_and_port(std::string& ip, int& port) const override { ip = "127.0.0.1", port = 0; }
+  socket_t socket() const override { return INVALID_SOCKET; }
+  const std::string& response() const { return response_; }
+
+ private:
+  std::string request_;
+  std::size_t offset_ = 0;
+  std::string response_;
+};
+
 //! httplib's accept loop hands each socket to its task queue; registering it with the
 //! HeadWaiter is quick and never blocks, so it runs right there on the accept thread.
 class InlineTaskQueue : public httplib::TaskQueue {
@@ -474,11 +501,31 @@ ConnectionServer::ConnectionServer(const ConnectionLimits& limits)
   set_write_timeout(seconds(limits.write_timeout));
 }
 
+void ConnectionServer::prime_library() {
+  set_pre_routing_handler([](const httplib::Request&, httplib::Response& res) {
+    res.set_chunked_content_provider("text/plain", [](std::size_t, httplib::DataSink& sink) {
+      sink.write("x", 1);
+      sink.done();
+      return true;
+    });
+    return HandlerResponse::Handled;
+  });
+  MemoryStream stream("GET / HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+  bool closed = false;
+  process_request(stream, true, closed, nullptr);
+  set_pre_routing_handler(nullptr);
+  if (stream.response().find("0\r\n\r\n") == std::string::npos) {
+    spdlog::warn("priming the HTTP library's chunked writer did not complete");
+  }
+}
+
 ConnectionServer::~ConnectionServer() { shutdown_connections(); }
 
-void ConnectionServer::widen_backlog() {
+void ConnectionServer::after_bind() {
   const auto socket = svr_sock_.load();
-  if (socket != INVALID_SOCKET) ::listen(socket, SOMAXCONN);  // Linux: updates the backlog
+  if (socket == INVALID_SOCKET) return;
+  ::listen(socket, SOMAXCONN);  // Linux: updates the backlog
+  prime_library();  // needs the bound socket: a stream's loop stops once the server is stopped
 }
 
 void ConnectionServer::shutdown_connections() {

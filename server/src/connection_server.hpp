@@ -138,9 +138,10 @@ class ConnectionServer : public httplib::Server {
   explicit ConnectionServer(const ConnectionLimits& limits);
   ~ConnectionServer() override;
 
-  //! httplib listens with a backlog of 5; a burst of connections would overflow it and the
-  //! kernel would drop SYNs, which clients retry only after a second. Call after binding.
-  void widen_backlog();
+  //! Call after binding: widens the listen backlog (httplib's is 5, and a burst of connections
+  //! would overflow it: the kernel drops SYNs, which clients retry only after a second), and
+  //! primes the library (prime_library).
+  void after_bind();
   //! After listen_after_bind() has returned: closes the waiting connections and joins the
   //! workers (event streams end at their next chunk once the server is stopped).
   void shutdown_connections();
@@ -152,6 +153,11 @@ class ConnectionServer : public httplib::Server {
  private:
   //! Called by httplib's accept loop (through an inline task queue) for each new socket.
   bool process_and_close_socket(socket_t sock) override;
+  //! Serves one chunked response from memory on this thread, before any worker exists, so
+  //! that the library's function-local statics on that path (the final chunk's marker) are
+  //! initialised here: ThreadSanitizer cannot see the guard of a static in the uninstrumented
+  //! library and would report a race between the first two streams that end at once.
+  void prime_library();
   //! A worker: one request on a connection whose head is buffered.
   void serve(int socket, std::size_t head_bytes, int served);
   bool stopping() const { return svr_sock_ == INVALID_SOCKET; }

@@ -168,7 +168,7 @@ int HttpServer::bind() {
     throw std::runtime_error("cannot listen on " + config_.host + ":" +
                              std::to_string(config_.port));
   }
-  static_cast<ConnectionServer&>(*http_).widen_backlog();
+  static_cast<ConnectionServer&>(*http_).after_bind();
   config_.port = port;
   return port;
 }

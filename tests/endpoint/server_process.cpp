@@ -129,6 +129,8 @@ long ServerProcess::rss_kib() const {
 }
 
 void ServerProcess::check_sanitizer_report() const {
+  if (checked_) return;
+  checked_ = true;
   const std::string report = find_sanitizer_report(log());
   CHECK_MESSAGE(report.empty(), "cdnc-server reported:\n" << report);
   if (exit_status_ != -1 && WIFEXITED(exit_status_)) {
@@ -167,6 +169,8 @@ bool sanitized_build() {
   return false;
 #endif
 }
+
+double latency_budget_ms() { return sanitized_build() ? 1000.0 : 250.0; }
 
 long raise_open_file_limit() {
   rlimit limit{};

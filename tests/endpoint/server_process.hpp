@@ -58,6 +58,7 @@ class ServerProcess {
   pid_t pid_ = -1;
   int port_ = 0;
   int exit_status_ = -1;
+  mutable bool checked_ = false;  ///< the exited process's report check ran
 };
 
 struct SseEvent {
@@ -87,6 +88,10 @@ std::string find_sanitizer_report(const std::string& log);
 
 //! True when this build runs under a sanitizer (test sizes are scaled down there).
 bool sanitized_build();
+
+//! The latency a timing check allows [ms]: 250 (the service's promise), 1000 under a
+//! sanitizer, whose builds check correctness and run several times slower.
+double latency_budget_ms();
 
 //! Raises this process's soft RLIMIT_NOFILE to the hard limit; returns the new soft limit.
 long raise_open_file_limit();

@@ -149,7 +149,7 @@ TEST_CASE("with 1000 live event streams open, short requests answer within 250 m
   CHECK(latencies.size() == 100);
   const double p99 = percentile(latencies, 99);
   const double p50 = percentile(latencies, 50);
-  CHECK_MESSAGE(p99 < 250.0, "p99 " << p99 << " ms");
+  CHECK_MESSAGE(p99 < latency_budget_ms(), "p99 " << p99 << " ms");
 
   // One stream more than the cap: 503 with Retry-After, at once.
   const auto start = Clock::now();
@@ -159,7 +159,7 @@ TEST_CASE("with 1000 live event streams open, short requests answer within 250 m
   CHECK(refused->status == 503);
   CHECK(refused->has_header("Retry-After"));
   CHECK(body_json(refused)["error"].get<std::string>().find("event streams") != std::string::npos);
-  CHECK(refused_ms < 250.0);
+  CHECK(refused_ms < latency_budget_ms());
   CHECK(drainer.closed() == 0);  // the streams held are unaffected
 
   std::printf("[capacity] %d live event streams held: short requests p50 %.1f ms, p99 %.1f ms; "
@@ -204,7 +204,7 @@ TEST_CASE("with 1000 idle and half-sent connections held, health answers within 
   const double held_for = std::chrono::duration<double>(Clock::now() - opened).count();
   CHECK(latencies.size() == 100);
   const double p99 = percentile(latencies, 99);
-  CHECK_MESSAGE(p99 < 250.0, "p99 " << p99 << " ms");
+  CHECK_MESSAGE(p99 < latency_budget_ms(), "p99 " << p99 << " ms");
   CHECK(held_for < 2.5);  // measured while every connection was still held
 
   Drainer drainer(sockets.fds);
@@ -221,36 +221,46 @@ TEST_CASE("with 1000 idle and half-sent connections held, health answers within 
 }
 
 TEST_CASE("a subscriber that stops reading is dropped after the write timeout without slowing the run or the others") {
-  ServerProcess server({"--write-timeout", "1"});
+  ServerProcess server({"--write-timeout", "2"});
   auto client = server.client();
-  // 30000 sample events, about 13 MB: far more than the socket buffers of a stalled reader hold.
-  const json big = {{"trajectory", {{"duration", 3000.0}}},
+  // 15000 sample events, about 6.7 MB: far more than the socket buffers of a stalled reader
+  // hold (about 2 MB here), paced over 1.5 s.
+  const json big = {{"trajectory", {{"duration", 1500.0}}},
                     {"sample_time", 0.1},
                     {"substeps", 1},
                     {"pso", {{"particles", 1}, {"iterations", 1}}},
                     {"tuning", {{"mode", "offline"}}},
-                    {"realtime_factor", 1000}};  // 3000 s of samples in 3 s
-  const std::string id = start_run(*client, big);
+                    {"realtime_factor", 1000}};
+  auto run_seconds = [&](const std::string& id) {
+    const json run = body_json(client->Get("/api/runs/" + id));
+    CHECK(run["status"] == "done");
+    return iso_seconds(run["finished"]) - iso_seconds(run["started"]);
+  };
 
+  // The same run with one reading subscriber only: how long it takes on this machine now.
+  const std::string control = start_run(*client, big);
+  const SseStream control_reader = read_events(server.port(), control);
+  CHECK(control_reader.saw_done);
+  const double control_seconds = run_seconds(control);
+
+  const std::string id = start_run(*client, big);
   // The stalled subscriber: a 4 KiB receive window, and it never reads.
   const int stalled = connect_raw(server.port(), 4096);
   REQUIRE(stalled >= 0);
   REQUIRE(send_all(stalled, "GET /api/runs/" + id + "/events HTTP/1.1\r\nHost: x\r\n\r\n"));
-
-  // A reading subscriber alongside it gets every event, in time with the pacing.
+  // A reading subscriber alongside it gets every event.
   const auto start = Clock::now();
   const SseStream reader = read_events(server.port(), id);
   const double reader_seconds = std::chrono::duration<double>(Clock::now() - start).count();
   CHECK(reader.status == 200);
   CHECK(reader.saw_done);
-  CHECK(reader.events.size() > 30000);
-  CHECK(reader_seconds < 30.0);
-  const json run = body_json(client->Get("/api/runs/" + id));
-  CHECK(run["status"] == "done");
-  // The run kept its pace: 3 s of samples, not held up by the stalled subscriber's full socket.
-  const double run_seconds = iso_seconds(run["finished"]) - iso_seconds(run["started"]);
-  CHECK(run_seconds >= 2.9);
-  CHECK(run_seconds < 4.0);
+  CHECK(reader.events.size() > 15000);
+  // The run kept its pace: no slower than without the stalled subscriber (plus scheduling
+  // noise), and never waiting out the stalled socket's write timeout.
+  const double stalled_run_seconds = run_seconds(id);
+  CHECK(stalled_run_seconds >= 1.4);
+  CHECK_MESSAGE(stalled_run_seconds < control_seconds * 1.3 + 0.8,  // waiting out 2 s would not
+                "with a stalled subscriber " << stalled_run_seconds << " s, without " << control_seconds << " s");
 
   // By now the stalled subscriber has been dropped: what it can still read ends in EOF, and
   // the final event never reached it.
@@ -260,10 +270,9 @@ TEST_CASE("a subscriber that stops reading is dropped after the write timeout wi
   CHECK(closed);
   CHECK(got.rfind("HTTP/1.1 200", 0) == 0);
   CHECK(got.find("event: done") == std::string::npos);
-  CHECK(got.size() < 13'000'000);
-  std::printf("[capacity] stalled subscriber dropped; the run took %.2f s (3 s of paced samples); "
-              "the reading subscriber got %zu events in %.2f s; the stalled one had %zu bytes "
-              "buffered\n",
-              run_seconds, reader.events.size(), reader_seconds, got.size());
+  std::printf("[capacity] stalled subscriber dropped; the run took %.2f s with it, %.2f s without "
+              "(1.5 s of paced samples); the reading subscriber got %zu events in %.2f s; the "
+              "stalled one had %zu bytes buffered\n",
+              stalled_run_seconds, control_seconds, reader.events.size(), reader_seconds, got.size());
   std::fflush(stdout);
 }

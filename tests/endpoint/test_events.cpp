@@ -235,8 +235,8 @@ TEST_CASE("64 subscribers each receive every event while /api/health answers wit
   }
   for (auto& reader : readers) reader.join();
   CAPTURE(probes);
-  CHECK(worst_ms < 250.0);
-  CHECK(probes > 5);
+  CHECK(worst_ms < latency_budget_ms());
+  CHECK(probes > (sanitized_build() ? 2 : 5));
   const SseStream reference = read_events(server.port(), id);
   check_well_formed(reference);
   for (int i = 0; i < kSubscribers; ++i) {

@@ -77,7 +77,8 @@ TEST_CASE("to_valid_utf8 replaces each bad byte with U+FFFD and keeps the rest")
 
 TEST_CASE("a raw control character in a key leaves the field unnamed rather than quote a NUL") {
   // Found by the fuzzer: the field began with NUL bytes, so the message's what() was empty.
-  const std::string text("{\"\0\0tuning\": {\"mode\": \"\xE2\x82\"}}", 31);
+  const char raw[] = "{\"\0\0tuning\": {\"mode\": \"\xE2\x82\"}}";
+  const std::string text(raw, sizeof raw - 1);
   const std::string result = checked(text);
   CHECK(result.rfind(" | the body is not valid UTF-8", 0) == 0);
 }
