@@ -223,9 +223,9 @@ TEST_CASE("with 1000 idle and half-sent connections held, health answers within 
 TEST_CASE("a subscriber that stops reading is dropped after the write timeout without slowing the run or the others") {
   ServerProcess server({"--write-timeout", "2"});
   auto client = server.client();
-  // 15000 sample events, about 6.7 MB: far more than the socket buffers of a stalled reader
-  // hold (about 2 MB here), paced over 1.5 s.
-  const json big = {{"trajectory", {{"duration", 1500.0}}},
+  // 40000 sample events, about 18 MB: far more than the socket buffers of a stalled reader
+  // hold (they grew to 7 MB here), paced over 4 s.
+  const json big = {{"trajectory", {{"duration", 4000.0}}},
                     {"sample_time", 0.1},
                     {"substeps", 1},
                     {"pso", {{"particles", 1}, {"iterations", 1}}},
@@ -254,11 +254,11 @@ TEST_CASE("a subscriber that stops reading is dropped after the write timeout wi
   const double reader_seconds = std::chrono::duration<double>(Clock::now() - start).count();
   CHECK(reader.status == 200);
   CHECK(reader.saw_done);
-  CHECK(reader.events.size() > 15000);
+  CHECK(reader.events.size() > 40000);
   // The run kept its pace: no slower than without the stalled subscriber (plus scheduling
   // noise), and never waiting out the stalled socket's write timeout.
   const double stalled_run_seconds = run_seconds(id);
-  CHECK(stalled_run_seconds >= 1.4);
+  CHECK(stalled_run_seconds >= 3.9);
   CHECK_MESSAGE(stalled_run_seconds < control_seconds * 1.3 + 0.8,  // waiting out 2 s would not
                 "with a stalled subscriber " << stalled_run_seconds << " s, without " << control_seconds << " s");
 
@@ -271,7 +271,7 @@ TEST_CASE("a subscriber that stops reading is dropped after the write timeout wi
   CHECK(got.rfind("HTTP/1.1 200", 0) == 0);
   CHECK(got.find("event: done") == std::string::npos);
   std::printf("[capacity] stalled subscriber dropped; the run took %.2f s with it, %.2f s without "
-              "(1.5 s of paced samples); the reading subscriber got %zu events in %.2f s; the "
+              "(4 s of paced samples); the reading subscriber got %zu events in %.2f s; the "
               "stalled one had %zu bytes buffered\n",
               stalled_run_seconds, control_seconds, reader.events.size(), reader_seconds, got.size());
   std::fflush(stdout);
