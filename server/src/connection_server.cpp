@@ -309,6 +309,9 @@ bool HeadWaiter::add(int socket, milliseconds timeout, int served) {
     close_socket(socket);
     return false;
   }
+  if (const auto stale = entries_.find(socket); stale != entries_.end()) {
+    deadlines_.erase({stale->second.deadline, socket});
+  }
   Entry& entry = entries_[socket];
   entry = Entry{};
   entry.served = served;
@@ -389,6 +392,12 @@ void HeadWaiter::loop() {
         if (stopped_) return;
         if (deadlines_.empty() || deadlines_.begin()->first > SteadyClock::now()) break;
         socket = deadlines_.begin()->second;
+        const auto entry = entries_.find(socket);
+        if (entry == entries_.end() || entry->second.deadline != deadlines_.begin()->first) {
+          // A stale deadline: never expected, and it must not spin the loop.
+          deadlines_.erase(deadlines_.begin());
+          continue;
+        }
       }
       on_deadline(socket);
     }
