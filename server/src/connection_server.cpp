@@ -508,9 +508,13 @@ ConnectionServer::ConnectionServer(const ConnectionLimits& limits)
   const auto seconds = [](milliseconds ms) { return static_cast<time_t>(std::max<long long>(1, ms.count() / 1000)); };
   set_read_timeout(seconds(limits.read_timeout));
   set_write_timeout(seconds(limits.write_timeout));
+  prime_library();
 }
 
 void ConnectionServer::prime_library() {
+  // The chunked writer stops at once while svr_sock_ is invalid (not bound, or stopped): look
+  // bound for the moment. No other thread exists yet, and nothing uses the value as a socket.
+  svr_sock_ = 0;
   set_pre_routing_handler([](const httplib::Request&, httplib::Response& res) {
     res.set_chunked_content_provider("text/plain", [](std::size_t, httplib::DataSink& sink) {
       sink.write("x", 1);
@@ -522,7 +526,8 @@ void ConnectionServer::prime_library() {
   MemoryStream stream("GET / HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
   bool closed = false;
   process_request(stream, true, closed, nullptr);
-  set_pre_routing_handler(nullptr);
+  set_pre_routing_handler(nullptr);  // HttpServer sets its own afterwards
+  svr_sock_ = INVALID_SOCKET;
   if (stream.response().find("0\r\n\r\n") == std::string::npos) {
     spdlog::warn("priming the HTTP library's chunked writer did not complete");
   }
@@ -534,7 +539,6 @@ void ConnectionServer::after_bind() {
   const auto socket = svr_sock_.load();
   if (socket == INVALID_SOCKET) return;
   ::listen(socket, SOMAXCONN);  // Linux: updates the backlog
-  prime_library();  // needs the bound socket: a stream's loop stops once the server is stopped
 }
 
 void ConnectionServer::shutdown_connections() {

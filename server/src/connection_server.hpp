@@ -139,8 +139,7 @@ class ConnectionServer : public httplib::Server {
   ~ConnectionServer() override;
 
   //! Call after binding: widens the listen backlog (httplib's is 5, and a burst of connections
-  //! would overflow it: the kernel drops SYNs, which clients retry only after a second), and
-  //! primes the library (prime_library).
+  //! would overflow it: the kernel drops SYNs, which clients retry only after a second).
   void after_bind();
   //! After listen_after_bind() has returned: closes the waiting connections and joins the
   //! workers (event streams end at their next chunk once the server is stopped).
@@ -153,7 +152,8 @@ class ConnectionServer : public httplib::Server {
  private:
   //! Called by httplib's accept loop (through an inline task queue) for each new socket.
   bool process_and_close_socket(socket_t sock) override;
-  //! Serves one chunked response from memory on this thread, before any worker exists, so
+  //! Serves one chunked response from memory in the constructor, before any worker exists and
+  //! before the real handlers are set, so
   //! that the library's function-local statics on that path (the final chunk's marker) are
   //! initialised here: ThreadSanitizer cannot see the guard of a static in the uninstrumented
   //! library and would report a race between the first two streams that end at once.
