@@ -8,6 +8,7 @@ find_package(SQLite3 REQUIRED)
 
 add_library(cdnc_server
   src/events.cpp
+  src/connection_server.cpp
   src/http_server.cpp
   src/metrics.cpp
   src/routes.cpp

@@ -1,4 +1,5 @@
 #include "cdnc/io/json.hpp"
+#include "cdnc/io/text.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -251,13 +252,15 @@ std::string format_number(double value) {
 json number_or_null(double value) { return std::isfinite(value) ? json(value) : json(nullptr); }
 
 json parse_document(std::string_view text) {
+  check_document_text(text);  // UTF-8 and nesting depth, before any message quotes the input
   json doc;
   try {
     doc = json::parse(text);
   } catch (const json::parse_error& e) {
-    throw ConfigError("", std::string("malformed JSON: ") + e.what());
+    // The message quotes the last token read, which may end inside a multibyte character.
+    throw ConfigError("", to_valid_utf8(std::string("malformed JSON: ") + e.what()));
   } catch (const json::out_of_range& e) {  // 1e999: JSON has no infinity
-    throw ConfigError("", std::string("number out of range: ") + e.what());
+    throw ConfigError("", to_valid_utf8(std::string("number out of range: ") + e.what()));
   }
   if (!doc.is_object()) throw ConfigError("", "the document must be a JSON object, got " + type_name(doc));
   return doc;

@@ -14,6 +14,8 @@ add_executable(endpoint_tests
   test_api.cpp
   test_errors.cpp
   test_events.cpp
+  test_hardening.cpp
+  test_capacity.cpp
   test_lifecycle.cpp
   test_controllers.cpp
   test_persistence.cpp
