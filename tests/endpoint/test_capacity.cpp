@@ -184,7 +184,7 @@ TEST_CASE("with 1000 live event streams open, short requests answer within 250 m
   client->Delete("/api/runs/" + id);
 }
 
-TEST_CASE("with 1000 idle and half-sent connections held, health answers within 250 ms; they are dropped after the read timeout") {
+TEST_CASE("with 1000 idle and half-sent connections held, health answers within 250 ms and they are dropped after the read timeout") {
   REQUIRE(raise_open_file_limit() > 2200);
   const int count = stream_count();
   ServerProcess server({"--read-timeout", "3"});
