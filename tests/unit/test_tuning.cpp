@@ -1,7 +1,6 @@
 #include <doctest/doctest.h>
 
 #include <atomic>
-#include <chrono>
 #include <cstring>
 #include <thread>
 
@@ -156,10 +155,10 @@ TEST_CASE("cancellation stops a run between iterations") {
   observer.on_sample = [&](const Sample&, double) {
     if (++samples == 3) cancel = true;
   };
-  const auto start = std::chrono::steady_clock::now();
   const TuningResult result = tune(config, observer, {.threads = 0, .cancel = &cancel});
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  // What shows the stop is the work done, not a wall-clock limit (which failed on a loaded
+  // machine and under sanitizers): no sample and no swarm iteration after the third sample.
   CHECK(result.outcome == Outcome::cancelled);
   CHECK(result.samples.size() == 3);
-  CHECK(seconds < 1.0);
+  CHECK(result.iterations.size() <= 3);
 }
