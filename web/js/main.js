@@ -152,7 +152,7 @@ async function loadRun(id) {
   if (state.runs.has(id)) return state.runs.get(id);
   const info = await api.getRun(id);
   const run = new Run(id, info.config ?? state.defaults);
-  run.absorb(info);
+  run.absorb(info, { finalStatus: false });  // follow() streams it to its end
   state.runs.set(id, run);
   follow(run);
   return run;

@@ -35,10 +35,13 @@ export class Run {
   get length() { return this.cols.t.length; }
   get finished() { return TERMINAL.has(this.status); }
 
-  //! Takes what GET /api/runs/{id} (or a runs-list entry) says about the run.
-  absorb(info) {
+  //! Takes what GET /api/runs/{id} (or a runs-list entry) says about the run. With
+  //! `finalStatus` false a final status is left to the run's event stream, whose `done` comes
+  //! after every sample: a short run is often over before its first event arrives, and showing
+  //! "done" then would show a finished run with empty figures.
+  absorb(info, { finalStatus = true } = {}) {
     if (!info) return;
-    if (info.status && !this.finished) this.status = info.status;
+    if (info.status && !this.finished && (finalStatus || !TERMINAL.has(info.status))) this.status = info.status;
     if (Number.isFinite(info.mse)) this.mse = info.mse;
     if (info.metrics) this.metrics = info.metrics;
     if (info.kind) this.kind = info.kind;
