@@ -1,6 +1,8 @@
 #include "cdnc/swarm.hpp"
 
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <limits>
 
 namespace cdnc {
@@ -76,6 +78,37 @@ void move_swarm(Swarm& swarm, const PsoParams& pso, Random& random) {
 void update_bests(Swarm& swarm, const std::vector<double>& fitness) {
   for (int p = 0; p < swarm.size(); ++p) offer(swarm, p, fitness[p]);
   pick_global_best(swarm);
+}
+
+SwarmSpread swarm_spread(const Swarm& swarm, const PsoParams& pso) {
+  SwarmSpread spread;
+  const int particles = swarm.size();
+  if (particles == 0) return spread;
+  const int dimensions = swarm.dimensions();
+  std::array<double, kMaxWeights> inverse_width{};
+  for (int d = 0; d < dimensions; ++d) {
+    const double width = pso.upper[d] - pso.lower[d];
+    inverse_width[d] = width > 0 ? 1.0 / width : 0.0;
+  }
+  const Weights& global = swarm.global_best();
+  double sum = 0, worst = -std::numeric_limits<double>::infinity(), distances = 0;
+  for (int p = 0; p < particles; ++p) {
+    const double f = swarm.best_fitness[p];
+    sum += f;
+    worst = std::max(worst, f);
+    const Weights& y = swarm.position[p];
+    double squares = 0;
+    for (int d = 0; d < dimensions; ++d) {
+      const double u = (y[d] - global[d]) * inverse_width[d];
+      squares += u * u;
+    }
+    distances += dimensions > 0 ? std::sqrt(squares / dimensions) : 0.0;
+  }
+  spread.best = swarm.global_best_fitness();
+  spread.mean = sum / particles;
+  spread.worst = worst;
+  spread.diversity = distances / particles;
+  return spread;
 }
 
 void rescore_bests(Swarm& swarm, const std::vector<double>& fitness) {

@@ -79,6 +79,16 @@ void iterate(detail::ParallelFor& pool, Swarm& swarm, const PsoParams& pso, Rand
   pick_global_best(swarm);
 }
 
+//! The swarm's record for the observer and the result; `result.swarm` was reserved, so this
+//! allocates nothing.
+void record_swarm(TuningResult& result, const TuningObserver& observer, const Swarm& swarm,
+                  const PsoParams& pso, int iteration, double t) {
+  const SwarmSpread spread = swarm_spread(swarm, pso);
+  result.swarm.push_back({iteration, t, spread.best, spread.mean, spread.worst, spread.diversity,
+                          swarm.global_best()});
+  if (observer.on_swarm) observer.on_swarm(result.swarm.back());
+}
+
 TuningResult tune_offline(const Config& config, const TuningObserver& observer,
                           const TuningOptions& options) {
   const RunGrid grid = make_run_grid(config);
@@ -91,6 +101,7 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
 
   TuningResult result;
   result.iterations.reserve(static_cast<std::size_t>(pso.iterations));
+  result.swarm.reserve(static_cast<std::size_t>(pso.iterations));
   evaluate(pool, pso.particles, fitness,
            [&](int p) { return episode_cost(config, grid, swarm.position[p], kInf); });
   update_bests(swarm, fitness);
@@ -113,6 +124,7 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
     const IterationRecord record{iteration, best_mse};
     result.iterations.push_back(record);
     if (observer.on_iteration) observer.on_iteration(record, iteration / episodes);
+    record_swarm(result, observer, swarm, pso, iteration, 0.0);
   }
 
   result.weights = swarm.global_best();
@@ -156,6 +168,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
 
   TuningResult result;
   result.iterations.reserve(static_cast<std::size_t>(samples));
+  result.swarm.reserve(static_cast<std::size_t>(samples));
   ControllerMemory memory;  // of the real run
   SimulationResult run = detail::run_real_plant(
       config, grid, samples,
@@ -184,6 +197,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
                 ? swarm.global_best_fitness()
                 : horizon_cost(config, model, ref, k, state, error, memory, best, unweighted, kInf);
         result.iterations.push_back({k + 1, best_mse});
+        record_swarm(result, observer, swarm, pso, k + 1, k * config.sample_time);
         result.weights = best;
         return requested_torques(config, best, control_input(ref, k, state, error), memory);
       },
@@ -207,6 +221,7 @@ TuningResult tune(const Config& config, const TuningObserver& observer, const Tu
                             ? tune_offline(config, observer, options)
                             : tune_online(config, observer, options);
   result.kind = config.controller.kind;
+  result.mode = config.tuning.mode;
   return result;
 }
 

@@ -365,6 +365,46 @@ json iterations_to_json(const std::vector<IterationRecord>& iterations) {
 
 json weights_to_json(const Weights& weights) { return numbers_to_json(weights); }
 
+json swarm_record_to_json(const SwarmRecord& record, TuningMode mode) {
+  json doc = json::object();
+  if (mode == TuningMode::online) {
+    doc["t"] = record.t;
+  } else {
+    doc["iteration"] = record.iteration;
+  }
+  doc["best_fitness"] = number_or_null(record.best_fitness);
+  doc["mean_fitness"] = number_or_null(record.mean_fitness);
+  doc["worst_fitness"] = number_or_null(record.worst_fitness);
+  doc["diversity"] = number_or_null(record.diversity);
+  doc["best_weights"] = weights_to_json(record.best_weights);
+  return doc;
+}
+
+json swarm_to_json(const std::vector<SwarmRecord>& records, TuningMode mode) {
+  json index = json::array(), best = json::array(), mean = json::array(), worst = json::array(),
+       diversity = json::array(), weights = json::array();
+  for (const SwarmRecord& record : records) {
+    if (mode == TuningMode::online) {
+      index.push_back(record.t);
+    } else {
+      index.push_back(record.iteration);
+    }
+    best.push_back(number_or_null(record.best_fitness));
+    mean.push_back(number_or_null(record.mean_fitness));
+    worst.push_back(number_or_null(record.worst_fitness));
+    diversity.push_back(number_or_null(record.diversity));
+    weights.push_back(weights_to_json(record.best_weights));
+  }
+  json doc = json::object();
+  doc[mode == TuningMode::online ? "t" : "iteration"] = std::move(index);
+  doc["best_fitness"] = std::move(best);
+  doc["mean_fitness"] = std::move(mean);
+  doc["worst_fitness"] = std::move(worst);
+  doc["diversity"] = std::move(diversity);
+  doc["best_weights"] = std::move(weights);
+  return doc;
+}
+
 json metrics_to_json(const Metrics& m) {
   auto settled = [](const std::optional<double>& value) { return value ? number_or_null(*value) : json(nullptr); };
   return {{"mse", number_or_null(m.mse)},
@@ -388,6 +428,7 @@ json result_to_json(const TuningResult& result) {
   return {{"kind", to_string(result.kind)},
           {"samples", samples_to_json(result.samples)},
           {"iterations", iterations_to_json(result.iterations)},
+          {"swarm", swarm_to_json(result.swarm, result.mode)},
           {"weights", weights_to_json(result.weights)},
           {"mse", number_or_null(result.mse)},
           {"metrics", metrics_to_json(result.metrics)},

@@ -6,6 +6,7 @@ const char* to_string(EventType type) {
   switch (type) {
     case EventType::sample: return "sample";
     case EventType::iteration: return "iteration";
+    case EventType::swarm: return "swarm";
     case EventType::status: return "status";
     case EventType::done: return "done";
   }

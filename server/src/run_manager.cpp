@@ -281,6 +281,13 @@ void RunManager::execute(const std::shared_ptr<Run>& run) {
     report_progress(progress);
   };
 
+  const TuningMode mode = run->config().tuning.mode;
+  observer.on_swarm = [&](const SwarmRecord& record) {
+    const std::string data = io::swarm_record_to_json(record, mode).dump();
+    std::lock_guard lock(run->mutex_);
+    run->publish_locked(EventType::swarm, data);
+  };
+
   TuningOptions options;
   options.threads = config_.tuning_threads;
   options.cancel = &run->cancel_;

@@ -1,6 +1,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "cdnc/swarm.hpp"
 
@@ -70,4 +71,48 @@ TEST_CASE("scatter keeps the personal bests and the kept particle") {
   CHECK(swarm.best_position == bests);
   CHECK(swarm.position[4] == kept);
   CHECK(swarm.position[5] != bests[5]);
+}
+
+TEST_CASE("swarm spread: fitness over the personal bests, diversity in box widths, by hand") {
+  PsoParams pso;
+  pso.particles = 3;
+  pso.lower = {0, -1};
+  pso.upper = {2, 3};  // widths 2 and 4
+  Random random(1);
+  Swarm swarm = make_swarm(pso, random);
+  swarm.position = {{1, 1}, {2, 1}, {1, 3}};
+  swarm.best_fitness = {0.5, 0.25, 2.0};
+  pick_global_best(swarm);
+  swarm.best_position[1] = {1, 1};  // the global best sits on particle 0's position
+  const SwarmSpread spread = swarm_spread(swarm, pso);
+  CHECK(spread.best == 0.25);
+  CHECK(spread.mean == doctest::Approx((0.5 + 0.25 + 2.0) / 3));
+  CHECK(spread.worst == 2.0);
+  // particle 0: 0; particle 1: sqrt((0.5² + 0²) / 2); particle 2: sqrt((0² + 0.5²) / 2)
+  CHECK(spread.diversity == doctest::Approx(2 * std::sqrt(0.125) / 3));
+
+  SUBCASE("an unscored or diverged personal best makes mean and worst infinite, not the best") {
+    swarm.best_fitness[2] = std::numeric_limits<double>::infinity();
+    const SwarmSpread s = swarm_spread(swarm, pso);
+    CHECK(s.best == 0.25);
+    CHECK(std::isinf(s.mean));
+    CHECK(std::isinf(s.worst));
+  }
+  SUBCASE("a dimension of zero width adds nothing") {
+    pso.upper[1] = pso.lower[1];
+    CHECK(swarm_spread(swarm, pso).diversity == doctest::Approx(std::sqrt(0.125) / 3));
+  }
+  SUBCASE("a uniform swarm spreads about 0.4 box widths around its best, a collapsed one 0") {
+    PsoParams wide;
+    wide.particles = 400;
+    Random r(3);
+    Swarm uniform = make_swarm(wide, r);
+    uniform.best_fitness.assign(400, 1.0);
+    pick_global_best(uniform);
+    const double d = swarm_spread(uniform, wide).diversity;
+    CHECK(d > 0.3);
+    CHECK(d < 0.6);
+    for (Weights& y : uniform.position) y = uniform.global_best();
+    CHECK(swarm_spread(uniform, wide).diversity == 0.0);
+  }
 }

@@ -28,6 +28,16 @@ bool same_bits(const TuningResult& a, const TuningResult& b) {
   for (std::size_t i = 0; i < a.iterations.size(); ++i) {
     if (std::memcmp(&a.iterations[i].best_mse, &b.iterations[i].best_mse, sizeof(double)) != 0) return false;
   }
+  if (a.swarm.size() != b.swarm.size()) return false;
+  for (std::size_t i = 0; i < a.swarm.size(); ++i) {
+    const SwarmRecord& x = a.swarm[i];
+    const SwarmRecord& y = b.swarm[i];
+    const double xs[] = {x.t, x.best_fitness, x.mean_fitness, x.worst_fitness, x.diversity};
+    const double ys[] = {y.t, y.best_fitness, y.mean_fitness, y.worst_fitness, y.diversity};
+    if (x.iteration != y.iteration || std::memcmp(xs, ys, sizeof xs) != 0 || !(x.best_weights == y.best_weights)) {
+      return false;
+    }
+  }
   return a.weights.size() == b.weights.size() &&
          std::memcmp(a.weights.data(), b.weights.data(), a.weights.size() * sizeof(double)) == 0 &&
          std::memcmp(&a.mse, &b.mse, sizeof(double)) == 0;
@@ -138,6 +148,82 @@ TEST_CASE("online tuning: one callback and one record per sample") {
   REQUIRE(result.iterations.size() == 20);
   CHECK(result.iterations[19].iteration == 20);
   CHECK(result.outcome == Outcome::completed);
+}
+
+TEST_CASE("swarm series: one record per offline iteration, none for the final run's samples") {
+  const Config config = small(TuningMode::offline);
+  std::vector<SwarmRecord> seen;
+  int iterations = 0;
+  TuningObserver observer;
+  observer.on_iteration = [&](const IterationRecord&, double) { ++iterations; };
+  observer.on_swarm = [&](const SwarmRecord& record) {
+    CHECK(record.iteration == iterations);  // right after its iteration
+    seen.push_back(record);
+  };
+  observer.on_sample = [&](const Sample&, double) { CHECK(seen.size() == 4); };
+  const TuningResult result = tune(config, observer);
+  REQUIRE(result.swarm.size() == 4);
+  REQUIRE(seen.size() == 4);
+  for (std::size_t i = 0; i < 4; ++i) {
+    const SwarmRecord& r = result.swarm[i];
+    CAPTURE(i);
+    CHECK(r.iteration == static_cast<int>(i) + 1);
+    CHECK(r.t == 0.0);
+    CHECK(r.best_weights == seen[i].best_weights);
+    CHECK(r.best_fitness <= r.mean_fitness);
+    CHECK(r.mean_fitness <= r.worst_fitness);
+    CHECK(r.diversity >= 0.0);
+    CHECK(r.diversity < 1.0);
+    if (i > 0) CHECK(r.best_fitness <= result.swarm[i - 1].best_fitness);  // personal bests only improve
+  }
+  // The best weights at the last iteration drive the reported run; with the unweighted fitness
+  // the best fitness is that run's MSE.
+  CHECK(result.swarm.back().best_weights == result.weights);
+  CHECK(result.swarm.back().best_fitness == doctest::Approx(result.mse).epsilon(1e-12));
+}
+
+TEST_CASE("swarm series: one record per online sample, before its sample, at its time") {
+  Config config = small(TuningMode::online);
+  std::vector<SwarmRecord> seen;
+  int samples = 0;
+  TuningObserver observer;
+  observer.on_swarm = [&](const SwarmRecord& record) {
+    CHECK(record.iteration == samples + 1);
+    seen.push_back(record);
+  };
+  observer.on_sample = [&](const Sample& s, double) {
+    ++samples;
+    REQUIRE(seen.size() == static_cast<std::size_t>(samples));
+    CHECK(seen.back().t == s.t);
+  };
+  const TuningResult result = tune(config, observer);
+  REQUIRE(result.swarm.size() == 20);
+  for (std::size_t k = 0; k < 20; ++k) {
+    const SwarmRecord& r = result.swarm[k];
+    CAPTURE(k);
+    CHECK(r.best_fitness == result.iterations[k].best_mse);  // unweighted: the same figure
+    CHECK(r.best_fitness <= r.mean_fitness);
+    CHECK(r.mean_fitness <= r.worst_fitness);
+    CHECK(r.best_weights.size() == kWeightCount);
+  }
+  CHECK(result.swarm.back().best_weights == result.weights);
+
+  SUBCASE("weighted fitness: the swarm's figures are the weighted ones") {
+    config.tuning.cost_weights = {10, 10, 10, 1, 1};
+    const TuningResult weighted = tune(config);
+    REQUIRE(weighted.swarm.size() == 20);
+    CHECK(weighted.swarm[5].best_fitness > weighted.iterations[5].best_mse);
+  }
+  SUBCASE("diversity: rescatter spreads the swarm again at every sample, the plain algorithm lets it gather") {
+    config.pso.particles = 20;
+    config.pso.iterations = 25;
+    config.tuning.warmup_iterations = 25;
+    config.tuning.rescatter = true;
+    const TuningResult scattered = tune(config);
+    config.tuning.rescatter = false;
+    const TuningResult plain = tune(config);
+    CHECK(scattered.swarm.back().diversity > 1.5 * plain.swarm.back().diversity);
+  }
 }
 
 TEST_CASE("online tuning beats doing nothing on the paper path") {

@@ -51,6 +51,14 @@ void move_swarm(Swarm& swarm, const PsoParams& pso, Random& random);
 //! Every particle offered its fitness, then pick_global_best.
 void update_bests(Swarm& swarm, const std::vector<double>& fitness);
 
+//! Fitness statistics over the personal bests (+∞ counts as is) and the diversity of the
+//! positions around the global best, each dimension divided by the box width (a dimension of
+//! zero width adds 0); see SwarmRecord.
+struct SwarmSpread {
+  double best = 0, mean = 0, worst = 0, diversity = 0;
+};
+SwarmSpread swarm_spread(const Swarm& swarm, const PsoParams& pso);
+
 //! Replaces every personal best's score (the problem changed under the swarm) and picks the
 //! global best again.
 void rescore_bests(Swarm& swarm, const std::vector<double>& fitness);

@@ -18,12 +18,32 @@ struct IterationRecord {
   double best_mse = 0;
 };
 
-//! Progress reports; either may be empty. Called on the thread that runs tune().
+//! The swarm's state after one offline PSO iteration, or after one online sample's search.
+//! The fitness figures are over the personal bests (what the swarm remembers), in the units
+//! of the fitness it minimises: offline the episode's weighted MSE, online the weighted
+//! predicted cost over the horizon divided by H (cost_weights shape both). A personal best
+//! whose evaluation diverged counts as +∞, so mean and worst are +∞ then.
+struct SwarmRecord {
+  int iteration = 0;        ///< offline: the PSO iteration (1-based); online: the sample k + 1
+  double t = 0;             ///< online: t_k of the sample the search was for [s]; offline 0
+  double best_fitness = 0;  ///< the global best's fitness
+  double mean_fitness = 0;  ///< mean over particles
+  double worst_fitness = 0; ///< the highest personal best
+  //! Mean over particles of the RMS over dimensions of (position − global best) / box width:
+  //! 0 when the swarm sits on its best, about 0.4 for a swarm spread uniformly over the box.
+  double diversity = 0;
+  Weights best_weights;     ///< the global best
+};
+
+//! Progress reports; any may be empty. Called on the thread that runs tune().
 struct TuningObserver {
   //! Once per real sample, as the tuned controller drives the plant. `progress` ∈ [0, 1].
   std::function<void(const Sample&, double progress)> on_sample;
   //! Once per offline PSO iteration (online runs report per sample instead).
   std::function<void(const IterationRecord&, double progress)> on_iteration;
+  //! Once per offline PSO iteration (after on_iteration) and once per online sample (before
+  //! that sample's on_sample); never for the samples of the offline run with the best weights.
+  std::function<void(const SwarmRecord&)> on_swarm;
 };
 
 struct TuningOptions {
@@ -34,7 +54,9 @@ struct TuningOptions {
 struct TuningResult {
   std::vector<Sample> samples;             ///< the tuned run of the real plant
   std::vector<IterationRecord> iterations; ///< see IterationRecord
+  std::vector<SwarmRecord> swarm;          ///< one per offline iteration or online sample
   ControllerKind kind = ControllerKind::cdnc; ///< the controller tuned
+  TuningMode mode = TuningMode::online;       ///< how (swarm records are per iteration or sample)
   Weights weights;                         ///< offline: the best; online: those of the last sample
   double mse = 0;                          ///< eq. 21, unweighted, over the samples taken
   Outcome outcome = Outcome::completed;

@@ -47,6 +47,12 @@ json sample_to_json(const Sample& sample);
 json samples_to_json(const std::vector<Sample>& samples);
 //! {"iteration": [...], "best_mse": [...]}.
 json iterations_to_json(const std::vector<IterationRecord>& iterations);
+//! One swarm record: {"t" (online) or "iteration" (offline), "best_fitness", "mean_fitness",
+//! "worst_fitness", "diversity", "best_weights"}; +∞ and NaN become null.
+json swarm_record_to_json(const SwarmRecord& record, TuningMode mode);
+//! The same keys, columnar: each holds an array with one entry per record (best_weights an
+//! array of arrays).
+json swarm_to_json(const std::vector<SwarmRecord>& records, TuningMode mode);
 
 //! An array of numbers (non-finite as null).
 json weights_to_json(const Weights& weights);

@@ -1,0 +1,103 @@
+#!/usr/bin/env python3
+"""The on-line tuner's quality, variant by variant, on the default configuration (README, "Tuning").
+
+Each variant is a JSON overlay on the default configuration (its `tuning` and `pso` fields); each
+is tuned with `cdnc tune --threads 1` for every pso.seed given. Prints one Markdown row per
+variant: median and worst MSE and median RMS position error after 10 s over seeds 1-10 (the
+issue's targets) and over all seeds, and the cost in fitness evaluations (each one predicts at
+most H samples; a prediction stops early once it cannot beat its particle's best).
+
+    scripts/tuning_table.py [--cdnc build/cli/cdnc] [--seeds 1-40] [--jobs 1] [--variant NAME ...]
+"""
+import argparse
+import concurrent.futures
+import json
+import statistics
+import subprocess
+import sys
+
+PLAIN = {"tuning": {"warmup_iterations": 25, "rescatter": False, "position_weight": 0,
+                    "terminal_weight": 0, "clamp_schedule": False}}
+# name → (description, overlay). Later rows add one change each to the row before where that reads.
+VARIANTS = {
+    "plain": ("MODEL.md's plain algorithm", PLAIN),
+    "issue8": ("warm-up 375 + rescatter (issue 8's default)",
+               {"tuning": {"warmup_iterations": 375, "rescatter": True, "position_weight": 0,
+                           "terminal_weight": 0, "clamp_schedule": False}}),
+    "default": ("today's defaults", {}),
+}
+
+
+def cdnc(binary, document):
+    out = subprocess.run([binary, "tune", "--threads", "1", "-"], input=json.dumps(document),
+                         capture_output=True, text=True, timeout=900)
+    if out.returncode != 0:
+        sys.exit(f"cdnc tune failed: {out.stderr.strip()}")
+    return json.loads(out.stdout)
+
+
+def merge(base, overlay):
+    merged = json.loads(json.dumps(base))
+    for key, value in overlay.items():
+        if isinstance(value, dict):
+            merged[key] = merge(merged.get(key, {}), value)
+        else:
+            merged[key] = value
+    return merged
+
+
+def seeds(text):
+    first, _, last = text.partition("-")
+    return list(range(int(first), int(last or first) + 1))
+
+
+def evaluations(config, samples):
+    """Fitness evaluations of one online run: the re-scoring at each sample, then the moves."""
+    particles = config.get("pso", {}).get("particles", 20)
+    iterations = config.get("pso", {}).get("iterations", 25)
+    warmup = config.get("tuning", {})["warmup_iterations"]
+    return particles * (samples + warmup + (samples - 1) * iterations)
+
+
+def summary(rows):
+    mse = [r["mse"] for r in rows]
+    rms = [r["metrics"]["rms_position"] for r in rows]
+    return statistics.median(mse), max(mse), statistics.median(rms) * 100, max(rms) * 100
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--cdnc", default="build/cli/cdnc")
+    parser.add_argument("--seeds", default="1-40", type=seeds)
+    parser.add_argument("--jobs", type=int, default=1, help="runs at once (1 thread each)")
+    parser.add_argument("--variant", nargs="*", default=list(VARIANTS),
+                        help="names from VARIANTS, or NAME=JSON for an ad-hoc overlay")
+    parser.add_argument("--per-seed", action="store_true", help="also print each seed's MSE")
+    args = parser.parse_args()
+
+    print("| variant | seeds 1–10: median MSE | worst | median RMS pos. [cm] | seeds 1–40: median MSE "
+          "| worst | median RMS pos. [cm] | worst RMS pos. [cm] | evaluations per run |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for spec in args.variant:
+        if "=" in spec:
+            name, _, text = spec.partition("=")
+            description, overlay = name, json.loads(text)
+        else:
+            name, (description, overlay) = spec, VARIANTS[spec]
+        with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
+            docs = list(pool.map(lambda s: cdnc(args.cdnc, merge(overlay, {"pso": {"seed": s}})), args.seeds))
+        # Evaluations from the configuration the CLI resolved (defaults filled in).
+        resolved = json.loads(subprocess.run([args.cdnc, "config"], capture_output=True, text=True).stdout)
+        cost = evaluations(merge(resolved, overlay), len(docs[0]["samples"]["t"]))
+        first = [d for s, d in zip(args.seeds, docs) if s <= 10]
+        a = summary(first) if first else (float("nan"),) * 4
+        b = summary(docs)
+        print(f"| {description} | {a[0]:.3f} | {a[1]:.3f} | {a[2]:.1f} | {b[0]:.3f} | {b[1]:.3f} | "
+              f"{b[2]:.1f} | {b[3]:.1f} | {cost:,} |", flush=True)
+        if args.per_seed:
+            print("  " + " ".join(f"{s}:{d['mse']:.3f}/{d['metrics']['rms_position'] * 100:.0f}"
+                                  for s, d in zip(args.seeds, docs)), file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
