@@ -120,6 +120,7 @@ void validate(const Config& c) {
   const TuningParams& t = c.tuning;
   require_int_between("tuning.horizon", t.horizon, 1, 1000);
   require_int_between("tuning.warmup_iterations", t.warmup_iterations, 1, 100000);
+  require_between("tuning.terminal_weight", t.terminal_weight, 0.0, 1e6);
   for (int i = 0; i < kCostTerms; ++i) {
     require_between(indexed("tuning.cost_weights", i), t.cost_weights[i], 0.0, 1e6);
   }

@@ -39,6 +39,7 @@ double horizon_cost(const Config& config, const PredictionModel& model, const Re
                     double bound) {
   const int horizon = config.tuning.horizon;
   const double total_bound = bound * horizon;
+  const double terminal_weight = config.tuning.terminal_weight;
   RobotState s = state;
   Heading heading = Heading::of(s.theta);
   ControllerMemory m = memory;
@@ -51,6 +52,7 @@ double horizon_cost(const Config& config, const PredictionModel& model, const Re
     e = tracking_error(ref, k + j, s, heading.cos, heading.sin);
     const auto terms = cost_terms(ref, k + j, e, model.wheel_speeds(s));
     for (int i = 0; i < kCostTerms; ++i) total += cost_weights[i] * terms[i];
+    if (j == horizon && terminal_weight > 0) total += terminal_weight * (e.x * e.x + e.y * e.y);
     if (total >= total_bound) return kInf;
   }
   return total / horizon;

@@ -28,3 +28,15 @@ set_tests_properties(browser.compare PROPERTIES
   LABELS browser
   TIMEOUT 240
   RUN_SERIAL TRUE)
+
+# The swarm views (issue 12): swarm and weights figures, live, and the side panel of a picked time.
+add_test(NAME browser.swarm
+  COMMAND ${NODE_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/swarm.test.mjs
+          --server $<TARGET_FILE:cdnc-server>
+          --web-root ${PROJECT_SOURCE_DIR}/web
+          --artifacts ${PROJECT_SOURCE_DIR}/test-artifacts/browser
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(browser.swarm PROPERTIES
+  LABELS browser
+  TIMEOUT 240
+  RUN_SERIAL TRUE)

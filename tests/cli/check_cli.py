@@ -38,6 +38,20 @@ for mode in ("online", "offline"):
     check(f"tune {mode} document has samples, iterations, weights, mse",
           set(doc) >= {"samples", "iterations", "weights", "mse"} and len(doc["weights"]) == 17
           and len(doc["iterations"]["iteration"]) == len(doc["iterations"]["best_mse"]) > 0)
+    swarm = doc.get("swarm", {})
+    index = "t" if mode == "online" else "iteration"
+    keys = {index, "best_fitness", "mean_fitness", "worst_fitness", "diversity", "best_weights"}
+    rows = len(doc["samples"]["t"]) if mode == "online" else len(doc["iterations"]["iteration"])
+    check(f"tune {mode} swarm has {sorted(keys)}, one entry per {'sample' if mode == 'online' else 'iteration'}",
+          set(swarm) == keys and all(len(swarm[k]) == rows for k in keys), sorted(swarm))
+    if set(swarm) == keys:
+        check(f"tune {mode} swarm: best ≤ mean ≤ worst, diversity ≥ 0, 17 best weights in the box, the last the result's",
+              all(b <= m <= w for b, m, w in zip(swarm["best_fitness"], swarm["mean_fitness"], swarm["worst_fitness"]))
+              and all(d >= 0 for d in swarm["diversity"])
+              and all(len(w) == 17 and all(-3 <= x <= 3 for x in w[:15]) for w in swarm["best_weights"])
+              and swarm["best_weights"][-1] == doc["weights"])
+        check(f"tune {mode} swarm index is " + ("t of each sample" if mode == "online" else "1, 2, 3 …"),
+              swarm[index] == (doc["samples"]["t"] if mode == "online" else doc["iterations"]["iteration"]))
 
 BAD = [
     (["tune", "-"], {"pso": {"particles": 0}}, "pso.particles must be between 1 and 1000, got 0"),
@@ -51,6 +65,7 @@ BAD = [
      "pso.lower must have 4 values for controller.kind ramsete, got 5"),
     (["tune", "-"], {"controller": {"kind": "pid"}}, 'controller.kind must be one of "cdnc", "kanayama", "ramsete"'),
     (["tune", "-"], {"scorecard": {"settle_time": -1}}, "scorecard.settle_time must be between 0 and 1000000"),
+    (["tune", "-"], {"tuning": {"terminal_weight": -1}}, "tuning.terminal_weight must be between 0 and 1000000, got -1"),
     (["compare", "-"], {"weights": [1, 4, 2, 2.5, 2.5]}, "weights cannot be given to compare"),
     (["compare", "-"], {"pso": {"lower": [0] * 17}}, "pso.lower cannot be given to compare"),
     (["compare", "-"], {"pso": {"upper": [1] * 5}}, "pso.upper cannot be given to compare"),

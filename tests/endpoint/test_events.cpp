@@ -104,6 +104,67 @@ TEST_CASE("an online run sends one sample event per sample") {
   CHECK(server.stop(SIGTERM, 2s));
 }
 
+TEST_CASE("swarm events: one per offline iteration (none for the tuned run's samples), equal to the result's swarm") {
+  ServerProcess server;
+  auto client = server.client();
+  const std::string id = start_run(*client, offline_small());
+  const SseStream stream = read_events(server.port(), id);
+  check_well_formed(stream);
+  const auto swarm = of_type(stream, "swarm");
+  const auto iterations = of_type(stream, "iteration");
+  const auto samples = of_type(stream, "sample");
+  REQUIRE(swarm.size() == 3);
+  REQUIRE(iterations.size() == 3);
+  const json result = body_json(client->Get("/api/runs/" + id + "/result"));
+  const json& columns = result["swarm"];
+  REQUIRE(columns.is_object());
+  CHECK(columns.size() == 6);
+  for (std::size_t i = 0; i < swarm.size(); ++i) {
+    CAPTURE(i);
+    const json& data = swarm[i]->data;
+    CHECK(data.size() == 6);
+    CHECK(data["iteration"] == i + 1);
+    CHECK(swarm[i]->id > iterations[i]->id);  // after its iteration (a status may come between)
+    if (i + 1 < swarm.size()) CHECK(swarm[i]->id < iterations[i + 1]->id);
+    CHECK(swarm[i]->id < samples.front()->id);
+    for (const char* key : {"iteration", "best_fitness", "mean_fitness", "worst_fitness", "diversity", "best_weights"}) {
+      CAPTURE(key);
+      CHECK(data[key] == columns[key][i]);
+    }
+    CHECK(data["best_weights"].size() == 17);
+    CHECK(data["best_fitness"].get<double>() <= data["mean_fitness"].get<double>());
+    CHECK(data["mean_fitness"].get<double>() <= data["worst_fitness"].get<double>());
+  }
+  CHECK(columns["best_weights"].back() == result["weights"]);
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("swarm events: one per online sample, just before it, at its time") {
+  ServerProcess server;
+  auto client = server.client();
+  const std::string id = start_run(*client, online_small());
+  const SseStream stream = read_events(server.port(), id);
+  check_well_formed(stream);
+  const auto swarm = of_type(stream, "swarm");
+  const auto samples = of_type(stream, "sample");
+  REQUIRE(swarm.size() == 10);
+  REQUIRE(samples.size() == 10);
+  const json result = body_json(client->Get("/api/runs/" + id + "/result"));
+  for (std::size_t k = 0; k < swarm.size(); ++k) {
+    CAPTURE(k);
+    const json& data = swarm[k]->data;
+    CHECK(data.size() == 6);
+    CHECK(data["t"] == samples[k]->data["t"]);
+    CHECK(swarm[k]->id < samples[k]->id);
+    if (k > 0) CHECK(swarm[k]->id > samples[k - 1]->id);
+    CHECK(data["diversity"] == result["swarm"]["diversity"][k]);
+    CHECK(data["best_weights"] == result["swarm"]["best_weights"][k]);
+  }
+  CHECK(result["swarm"]["t"] == result["samples"]["t"]);
+  CHECK_FALSE(result["swarm"].contains("iteration"));
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
 TEST_CASE("Last-Event-ID resumes after that id") {
   ServerProcess server;
   auto client = server.client();

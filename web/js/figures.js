@@ -1,4 +1,5 @@
-// The paper's figures 4-8 as uPlot charts, fed from the columns of up to four Runs.
+// The paper's figures 4-8 as uPlot charts, fed from the columns of up to four Runs, and two of the
+// swarm (its fitness band and diversity; the driving weights) for the current run.
 //
 // One run: one colour per quantity in every figure. The robot's own motion (x–y, θ, v, ω) is blue,
 // its reference orange dashed; the right wheel (τ_r, ω_R) green, the left wheel (τ_l, ω_L) purple,
@@ -145,11 +146,19 @@ class Figure {
   //! Redraws from the shown runs (first = the current run); an empty list draws empty axes.
   update(runs) {
     const d = this.describe(runs);
+    this.axis = d.axis ?? null;   // 'time' (x = t [s]), 'iteration' (x = PSO iteration) or null
     if (d.signature !== this.signature || !this.u) {
       this.u?.destroy();
       this.signature = d.signature;
       const opts = { ...this.size(), ...d.opts };
-      opts.hooks = { ...(opts.hooks ?? {}), draw: [...(opts.hooks?.draw ?? []), () => this.drawn()] };
+      // Hovering reports the x under the cursor, a click pins it (Figures.onInspect).
+      const report = (u, pinned) => {
+        const i = u.cursor.idx;
+        if (this.axis && i != null && u.data[0][i] != null) this.onInspect?.(u.data[0][i], this.axis, pinned);
+      };
+      opts.hooks = { ...(opts.hooks ?? {}), draw: [...(opts.hooks?.draw ?? []), () => this.drawn()],
+        setCursor: [...(opts.hooks?.setCursor ?? []), (u) => report(u, false)],
+        ready: [...(opts.hooks?.ready ?? []), (u) => u.over.addEventListener('click', () => report(u, true))] };
       this.afterData = d.afterData;
       this.u = new uPlot(opts, d.data, this.plotEl);
     } else {
@@ -249,6 +258,7 @@ function timeFigure(id) {
     }
     tEnd = Math.max(0, ...runs.map((r) => r.config?.trajectory?.duration ?? 0)) || 1;
     return {
+      axis: 'time',
       signature: `${id}|${series.map((s) => s.label).join('|')}`,
       points: runs[0]?.length ?? 0,
       comparePoints: runs[1]?.length ?? 0,
@@ -288,6 +298,7 @@ function performanceFigure(modeLabel) {
     xEnd = offline ? Math.max(1, ...drawn.map((r) => r.config?.pso?.iterations ?? 1))
       : Math.max(1, ...drawn.map((r) => r.config?.trajectory?.duration ?? 1));
     return {
+      axis: offline ? 'iteration' : 'time',
       signature: `8|${mode}|${series.map((s) => s.label).join('|')}`,
       points: runs[0] ? count(runs[0]) : 0,
       comparePoints: runs[1] && runs[1].mode === mode ? count(runs[1]) : 0,
@@ -418,15 +429,116 @@ function pathFigure() {
   };
 }
 
+//! One colour per parameter (up to 17), spread around the hue circle by the golden angle so that
+//! neighbours in the list differ; lightness alternates so that lines of similar hue part.
+export const paramColor = (i) => `hsl(${Math.round((i * 137.508) % 360)}, 70%, ${i % 2 ? 34 : 46}%)`;
+
+//! The swarm of the current run: the band between the best and worst personal best with the mean
+//! (log scale), and the diversity on a second axis. x is t online, the PSO iteration offline.
+function swarmFigure(caption) {
+  let xEnd = 1;
+  return (runs) => {
+    const run = runs[0];
+    const offline = run?.mode === 'offline';
+    const w = run?.swarm;
+    const x = w ? w.x : [];
+    const series = [
+      { label: offline ? 'iteration' : 't [s]', value: (u, v) => fmt(v) },
+      { ...seriesOpts('worst', '#d4a000', { width: 1 }), scale: 'y' },
+      { ...seriesOpts('mean', '#7c3aed', { width: 1.5, dash: [5, 3] }), scale: 'y' },
+      { ...seriesOpts('best', COLOR.cost, { width: 2 }), scale: 'y' },
+      { ...seriesOpts('diversity', '#0f766e', { width: 1.5 }), scale: 'div' },
+    ];
+    const data = [x, w ? positive(w.worst) : [], w ? positive(w.mean) : [], w ? positive(w.best) : [], w ? w.diversity : []];
+    xEnd = offline ? Math.max(1, run?.config?.pso?.iterations ?? 1) : Math.max(1, run?.config?.trajectory?.duration ?? 1);
+    if (caption) {
+      caption.textContent = !run?.id ? '(best, mean, worst personal best; log scale · diversity, right axis)'
+        : offline ? `(${runName(run)}, per PSO iteration: personal bests' fitness, log scale · diversity, right axis)`
+          : `(${runName(run)}, per sample: personal bests' predicted horizon cost, log scale · diversity, right axis)`;
+    }
+    return {
+      axis: offline ? 'iteration' : 'time',
+      signature: `swarm|${offline ? 'offline' : 'online'}`,
+      points: x.length,
+      runPoints: String(x.length),
+      runs: run?.id ? 1 : 0,
+      data,
+      opts: {
+        series,
+        bands: [{ series: [1, 3], fill: 'rgba(176, 58, 46, 0.12)' }],
+        scales: {
+          x: { time: false, range: (u, min, max) => [offline ? 1 : 0, Math.max(xEnd, max ?? 0, offline ? 2 : 0)] },
+          y: { distr: 3, log: 10, range: logRange },
+          div: { range: (u, min, max) => [0, Math.max(0.05, (max ?? 0) * 1.1)] },
+        },
+        axes: [{ label: offline ? 'PSO iteration' : 't [s]' },
+          { label: 'fitness', size: 56, splits: decades, values: decadeLabel, scale: 'y' },
+          { label: 'diversity [box widths]', side: 1, scale: 'div', size: 56, grid: { show: false } }],
+        cursor: offline ? {} : { sync: { key: SYNC.key } },
+        legend: { live: true },
+      },
+    };
+  };
+}
+
+//! The weights that drive the current run over time (online: the global best at each sample;
+//! offline: at each PSO iteration), one line per parameter, named from GET /api/controllers.
+function weightsFigure(names, caption) {
+  let xEnd = 1;
+  return (runs) => {
+    const run = runs[0];
+    const offline = run?.mode === 'offline';
+    const kind = run?.kind ?? 'cdnc';
+    const w = run?.swarm;
+    const count = w?.weights.find((v) => v.length)?.length ?? names.get(kind)?.length ?? 0;
+    const labels = Array.from({ length: count }, (_, i) => names.get(kind)?.[i] ?? `w${i + 1}`);
+    const series = [{ label: offline ? 'iteration' : 't [s]', value: (u, v) => fmt(v) },
+      ...labels.map((label, i) => seriesOpts(label, paramColor(i), { width: 1.4 }))];
+    const data = [w ? w.x : [], ...labels.map((_, i) => (w ? w.weights.map((v) => v[i] ?? null) : []))];
+    xEnd = offline ? Math.max(1, run?.config?.pso?.iterations ?? 1) : Math.max(1, run?.config?.trajectory?.duration ?? 1);
+    if (caption) {
+      caption.textContent = !run?.id ? '(the global best, as it drives the robot)'
+        : offline ? `(${runName(run)}: the global best after each PSO iteration; the last drives the run)`
+          : `(${runName(run)}: the global best that drives each sample)`;
+    }
+    return {
+      axis: offline ? 'iteration' : 'time',
+      signature: `weights|${offline ? 'offline' : 'online'}|${kind}|${labels.join(',')}`,
+      points: w ? w.x.length : 0,
+      runPoints: String(w ? w.x.length : 0),
+      runs: run?.id ? 1 : 0,
+      data,
+      opts: {
+        series,
+        scales: { x: { time: false, range: (u, min, max) => [offline ? 1 : 0, Math.max(xEnd, max ?? 0, offline ? 2 : 0)] } },
+        axes: [{ label: offline ? 'PSO iteration' : 't [s]' }, { label: 'value', size: 56 }],
+        cursor: offline ? {} : { sync: { key: SYNC.key } },
+        legend: { live: true },
+      },
+    };
+  };
+}
+
 //! All seven figures of the page, keyed by their data-figure id.
 export class Figures {
   constructor(root) {
     this.items = {};
+    this.names = new Map();   // kind → parameter names (GET /api/controllers)
+    this.onInspect = null;    // (x, axis 'time' | 'iteration', pinned) from any figure's cursor
     for (const panel of root.querySelectorAll('[data-figure]')) {
       const id = panel.dataset.figure;
-      const describe = id === '4a' ? pathFigure() : id === '8' ? performanceFigure(root.querySelector('[data-fig8-mode]')) : timeFigure(id);
-      this.items[id] = new Figure(panel, describe);
+      const caption = panel.querySelector('[data-caption-note]');
+      const describe = id === '4a' ? pathFigure() : id === '8' ? performanceFigure(root.querySelector('[data-fig8-mode]'))
+        : id === 'swarm' ? swarmFigure(caption) : id === 'weights' ? weightsFigure(this.names, caption) : timeFigure(id);
+      const figure = new Figure(panel, describe);
+      figure.onInspect = (x, axis, pinned) => this.onInspect?.(x, axis, pinned);
+      this.items[id] = figure;
     }
+  }
+
+  //! The parameter names of each kind, from GET /api/controllers.
+  setCatalogue(controllers) {
+    for (const c of controllers ?? []) this.names.set(c.kind, c.parameters ?? []);
   }
 
   //! Draws the shown runs (at most MAX_RUNS; the first is the current run) in every figure.

@@ -10,6 +10,7 @@ import * as api from './api.js';
 import { Figures, MAX_RUNS, RUN_COLORS } from './figures.js';
 import { SettingsForm } from './form.js';
 import { Run } from './run.js';
+import { Inspector } from './inspect.js';
 import { Scorecard } from './scorecard.js';
 import { RunStream } from './stream.js';
 
@@ -37,6 +38,8 @@ const el = {
 const settings = new SettingsForm(el.form);
 const figures = new Figures(document);
 const scorecard = new Scorecard($('[data-scorecard]'));
+const inspector = new Inspector($('[data-inspect]'), figures.names);
+figures.onInspect = (x, axis, pinned) => inspector.pick(current(), x, axis, pinned);
 // `preview` is an empty run of the form's settings, shown before any run so that 4a draws the path.
 // `started` holds the runs this page started: Stop cancels those, and Start waits for them.
 const state = { defaults: null, preview: null, shown: [], streams: new Map(), runs: new Map(), started: new Set() };
@@ -52,6 +55,7 @@ function requestDraw() {
     framePending = false;
     figures.update(state.shown.length ? state.shown : [state.preview]);
     scorecard.update(state.shown);
+    inspector.render(current());
     renderRunPanel();
   });
 }
@@ -383,7 +387,10 @@ window.cdnc.ready = (async () => {
   try {
     const [config, catalogue] = await Promise.all([api.defaultConfig(), api.controllers().catch(() => null)]);
     state.defaults = config;
-    if (catalogue?.controllers?.length) settings.setCatalogue(catalogue.controllers);
+    if (catalogue?.controllers?.length) {
+      settings.setCatalogue(catalogue.controllers);
+      figures.setCatalogue(catalogue.controllers);
+    }
     settings.fill(state.defaults);
     updatePreview();
   } catch (err) {

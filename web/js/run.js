@@ -15,6 +15,8 @@ export class Run {
     this.config = config;
     this.cols = Object.fromEntries([...COLUMNS, ...DERIVED].map((c) => [c, []]));
     this.iter = { iteration: [], best_mse: [] };
+    // The swarm series (SSE `swarm`): x is t [s] online, the PSO iteration offline.
+    this.swarm = { x: [], best: [], mean: [], worst: [], diversity: [], weights: [] };
     this.desired = desiredPath(config);
     this.expected = sampleCount(config);
     this.lastEventId = 0;      // highest event id applied; events at or below it are replays
@@ -58,6 +60,14 @@ export class Run {
     else if (type === 'iteration') {
       this.iter.iteration.push(data.iteration);
       this.iter.best_mse.push(data.best_mse);
+    } else if (type === 'swarm') {
+      const w = this.swarm;
+      w.x.push(this.mode === 'offline' ? data.iteration : data.t);
+      w.best.push(data.best_fitness);
+      w.mean.push(data.mean_fitness);
+      w.worst.push(data.worst_fitness);
+      w.diversity.push(data.diversity);
+      w.weights.push(Array.isArray(data.best_weights) ? data.best_weights : []);
     } else if (type === 'status') {
       if (data.status) this.status = data.status;
       if (Number.isFinite(data.progress)) this.progress = data.progress;
@@ -85,6 +95,18 @@ export class Run {
       const late = referenceAt(this.config, prev, row);
       if (late) for (const name of DERIVED) c[name][k - 1] = late[name];
     }
+  }
+
+  //! Index of the swarm record for time t (online) or iteration t (offline): the last at or
+  //! before it; -1 if none.
+  swarmIndexAt(t) {
+    const x = this.swarm.x;
+    let lo = 0, hi = x.length - 1, found = -1;
+    while (lo <= hi) {
+      const mid = (lo + hi) >> 1;
+      if (x[mid] <= t + 1e-9) { found = mid; lo = mid + 1; } else hi = mid - 1;
+    }
+    return found;
   }
 
   //! Fraction done for the progress bar: the server's figure, or samples received when larger.

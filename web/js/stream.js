@@ -10,7 +10,7 @@
 
 import { eventsUrl } from './api.js';
 
-const TYPES = ['sample', 'iteration', 'status', 'done'];
+const TYPES = ['sample', 'iteration', 'swarm', 'status', 'done'];
 
 export class RunStream {
   constructor(run, onChange) {

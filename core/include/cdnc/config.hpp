@@ -78,6 +78,9 @@ struct TuningParams {
   bool rescatter = true;       ///< online: every pso.iterations moves, every particle but the
                                ///< global best's restarts at a random position at rest (personal
                                ///< bests are kept): once a sample, and each warm-up round
+  //! online: a terminal cost, terminal_weight · (e_x² + e_y²) at the horizon's last sample k+H,
+  //! added to the fitness's sum before dividing by H [1/m²·(unit of c)]; 0 is MODEL.md's fitness.
+  double terminal_weight = 0.0;
 };
 
 //! The figures that judge a run (BASELINES.md, "Scorecard").

@@ -1,0 +1,96 @@
+// The side panel that shows, for a time (or offline PSO iteration) picked in any figure, the
+// weights that drove the robot there and the swarm's state: hovering shows it, a click pins it
+// (until "unpin" or another click). The numbers come from the run's `swarm` events.
+
+const fmt = (v) => (v == null || !Number.isFinite(v) ? '–' : Math.abs(v) >= 1e4 || (v !== 0 && Math.abs(v) < 1e-3) ? v.toExponential(3) : v.toPrecision(4));
+
+export class Inspector {
+  constructor(root, names) {
+    this.root = root;
+    this.names = names;            // kind → parameter names
+    this.at = null;                // {x, axis} shown
+    this.pinned = false;
+    this.heading = root.querySelector('[data-inspect-at]');
+    this.hint = root.querySelector('[data-inspect-hint]');
+    this.state = root.querySelector('[data-inspect-swarm]');
+    this.table = root.querySelector('[data-inspect-weights]');
+    this.unpin = root.querySelector('[data-action="unpin"]');
+    this.unpin.addEventListener('click', () => { this.pinned = false; this.unpin.hidden = true; this.root.dataset.pinned = 'false'; });
+    this.signature = '';
+  }
+
+  //! From a figure's cursor: x is t [s] (axis 'time') or a PSO iteration (axis 'iteration').
+  pick(run, x, axis, pinned) {
+    if (this.pinned && !pinned) return;
+    this.at = { x, axis };
+    if (pinned) {
+      this.pinned = true;
+      this.unpin.hidden = false;
+      this.root.dataset.pinned = 'true';
+    }
+    this.render(run);
+  }
+
+  //! Redraws for the current run (its swarm series may have grown, or another run is shown).
+  render(run) {
+    const at = this.at;
+    const w = run?.swarm;
+    if (!at || !w || !w.x.length) {
+      this.root.dataset.index = '-1';
+      if (this.signature !== 'empty') {
+        this.signature = 'empty';
+        this.heading.textContent = '–';
+        this.hint.hidden = false;
+        this.state.replaceChildren();
+        this.table.replaceChildren();
+      }
+      return;
+    }
+    const offline = run.mode === 'offline';
+    // Offline, every sample of the reported run is driven by the search's final best.
+    const index = offline && at.axis === 'time' ? w.x.length - 1 : run.swarmIndexAt(at.x);
+    const signature = `${run.id}|${index}|${w.x.length}|${at.axis}|${at.x}`;
+    if (signature === this.signature) return;
+    this.signature = signature;
+    this.root.dataset.index = String(index);
+    this.root.dataset.runId = run.id;
+    this.hint.hidden = true;
+    if (index < 0) {
+      this.heading.textContent = at.axis === 'time' ? `t = ${fmt(at.x)} s` : `iteration ${at.x}`;
+      this.state.replaceChildren();
+      this.table.replaceChildren();
+      return;
+    }
+    const k = offline ? null : Math.round(w.x[index] / (run.config?.sample_time ?? 1));
+    this.heading.textContent = at.axis === 'time'
+      ? (offline ? `t = ${fmt(at.x)} s · tuned offline: final weights (iteration ${w.x[index]})` : `t = ${fmt(w.x[index])} s · sample ${k}`)
+      : `PSO iteration ${w.x[index]}`;
+    this.root.dataset.x = String(w.x[index]);
+    const rows = [['best fitness', w.best[index]], ['mean fitness', w.mean[index]], ['worst fitness', w.worst[index]],
+      ['diversity', w.diversity[index]]];
+    this.state.replaceChildren(...rows.flatMap(([name, value]) => {
+      const dt = document.createElement('dt');
+      dt.textContent = name;
+      const dd = document.createElement('dd');
+      dd.textContent = fmt(value);
+      dd.dataset.key = name.replace(' ', '_');
+      dd.dataset.value = String(value);
+      return [dt, dd];
+    }));
+    const names = this.names.get(run.kind) ?? [];
+    const weights = w.weights[index] ?? [];
+    const head = document.createElement('tr');
+    head.innerHTML = '<th>parameter</th><th>value</th>';
+    this.table.replaceChildren(head, ...weights.map((value, i) => {
+      const tr = document.createElement('tr');
+      tr.dataset.param = names[i] ?? `w${i + 1}`;
+      const th = document.createElement('th');
+      th.textContent = tr.dataset.param;
+      const td = document.createElement('td');
+      td.textContent = fmt(value);
+      td.dataset.value = String(value);
+      tr.append(th, td);
+      return tr;
+    }));
+  }
+}
