@@ -121,6 +121,10 @@ void validate(const Config& c) {
   require_int_between("tuning.horizon", t.horizon, 1, 1000);
   require_int_between("tuning.warmup_iterations", t.warmup_iterations, 1, 100000);
   require_between("tuning.terminal_weight", t.terminal_weight, 0.0, 1e6);
+  if (!(t.discount > 0 && t.discount <= 1)) {
+    throw ConfigError("tuning.discount",
+                      "tuning.discount must be greater than 0 and at most 1, got " + format(t.discount));
+  }
   for (int i = 0; i < kCostTerms; ++i) {
     require_between(indexed("tuning.cost_weights", i), t.cost_weights[i], 0.0, 1e6);
   }

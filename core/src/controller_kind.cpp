@@ -10,8 +10,12 @@ const ControllerInfo& controller_info(ControllerKind kind) {
        "w22", "w23", "M1", "M2"},
       std::vector<std::string_view>(17, "1"),
       std::nullopt,
-      {-3, -3, -3, -3, -3, -3, -3, -3, -3, -3, -3, -3, -3, -3, -3, 0, 0},
-      {3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 0.99, 0.99}};
+      // MODEL.md's box is ±3 for all 15 network weights. The output weights w11 … w23 get ±1
+      // here (README, "Tuning"): |net| = |Σ o_i w_i| ≤ 3 N·m, the torque limit, since |o_i| < 1;
+      // beyond it a weight only saturates the actuator, and the swarm's search is better spent
+      // inside. The input weights keep ±3, M1, M2 [0, 0.99].
+      {-3, -3, -3, -3, -3, -3, -3, -3, -3, -1, -1, -1, -1, -1, -1, 0, 0},
+      {3, 3, 3, 3, 3, 3, 3, 3, 3, 1, 1, 1, 1, 1, 1, 0.99, 0.99}};
   static const ControllerInfo kKanayama{ControllerKind::kanayama,
                                         {"k_x", "k_y", "k_theta", "k_v", "k_omega"},
                                         {"1/s", "1/m²", "1/m", "1/s", "1/s"},

@@ -29,33 +29,57 @@ int thread_count(const TuningOptions& options, int particles) {
   return std::clamp(threads, 1, particles);
 }
 
+//! What shapes the online fitness (TuningParams); `plain()` is eq. 21's mean over the horizon.
+struct Shaping {
+  std::array<double, kCostTerms> cost_weights = {1, 1, 1, 1, 1};
+  double terminal_weight = 0;
+  double discount = 1;
+  static Shaping of(const TuningParams& t) { return {t.cost_weights, t.terminal_weight, t.discount}; }
+  bool is_plain() const {
+    return cost_weights == Shaping{}.cost_weights && terminal_weight == 0 && discount == 1;
+  }
+};
+
+//! Σ γ^(j−1) for j = 1 … H; exactly H when γ = 1.
+double discount_sum(double discount, int horizon) {
+  if (discount == 1.0) return horizon;
+  double sum = 0, factor = 1;
+  for (int j = 1; j <= horizon; ++j, factor *= discount) sum += factor;
+  return sum;
+}
+
 //! Online fitness: the weighted cost of samples k+1 … k+H predicted by the disturbance-free
-//! model from the current state and controller memory, divided by H. Returns +∞ once the
+//! model from the current state and controller memory, each sample j counting γ^(j−1), plus the
+//! terminal cost at k+H, divided by Σ γ^(j−1) (= H for MODEL.md's plain mean). Returns +∞ once the
 //! running total reaches `bound` (such a particle cannot improve on its best, so the rest of
 //! the horizon is not worth integrating) or when the prediction diverges.
 double horizon_cost(const Config& config, const PredictionModel& model, const Reference& ref, int k,
                     const RobotState& state, const TrackingError& error, const ControllerMemory& memory,
-                    const Weights& weights, const std::array<double, kCostTerms>& cost_weights,
-                    double bound) {
+                    const Weights& weights, const Shaping& shaping, double bound) {
   const int horizon = config.tuning.horizon;
-  const double total_bound = bound * horizon;
-  const double terminal_weight = config.tuning.terminal_weight;
+  const auto& cost_weights = shaping.cost_weights;
+  const double discount = shaping.discount;
+  const double normaliser = discount_sum(discount, horizon);
+  const double total_bound = bound * normaliser;
+  const double terminal_weight = shaping.terminal_weight;
   RobotState s = state;
   Heading heading = Heading::of(s.theta);
   ControllerMemory m = memory;
   TrackingError e = error;
   double total = 0;
+  double factor = 1;  // γ^(j−1); exactly 1 throughout when γ = 1 (MODEL.md's plain mean)
   for (int j = 1; j <= horizon; ++j) {
     const Torques tau = control(config, weights, control_input(ref, k + j - 1, s, e), m);
     model.advance(s, heading, tau);
     if (!is_finite(s)) return kInf;
     e = tracking_error(ref, k + j, s, heading.cos, heading.sin);
     const auto terms = cost_terms(ref, k + j, e, model.wheel_speeds(s));
-    for (int i = 0; i < kCostTerms; ++i) total += cost_weights[i] * terms[i];
-    if (j == horizon && terminal_weight > 0) total += terminal_weight * (e.x * e.x + e.y * e.y);
+    for (int i = 0; i < kCostTerms; ++i) total += factor * cost_weights[i] * terms[i];
+    if (j == horizon && terminal_weight > 0) total += factor * terminal_weight * (e.x * e.x + e.y * e.y);
     if (total >= total_bound) return kInf;
+    factor *= discount;
   }
-  return total / horizon;
+  return total / normaliser;
 }
 
 //! Fitness of every particle in parallel; fitness[p] is written by exactly one task, so the
@@ -165,8 +189,8 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
   Random random(pso.seed);
   Swarm swarm = make_swarm(pso, random);
   std::vector<double> fitness, draws;
-  const auto& weighted = config.tuning.cost_weights;
-  const std::array<double, kCostTerms> unweighted = {1, 1, 1, 1, 1};
+  const Shaping shaped = Shaping::of(config.tuning);
+  const Shaping plain;
 
   TuningResult result;
   result.iterations.reserve(static_cast<std::size_t>(samples));
@@ -176,7 +200,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
       config, grid, samples,
       [&](int k, const RobotState& state, const TrackingError& error) -> std::optional<Torques> {
         auto fitness_of = [&](const Weights& w, double bound) {
-          return horizon_cost(config, model, ref, k, state, error, memory, w, weighted, bound);
+          return horizon_cost(config, model, ref, k, state, error, memory, w, shaped, bound);
         };
         // The state has moved since the last sample: every personal best is scored afresh
         // (at k = 0 the personal bests are the initial positions).
@@ -194,10 +218,11 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
                   [&](int p) { return fitness_of(swarm.position[p], swarm.best_fitness[p]); });
         }
         const Weights& best = swarm.global_best();
+        // Reported as eq. 21's plain mean over the horizon, whatever shapes the fitness.
         const double best_mse =
-            weighted == unweighted
+            shaped.is_plain()
                 ? swarm.global_best_fitness()
-                : horizon_cost(config, model, ref, k, state, error, memory, best, unweighted, kInf);
+                : horizon_cost(config, model, ref, k, state, error, memory, best, plain, kInf);
         result.iterations.push_back({k + 1, best_mse});
         record_swarm(result, observer, swarm, pso, k + 1, k * config.sample_time);
         result.weights = best;

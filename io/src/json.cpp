@@ -194,6 +194,7 @@ void read_config(const json& doc, Config& c, const std::vector<std::string>& ext
       {"horizon", int_into(c.tuning.horizon)},
       {"warmup_iterations", int_into(c.tuning.warmup_iterations)},
       {"terminal_weight", number_into(c.tuning.terminal_weight)},
+      {"discount", number_into(c.tuning.discount)},
       {"rescatter", [&](const json& v, const std::string& f) {
          if (!v.is_boolean()) wrong_type(f, "true or false", v);
          c.tuning.rescatter = v.get<bool>();
@@ -302,6 +303,7 @@ json config_to_json(const Config& c) {
         {"warmup_iterations", c.tuning.warmup_iterations},
         {"rescatter", c.tuning.rescatter},
         {"terminal_weight", c.tuning.terminal_weight},
+        {"discount", c.tuning.discount},
         {"cost_weights", c.tuning.cost_weights}}},
       {"scorecard", {{"settle_time", c.scorecard.settle_time}}},
   };

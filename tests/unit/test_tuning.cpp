@@ -184,6 +184,8 @@ TEST_CASE("swarm series: one record per offline iteration, none for the final ru
 
 TEST_CASE("swarm series: one record per online sample, before its sample, at its time") {
   Config config = small(TuningMode::online);
+  config.tuning.terminal_weight = 0;  // MODEL.md's fitness: the swarm's best is the reported figure
+  config.tuning.discount = 1;
   std::vector<SwarmRecord> seen;
   int samples = 0;
   TuningObserver observer;
@@ -223,6 +225,32 @@ TEST_CASE("swarm series: one record per online sample, before its sample, at its
     config.tuning.rescatter = false;
     const TuningResult plain = tune(config);
     CHECK(scattered.swarm.back().diversity > 1.5 * plain.swarm.back().diversity);
+  }
+}
+
+TEST_CASE("fitness shaping: the terminal cost and the discount change the search, the reported figure stays eq. 21's") {
+  Config config = small(TuningMode::online);
+  config.tuning.terminal_weight = 0;
+  config.tuning.discount = 1;
+  const TuningResult plain = tune(config);
+  for (std::size_t k = 0; k < plain.swarm.size(); ++k) CHECK(plain.swarm[k].best_fitness == plain.iterations[k].best_mse);
+  for (auto [terminal, discount] : {std::pair{50.0, 1.0}, {0.0, 0.8}, {200.0, 0.9}}) {
+    CAPTURE(terminal);
+    CAPTURE(discount);
+    config.tuning.terminal_weight = terminal;
+    config.tuning.discount = discount;
+    const TuningResult shaped = tune(config, {}, {.threads = 1});
+    CHECK(same_bits(shaped, tune(config, {}, {.threads = 2})));
+    CHECK_FALSE(same_bits(shaped, plain));
+    // The swarm's figure is the shaped fitness, the iteration record eq. 21's plain mean of the
+    // same weights: they differ.
+    int differ = 0;
+    for (std::size_t k = 0; k < shaped.swarm.size(); ++k) differ += shaped.swarm[k].best_fitness != shaped.iterations[k].best_mse;
+    CHECK(differ > 15);
+    // A terminal cost only adds (so the shaped figure is the higher one with γ = 1).
+    if (discount == 1.0) {
+      for (std::size_t k = 0; k < shaped.swarm.size(); ++k) CHECK(shaped.swarm[k].best_fitness >= shaped.iterations[k].best_mse);
+    }
   }
 }
 

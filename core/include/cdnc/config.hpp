@@ -72,15 +72,19 @@ struct TuningParams {
   TuningMode mode = TuningMode::online;
   int horizon = 20; ///< samples predicted per fitness evaluation (online)
   std::array<double, kCostTerms> cost_weights = {1, 1, 1, 1, 1}; ///< shape the fitness only
-  // Two extensions to MODEL.md's online tuning (README, "Tuning"); warmup_iterations =
-  // pso.iterations with rescatter = false is the contract's plain algorithm.
+  // Extensions to MODEL.md's online tuning (README, "Tuning"). MODEL.md's plain algorithm:
+  // warmup_iterations = pso.iterations, rescatter = false, terminal_weight = 0, discount = 1
+  // (and, for the CDNC, MODEL.md's ±3 box for all 15 network weights in pso.lower/upper).
   int warmup_iterations = 375; ///< online: PSO iterations at sample 0, robot and swarm both new
   bool rescatter = true;       ///< online: every pso.iterations moves, every particle but the
                                ///< global best's restarts at a random position at rest (personal
                                ///< bests are kept): once a sample, and each warm-up round
   //! online: a terminal cost, terminal_weight · (e_x² + e_y²) at the horizon's last sample k+H,
   //! added to the fitness's sum before dividing by H [1/m²·(unit of c)]; 0 is MODEL.md's fitness.
-  double terminal_weight = 0.0;
+  double terminal_weight = 500.0;
+  //! online: the j-th predicted sample (j = 1 … H) counts γ^(j−1) in the fitness, a weighted
+  //! mean Σ γ^(j−1) c(k+j) / Σ γ^(j−1) (the terminal cost counts γ^(H−1) too); 1 is MODEL.md's mean.
+  double discount = 0.95;
 };
 
 //! The figures that judge a run (BASELINES.md, "Scorecard").
