@@ -16,15 +16,31 @@ import statistics
 import subprocess
 import sys
 
-PLAIN = {"tuning": {"warmup_iterations": 25, "rescatter": False, "position_weight": 0,
-                    "terminal_weight": 0, "clamp_schedule": False}}
-# name → (description, overlay). Later rows add one change each to the row before where that reads.
+MODEL_BOX = {"lower": [-3.0] * 15 + [0.0, 0.0], "upper": [3.0] * 15 + [0.99, 0.99]}  # MODEL.md
+TORQUE_BOX = {"lower": [-3.0] * 9 + [-1.0] * 6 + [0.0, 0.0],                      # the default
+              "upper": [3.0] * 9 + [1.0] * 6 + [0.99, 0.99]}
+
+
+def variant(box, **tuning):
+    base = {"warmup_iterations": 375, "rescatter": True, "terminal_weight": 0, "discount": 1,
+            "cost_weights": [1, 1, 1, 1, 1]}
+    return {"pso": dict(box), "tuning": {**base, **tuning}}
+
+
+# name → (description, overlay). Every overlay sets every field that differs between rows, so a
+# row means the same whatever the defaults are.
 VARIANTS = {
-    "plain": ("MODEL.md's plain algorithm", PLAIN),
-    "issue8": ("warm-up 375 + rescatter (issue 8's default)",
-               {"tuning": {"warmup_iterations": 375, "rescatter": True, "position_weight": 0,
-                           "terminal_weight": 0, "clamp_schedule": False}}),
-    "default": ("today's defaults", {}),
+    "plain": ("MODEL.md's plain algorithm (warm-up 25, no rescatter, ±3 box)",
+              variant(MODEL_BOX, warmup_iterations=25, rescatter=False)),
+    "issue8": ("+ warm-up 375, rescatter (issue 8's default)", variant(MODEL_BOX)),
+    "cw10": ("issue 8 + cost_weights 10, 10, 1, 1, 1", variant(MODEL_BOX, cost_weights=[10, 10, 1, 1, 1])),
+    "T200": ("issue 8 + terminal_weight 200", variant(MODEL_BOX, terminal_weight=200)),
+    "g0.9": ("issue 8 + discount 0.9", variant(MODEL_BOX, discount=0.9)),
+    "box": ("issue 8 + output weights in ±1", variant(TORQUE_BOX)),
+    "box-T200": ("± 1 box + terminal_weight 200", variant(TORQUE_BOX, terminal_weight=200)),
+    "box-T200-g0.9": ("± 1 box + terminal_weight 200 + discount 0.9", variant(TORQUE_BOX, terminal_weight=200, discount=0.9)),
+    "box-T1000-g0.9": ("± 1 box + terminal_weight 1000 + discount 0.9", variant(TORQUE_BOX, terminal_weight=1000, discount=0.9)),
+    "default": ("± 1 box + terminal_weight 500 + discount 0.95 (the default)", {}),
 }
 
 
