@@ -2,13 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <optional>
 #include <thread>
 
 #include "cdnc/prediction.hpp"
 #include "cdnc/swarm.hpp"
-#include "parallel_for.hpp"
+#include "cdnc/task_pool.hpp"
 #include "plant_loop.hpp"
 
 namespace cdnc {
@@ -18,6 +19,13 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 //! A fitness for comparisons: NaN (an evaluation gone wrong) never wins.
 double comparable(double fitness) { return std::isnan(fitness) ? kInf : fitness; }
+
+//! RK4 substeps of a real-plant run: it advances after every row but a completed run's last.
+std::uint64_t real_plant_substeps(const Config& config, const SimulationResult& run) {
+  std::uint64_t advanced = run.samples.size();
+  if (run.outcome == Outcome::completed && advanced > 0) --advanced;
+  return advanced * static_cast<std::uint64_t>(config.substeps);
+}
 
 bool cancelled(const TuningOptions& options) {
   return options.cancel != nullptr && options.cancel->load(std::memory_order_relaxed);
@@ -48,6 +56,20 @@ double discount_sum(double discount, int horizon) {
   return sum;
 }
 
+//! The shared pool of the options (leased for the run), or one of this run's own.
+struct PoolChoice {
+  PoolChoice(const TuningOptions& options, int particles) {
+    if (options.pool == nullptr) {
+      own.emplace(thread_count(options, particles));
+    } else {
+      lease.emplace(*options.pool);
+    }
+  }
+  TaskPool& get(const TuningOptions& options) { return own ? *own : *options.pool; }
+  std::optional<TaskPool> own;
+  std::optional<TaskPool::Lease> lease;
+};
+
 //! Online fitness: the weighted cost of samples k+1 … k+H predicted by the disturbance-free
 //! model from the current state and controller memory, each sample j counting γ^(j−1), plus the
 //! terminal cost at k+H, divided by Σ γ^(j−1) (= H for MODEL.md's plain mean). Returns +∞ once the
@@ -55,7 +77,8 @@ double discount_sum(double discount, int horizon) {
 //! the horizon is not worth integrating) or when the prediction diverges.
 double horizon_cost(const Config& config, const PredictionModel& model, const Reference& ref, int k,
                     const RobotState& state, const TrackingError& error, const ControllerMemory& memory,
-                    const Weights& weights, const Shaping& shaping, double bound) {
+                    const Weights& weights, const Shaping& shaping, double bound,
+                    std::uint64_t& advances) {
   const int horizon = config.tuning.horizon;
   const auto& cost_weights = shaping.cost_weights;
   const double discount = shaping.discount;
@@ -71,6 +94,7 @@ double horizon_cost(const Config& config, const PredictionModel& model, const Re
   for (int j = 1; j <= horizon; ++j) {
     const Torques tau = control(config, weights, control_input(ref, k + j - 1, s, e), m);
     model.advance(s, heading, tau);
+    ++advances;
     if (!is_finite(s)) return kInf;
     e = tracking_error(ref, k + j, s, heading.cos, heading.sin);
     const auto terms = cost_terms(ref, k + j, e, model.wheel_speeds(s));
@@ -85,7 +109,7 @@ double horizon_cost(const Config& config, const PredictionModel& model, const Re
 //! Fitness of every particle in parallel; fitness[p] is written by exactly one task, so the
 //! outcome does not depend on the thread count or on scheduling.
 template <class Fitness>
-void evaluate(detail::ParallelFor& pool, int particles, std::vector<double>& fitness, Fitness&& f) {
+void evaluate(TaskPool& pool, int particles, std::vector<double>& fitness, Fitness&& f) {
   fitness.resize(particles);
   pool.run(particles, [&](int p) { fitness[p] = comparable(f(p)); });
 }
@@ -93,7 +117,7 @@ void evaluate(detail::ParallelFor& pool, int particles, std::vector<double>& fit
 //! One PSO iteration: the draws on this thread, then each particle moved, scored (f(p), its
 //! personal best as the bound) and offered its personal best in parallel.
 template <class Fitness>
-void iterate(detail::ParallelFor& pool, Swarm& swarm, const PsoParams& pso, Random& random,
+void iterate(TaskPool& pool, Swarm& swarm, const PsoParams& pso, Random& random,
              std::vector<double>& draws, Fitness&& f) {
   const auto dimensions = static_cast<std::size_t>(swarm.dimensions());
   draw_move(swarm.size(), swarm.dimensions(), random, draws);
@@ -119,7 +143,8 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
                           const TuningOptions& options) {
   const RunGrid grid = make_run_grid(config);
   const PsoParams& pso = config.pso;
-  detail::ParallelFor pool(thread_count(options, pso.particles));
+  PoolChoice choice(options, pso.particles);
+  TaskPool& pool = choice.get(options);
   Random random(pso.seed);
   Swarm swarm = make_swarm(pso, random);
   std::vector<double> fitness, draws;
@@ -128,8 +153,11 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
   TuningResult result;
   result.iterations.reserve(static_cast<std::size_t>(pso.iterations));
   result.swarm.reserve(static_cast<std::size_t>(pso.iterations));
-  evaluate(pool, pso.particles, fitness,
-           [&](int p) { return episode_cost(config, grid, swarm.position[p], kInf); });
+  // Samples advanced by each particle's episodes (one slot a particle: no data race).
+  std::vector<std::uint64_t> advances(pso.particles, 0);
+  evaluate(pool, pso.particles, fitness, [&](int p) {
+    return episode_cost(config, grid, swarm.position[p], kInf, &advances[p]);
+  });
   update_bests(swarm, fitness);
   // The reported best MSE is eq. 21 unweighted, whatever cost_weights shape the fitness.
   std::optional<Weights> scored;  // the weights best_mse belongs to
@@ -140,11 +168,12 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
       break;
     }
     iterate(pool, swarm, pso, random, draws, [&](int p) {
-      return episode_cost(config, grid, swarm.position[p], swarm.best_fitness[p]);
+      return episode_cost(config, grid, swarm.position[p], swarm.best_fitness[p], &advances[p]);
     });
     if (scored != swarm.global_best()) {
       scored = swarm.global_best();
       const SimulationResult run = simulate(config, grid, *scored);
+      result.substeps += real_plant_substeps(config, run);
       best_mse = run.outcome == Outcome::completed ? run.mse : kInf;
     }
     const IterationRecord record{iteration, best_mse};
@@ -154,6 +183,7 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
   }
 
   result.weights = swarm.global_best();
+  for (std::uint64_t a : advances) result.substeps += a * static_cast<std::uint64_t>(config.substeps);
   if (result.outcome == Outcome::cancelled) return result;
   const int samples = grid.samples;
   ControllerMemory memory;
@@ -170,6 +200,7 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
           observer.on_sample(row, (pso.iterations + static_cast<double>(taken) / samples) / episodes);
         }
       });
+  result.substeps += real_plant_substeps(config, run);
   result.samples = std::move(run.samples);
   result.mse = run.mse;
   result.outcome = run.outcome;
@@ -185,12 +216,14 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
   const PsoParams& pso = config.pso;
   const int samples = grid.samples;
   const PredictionModel model(config.robot, config.sample_time, config.substeps);
-  detail::ParallelFor pool(thread_count(options, pso.particles));
+  PoolChoice choice(options, pso.particles);
+  TaskPool& pool = choice.get(options);
   Random random(pso.seed);
   Swarm swarm = make_swarm(pso, random);
   std::vector<double> fitness, draws;
   const Shaping shaped = Shaping::of(config.tuning);
   const Shaping plain;
+  std::vector<std::uint64_t> advances(pso.particles + 1, 0);  // the last: the calling thread's
 
   TuningResult result;
   result.iterations.reserve(static_cast<std::size_t>(samples));
@@ -199,13 +232,14 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
   SimulationResult run = detail::run_real_plant(
       config, grid, samples,
       [&](int k, const RobotState& state, const TrackingError& error) -> std::optional<Torques> {
-        auto fitness_of = [&](const Weights& w, double bound) {
-          return horizon_cost(config, model, ref, k, state, error, memory, w, shaped, bound);
+        auto fitness_of = [&](int p, const Weights& w, double bound) {
+          return horizon_cost(config, model, ref, k, state, error, memory, w, shaped, bound,
+                              advances[p]);
         };
         // The state has moved since the last sample: every personal best is scored afresh
         // (at k = 0 the personal bests are the initial positions).
         evaluate(pool, pso.particles, fitness,
-                 [&](int p) { return fitness_of(swarm.best_position[p], kInf); });
+                 [&](int p) { return fitness_of(p, swarm.best_position[p], kInf); });
         rescore_bests(swarm, fitness);
         const int iterations = k == 0 ? config.tuning.warmup_iterations : pso.iterations;
         for (int iteration = 0; iteration < iterations; ++iteration) {
@@ -215,14 +249,15 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
           const bool fresh_round = iteration % pso.iterations == 0 && (k > 0 || iteration > 0);
           if (config.tuning.rescatter && fresh_round) scatter_swarm(swarm, pso, random, swarm.best);
           iterate(pool, swarm, pso, random, draws,
-                  [&](int p) { return fitness_of(swarm.position[p], swarm.best_fitness[p]); });
+                  [&](int p) { return fitness_of(p, swarm.position[p], swarm.best_fitness[p]); });
         }
         const Weights& best = swarm.global_best();
         // Reported as eq. 21's plain mean over the horizon, whatever shapes the fitness.
         const double best_mse =
             shaped.is_plain()
                 ? swarm.global_best_fitness()
-                : horizon_cost(config, model, ref, k, state, error, memory, best, plain, kInf);
+                : horizon_cost(config, model, ref, k, state, error, memory, best, plain, kInf,
+                               advances[pso.particles]);
         result.iterations.push_back({k + 1, best_mse});
         record_swarm(result, observer, swarm, pso, k + 1, k * config.sample_time);
         result.weights = best;
@@ -233,6 +268,8 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
           observer.on_sample(row, static_cast<double>(result.iterations.size()) / samples);
         }
       });
+  for (std::uint64_t a : advances) result.substeps += a * static_cast<std::uint64_t>(config.substeps);
+  result.substeps += real_plant_substeps(config, run);
   result.samples = std::move(run.samples);
   result.mse = run.mse;
   result.outcome = run.outcome;

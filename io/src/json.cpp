@@ -1,4 +1,5 @@
 #include "cdnc/io/json.hpp"
+#include "cdnc/io/text.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -181,8 +182,12 @@ void read_config(const json& doc, Config& c, const std::vector<std::string>& ext
       {"c1", number_into(c.pso.c1)},
       {"c2", number_into(c.pso.c2)},
       {"velocity_clamp", number_into(c.pso.velocity_clamp)},
-      {"lower", [&](const json& v, const std::string& f) { c.pso.lower = read_parameters(v, f, c.controller.kind); }},
-      {"upper", [&](const json& v, const std::string& f) { c.pso.upper = read_parameters(v, f, c.controller.kind); }},
+      {"lower", [&](const json& v, const std::string& f) {
+         c.pso.lower = read_parameters(v, f, c.controller.kind);
+       }},
+      {"upper", [&](const json& v, const std::string& f) {
+         c.pso.upper = read_parameters(v, f, c.controller.kind);
+       }},
       {"seed", [&](const json& v, const std::string& f) {
          c.pso.seed = static_cast<std::uint64_t>(read_integer(v, f, 0, 9007199254740992.0));
        }},
@@ -249,13 +254,15 @@ std::string format_number(double value) {
 json number_or_null(double value) { return std::isfinite(value) ? json(value) : json(nullptr); }
 
 json parse_document(std::string_view text) {
+  check_document_text(text);  // UTF-8 and nesting depth, before any message quotes the input
   json doc;
   try {
     doc = json::parse(text);
   } catch (const json::parse_error& e) {
-    throw ConfigError("", std::string("malformed JSON: ") + e.what());
+    // The message quotes the last token read, which may end inside a multibyte character.
+    throw ConfigError("", to_valid_utf8(std::string("malformed JSON: ") + e.what()));
   } catch (const json::out_of_range& e) {  // 1e999: JSON has no infinity
-    throw ConfigError("", std::string("number out of range: ") + e.what());
+    throw ConfigError("", to_valid_utf8(std::string("number out of range: ") + e.what()));
   }
   if (!doc.is_object()) throw ConfigError("", "the document must be a JSON object, got " + type_name(doc));
   return doc;

@@ -2,21 +2,23 @@
 
 // cdnc headers before <httplib.h> (see NOTES.md: <resolv.h> macros).
 #include "cdnc/io/json.hpp"
+#include "connection_server.hpp"
+#include "metrics.hpp"
 #include "routes.hpp"
+#include "run_store.hpp"
 
 #include <httplib.h>
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <optional>
 #include <stdexcept>
 #include <thread>
 
 #ifndef CDNC_VERSION
 #define CDNC_VERSION "0.0.0"
-#endif
-#ifndef CDNC_DEFAULT_WEB_ROOT
-#define CDNC_DEFAULT_WEB_ROOT "web"
 #endif
 
 namespace cdnc::server {
@@ -37,45 +39,109 @@ constexpr const char* kPlaceholderPage = R"(<!doctype html>
 <a href="/api/runs">/api/runs</a>.</p></body></html>
 )";
 
-//! httplib::Server with a deeper accept queue: the library listens with a backlog of 5, so a
-//! burst of connections (64 subscribers at once, a browser opening a page) overflows it and
-//! the kernel drops SYNs, which the clients only retry after a second.
-class Listener : public httplib::Server {
- public:
-  void widen_backlog() {
-    const auto socket = svr_sock_.load();
-    if (socket != INVALID_SOCKET) ::listen(socket, SOMAXCONN);  // Linux: updates the backlog
-  }
-};
+ConnectionLimits limits_from(const ServerConfig& config) {
+  ConnectionLimits limits;
+  limits.read_timeout = config.read_timeout;
+  limits.write_timeout = config.write_timeout;
+  limits.keep_alive_timeout = config.keep_alive_timeout;
+  // Streams are capped at max_streams by their route, so http_threads always remain for the
+  // short requests.
+  limits.max_threads = static_cast<std::size_t>(config.max_streams) +
+                       static_cast<std::size_t>(config.http_threads);
+  return limits;
+}
 
 bool is_api(const std::string& path) { return path == "/api" || path.rfind("/api/", 0) == 0; }
 
+std::unique_ptr<RunStore> open_store(const ServerConfig& config) {
+  if (config.data_dir.empty()) return make_memory_store();
+  return open_sqlite_store(config.data_dir);
+}
+
+//! A file of the web root, or nothing.
+std::optional<std::string> read_file(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::nullopt;
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+//! /metrics, /api/openapi.json (web/openapi.json) and /api/docs (web/api-docs.html).
+void add_service_routes(ApiRoutes& api, httplib::Server& http, RunManager& runs,
+                        const Metrics& metrics, const std::atomic<int>& open_streams,
+                        const std::string& web_root) {
+  api.add(http, "GET", "/metrics",
+          [&runs, &metrics, &open_streams](const httplib::Request&, httplib::Response& res) {
+            res.set_content(metrics.render(runs.counts(), open_streams.load(), runs.substeps(),
+                                           version()),
+                            Metrics::kContentType);
+          });
+  const auto file_route = [&](const char* path, const char* file, const char* type) {
+    const auto full = std::filesystem::path(web_root) / file;
+    auto text = std::make_shared<const std::optional<std::string>>(read_file(full));
+    if (!*text) spdlog::warn("{} is missing: {} answers 404", full.string(), path);
+    api.add(http, "GET", path, [text, type, full](const httplib::Request&, httplib::Response& res) {
+      if (*text) {
+        res.set_content(**text, type);
+      } else {
+        send_error(res, 404, full.string() + " is not installed");
+      }
+    });
+  };
+  file_route("/api/openapi.json", "openapi.json", "application/json");
+  file_route("/api/docs", "api-docs.html", "text/html");
+}
+
+RunViews api_views() {
+  return {[](const Run& run) { return run_summary(run).dump(); },
+          [](const Run& run) { return run_detail(run).dump(); }};
+}
+
 }  // namespace
 
-const char* default_web_root() { return CDNC_DEFAULT_WEB_ROOT; }
+std::string default_web_root() {
+  // Installed: <prefix>/bin/cdnc-server and <prefix>/share/cdnc/web. The build tree mirrors it
+  // (build/share/cdnc/web links to the source's web/), so no path is baked in at build time.
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) return "share/cdnc/web";
+  return (exe.parent_path().parent_path() / "share" / "cdnc" / "web").lexically_normal().string();
+}
 
 const char* version() { return CDNC_VERSION; }
 
 HttpServer::HttpServer(const ServerConfig& config)
-    : config_(resolved(config)), runs_(config_), http_(std::make_unique<Listener>()) {
+    : config_(resolved(config)),
+      runs_(config_, open_store(config_), api_views()),
+      metrics_(std::make_shared<Metrics>()),
+      http_(std::make_unique<ConnectionServer>(limits_from(config_))) {
   if (config_.web_root.empty()) config_.web_root = default_web_root();
   auto& http = *http_;
 
-  // Every open event stream holds one of these threads (the library's default pool is 8).
-  const auto threads = static_cast<std::size_t>(config_.http_threads);
-  http.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
+  // Connections, threads and timeouts: connection_server.hpp.
   http.set_tcp_nodelay(true);
   http.set_payload_max_length(config_.max_body_bytes);
-  // An idle keep-alive connection holds its thread until this expires, also across stop().
-  http.set_keep_alive_timeout(2);
 
-  http.set_logger([](const httplib::Request& req, const httplib::Response& res) {
+  // Filled in below, once the routes are registered; the logger runs only after listen().
+  auto api_table = std::make_shared<std::shared_ptr<const ApiRoutes>>();
+  http.set_logger([metrics = metrics_, api_table](const httplib::Request& req,
+                                                  const httplib::Response& res) {
     double ms = 0;
     if (request_start) {
       ms = std::chrono::duration<double, std::milli>(SteadyClock::now() - *request_start).count();
       request_start.reset();
     }
     spdlog::info("{} {} {} {:.1f} ms", req.method, req.path, res.status, ms);
+    // Metrics by route pattern; a path no route matches is "unmatched" (API) or "static".
+    // Only API paths and /metrics are routes; the patterns are not tried on static files.
+    const bool api_path = is_api(req.path);
+    std::string route = (api_path || req.path == "/metrics") && *api_table
+                            ? (*api_table)->route_of(req.path)
+                            : std::string();
+    if (route.empty()) route = api_path ? "unmatched" : "static";
+    metrics->observe(req.method, route, res.status, ms / 1000.0);
   });
 
   // Statuses the routes did not fill in (the library's own 404, 413, 400 …) get a JSON body
@@ -108,11 +174,14 @@ HttpServer::HttpServer(const ServerConfig& config)
           what = e.what();
         } catch (...) {
         }
-        spdlog::error("{} {}: {}", req.method, req.path, what);
-        send_error(res, 500, "internal error: " + what);
+        spdlog::error("{} {}: unexpected exception: {}", req.method, req.path, what);
+        send_error(res, 500, kInternalErrorMessage);
       });
 
-  const auto api = install_routes(http, runs_, config_, open_streams_);
+  const auto api = install_routes(http, runs_, config_, open_streams_, [&](ApiRoutes& routes) {
+    add_service_routes(routes, http, runs_, *metrics_, open_streams_, config_.web_root);
+  });
+  *api_table = api;
   http.set_pre_routing_handler([api](const httplib::Request& req, httplib::Response& res) {
     request_start = SteadyClock::now();
     // For a POST, PUT or PATCH without Content-Length (curl -X PUT sends none) httplib waits
@@ -168,12 +237,16 @@ int HttpServer::bind() {
     throw std::runtime_error("cannot listen on " + config_.host + ":" +
                              std::to_string(config_.port));
   }
-  static_cast<Listener&>(*http_).widen_backlog();
+  static_cast<ConnectionServer&>(*http_).after_bind();
   config_.port = port;
   return port;
 }
 
-bool HttpServer::listen() { return http_->listen_after_bind(); }
+bool HttpServer::listen() {
+  const bool ok = http_->listen_after_bind();
+  static_cast<ConnectionServer&>(*http_).shutdown_connections();
+  return ok;
+}
 
 void HttpServer::stop() {
   // Cancelling closes every run's log, so each stream writes its last events and ends by

@@ -5,6 +5,7 @@
 // cdnc headers before <httplib.h>: httplib pulls in <resolv.h>, whose macros break Eigen.
 #include "cdnc/io/json.hpp"
 #include "cdnc/server/http_server.hpp"
+#include "run_store.hpp"
 
 #include <httplib.h>
 #include <spdlog/spdlog.h>
@@ -42,7 +43,7 @@ json optional_number(const std::optional<double>& value) {
   return value ? io::number_or_null(*value) : json(nullptr);
 }
 
-json optional_metrics(const std::optional<Metrics>& metrics) {
+json optional_metrics(const std::optional<cdnc::Metrics>& metrics) {
   return metrics ? io::metrics_to_json(*metrics) : json(nullptr);
 }
 
@@ -50,7 +51,10 @@ json optional_group(const Run& run) {
   return run.group() ? json(*run.group()) : json(nullptr);
 }
 
+}  // namespace
+
 json run_summary(const Run& run) {
+  if (const RunRecord* stored = run.stored()) return json::parse(stored->summary);
   const RunSnapshot s = run.snapshot();
   return {{"id", s.id},
           {"status", to_string(s.status)},
@@ -63,6 +67,7 @@ json run_summary(const Run& run) {
 }
 
 json run_detail(const Run& run) {
+  if (const RunRecord* stored = run.stored()) return json::parse(stored->detail);
   const RunSnapshot s = run.snapshot();
   json doc{{"id", s.id},
            {"status", to_string(s.status)},
@@ -83,6 +88,8 @@ json run_detail(const Run& run) {
   return doc;
 }
 
+namespace {
+
 //! The id in the path, or a 404 already written.
 std::shared_ptr<Run> find_run(const RunManager& runs, const httplib::Request& req,
                               httplib::Response& res) {
@@ -92,9 +99,9 @@ std::shared_ptr<Run> find_run(const RunManager& runs, const httplib::Request& re
   return run;
 }
 
-//! Answers 409 unless the run is done; returns its result otherwise.
-std::shared_ptr<const TuningResult> finished_result(const Run& run, httplib::Response& res) {
-  auto result = run.result();
+//! Answers 409 unless the run is done; returns its result (document or CSV) otherwise.
+std::optional<std::string> finished_result(const Run& run, httplib::Response& res, bool csv) {
+  auto result = csv ? run.result_csv() : run.result_document();
   if (!result) {
     const RunStatus status = run.snapshot().status;
     json body{{"error", "run " + run.id() + " is " + to_string(status) +
@@ -129,6 +136,25 @@ std::uint64_t resume_cursor(const httplib::Request& req) {
   return cursor;
 }
 
+//! GET /api/runs pages: this many runs unless ?limit= says otherwise, and at most kMaxPageSize.
+constexpr std::uint64_t kDefaultPageSize = 100;
+constexpr std::uint64_t kMaxPageSize = 1000;
+
+//! A query parameter that must be an integer in [min, max]; `fallback` when absent.
+std::uint64_t query_integer(const httplib::Request& req, const std::string& name,
+                            std::uint64_t fallback, std::uint64_t min, std::uint64_t max) {
+  if (!req.has_param(name)) return fallback;
+  const std::string text = req.get_param_value(name);
+  std::uint64_t value = 0;
+  const char* end = text.data() + text.size();
+  auto [ptr, ec] = std::from_chars(text.data(), end, value);
+  if (text.empty() || ec != std::errc() || ptr != end || value < min || value > max) {
+    throw ConfigError(name, name + " must be an integer in [" + std::to_string(min) + ", " +
+                                std::to_string(max) + "], got \"" + text + "\"");
+  }
+  return value;
+}
+
 using Handler = ApiRoutes::Handler;
 
 //! `?group=G` of GET /api/runs: a positive integer, or none.
@@ -157,9 +183,12 @@ Handler guarded(Handler handler) {
       send_error(res, 400, std::string("malformed JSON: ") + e.what());
     } catch (const QueueFull& e) {
       send_error(res, 503, e.what());
-    } catch (const std::exception& e) {
+    } catch (const StoreError& e) {
       spdlog::error("{} {}: {}", req.method, req.path, e.what());
-      send_error(res, 500, std::string("internal error: ") + e.what());
+      send_error(res, 503, e.what());
+    } catch (const std::exception& e) {
+      spdlog::error("{} {}: unexpected exception: {}", req.method, req.path, e.what());
+      send_error(res, 500, kInternalErrorMessage);
     }
   };
 }
@@ -167,10 +196,9 @@ Handler guarded(Handler handler) {
 //! One subscriber: its run and its cursor into the run's log. Counted while it lives (httplib
 //! keeps it until the response is destroyed).
 struct StreamState {
+  //! Takes over a slot already counted in `open` (see stream_events).
   StreamState(std::shared_ptr<Run> r, std::uint64_t c, std::atomic<int>& open)
-      : run(std::move(r)), cursor(c), open_streams(open) {
-    ++open_streams;
-  }
+      : run(std::move(r)), cursor(c), open_streams(open) {}
   ~StreamState() { --open_streams; }
   StreamState(const StreamState&) = delete;
   StreamState& operator=(const StreamState&) = delete;
@@ -185,7 +213,17 @@ void stream_events(const httplib::Request& req, httplib::Response& res, const Ru
                    const ServerConfig& config, std::atomic<int>& open_streams) {
   auto run = find_run(runs, req, res);
   if (!run) return;
-  auto state = std::make_shared<StreamState>(run, resume_cursor(req), open_streams);
+  const std::uint64_t cursor = resume_cursor(req);
+  // Each open stream holds a worker thread; past the cap a subscriber is told to come back
+  // rather than left waiting.
+  if (open_streams.fetch_add(1) >= config.max_streams) {
+    --open_streams;
+    res.set_header("Retry-After", "5");
+    send_error(res, 503, "too many open event streams (the limit is " +
+                             std::to_string(config.max_streams) + "); retry later");
+    return;
+  }
+  auto state = std::make_shared<StreamState>(run, cursor, open_streams);
   state->last_write = std::chrono::steady_clock::now();
   res.set_header("Cache-Control", "no-cache");
   res.set_header("X-Accel-Buffering", "no");
@@ -219,7 +257,9 @@ void stream_events(const httplib::Request& req, httplib::Response& res, const Ru
 
 void send_json(httplib::Response& res, int status, const json& body) {
   res.status = status;
-  res.set_content(body.dump(), "application/json");
+  // Strings echo the request (paths, header values, keys): replace what is not UTF-8 rather
+  // than throw while answering.
+  res.set_content(body.dump(-1, ' ', false, json::error_handler_t::replace), "application/json");
 }
 
 //! The request body as a JSON object; an empty body is the empty object (all defaults).
@@ -253,7 +293,13 @@ void ApiRoutes::add(httplib::Server& http, const std::string& method, const std:
     throw std::logic_error("ApiRoutes::add: no registration for method " + method);
   }
   auto path = std::find_if(paths_.begin(), paths_.end(), [&](const Path& p) { return p.source == pattern; });
-  if (path == paths_.end()) path = paths_.insert(paths_.end(), {pattern, std::regex(pattern), {}, {}});
+  if (path == paths_.end()) {
+    // The display name: each capture group is the run id, escaped dots are dots.
+    std::string name = std::regex_replace(pattern, std::regex(R"(\(\[\^/\]\+\))"), "{id}");
+    name = std::regex_replace(name, std::regex(R"(\\\.)"), ".");
+    path = paths_.insert(paths_.end(), {pattern, name, std::regex(pattern), {}, {}});
+  }
+  spdlog::debug("route {} {}", method, path->name);
   path->methods.push_back(method);
   // Allow lists the methods in one fixed order, whatever order the routes were added in.
   static const std::vector<std::string> kOrder = {"GET", "POST", "DELETE"};
@@ -279,6 +325,13 @@ bool ApiRoutes::answer_disallowed_method(const httplib::Request& req, httplib::R
   return false;
 }
 
+std::string ApiRoutes::route_of(const std::string& path) const {
+  for (const Path& p : paths_) {
+    if (std::regex_match(path, p.pattern)) return p.name;
+  }
+  return {};
+}
+
 void send_error(httplib::Response& res, int status, const std::string& message,
                 const std::string& field) {
   send_json(res, status,
@@ -287,7 +340,8 @@ void send_error(httplib::Response& res, int status, const std::string& message,
 
 std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManager& runs,
                                                 const ServerConfig& config,
-                                                std::atomic<int>& open_streams) {
+                                                std::atomic<int>& open_streams,
+                                                const std::function<void(ApiRoutes&)>& more) {
   auto api = std::make_shared<ApiRoutes>();
   auto add = [&](const char* method, const std::string& pattern, Handler handler) {
     api->add(http, method, pattern, guarded(std::move(handler)));
@@ -303,9 +357,12 @@ std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManage
     send_json(res, 200, io::config_to_json(default_config(kind)));
   });
 
-  add("POST", "/api/simulate", [](const httplib::Request& req, httplib::Response& res) {
+  add("POST", "/api/simulate", [&runs](const httplib::Request& req, httplib::Response& res) {
     const io::SimulateRequest request = io::simulate_request_from_json(parse_body(req));
-    send_json(res, 200, io::result_to_json(io::run(request)));
+    const auto result = io::run(request);
+    if (result.samples.size() > 1) runs.add_substeps((result.samples.size() - 1) *
+                                                 static_cast<std::uint64_t>(request.config.substeps));
+    send_json(res, 200, io::result_to_json(result));
   });
 
   add("POST", "/api/runs", [&runs](const httplib::Request& req, httplib::Response& res) {
@@ -320,11 +377,29 @@ std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManage
 
   add("GET", "/api/runs", [&runs](const httplib::Request& req, httplib::Response& res) {
     const std::optional<std::uint64_t> group = group_filter(req);
+    const std::uint64_t limit = query_integer(req, "limit", kDefaultPageSize, 1, kMaxPageSize);
+    std::uint64_t before = query_integer(req, "before", 0, 1, UINT64_MAX);
+    // One more than asked tells whether there is a next page. A group filter reads on through
+    // the pages until it has that many of the group's runs (a group's ids are consecutive).
     json list = json::array();
-    for (const auto& run : runs.list()) {
-      if (!group || run->group() == group) list.push_back(run_summary(*run));
+    for (;;) {
+      const auto page = runs.page(before, static_cast<std::size_t>(limit) + 1);
+      std::string last_id;
+      for (const auto& entry : page) {
+        json summary = entry.live ? run_summary(*entry.live) : json::parse(entry.summary);
+        last_id = summary["id"].get<std::string>();
+        if (!group || summary.value("group", json(nullptr)) == json(*group)) {
+          list.push_back(std::move(summary));
+        }
+      }
+      if (!group || list.size() > limit || page.size() <= limit) break;
+      before = std::stoull(last_id);
     }
-    send_json(res, 200, {{"runs", std::move(list)}});
+    const bool has_more = list.size() > limit;
+    if (has_more) list.erase(list.begin() + static_cast<std::ptrdiff_t>(limit), list.end());
+    json next = nullptr;
+    if (has_more && !list.empty()) next = list.back()["id"];
+    send_json(res, 200, {{"runs", std::move(list)}, {"next_before", std::move(next)}});
   });
 
   add("GET", R"(/api/runs/([^/]+))",
@@ -351,8 +426,8 @@ std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManage
       [&runs](const httplib::Request& req, httplib::Response& res) {
         auto run = find_run(runs, req, res);
         if (!run) return;
-        if (auto result = finished_result(*run, res)) {
-          send_json(res, 200, io::result_to_json(*result));
+        if (auto result = finished_result(*run, res, false)) {
+          res.set_content(*result, "application/json");
         }
       });
 
@@ -360,10 +435,10 @@ std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManage
       [&runs](const httplib::Request& req, httplib::Response& res) {
         auto run = find_run(runs, req, res);
         if (!run) return;
-        if (auto result = finished_result(*run, res)) {
+        if (auto csv = finished_result(*run, res, true)) {
           res.set_header("Content-Disposition",
                          "attachment; filename=\"cdnc-run-" + run->id() + ".csv\"");
-          res.set_content(io::samples_to_csv(result->samples), "text/csv");
+          res.set_content(*csv, "text/csv");
         }
       });
 
@@ -373,6 +448,7 @@ std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManage
       });
 
   install_controller_routes(add, runs);
+  if (more) more(*api);
 
   // Anything under /api no route took: 405 (with Allow) for a known path, else 404.
   const auto unmatched = [api](const httplib::Request& req, httplib::Response& res) {

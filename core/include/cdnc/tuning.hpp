@@ -1,8 +1,10 @@
 #pragma once
-// Tuning a controller's parameters (the CDNC's 17 weights or a baseline's gains) by global-best PSO (eqs. 22–23): offline over whole
-// episodes, or online (the paper's mode) over a receding horizon at every sample.
+// Tuning a controller's parameters (the CDNC's 17 weights or a baseline's gains) by global-best
+// PSO (eqs. 22–23): offline over whole episodes, or online (the paper's mode) over a receding
+// horizon at every sample.
 
 #include <atomic>
+#include <cstdint>
 #include <functional>
 #include <vector>
 
@@ -46,8 +48,12 @@ struct TuningObserver {
   std::function<void(const SwarmRecord&)> on_swarm;
 };
 
+class TaskPool;
+
 struct TuningOptions {
-  int threads = 0; ///< particle-evaluation threads; 0 = one per hardware core
+  int threads = 0; ///< particle-evaluation threads; 0 = one per hardware core (without `pool`)
+  TaskPool* pool = nullptr; ///< shared evaluation threads (e.g. of a server); null = a pool of
+                            ///< `threads` for this run alone
   const std::atomic<bool>* cancel = nullptr; ///< checked between iterations and samples
 };
 
@@ -61,6 +67,7 @@ struct TuningResult {
   double mse = 0;                          ///< eq. 21, unweighted, over the samples taken
   Outcome outcome = Outcome::completed;
   Metrics metrics;                         ///< the scorecard of `samples`
+  std::uint64_t substeps = 0; ///< RK4 substeps integrated, plant and prediction model together
 };
 
 //! Runs the configured tuning. The result is bit for bit the same for any `threads`.
