@@ -186,9 +186,10 @@ TEST_CASE("a server killed mid-run comes back with its runs, the unfinished ones
 
 TEST_CASE("the oldest finished runs are dropped beyond --max-data-mb") {
   TempDir data;
-  ServerProcess server({"--data-dir", data.path, "--max-data-mb", "1"});
+  ServerProcess server({"--data-dir", data.path, "--max-data-mb", "2"});
   auto client = server.client();
-  // A default online run stores about 0.25 MiB (events, result and CSV).
+  // A default online run stores about 0.5 MiB (events, result and CSV; the swarm series, its
+  // events and its result column, doubled it from 0.25 MiB).
   std::vector<std::string> ids;
   for (int i = 0; i < 6; ++i) {
     ids.push_back(start_run(*client, json::object()));
