@@ -116,7 +116,8 @@ TEST_CASE("golden closed-loop series: fixed weights, default configuration") {
 }
 
 TEST_CASE("reference figures of BASELINES.md: textbook gains on the default configuration") {
-  for (auto [kind, mse] : {std::pair{ControllerKind::kanayama, 0.4010}, {ControllerKind::ramsete, 0.3177}}) {
+  for (auto [kind_, mse] : {std::pair{ControllerKind::kanayama, 0.4010}, {ControllerKind::ramsete, 0.3177}}) {
+    const ControllerKind kind = kind_;
     CAPTURE(to_string(kind));
     const Config config = default_config(kind);
     const SimulationResult run = simulate(config, *controller_info(kind).defaults);

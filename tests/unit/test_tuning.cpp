@@ -233,7 +233,9 @@ TEST_CASE("fitness shaping: the terminal cost and the discount change the search
   config.tuning.discount = 1;
   const TuningResult plain = tune(config);
   for (std::size_t k = 0; k < plain.swarm.size(); ++k) CHECK(plain.swarm[k].best_fitness == plain.iterations[k].best_mse);
-  for (auto [terminal, discount] : {std::pair{50.0, 1.0}, {0.0, 0.8}, {200.0, 0.9}}) {
+  for (const auto& shaping : {std::pair{50.0, 1.0}, {0.0, 0.8}, {200.0, 0.9}}) {
+    const double terminal = shaping.first;  // plain variables: clang cannot capture a binding
+    const double discount = shaping.second;
     CAPTURE(terminal);
     CAPTURE(discount);
     config.tuning.terminal_weight = terminal;
