@@ -37,6 +37,25 @@ int thread_count(const TuningOptions& options, int particles) {
   return std::clamp(threads, 1, particles);
 }
 
+//! What shapes the online fitness (TuningParams); `plain()` is eq. 21's mean over the horizon.
+struct Shaping {
+  std::array<double, kCostTerms> cost_weights = {1, 1, 1, 1, 1};
+  double terminal_weight = 0;
+  double discount = 1;
+  static Shaping of(const TuningParams& t) { return {t.cost_weights, t.terminal_weight, t.discount}; }
+  bool is_plain() const {
+    return cost_weights == Shaping{}.cost_weights && terminal_weight == 0 && discount == 1;
+  }
+};
+
+//! Σ γ^(j−1) for j = 1 … H; exactly H when γ = 1.
+double discount_sum(double discount, int horizon) {
+  if (discount == 1.0) return horizon;
+  double sum = 0, factor = 1;
+  for (int j = 1; j <= horizon; ++j, factor *= discount) sum += factor;
+  return sum;
+}
+
 //! The shared pool of the options (leased for the run), or one of this run's own.
 struct PoolChoice {
   PoolChoice(const TuningOptions& options, int particles) {
@@ -52,20 +71,26 @@ struct PoolChoice {
 };
 
 //! Online fitness: the weighted cost of samples k+1 … k+H predicted by the disturbance-free
-//! model from the current state and controller memory, divided by H. Returns +∞ once the
+//! model from the current state and controller memory, each sample j counting γ^(j−1), plus the
+//! terminal cost at k+H, divided by Σ γ^(j−1) (= H for MODEL.md's plain mean). Returns +∞ once the
 //! running total reaches `bound` (such a particle cannot improve on its best, so the rest of
 //! the horizon is not worth integrating) or when the prediction diverges.
 double horizon_cost(const Config& config, const PredictionModel& model, const Reference& ref, int k,
                     const RobotState& state, const TrackingError& error, const ControllerMemory& memory,
-                    const Weights& weights, const std::array<double, kCostTerms>& cost_weights,
-                    double bound, std::uint64_t& advances) {
+                    const Weights& weights, const Shaping& shaping, double bound,
+                    std::uint64_t& advances) {
   const int horizon = config.tuning.horizon;
-  const double total_bound = bound * horizon;
+  const auto& cost_weights = shaping.cost_weights;
+  const double discount = shaping.discount;
+  const double normaliser = discount_sum(discount, horizon);
+  const double total_bound = bound * normaliser;
+  const double terminal_weight = shaping.terminal_weight;
   RobotState s = state;
   Heading heading = Heading::of(s.theta);
   ControllerMemory m = memory;
   TrackingError e = error;
   double total = 0;
+  double factor = 1;  // γ^(j−1); exactly 1 throughout when γ = 1 (MODEL.md's plain mean)
   for (int j = 1; j <= horizon; ++j) {
     const Torques tau = control(config, weights, control_input(ref, k + j - 1, s, e), m);
     model.advance(s, heading, tau);
@@ -73,10 +98,12 @@ double horizon_cost(const Config& config, const PredictionModel& model, const Re
     if (!is_finite(s)) return kInf;
     e = tracking_error(ref, k + j, s, heading.cos, heading.sin);
     const auto terms = cost_terms(ref, k + j, e, model.wheel_speeds(s));
-    for (int i = 0; i < kCostTerms; ++i) total += cost_weights[i] * terms[i];
+    for (int i = 0; i < kCostTerms; ++i) total += factor * cost_weights[i] * terms[i];
+    if (j == horizon && terminal_weight > 0) total += factor * terminal_weight * (e.x * e.x + e.y * e.y);
     if (total >= total_bound) return kInf;
+    factor *= discount;
   }
-  return total / horizon;
+  return total / normaliser;
 }
 
 //! Fitness of every particle in parallel; fitness[p] is written by exactly one task, so the
@@ -102,6 +129,16 @@ void iterate(TaskPool& pool, Swarm& swarm, const PsoParams& pso, Random& random,
   pick_global_best(swarm);
 }
 
+//! The swarm's record for the observer and the result; `result.swarm` was reserved, so this
+//! allocates nothing.
+void record_swarm(TuningResult& result, const TuningObserver& observer, const Swarm& swarm,
+                  const PsoParams& pso, int iteration, double t) {
+  const SwarmSpread spread = swarm_spread(swarm, pso);
+  result.swarm.push_back({iteration, t, spread.best, spread.mean, spread.worst, spread.diversity,
+                          swarm.global_best()});
+  if (observer.on_swarm) observer.on_swarm(result.swarm.back());
+}
+
 TuningResult tune_offline(const Config& config, const TuningObserver& observer,
                           const TuningOptions& options) {
   const RunGrid grid = make_run_grid(config);
@@ -115,6 +152,7 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
 
   TuningResult result;
   result.iterations.reserve(static_cast<std::size_t>(pso.iterations));
+  result.swarm.reserve(static_cast<std::size_t>(pso.iterations));
   // Samples advanced by each particle's episodes (one slot a particle: no data race).
   std::vector<std::uint64_t> advances(pso.particles, 0);
   evaluate(pool, pso.particles, fitness, [&](int p) {
@@ -141,6 +179,7 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
     const IterationRecord record{iteration, best_mse};
     result.iterations.push_back(record);
     if (observer.on_iteration) observer.on_iteration(record, iteration / episodes);
+    record_swarm(result, observer, swarm, pso, iteration, 0.0);
   }
 
   result.weights = swarm.global_best();
@@ -182,18 +221,19 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
   Random random(pso.seed);
   Swarm swarm = make_swarm(pso, random);
   std::vector<double> fitness, draws;
-  const auto& weighted = config.tuning.cost_weights;
-  const std::array<double, kCostTerms> unweighted = {1, 1, 1, 1, 1};
+  const Shaping shaped = Shaping::of(config.tuning);
+  const Shaping plain;
   std::vector<std::uint64_t> advances(pso.particles + 1, 0);  // the last: the calling thread's
 
   TuningResult result;
   result.iterations.reserve(static_cast<std::size_t>(samples));
+  result.swarm.reserve(static_cast<std::size_t>(samples));
   ControllerMemory memory;  // of the real run
   SimulationResult run = detail::run_real_plant(
       config, grid, samples,
       [&](int k, const RobotState& state, const TrackingError& error) -> std::optional<Torques> {
         auto fitness_of = [&](int p, const Weights& w, double bound) {
-          return horizon_cost(config, model, ref, k, state, error, memory, w, weighted, bound,
+          return horizon_cost(config, model, ref, k, state, error, memory, w, shaped, bound,
                               advances[p]);
         };
         // The state has moved since the last sample: every personal best is scored afresh
@@ -212,12 +252,14 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
                   [&](int p) { return fitness_of(p, swarm.position[p], swarm.best_fitness[p]); });
         }
         const Weights& best = swarm.global_best();
+        // Reported as eq. 21's plain mean over the horizon, whatever shapes the fitness.
         const double best_mse =
-            weighted == unweighted
+            shaped.is_plain()
                 ? swarm.global_best_fitness()
-                : horizon_cost(config, model, ref, k, state, error, memory, best, unweighted, kInf,
-                           advances[pso.particles]);
+                : horizon_cost(config, model, ref, k, state, error, memory, best, plain, kInf,
+                               advances[pso.particles]);
         result.iterations.push_back({k + 1, best_mse});
+        record_swarm(result, observer, swarm, pso, k + 1, k * config.sample_time);
         result.weights = best;
         return requested_torques(config, best, control_input(ref, k, state, error), memory);
       },
@@ -243,6 +285,7 @@ TuningResult tune(const Config& config, const TuningObserver& observer, const Tu
                             ? tune_offline(config, observer, options)
                             : tune_online(config, observer, options);
   result.kind = config.controller.kind;
+  result.mode = config.tuning.mode;
   return result;
 }
 

@@ -198,6 +198,8 @@ void read_config(const json& doc, Config& c, const std::vector<std::string>& ext
        }},
       {"horizon", int_into(c.tuning.horizon)},
       {"warmup_iterations", int_into(c.tuning.warmup_iterations)},
+      {"terminal_weight", number_into(c.tuning.terminal_weight)},
+      {"discount", number_into(c.tuning.discount)},
       {"rescatter", [&](const json& v, const std::string& f) {
          if (!v.is_boolean()) wrong_type(f, "true or false", v);
          c.tuning.rescatter = v.get<bool>();
@@ -307,6 +309,8 @@ json config_to_json(const Config& c) {
         {"horizon", c.tuning.horizon},
         {"warmup_iterations", c.tuning.warmup_iterations},
         {"rescatter", c.tuning.rescatter},
+        {"terminal_weight", c.tuning.terminal_weight},
+        {"discount", c.tuning.discount},
         {"cost_weights", c.tuning.cost_weights}}},
       {"scorecard", {{"settle_time", c.scorecard.settle_time}}},
   };
@@ -372,6 +376,46 @@ json iterations_to_json(const std::vector<IterationRecord>& iterations) {
 
 json weights_to_json(const Weights& weights) { return numbers_to_json(weights); }
 
+json swarm_record_to_json(const SwarmRecord& record, TuningMode mode) {
+  json doc = json::object();
+  if (mode == TuningMode::online) {
+    doc["t"] = record.t;
+  } else {
+    doc["iteration"] = record.iteration;
+  }
+  doc["best_fitness"] = number_or_null(record.best_fitness);
+  doc["mean_fitness"] = number_or_null(record.mean_fitness);
+  doc["worst_fitness"] = number_or_null(record.worst_fitness);
+  doc["diversity"] = number_or_null(record.diversity);
+  doc["best_weights"] = weights_to_json(record.best_weights);
+  return doc;
+}
+
+json swarm_to_json(const std::vector<SwarmRecord>& records, TuningMode mode) {
+  json index = json::array(), best = json::array(), mean = json::array(), worst = json::array(),
+       diversity = json::array(), weights = json::array();
+  for (const SwarmRecord& record : records) {
+    if (mode == TuningMode::online) {
+      index.push_back(record.t);
+    } else {
+      index.push_back(record.iteration);
+    }
+    best.push_back(number_or_null(record.best_fitness));
+    mean.push_back(number_or_null(record.mean_fitness));
+    worst.push_back(number_or_null(record.worst_fitness));
+    diversity.push_back(number_or_null(record.diversity));
+    weights.push_back(weights_to_json(record.best_weights));
+  }
+  json doc = json::object();
+  doc[mode == TuningMode::online ? "t" : "iteration"] = std::move(index);
+  doc["best_fitness"] = std::move(best);
+  doc["mean_fitness"] = std::move(mean);
+  doc["worst_fitness"] = std::move(worst);
+  doc["diversity"] = std::move(diversity);
+  doc["best_weights"] = std::move(weights);
+  return doc;
+}
+
 json metrics_to_json(const Metrics& m) {
   auto settled = [](const std::optional<double>& value) { return value ? number_or_null(*value) : json(nullptr); };
   return {{"mse", number_or_null(m.mse)},
@@ -395,6 +439,7 @@ json result_to_json(const TuningResult& result) {
   return {{"kind", to_string(result.kind)},
           {"samples", samples_to_json(result.samples)},
           {"iterations", iterations_to_json(result.iterations)},
+          {"swarm", swarm_to_json(result.swarm, result.mode)},
           {"weights", weights_to_json(result.weights)},
           {"mse", number_or_null(result.mse)},
           {"metrics", metrics_to_json(result.metrics)},

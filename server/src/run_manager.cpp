@@ -643,6 +643,13 @@ void RunManager::execute(const std::shared_ptr<Run>& run) {
     touch(run);
   };
 
+  const TuningMode mode = run->config().tuning.mode;
+  observer.on_swarm = [&](const SwarmRecord& record) {
+    const std::string data = io::swarm_record_to_json(record, mode).dump();
+    std::lock_guard lock(run->mutex_);
+    run->publish_locked(EventType::swarm, data);
+  };
+
   TuningOptions options;
   options.pool = &pool_;
   options.cancel = &run->cancel_;

@@ -113,6 +113,11 @@ def main(binary, web_root):
         description = spec["paths"]["/api/runs/{id}/events"]["get"]["description"]
         sample = schema_of("Sample")
         run_status = schema_of("RunStatus")
+        swarm_record = schema_of("SwarmRecord")
+        iteration = validator({"type": "object", "required": ["iteration", "best_mse"],
+                               "properties": {"iteration": {"type": "integer"},
+                                              "best_mse": {"type": ["number", "null"]}},
+                               "additionalProperties": False})
         for block in payload.decode().strip().split("\n\n"):
             lines = dict(line.split(": ", 1) for line in block.split("\n"))
             if f"`{lines['event']}`" not in description:
@@ -120,6 +125,10 @@ def main(binary, web_root):
             data = json.loads(lines["data"])
             if lines["event"] == "sample":
                 sample.validate(data)
+            elif lines["event"] == "swarm":
+                swarm_record.validate(data)
+            elif lines["event"] == "iteration":
+                iteration.validate(data)
             else:
                 run_status.validate(data["status"])
 
