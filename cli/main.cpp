@@ -9,8 +9,13 @@
 #include <iterator>
 #include <sstream>
 #include <string>
+#include <tuple>
+#include <utility>
+
+#include <unistd.h>
 
 #include "cdnc/io/json.hpp"
+#include "cdnc/io/study_json.hpp"
 
 namespace {
 
@@ -21,6 +26,9 @@ const char* kUsage = R"(usage:
   cdnc tune [--threads N] FILE|-    tune the controller by PSO (offline or online)
   cdnc compare [--threads N] FILE|- tune every controller kind on one configuration
   cdnc config [--kind KIND]         print the default configuration (of a kind)
+  cdnc study [--shard I/N] [--threads N] FILE|-
+                                    run a robustness study: one JSON line per trial
+  cdnc study-summary                read trial lines on stdin, print the summary
   cdnc --help
 
 FILE holds a JSON configuration (partial: it merges over the defaults); - reads stdin.
@@ -30,6 +38,9 @@ except that kanayama and ramsete default to their textbook gains.
 compare takes no weights, pso.lower, pso.upper or controller.kind: each kind has its own.
 Output on stdout: {"samples": {column: [...]}, "mse": ..., "metrics": {...}, ...};
 compare prints {"controllers": [{"kind", "weights", "mse", "metrics", "outcome"}, ...]}.
+study prints {"trial", "values", "outcome", "failed", "metrics"} per trial, in trial order;
+--shard I/N runs the trials whose index is I mod N (0 <= I < N): the lines of all N shards,
+sorted by trial, are byte for byte those of the whole study.
 Exit status 2 on bad input.
 )";
 
@@ -65,6 +76,91 @@ int parse_threads(const std::string& text) {
   return threads;
 }
 
+//! "I/N" with 0 ≤ I < N ≤ kMaxStudyTrials.
+std::pair<int, int> parse_shard(const std::string& text) {
+  const auto slash = text.find('/');
+  int shard = -1, shards = -1;
+  try {
+    std::size_t used_i = 0, used_n = 0;
+    if (slash != std::string::npos) {
+      shard = std::stoi(text.substr(0, slash), &used_i);
+      shards = std::stoi(text.substr(slash + 1), &used_n);
+      if (used_i != slash || used_n != text.size() - slash - 1) shard = -1;
+    }
+  } catch (const std::exception&) {
+    shard = -1;
+  }
+  if (shard < 0 || shards < 1 || shards > cdnc::kMaxStudyTrials || shard >= shards) {
+    throw UsageError("--shard must be I/N with 0 <= I < N <= " + std::to_string(cdnc::kMaxStudyTrials) +
+                     ", got " + text);
+  }
+  return {shard, shards};
+}
+
+//! A progress bar on stderr, drawn only when stderr is a terminal.
+class ProgressBar {
+ public:
+  explicit ProgressBar(int total) : total_(total), enabled_(isatty(STDERR_FILENO) == 1 && total > 0) {}
+  void advance() {
+    ++done_;
+    if (!enabled_) return;
+    const int width = 40;
+    const int filled = static_cast<int>(static_cast<long long>(done_) * width / total_);
+    if (filled == drawn_ && done_ != total_) return;
+    drawn_ = filled;
+    std::cerr << "\r[" << std::string(filled, '#') << std::string(width - filled, ' ') << "] " << done_ << "/"
+              << total_ << (done_ == total_ ? "\n" : "") << std::flush;
+  }
+
+ private:
+  int total_, done_ = 0, drawn_ = -1;
+  bool enabled_;
+};
+
+int run_study_command(int argc, char** argv) {
+  using namespace cdnc;
+  StudyOptions options;
+  std::string path;
+  for (int i = 2; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--threads" && i + 1 < argc) {
+      options.threads = parse_threads(argv[++i]);
+    } else if (arg.rfind("--threads=", 0) == 0) {
+      options.threads = parse_threads(arg.substr(10));
+    } else if (arg == "--shard" && i + 1 < argc) {
+      std::tie(options.shard, options.shards) = parse_shard(argv[++i]);
+    } else if (arg.rfind("--shard=", 0) == 0) {
+      std::tie(options.shard, options.shards) = parse_shard(arg.substr(8));
+    } else if (path.empty() && (arg == "-" || arg[0] != '-')) {
+      path = arg;
+    } else {
+      throw UsageError("unexpected argument " + arg);
+    }
+  }
+  if (path.empty()) throw UsageError("study needs FILE or -");
+  const Study study = io::study_from_json(io::parse_document(read_input(path)));
+  const int count = options.shard < study.trials
+                        ? (study.trials - options.shard + options.shards - 1) / options.shards
+                        : 0;
+  ProgressBar progress(count);
+  std::ios::sync_with_stdio(false);
+  run_study(study, options, [&](const TrialResult& trial) {
+    std::cout << io::trial_line(study, trial) << '\n';
+    progress.advance();
+  });
+  std::cout.flush();
+  return 0;
+}
+
+int run_summary_command() {
+  using namespace cdnc;
+  const std::string text{std::istreambuf_iterator<char>(std::cin), std::istreambuf_iterator<char>()};
+  std::vector<std::string> fields;
+  const std::vector<TrialRecord> records = io::trial_records_from_lines(text, fields);
+  std::cout << io::summary_to_json(summarize(fields, records)).dump() << "\n";
+  return 0;
+}
+
 int run(int argc, char** argv) {
   using namespace cdnc;
   if (argc < 2) throw UsageError("missing command");
@@ -83,6 +179,8 @@ int run(int argc, char** argv) {
     std::cout << io::result_to_json(io::run(request)).dump() << "\n";
     return 0;
   }
+  if (command == "study") return run_study_command(argc, argv);
+  if (command == "study-summary" && argc == 2) return run_summary_command();
   if (command == "tune" || command == "compare") {
     TuningOptions options;
     std::string path;

@@ -12,6 +12,7 @@ add_library(cdnc_core
   src/simulation.cpp
   src/swarm.cpp
   src/tuning.cpp
+  src/study.cpp
 )
 add_library(cdnc::core ALIAS cdnc_core)
 target_include_directories(cdnc_core PUBLIC include PRIVATE src)

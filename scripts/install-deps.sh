@@ -6,7 +6,7 @@ set -euo pipefail
 
 build_packages=(cmake g++ make pkg-config libcpp-httplib-dev nlohmann-json3-dev libspdlog-dev
                 doctest-dev nodejs npm python3)
-test_packages=(chromium podman buildah runc debootstrap curl)
+test_packages=(chromium podman buildah runc debootstrap curl slurm-wlm munge python3-yaml)
 
 case "${1:-build}" in
   build) wanted=("${build_packages[@]}") ;;

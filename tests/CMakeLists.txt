@@ -1,6 +1,7 @@
 add_subdirectory(unit)
 add_subdirectory(golden)
 add_subdirectory(cli)
+add_subdirectory(distributed)
 if(CDNC_BUILD_SERVER)
   add_subdirectory(endpoint)
   add_subdirectory(browser)

@@ -10,10 +10,11 @@ namespace cdnc::detail {
 
 //! Policy: std::optional<Torques>(int k, const RobotState&, const TrackingError&), the torques
 //! requested at k before the actuator limit (applied here); an empty answer cancels the run.
-//! OnSample: void(const Sample&). The result carries the scorecard of its rows.
+//! OnSample: void(const Sample&). The result carries the scorecard of its rows. `plant` is the
+//! real robot: config.robot, except in a study that varies the plant and not the controller.
 template <class Policy, class OnSample>
-SimulationResult run_real_plant(const Config& config, const RunGrid& grid, int samples,
-                                Policy&& policy, OnSample&& on_sample) {
+SimulationResult run_real_plant(const Config& config, const RobotParams& plant, const RunGrid& grid,
+                                int samples, Policy&& policy, OnSample&& on_sample) {
   SimulationResult result;
   result.samples.reserve(samples);
   const Reference& ref = grid.reference;
@@ -21,7 +22,7 @@ SimulationResult run_real_plant(const Config& config, const RunGrid& grid, int s
   double total_cost = 0;
   for (int k = 0; k < samples; ++k) {
     const TrackingError error = tracking_error(ref, k, state);
-    const WheelSpeeds wheels = wheel_speeds(config.robot, state);
+    const WheelSpeeds wheels = wheel_speeds(plant, state);
     const std::optional<Torques> requested = policy(k, state, error);
     if (!requested) {
       result.outcome = Outcome::cancelled;
@@ -37,7 +38,7 @@ SimulationResult run_real_plant(const Config& config, const RunGrid& grid, int s
     total_cost += row.cost;
     on_sample(row);
     if (k + 1 == samples) break;
-    advance_sample(config.robot, state, torques, config.sample_time, config.substeps,
+    advance_sample(plant, state, torques, config.sample_time, config.substeps,
                    grid.disturbance, k);
     if (!is_finite(state)) {
       result.outcome = Outcome::diverged;

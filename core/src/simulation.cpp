@@ -27,9 +27,14 @@ RunGrid make_run_grid(const Config& config, int extra_reference_samples) {
 }
 
 SimulationResult simulate(const Config& config, const RunGrid& grid, const Weights& weights) {
+  return simulate(config, grid, weights, config.robot);
+}
+
+SimulationResult simulate(const Config& config, const RunGrid& grid, const Weights& weights,
+                          const RobotParams& plant) {
   ControllerMemory memory;
   return detail::run_real_plant(
-      config, grid, grid.samples,
+      config, plant, grid, grid.samples,
       [&](int k, const RobotState& state, const TrackingError& error) -> std::optional<Torques> {
         return requested_torques(config, weights, control_input(grid.reference, k, state, error), memory);
       },
@@ -50,7 +55,7 @@ SimulationResult simulate_open_loop(const Config& config, const std::vector<Torq
                                      " pairs (one a sample), got " + std::to_string(torques.size()));
   }
   return detail::run_real_plant(
-      config, grid, static_cast<int>(torques.size()),
+      config, config.robot, grid, static_cast<int>(torques.size()),
       [&](int k, const RobotState&, const TrackingError&) -> std::optional<Torques> {
         return torques[k];  // run_real_plant applies the actuator limit
       },

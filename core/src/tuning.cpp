@@ -120,7 +120,7 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
   const int samples = grid.samples;
   ControllerMemory memory;
   SimulationResult run = detail::run_real_plant(
-      config, grid, samples,
+      config, options.plant_robot ? *options.plant_robot : config.robot, grid, samples,
       [&](int k, const RobotState& state, const TrackingError& error) -> std::optional<Torques> {
         if (cancelled(options)) return std::nullopt;
         return requested_torques(config, result.weights, control_input(grid.reference, k, state, error),
@@ -158,7 +158,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
   result.iterations.reserve(static_cast<std::size_t>(samples));
   ControllerMemory memory;  // of the real run
   SimulationResult run = detail::run_real_plant(
-      config, grid, samples,
+      config, options.plant_robot ? *options.plant_robot : config.robot, grid, samples,
       [&](int k, const RobotState& state, const TrackingError& error) -> std::optional<Torques> {
         auto fitness_of = [&](const Weights& w, double bound) {
           return horizon_cost(config, model, ref, k, state, error, memory, w, weighted, bound);

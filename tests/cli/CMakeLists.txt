@@ -1,3 +1,5 @@
 find_package(Python3 COMPONENTS Interpreter REQUIRED)
 add_test(NAME cli.end_to_end
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_cli.py $<TARGET_FILE:cdnc>)
+add_test(NAME cli.study
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_study.py $<TARGET_FILE:cdnc>)

@@ -18,6 +18,8 @@ add_executable(cdnc_unit_tests
   test_swarm.cpp
   test_tuning.cpp
   test_json.cpp
+  test_study.cpp
+  test_study_json.cpp
 )
 target_link_libraries(cdnc_unit_tests PRIVATE cdnc::io doctest::doctest cdnc_warnings)
 doctest_discover_tests(cdnc_unit_tests TEST_PREFIX "unit.")

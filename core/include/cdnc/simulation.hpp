@@ -79,6 +79,10 @@ RunGrid make_run_grid(const Config& config, int extra_reference_samples = 0);
 //! ConfigError for `weights`) drives the real plant for N samples.
 SimulationResult simulate(const Config& config, const Weights& weights);
 SimulationResult simulate(const Config& config, const RunGrid& grid, const Weights& weights);
+//! The same with a real plant whose robot differs from config.robot (which the controller
+//! keeps, e.g. in its dynamic inversion): a study's model mismatch.
+SimulationResult simulate(const Config& config, const RunGrid& grid, const Weights& weights,
+                          const RobotParams& plant);
 
 //! Open loop: one [τ_r, τ_l] pair a sample (saturated at ±torque_limit like the controller's),
 //! as many samples as pairs. Throws ConfigError (field `torques`) for more pairs than N.

@@ -29,6 +29,9 @@ struct TuningObserver {
 struct TuningOptions {
   int threads = 0; ///< particle-evaluation threads; 0 = one per hardware core
   const std::atomic<bool>* cancel = nullptr; ///< checked between iterations and samples
+  //! The real plant's robot, if not config.robot (a study's mismatch): the controller, the
+  //! offline episodes and the online prediction model keep config.robot.
+  const RobotParams* plant_robot = nullptr;
 };
 
 struct TuningResult {
