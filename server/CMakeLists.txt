@@ -10,6 +10,8 @@ add_library(cdnc_server
   src/http_server.cpp
   src/routes.cpp
   src/routes_controllers.cpp
+  src/routes_studies.cpp
+  src/study_manager.cpp
   src/run_manager.cpp
   src/server_config.cpp
 )

@@ -8,6 +8,7 @@ const char* to_string(EventType type) {
     case EventType::iteration: return "iteration";
     case EventType::status: return "status";
     case EventType::done: return "done";
+    case EventType::trial: return "trial";
   }
   return "unknown";
 }

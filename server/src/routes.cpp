@@ -373,6 +373,7 @@ std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManage
       });
 
   install_controller_routes(add, runs);
+  install_study_routes(add, runs, config, open_streams);
 
   // Anything under /api no route took: 405 (with Allow) for a known path, else 404.
   const auto unmatched = [api](const httplib::Request& req, httplib::Response& res) {

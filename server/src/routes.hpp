@@ -56,6 +56,10 @@ using AddRoute = std::function<void(const char* method, const std::string& patte
 //! GET /api/controllers and POST /api/compare (routes_controllers.cpp).
 void install_controller_routes(const AddRoute& add, RunManager& runs);
 
+//! /api/studies (routes_studies.cpp); the study manager lives as long as the routes.
+void install_study_routes(const AddRoute& add, const RunManager& runs, const ServerConfig& config,
+                          std::atomic<int>& open_streams);
+
 //! The request body as a JSON object; an empty body is the empty object (all defaults).
 nlohmann::json parse_body(const httplib::Request& req);
 

@@ -15,6 +15,7 @@ add_executable(endpoint_tests
   test_events.cpp
   test_lifecycle.cpp
   test_controllers.cpp
+  test_studies.cpp
 )
 target_compile_features(endpoint_tests PRIVATE cxx_std_20)
 target_compile_definitions(endpoint_tests PRIVATE CDNC_SERVER_BIN="$<TARGET_FILE:cdnc-server>")

@@ -72,7 +72,7 @@ struct FailureLimit {
 
 inline constexpr int kMaxStudyTrials = 100000;
 //! RK4 substeps of one whole study (trials × the work of one trial), like kMaxTuningSubsteps.
-inline constexpr double kMaxStudySubsteps = 1e11;
+inline constexpr double kMaxStudySubsteps = 1e12;
 
 struct Study {
   Config base;                          ///< validated on its own (its fields named `base.…`)

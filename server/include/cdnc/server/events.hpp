@@ -13,7 +13,7 @@
 
 namespace cdnc::server {
 
-enum class EventType { sample, iteration, status, done };
+enum class EventType { sample, iteration, status, done, trial };  ///< trial: studies
 
 const char* to_string(EventType type);
 
