@@ -28,3 +28,15 @@ set_tests_properties(browser.compare PROPERTIES
   LABELS browser
   TIMEOUT 240
   RUN_SERIAL TRUE)
+
+# The robustness study view (issue 11): prefill, start, live figures, done.
+add_test(NAME browser.study
+  COMMAND ${NODE_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/study.test.mjs
+          --server $<TARGET_FILE:cdnc-server>
+          --web-root ${PROJECT_SOURCE_DIR}/web
+          --artifacts ${PROJECT_SOURCE_DIR}/test-artifacts/browser
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(browser.study PROPERTIES
+  LABELS browser
+  TIMEOUT 240
+  RUN_SERIAL TRUE)

@@ -112,7 +112,7 @@ export async function launchBrowser(chromium, viewport = { width: 1400, height: 
   page.on('console', (msg) => {
     if (msg.type() === 'error') errors.push(msg.text());
   });
-  page.on('pageerror', (err) => errors.push(`pageerror: ${err.message}`));
+  page.on('pageerror', (err) => { errors.push(`pageerror: ${err.message}`); if (process.env.CDNC_DEBUG) console.error(err.stack); });
   return {
     context,
     page,

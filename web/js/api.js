@@ -34,3 +34,8 @@ export const cancelRun = (id) => request('DELETE', `/api/runs/${encodeURICompone
 export const eventsUrl = (id) => `/api/runs/${encodeURIComponent(id)}/events`;
 export const csvUrl = (id) => `/api/runs/${encodeURIComponent(id)}/result.csv`;
 export const jsonUrl = (id) => `/api/runs/${encodeURIComponent(id)}/result`;
+// Robustness studies (README, "Robustness studies").
+export const startStudy = (body) => request('POST', '/api/studies', body);
+export const getStudy = (id) => request('GET', `/api/studies/${encodeURIComponent(id)}`);
+export const cancelStudy = (id) => request('DELETE', `/api/studies/${encodeURIComponent(id)}`);
+export const studyEventsUrl = (id) => `/api/studies/${encodeURIComponent(id)}/events`;

@@ -12,6 +12,7 @@ import { SettingsForm } from './form.js';
 import { Run } from './run.js';
 import { Scorecard } from './scorecard.js';
 import { RunStream } from './stream.js';
+import { StudyView } from './study.js';
 
 const $ = (sel) => document.querySelector(sel);
 const el = {
@@ -35,7 +36,7 @@ const el = {
 };
 
 const settings = new SettingsForm(el.form);
-const figures = new Figures(document);
+const figures = new Figures(document.querySelector('main.figures'));   // the study view has its own
 const scorecard = new Scorecard($('[data-scorecard]'));
 // `preview` is an empty run of the form's settings, shown before any run so that 4a draws the path.
 // `started` holds the runs this page started: Stop cancels those, and Start waits for them.
@@ -358,6 +359,8 @@ el.reset.addEventListener('click', async () => {
   updatePreview();
 });
 $('[data-action="refresh-runs"]').addEventListener('click', refreshRuns);
+const study = new StudyView($('[data-study]'), { settings, defaults: () => state.defaults });
+$('[data-action="open-study"]').addEventListener('click', () => study.open());
 $('[data-action="clear-compare"]').addEventListener('click', () => { if (current()) show(current()); });
 
 // Read-only handle for the browser test and for poking around in the console.
@@ -367,6 +370,7 @@ window.cdnc = {
   get shown() { return [...state.shown]; },
   figures,
   scorecard,
+  study,
   streams: state.streams,
   redraw: () => requestDraw(),
   ready: null,

@@ -1,0 +1,382 @@
+// The study view: a robustness study (Monte Carlo over the robot, the start and the disturbance)
+// of the form's configuration and the last finished run's weights, drawn live as the trials
+// arrive over /api/studies/{id}/events: a histogram of a metric with its failure limit, the
+// metric against a varied field, and the x–y paths of the first 100 trials over the reference.
+// Events only fill arrays; drawing happens on the next animation frame.
+
+import uPlot from '../vendor/uPlot.esm.js';
+import * as api from './api.js';
+import { desiredPath } from './reference.js';
+
+export const STUDY_METRICS = ['rms_position', 'max_position', 'mse', 'rms_heading', 'iae_position', 'effort',
+  'saturated', 'wheel_limited'];
+const MAX_PATHS = 100;
+const BINS = 24;
+const PASS = '#1f6fb4';
+const FAIL = '#c0392b';
+const REF = '#e8710a';
+
+const round = (v, digits = 4) => Number(v.toPrecision(digits));
+
+//! The default study of a configuration: mass and inertia ±30 %, start ±0.3 m and ±0.5 rad,
+//! disturbance amplitude 0–0.05, 200 trials; `weights` if known (a baseline without them takes
+//! its textbook gains on the server).
+export function defaultStudy(config, weights) {
+  const base = structuredClone(config);
+  delete base.realtime_factor;
+  // The PSO box is per kind and the draft may hold another kind's: the server fills in the
+  // study kind's own (it matters only with "tune": true).
+  if (base.pso) { delete base.pso.lower; delete base.pso.upper; }
+  if (weights) base.weights = weights;
+  const { mass, inertia } = config.robot;
+  const { x, y, theta } = config.initial_pose;
+  return {
+    base,
+    trials: 200,
+    seed: 1,
+    variations: [
+      { field: 'robot.mass', uniform: [round(mass * 0.7), round(mass * 1.3)] },
+      { field: 'robot.inertia', uniform: [round(inertia * 0.7), round(inertia * 1.3)] },
+      { field: 'initial_pose.x', uniform: [round(x - 0.3), round(x + 0.3)] },
+      { field: 'initial_pose.y', uniform: [round(y - 0.3), round(y + 0.3)] },
+      { field: 'initial_pose.theta', uniform: [round(theta - 0.5), round(theta + 0.5)] },
+      { field: 'disturbance.amplitude', uniform: [0, 0.05] },
+    ],
+    failure: { rms_position: 0.1 },
+  };
+}
+
+//! Counts of `values` in BINS equal bins over [lo, hi] (hi widened to hold `limit`).
+export function histogram(values, limit) {
+  if (!values.length) return { centers: [], counts: [], width: 1 };
+  let lo = Math.min(...values), hi = Math.max(...values);
+  if (Number.isFinite(limit)) { lo = Math.min(lo, limit); hi = Math.max(hi, limit); }
+  if (hi === lo) { lo -= 0.5; hi += 0.5; }
+  const width = (hi - lo) / BINS;
+  const counts = new Array(BINS).fill(0);
+  for (const v of values) counts[Math.min(BINS - 1, Math.floor((v - lo) / width))]++;
+  return { centers: counts.map((_, i) => lo + (i + 0.5) * width), counts, width };
+}
+
+function limitHook(view) {
+  return (u) => {
+    const limit = view.limit();
+    if (!Number.isFinite(limit)) return;
+    const x = u.valToPos(limit, 'x', true);
+    const { ctx } = u;
+    ctx.save();
+    ctx.strokeStyle = FAIL;
+    ctx.lineWidth = 2 * uPlot.pxRatio;
+    ctx.setLineDash([6 * uPlot.pxRatio, 4 * uPlot.pxRatio]);
+    ctx.beginPath();
+    ctx.moveTo(x, u.bbox.top);
+    ctx.lineTo(x, u.bbox.top + u.bbox.height);
+    ctx.stroke();
+    ctx.fillStyle = FAIL;
+    ctx.font = `${11 * uPlot.pxRatio}px sans-serif`;
+    ctx.fillText('failure limit', x + 4 * uPlot.pxRatio, u.bbox.top + 12 * uPlot.pxRatio);
+    ctx.restore();
+  };
+}
+
+export class StudyView {
+  constructor(root, { settings, defaults }) {
+    this.root = root;
+    this.settings = settings;
+    this.defaults = defaults;     // () => the server's default configuration
+    this.el = {
+      doc: root.querySelector('[data-study-doc]'),
+      start: root.querySelector('[data-action="start-study"]'),
+      stop: root.querySelector('[data-action="stop-study"]'),
+      status: root.querySelector('[data-study-status]'),
+      error: root.querySelector('[data-study-error]'),
+      metric: root.querySelector('[data-study-metric]'),
+      field: root.querySelector('[data-study-field]'),
+      summary: root.querySelector('[data-study-summary]'),
+    };
+    for (const m of STUDY_METRICS) this.el.metric.add(new Option(m, m));
+    this.trials = [];
+    this.paths = [];
+    this.study = null;
+    this.id = null;
+    this.source = null;
+    this.framePending = false;
+    this.charts = {};
+    this.el.start.addEventListener('click', () => this.start());
+    this.el.stop.addEventListener('click', () => this.stop());
+    this.el.metric.addEventListener('change', () => this.requestDraw());
+    this.el.field.addEventListener('change', () => this.requestDraw());
+  }
+
+  //! Reveals the view, prefilled from the form and the last finished run of the same kind.
+  async open() {
+    this.root.hidden = false;
+    if (!this.id) await this.prefill();
+    this.requestDraw();
+    this.root.scrollIntoView({ block: 'start' });
+  }
+
+  async prefill() {
+    const config = this.settings.draft(this.defaults());
+    const kind = config.controller?.kind ?? 'cdnc';
+    let weights = null;
+    try {
+      const runs = (await api.listRuns()).runs ?? [];
+      const last = runs.find((r) => r.status === 'done' && (r.kind ?? 'cdnc') === kind);
+      if (last) weights = (await api.getRun(last.id)).weights ?? null;
+    } catch { /* no runs: a baseline takes its textbook gains */ }
+    this.el.doc.value = JSON.stringify(defaultStudy(config, weights), null, 1);
+    this.setFields(defaultStudy(config, weights));
+    this.el.error.textContent = !weights && kind === 'cdnc'
+      ? 'no finished cdnc run yet: add "weights" to base (17 numbers), finish a run first, or set "tune": true' : '';
+  }
+
+  setFields(study) {
+    const fields = (study.variations ?? []).map((v) => v.field);
+    const keep = this.el.field.value;
+    this.el.field.replaceChildren(...fields.map((f) => new Option(f, f)));
+    if (fields.includes(keep)) this.el.field.value = keep;
+  }
+
+  limit() {
+    const value = this.study?.failure?.[this.el.metric.value];
+    return typeof value === 'number' ? value : NaN;
+  }
+
+  async start() {
+    let study;
+    try {
+      study = JSON.parse(this.el.doc.value);
+    } catch (err) {
+      this.el.error.textContent = `not JSON: ${err.message}`;
+      return;
+    }
+    this.el.error.textContent = '';
+    this.el.start.disabled = true;
+    try {
+      const created = await api.startStudy(study);
+      this.source?.close();
+      this.study = study;
+      this.id = created.id;
+      this.trials = [];
+      this.paths = [];
+      this.total = study.trials ?? 100;
+      this.status = created.status;
+      this.failed = 0;
+      this.summary = null;
+      this.setFields(study);
+      this.reference = study.base ? desiredPath(this.settings.draft(this.defaults())) : null;
+      try {
+        // The configuration the server uses (a partial base merged over the defaults).
+        const detail = await api.getStudy(this.id);
+        this.reference = desiredPath(detail.base);
+      } catch { /* keep the form's path */ }
+      this.follow();
+    } catch (err) {
+      this.el.error.textContent = err.field ? `${err.field}: ${err.message}` : err.message;
+      this.el.start.disabled = false;
+    }
+    this.requestDraw();
+  }
+
+  follow() {
+    const es = new EventSource(api.studyEventsUrl(this.id));
+    this.source = es;
+    this.lastId = 0;
+    const handle = (type) => (e) => {
+      const id = Number.parseInt(e.lastEventId, 10);
+      if (id <= this.lastId) return;
+      this.lastId = id;
+      const data = JSON.parse(e.data);
+      if (type === 'trial') {
+        this.trials.push(data);
+        if (data.path && this.paths.length < MAX_PATHS) this.paths.push({ failed: data.failed, path: data.path });
+        if (data.failed) this.failed++;
+      } else {
+        this.status = data.status;
+        if (type === 'done') {
+          es.close();
+          this.finish();
+        }
+      }
+      this.requestDraw();
+    };
+    for (const type of ['trial', 'status', 'done']) es.addEventListener(type, handle(type));
+  }
+
+  async finish() {
+    try { this.summary = (await api.getStudy(this.id)).summary; } catch { /* dropped */ }
+    this.requestDraw();
+  }
+
+  async stop() {
+    if (!this.id) return;
+    try { await api.cancelStudy(this.id); } catch (err) { this.el.error.textContent = err.message; }
+  }
+
+  requestDraw() {
+    if (this.framePending) return;
+    this.framePending = true;
+    requestAnimationFrame(() => {
+      this.framePending = false;
+      this.draw();
+    });
+  }
+
+  draw() {
+    const running = this.id && !['done', 'cancelled', 'failed'].includes(this.status);
+    this.el.start.disabled = !!running;
+    this.el.stop.disabled = !running;
+    this.el.status.textContent = this.id
+      ? `study ${this.id}: ${this.status} · ${this.trials.length}/${this.total} trials · ${this.failed} failed`
+      : 'no study yet';
+    this.el.status.dataset.state = this.status ?? 'idle';
+    this.root.dataset.trials = String(this.trials.length);
+    this.drawSummary();
+    if (this.root.hidden) return;
+    this.drawHistogram();
+    this.drawScatter();
+    this.drawPaths();
+  }
+
+  drawSummary() {
+    const s = this.summary;
+    const metric = this.el.metric.value;
+    const m = s?.metrics?.[metric];
+    const rho = s?.sensitivity?.[this.el.field.value]?.[metric];
+    this.el.summary.textContent = m
+      ? `${metric}: mean ${m.mean.toPrecision(3)}, p5 ${m.p5.toPrecision(3)}, p50 ${m.p50.toPrecision(3)}, p95 ${m.p95.toPrecision(3)}, max ${m.max.toPrecision(3)}`
+        + (rho != null ? ` · Spearman ρ with ${this.el.field.value}: ${rho.toFixed(2)}` : '')
+      : '';
+  }
+
+  chart(name, make) {
+    const panel = this.root.querySelector(`[data-figure="${name}"] .plot`);
+    const width = Math.max(240, panel.clientWidth || 400);
+    if (!this.charts[name] || this.charts[name].width !== width) {
+      this.charts[name]?.u.destroy();
+      const { opts, data } = make();
+      this.charts[name] = { u: new uPlot({ ...opts, width, height: 260 }, data, panel), width };
+    }
+    return this.charts[name].u;
+  }
+
+  values(metric) {
+    return this.trials.map((t) => t.metrics[metric]).filter((v) => typeof v === 'number');
+  }
+
+  drawHistogram() {
+    const metric = this.el.metric.value;
+    const h = histogram(this.values(metric), this.limit());
+    const u = this.chart('study-hist', () => ({
+      data: [[], []],
+      opts: {
+        series: [{}, { label: 'trials', stroke: PASS, fill: 'rgba(31,111,180,0.35)', paths: uPlot.paths.bars({ size: [0.95, Infinity] }), points: { show: false } }],
+        scales: { x: { time: false } },
+        axes: [{ label: 'metric' }, { label: 'trials', size: 45 }],
+        legend: { show: false },
+        hooks: { draw: [limitHook(this)] },
+      },
+    }));
+    u.axes[0].label = metric;
+    u.setData([h.centers, h.counts]);
+    this.root.querySelector('[data-figure="study-hist"]').dataset.points = String(h.counts.reduce((a, b) => a + b, 0));
+  }
+
+  drawScatter() {
+    const metric = this.el.metric.value;
+    const field = this.el.field.value;
+    const rows = this.trials
+      .filter((t) => typeof t.metrics[metric] === 'number' && typeof t.values?.[field] === 'number')
+      .map((t) => [t.values[field], t.metrics[metric], t.failed])
+      .sort((a, b) => a[0] - b[0]);
+    const u = this.chart('study-scatter', () => ({
+      data: [[], [], []],
+      opts: {
+        series: [{},
+          { label: 'passed', stroke: PASS, paths: () => null, points: { show: true, size: 5, fill: PASS } },
+          { label: 'failed', stroke: FAIL, paths: () => null, points: { show: true, size: 6, fill: FAIL } }],
+        scales: { x: { time: false } },
+        axes: [{ label: 'field' }, { label: 'metric', size: 55 }],
+        legend: { live: false },
+        hooks: { draw: [(uu) => {   // the failure limit, as a horizontal line
+          const limit = this.limit();
+          if (!Number.isFinite(limit)) return;
+          const y = uu.valToPos(limit, 'y', true);
+          if (y < uu.bbox.top || y > uu.bbox.top + uu.bbox.height) return;
+          uu.ctx.save();
+          uu.ctx.strokeStyle = FAIL;
+          uu.ctx.setLineDash([6, 4]);
+          uu.ctx.beginPath();
+          uu.ctx.moveTo(uu.bbox.left, y);
+          uu.ctx.lineTo(uu.bbox.left + uu.bbox.width, y);
+          uu.ctx.stroke();
+          uu.ctx.restore();
+        }] },
+      },
+    }));
+    u.axes[0].label = field;
+    u.axes[1].label = metric;
+    u.setData([rows.map((r) => r[0]), rows.map((r) => (r[2] ? null : r[1])), rows.map((r) => (r[2] ? r[1] : null))]);
+    this.root.querySelector('[data-figure="study-scatter"]').dataset.points = String(rows.length);
+  }
+
+  drawPaths() {
+    const ref = this.reference ?? { x: [], y: [] };
+    const facets = () => [{ scale: 'x', auto: false }, { scale: 'y', auto: false }];
+    // Series 1 … MAX_PATHS are the trials' paths; the reference comes last, drawn on top.
+    const u = this.chart('study-paths', () => {
+      const series = [{}];
+      const data = [null];
+      for (let i = 0; i < MAX_PATHS; i++) {
+        series.push({ label: `trial ${i}`, stroke: 'rgba(31,111,180,0.18)', width: 1, facets: facets(), paths: uPlot.paths.linear() });
+        data.push([[], []]);
+      }
+      series.push({ label: 'reference', stroke: REF, width: 2, dash: [7, 4], facets: facets(), paths: uPlot.paths.linear() });
+      data.push([[], []]);
+      return {
+        data,
+        opts: {
+          mode: 2,
+          series,
+          // Fixed scales (set from the reference below); [-3, 3] until there is one.
+          scales: { x: { time: false, auto: false, range: (uu, min, max) => (min == null || max == null ? [-3, 3] : [min, max]) },
+                    y: { auto: false, range: (uu, min, max) => (min == null || max == null ? [-3, 3] : [min, max]) } },
+          axes: [{ label: 'x [m]' }, { label: 'y [m]', size: 45 }],
+          legend: { show: false },
+          cursor: { drag: { x: false, y: false }, points: { show: false } },
+        },
+      };
+    });
+    const data = [null];
+    const xs = [...ref.x], ys = [...ref.y];
+    for (let i = 0; i < MAX_PATHS; i++) {
+      const p = this.paths[i];
+      if (p) {
+        u.series[i + 1].stroke = () => (p.failed ? 'rgba(192,57,43,0.40)' : 'rgba(31,111,180,0.20)');
+        data.push([p.path.map((q) => q[0]), p.path.map((q) => q[1])]);
+      } else {
+        data.push([[], []]);
+      }
+    }
+    data.push([ref.x, ref.y]);
+    u.setData(data, false);
+    if (xs.length) {
+      // The reference's box with a margin, the same scale on both axes (a path is not distorted).
+      const pad = 0.5;
+      let [x0, x1] = [Math.min(...xs) - pad, Math.max(...xs) + pad];
+      let [y0, y1] = [Math.min(...ys) - pad, Math.max(...ys) + pad];
+      const perPx = Math.max((x1 - x0) / u.bbox.width, (y1 - y0) / u.bbox.height);
+      const cx = (x0 + x1) / 2, cy = (y0 + y1) / 2;
+      [x0, x1] = [cx - perPx * u.bbox.width / 2, cx + perPx * u.bbox.width / 2];
+      [y0, y1] = [cy - perPx * u.bbox.height / 2, cy + perPx * u.bbox.height / 2];
+      u.batch(() => {
+        u.setScale('x', { min: x0, max: x1 });
+        u.setScale('y', { min: y0, max: y1 });
+      });
+    } else {
+      u.redraw();
+    }
+    this.root.querySelector('[data-figure="study-paths"]').dataset.points = String(this.paths.length);
+  }
+}
