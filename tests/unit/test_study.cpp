@@ -224,6 +224,7 @@ TEST_CASE("the study is validated in one place, naming the field") {
   CHECK(message(s).first == "failure.mse");
   s = small_study(100000);
   s.tune = true;
+  s.base.trajectory.duration = 120;  // 3.3e7 substeps a default online tuning: 3.3e12 in all
   CHECK(message(s).first == "trials");
   CHECK(message(s).second.find("the cap is") != std::string::npos);
 }
