@@ -353,8 +353,9 @@ bool run_study(const Study& study, const StudyOptions& options,
   const RunGrid grid = make_run_grid(study.base);
   detail::ParallelFor pool(threads);
   // Chunks keep the memory bounded and let the results stream out in order; inside a chunk the
-  // threads take trials one at a time (their costs differ: a diverged trial ends early).
-  const int chunk = std::max(64, 16 * threads);
+  // threads take trials one at a time (their costs differ: a diverged trial ends early). A tuned
+  // trial takes ~10⁵ times a simulated one, so its chunks are short enough to report often.
+  const int chunk = study.tune ? 4 * threads : std::max(64, 16 * threads);
   std::vector<TrialResult> results(static_cast<std::size_t>(std::min(chunk, std::max(count, 1))));
   std::vector<char> done(results.size());
   auto cancelled = [&] { return options.cancel != nullptr && options.cancel->load(std::memory_order_relaxed); };

@@ -76,6 +76,22 @@ sorted_out = subprocess.run(["sort", "-t:", "-k2,2n", "-s"], input="".join(parts
                             env={**os.environ, "LC_ALL": "C"}).stdout
 check("the documented merge (sort -t: -k2,2n) restores the whole study", sorted_out == whole)
 
+# Tuned trials (tune: true): each trial tunes afresh; still the same bytes for any threads/shards.
+TUNED = {"base": {"controller": {"kind": "ramsete"}, "trajectory": {"duration": 6},
+                  "tuning": {"mode": "offline"}, "pso": {"particles": 4, "iterations": 3}},
+         "trials": 9, "seed": 2, "tune": True,
+         "variations": [{"field": "robot.inertia", "uniform": [0.2, 0.5]}]}
+tuned_text = json.dumps(TUNED)
+tuned = [run(["study", "--threads", t, "-"], tuned_text) for t in ("1", "2")]
+check("tuned study exits 0 and is byte-identical for 1 and 2 threads",
+      all(o.returncode == 0 for o in tuned) and tuned[0].stdout == tuned[1].stdout and len(tuned[0].stdout.splitlines()) == 9,
+      tuned[0].stderr)
+tuned_parts = [run(["study", "--shard", f"{i}/2", "--threads", "2", "-"], tuned_text).stdout for i in range(2)]
+tuned_merged = sorted((l for p in tuned_parts for l in p.splitlines()), key=lambda l: json.loads(l)["trial"])
+check("tuned study: 2 shards merged are byte-identical to the whole", "".join(l + "\n" for l in tuned_merged) == tuned[0].stdout)
+check("tuned trials differ with the plant's inertia",
+      len({json.loads(l)["metrics"]["mse"] for l in tuned[0].stdout.splitlines()}) == 9)
+
 # ---- summary, recomputed here ---------------------------------------------------------------
 
 
