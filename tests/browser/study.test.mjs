@@ -129,10 +129,12 @@ test('the study view: prefilled, started, drawn live, done', async () => {
   assert.deepEqual(fields, doc.variations.map((v) => v.field));
   await page.selectOption('[data-study-field]', 'robot.inertia');
   await page.selectOption('[data-study-metric]', 'mse');
-  await page.waitForFunction(() => document.querySelector('[data-study-summary]').textContent.includes('Spearman'));
   const summary = (await getJson(`/api/studies/${id}`)).summary;
   const rho = summary.sensitivity['robot.inertia'].mse.toFixed(2);
-  assert.ok((await page.textContent('[data-study-summary]')).includes(`robot.inertia: ${rho}`));
+  // The line is redrawn on the next animation frame after the selection.
+  await page.waitForFunction((want) => document.querySelector('[data-study-summary]').textContent.includes(want),
+    `Spearman ρ with robot.inertia: ${rho}`, { timeout: 5000 });
+  assert.match(await page.textContent('[data-study-summary]'), new RegExp(`^mse: mean ${summary.metrics.mse.mean.toPrecision(3)}`));
   await harness.shot(page, 'study-mse-inertia', true);
   assert.deepEqual(browser.errors, []);
 });

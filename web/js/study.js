@@ -156,6 +156,9 @@ export class StudyView {
     try {
       const created = await api.startStudy(study);
       this.source?.close();
+      this.source = null;
+      this.finished = false;
+      this.lastId = 0;
       this.study = study;
       this.id = created.id;
       this.trials = [];
@@ -179,10 +182,18 @@ export class StudyView {
     this.requestDraw();
   }
 
+  //! Follows the study's events. EventSource reconnects by itself with Last-Event-ID; if the
+  //! browser gives up (CLOSED), a fresh stream asks for the events after our cursor. Ids already
+  //! seen are skipped, so nothing is counted twice.
   follow() {
-    const es = new EventSource(api.studyEventsUrl(this.id));
+    const url = api.studyEventsUrl(this.id);
+    const es = new EventSource(this.lastId > 0 ? `${url}?last_event_id=${this.lastId}` : url);
     this.source = es;
-    this.lastId = 0;
+    const id = this.id;
+    es.onerror = () => {
+      if (es !== this.source || es.readyState !== EventSource.CLOSED || this.id !== id) return;
+      setTimeout(() => { if (es === this.source && !this.finished) this.follow(); }, 1500);
+    };
     const handle = (type) => (e) => {
       const id = Number.parseInt(e.lastEventId, 10);
       if (id <= this.lastId) return;
@@ -196,6 +207,7 @@ export class StudyView {
         this.status = data.status;
         if (type === 'done') {
           es.close();
+          this.finished = true;
           this.finish();
         }
       }
