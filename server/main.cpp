@@ -2,6 +2,7 @@
 // SIGTERM or SIGINT stop it within a second, open event streams included.
 #include <pthread.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <spdlog/spdlog.h>
 
 #include <charconv>
@@ -11,6 +12,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <string_view>
@@ -41,15 +43,27 @@ void print_help(const ServerConfig& d) {
       "  --max-runs N           runs executing at once (default: hardware cores, %d here)\n"
       "  --max-queued N         runs waiting at most; beyond, POST /api/runs is 503 (default %d)\n"
       "  --max-finished N       finished runs kept, oldest dropped first (default %d)\n"
-      "  --tuning-threads N     particle-evaluation threads per run (default: cores / max-runs)\n"
-      "  --http-threads N       HTTP worker threads; each open event stream holds one\n"
-      "                         (default %d)\n"
+      "  --max-data-mb N        stored runs take at most N MiB, oldest finished dropped first\n"
+      "                         (default %d; 0 = no limit)\n"
+      "  --data-dir DIR         keep runs in DIR/runs.sqlite3 across restarts (default %s,\n"
+      "                         relative to the working directory); \"\" keeps them in memory\n"
+      "  --tuning-threads N     threads of the tuning pool every run shares (default: cores)\n"
+      "  --http-threads N       worker threads for requests other than event streams\n"
+      "                         (default %d; made on demand, retired when idle)\n"
+      "  --max-streams N        open event streams at most; beyond, 503 with Retry-After\n"
+      "                         (default %d; each holds a thread of its own)\n"
+      "  --read-timeout SECONDS a request head must arrive within this, an idle connection\n"
+      "                         is closed after it (default %.0f)\n"
+      "  --write-timeout SECONDS a client that takes nothing for this long is dropped, an\n"
+      "                         event stream that stopped reading included (default %.0f)\n"
       "  --keep-alive SECONDS   comment sent on idle event streams (default %.0f)\n"
       "  --log-level LEVEL      trace, debug, info, warn, error or off (default info)\n"
       "  --version              print the version and exit\n"
       "  -h, --help             print this help and exit\n",
-      d.host.c_str(), d.port, cdnc::server::default_web_root(), cdnc::server::hardware_cores(),
-      d.max_queued_runs, d.max_finished_runs, d.http_threads,
+      d.host.c_str(), d.port, cdnc::server::default_web_root().c_str(), cdnc::server::hardware_cores(),
+      d.max_queued_runs, d.max_finished_runs, d.max_data_mb, d.data_dir.c_str(), d.http_threads,
+      d.max_streams, std::chrono::duration<double>(d.read_timeout).count(),
+      std::chrono::duration<double>(d.write_timeout).count(),
       std::chrono::duration<double>(d.keep_alive_interval).count());
 }
 
@@ -107,11 +121,23 @@ ServerConfig parse_flags(int argc, char** argv) {
     } else if (flag == "--max-queued") {
       config.max_queued_runs = parse_int(flag, value(), 0, 10000);
     } else if (flag == "--max-finished") {
-      config.max_finished_runs = parse_int(flag, value(), 0, 10000);
+      config.max_finished_runs = parse_int(flag, value(), 0, 1000000);
+    } else if (flag == "--max-data-mb") {
+      config.max_data_mb = parse_int(flag, value(), 0, 1 << 20);
+    } else if (flag == "--data-dir") {
+      config.data_dir = value();
     } else if (flag == "--tuning-threads") {
       config.tuning_threads = parse_int(flag, value(), 1, 256);
     } else if (flag == "--http-threads") {
       config.http_threads = parse_int(flag, value(), 8, 4096);
+    } else if (flag == "--max-streams") {
+      config.max_streams = parse_int(flag, value(), 1, 100000);
+    } else if (flag == "--read-timeout") {
+      config.read_timeout = std::chrono::milliseconds(
+          static_cast<long long>(parse_seconds(flag, value()) * 1000.0));
+    } else if (flag == "--write-timeout") {
+      config.write_timeout = std::chrono::milliseconds(
+          static_cast<long long>(parse_seconds(flag, value()) * 1000.0));
     } else if (flag == "--keep-alive") {
       config.keep_alive_interval = std::chrono::milliseconds(
           static_cast<long long>(parse_seconds(flag, value()) * 1000.0));
@@ -130,10 +156,34 @@ ServerConfig parse_flags(int argc, char** argv) {
   return config;
 }
 
+//! Every connection is a descriptor: raise the soft limit to the hard one (often 1024 and
+//! 1048576) and say what it is, with a warning if it cannot hold the configured streams.
+void raise_open_file_limit(const ServerConfig& config) {
+  rlimit limit{};
+  if (getrlimit(RLIMIT_NOFILE, &limit) != 0) return;
+  const rlim_t before = limit.rlim_cur;
+  if (limit.rlim_cur != limit.rlim_max) {
+    limit.rlim_cur = limit.rlim_max;
+    if (setrlimit(RLIMIT_NOFILE, &limit) != 0) getrlimit(RLIMIT_NOFILE, &limit);
+  }
+  spdlog::info("open files: soft limit {} (was {}, hard limit {})",
+               static_cast<unsigned long long>(limit.rlim_cur),
+               static_cast<unsigned long long>(before),
+               static_cast<unsigned long long>(limit.rlim_max));
+  const auto wanted = static_cast<rlim_t>(config.max_streams + config.http_threads + 64);
+  if (limit.rlim_cur != RLIM_INFINITY && limit.rlim_cur < wanted) {
+    spdlog::warn("open files: {} descriptors cannot hold {} streams and {} other requests; "
+                 "raise the hard limit (ulimit -Hn) or lower --max-streams",
+                 static_cast<unsigned long long>(limit.rlim_cur), config.max_streams,
+                 config.http_threads);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const ServerConfig config = parse_flags(argc, argv);
+  raise_open_file_limit(config);
 
   // Signals are taken by sigwait() below: block them before any thread starts so that every
   // thread inherits the mask. A client that goes away must not kill the process either.
@@ -144,7 +194,17 @@ int main(int argc, char** argv) {
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
   signal(SIGPIPE, SIG_IGN);
 
-  cdnc::server::HttpServer server(config);
+  // A data directory that is damaged or cannot be written stops the server here: no silent
+  // fallback to memory.
+  std::unique_ptr<cdnc::server::HttpServer> server_ptr;
+  try {
+    server_ptr = std::make_unique<cdnc::server::HttpServer>(config);
+  } catch (const std::exception& e) {
+    spdlog::critical("cannot use the data directory \"{}\": {}", config.data_dir, e.what());
+    spdlog::default_logger()->flush();
+    return 1;
+  }
+  cdnc::server::HttpServer& server = *server_ptr;
   int port = 0;
   try {
     port = server.bind();
@@ -153,10 +213,12 @@ int main(int argc, char** argv) {
     return 1;
   }
   const ServerConfig& used = server.config();
-  spdlog::info("cdnc-server {} listening on http://{}:{} (web root {}, {} concurrent runs, {} "
-               "tuning threads each, {} HTTP threads)",
-               cdnc::server::version(), used.host, port, used.web_root, used.max_concurrent_runs,
-               used.tuning_threads, used.http_threads);
+  spdlog::info("cdnc-server {} listening on http://{}:{} (web root {}, runs in {}, {} concurrent "
+               "runs sharing {} tuning threads, up to {} event streams and {} other requests at "
+               "once)",
+               cdnc::server::version(), used.host, port, used.web_root,
+               server.runs().store_location(), used.max_concurrent_runs, used.tuning_threads,
+               used.max_streams, used.http_threads);
   spdlog::default_logger()->flush();
 
   bool listen_failed = false;

@@ -10,7 +10,7 @@
 
 #include "cdnc/random.hpp"
 #include "cdnc/tuning.hpp"
-#include "parallel_for.hpp"
+#include "cdnc/task_pool.hpp"
 
 namespace cdnc {
 namespace {
@@ -349,9 +349,17 @@ bool run_study(const Study& study, const StudyOptions& options,
   const int shards = std::max(options.shards, 1);
   const int shard = options.shard;
   const int count = shard < study.trials ? (study.trials - shard + shards - 1) / shards : 0;
-  const int threads = thread_count(options.threads, count);
+  // The shared pool (leased for the study, like a tuning run's), or one of the study's own.
+  std::optional<TaskPool> own;
+  std::optional<TaskPool::Lease> lease;
+  if (options.pool == nullptr) {
+    own.emplace(thread_count(options.threads, count));
+  } else {
+    lease.emplace(*options.pool);
+  }
+  TaskPool& pool = own ? *own : *options.pool;
+  const int threads = pool.threads();
   const RunGrid grid = make_run_grid(study.base);
-  detail::ParallelFor pool(threads);
   // Chunks keep the memory bounded and let the results stream out in order; inside a chunk the
   // threads take trials one at a time (their costs differ: a diverged trial ends early). A tuned
   // trial takes ~10⁵ times a simulated one, so its chunks are short enough to report often.
@@ -363,7 +371,7 @@ bool run_study(const Study& study, const StudyOptions& options,
     const int size = std::min(chunk, count - begin);
     std::fill(done.begin(), done.end(), 0);
     std::atomic<int> next{0};
-    pool.run(threads, [&](int) {
+    pool.run(threads, [&](int) {  // `threads` takers; each takes trials until none is left
       for (int j = next.fetch_add(1); j < size; j = next.fetch_add(1)) {
         if (cancelled()) return;
         const int index = shard + (begin + j) * shards;

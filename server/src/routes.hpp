@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
+#include "cdnc/io/json.hpp"
 
 #include "cdnc/server/run_manager.hpp"
 #include "cdnc/server/server_config.hpp"
@@ -34,9 +34,13 @@ class ApiRoutes {
   //! leaving `res` alone, when the path is unknown or the method is allowed.
   bool answer_disallowed_method(const httplib::Request& req, httplib::Response& res) const;
 
+  //! The route pattern a path matches, as OpenAPI writes it ("/api/runs/{id}"); empty if none.
+  std::string route_of(const std::string& path) const;
+
  private:
   struct Path {
     std::string source;
+    std::string name;  ///< "/api/runs/{id}"
     std::regex pattern;
     std::vector<std::string> methods;
     std::string allow;  ///< the Allow header: "GET, DELETE"
@@ -46,9 +50,15 @@ class ApiRoutes {
 
 //! Registers every /api route, then the catch-alls that answer 405 or 404 under /api.
 //! `open_streams` counts the event streams being served (it must outlive them).
+//! `more` registers further routes (metrics, docs) before the catch-alls.
 std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManager& runs,
                                                 const ServerConfig& config,
-                                                std::atomic<int>& open_streams);
+                                                std::atomic<int>& open_streams,
+                                                const std::function<void(ApiRoutes&)>& more = {});
+
+//! GET /api/runs entry and GET /api/runs/{id} of a run (as stored for a run from the store).
+nlohmann::json run_summary(const Run& run);
+nlohmann::json run_detail(const Run& run);
 
 //! Registers a guarded handler (ConfigError → 400 naming the field, QueueFull → 503, …).
 using AddRoute = std::function<void(const char* method, const std::string& pattern, ApiRoutes::Handler)>;
@@ -57,7 +67,7 @@ using AddRoute = std::function<void(const char* method, const std::string& patte
 void install_controller_routes(const AddRoute& add, RunManager& runs);
 
 //! /api/studies (routes_studies.cpp); the study manager lives as long as the routes.
-void install_study_routes(const AddRoute& add, const RunManager& runs, const ServerConfig& config,
+void install_study_routes(const AddRoute& add, RunManager& runs, const ServerConfig& config,
                           std::atomic<int>& open_streams);
 
 //! The request body as a JSON object; an empty body is the empty object (all defaults).
@@ -68,7 +78,11 @@ double realtime_factor_from(const nlohmann::json& doc, const Config& config);
 
 void send_json(httplib::Response& res, int status, const nlohmann::json& body);
 
-//! {"error": message, "field": field or null} with this status.
+//! The whole message of a 500: what went wrong goes to the log, not to the client.
+inline constexpr const char* kInternalErrorMessage = "internal error (the server log has the details)";
+
+//! {"error": message, "field": field or null} with this status. Bytes of `message` or `field`
+//! that are not UTF-8 are replaced by U+FFFD, so the document is always valid JSON.
 void send_error(httplib::Response& res, int status, const std::string& message,
                 const std::string& field = {});
 

@@ -141,11 +141,11 @@ struct StudyStream {
 
 }  // namespace
 
-void install_study_routes(const AddRoute& add, const RunManager& runs, const ServerConfig& config,
+void install_study_routes(const AddRoute& add, RunManager& runs, const ServerConfig& config,
                           std::atomic<int>& open_streams) {
   // Owned by the handlers: it lives as long as the routes, and its destructor cancels the
   // studies and joins its worker.
-  auto studies = std::make_shared<StudyManager>(config);
+  auto studies = std::make_shared<StudyManager>(config, runs.pool());
 
   add("POST", "/api/studies", [studies, &runs](const httplib::Request& req, httplib::Response& res) {
     std::optional<std::string> source;

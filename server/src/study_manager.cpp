@@ -64,7 +64,7 @@ void StudyJob::finish_locked(RunStatus status) {
   events_.close(status_data(state_, study_.trials), done.dump());
 }
 
-StudyManager::StudyManager(const ServerConfig& config) : config_(resolved(config)) {
+StudyManager::StudyManager(const ServerConfig& config, TaskPool& pool) : config_(resolved(config)), pool_(pool) {
   worker_ = std::thread([this] { work(); });
 }
 
@@ -170,7 +170,7 @@ void StudyManager::execute(const std::shared_ptr<StudyJob>& job) {
   }
   spdlog::info("study {} running: {} trials", job->id(), job->study_.trials);
   StudyOptions options;
-  options.threads = config_.max_concurrent_runs;  // the run pool's width: one trial per worker
+  options.pool = &pool_;  // the runs' pool: a study and the runs share the cores
   options.cancel = &job->cancel_;
   options.path_trials = kStudyPathTrials;
   options.path_points = kStudyPathPoints;

@@ -1,6 +1,7 @@
 #pragma once
 // Robustness studies on the server: a queue of studies, one run at a time by a study worker on
-// the run pool's width of threads (the core runs its trials in parallel), with the trial lines,
+// the tuning pool the runs share (leased like a run's, so a study and the runs divide the
+// cores), with the trial lines,
 // the decimated paths of the first trials, an event log and, once done, the summary.
 
 #include <atomic>
@@ -22,6 +23,7 @@
 #include "cdnc/server/run_manager.hpp"
 #include "cdnc/server/server_config.hpp"
 #include "cdnc/study.hpp"
+#include "cdnc/task_pool.hpp"
 
 namespace cdnc::server {
 
@@ -77,7 +79,7 @@ class StudyJob {
 
 class StudyManager {
  public:
-  explicit StudyManager(const ServerConfig& config);
+  StudyManager(const ServerConfig& config, TaskPool& pool);
   ~StudyManager();
   StudyManager(const StudyManager&) = delete;
   StudyManager& operator=(const StudyManager&) = delete;
@@ -97,6 +99,7 @@ class StudyManager {
   void execute(const std::shared_ptr<StudyJob>& job);
 
   const ServerConfig config_;
+  TaskPool& pool_;
   mutable std::mutex mutex_;
   std::condition_variable queued_;
   std::deque<std::shared_ptr<StudyJob>> queue_;

@@ -13,13 +13,14 @@ add_executable(cdnc_unit_tests
   test_ramsete.cpp
   test_scorecard.cpp
   test_allocation.cpp
-  test_parallel_for.cpp
   test_simulation.cpp
   test_swarm.cpp
+  test_task_pool.cpp
   test_tuning.cpp
   test_json.cpp
   test_study.cpp
   test_study_json.cpp
+  test_text.cpp
 )
 target_link_libraries(cdnc_unit_tests PRIVATE cdnc::io doctest::doctest cdnc_warnings)
 doctest_discover_tests(cdnc_unit_tests TEST_PREFIX "unit.")

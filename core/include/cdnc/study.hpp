@@ -19,6 +19,8 @@
 
 namespace cdnc {
 
+class TaskPool;
+
 //! The fields a study may vary. robot.mass and robot.inertia change the real plant only: the
 //! controller's dynamic inversion and the on-line tuner's prediction model keep the base values.
 enum class StudyField {
@@ -115,7 +117,9 @@ struct TrialResult {
 };
 
 struct StudyOptions {
-  int threads = 0;                 ///< trials in parallel; 0 = one per hardware core
+  int threads = 0;                 ///< trials in parallel; 0 = one per hardware core (no pool)
+  TaskPool* pool = nullptr;        ///< shared threads (the server's tuning pool, leased while the
+                                   ///< study runs); null = a pool of `threads` for this study
   int shard = 0;                   ///< run the trials i with i mod shards == shard
   int shards = 1;
   const std::atomic<bool>* cancel = nullptr; ///< checked between trials
