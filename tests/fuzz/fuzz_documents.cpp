@@ -3,8 +3,9 @@
 //
 // The first byte picks the document, the rest is the body:
 //   '0' (and every even byte)  POST /api/runs      configuration (+ realtime_factor)
-//   '1' (and every odd byte)   POST /api/simulate  configuration + weights or torques
-// Further documents (studies, controllers) get a case of their own in kDocuments.
+//   '1'                        POST /api/simulate  configuration + weights or torques
+//   '2'                        POST /api/studies   a study document (issue 11)
+// (the first byte modulo 3). Further documents get a case of their own in kDocuments.
 //
 // Any input error must be a cdnc::ConfigError whose message and field the server can put in a
 // JSON error document as they are: both are dumped strictly here, so bytes that are not UTF-8
@@ -17,6 +18,7 @@
 #include <string_view>
 
 #include "cdnc/io/json.hpp"
+#include "cdnc/io/study_json.hpp"
 
 namespace {
 
@@ -35,8 +37,10 @@ void read_run(const json& doc) {
 
 void read_simulate(const json& doc) { (void)cdnc::io::simulate_request_from_json(doc); }
 
+void read_study(const json& doc) { (void)cdnc::io::study_from_json(doc, {"run"}, /*base_optional=*/true); }
+
 using Reader = void (*)(const json&);
-constexpr Reader kDocuments[] = {read_run, read_simulate};
+constexpr Reader kDocuments[] = {read_run, read_simulate, read_study};
 
 }  // namespace
 
