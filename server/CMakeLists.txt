@@ -13,6 +13,8 @@ add_library(cdnc_server
   src/metrics.cpp
   src/routes.cpp
   src/routes_controllers.cpp
+  src/routes_studies.cpp
+  src/study_manager.cpp
   src/run_manager.cpp
   src/run_store_memory.cpp
   src/run_store_sqlite.cpp

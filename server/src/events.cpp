@@ -9,6 +9,7 @@ const char* to_string(EventType type) {
     case EventType::swarm: return "swarm";
     case EventType::status: return "status";
     case EventType::done: return "done";
+    case EventType::trial: return "trial";
   }
   return "unknown";
 }

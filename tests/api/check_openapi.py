@@ -5,6 +5,7 @@ documented schemas, for the statuses the document lists.
    check_openapi.py CDNC_SERVER WEB_ROOT"""
 import json
 import sys
+import time
 
 import jsonschema
 
@@ -62,6 +63,18 @@ def main(binary, web_root):
         cancelled = json.loads(body)["id"]
         server.request("DELETE", f"/api/runs/{cancelled}", raw=b"")
 
+        # A finished study for /api/studies/{id} (issue 11).
+        study_body = {"base": {"controller": {"kind": "kanayama"}, "trajectory": {"duration": 4.0}},
+                      "trials": 3, "variations": [{"field": "robot.mass", "uniform": [8, 12]}]}
+        schema_of("StudyRequest").validate(study_body)
+        status, _, body = server.request("POST", "/api/studies", study_body)
+        assert status == 201, body
+        study = json.loads(body)["id"]
+        for _ in range(200):
+            if json.loads(server.request("GET", f"/api/studies/{study}")[2])["status"] == "done":
+                break
+            time.sleep(0.05)
+
         def check(method, path_pattern, path, body=None, raw=None, headers=None, expect=None):
             """One request, its status documented for the route, its body valid."""
             operation = spec["paths"][path_pattern][method.lower()]
@@ -92,8 +105,12 @@ def main(binary, web_root):
             return status, payload
 
         for method, pattern in sorted(live):
-            path = pattern.replace("{id}", done)
+            path = pattern.replace("{id}", study if pattern.startswith("/api/studies/") else done)
             body = {} if method == "POST" else None
+            if (method, pattern) == ("POST", "/api/studies"):
+                body = study_body
+            if (method, pattern) in {("DELETE", "/api/studies/{id}"), ("GET", "/api/studies/{id}/events")}:
+                continue  # below
             if (method, pattern) == ("DELETE", "/api/runs/{id}"):
                 continue  # below, on a run of its own
             if (method, pattern) == ("POST", "/api/simulate"):
@@ -131,6 +148,36 @@ def main(binary, web_root):
                 iteration.validate(data)
             else:
                 run_status.validate(data["status"])
+
+        # The study's event stream: documented types; trial data are TrialLines.
+        status, headers, payload = server.request("GET", f"/api/studies/{study}/events")
+        if status != 200 or not headers.get("Content-Type", "").startswith("text/event-stream"):
+            fail(f"study events: {status} {headers.get('Content-Type')}")
+        description = spec["paths"]["/api/studies/{id}/events"]["get"]["description"]
+        trial_line = schema_of("TrialLine")
+        trials_seen = 0
+        for block in payload.decode().strip().split("\n\n"):
+            lines = dict(line.split(": ", 1) for line in block.split("\n"))
+            if f"`{lines['event']}`" not in description:
+                fail(f"study event type {lines['event']} is not described")
+            data = json.loads(lines["data"])
+            if lines["event"] == "trial":
+                trial_line.validate(data)
+                trials_seen += 1
+            else:
+                run_status.validate(data["status"])
+        if trials_seen != 3:
+            fail(f"study events: {trials_seen} trial events, expected 3")
+        for line in server.request("GET", f"/api/studies/{study}/trials")[2].decode().splitlines():
+            trial_line.validate(json.loads(line))
+        check("GET", "/api/studies/{id}", "/api/studies/999999", expect=404)
+        check("DELETE", "/api/studies/{id}", f"/api/studies/{study}", raw=b"", expect=409)
+        check("POST", "/api/studies", "/api/studies", {"trials": 0}, expect=400)
+        check("POST", "/api/studies", "/api/studies", dict(study_body, run="999"), expect=400)
+        status, _, body = server.request("POST", "/api/studies", dict(study_body, trials=100000,
+                                                                        base={"trajectory": {"duration": 120.0}, "controller": {"kind": "kanayama"}}))
+        victim_study = json.loads(body)["id"]
+        check("DELETE", "/api/studies/{id}", f"/api/studies/{victim_study}", raw=b"", expect=200)
 
         # Error documents, each with a status the route documents.
         check("GET", "/api/runs/{id}", "/api/runs/999999", expect=404)

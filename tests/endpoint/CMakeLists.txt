@@ -18,6 +18,7 @@ add_executable(endpoint_tests
   test_capacity.cpp
   test_lifecycle.cpp
   test_controllers.cpp
+  test_studies.cpp
   test_persistence.cpp
   test_pool.cpp
 )

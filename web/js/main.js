@@ -13,6 +13,7 @@ import { Run } from './run.js';
 import { Inspector } from './inspect.js';
 import { Scorecard } from './scorecard.js';
 import { RunStream } from './stream.js';
+import { StudyView } from './study.js';
 
 const $ = (sel) => document.querySelector(sel);
 const el = {
@@ -36,7 +37,7 @@ const el = {
 };
 
 const settings = new SettingsForm(el.form);
-const figures = new Figures(document);
+const figures = new Figures(document.querySelector('main.figures'));   // the study view has its own
 const scorecard = new Scorecard($('[data-scorecard]'));
 const inspector = new Inspector($('[data-inspect]'), figures.names);
 figures.onInspect = (x, axis, pinned) => inspector.pick(current(), x, axis, pinned);
@@ -362,6 +363,8 @@ el.reset.addEventListener('click', async () => {
   updatePreview();
 });
 $('[data-action="refresh-runs"]').addEventListener('click', refreshRuns);
+const study = new StudyView($('[data-study]'), { settings, defaults: () => state.defaults });
+$('[data-action="open-study"]').addEventListener('click', () => study.open());
 $('[data-action="clear-compare"]').addEventListener('click', () => { if (current()) show(current()); });
 
 // Read-only handle for the browser test and for poking around in the console.
@@ -371,6 +374,7 @@ window.cdnc = {
   get shown() { return [...state.shown]; },
   figures,
   scorecard,
+  study,
   streams: state.streams,
   redraw: () => requestDraw(),
   ready: null,

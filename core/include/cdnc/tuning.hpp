@@ -55,6 +55,9 @@ struct TuningOptions {
   TaskPool* pool = nullptr; ///< shared evaluation threads (e.g. of a server); null = a pool of
                             ///< `threads` for this run alone
   const std::atomic<bool>* cancel = nullptr; ///< checked between iterations and samples
+  //! The real plant's robot, if not config.robot (a study's mismatch): the controller, the
+  //! offline episodes and the online prediction model keep config.robot.
+  const RobotParams* plant_robot = nullptr;
 };
 
 struct TuningResult {

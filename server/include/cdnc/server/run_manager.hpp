@@ -183,6 +183,8 @@ class RunManager {
   void stop();
 
   const ServerConfig& config() const { return config_; }
+  //! The tuning pool every run shares; studies lease it too (study_manager.cpp).
+  TaskPool& pool() { return pool_; }
 
  private:
   std::vector<std::shared_ptr<Run>> submit_group_impl(const std::vector<Config>& configs,
