@@ -19,6 +19,7 @@ add_library(cdnc_server
   src/run_store_memory.cpp
   src/run_store_sqlite.cpp
   src/server_config.cpp
+  src/timestamp.cpp
 )
 add_library(cdnc::server ALIAS cdnc_server)
 target_include_directories(cdnc_server PUBLIC include PRIVATE src)

@@ -1,6 +1,7 @@
 // The REST API of cdnc-server. Every JSON conversion goes through cdnc::io; this file only maps
 // requests to RunManager calls and errors to status codes.
 #include "routes.hpp"
+#include "timestamp.hpp"
 
 // cdnc headers before <httplib.h>: httplib pulls in <resolv.h>, whose macros break Eigen.
 #include "cdnc/io/json.hpp"
@@ -12,7 +13,6 @@
 
 #include <algorithm>
 #include <charconv>
-#include <ctime>
 #include <regex>
 
 namespace cdnc::server {
@@ -21,23 +21,6 @@ namespace {
 
 using io::json;
 using SystemClock = std::chrono::system_clock;
-
-//! ISO 8601 UTC with milliseconds, or null for a time that has not come yet.
-json timestamp(SystemClock::time_point time) {
-  if (time == SystemClock::time_point{}) return nullptr;
-  const auto since_epoch = time.time_since_epoch();
-  const std::time_t seconds =
-      std::chrono::duration_cast<std::chrono::seconds>(since_epoch).count();
-  const auto millis =
-      std::chrono::duration_cast<std::chrono::milliseconds>(since_epoch).count() % 1000;
-  std::tm tm{};
-  gmtime_r(&seconds, &tm);
-  char text[32];
-  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%S", &tm);
-  char full[40];
-  std::snprintf(full, sizeof full, "%s.%03dZ", text, static_cast<int>(millis));
-  return full;
-}
 
 json optional_number(const std::optional<double>& value) {
   return value ? io::number_or_null(*value) : json(nullptr);
@@ -60,7 +43,7 @@ json run_summary(const Run& run) {
           {"status", to_string(s.status)},
           {"progress", s.progress},
           {"mse", optional_number(s.mse)},
-          {"created", timestamp(s.created)},
+          {"created", timestamp_or_null(s.created)},
           {"kind", to_string(run.kind())},
           {"group", optional_group(run)},
           {"metrics", optional_metrics(s.metrics)}};
@@ -80,9 +63,9 @@ json run_detail(const Run& run) {
            {"group", optional_group(run)},
            {"metrics", optional_metrics(s.metrics)},
            {"outcome", s.outcome ? json(to_string(*s.outcome)) : json(nullptr)},
-           {"created", timestamp(s.created)},
-           {"started", timestamp(s.started)},
-           {"finished", timestamp(s.finished)}};
+           {"created", timestamp_or_null(s.created)},
+           {"started", timestamp_or_null(s.started)},
+           {"finished", timestamp_or_null(s.finished)}};
   if (s.weights) doc["weights"] = io::weights_to_json(*s.weights);
   if (!s.error.empty()) doc["error"] = s.error;
   return doc;

@@ -1,6 +1,7 @@
 // /api/studies: robustness studies (README, "Robustness studies"). JSON through cdnc::io; the
 // work in StudyManager.
 #include "routes.hpp"
+#include "timestamp.hpp"
 #include "study_manager.hpp"
 
 // cdnc headers before <httplib.h>: httplib pulls in <resolv.h>, whose macros break Eigen.
@@ -10,27 +11,12 @@
 #include <httplib.h>
 
 #include <charconv>
-#include <ctime>
 
 namespace cdnc::server {
 namespace {
 
 using nlohmann::json;
 using SystemClock = std::chrono::system_clock;
-
-json timestamp(SystemClock::time_point time) {
-  if (time == SystemClock::time_point{}) return nullptr;
-  const auto since_epoch = time.time_since_epoch();
-  const std::time_t seconds = std::chrono::duration_cast<std::chrono::seconds>(since_epoch).count();
-  const auto millis = std::chrono::duration_cast<std::chrono::milliseconds>(since_epoch).count() % 1000;
-  std::tm tm{};
-  gmtime_r(&seconds, &tm);
-  char text[32];
-  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%S", &tm);
-  char full[40];
-  std::snprintf(full, sizeof full, "%s.%03dZ", text, static_cast<int>(millis));
-  return full;
-}
 
 json study_entry(const StudyJob& job) {
   const StudySnapshot s = job.snapshot();
@@ -42,7 +28,7 @@ json study_entry(const StudyJob& job) {
           {"completed", s.completed},
           {"failed", s.failed},
           {"run", job.source_run() ? json(*job.source_run()) : json(nullptr)},
-          {"created", timestamp(s.created)}};
+          {"created", timestamp_or_null(s.created)}};
 }
 
 json study_detail(const StudyJob& job) {
@@ -60,8 +46,8 @@ json study_detail(const StudyJob& job) {
   doc["failure"] = std::move(failure);
   doc["base"] = io::config_to_json(study.base);
   doc["weights"] = io::weights_to_json(study.weights);
-  doc["started"] = timestamp(s.started);
-  doc["finished"] = timestamp(s.finished);
+  doc["started"] = timestamp_or_null(s.started);
+  doc["finished"] = timestamp_or_null(s.finished);
   doc["error"] = s.error.empty() ? json(nullptr) : json(s.error);
   const auto summary = job.summary();
   doc["summary"] = summary ? json::parse(summary->dump()) : json(nullptr);

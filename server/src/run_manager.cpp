@@ -5,12 +5,12 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <ctime>
 #include <limits>
 #include <set>
 
 #include "cdnc/io/json.hpp"
 #include "run_store.hpp"
+#include "timestamp.hpp"
 
 namespace cdnc::server {
 
@@ -161,19 +161,6 @@ std::uint64_t parse_id(const std::string& id) {
   return number;
 }
 
-std::string now_timestamp() {
-  const auto now = std::chrono::system_clock::now().time_since_epoch();
-  const std::time_t seconds = std::chrono::duration_cast<std::chrono::seconds>(now).count();
-  const auto millis = std::chrono::duration_cast<std::chrono::milliseconds>(now).count() % 1000;
-  std::tm tm{};
-  gmtime_r(&seconds, &tm);
-  char text[32];
-  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%S", &tm);
-  char full[40];
-  std::snprintf(full, sizeof full, "%s.%03dZ", text, static_cast<int>(millis));
-  return full;
-}
-
 }  // namespace
 
 RunManager::RunManager(const ServerConfig& config, std::unique_ptr<RunStore> store, RunViews views)
@@ -205,7 +192,7 @@ void RunManager::recover() {
     const std::string was = record->status;
     const json progress = detail.value("progress", json(0.0));
     summary["status"] = detail["status"] = to_string(RunStatus::interrupted);
-    detail["finished"] = now_timestamp();
+    detail["finished"] = iso8601_utc(std::chrono::system_clock::now());
     detail["error"] = kInterruptedError;
     record->status = to_string(RunStatus::interrupted);
     record->final = true;

@@ -261,8 +261,9 @@ TEST_CASE("compare groups survive a restart: listed by ?group=, and never handed
   auto res = client->Post("/api/compare", online_small().dump(), "application/json");
   REQUIRE(res);
   REQUIRE(res->status == 201);
-  CHECK(json::parse(res->body)["group"].get<std::uint64_t>() == group + 1);
-  for (const auto& id : json::parse(res->body)["runs"]) {
+  const json again = json::parse(res->body);  // a named object: the loop below reads into it
+  CHECK(again["group"].get<std::uint64_t>() == group + 1);
+  for (const auto& id : again["runs"]) {
     REQUIRE(wait_for_status(*client, id.get<std::string>(), {"done"}) == "done");
   }
   CHECK(server.stop(SIGTERM, 2s));
