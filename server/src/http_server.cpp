@@ -69,13 +69,13 @@ std::optional<std::string> read_file(const std::filesystem::path& path) {
 
 //! /metrics, /api/openapi.json (web/openapi.json) and /api/docs (web/api-docs.html).
 void add_service_routes(ApiRoutes& api, httplib::Server& http, RunManager& runs,
-                        const Metrics& metrics, const std::atomic<int>& open_streams,
+                        const MetricsRegistry& metrics, const std::atomic<int>& open_streams,
                         const std::string& web_root) {
   api.add(http, "GET", "/metrics",
           [&runs, &metrics, &open_streams](const httplib::Request&, httplib::Response& res) {
             res.set_content(metrics.render(runs.counts(), open_streams.load(), runs.substeps(),
                                            version()),
-                            Metrics::kContentType);
+                            MetricsRegistry::kContentType);
           });
   const auto file_route = [&](const char* path, const char* file, const char* type) {
     const auto full = std::filesystem::path(web_root) / file;
@@ -115,7 +115,7 @@ const char* version() { return CDNC_VERSION; }
 HttpServer::HttpServer(const ServerConfig& config)
     : config_(resolved(config)),
       runs_(config_, open_store(config_), api_views()),
-      metrics_(std::make_shared<Metrics>()),
+      metrics_(std::make_shared<MetricsRegistry>()),
       http_(std::make_unique<ConnectionServer>(limits_from(config_))) {
   if (config_.web_root.empty()) config_.web_root = default_web_root();
   auto& http = *http_;

@@ -31,7 +31,7 @@ std::string number(double value) {
 
 }  // namespace
 
-void Metrics::observe(const std::string& method, const std::string& route, int status,
+void MetricsRegistry::observe(const std::string& method, const std::string& route, int status,
                       double seconds) {
   std::lock_guard lock(mutex_);
   ++requests_[{method, route, status}];
@@ -42,7 +42,7 @@ void Metrics::observe(const std::string& method, const std::string& route, int s
   h.sum += seconds;
 }
 
-std::string Metrics::render(const RunCounts& runs, int open_streams, std::uint64_t substeps,
+std::string MetricsRegistry::render(const RunCounts& runs, int open_streams, std::uint64_t substeps,
                             const std::string& version) const {
   std::string out;
   out += "# HELP cdnc_runs Tuning runs kept, by status.\n# TYPE cdnc_runs gauge\n";

@@ -13,7 +13,7 @@
 
 namespace cdnc::server {
 
-class Metrics {
+class MetricsRegistry {
  public:
   //! Upper bounds of the duration histogram [s] (+Inf is implied).
   static constexpr std::array<double, 13> kBuckets = {0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025,

@@ -26,7 +26,7 @@ json optional_number(const std::optional<double>& value) {
   return value ? io::number_or_null(*value) : json(nullptr);
 }
 
-json optional_metrics(const std::optional<cdnc::Metrics>& metrics) {
+json optional_metrics(const std::optional<Metrics>& metrics) {
   return metrics ? io::metrics_to_json(*metrics) : json(nullptr);
 }
 

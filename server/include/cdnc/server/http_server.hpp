@@ -15,7 +15,7 @@ class Server;
 
 namespace cdnc::server {
 
-class Metrics;
+class MetricsRegistry;
 
 //! The web root used when ServerConfig::web_root is empty: ../share/cdnc/web from the
 //! executable (the installed layout, mirrored in the build tree).
@@ -51,7 +51,7 @@ class HttpServer {
  private:
   ServerConfig config_;
   RunManager runs_;
-  std::shared_ptr<Metrics> metrics_;
+  std::shared_ptr<MetricsRegistry> metrics_;
   std::atomic<int> open_streams_{0};
   std::unique_ptr<httplib::Server> http_;
 };
