@@ -93,7 +93,8 @@ TEST_CASE("GET /api/config?kind=K gives that kind's default configuration") {
 TEST_CASE("POST /api/simulate: a baseline without weights uses its textbook gains, with the scorecard") {
   ServerProcess server;
   auto client = server.client();
-  for (auto [kind, mse] : {std::pair{"kanayama", 0.4010}, {"ramsete", 0.3177}}) {
+  for (auto [kind_, mse] : {std::pair{"kanayama", 0.4010}, {"ramsete", 0.3177}}) {
+    const auto kind = kind_;  // clang 14 cannot capture a structured binding (CAPTURE)
     CAPTURE(kind);
     auto result = client->Post("/api/simulate", json{{"controller", {{"kind", kind}}}}.dump(), "application/json");
     REQUIRE(result);

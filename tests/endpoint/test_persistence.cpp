@@ -211,14 +211,16 @@ TEST_CASE("a damaged or unwritable data directory stops the server at start, nam
     std::ofstream out(data.path + "/runs.sqlite3");
     out << "this is not an SQLite database, but it is long enough to have a header............";
   }
-  auto [status, output] = run_to_exit("--data-dir " + data.path);
+  const auto [status, output_] = run_to_exit("--data-dir " + data.path);
+  const std::string output = output_;  // clang 14 cannot capture a structured binding (CAPTURE)
   CAPTURE(output);
   CHECK(status == 1);
   CHECK(output.find(data.path + "/runs.sqlite3") != std::string::npos);
   CHECK(output.find("listening") == std::string::npos);
 
   const std::string blocked = data.path + "/runs.sqlite3/sub";  // under a file: cannot be made
-  auto [status2, output2] = run_to_exit("--data-dir " + blocked);
+  const auto [status2, output2_] = run_to_exit("--data-dir " + blocked);
+  const std::string output2 = output2_;
   CAPTURE(output2);
   CHECK(status2 == 1);
   CHECK(output2.find(blocked) != std::string::npos);
