@@ -32,8 +32,10 @@ sanitized=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DCDNC_BUILD_BENCH=OFF)
 cmake -S . -B build-asan "${sanitized[@]}" -DCMAKE_CXX_COMPILER=clang++-14 \
       -DCDNC_SANITIZE=address,undefined -DCDNC_FUZZ=ON -DCDNC_FUZZ_SECONDS="${CDNC_FUZZ_SECONDS:-60}"
 cmake --build build-asan -j"$jobs"
-(cd build-asan && ctest --output-on-failure -j"$jobs" -R '^(unit|golden|fuzz|endpoint)')
+# One test at a time: the capacity tests time a stalled reader and 300 streams, and a sanitized
+# neighbour on the other core made the write-timeout check miss (seen once under ASan).
+(cd build-asan && ctest --output-on-failure -R '^(unit|golden|fuzz|endpoint)')
 
 cmake -S . -B build-tsan "${sanitized[@]}" -DCDNC_SANITIZE=thread
 cmake --build build-tsan -j"$jobs"
-(cd build-tsan && ctest --output-on-failure -j"$jobs" -R '^(unit|endpoint)')
+(cd build-tsan && ctest --output-on-failure -R '^(unit|endpoint)')
