@@ -96,7 +96,8 @@ std::optional<std::string> finished_result(const Run& run, httplib::Response& re
   return result;
 }
 
-//! Parses Last-Event-ID (header, or `last_event_id` in the query for a first connection).
+}  // namespace
+
 std::uint64_t resume_cursor(const httplib::Request& req) {
   std::string text;
   std::string field;
@@ -118,6 +119,8 @@ std::uint64_t resume_cursor(const httplib::Request& req) {
   }
   return cursor;
 }
+
+namespace {
 
 //! GET /api/runs pages: this many runs unless ?limit= says otherwise, and at most kMaxPageSize.
 constexpr std::uint64_t kDefaultPageSize = 100;
@@ -176,17 +179,20 @@ Handler guarded(Handler handler) {
   };
 }
 
-//! One subscriber: its run and its cursor into the run's log. Counted while it lives (httplib
-//! keeps it until the response is destroyed).
+//! One subscriber: the log it reads (kept alive through `owner`) and its cursor. Counted while
+//! it lives (httplib keeps it until the response is destroyed).
 struct StreamState {
-  //! Takes over a slot already counted in `open` (see stream_events).
-  StreamState(std::shared_ptr<Run> r, std::uint64_t c, std::atomic<int>& open)
-      : run(std::move(r)), cursor(c), open_streams(open) {}
+  //! Takes over a slot already counted in `open` (see serve_event_log).
+  StreamState(std::shared_ptr<const void> o, const EventLog& l, std::string n, std::uint64_t c,
+              std::atomic<int>& open)
+      : owner(std::move(o)), log(l), name(std::move(n)), cursor(c), open_streams(open) {}
   ~StreamState() { --open_streams; }
   StreamState(const StreamState&) = delete;
   StreamState& operator=(const StreamState&) = delete;
 
-  std::shared_ptr<Run> run;
+  std::shared_ptr<const void> owner;
+  const EventLog& log;
+  std::string name;
   std::uint64_t cursor = 0;
   std::chrono::steady_clock::time_point last_write;
   std::atomic<int>& open_streams;
@@ -196,7 +202,16 @@ void stream_events(const httplib::Request& req, httplib::Response& res, const Ru
                    const ServerConfig& config, std::atomic<int>& open_streams) {
   auto run = find_run(runs, req, res);
   if (!run) return;
-  const std::uint64_t cursor = resume_cursor(req);
+  const EventLog& log = run->events();
+  serve_event_log(res, std::move(run), log, "run " + req.matches[1].str(), resume_cursor(req),
+                  config, open_streams);
+}
+
+}  // namespace
+
+void serve_event_log(httplib::Response& res, std::shared_ptr<const void> owner, const EventLog& log,
+                     std::string name, std::uint64_t cursor, const ServerConfig& config,
+                     std::atomic<int>& open_streams) {
   // Each open stream holds a worker thread; past the cap a subscriber is told to come back
   // rather than left waiting.
   if (open_streams.fetch_add(1) >= config.max_streams) {
@@ -206,7 +221,8 @@ void stream_events(const httplib::Request& req, httplib::Response& res, const Ru
                              std::to_string(config.max_streams) + "); retry later");
     return;
   }
-  auto state = std::make_shared<StreamState>(run, cursor, open_streams);
+  auto state = std::make_shared<StreamState>(std::move(owner), log, std::move(name), cursor,
+                                             open_streams);
   state->last_write = std::chrono::steady_clock::now();
   res.set_header("Cache-Control", "no-cache");
   res.set_header("X-Accel-Buffering", "no");
@@ -217,7 +233,7 @@ void stream_events(const httplib::Request& req, httplib::Response& res, const Ru
   res.set_chunked_content_provider(
       "text/event-stream",
       [state, poll, keep_alive](std::size_t, httplib::DataSink& sink) {
-        auto batch = state->run->events().read_after(state->cursor, poll);
+        auto batch = state->log.read_after(state->cursor, poll);
         const auto now = std::chrono::steady_clock::now();
         if (!batch.text.empty()) {
           if (!sink.write(batch.text.data(), batch.text.size())) return false;
@@ -231,12 +247,10 @@ void stream_events(const httplib::Request& req, httplib::Response& res, const Ru
         return true;
       },
       [state](bool success) {
-        spdlog::debug("run {}: subscriber left at event {} ({})", state->run->id(),
-                      state->cursor, success ? "stream complete" : "disconnected");
+        spdlog::debug("{}: subscriber left at event {} ({})", state->name, state->cursor,
+                      success ? "stream complete" : "disconnected");
       });
 }
-
-}  // namespace
 
 void send_json(httplib::Response& res, int status, const json& body) {
   res.status = status;

@@ -78,6 +78,17 @@ double realtime_factor_from(const nlohmann::json& doc, const Config& config);
 
 void send_json(httplib::Response& res, int status, const nlohmann::json& body);
 
+//! Last-Event-ID (header, or `last_event_id` in the query for a first connection): the last
+//! event the client has; 0 when neither is given. ConfigError naming the one given if bad.
+std::uint64_t resume_cursor(const httplib::Request& req);
+
+//! Serves `log` from after `cursor` as text/event-stream until its last event, or answers 503 with
+//! Retry-After past --max-streams. `owner` keeps the log alive while the stream lasts; `name`
+//! ("run 3", "study 2") is for the log.
+void serve_event_log(httplib::Response& res, std::shared_ptr<const void> owner, const EventLog& log,
+                     std::string name, std::uint64_t cursor, const ServerConfig& config,
+                     std::atomic<int>& open_streams);
+
 //! The whole message of a 500: what went wrong goes to the log, not to the client.
 inline constexpr const char* kInternalErrorMessage = "internal error (the server log has the details)";
 

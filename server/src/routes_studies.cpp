@@ -62,26 +62,6 @@ std::shared_ptr<StudyJob> find_study(const StudyManager& studies, const httplib:
   return job;
 }
 
-//! Last-Event-ID (or ?last_event_id=) as for runs: the last event the client has.
-std::uint64_t resume_cursor(const httplib::Request& req) {
-  std::string text, field;
-  if (req.has_header("Last-Event-ID")) {
-    text = req.get_header_value("Last-Event-ID");
-    field = "Last-Event-ID";
-  } else if (req.has_param("last_event_id")) {
-    text = req.get_param_value("last_event_id");
-    field = "last_event_id";
-  } else {
-    return 0;
-  }
-  std::uint64_t cursor = 0;
-  const char* end = text.data() + text.size();
-  auto [ptr, ec] = std::from_chars(text.data(), end, cursor);
-  if (text.empty() || ec != std::errc() || ptr != end) {
-    throw ConfigError(field, field + " must be a non-negative integer (an event id), got \"" + text + "\"");
-  }
-  return cursor;
-}
 
 //! `"run": ID` instead of `base`: that finished run's configuration and weights.
 Study study_from_request(const json& doc, const RunManager& runs, std::optional<std::string>& source) {
@@ -111,19 +91,6 @@ Study study_from_request(const json& doc, const RunManager& runs, std::optional<
   return study;
 }
 
-struct StudyStream {
-  StudyStream(std::shared_ptr<StudyJob> j, std::uint64_t c, std::atomic<int>& open)
-      : job(std::move(j)), cursor(c), open_streams(open) {
-    ++open_streams;
-  }
-  ~StudyStream() { --open_streams; }
-  StudyStream(const StudyStream&) = delete;
-  StudyStream& operator=(const StudyStream&) = delete;
-  std::shared_ptr<StudyJob> job;
-  std::uint64_t cursor;
-  std::atomic<int>& open_streams;
-  std::chrono::steady_clock::time_point last_write;
-};
 
 }  // namespace
 
@@ -180,29 +147,9 @@ void install_study_routes(const AddRoute& add, RunManager& runs, const ServerCon
       [studies, &config, &open_streams](const httplib::Request& req, httplib::Response& res) {
         auto job = find_study(*studies, req, res);
         if (!job) return;
-        auto state = std::make_shared<StudyStream>(job, resume_cursor(req), open_streams);
-        state->last_write = std::chrono::steady_clock::now();
-        res.set_header("Cache-Control", "no-cache");
-        res.set_header("X-Accel-Buffering", "no");
-        const auto poll = config.stream_poll;
-        const auto keep_alive = config.keep_alive_interval;
-        res.set_chunked_content_provider(
-            "text/event-stream",
-            [state, poll, keep_alive](std::size_t, httplib::DataSink& sink) {
-              auto batch = state->job->events().read_after(state->cursor, poll);
-              const auto now = std::chrono::steady_clock::now();
-              if (!batch.text.empty()) {
-                if (!sink.write(batch.text.data(), batch.text.size())) return false;
-                state->cursor = batch.last_id;
-                state->last_write = now;
-              } else if (now - state->last_write >= keep_alive) {
-                if (!sink.write(kKeepAliveComment.data(), kKeepAliveComment.size())) return false;
-                state->last_write = now;
-              }
-              if (batch.finished) sink.done();
-              return true;
-            },
-            [state](bool) {});
+        const EventLog& log = job->events();
+        serve_event_log(res, std::move(job), log, "study " + req.matches[1].str(),
+                        resume_cursor(req), config, open_streams);
       });
 }
 

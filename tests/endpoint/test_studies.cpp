@@ -237,3 +237,27 @@ TEST_CASE("DELETE cancels a running study; a second DELETE is a 409") {
   CHECK(events.back().type == "done");
   CHECK(events.back().data["status"] == "cancelled");
 }
+
+TEST_CASE("study event streams count against --max-streams like run streams") {
+  ServerProcess server({"--max-streams", "1"});
+  auto client = server.client();
+  const std::string study = start_study(*client, small_study(3));
+  // The one slot: a paced run's stream, held open on a raw socket.
+  const std::string run = start_run(*client, long_paced());
+  const int held = connect_raw(server.port());
+  REQUIRE(held >= 0);
+  REQUIRE(send_all(held, "GET /api/runs/" + run + "/events HTTP/1.1\r\nHost: x\r\n\r\n"));
+  std::this_thread::sleep_for(300ms);  // the server has taken the slot
+  auto refused = client->Get("/api/studies/" + study + "/events");
+  REQUIRE(refused);
+  CHECK(refused->status == 503);
+  CHECK(refused->get_header_value("Retry-After") == "5");
+  ::close(held);
+  REQUIRE(client->Delete("/api/runs/" + run));
+  // The slot is free again once the held stream has gone.
+  std::this_thread::sleep_for(500ms);
+  auto served = client->Get("/api/studies/" + study + "/events");
+  REQUIRE(served);
+  CHECK(served->status == 200);
+  CHECK(server.stop(SIGTERM, 2s));
+}
