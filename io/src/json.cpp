@@ -1,4 +1,5 @@
 #include "cdnc/io/json.hpp"
+#include "json_read.hpp"
 #include "cdnc/io/text.hpp"
 
 #include <algorithm>
@@ -10,31 +11,15 @@
 namespace cdnc::io {
 namespace {
 
+using detail::read_double;
+using detail::type_name;
+using detail::wrong_type;
+
 using FieldReader = std::function<void(const json& value, const std::string& field)>;
 using FieldTable = std::map<std::string, FieldReader, std::less<>>;
 
 std::string join(const std::string& path, const std::string& key) {
   return path.empty() ? key : path + "." + key;
-}
-
-std::string type_name(const json& value) {
-  if (value.is_number()) return "a number";
-  if (value.is_boolean()) return "a boolean";
-  if (value.is_string()) return "a string";
-  if (value.is_array()) return "an array";
-  if (value.is_object()) return "an object";
-  return "null";
-}
-
-[[noreturn]] void wrong_type(const std::string& field, const char* expected, const json& value) {
-  throw ConfigError(field, field + " must be " + expected + ", got " + type_name(value));
-}
-
-double read_double(const json& value, const std::string& field) {
-  if (!value.is_number()) wrong_type(field, "a number", value);
-  const double number = value.get<double>();
-  if (!std::isfinite(number)) throw ConfigError(field, field + " must be a finite number");
-  return number;
 }
 
 //! An integer, also when written as 20.0; `lo`/`hi` only guard the conversion, validate()

@@ -1,4 +1,5 @@
 #include "cdnc/io/study_json.hpp"
+#include "json_read.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,27 +9,11 @@
 namespace cdnc::io {
 namespace {
 
+using detail::read_double;
+using detail::type_name;
+using detail::wrong_type;
+
 using ordered = nlohmann::ordered_json;
-
-std::string type_name(const json& value) {
-  if (value.is_number()) return "a number";
-  if (value.is_boolean()) return "a boolean";
-  if (value.is_string()) return "a string";
-  if (value.is_array()) return "an array";
-  if (value.is_object()) return "an object";
-  return "null";
-}
-
-[[noreturn]] void wrong_type(const std::string& field, const char* expected, const json& value) {
-  throw ConfigError(field, field + " must be " + expected + ", got " + type_name(value));
-}
-
-double read_number(const json& value, const std::string& field) {
-  if (!value.is_number()) wrong_type(field, "a number", value);
-  const double number = value.get<double>();
-  if (!std::isfinite(number)) throw ConfigError(field, field + " must be a finite number");
-  return number;
-}
 
 std::string indexed(const std::string& name, std::size_t i) { return name + "[" + std::to_string(i) + "]"; }
 
@@ -73,7 +58,7 @@ Variation read_variation(const json& v, std::size_t i) {
     }
     ++kinds;
     if (!value.is_array()) wrong_type(f, "an array of numbers", value);
-    for (std::size_t j = 0; j < value.size(); ++j) variation.parameters.push_back(read_number(value[j], indexed(f, j)));
+    for (std::size_t j = 0; j < value.size(); ++j) variation.parameters.push_back(read_double(value[j], indexed(f, j)));
   }
   if (kinds != 1) {
     throw ConfigError(where, where + " must have exactly one of \"uniform\", \"normal\", \"choice\", got " +
@@ -152,7 +137,7 @@ Study study_from_json(const json& doc, const std::vector<std::string>& extra_key
       const int metric = metric_index(key);
       const std::string f = "failure." + key;
       if (metric < 0) throw ConfigError(f, f + ": " + key + " is not a metric (" + metric_list() + ")");
-      study.failure.push_back({metric, read_number(value, f)});
+      study.failure.push_back({metric, read_double(value, f)});
     }
   }
   if (doc.contains("base") || !base_optional) validate(study);
