@@ -8,6 +8,7 @@
 #include <iostream>
 #include <iterator>
 #include <sstream>
+#include <optional>
 #include <string>
 #include <tuple>
 #include <utility>
@@ -97,6 +98,14 @@ std::pair<int, int> parse_shard(const std::string& text) {
   return {shard, shards};
 }
 
+//! The value of `--name V` or `--name=V` at argv[i] (then i is past it), or nothing.
+std::optional<std::string> flag_value(int argc, char** argv, int& i, const std::string& name) {
+  const std::string arg = argv[i];
+  if (arg == name && i + 1 < argc) return std::string(argv[++i]);
+  if (arg.rfind(name + "=", 0) == 0) return arg.substr(name.size() + 1);
+  return std::nullopt;
+}
+
 //! A progress bar on stderr, drawn only when stderr is a terminal.
 class ProgressBar {
  public:
@@ -123,14 +132,10 @@ int run_study_command(int argc, char** argv) {
   std::string path;
   for (int i = 2; i < argc; ++i) {
     const std::string arg = argv[i];
-    if (arg == "--threads" && i + 1 < argc) {
-      options.threads = parse_threads(argv[++i]);
-    } else if (arg.rfind("--threads=", 0) == 0) {
-      options.threads = parse_threads(arg.substr(10));
-    } else if (arg == "--shard" && i + 1 < argc) {
-      std::tie(options.shard, options.shards) = parse_shard(argv[++i]);
-    } else if (arg.rfind("--shard=", 0) == 0) {
-      std::tie(options.shard, options.shards) = parse_shard(arg.substr(8));
+    if (auto threads = flag_value(argc, argv, i, "--threads")) {
+      options.threads = parse_threads(*threads);
+    } else if (auto shard = flag_value(argc, argv, i, "--shard")) {
+      std::tie(options.shard, options.shards) = parse_shard(*shard);
     } else if (path.empty() && (arg == "-" || arg[0] != '-')) {
       path = arg;
     } else {
@@ -186,10 +191,8 @@ int run(int argc, char** argv) {
     std::string path;
     for (int i = 2; i < argc; ++i) {
       const std::string arg = argv[i];
-      if (arg == "--threads" && i + 1 < argc) {
-        options.threads = parse_threads(argv[++i]);
-      } else if (arg.rfind("--threads=", 0) == 0) {
-        options.threads = parse_threads(arg.substr(10));
+      if (auto threads = flag_value(argc, argv, i, "--threads")) {
+        options.threads = parse_threads(*threads);
       } else if (path.empty() && (arg == "-" || arg[0] != '-')) {
         path = arg;
       } else {
