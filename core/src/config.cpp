@@ -4,15 +4,12 @@
 #include <cmath>
 #include <sstream>
 
+#include "format_number.hpp"
+
 namespace cdnc {
 namespace {
 
-std::string format(double value) {
-  std::ostringstream out;
-  out.precision(17);
-  out << value;
-  return out.str();
-}
+using detail::format;
 
 std::string indexed(const std::string& field, int index) {
   return field + "[" + std::to_string(index) + "]";

@@ -11,16 +11,12 @@
 #include "cdnc/random.hpp"
 #include "cdnc/tuning.hpp"
 #include "cdnc/task_pool.hpp"
+#include "format_number.hpp"
 
 namespace cdnc {
 namespace {
 
-std::string format(double value) {
-  std::ostringstream out;
-  out.precision(17);
-  out << value;
-  return out.str();
-}
+using detail::format;
 
 //! The range validate(Config) allows a field: lo < value ≤ hi when open_low, else lo ≤ value ≤ hi.
 struct FieldRange {
