@@ -1,7 +1,8 @@
-// Benchmark: plant steps per second (the real plant and the prediction model), then for each
-// controller kind the time per simulated sample and the wall time of the default offline and
-// online tuning runs, each the median of several runs.
-//   cdnc_bench [--runs N] [--threads N] [--kind K]
+// Benchmark: nanoseconds per RK4 substep of the real plant, of the prediction model (one robot)
+// and of the batch kernel on every SIMD path this CPU has (per robot: a call advances a lane
+// each); then for each controller kind the time per simulated sample and the wall and CPU time
+// of the default offline and online tuning runs. Every figure is the median of several runs.
+//   cdnc_bench [--runs N] [--threads N] [--kind K] [--simd PATH] [--json]
 
 #include <algorithm>
 #include <cmath>
@@ -18,7 +19,9 @@
 #include "cdnc/prediction.hpp"
 #include "cdnc/robot.hpp"
 #include "cdnc/simulation.hpp"
+#include "cdnc/simd.hpp"
 #include "cdnc/tuning.hpp"
+#include "horizon_batch.hpp"  // white-box: the batch kernel alone
 
 namespace {
 
@@ -34,48 +37,53 @@ double median(std::vector<double> values) {
   return n % 2 ? values[n / 2] : (values[n / 2 - 1] + values[n / 2]) / 2;
 }
 
-//! Samples per second of one plant model, median over `runs`; `sink` keeps the work alive.
+//! CPU time of the calling thread [s]: on a shared machine it counts only our own work.
+double thread_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+//! Nanoseconds per substep of one plant model (thread CPU time), median over `runs`; `step`
+//! advances `robots` robots by one sample; `sink` keeps the work alive.
 template <class Step>
-double samples_per_second(int runs, Step&& step, double& sink) {
+double ns_per_substep(int runs, int substeps, int robots, Step&& step, double& sink) {
   constexpr int kSamples = 200000;
-  std::vector<double> rates;
+  std::vector<double> times;
   for (int r = 0; r < runs; ++r) {
-    cdnc::RobotState s = cdnc::initial_state(cdnc::Pose{});
-    const auto start = Clock::now();
-    for (int k = 0; k < kSamples; ++k) {
+    const double start = thread_cpu_seconds();
+    for (int k = 0; k < kSamples / robots; ++k) {
       const double phase = 0.001 * k;
-      step(s, cdnc::Torques{0.5 * std::sin(phase), 0.5 * std::cos(phase)}, k % 300);
+      sink += step(cdnc::Torques{0.5 * std::sin(phase), 0.5 * std::cos(phase)}, k % 300);
     }
-    rates.push_back(kSamples / seconds_since(start));
-    sink += s.x;
+    times.push_back((thread_cpu_seconds() - start) * 1e9 / (kSamples / robots * robots * substeps));
   }
-  return median(rates);
+  return median(times);
 }
 
 //! Wall time and process CPU time of one tuning run, medians over `runs`. With one thread the
 //! CPU time is the work itself, whatever else the machine runs.
 struct TuningTime {
   double wall = 0, cpu = 0;
+  double mse = 0;
+  std::uint64_t substeps = 0;  ///< RK4 substeps integrated (plant and prediction)
 };
 
-TuningTime median_tuning_seconds(const cdnc::Config& config, int runs, int threads, double& mse) {
+TuningTime median_tuning_seconds(const cdnc::Config& config, int runs, const cdnc::TuningOptions& options) {
   std::vector<double> walls, cpus;
+  TuningTime time;
   for (int r = 0; r < runs; ++r) {
     const auto start = Clock::now();
     const std::clock_t cpu_start = std::clock();
-    const cdnc::TuningResult result = cdnc::tune(config, {}, {.threads = threads});
+    const cdnc::TuningResult result = cdnc::tune(config, {}, options);
     cpus.push_back(static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC);
     walls.push_back(seconds_since(start));
-    mse = result.mse;
+    time.mse = result.mse;
+    time.substeps = result.substeps;
   }
-  return {median(walls), median(cpus)};
-}
-
-//! CPU time of the calling thread [s]: on a shared machine it counts only our own work.
-double thread_cpu_seconds() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+  time.wall = median(walls);
+  time.cpu = median(cpus);
+  return time;
 }
 
 //! Microseconds of thread CPU time per sample of a closed-loop simulate (rows recorded and
@@ -107,52 +115,119 @@ cdnc::Weights bench_weights(cdnc::ControllerKind kind) {
   return {0.5, 0.1, 0.2, 0.3, 0.1, 0.2, 1.0, 0.2, 0.3, 1.5, 0.5, 1.0, 1.5, -0.5, -1.0, 0.3, 0.3};
 }
 
+//! The figures, printed as text or as one JSON object.
+struct Report {
+  bool json = false;
+  std::vector<std::pair<std::string, std::string>> fields;  ///< JSON key, JSON value
+
+  void number(const std::string& key, double value) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.6g", value);
+    fields.emplace_back(key, text);
+  }
+  void string(const std::string& key, const std::string& value) { fields.emplace_back(key, '"' + value + '"'); }
+  template <class... Args>
+  void line(const char* format, Args... args) {
+    if (!json) std::printf(format, args...);
+  }
+  void print_json() const {
+    std::printf("{");
+    for (std::size_t i = 0; i < fields.size(); ++i) {
+      std::printf("%s\"%s\": %s", i ? ", " : "", fields[i].first.c_str(), fields[i].second.c_str());
+    }
+    std::printf("}\n");
+  }
+};
+
+int usage() {
+  std::fprintf(stderr, "usage: cdnc_bench [--runs N] [--threads N] [--kind cdnc|kanayama|ramsete] "
+                       "[--simd auto|scalar|sse2|avx2|avx512] [--json]\n");
+  return 2;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   int runs = 5;
-  int threads = 0;
+  cdnc::TuningOptions options;
+  Report report;
   std::vector<cdnc::ControllerKind> kinds(cdnc::kControllerKinds.begin(), cdnc::kControllerKinds.end());
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--runs") && i + 1 < argc) {
       runs = std::max(1, std::atoi(argv[++i]));
     } else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) {
-      threads = std::max(0, std::atoi(argv[++i]));
+      options.threads = std::max(0, std::atoi(argv[++i]));
+    } else if (!std::strcmp(argv[i], "--json")) {
+      report.json = true;
+    } else if (!std::strcmp(argv[i], "--simd") && i + 1 < argc) {
+      const auto path = cdnc::parse_simd_path(argv[++i]);
+      if (!path || !cdnc::simd_supported(*path)) {
+        std::fprintf(stderr, "cdnc_bench: --simd %s is not a path this CPU supports\n", argv[i]);
+        return 2;
+      }
+      options.simd = *path;
     } else if (!std::strcmp(argv[i], "--kind") && i + 1 < argc) {
       const std::string name = argv[++i];
       kinds.clear();
       for (cdnc::ControllerKind kind : cdnc::kControllerKinds) {
         if (name == cdnc::to_string(kind)) kinds.push_back(kind);
       }
-      if (kinds.empty()) {
-        std::fprintf(stderr, "cdnc_bench: --kind must be cdnc, kanayama or ramsete\n");
-        return 2;
-      }
+      if (kinds.empty()) return usage();
     } else {
-      std::fprintf(stderr, "usage: cdnc_bench [--runs N] [--threads N] [--kind cdnc|kanayama|ramsete]\n");
-      return 2;
+      return usage();
     }
   }
 
-  const cdnc::Config config;
-  const auto table = cdnc::disturbance_table(config.disturbance, config.sample_time, config.substeps, 300);
-  double sink = 0;
-  const double plant = samples_per_second(runs, [&](cdnc::RobotState& s, cdnc::Torques tau, int k) {
-    cdnc::advance_sample(config.robot, s, tau, config.sample_time, config.substeps, table, k);
-  }, sink);
-  const cdnc::PredictionModel prediction(config.robot, config.sample_time, config.substeps);
-  cdnc::Heading heading = cdnc::Heading::of(0.0);
-  const double model = samples_per_second(runs, [&](cdnc::RobotState& s, cdnc::Torques tau, int) {
-    prediction.advance(s, heading, tau);
-  }, sink);
+  const cdnc::SimdPath path = cdnc::resolve_simd(options.simd);
+  report.line("machine: %u hardware threads; tuning threads: %s; SIMD path: %s (%d lanes); median of %d runs\n",
+              std::thread::hardware_concurrency(),
+              options.threads ? std::to_string(options.threads).c_str() : "default",
+              std::string(cdnc::to_string(path)).c_str(), cdnc::simd_lanes(path), runs);
+  report.number("hardware_threads", std::thread::hardware_concurrency());
+  report.number("threads", options.threads);
+  report.string("simd_path", std::string(cdnc::to_string(path)));
+  report.number("simd_lanes", cdnc::simd_lanes(path));
+  report.number("runs", runs);
 
-  std::printf("machine: %u hardware threads; tuning threads: %s; median of %d runs\n",
-              std::thread::hardware_concurrency(), threads ? std::to_string(threads).c_str() : "default",
-              runs);
-  std::printf("real plant (RK4, %d substeps, disturbance): %.3g plant steps/s (%.3g substeps/s)\n",
-              config.substeps, plant, plant * config.substeps);
-  std::printf("prediction model (no disturbance):          %.3g plant steps/s (%.3g substeps/s)\n",
-              model, model * config.substeps);
+  // Plant models, ns of thread CPU time per RK4 substep (per robot).
+  const cdnc::Config config;
+  const int substeps = config.substeps;
+  const auto table = cdnc::disturbance_table(config.disturbance, config.sample_time, substeps, 300);
+  double sink = 0;
+  cdnc::RobotState plant_state = cdnc::initial_state(cdnc::Pose{});
+  const double plant = ns_per_substep(runs, substeps, 1, [&](cdnc::Torques tau, int k) {
+    cdnc::advance_sample(config.robot, plant_state, tau, config.sample_time, substeps, table, k);
+    return plant_state.x;
+  }, sink);
+  const cdnc::PredictionModel model(config.robot, config.sample_time, substeps);
+  cdnc::RobotState model_state = cdnc::initial_state(cdnc::Pose{});
+  cdnc::Heading heading = cdnc::Heading::of(0.0);
+  const double prediction = ns_per_substep(runs, substeps, 1, [&](cdnc::Torques tau, int) {
+    model.advance(model_state, heading, tau);
+    return model_state.x;
+  }, sink);
+  report.line("real plant (RK4, disturbance):     %6.2f ns/substep\n", plant);
+  report.line("prediction model (one robot):      %6.2f ns/substep\n", prediction);
+  report.number("plant_ns_per_substep", plant);
+  report.number("prediction_ns_per_substep", prediction);
+  for (cdnc::SimdPath batch : cdnc::kSimdPaths) {
+    if (!cdnc::simd_supported(batch)) continue;
+    const int lanes = cdnc::simd_lanes(batch);
+    // 7 fields (x y θ v ω cos sin) of `lanes` robots, each lane with its own torques.
+    std::vector<double> state(7 * static_cast<std::size_t>(lanes), 0.0), torques(2 * static_cast<std::size_t>(lanes));
+    for (int l = 0; l < lanes; ++l) state[5 * lanes + l] = 1.0;  // cos θ
+    const double ns = ns_per_substep(runs, substeps, lanes, [&](cdnc::Torques tau, int) {
+      for (int l = 0; l < lanes; ++l) {
+        torques[l] = tau.right * (1 + 0.01 * l);
+        torques[lanes + l] = tau.left;
+      }
+      cdnc::detail::advance_batch(batch, model, state.data(), torques.data());
+      return state[0];
+    }, sink);
+    const std::string name(cdnc::to_string(batch));
+    report.line("batch %-7s (%d lanes):           %6.2f ns/substep per robot\n", name.c_str(), lanes, ns);
+    report.number("batch_" + name + "_ns_per_substep", ns);
+  }
 
   // Simulate per sample, every kind interleaved; then each kind's default tuning runs (its
   // default box). "episodes/s" counts offline fitness evaluations (whole runs).
@@ -165,23 +240,34 @@ int main(int argc, char** argv) {
   std::vector<double> mses;
   const std::vector<double> us = simulate_us_per_sample(configs, weights, runs, mses);
   for (std::size_t i = 0; i < kinds.size(); ++i) {
-    std::printf("%-8s simulate: %.3f us CPU/sample (MSE %.4f with %s)\n", cdnc::to_string(kinds[i]), us[i],
-                mses[i], kinds[i] == cdnc::ControllerKind::cdnc ? "fixed weights" : "textbook gains");
+    const std::string name = cdnc::to_string(kinds[i]);
+    report.line("%-8s simulate: %.3f us CPU/sample (MSE %.4f with %s)\n", name.c_str(), us[i], mses[i],
+                kinds[i] == cdnc::ControllerKind::cdnc ? "fixed weights" : "textbook gains");
+    report.number(name + "_simulate_us_per_sample", us[i]);
   }
   for (const cdnc::Config& kind_config : configs) {
-    const char* name = cdnc::to_string(kind_config.controller.kind);
-    double mse = 0;
+    const std::string name = cdnc::to_string(kind_config.controller.kind);
     cdnc::Config offline = kind_config;
     offline.tuning.mode = cdnc::TuningMode::offline;
-    const TuningTime offline_s = median_tuning_seconds(offline, runs, threads, mse);
-    const double offline_evaluations = offline.pso.particles * (offline.pso.iterations + 1.0);
-    std::printf("%-8s default offline tuning: %.3f s wall, %.3f s CPU (MSE %.4f, %.0f episodes/s wall)\n", name,
-                offline_s.wall, offline_s.cpu, mse, offline_evaluations / offline_s.wall);
-    const TuningTime online_s = median_tuning_seconds(kind_config, runs, threads, mse);
-    const double predicted = cdnc::tuning_work(kind_config) / kind_config.substeps;
-    std::printf("%-8s default online tuning:  %.3f s wall, %.3f s CPU (MSE %.4f, at most %.3g plant steps "
-                "predicted, %.3g/s wall)\n",
-                name, online_s.wall, online_s.cpu, mse, predicted, predicted / online_s.wall);
+    const TuningTime off = median_tuning_seconds(offline, runs, options);
+    const double episodes = offline.pso.particles * (offline.pso.iterations + 1.0);
+    report.line("%-8s default offline tuning: %.4f s wall, %.4f s CPU (MSE %.4f, %.0f episodes/s wall)\n",
+                name.c_str(), off.wall, off.cpu, off.mse, episodes / off.wall);
+    const TuningTime on = median_tuning_seconds(kind_config, runs, options);
+    // CPU ns per substep integrated, the prediction's and the real plant's together.
+    const double ns = on.cpu * 1e9 / static_cast<double>(on.substeps);
+    report.line("%-8s default online tuning:  %.4f s wall, %.4f s CPU (MSE %.4f, %.3g substeps, "
+                "%.2f ns CPU each)\n",
+                name.c_str(), on.wall, on.cpu, on.mse, static_cast<double>(on.substeps), ns);
+    report.number(name + "_offline_wall_s", off.wall);
+    report.number(name + "_offline_cpu_s", off.cpu);
+    report.number(name + "_offline_mse", off.mse);
+    report.number(name + "_online_wall_s", on.wall);
+    report.number(name + "_online_cpu_s", on.cpu);
+    report.number(name + "_online_mse", on.mse);
+    report.number(name + "_online_substeps", static_cast<double>(on.substeps));
+    report.number(name + "_online_ns_per_substep", ns);
   }
+  if (report.json) report.print_json();
   return sink == 12345.678 ? 1 : 0;
 }

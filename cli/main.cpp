@@ -24,8 +24,10 @@ constexpr int kBadInput = 2;
 
 const char* kUsage = R"(usage:
   cdnc simulate FILE|-              run fixed weights or open-loop torques
-  cdnc tune [--threads N] FILE|-    tune the controller by PSO (offline or online)
-  cdnc compare [--threads N] FILE|- tune every controller kind on one configuration
+  cdnc tune [--threads N] [--simd PATH] FILE|-
+                                    tune the controller by PSO (offline or online)
+  cdnc compare [--threads N] [--simd PATH] FILE|-
+                                    tune every controller kind on one configuration
   cdnc config [--kind KIND]         print the default configuration (of a kind)
   cdnc study [--shard I/N] [--threads N] FILE|-
                                     run a robustness study: one JSON line per trial
@@ -75,6 +77,14 @@ int parse_threads(const std::string& text) {
     throw UsageError("--threads must be an integer between 1 and 256, got " + text);
   }
   return threads;
+}
+
+//! A SIMD path this CPU runs (auto, scalar, sse2, avx2, avx512).
+cdnc::SimdPath parse_simd(const std::string& text) {
+  const auto path = cdnc::parse_simd_path(text);
+  if (!path) throw UsageError("--simd must be auto, scalar, sse2, avx2 or avx512, got " + text);
+  if (!cdnc::simd_supported(*path)) throw UsageError("--simd " + text + ": this CPU does not support it");
+  return *path;
 }
 
 //! "I/N" with 0 ≤ I < N ≤ kMaxStudyTrials.
@@ -193,6 +203,8 @@ int run(int argc, char** argv) {
       const std::string arg = argv[i];
       if (auto threads = flag_value(argc, argv, i, "--threads")) {
         options.threads = parse_threads(*threads);
+      } else if (auto simd = flag_value(argc, argv, i, "--simd")) {
+        options.simd = parse_simd(*simd);
       } else if (path.empty() && (arg == "-" || arg[0] != '-')) {
         path = arg;
       } else {

@@ -3,6 +3,7 @@ add_library(cdnc_core
   src/reference.cpp
   src/robot.cpp
   src/prediction.cpp
+  src/horizon_batch.cpp
   src/controller_kind.cpp
   src/controller.cpp
   src/cdnc_network.cpp
@@ -19,3 +20,9 @@ add_library(cdnc::core ALIAS cdnc_core)
 target_include_directories(cdnc_core PUBLIC include PRIVATE src)
 target_compile_features(cdnc_core PUBLIC cxx_std_20)
 target_link_libraries(cdnc_core PRIVATE cdnc_warnings PUBLIC Threads::Threads)
+# Same numbers on every SIMD path and thread count: no fused multiply-add where one path would
+# contract and another not (the batch kernels do each lane's arithmetic in the scalar order).
+target_compile_options(cdnc_core PRIVATE -ffp-contract=off)
+# The lane types cross no ABI boundary (the kernels are inlined whole), so GCC's note that
+# passing them changes with AVX does not apply.
+target_compile_options(cdnc_core PRIVATE -Wno-psabi)

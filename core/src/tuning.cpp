@@ -5,11 +5,15 @@
 #include <cstdint>
 #include <limits>
 #include <optional>
+#include <stdexcept>
+#include <string>
 #include <thread>
 
 #include "cdnc/prediction.hpp"
+#include "cdnc/simd.hpp"
 #include "cdnc/swarm.hpp"
 #include "cdnc/task_pool.hpp"
+#include "horizon_batch.hpp"
 #include "plant_loop.hpp"
 
 namespace cdnc {
@@ -70,61 +74,45 @@ struct PoolChoice {
   std::optional<TaskPool::Lease> lease;
 };
 
-//! Online fitness: the weighted cost of samples k+1 … k+H predicted by the disturbance-free
-//! model from the current state and controller memory, each sample j counting γ^(j−1), plus the
-//! terminal cost at k+H, divided by Σ γ^(j−1) (= H for MODEL.md's plain mean). Returns +∞ once the
-//! running total reaches `bound` (such a particle cannot improve on its best, so the rest of
-//! the horizon is not worth integrating) or when the prediction diverges.
-double horizon_cost(const Config& config, const PredictionModel& model, const Reference& ref, int k,
-                    const RobotState& state, const TrackingError& error, const ControllerMemory& memory,
-                    const Weights& weights, const Shaping& shaping, double bound,
-                    std::uint64_t& advances) {
-  const int horizon = config.tuning.horizon;
-  const auto& cost_weights = shaping.cost_weights;
-  const double discount = shaping.discount;
-  const double normaliser = discount_sum(discount, horizon);
-  const double total_bound = bound * normaliser;
-  const double terminal_weight = shaping.terminal_weight;
-  RobotState s = state;
-  Heading heading = Heading::of(s.theta);
-  ControllerMemory m = memory;
-  TrackingError e = error;
-  double total = 0;
-  double factor = 1;  // γ^(j−1); exactly 1 throughout when γ = 1 (MODEL.md's plain mean)
-  for (int j = 1; j <= horizon; ++j) {
-    const Torques tau = control(config, weights, control_input(ref, k + j - 1, s, e), m);
-    model.advance(s, heading, tau);
-    ++advances;
-    if (!is_finite(s)) return kInf;
-    e = tracking_error(ref, k + j, s, heading.cos, heading.sin);
-    const auto terms = cost_terms(ref, k + j, e, model.wheel_speeds(s));
-    for (int i = 0; i < kCostTerms; ++i) total += factor * cost_weights[i] * terms[i];
-    if (j == horizon && terminal_weight > 0) total += factor * terminal_weight * (e.x * e.x + e.y * e.y);
-    if (total >= total_bound) return kInf;
-    factor *= discount;
-  }
-  return total / normaliser;
+//! Particles in groups of a kernel's lanes (the last group may be short), one task a group.
+struct Groups {
+  int particles = 0;
+  int lanes = 1;
+  int count() const { return (particles + lanes - 1) / lanes; }
+  int first(int g) const { return g * lanes; }
+  int size(int g) const { return std::min(lanes, particles - first(g)); }
+};
+
+//! Fitness of every particle in parallel: f(g, first, size, out) scores group g into
+//! out[0 … size−1]. fitness[p] is written by exactly one task, so the outcome does not depend
+//! on the thread count or on scheduling.
+template <class Fitness>
+void evaluate(TaskPool& pool, const Groups& groups, std::vector<double>& fitness, Fitness&& f) {
+  fitness.resize(groups.particles);
+  pool.run(groups.count(), [&](int g) {
+    double* out = &fitness[groups.first(g)];
+    f(g, groups.first(g), groups.size(g), out);
+    for (int i = 0; i < groups.size(g); ++i) out[i] = comparable(out[i]);
+  });
 }
 
-//! Fitness of every particle in parallel; fitness[p] is written by exactly one task, so the
-//! outcome does not depend on the thread count or on scheduling.
+//! One PSO iteration: the draws on this thread, then each group of particles moved, scored
+//! (f as in evaluate, their personal bests as the bounds) and offered its personal bests in
+//! parallel.
 template <class Fitness>
-void evaluate(TaskPool& pool, int particles, std::vector<double>& fitness, Fitness&& f) {
-  fitness.resize(particles);
-  pool.run(particles, [&](int p) { fitness[p] = comparable(f(p)); });
-}
-
-//! One PSO iteration: the draws on this thread, then each particle moved, scored (f(p), its
-//! personal best as the bound) and offered its personal best in parallel.
-template <class Fitness>
-void iterate(TaskPool& pool, Swarm& swarm, const PsoParams& pso, Random& random,
-             std::vector<double>& draws, Fitness&& f) {
+void iterate(TaskPool& pool, Swarm& swarm, const PsoParams& pso, Random& random, const Groups& groups,
+             std::vector<double>& draws, std::vector<double>& fitness, Fitness&& f) {
   const auto dimensions = static_cast<std::size_t>(swarm.dimensions());
   draw_move(swarm.size(), swarm.dimensions(), random, draws);
   const Weights global = swarm.global_best();  // a copy: personal bests change meanwhile
-  pool.run(swarm.size(), [&](int p) {
-    move_particle(swarm, p, pso, &draws[2 * dimensions * static_cast<std::size_t>(p)], global);
-    offer(swarm, p, comparable(f(p)));
+  fitness.resize(groups.particles);
+  pool.run(groups.count(), [&](int g) {
+    const int first = groups.first(g), size = groups.size(g);
+    for (int p = first; p < first + size; ++p) {
+      move_particle(swarm, p, pso, &draws[2 * dimensions * static_cast<std::size_t>(p)], global);
+    }
+    f(g, first, size, &fitness[first]);
+    for (int p = first; p < first + size; ++p) offer(swarm, p, comparable(fitness[p]));
   });
   pick_global_best(swarm);
 }
@@ -155,8 +143,9 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
   result.swarm.reserve(static_cast<std::size_t>(pso.iterations));
   // Samples advanced by each particle's episodes (one slot a particle: no data race).
   std::vector<std::uint64_t> advances(pso.particles, 0);
-  evaluate(pool, pso.particles, fitness, [&](int p) {
-    return episode_cost(config, grid, swarm.position[p], kInf, &advances[p]);
+  const Groups groups{pso.particles, 1};  // one episode at a time
+  evaluate(pool, groups, fitness, [&](int, int p, int, double* out) {
+    *out = episode_cost(config, grid, swarm.position[p], kInf, &advances[p]);
   });
   update_bests(swarm, fitness);
   // The reported best MSE is eq. 21 unweighted, whatever cost_weights shape the fitness.
@@ -167,8 +156,8 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
       result.outcome = Outcome::cancelled;
       break;
     }
-    iterate(pool, swarm, pso, random, draws, [&](int p) {
-      return episode_cost(config, grid, swarm.position[p], swarm.best_fitness[p], &advances[p]);
+    iterate(pool, swarm, pso, random, groups, draws, fitness, [&](int, int p, int, double* out) {
+      *out = episode_cost(config, grid, swarm.position[p], swarm.best_fitness[p], &advances[p]);
     });
     if (scored != swarm.global_best()) {
       scored = swarm.global_best();
@@ -222,8 +211,12 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
   Swarm swarm = make_swarm(pso, random);
   std::vector<double> fitness, draws;
   const Shaping shaped = Shaping::of(config.tuning);
-  const Shaping plain;
-  std::vector<std::uint64_t> advances(pso.particles + 1, 0);  // the last: the calling thread's
+  const SimdPath simd = resolve_simd(options.simd);
+  if (!simd_supported(simd)) {
+    throw std::invalid_argument("SIMD path " + std::string(to_string(simd)) + " is not supported by this CPU");
+  }
+  const Groups groups{pso.particles, simd_lanes(simd)};
+  std::vector<std::uint64_t> advances(groups.count() + 1, 0);  // the last: the calling thread's
 
   TuningResult result;
   result.iterations.reserve(static_cast<std::size_t>(samples));
@@ -232,14 +225,15 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
   SimulationResult run = detail::run_real_plant(
       config, options.plant_robot ? *options.plant_robot : config.robot, grid, samples,
       [&](int k, const RobotState& state, const TrackingError& error) -> std::optional<Torques> {
-        auto fitness_of = [&](int p, const Weights& w, double bound) {
-          return horizon_cost(config, model, ref, k, state, error, memory, w, shaped, bound,
-                              advances[p]);
-        };
+        detail::HorizonProblem problem{&config, &model, &ref, k, state, error, memory,
+                                       shaped.cost_weights, shaped.terminal_weight, shaped.discount,
+                                       discount_sum(shaped.discount, horizon)};
         // The state has moved since the last sample: every personal best is scored afresh
         // (at k = 0 the personal bests are the initial positions).
-        evaluate(pool, pso.particles, fitness,
-                 [&](int p) { return fitness_of(p, swarm.best_position[p], kInf); });
+        evaluate(pool, groups, fitness, [&](int g, int first, int size, double* out) {
+          detail::evaluate_horizons(simd, problem, size, &swarm.best_position[first], nullptr, out,
+                                    advances[g]);
+        });
         rescore_bests(swarm, fitness);
         const int iterations = k == 0 ? config.tuning.warmup_iterations : pso.iterations;
         for (int iteration = 0; iteration < iterations; ++iteration) {
@@ -248,16 +242,24 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
           // search starts afresh around the best found; the initial swarm is already fresh.
           const bool fresh_round = iteration % pso.iterations == 0 && (k > 0 || iteration > 0);
           if (config.tuning.rescatter && fresh_round) scatter_swarm(swarm, pso, random, swarm.best);
-          iterate(pool, swarm, pso, random, draws,
-                  [&](int p) { return fitness_of(p, swarm.position[p], swarm.best_fitness[p]); });
+          iterate(pool, swarm, pso, random, groups, draws, fitness,
+                  [&](int g, int first, int size, double* out) {
+                    detail::evaluate_horizons(simd, problem, size, &swarm.position[first],
+                                              &swarm.best_fitness[first], out, advances[g]);
+                  });
         }
         const Weights& best = swarm.global_best();
         // Reported as eq. 21's plain mean over the horizon, whatever shapes the fitness.
-        const double best_mse =
-            shaped.is_plain()
-                ? swarm.global_best_fitness()
-                : horizon_cost(config, model, ref, k, state, error, memory, best, plain, kInf,
-                               advances[pso.particles]);
+        double best_mse = swarm.global_best_fitness();
+        if (!shaped.is_plain()) {
+          problem.cost_weights = Shaping{}.cost_weights;
+          problem.terminal_weight = 0;
+          problem.discount = 1;
+          problem.normaliser = horizon;
+          detail::evaluate_horizons(simd, problem, 1, &best, nullptr, &best_mse,
+                                    advances[groups.count()]);
+          best_mse = comparable(best_mse);
+        }
         result.iterations.push_back({k + 1, best_mse});
         record_swarm(result, observer, swarm, pso, k + 1, k * config.sample_time);
         result.weights = best;

@@ -15,8 +15,9 @@ struct Heading {
   static Heading of(double theta);
 };
 
-class PredictionModel {
- public:
+//! The model's constants, derived once from the robot; public because the batch kernels
+//! (core/src/prediction_lanes.hpp) integrate the same equations over many particles at once.
+struct PredictionModel {
   PredictionModel(const RobotParams& robot, double sample_time, int substeps);
 
   //! One sample with the torques held: `substeps` RK4 steps and the wheel clamp after each.
@@ -25,18 +26,15 @@ class PredictionModel {
 
   WheelSpeeds wheel_speeds(const RobotState& state) const;
 
- private:
-  void clamp(RobotState& state) const;
-
-  int substeps_;
-  double h_;                 ///< substep [s]
-  double accel_per_torque_;  ///< 1 / (m r)
-  double alpha_per_torque_;  ///< L / (2 r I)
-  double inv_radius_;        ///< 1 / r
-  double half_track_;        ///< L / 2
-  double max_wheel_speed_;
-  double half_radius_;       ///< r / 2
-  double radius_over_track_; ///< r / L
+  int substeps;
+  double h;                 ///< substep [s]
+  double accel_per_torque;  ///< 1 / (m r)
+  double alpha_per_torque;  ///< L / (2 r I)
+  double inv_radius;        ///< 1 / r
+  double half_track;        ///< L / 2
+  double max_wheel_speed;
+  double half_radius;       ///< r / 2
+  double radius_over_track; ///< r / L
 };
 
 }  // namespace cdnc

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cdnc/config.hpp"
+#include "cdnc/simd.hpp"
 #include "cdnc/simulation.hpp"
 
 namespace cdnc {
@@ -58,6 +59,8 @@ struct TuningOptions {
   //! The real plant's robot, if not config.robot (a study's mismatch): the controller, the
   //! offline episodes and the online prediction model keep config.robot.
   const RobotParams* plant_robot = nullptr;
+  //! The instruction set of the online batch kernels; every path gives the same result.
+  SimdPath simd = SimdPath::automatic;
 };
 
 struct TuningResult {

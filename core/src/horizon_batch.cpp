@@ -1,0 +1,148 @@
+#include "horizon_batch.hpp"
+
+#include <cstring>
+#include <stdexcept>
+#include <string>
+
+namespace cdnc {
+namespace detail {
+namespace {
+
+// Lanes per path: what fills the registers without spilling them (8 lanes on AVX2 took 4×
+// longer; 4 lanes with AVX-512's 32 registers beat 8 in 512-bit ones at 20 particles).
+constexpr int kScalarLanes = 1;
+constexpr int kSse2Lanes = 2;
+constexpr int kAvx2Lanes = 4;
+constexpr int kAvx512Lanes = 4;
+
+//! advance() on robots laid out as 7 fields (x y θ v ω cos sin) of L values each.
+template <int L>
+CDNC_LANES_INLINE void advance_laid_out(const PredictionModel& model, double* state, const double* tau) {
+  LaneState<L> s;
+  lanes::Real<L>* fields[] = {&s.x, &s.y, &s.theta, &s.v, &s.omega, &s.cos, &s.sin};
+  for (int f = 0; f < 7; ++f) std::memcpy(fields[f], state + f * L, sizeof s.x);
+  lanes::Real<L> right, left;
+  std::memcpy(&right, tau, sizeof right);
+  std::memcpy(&left, tau + L, sizeof left);
+  advance<L>(model, s, right, left);
+  for (int f = 0; f < 7; ++f) std::memcpy(state + f * L, fields[f], sizeof s.x);
+}
+
+// One entry point per path. `flatten` inlines the whole kernel, so all of it is compiled for
+// the path's instruction set (the lane helpers are always_inline for the same reason).
+#define CDNC_HORIZONS_ARGS                                                                    \
+  const HorizonProblem &problem, int count, const Weights *weights, const double *bounds, \
+      double *fitness, std::uint64_t &advances
+#define CDNC_ADVANCE_ARGS const PredictionModel &model, double *state, const double *tau
+
+__attribute__((flatten)) void horizons_scalar(CDNC_HORIZONS_ARGS) {
+  horizon_group<kScalarLanes>(problem, count, weights, bounds, fitness, advances);
+}
+__attribute__((flatten)) void horizons_sse2(CDNC_HORIZONS_ARGS) {
+  horizon_group<kSse2Lanes>(problem, count, weights, bounds, fitness, advances);
+}
+__attribute__((flatten)) void advance_scalar(CDNC_ADVANCE_ARGS) { advance_laid_out<kScalarLanes>(model, state, tau); }
+__attribute__((flatten)) void advance_sse2(CDNC_ADVANCE_ARGS) { advance_laid_out<kSse2Lanes>(model, state, tau); }
+#if defined(__x86_64__)
+__attribute__((flatten, target("avx2"))) void horizons_avx2(CDNC_HORIZONS_ARGS) {
+  horizon_group<kAvx2Lanes>(problem, count, weights, bounds, fitness, advances);
+}
+__attribute__((flatten, target("avx512f,avx512vl"))) void horizons_avx512(CDNC_HORIZONS_ARGS) {
+  horizon_group<kAvx512Lanes>(problem, count, weights, bounds, fitness, advances);
+}
+__attribute__((flatten, target("avx2"))) void advance_avx2(CDNC_ADVANCE_ARGS) {
+  advance_laid_out<kAvx2Lanes>(model, state, tau);
+}
+__attribute__((flatten, target("avx512f,avx512vl"))) void advance_avx512(CDNC_ADVANCE_ARGS) {
+  advance_laid_out<kAvx512Lanes>(model, state, tau);
+}
+#endif
+
+#undef CDNC_HORIZONS_ARGS
+#undef CDNC_ADVANCE_ARGS
+
+[[noreturn]] void unsupported(SimdPath path) {
+  throw std::invalid_argument("SIMD path " + std::string(to_string(path)) + " is not supported by this CPU");
+}
+
+}  // namespace
+
+void evaluate_horizons(SimdPath path, const HorizonProblem& problem, int count, const Weights* weights,
+                       const double* bounds, double* fitness, std::uint64_t& advances) {
+  switch (path) {
+    case SimdPath::scalar: return horizons_scalar(problem, count, weights, bounds, fitness, advances);
+    case SimdPath::sse2: return horizons_sse2(problem, count, weights, bounds, fitness, advances);
+#if defined(__x86_64__)
+    case SimdPath::avx2: return horizons_avx2(problem, count, weights, bounds, fitness, advances);
+    case SimdPath::avx512: return horizons_avx512(problem, count, weights, bounds, fitness, advances);
+#endif
+    default: unsupported(path);
+  }
+}
+
+void advance_batch(SimdPath path, const PredictionModel& model, double* state, const double* torques) {
+  switch (path) {
+    case SimdPath::scalar: return advance_scalar(model, state, torques);
+    case SimdPath::sse2: return advance_sse2(model, state, torques);
+#if defined(__x86_64__)
+    case SimdPath::avx2: return advance_avx2(model, state, torques);
+    case SimdPath::avx512: return advance_avx512(model, state, torques);
+#endif
+    default: unsupported(path);
+  }
+}
+
+}  // namespace detail
+
+bool simd_supported(SimdPath path) {
+  switch (path) {
+    case SimdPath::automatic:
+    case SimdPath::scalar: return true;
+#if defined(__x86_64__)
+    case SimdPath::sse2: return true;  // part of x86-64
+    case SimdPath::avx2: return __builtin_cpu_supports("avx2");
+    case SimdPath::avx512: return __builtin_cpu_supports("avx512f");
+#else
+    default: return false;
+#endif
+  }
+  return false;
+}
+
+SimdPath resolve_simd(SimdPath path) {
+  if (path != SimdPath::automatic) return path;
+  for (SimdPath widest : {SimdPath::avx512, SimdPath::avx2, SimdPath::sse2}) {
+    if (simd_supported(widest)) return widest;
+  }
+  return SimdPath::scalar;
+}
+
+int simd_lanes(SimdPath path) {
+  switch (resolve_simd(path)) {
+    case SimdPath::avx512: return detail::kAvx512Lanes;
+    case SimdPath::avx2: return detail::kAvx2Lanes;
+    case SimdPath::sse2: return detail::kSse2Lanes;
+    default: return detail::kScalarLanes;
+  }
+}
+
+std::string_view to_string(SimdPath path) {
+  switch (path) {
+    case SimdPath::automatic: return "auto";
+    case SimdPath::scalar: return "scalar";
+    case SimdPath::sse2: return "sse2";
+    case SimdPath::avx2: return "avx2";
+    case SimdPath::avx512: return "avx512";
+  }
+  return "?";
+}
+
+std::optional<SimdPath> parse_simd_path(std::string_view name) {
+  for (SimdPath path : {SimdPath::automatic, SimdPath::scalar, SimdPath::sse2, SimdPath::avx2,
+                        SimdPath::avx512}) {
+    if (name == to_string(path)) return path;
+  }
+  return std::nullopt;
+}
+
+}  // namespace cdnc

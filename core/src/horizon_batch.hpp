@@ -1,0 +1,19 @@
+#pragma once
+// The horizon kernel (horizon_kernel.hpp) compiled once per instruction set, and the call that
+// picks one.
+
+#include <cstdint>
+
+#include "cdnc/simd.hpp"
+#include "horizon_kernel.hpp"
+
+namespace cdnc::detail {
+
+//! horizon_group for simd_lanes(path) lanes on `path` (resolved, supported): count ≤ lanes.
+void evaluate_horizons(SimdPath path, const HorizonProblem& problem, int count, const Weights* weights,
+                       const double* bounds, double* fitness, std::uint64_t& advances);
+
+//! advance() of the prediction model on `path` for simd_lanes(path) robots: the batch benchmark.
+void advance_batch(SimdPath path, const PredictionModel& model, double* state, const double* torques);
+
+}  // namespace cdnc::detail

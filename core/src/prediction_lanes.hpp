@@ -1,0 +1,107 @@
+#pragma once
+// The prediction model (cdnc/prediction.hpp) for L robots at once, one per lane. With L = 1 it
+// is PredictionModel::advance itself; the batch kernels use it with L = 4 or 8.
+
+#include <cmath>
+
+#include "cdnc/prediction.hpp"
+#include "lanes.hpp"
+
+namespace cdnc::detail {
+
+template <int L>
+struct LaneState {
+  using Real = lanes::Real<L>;
+  Real x, y, theta, v, omega;
+  Real cos, sin;  ///< of theta, carried along (Heading)
+};
+
+template <int L>
+struct LaneHeading {
+  lanes::Real<L> cos, sin;
+};
+
+//! cos δ and sin δ by Taylor polynomials (exact to rounding for |δ| ≤ 0.3, the size of one
+//! substep's turn), the library in the lanes beyond.
+template <int L>
+CDNC_LANES_INLINE LaneHeading<L> rotation(lanes::Real<L> delta) {
+  const lanes::Real<L> z = delta * delta;
+  LaneHeading<L> r;
+  r.sin = delta * (1 + z * (-1.0 / 6 + z * (1.0 / 120 + z * (-1.0 / 5040 + z * (1.0 / 362880 + z * (-1.0 / 39916800))))));
+  r.cos = 1 + z * (-0.5 + z * (1.0 / 24 + z * (-1.0 / 720 + z * (1.0 / 40320 + z * (-1.0 / 3628800 + z * (1.0 / 479001600))))));
+  const lanes::Mask<L> wide = lanes::abs<L>(delta) > 0.3;
+  if (lanes::any<L>(wide)) {
+    for (int l = 0; l < L; ++l) {
+      if (wide[l]) {
+        r.cos[l] = std::cos(delta[l]);
+        r.sin[l] = std::sin(delta[l]);
+      }
+    }
+  }
+  return r;
+}
+
+template <int L>
+CDNC_LANES_INLINE LaneHeading<L> rotate(const LaneHeading<L>& base, const LaneHeading<L>& by) {
+  return {base.cos * by.cos - base.sin * by.sin, base.sin * by.cos + base.cos * by.sin};
+}
+
+template <int L>
+CDNC_LANES_INLINE LaneHeading<L> doubled(const LaneHeading<L>& r) {
+  return {r.cos * r.cos - r.sin * r.sin, 2 * r.sin * r.cos};
+}
+
+//! Each wheel's speed clamped to ±max_wheel_speed, v and ω recomputed in the lanes that
+//! exceeded it (the others keep theirs bit for bit). A branch, not a select, when no lane
+//! exceeds (the common case): then v and ω do not wait on the comparison, which takes the
+//! clamp off the substeps' chain of dependent operations.
+template <int L>
+CDNC_LANES_INLINE void clamp_wheels(const PredictionModel& m, LaneState<L>& s) {
+  using Real = lanes::Real<L>;
+  const Real right = (s.v + s.omega * m.half_track) * m.inv_radius;
+  const Real left = (s.v - s.omega * m.half_track) * m.inv_radius;
+  const double max = m.max_wheel_speed;
+  const lanes::Mask<L> outside = (lanes::abs<L>(right) > max) | (lanes::abs<L>(left) > max) |
+                                 (right != right) | (left != left);
+  if (!lanes::any<L>(outside)) return;
+  const Real right_clamped = lanes::fclamp<L>(right, -max, max);
+  const Real left_clamped = lanes::fclamp<L>(left, -max, max);
+  s.v = outside ? m.half_radius * (right_clamped + left_clamped) : s.v;
+  s.omega = outside ? m.radius_over_track * (right_clamped - left_clamped) : s.omega;
+}
+
+//! One sample with the torques held, as PredictionModel::advance explains.
+template <int L>
+CDNC_LANES_INLINE void advance(const PredictionModel& m, LaneState<L>& s, lanes::Real<L> tau_right,
+                               lanes::Real<L> tau_left) {
+  using Real = lanes::Real<L>;
+  const double h = m.h;
+  const Real accel = (tau_right + tau_left) * m.accel_per_torque;
+  const Real angular_accel = (tau_right - tau_left) * m.alpha_per_torque;
+  for (int j = 0; j < m.substeps; ++j) {
+    const LaneHeading<L> heading{s.cos, s.sin};
+    const Real v_mid = s.v + h / 2 * accel;
+    const Real v_end = s.v + h * accel;
+    const Real omega_mid = s.omega + h / 2 * angular_accel;
+    const LaneHeading<L> half3 = rotation<L>(h / 2 * omega_mid);
+    const LaneHeading<L> r2 = rotate<L>(heading, rotation<L>(h / 2 * s.omega));
+    const LaneHeading<L> r3 = rotate<L>(heading, half3);
+    const LaneHeading<L> r4 = rotate<L>(heading, doubled<L>(half3));
+    s.x += h / 6 * (s.v * heading.cos + 2 * v_mid * (r2.cos + r3.cos) + v_end * r4.cos);
+    s.y += h / 6 * (s.v * heading.sin + 2 * v_mid * (r2.sin + r3.sin) + v_end * r4.sin);
+    s.theta += h * omega_mid;
+    s.v = v_end;
+    s.omega += h * angular_accel;
+    s.cos = r4.cos;
+    s.sin = r4.sin;
+    clamp_wheels<L>(m, s);
+  }
+}
+
+template <int L>
+CDNC_LANES_INLINE lanes::Mask<L> is_finite(const LaneState<L>& s) {
+  return lanes::is_finite<L>(s.x) & lanes::is_finite<L>(s.y) & lanes::is_finite<L>(s.theta) &
+         lanes::is_finite<L>(s.v) & lanes::is_finite<L>(s.omega);
+}
+
+}  // namespace cdnc::detail
