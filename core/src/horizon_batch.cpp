@@ -101,7 +101,7 @@ bool simd_supported(SimdPath path) {
 #if defined(__x86_64__)
     case SimdPath::sse2: return true;  // part of x86-64
     case SimdPath::avx2: return __builtin_cpu_supports("avx2");
-    case SimdPath::avx512: return __builtin_cpu_supports("avx512f");
+    case SimdPath::avx512: return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl");
 #else
     default: return false;
 #endif

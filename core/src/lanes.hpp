@@ -88,9 +88,12 @@ inline constexpr double kRoundMagic = 0x1.8p52;  ///< x + it − it rounds x to 
 //! std::ceil for every finite x (±0 aside), without the library.
 template <int L>
 CDNC_LANES_INLINE Real<L> ceil(Real<L> x) {
-  const Real<L> nearest = (x + kRoundMagic) - kRoundMagic;
+  // |x| + 2^52 − 2^52 rounds |x| < 2^52 to an integer; from 2^52 on every double is one.
+  const Real<L> magnitude = abs<L>(x);
+  const Real<L> rounded = (magnitude + 0x1p52) - 0x1p52;
+  const Real<L> nearest = x < 0 ? -rounded : rounded;
   const Real<L> up = nearest < x ? nearest + 1.0 : nearest;
-  return abs<L>(x) < 0x1p51 ? up : x;  // beyond 2^51 every double is an integer
+  return magnitude < 0x1p52 ? up : x;
 }
 
 //! e^(−a) for 0 ≤ a ≤ 40 to about 1 ulp: 2^n e^r with a Cody–Waite reduction and the Taylor

@@ -113,6 +113,28 @@ for mode in ("online", "offline"):
           and doc["kind"] == "kanayama" and len(doc["weights"]) == 5 and set(doc["metrics"]) == METRICS,
           outputs[0].stderr)
 
+# Every SIMD path this CPU runs gives the bytes of the scalar path (cpu flags from /proc/cpuinfo).
+flags = set()
+try:
+    with open("/proc/cpuinfo") as cpuinfo:
+        flags = set(next(line for line in cpuinfo if line.startswith("flags")).split(":")[1].split())
+except (OSError, StopIteration):
+    pass
+paths = ["scalar", "sse2", "auto"] + (["avx2"] if "avx2" in flags else []) + (
+    ["avx512"] if {"avx512f", "avx512vl"} <= flags else [])
+for kind in ("cdnc", "kanayama"):
+    config = json.dumps({**small, "controller": {"kind": kind}, "tuning": {**small["tuning"], "horizon": 6}})
+    outputs = {p: run(["tune", "--simd", p, "--threads", t, "-"], config) for p in paths for t in ("1", "2")}
+    check(f"tune {kind} online is byte-identical on SIMD paths {', '.join(paths)} with 1 and 2 threads",
+          all(o.returncode == 0 for o in outputs.values()) and len({o.stdout for o in outputs.values()}) == 1,
+          next(iter(outputs.values())).stderr)
+out = run(["tune", "--simd", "neon", "-"], "{}")
+check("tune --simd neon -> exit 2 naming the paths", out.returncode == 2
+      and "--simd must be auto, scalar, sse2, avx2 or avx512, got neon" in out.stderr, out.stderr)
+if "avx512f" not in flags:
+    out = run(["tune", "--simd", "avx512", "-"], "{}")
+    check("tune --simd avx512 on a CPU without it -> exit 2", out.returncode == 2 and "does not support" in out.stderr)
+
 compare_config = json.dumps({**small, "tuning": {**small["tuning"], "mode": "offline"}})
 outputs = [run(["compare", *threads, "-"], compare_config) for threads in ([], ["--threads", "1"], ["--threads", "2"])]
 check("compare exits 0 and is byte-identical for default, 1 and 2 threads",

@@ -17,10 +17,14 @@ add_executable(cdnc_unit_tests
   test_swarm.cpp
   test_task_pool.cpp
   test_tuning.cpp
+  test_simd.cpp
   test_json.cpp
   test_study.cpp
   test_study_json.cpp
   test_text.cpp
 )
 target_link_libraries(cdnc_unit_tests PRIVATE cdnc::io doctest::doctest cdnc_warnings)
+# test_simd.cpp tests the batch kernels' internals.
+target_include_directories(cdnc_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
+target_compile_options(cdnc_unit_tests PRIVATE -Wno-psabi)
 doctest_discover_tests(cdnc_unit_tests TEST_PREFIX "unit.")

@@ -1,0 +1,32 @@
+#pragma once
+// Whether two tuning results are the same bit for bit: samples, best-MSE series, swarm records,
+// weights and MSE (the claims of determinism across threads and SIMD paths).
+
+#include <cstring>
+
+#include "cdnc/tuning.hpp"
+
+namespace cdnc::testing {
+
+inline bool same_bits(const TuningResult& a, const TuningResult& b) {
+  if (a.samples.size() != b.samples.size() || a.iterations.size() != b.iterations.size()) return false;
+  if (std::memcmp(a.samples.data(), b.samples.data(), a.samples.size() * sizeof(Sample)) != 0) return false;
+  for (std::size_t i = 0; i < a.iterations.size(); ++i) {
+    if (std::memcmp(&a.iterations[i].best_mse, &b.iterations[i].best_mse, sizeof(double)) != 0) return false;
+  }
+  if (a.swarm.size() != b.swarm.size()) return false;
+  for (std::size_t i = 0; i < a.swarm.size(); ++i) {
+    const SwarmRecord& x = a.swarm[i];
+    const SwarmRecord& y = b.swarm[i];
+    const double xs[] = {x.t, x.best_fitness, x.mean_fitness, x.worst_fitness, x.diversity};
+    const double ys[] = {y.t, y.best_fitness, y.mean_fitness, y.worst_fitness, y.diversity};
+    if (x.iteration != y.iteration || std::memcmp(xs, ys, sizeof xs) != 0 || !(x.best_weights == y.best_weights)) {
+      return false;
+    }
+  }
+  return a.weights.size() == b.weights.size() &&
+         std::memcmp(a.weights.data(), b.weights.data(), a.weights.size() * sizeof(double)) == 0 &&
+         std::memcmp(&a.mse, &b.mse, sizeof(double)) == 0 && a.substeps == b.substeps;
+}
+
+}  // namespace cdnc::testing

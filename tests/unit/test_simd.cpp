@@ -1,0 +1,137 @@
+// The SIMD paths: each lane function against the library, the batch model against one robot,
+// and whole tuning runs byte for byte the same on every path this CPU has.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "cdnc/prediction.hpp"
+#include "cdnc/simd.hpp"
+#include "cdnc/tuning.hpp"
+#include "horizon_batch.hpp"
+#include "lanes.hpp"
+#include "same_bits.hpp"
+
+using namespace cdnc;
+using cdnc::testing::same_bits;
+
+namespace {
+
+std::vector<SimdPath> supported_paths() {
+  std::vector<SimdPath> paths;
+  for (SimdPath path : kSimdPaths) {
+    if (simd_supported(path)) paths.push_back(path);
+  }
+  return paths;
+}
+
+//! Arguments from tiny to huge, both signs.
+std::vector<double> sweep() {
+  std::vector<double> xs = {0.0, -0.0, 1e-300, 1e-17, 1e-9, 0.3, 0.5, 1.0, 2.0, 17.0, 39.999, 40.0, 41.0, 700.0, 1e300};
+  for (double x = 1e-3; x < 60; x *= 1.07) xs.push_back(x);
+  const std::size_t positive = xs.size();
+  for (std::size_t i = 0; i < positive; ++i) xs.push_back(-xs[i]);
+  return xs;
+}
+
+}  // namespace
+
+TEST_CASE("the lanes' bipolar sigmoid is tanh(x/2) to within 3e-16, and exactly ±1 far out") {
+  for (double x : sweep()) {
+    const double lane = lanes::bipolar_sigmoid<1>(lanes::Real<1>{x})[0];
+    CAPTURE(x);
+    CHECK(std::abs(lane - std::tanh(x / 2)) <= 3e-16);
+    if (std::abs(x) >= 80) CHECK(lane == std::copysign(1.0, x));
+  }
+  CHECK(std::isnan(lanes::bipolar_sigmoid<1>(lanes::Real<1>{std::nan("")})[0]));
+  CHECK(lanes::bipolar_sigmoid<1>(lanes::Real<1>{INFINITY})[0] == 1.0);
+  CHECK(lanes::bipolar_sigmoid<1>(lanes::Real<1>{-INFINITY})[0] == -1.0);
+}
+
+TEST_CASE("the lanes' ceil is std::ceil for every finite double, and e^(−a) is within 2 ulp") {
+  for (double x : sweep()) {
+    for (double y : {x, x + 0.5, x * 1e10, x * 3e15, std::nextafter(x, 1e308)}) {
+      CAPTURE(y);
+      CHECK(lanes::ceil<1>(lanes::Real<1>{y})[0] == std::ceil(y));
+    }
+    const double a = std::min(std::abs(x), 40.0);
+    CAPTURE(a);
+    CHECK(std::abs(lanes::exp_minus<1>(lanes::Real<1>{a})[0] - std::exp(-a)) <= 4.5e-16 * std::exp(-a));
+  }
+}
+
+TEST_CASE("every lane of a batch advances exactly as one robot does") {
+  const Config config;
+  const PredictionModel model(config.robot, config.sample_time, config.substeps);
+  for (SimdPath path : supported_paths()) {
+    const int lanes = simd_lanes(path);
+    CAPTURE(to_string(path));
+    // Lane l: its own start and torques; the last pushes a wheel past its limit every substep.
+    std::vector<double> state(7 * static_cast<std::size_t>(lanes)), torques(2 * static_cast<std::size_t>(lanes));
+    std::vector<RobotState> robots(lanes);
+    std::vector<Heading> headings(lanes);
+    for (int l = 0; l < lanes; ++l) {
+      robots[l] = {0.1 * l, -0.2 * l, 0.7 * l - 1, 0.3 + 0.1 * l, l == lanes - 1 ? 5.0 : -0.4 * l};
+      headings[l] = Heading::of(robots[l].theta);
+      const double fields[] = {robots[l].x, robots[l].y, robots[l].theta, robots[l].v, robots[l].omega,
+                               headings[l].cos, headings[l].sin};
+      for (int f = 0; f < 7; ++f) state[f * lanes + l] = fields[f];
+      torques[l] = l == lanes - 1 ? 3.0 : 0.5 - 0.3 * l;
+      torques[lanes + l] = l == lanes - 1 ? -3.0 : 0.2 * l;
+    }
+    for (int sample = 0; sample < 30; ++sample) {
+      detail::advance_batch(path, model, state.data(), torques.data());
+      for (int l = 0; l < lanes; ++l) model.advance(robots[l], headings[l], {torques[l], torques[lanes + l]});
+    }
+    for (int l = 0; l < lanes; ++l) {
+      const double fields[] = {robots[l].x, robots[l].y, robots[l].theta, robots[l].v, robots[l].omega,
+                               headings[l].cos, headings[l].sin};
+      for (int f = 0; f < 7; ++f) {
+        CAPTURE(l);
+        CAPTURE(f);
+        CHECK(std::memcmp(&state[f * lanes + l], &fields[f], sizeof(double)) == 0);
+      }
+    }
+  }
+}
+
+TEST_CASE("online tuning is byte-identical on every SIMD path, for every kind and thread count") {
+  for (ControllerKind kind : kControllerKinds) {
+    Config config = default_config(kind);
+    config.trajectory.duration = 8;  // 20 samples
+    config.pso.particles = 7;        // a short last group on every path with more than one lane
+    config.pso.iterations = 4;
+    config.tuning.horizon = 6;
+    config.tuning.warmup_iterations = 12;
+    const TuningResult reference = tune(config, {}, {.threads = 1, .simd = SimdPath::scalar});
+    CHECK(reference.outcome == Outcome::completed);
+    for (SimdPath path : supported_paths()) {
+      for (int threads : {1, 2, 3}) {
+        CAPTURE(to_string(kind));
+        CAPTURE(to_string(path));
+        CAPTURE(threads);
+        CHECK(same_bits(reference, tune(config, {}, {.threads = threads, .simd = path})));
+      }
+    }
+    CHECK(same_bits(reference, tune(config, {}, {.threads = 2})));  // automatic
+  }
+}
+
+TEST_CASE("the SIMD path's name round-trips, and automatic resolves to a supported path") {
+  for (SimdPath path : {SimdPath::automatic, SimdPath::scalar, SimdPath::sse2, SimdPath::avx2, SimdPath::avx512}) {
+    CHECK(parse_simd_path(to_string(path)) == path);
+  }
+  CHECK_FALSE(parse_simd_path("neon"));
+  const SimdPath best = resolve_simd(SimdPath::automatic);
+  CHECK(best != SimdPath::automatic);
+  CHECK(simd_supported(best));
+  CHECK(simd_lanes(SimdPath::automatic) == simd_lanes(best));
+}
+
+TEST_CASE("a path this CPU lacks is refused, not run") {
+  for (SimdPath path : kSimdPaths) {
+    if (simd_supported(path)) continue;
+    CHECK_THROWS_AS(tune(Config{}, {}, {.simd = path}), std::invalid_argument);
+  }
+}
