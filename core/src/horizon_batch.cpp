@@ -30,25 +30,23 @@ CDNC_LANES_INLINE void advance_laid_out(const PredictionModel& model, double* st
 
 // One entry point per path. `flatten` inlines the whole kernel, so all of it is compiled for
 // the path's instruction set (the lane helpers are always_inline for the same reason).
-#define CDNC_HORIZONS_ARGS                                                                    \
-  const HorizonProblem &problem, int count, const Weights *weights, const double *bounds, \
-      double *fitness, std::uint64_t &advances
+#define CDNC_HORIZONS_ARGS const HorizonProblem &problem, const HorizonBatch &batch, std::uint64_t &advances
 #define CDNC_ADVANCE_ARGS const PredictionModel &model, double *state, const double *tau
 
 __attribute__((flatten)) void horizons_scalar(CDNC_HORIZONS_ARGS) {
-  horizon_group<kScalarLanes>(problem, count, weights, bounds, fitness, advances);
+  horizon_stream<kScalarLanes>(problem, batch, advances);
 }
 __attribute__((flatten)) void horizons_sse2(CDNC_HORIZONS_ARGS) {
-  horizon_group<kSse2Lanes>(problem, count, weights, bounds, fitness, advances);
+  horizon_stream<kSse2Lanes>(problem, batch, advances);
 }
 __attribute__((flatten)) void advance_scalar(CDNC_ADVANCE_ARGS) { advance_laid_out<kScalarLanes>(model, state, tau); }
 __attribute__((flatten)) void advance_sse2(CDNC_ADVANCE_ARGS) { advance_laid_out<kSse2Lanes>(model, state, tau); }
 #if defined(__x86_64__)
 __attribute__((flatten, target("avx2"))) void horizons_avx2(CDNC_HORIZONS_ARGS) {
-  horizon_group<kAvx2Lanes>(problem, count, weights, bounds, fitness, advances);
+  horizon_stream<kAvx2Lanes>(problem, batch, advances);
 }
 __attribute__((flatten, target("avx512f,avx512vl"))) void horizons_avx512(CDNC_HORIZONS_ARGS) {
-  horizon_group<kAvx512Lanes>(problem, count, weights, bounds, fitness, advances);
+  horizon_stream<kAvx512Lanes>(problem, batch, advances);
 }
 __attribute__((flatten, target("avx2"))) void advance_avx2(CDNC_ADVANCE_ARGS) {
   advance_laid_out<kAvx2Lanes>(model, state, tau);
@@ -67,14 +65,14 @@ __attribute__((flatten, target("avx512f,avx512vl"))) void advance_avx512(CDNC_AD
 
 }  // namespace
 
-void evaluate_horizons(SimdPath path, const HorizonProblem& problem, int count, const Weights* weights,
-                       const double* bounds, double* fitness, std::uint64_t& advances) {
+void evaluate_horizons(SimdPath path, const HorizonProblem& problem, const HorizonBatch& batch,
+                       std::uint64_t& advances) {
   switch (path) {
-    case SimdPath::scalar: return horizons_scalar(problem, count, weights, bounds, fitness, advances);
-    case SimdPath::sse2: return horizons_sse2(problem, count, weights, bounds, fitness, advances);
+    case SimdPath::scalar: return horizons_scalar(problem, batch, advances);
+    case SimdPath::sse2: return horizons_sse2(problem, batch, advances);
 #if defined(__x86_64__)
-    case SimdPath::avx2: return horizons_avx2(problem, count, weights, bounds, fitness, advances);
-    case SimdPath::avx512: return horizons_avx512(problem, count, weights, bounds, fitness, advances);
+    case SimdPath::avx2: return horizons_avx2(problem, batch, advances);
+    case SimdPath::avx512: return horizons_avx512(problem, batch, advances);
 #endif
     default: unsupported(path);
   }

@@ -9,9 +9,9 @@
 
 namespace cdnc::detail {
 
-//! horizon_group for simd_lanes(path) lanes on `path` (resolved, supported): count ≤ lanes.
-void evaluate_horizons(SimdPath path, const HorizonProblem& problem, int count, const Weights* weights,
-                       const double* bounds, double* fitness, std::uint64_t& advances);
+//! horizon_stream with simd_lanes(path) lanes on `path` (resolved and supported).
+void evaluate_horizons(SimdPath path, const HorizonProblem& problem, const HorizonBatch& batch,
+                       std::uint64_t& advances);
 
 //! advance() of the prediction model on `path` for simd_lanes(path) robots: the batch benchmark.
 void advance_batch(SimdPath path, const PredictionModel& model, double* state, const double* torques);

@@ -1,11 +1,13 @@
 #pragma once
-// The online fitness of L particles at once (MODEL.md's horizon cost, shaped by TuningParams):
-// each lane predicts the disturbance-free model H samples ahead from the same state and
-// controller memory with its own weights, and adds up its cost. A lane stops counting once its
-// total reaches its bound or its prediction diverges (+∞), and the group stops when every lane
-// has. Instantiated per instruction set by horizon_batch.cpp.
+// The online fitness of many particles, L at a time (MODEL.md's horizon cost, shaped by
+// TuningParams): each lane predicts the disturbance-free model H samples ahead from the same
+// state and controller memory with its particle's weights and adds up the cost. A lane stops
+// once its total reaches its particle's bound or its prediction diverges (+∞), or at the
+// horizon's end, and takes the next unclaimed particle at once, so lanes stay busy however
+// unevenly the particles stop. Instantiated per instruction set by horizon_batch.cpp.
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <limits>
 
@@ -30,6 +32,17 @@ struct HorizonProblem {
   double terminal_weight = 0;
   double discount = 1;
   double normaliser = 1;  ///< Σ γ^(j−1), j = 1 … H
+};
+
+//! The particles to score: particle p has weights[p] and bound bounds[p] (bounds null: none),
+//! and its fitness goes to fitness[p]. Every caller of horizon_stream on one batch claims
+//! particles from `next`, so several threads can share it.
+struct HorizonBatch {
+  const Weights* weights = nullptr;
+  const double* bounds = nullptr;
+  double* fitness = nullptr;
+  int count = 0;
+  std::atomic<int>* next = nullptr;
 };
 
 template <int L>
@@ -77,28 +90,82 @@ CDNC_LANES_INLINE void cdnc_torques(const lanes::Real<L>* w, const LaneError<L>&
   m = {e, right, left};
 }
 
-//! A baseline law lane by lane through control() itself: its sin/cos are the library's, and
-//! these laws are not the default's hot path.
+//! A baseline law lane by lane through control() itself, at each lane's own sample: its
+//! sin/cos are the library's, and these laws are not the default's hot path.
 template <int L>
-CDNC_LANES_INLINE void baseline_torques(const HorizonProblem& pb, const Weights* weights, int count,
-                                        int k, const LaneState<L>& s, const LaneError<L>& e,
-                                        lanes::Real<L>& right, lanes::Real<L>& left) {
+CDNC_LANES_INLINE void baseline_torques(const HorizonProblem& pb, const Weights* const* weights,
+                                        const int* samples, const LaneState<L>& s,
+                                        const LaneError<L>& e, lanes::Real<L>& right,
+                                        lanes::Real<L>& left) {
   const Reference& ref = *pb.reference;
   for (int l = 0; l < L; ++l) {
     ControllerMemory unused;
+    const int k = samples[l];
     const ControlInput in{{e.x[l], e.y[l], e.theta[l]}, ref.v[k], ref.omega[k], s.v[l], s.omega[l]};
-    const Torques tau = control(*pb.config, weights[l < count ? l : 0], in, unused);
+    const Torques tau = control(*pb.config, *weights[l], in, unused);
     right[l] = tau.right;
     left[l] = tau.left;
   }
 }
 
-//! Fitness of particles weights[0 … count−1] (count ≤ L), each bounded by bounds[l] (null: no
-//! bound), into fitness[0 … count−1]; adds the samples predicted to `advances`. Lanes past
-//! `count` repeat particle 0 and are discarded.
+//! Everything a lane carries for its particle.
 template <int L>
-CDNC_LANES_INLINE void horizon_group(const HorizonProblem& pb, int count, const Weights* weights,
-                                     const double* bounds, double* fitness, std::uint64_t& advances) {
+struct Lanes {
+  using Real = lanes::Real<L>;
+  LaneState<L> state;
+  LaneError<L> error;
+  LaneMemory<L> memory;
+  std::array<Real, kMaxWeights> w{};  ///< structure of arrays: weight d of every lane
+  Real total{}, total_bound{}, factor{};
+  lanes::Mask<L> live{};      ///< all ones while the lane holds a particle
+  lanes::Mask<L> predicted{}; ///< samples the lane has predicted for its particle
+  int particle[L] = {};
+  int sample[L] = {};                 ///< k + samples predicted: where the lane's robot is
+  const Weights* weights[L] = {};
+};
+
+//! Gives lane l the next unclaimed particle, at the start of the horizon; false if none is left.
+template <int L>
+CDNC_LANES_INLINE bool claim(const HorizonProblem& pb, const HorizonBatch& batch, Lanes<L>& a, int l,
+                             const Heading& heading) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  const int p = batch.next->fetch_add(1, std::memory_order_relaxed);
+  if (p >= batch.count) {
+    a.live[l] = 0;
+    a.weights[l] = batch.weights;  // any valid weights: the lane's results are not read
+    return false;
+  }
+  const Weights& w = batch.weights[p];
+  for (int d = 0; d < w.size(); ++d) a.w[d][l] = w[d];
+  a.particle[l] = p;
+  a.weights[l] = &w;
+  a.sample[l] = pb.k;
+  a.live[l] = -1;
+  a.predicted[l] = 0;
+  a.total[l] = 0;
+  a.factor[l] = 1;  // γ^(j−1)
+  a.total_bound[l] = (batch.bounds != nullptr ? batch.bounds[p] : kInf) * pb.normaliser;
+  const RobotState& s = pb.state;
+  const double fields[] = {s.x, s.y, s.theta, s.v, s.omega, heading.cos, heading.sin};
+  lanes::Real<L>* state[] = {&a.state.x, &a.state.y, &a.state.theta, &a.state.v, &a.state.omega,
+                             &a.state.cos, &a.state.sin};
+  for (int f = 0; f < 7; ++f) (*state[f])[l] = fields[f];
+  a.error.x[l] = pb.error.x;
+  a.error.y[l] = pb.error.y;
+  a.error.theta[l] = pb.error.theta;
+  a.memory.error.x[l] = pb.memory.error.x;
+  a.memory.error.y[l] = pb.memory.error.y;
+  a.memory.error.theta[l] = pb.memory.error.theta;
+  a.memory.right[l] = pb.memory.torques.right;
+  a.memory.left[l] = pb.memory.torques.left;
+  return true;
+}
+
+//! Scores particles of `batch` until none is left unclaimed, L lanes at a time, and adds the
+//! samples predicted to `advances`.
+template <int L>
+CDNC_LANES_INLINE void horizon_stream(const HorizonProblem& pb, const HorizonBatch& batch,
+                                      std::uint64_t& advances) {
   using Real = lanes::Real<L>;
   using Mask = lanes::Mask<L>;
   constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -108,60 +175,62 @@ CDNC_LANES_INLINE void horizon_group(const HorizonProblem& pb, int count, const 
   const int horizon = config.tuning.horizon;
   const bool network = config.controller.kind == ControllerKind::cdnc;
   const double limit = config.controller.torque_limit;
-
-  std::array<Real, kMaxWeights> w{};  // structure of arrays: weight d of every lane
-  Real total_bound;
-  for (int l = 0; l < L; ++l) {
-    const Weights& mine = weights[l < count ? l : 0];
-    for (int d = 0; d < mine.size(); ++d) w[d][l] = mine[d];
-    total_bound[l] = (bounds != nullptr && l < count ? bounds[l] : kInf) * pb.normaliser;
-  }
   const Heading heading = Heading::of(pb.state.theta);
-  LaneState<L> s{lanes::broadcast<L>(pb.state.x),     lanes::broadcast<L>(pb.state.y),
-                 lanes::broadcast<L>(pb.state.theta), lanes::broadcast<L>(pb.state.v),
-                 lanes::broadcast<L>(pb.state.omega), lanes::broadcast<L>(heading.cos),
-                 lanes::broadcast<L>(heading.sin)};
-  LaneError<L> e{lanes::broadcast<L>(pb.error.x), lanes::broadcast<L>(pb.error.y),
-                 lanes::broadcast<L>(pb.error.theta)};
-  LaneMemory<L> memory{{lanes::broadcast<L>(pb.memory.error.x), lanes::broadcast<L>(pb.memory.error.y),
-                        lanes::broadcast<L>(pb.memory.error.theta)},
-                       lanes::broadcast<L>(pb.memory.torques.right),
-                       lanes::broadcast<L>(pb.memory.torques.left)};
-  Mask active = Mask{} == 0;
-  for (int l = count; l < L; ++l) active[l] = 0;
-  Mask predicted{};  // samples each lane advanced
-  Real total{};
-  double factor = 1;  // γ^(j−1)
-  for (int j = 1; j <= horizon; ++j) {
+
+  Lanes<L> a;
+  bool any_live = false;
+  for (int l = 0; l < L; ++l) any_live |= claim<L>(pb, batch, a, l, heading);
+  while (any_live) {
     Real right, left;
     if (network) {
-      cdnc_torques<L>(w.data(), e, memory, limit, right, left);
+      cdnc_torques<L>(a.w.data(), a.error, a.memory, limit, right, left);
     } else {
-      baseline_torques<L>(pb, weights, count, pb.k + j - 1, s, e, right, left);
+      baseline_torques<L>(pb, a.weights, a.sample, a.state, a.error, right, left);
     }
-    advance<L>(model, s, right, left);
-    predicted -= active;  // active lanes are all ones: −1
-    active &= is_finite<L>(s);
-    e = tracking_error<L>(ref, pb.k + j, s);
-    const int kj = pb.k + j;
-    const Real wheel_right = (s.v + s.omega * model.half_track) * model.inv_radius;
-    const Real wheel_left = (s.v - s.omega * model.half_track) * model.inv_radius;
-    const Real off_right = ref.wheel_right[kj] - wheel_right;
-    const Real off_left = ref.wheel_left[kj] - wheel_left;
+    advance<L>(model, a.state, right, left);
+    a.predicted -= a.live;  // live lanes are all ones: −1
+    for (int l = 0; l < L; ++l) a.sample[l] += a.live[l] != 0;  // idle lanes stay in range
+    const Mask diverged = ~is_finite<L>(a.state);
+    // The reference where each lane's robot now is.
+    Real ref_x, ref_y, ref_theta, ref_right, ref_left;
+    for (int l = 0; l < L; ++l) {
+      const int k = a.sample[l];
+      ref_x[l] = ref.x[k];
+      ref_y[l] = ref.y[k];
+      ref_theta[l] = ref.theta[k];
+      ref_right[l] = ref.wheel_right[k];
+      ref_left[l] = ref.wheel_left[k];
+    }
+    const Real dx = ref_x - a.state.x;
+    const Real dy = ref_y - a.state.y;
+    a.error = {dx * a.state.cos + dy * a.state.sin, dy * a.state.cos - dx * a.state.sin,
+               wrap_angle<L>(ref_theta - a.state.theta)};
+    const LaneError<L>& e = a.error;
+    const Real off_right = ref_right - (a.state.v + a.state.omega * model.half_track) * model.inv_radius;
+    const Real off_left = ref_left - (a.state.v - a.state.omega * model.half_track) * model.inv_radius;
     const Real terms[kCostTerms] = {e.x * e.x, e.y * e.y, e.theta * e.theta, off_right * off_right,
                                     off_left * off_left};
-    for (int i = 0; i < kCostTerms; ++i) total += factor * pb.cost_weights[i] * terms[i];
-    if (j == horizon && pb.terminal_weight > 0) {
-      total += factor * pb.terminal_weight * (e.x * e.x + e.y * e.y);
+    for (int i = 0; i < kCostTerms; ++i) a.total += a.factor * pb.cost_weights[i] * terms[i];
+    const Mask last = a.predicted == horizon;
+    if (pb.terminal_weight > 0) {
+      a.total = last ? a.total + a.factor * pb.terminal_weight * (e.x * e.x + e.y * e.y) : a.total;
     }
-    active &= total < total_bound;
-    if (!lanes::any<L>(active)) break;
-    factor *= pb.discount;
-  }
-  const Real result = active ? total / pb.normaliser : lanes::broadcast<L>(kInf);
-  for (int l = 0; l < count; ++l) {
-    fitness[l] = result[l];
-    advances += static_cast<std::uint64_t>(predicted[l]);
+    const Mask over = a.total >= a.total_bound;
+    a.factor *= pb.discount;
+    // A lane is done when its prediction diverged, its total reached the bound (+∞ for both) or
+    // its horizon is complete; it then takes the next particle.
+    const Mask done = a.live & (diverged | over | last);
+    if (!lanes::any<L>(done)) continue;
+    const Real fitness = (diverged | over) ? lanes::broadcast<L>(kInf) : a.total / pb.normaliser;
+    any_live = false;
+    for (int l = 0; l < L; ++l) {
+      if (done[l]) {
+        batch.fitness[a.particle[l]] = fitness[l];
+        advances += static_cast<std::uint64_t>(a.predicted[l]);
+        claim<L>(pb, batch, a, l, heading);
+      }
+      any_live |= a.live[l] != 0;
+    }
   }
 }
 

@@ -26,7 +26,8 @@ WheelSpeeds PredictionModel::wheel_speeds(const RobotState& s) const {
 // The batch kernels' model with one lane, so that one robot and a lane of a batch integrate
 // bit for bit alike. With d = 0 and torques held, v and ω ramp linearly, so RK4's stage
 // headings are θ plus known small angles (δ2 = hω/2, δ3 = hω₂/2, δ4 = 2·δ3, ω₂ = ω + hα/2) and
-// θ advances by exactly δ4: rotating cos/sin by them replaces four sin/cos calls a substep.
+// θ advances by exactly δ4: rotating cos/sin by them replaces four sin/cos calls a substep
+// (and δ2 = δ3 − (h/2)²α, a rotation fixed for the sample).
 void PredictionModel::advance(RobotState& s, Heading& heading, Torques tau) const {
   using Real = lanes::Real<1>;
   detail::LaneState<1> lane{Real{s.x}, Real{s.y}, Real{s.theta}, Real{s.v}, Real{s.omega},

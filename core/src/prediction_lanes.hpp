@@ -78,14 +78,17 @@ CDNC_LANES_INLINE void advance(const PredictionModel& m, LaneState<L>& s, lanes:
   const double h = m.h;
   const Real accel = (tau_right + tau_left) * m.accel_per_torque;
   const Real angular_accel = (tau_right - tau_left) * m.alpha_per_torque;
+  // δ3 − δ2 = (h/2)² α whatever ω is, so the second stage's heading is the third's turned back
+  // by a rotation fixed for the whole sample: one polynomial a substep instead of two.
+  const LaneHeading<L> back = rotation<L>(-(h / 2) * (h / 2) * angular_accel);
   for (int j = 0; j < m.substeps; ++j) {
     const LaneHeading<L> heading{s.cos, s.sin};
     const Real v_mid = s.v + h / 2 * accel;
     const Real v_end = s.v + h * accel;
     const Real omega_mid = s.omega + h / 2 * angular_accel;
     const LaneHeading<L> half3 = rotation<L>(h / 2 * omega_mid);
-    const LaneHeading<L> r2 = rotate<L>(heading, rotation<L>(h / 2 * s.omega));
     const LaneHeading<L> r3 = rotate<L>(heading, half3);
+    const LaneHeading<L> r2 = rotate<L>(r3, back);
     const LaneHeading<L> r4 = rotate<L>(heading, doubled<L>(half3));
     s.x += h / 6 * (s.v * heading.cos + 2 * v_mid * (r2.cos + r3.cos) + v_end * r4.cos);
     s.y += h / 6 * (s.v * heading.sin + 2 * v_mid * (r2.sin + r3.sin) + v_end * r4.sin);

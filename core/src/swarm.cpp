@@ -67,11 +67,15 @@ void pick_global_best(Swarm& swarm) {
 
 void move_swarm(Swarm& swarm, const PsoParams& pso, Random& random) {
   std::vector<double> draws;
-  const int dimensions = swarm.dimensions();
-  draw_move(swarm.size(), dimensions, random, draws);
-  const Weights global = swarm.global_best();
+  draw_move(swarm.size(), swarm.dimensions(), random, draws);
+  move_swarm(swarm, pso, draws);
+}
+
+void move_swarm(Swarm& swarm, const PsoParams& pso, const std::vector<double>& draws) {
+  const auto dimensions = static_cast<std::size_t>(swarm.dimensions());
+  const Weights global = swarm.global_best();  // a copy: personal bests change meanwhile
   for (int p = 0; p < swarm.size(); ++p) {
-    move_particle(swarm, p, pso, &draws[2 * static_cast<std::size_t>(dimensions) * p], global);
+    move_particle(swarm, p, pso, &draws[2 * dimensions * static_cast<std::size_t>(p)], global);
   }
 }
 

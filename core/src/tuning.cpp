@@ -1,6 +1,7 @@
 #include "cdnc/tuning.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -74,47 +75,48 @@ struct PoolChoice {
   std::optional<TaskPool::Lease> lease;
 };
 
-//! Particles in groups of a kernel's lanes (the last group may be short), one task a group.
-struct Groups {
-  int particles = 0;
-  int lanes = 1;
-  int count() const { return (particles + lanes - 1) / lanes; }
-  int first(int g) const { return g * lanes; }
-  int size(int g) const { return std::min(lanes, particles - first(g)); }
-};
+//! One PSO iteration: the draws and the moves on this thread (a few hundred operations), then
+//! score() fills fitness[p] for every particle's new position, its personal best the bound,
+//! and each particle is offered its score in order.
+template <class Score>
+void iterate(Swarm& swarm, const PsoParams& pso, Random& random, std::vector<double>& draws,
+             std::vector<double>& fitness, Score&& score) {
+  draw_move(swarm.size(), swarm.dimensions(), random, draws);
+  move_swarm(swarm, pso, draws);
+  fitness.resize(static_cast<std::size_t>(swarm.size()));
+  score();
+  for (int p = 0; p < swarm.size(); ++p) offer(swarm, p, comparable(fitness[p]));
+  pick_global_best(swarm);
+}
 
-//! Fitness of every particle in parallel: f(g, first, size, out) scores group g into
-//! out[0 … size−1]. fitness[p] is written by exactly one task, so the outcome does not depend
-//! on the thread count or on scheduling.
-template <class Fitness>
-void evaluate(TaskPool& pool, const Groups& groups, std::vector<double>& fitness, Fitness&& f) {
-  fitness.resize(groups.particles);
-  pool.run(groups.count(), [&](int g) {
-    double* out = &fitness[groups.first(g)];
-    f(g, groups.first(g), groups.size(g), out);
-    for (int i = 0; i < groups.size(g); ++i) out[i] = comparable(out[i]);
+//! Offline fitness of every particle in parallel: episodes of the real plant, one a task.
+//! fitness[p] is written by exactly one task, so the outcome does not depend on the thread
+//! count or on scheduling.
+void score_episodes(TaskPool& pool, const Config& config, const RunGrid& grid, const Swarm& swarm,
+                    bool bounded, std::vector<double>& fitness, std::vector<std::uint64_t>& advances) {
+  fitness.resize(static_cast<std::size_t>(swarm.size()));
+  pool.run(swarm.size(), [&](int p) {
+    const double bound = bounded ? swarm.best_fitness[p] : kInf;
+    fitness[p] = episode_cost(config, grid, swarm.position[p], bound, &advances[p]);
   });
 }
 
-//! One PSO iteration: the draws on this thread, then each group of particles moved, scored
-//! (f as in evaluate, their personal bests as the bounds) and offered its personal bests in
-//! parallel.
-template <class Fitness>
-void iterate(TaskPool& pool, Swarm& swarm, const PsoParams& pso, Random& random, const Groups& groups,
-             std::vector<double>& draws, std::vector<double>& fitness, Fitness&& f) {
-  const auto dimensions = static_cast<std::size_t>(swarm.dimensions());
-  draw_move(swarm.size(), swarm.dimensions(), random, draws);
-  const Weights global = swarm.global_best();  // a copy: personal bests change meanwhile
-  fitness.resize(groups.particles);
-  pool.run(groups.count(), [&](int g) {
-    const int first = groups.first(g), size = groups.size(g);
-    for (int p = first; p < first + size; ++p) {
-      move_particle(swarm, p, pso, &draws[2 * dimensions * static_cast<std::size_t>(p)], global);
-    }
-    f(g, first, size, &fitness[first]);
-    for (int p = first; p < first + size; ++p) offer(swarm, p, comparable(fitness[p]));
-  });
-  pick_global_best(swarm);
+//! Online fitness of particles `weights` (bounds: null or one a particle) by the batch
+//! kernels: one stream of lanes a thread, each claiming the next particle as a lane frees up.
+//! A particle's fitness depends only on its weights and bound, never on which lane or thread
+//! scored it. `advances` needs a slot for each of the pool's threads.
+void score_horizons(TaskPool& pool, SimdPath simd, const detail::HorizonProblem& problem,
+                    const std::vector<Weights>& weights, const double* bounds,
+                    std::vector<double>& fitness, std::vector<std::uint64_t>& advances) {
+  const int particles = static_cast<int>(weights.size());
+  fitness.resize(weights.size());
+  std::atomic<int> next{0};
+  const detail::HorizonBatch batch{weights.data(), bounds, fitness.data(), particles, &next};
+  const int lanes = simd_lanes(simd);
+  const int streams = std::min({pool.threads(), (particles + lanes - 1) / lanes,
+                                static_cast<int>(advances.size())});
+  pool.run(streams, [&](int stream) { detail::evaluate_horizons(simd, problem, batch, advances[stream]); });
+  for (double& f : fitness) f = comparable(f);
 }
 
 //! The swarm's record for the observer and the result; `result.swarm` was reserved, so this
@@ -143,10 +145,7 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
   result.swarm.reserve(static_cast<std::size_t>(pso.iterations));
   // Samples advanced by each particle's episodes (one slot a particle: no data race).
   std::vector<std::uint64_t> advances(pso.particles, 0);
-  const Groups groups{pso.particles, 1};  // one episode at a time
-  evaluate(pool, groups, fitness, [&](int, int p, int, double* out) {
-    *out = episode_cost(config, grid, swarm.position[p], kInf, &advances[p]);
-  });
+  score_episodes(pool, config, grid, swarm, false, fitness, advances);
   update_bests(swarm, fitness);
   // The reported best MSE is eq. 21 unweighted, whatever cost_weights shape the fitness.
   std::optional<Weights> scored;  // the weights best_mse belongs to
@@ -156,9 +155,8 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
       result.outcome = Outcome::cancelled;
       break;
     }
-    iterate(pool, swarm, pso, random, groups, draws, fitness, [&](int, int p, int, double* out) {
-      *out = episode_cost(config, grid, swarm.position[p], swarm.best_fitness[p], &advances[p]);
-    });
+    iterate(swarm, pso, random, draws, fitness,
+            [&] { score_episodes(pool, config, grid, swarm, true, fitness, advances); });
     if (scored != swarm.global_best()) {
       scored = swarm.global_best();
       const SimulationResult run = simulate(config, grid, *scored);
@@ -215,8 +213,10 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
   if (!simd_supported(simd)) {
     throw std::invalid_argument("SIMD path " + std::string(to_string(simd)) + " is not supported by this CPU");
   }
-  const Groups groups{pso.particles, simd_lanes(simd)};
-  std::vector<std::uint64_t> advances(groups.count() + 1, 0);  // the last: the calling thread's
+  // One slot a thread of the pool, one for the calling thread's reported best.
+  std::vector<std::uint64_t> advances(static_cast<std::size_t>(pool.threads()), 0), reported(1, 0);
+  std::vector<Weights> lone(1);           // the best, scored unshaped for the report
+  std::vector<double> lone_fitness(1);
 
   TuningResult result;
   result.iterations.reserve(static_cast<std::size_t>(samples));
@@ -230,10 +230,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
                                        discount_sum(shaped.discount, horizon)};
         // The state has moved since the last sample: every personal best is scored afresh
         // (at k = 0 the personal bests are the initial positions).
-        evaluate(pool, groups, fitness, [&](int g, int first, int size, double* out) {
-          detail::evaluate_horizons(simd, problem, size, &swarm.best_position[first], nullptr, out,
-                                    advances[g]);
-        });
+        score_horizons(pool, simd, problem, swarm.best_position, nullptr, fitness, advances);
         rescore_bests(swarm, fitness);
         const int iterations = k == 0 ? config.tuning.warmup_iterations : pso.iterations;
         for (int iteration = 0; iteration < iterations; ++iteration) {
@@ -242,11 +239,10 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
           // search starts afresh around the best found; the initial swarm is already fresh.
           const bool fresh_round = iteration % pso.iterations == 0 && (k > 0 || iteration > 0);
           if (config.tuning.rescatter && fresh_round) scatter_swarm(swarm, pso, random, swarm.best);
-          iterate(pool, swarm, pso, random, groups, draws, fitness,
-                  [&](int g, int first, int size, double* out) {
-                    detail::evaluate_horizons(simd, problem, size, &swarm.position[first],
-                                              &swarm.best_fitness[first], out, advances[g]);
-                  });
+          iterate(swarm, pso, random, draws, fitness, [&] {
+            score_horizons(pool, simd, problem, swarm.position, swarm.best_fitness.data(), fitness,
+                           advances);
+          });
         }
         const Weights& best = swarm.global_best();
         // Reported as eq. 21's plain mean over the horizon, whatever shapes the fitness.
@@ -256,9 +252,9 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
           problem.terminal_weight = 0;
           problem.discount = 1;
           problem.normaliser = horizon;
-          detail::evaluate_horizons(simd, problem, 1, &best, nullptr, &best_mse,
-                                    advances[groups.count()]);
-          best_mse = comparable(best_mse);
+          lone[0] = best;
+          score_horizons(pool, simd, problem, lone, nullptr, lone_fitness, reported);
+          best_mse = lone_fitness[0];
         }
         result.iterations.push_back({k + 1, best_mse});
         record_swarm(result, observer, swarm, pso, k + 1, k * config.sample_time);
@@ -271,6 +267,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
         }
       });
   for (std::uint64_t a : advances) result.substeps += a * static_cast<std::uint64_t>(config.substeps);
+  result.substeps += reported[0] * static_cast<std::uint64_t>(config.substeps);
   result.substeps += real_plant_substeps(config, run);
   result.samples = std::move(run.samples);
   result.mse = run.mse;

@@ -48,6 +48,9 @@ void pick_global_best(Swarm& swarm);
 //! Every particle moved (draw_move, then move_particle for each).
 void move_swarm(Swarm& swarm, const PsoParams& pso, Random& random);
 
+//! Every particle moved with the draws of draw_move, towards this iteration's global best.
+void move_swarm(Swarm& swarm, const PsoParams& pso, const std::vector<double>& draws);
+
 //! Every particle offered its fitness, then pick_global_best.
 void update_bests(Swarm& swarm, const std::vector<double>& fitness);
 
