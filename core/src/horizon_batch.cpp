@@ -31,6 +31,7 @@ CDNC_LANES_INLINE void advance_laid_out(const PredictionModel& model, double* st
 // One entry point per path. `flatten` inlines the whole kernel, so all of it is compiled for
 // the path's instruction set (the lane helpers are always_inline for the same reason).
 #define CDNC_HORIZONS_ARGS const HorizonProblem &problem, const HorizonBatch &batch, std::uint64_t &advances
+#define CDNC_EPISODES_ARGS const EpisodeProblem &problem, const HorizonBatch &batch, std::uint64_t &advances
 #define CDNC_ADVANCE_ARGS const PredictionModel &model, double *state, const double *tau
 
 __attribute__((flatten)) void horizons_scalar(CDNC_HORIZONS_ARGS) {
@@ -38,6 +39,12 @@ __attribute__((flatten)) void horizons_scalar(CDNC_HORIZONS_ARGS) {
 }
 __attribute__((flatten)) void horizons_sse2(CDNC_HORIZONS_ARGS) {
   horizon_stream<kSse2Lanes>(problem, batch, advances);
+}
+__attribute__((flatten)) void episodes_scalar(CDNC_EPISODES_ARGS) {
+  episode_stream<kScalarLanes>(problem, batch, advances);
+}
+__attribute__((flatten)) void episodes_sse2(CDNC_EPISODES_ARGS) {
+  episode_stream<kSse2Lanes>(problem, batch, advances);
 }
 __attribute__((flatten)) void advance_scalar(CDNC_ADVANCE_ARGS) { advance_laid_out<kScalarLanes>(model, state, tau); }
 __attribute__((flatten)) void advance_sse2(CDNC_ADVANCE_ARGS) { advance_laid_out<kSse2Lanes>(model, state, tau); }
@@ -47,6 +54,12 @@ __attribute__((flatten, target("avx2"))) void horizons_avx2(CDNC_HORIZONS_ARGS) 
 }
 __attribute__((flatten, target("avx512f,avx512vl"))) void horizons_avx512(CDNC_HORIZONS_ARGS) {
   horizon_stream<kAvx512Lanes>(problem, batch, advances);
+}
+__attribute__((flatten, target("avx2"))) void episodes_avx2(CDNC_EPISODES_ARGS) {
+  episode_stream<kAvx2Lanes>(problem, batch, advances);
+}
+__attribute__((flatten, target("avx512f,avx512vl"))) void episodes_avx512(CDNC_EPISODES_ARGS) {
+  episode_stream<kAvx512Lanes>(problem, batch, advances);
 }
 __attribute__((flatten, target("avx2"))) void advance_avx2(CDNC_ADVANCE_ARGS) {
   advance_laid_out<kAvx2Lanes>(model, state, tau);
@@ -58,6 +71,7 @@ __attribute__((flatten, target("avx512f,avx512vl"))) void advance_avx512(CDNC_AD
 
 #undef CDNC_HORIZONS_ARGS
 #undef CDNC_ADVANCE_ARGS
+#undef CDNC_EPISODES_ARGS
 
 [[noreturn]] void unsupported(SimdPath path) {
   throw std::invalid_argument("SIMD path " + std::string(to_string(path)) + " is not supported by this CPU");
@@ -73,6 +87,19 @@ void evaluate_horizons(SimdPath path, const HorizonProblem& problem, const Horiz
 #if defined(__x86_64__)
     case SimdPath::avx2: return horizons_avx2(problem, batch, advances);
     case SimdPath::avx512: return horizons_avx512(problem, batch, advances);
+#endif
+    default: unsupported(path);
+  }
+}
+
+void evaluate_episodes(SimdPath path, const EpisodeProblem& problem, const HorizonBatch& batch,
+                       std::uint64_t& advances) {
+  switch (path) {
+    case SimdPath::scalar: return episodes_scalar(problem, batch, advances);
+    case SimdPath::sse2: return episodes_sse2(problem, batch, advances);
+#if defined(__x86_64__)
+    case SimdPath::avx2: return episodes_avx2(problem, batch, advances);
+    case SimdPath::avx512: return episodes_avx512(problem, batch, advances);
 #endif
     default: unsupported(path);
   }

@@ -1,16 +1,21 @@
 #pragma once
-// The horizon kernel (horizon_kernel.hpp) compiled once per instruction set, and the call that
-// picks one.
+// The online horizon and offline episode kernels compiled once per instruction set, and the
+// calls that pick one.
 
 #include <cstdint>
 
 #include "cdnc/simd.hpp"
+#include "episode_kernel.hpp"
 #include "horizon_kernel.hpp"
 
 namespace cdnc::detail {
 
 //! horizon_stream with simd_lanes(path) lanes on `path` (resolved and supported).
 void evaluate_horizons(SimdPath path, const HorizonProblem& problem, const HorizonBatch& batch,
+                       std::uint64_t& advances);
+
+//! episode_stream with simd_lanes(path) lanes on `path` (resolved and supported).
+void evaluate_episodes(SimdPath path, const EpisodeProblem& problem, const HorizonBatch& batch,
                        std::uint64_t& advances);
 
 //! advance() of the prediction model on `path` for simd_lanes(path) robots: the batch benchmark.

@@ -93,16 +93,15 @@ CDNC_LANES_INLINE void cdnc_torques(const lanes::Real<L>* w, const LaneError<L>&
 //! A baseline law lane by lane through control() itself, at each lane's own sample: its
 //! sin/cos are the library's, and these laws are not the default's hot path.
 template <int L>
-CDNC_LANES_INLINE void baseline_torques(const HorizonProblem& pb, const Weights* const* weights,
-                                        const int* samples, const LaneState<L>& s,
-                                        const LaneError<L>& e, lanes::Real<L>& right,
-                                        lanes::Real<L>& left) {
-  const Reference& ref = *pb.reference;
+CDNC_LANES_INLINE void baseline_torques(const Config& config, const Reference& ref,
+                                        const Weights* const* weights, const int* samples,
+                                        const LaneState<L>& s, const LaneError<L>& e,
+                                        lanes::Real<L>& right, lanes::Real<L>& left) {
   for (int l = 0; l < L; ++l) {
     ControllerMemory unused;
     const int k = samples[l];
     const ControlInput in{{e.x[l], e.y[l], e.theta[l]}, ref.v[k], ref.omega[k], s.v[l], s.omega[l]};
-    const Torques tau = control(*pb.config, *weights[l], in, unused);
+    const Torques tau = control(config, *weights[l], in, unused);
     right[l] = tau.right;
     left[l] = tau.left;
   }
@@ -185,7 +184,7 @@ CDNC_LANES_INLINE void horizon_stream(const HorizonProblem& pb, const HorizonBat
     if (network) {
       cdnc_torques<L>(a.w.data(), a.error, a.memory, limit, right, left);
     } else {
-      baseline_torques<L>(pb, a.weights, a.sample, a.state, a.error, right, left);
+      baseline_torques<L>(config, ref, a.weights, a.sample, a.state, a.error, right, left);
     }
     advance<L>(model, a.state, right, left);
     a.predicted -= a.live;  // live lanes are all ones: −1

@@ -89,25 +89,13 @@ void iterate(Swarm& swarm, const PsoParams& pso, Random& random, std::vector<dou
   pick_global_best(swarm);
 }
 
-//! Offline fitness of every particle in parallel: episodes of the real plant, one a task.
-//! fitness[p] is written by exactly one task, so the outcome does not depend on the thread
-//! count or on scheduling.
-void score_episodes(TaskPool& pool, const Config& config, const RunGrid& grid, const Swarm& swarm,
-                    bool bounded, std::vector<double>& fitness, std::vector<std::uint64_t>& advances) {
-  fitness.resize(static_cast<std::size_t>(swarm.size()));
-  pool.run(swarm.size(), [&](int p) {
-    const double bound = bounded ? swarm.best_fitness[p] : kInf;
-    fitness[p] = episode_cost(config, grid, swarm.position[p], bound, &advances[p]);
-  });
-}
-
-//! Online fitness of particles `weights` (bounds: null or one a particle) by the batch
-//! kernels: one stream of lanes a thread, each claiming the next particle as a lane frees up.
-//! A particle's fitness depends only on its weights and bound, never on which lane or thread
-//! scored it. `advances` needs a slot for each of the pool's threads.
-void score_horizons(TaskPool& pool, SimdPath simd, const detail::HorizonProblem& problem,
-                    const std::vector<Weights>& weights, const double* bounds,
-                    std::vector<double>& fitness, std::vector<std::uint64_t>& advances) {
+//! Fitness of particles `weights` (bounds: null or one a particle) by a batch kernel,
+//! evaluate(batch, advances): one stream of lanes a thread, each claiming the next particle
+//! as a lane frees up. A particle's fitness depends only on its weights and bound, never on
+//! which lane or thread scored it. `advances` needs a slot for each of the pool's threads.
+template <class Evaluate>
+void score(TaskPool& pool, SimdPath simd, const std::vector<Weights>& weights, const double* bounds,
+           std::vector<double>& fitness, std::vector<std::uint64_t>& advances, Evaluate&& evaluate) {
   const int particles = static_cast<int>(weights.size());
   fitness.resize(weights.size());
   std::atomic<int> next{0};
@@ -115,8 +103,17 @@ void score_horizons(TaskPool& pool, SimdPath simd, const detail::HorizonProblem&
   const int lanes = simd_lanes(simd);
   const int streams = std::min({pool.threads(), (particles + lanes - 1) / lanes,
                                 static_cast<int>(advances.size())});
-  pool.run(streams, [&](int stream) { detail::evaluate_horizons(simd, problem, batch, advances[stream]); });
+  pool.run(streams, [&](int stream) { evaluate(batch, advances[stream]); });
   for (double& f : fitness) f = comparable(f);
+}
+
+//! The SIMD path of the options, checked.
+SimdPath simd_path(const TuningOptions& options) {
+  const SimdPath simd = resolve_simd(options.simd);
+  if (!simd_supported(simd)) {
+    throw std::invalid_argument("SIMD path " + std::string(to_string(simd)) + " is not supported by this CPU");
+  }
+  return simd;
 }
 
 //! The swarm's record for the observer and the result; `result.swarm` was reserved, so this
@@ -143,9 +140,14 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
   TuningResult result;
   result.iterations.reserve(static_cast<std::size_t>(pso.iterations));
   result.swarm.reserve(static_cast<std::size_t>(pso.iterations));
-  // Samples advanced by each particle's episodes (one slot a particle: no data race).
-  std::vector<std::uint64_t> advances(pso.particles, 0);
-  score_episodes(pool, config, grid, swarm, false, fitness, advances);
+  const SimdPath simd = simd_path(options);
+  const detail::EpisodeProblem problem{&config, &grid};
+  auto run_episodes = [&](const detail::HorizonBatch& batch, std::uint64_t& advanced) {
+    detail::evaluate_episodes(simd, problem, batch, advanced);
+  };
+  // Samples advanced by the episodes, a slot a thread (no data race).
+  std::vector<std::uint64_t> advances(static_cast<std::size_t>(pool.threads()), 0);
+  score(pool, simd, swarm.position, nullptr, fitness, advances, run_episodes);
   update_bests(swarm, fitness);
   // The reported best MSE is eq. 21 unweighted, whatever cost_weights shape the fitness.
   std::optional<Weights> scored;  // the weights best_mse belongs to
@@ -156,7 +158,7 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
       break;
     }
     iterate(swarm, pso, random, draws, fitness,
-            [&] { score_episodes(pool, config, grid, swarm, true, fitness, advances); });
+            [&] { score(pool, simd, swarm.position, swarm.best_fitness.data(), fitness, advances, run_episodes); });
     if (scored != swarm.global_best()) {
       scored = swarm.global_best();
       const SimulationResult run = simulate(config, grid, *scored);
@@ -209,10 +211,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
   Swarm swarm = make_swarm(pso, random);
   std::vector<double> fitness, draws;
   const Shaping shaped = Shaping::of(config.tuning);
-  const SimdPath simd = resolve_simd(options.simd);
-  if (!simd_supported(simd)) {
-    throw std::invalid_argument("SIMD path " + std::string(to_string(simd)) + " is not supported by this CPU");
-  }
+  const SimdPath simd = simd_path(options);
   // One slot a thread of the pool, one for the calling thread's reported best.
   std::vector<std::uint64_t> advances(static_cast<std::size_t>(pool.threads()), 0), reported(1, 0);
   std::vector<Weights> lone(1);           // the best, scored unshaped for the report
@@ -230,7 +229,10 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
                                        discount_sum(shaped.discount, horizon)};
         // The state has moved since the last sample: every personal best is scored afresh
         // (at k = 0 the personal bests are the initial positions).
-        score_horizons(pool, simd, problem, swarm.best_position, nullptr, fitness, advances);
+        auto horizons = [&](const detail::HorizonBatch& batch, std::uint64_t& advanced) {
+          detail::evaluate_horizons(simd, problem, batch, advanced);
+        };
+        score(pool, simd, swarm.best_position, nullptr, fitness, advances, horizons);
         rescore_bests(swarm, fitness);
         const int iterations = k == 0 ? config.tuning.warmup_iterations : pso.iterations;
         for (int iteration = 0; iteration < iterations; ++iteration) {
@@ -240,8 +242,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
           const bool fresh_round = iteration % pso.iterations == 0 && (k > 0 || iteration > 0);
           if (config.tuning.rescatter && fresh_round) scatter_swarm(swarm, pso, random, swarm.best);
           iterate(swarm, pso, random, draws, fitness, [&] {
-            score_horizons(pool, simd, problem, swarm.position, swarm.best_fitness.data(), fitness,
-                           advances);
+            score(pool, simd, swarm.position, swarm.best_fitness.data(), fitness, advances, horizons);
           });
         }
         const Weights& best = swarm.global_best();
@@ -253,7 +254,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
           problem.discount = 1;
           problem.normaliser = horizon;
           lone[0] = best;
-          score_horizons(pool, simd, problem, lone, nullptr, lone_fitness, reported);
+          score(pool, simd, lone, nullptr, lone_fitness, reported, horizons);
           best_mse = lone_fitness[0];
         }
         result.iterations.push_back({k + 1, best_mse});

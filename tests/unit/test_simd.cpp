@@ -2,11 +2,15 @@
 // and whole tuning runs byte for byte the same on every path this CPU has.
 #include <doctest/doctest.h>
 
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <vector>
 
 #include "cdnc/prediction.hpp"
+#include "cdnc/random.hpp"
+#include "cdnc/robot.hpp"
+#include "cdnc/simulation.hpp"
 #include "cdnc/simd.hpp"
 #include "cdnc/tuning.hpp"
 #include "horizon_batch.hpp"
@@ -96,14 +100,95 @@ TEST_CASE("every lane of a batch advances exactly as one robot does") {
   }
 }
 
-TEST_CASE("online tuning is byte-identical on every SIMD path, for every kind and thread count") {
+TEST_CASE("the lanes' real plant stays within 1e-11 of advance_sample over a run, disturbance and clamp included") {
+  Config config;
+  config.disturbance.amplitude = 0.05;
+  const RunGrid grid = make_run_grid(config);
+  const detail::PlantConstants plant(config.robot);
+  const double h = config.sample_time / config.substeps;
+  RobotState reference = initial_state(config.initial_pose);
+  using One = lanes::Real<1>;
+  const Heading heading = Heading::of(reference.theta);
+  detail::LaneState<1> lane{One{reference.x}, One{reference.y}, One{reference.theta}, One{reference.v},
+                            One{reference.omega}, One{heading.cos}, One{heading.sin}};
+  double worst = 0;
+  for (int k = 0; k + 1 < grid.samples; ++k) {
+    // Torques that swing past the wheel limit now and then.
+    const Torques tau{3 * std::sin(0.05 * k), 3 * std::cos(0.07 * k)};
+    advance_sample(config.robot, reference, tau, config.sample_time, config.substeps, grid.disturbance, k);
+    const lanes::Real<1> accel{(tau.right + tau.left) / plant.accel_per_torque_sum};
+    const lanes::Real<1> alpha{plant.alpha_numerator * (tau.right - tau.left) / plant.alpha_denominator};
+    for (int j = 0; j < config.substeps; ++j) {
+      const double* d = grid.disturbance.data() + 3 * (static_cast<std::size_t>(k) * config.substeps + j);
+      detail::plant_substep<1>(plant, lane, accel, alpha, h, One{d[0]}, One{d[1]}, One{d[2]});
+    }
+    const double errors[] = {lane.x[0] - reference.x, lane.y[0] - reference.y, lane.theta[0] - reference.theta,
+                             lane.v[0] - reference.v, lane.omega[0] - reference.omega,
+                             lane.cos[0] - std::cos(reference.theta), lane.sin[0] - std::sin(reference.theta)};
+    for (double e : errors) worst = std::max(worst, std::abs(e));
+  }
+  CHECK(worst < 1e-11);
+  CHECK(worst > 0);  // carried cos/sin are not the library's: not bit for bit, and not claimed to be
+}
+
+TEST_CASE("an episode lane scores what episode_cost scores, to 1e-9 relative, bound and all") {
+  // Weights that track (textbook gains; tuned CDNC weights), each scaled a little: with weights
+  // that make the loop chaotic, any rounding difference grows to O(1) over a run, so neither
+  // model is "the" answer there.
   for (ControllerKind kind : kControllerKinds) {
+    Config config = default_config(kind);
+    const RunGrid grid = make_run_grid(config);
+    Weights base;
+    if (const auto& textbook = controller_info(kind).defaults) {
+      base = *textbook;
+    } else {
+      Config offline = config;
+      offline.tuning.mode = TuningMode::offline;
+      base = tune(offline).weights;
+    }
+    std::vector<Weights> weights;
+    for (int p = 0; p < 9; ++p) {
+      Weights w = base;
+      for (int d = 0; d < w.size(); ++d) w[d] *= 1 + 0.01 * (p - 4);
+      weights.push_back(w);
+    }
+    std::vector<double> bounds(weights.size());
+    for (std::size_t p = 0; p < weights.size(); ++p) {
+      const double cost = episode_cost(config, grid, weights[p], std::numeric_limits<double>::infinity(), nullptr);
+      bounds[p] = p % 3 == 0 ? cost / 2 : std::numeric_limits<double>::infinity();  // a third cut short
+    }
+    for (SimdPath path : supported_paths()) {
+      std::vector<double> fitness(weights.size());
+      std::atomic<int> next{0};
+      const detail::HorizonBatch batch{weights.data(), bounds.data(), fitness.data(), static_cast<int>(weights.size()), &next};
+      std::uint64_t advances = 0;
+      detail::evaluate_episodes(path, {&config, &grid}, batch, advances);
+      for (std::size_t p = 0; p < weights.size(); ++p) {
+        const double expected = episode_cost(config, grid, weights[p], bounds[p], nullptr);
+        CAPTURE(to_string(kind));
+        CAPTURE(to_string(path));
+        CAPTURE(p);
+        if (std::isinf(expected)) {
+          CHECK(std::isinf(fitness[p]));
+        } else {
+          CHECK(std::abs(fitness[p] - expected) <= 1e-9 * expected);
+        }
+      }
+      CHECK(advances > 0);
+    }
+  }
+}
+
+TEST_CASE("tuning is byte-identical on every SIMD path, for every kind, both modes and any thread count") {
+  for (ControllerKind kind : kControllerKinds) {
+   for (TuningMode mode : {TuningMode::online, TuningMode::offline}) {
     Config config = default_config(kind);
     config.trajectory.duration = 8;  // 20 samples
     config.pso.particles = 7;        // a short last group on every path with more than one lane
     config.pso.iterations = 4;
     config.tuning.horizon = 6;
     config.tuning.warmup_iterations = 12;
+    config.tuning.mode = mode;
     const TuningResult reference = tune(config, {}, {.threads = 1, .simd = SimdPath::scalar});
     CHECK(reference.outcome == Outcome::completed);
     for (SimdPath path : supported_paths()) {
@@ -115,6 +200,7 @@ TEST_CASE("online tuning is byte-identical on every SIMD path, for every kind an
       }
     }
     CHECK(same_bits(reference, tune(config, {}, {.threads = 2})));  // automatic
+   }
   }
 }
 

@@ -1,0 +1,138 @@
+#pragma once
+// The offline fitness of many particles, L at a time: each lane runs its particle's whole
+// episode of the real plant with the disturbance (simulation.cpp's episode_cost) and stops
+// early once the running total reaches the particle's bound or the plant diverges (+∞); then
+// it takes the next unclaimed particle. Instantiated per instruction set by horizon_batch.cpp.
+
+#include <cstdint>
+#include <limits>
+
+#include "cdnc/simulation.hpp"
+#include "horizon_kernel.hpp"
+#include "plant_lanes.hpp"
+
+namespace cdnc::detail {
+
+//! What every particle's episode shares.
+struct EpisodeProblem {
+  const Config* config = nullptr;
+  const RunGrid* grid = nullptr;
+};
+
+//! Gives lane l the next unclaimed particle at the episode's start; false if none is left.
+template <int L>
+CDNC_LANES_INLINE bool claim_episode(const EpisodeProblem& pb, const HorizonBatch& batch, Lanes<L>& a,
+                                     int l) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  const int p = batch.next->fetch_add(1, std::memory_order_relaxed);
+  if (p >= batch.count) {
+    a.live[l] = 0;
+    a.weights[l] = batch.weights;  // any valid weights: the lane's results are not read
+    return false;
+  }
+  const Weights& w = batch.weights[p];
+  for (int d = 0; d < w.size(); ++d) a.w[d][l] = w[d];
+  a.particle[l] = p;
+  a.weights[l] = &w;
+  a.sample[l] = 0;
+  a.live[l] = -1;
+  a.predicted[l] = 0;
+  a.total[l] = 0;
+  a.total_bound[l] = (batch.bounds != nullptr ? batch.bounds[p] : kInf) * pb.grid->samples;
+  const RobotState s = initial_state(pb.config->initial_pose);
+  const Heading heading = Heading::of(s.theta);
+  const double fields[] = {s.x, s.y, s.theta, s.v, s.omega, heading.cos, heading.sin};
+  lanes::Real<L>* state[] = {&a.state.x, &a.state.y, &a.state.theta, &a.state.v, &a.state.omega,
+                             &a.state.cos, &a.state.sin};
+  for (int f = 0; f < 7; ++f) (*state[f])[l] = fields[f];
+  a.memory.error.x[l] = a.memory.error.y[l] = a.memory.error.theta[l] = 0;
+  a.memory.right[l] = a.memory.left[l] = 0;
+  return true;
+}
+
+//! Scores particles of `batch` by whole episodes until none is left unclaimed, and adds the
+//! samples advanced to `advances`.
+template <int L>
+CDNC_LANES_INLINE void episode_stream(const EpisodeProblem& pb, const HorizonBatch& batch,
+                                      std::uint64_t& advances) {
+  using Real = lanes::Real<L>;
+  using Mask = lanes::Mask<L>;
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  const Config& config = *pb.config;
+  const Reference& ref = pb.grid->reference;
+  const double* table = pb.grid->disturbance.data();
+  const int samples = pb.grid->samples;
+  const int substeps = config.substeps;
+  const double h = config.sample_time / substeps;
+  const PlantConstants plant(config.robot);
+  const auto& cost_weights = config.tuning.cost_weights;
+  const bool network = config.controller.kind == ControllerKind::cdnc;
+  const double limit = config.controller.torque_limit;
+
+  Lanes<L> a;
+  bool any_live = false;
+  for (int l = 0; l < L; ++l) any_live |= claim_episode<L>(pb, batch, a, l);
+  while (any_live) {
+    // Sample k of each lane: its error and cost.
+    Real ref_x, ref_y, ref_theta, ref_right, ref_left;
+    for (int l = 0; l < L; ++l) {
+      const int k = a.sample[l];
+      ref_x[l] = ref.x[k];
+      ref_y[l] = ref.y[k];
+      ref_theta[l] = ref.theta[k];
+      ref_right[l] = ref.wheel_right[k];
+      ref_left[l] = ref.wheel_left[k];
+    }
+    LaneState<L>& s = a.state;
+    const Real dx = ref_x - s.x;
+    const Real dy = ref_y - s.y;
+    a.error = {dx * s.cos + dy * s.sin, dy * s.cos - dx * s.sin, wrap_angle<L>(ref_theta - s.theta)};
+    const LaneError<L>& e = a.error;
+    const Real off_right = ref_right - (s.v + s.omega * plant.half_track) / plant.radius;
+    const Real off_left = ref_left - (s.v - s.omega * plant.half_track) / plant.radius;
+    const Real terms[kCostTerms] = {e.x * e.x, e.y * e.y, e.theta * e.theta, off_right * off_right,
+                                    off_left * off_left};
+    for (int i = 0; i < kCostTerms; ++i) a.total += cost_weights[i] * terms[i];
+    Mask last;
+    for (int l = 0; l < L; ++l) last[l] = a.sample[l] + 1 == samples ? -1 : 0;
+    const Mask over = a.total >= a.total_bound;
+    const Mask scored = a.live & (over | last);
+    // The others go on to k + 1.
+    Real right, left;
+    if (network) {
+      cdnc_torques<L>(a.w.data(), e, a.memory, limit, right, left);
+    } else {
+      baseline_torques<L>(config, ref, a.weights, a.sample, s, e, right, left);
+    }
+    const Real accel = (right + left) / plant.accel_per_torque_sum;
+    const Real angular_accel = plant.alpha_numerator * (right - left) / plant.alpha_denominator;
+    for (int j = 0; j < substeps; ++j) {
+      Real d0, d_mid, d_end;
+      for (int l = 0; l < L; ++l) {
+        const double* d = table + 3 * (static_cast<std::size_t>(a.sample[l]) * substeps + j);
+        d0[l] = d[0];
+        d_mid[l] = d[1];
+        d_end[l] = d[2];
+      }
+      plant_substep<L>(plant, s, accel, angular_accel, h, d0, d_mid, d_end);
+    }
+    const Mask advanced = a.live & ~scored;
+    a.predicted -= advanced;
+    for (int l = 0; l < L; ++l) a.sample[l] += advanced[l] != 0;
+    const Mask diverged = advanced & ~is_finite<L>(s);
+    const Mask done = scored | diverged;
+    if (!lanes::any<L>(done)) continue;
+    const Real fitness = (over | diverged) ? lanes::broadcast<L>(kInf) : a.total / samples;
+    any_live = false;
+    for (int l = 0; l < L; ++l) {
+      if (done[l]) {
+        batch.fitness[a.particle[l]] = fitness[l];
+        advances += static_cast<std::uint64_t>(a.predicted[l]);
+        claim_episode<L>(pb, batch, a, l);
+      }
+      any_live |= a.live[l] != 0;
+    }
+  }
+}
+
+}  // namespace cdnc::detail
