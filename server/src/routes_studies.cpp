@@ -18,8 +18,7 @@ namespace {
 using nlohmann::json;
 using SystemClock = std::chrono::system_clock;
 
-json study_entry(const StudyJob& job) {
-  const StudySnapshot s = job.snapshot();
+json study_entry(const StudyJob& job, const StudySnapshot& s) {
   const int trials = job.study().trials;
   return {{"id", s.id},
           {"status", to_string(s.status)},
@@ -31,9 +30,8 @@ json study_entry(const StudyJob& job) {
           {"created", timestamp_or_null(s.created)}};
 }
 
-json study_detail(const StudyJob& job) {
-  json doc = study_entry(job);
-  const StudySnapshot s = job.snapshot();
+json study_detail(const StudyJob& job, const StudySnapshot& s) {
+  json doc = study_entry(job, s);
   const Study& study = job.study();
   json fields = json::array();
   for (const Variation& v : study.variations) fields.push_back(to_string(v.field));
@@ -49,9 +47,22 @@ json study_detail(const StudyJob& job) {
   doc["started"] = timestamp_or_null(s.started);
   doc["finished"] = timestamp_or_null(s.finished);
   doc["error"] = s.error.empty() ? json(nullptr) : json(s.error);
-  const auto summary = job.summary();
-  doc["summary"] = summary ? json::parse(summary->dump()) : json(nullptr);
+  doc["summary"] = s.summary ? json::parse(s.summary->dump()) : json(nullptr);
   return doc;
+}
+
+//! A document as served (send_json's bytes): what the store keeps.
+std::string served_text(const json& doc) { return doc.dump(-1, ' ', false, json::error_handler_t::replace); }
+
+//! The detail as served: as stored for a study from the store.
+std::string detail_text(const StudyJob& job) {
+  if (const StudyRecord* stored = job.stored()) return stored->detail;
+  return served_text(study_detail(job, job.snapshot()));
+}
+
+void send_text(httplib::Response& res, int status, std::string text, const char* type = "application/json") {
+  res.status = status;
+  res.set_content(std::move(text), type);
 }
 
 std::shared_ptr<StudyJob> find_study(const StudyManager& studies, const httplib::Request& req,
@@ -96,9 +107,12 @@ Study study_from_request(const json& doc, const RunManager& runs, std::optional<
 
 void install_study_routes(const AddRoute& add, RunManager& runs, const ServerConfig& config,
                           std::atomic<int>& open_streams) {
-  // Owned by the handlers: it lives as long as the routes, and its destructor cancels the
-  // studies and joins its worker.
-  auto studies = std::make_shared<StudyManager>(config, runs.pool());
+  // Owned by the handlers: it lives as long as the routes (and while a run worker executes
+  // one of its studies). Its studies are queued with the runs and kept in their store.
+  StudyViews views{
+      [](const StudyJob& job, const StudySnapshot& s) { return served_text(study_entry(job, s)); },
+      [](const StudyJob& job, const StudySnapshot& s) { return served_text(study_detail(job, s)); }};
+  auto studies = std::make_shared<StudyManager>(config, runs, std::move(views));
 
   add("POST", "/api/studies", [studies, &runs](const httplib::Request& req, httplib::Response& res) {
     std::optional<std::string> source;
@@ -110,12 +124,14 @@ void install_study_routes(const AddRoute& add, RunManager& runs, const ServerCon
 
   add("GET", "/api/studies", [studies](const httplib::Request&, httplib::Response& res) {
     json list = json::array();
-    for (const auto& job : studies->list()) list.push_back(study_entry(*job));
+    for (const auto& entry : studies->list()) {
+      list.push_back(entry.live ? study_entry(*entry.live, entry.live->snapshot()) : json::parse(entry.entry));
+    }
     send_json(res, 200, {{"studies", std::move(list)}});
   });
 
   add("GET", R"(/api/studies/([^/]+))", [studies](const httplib::Request& req, httplib::Response& res) {
-    if (auto job = find_study(*studies, req, res)) send_json(res, 200, study_detail(*job));
+    if (auto job = find_study(*studies, req, res)) send_text(res, 200, detail_text(*job));
   });
 
   add("DELETE", R"(/api/studies/([^/]+))", [studies](const httplib::Request& req, httplib::Response& res) {
@@ -129,7 +145,7 @@ void install_study_routes(const AddRoute& add, RunManager& runs, const ServerCon
                  {"status", to_string(status)}});
       return;
     }
-    send_json(res, 200, study_detail(*job));
+    send_text(res, 200, detail_text(*job));
   });
 
   add("GET", R"(/api/studies/([^/]+)/trials)", [studies](const httplib::Request& req, httplib::Response& res) {
@@ -140,7 +156,7 @@ void install_study_routes(const AddRoute& add, RunManager& runs, const ServerCon
   });
 
   add("GET", R"(/api/studies/([^/]+)/paths)", [studies](const httplib::Request& req, httplib::Response& res) {
-    if (auto job = find_study(*studies, req, res)) send_json(res, 200, job->paths());
+    if (auto job = find_study(*studies, req, res)) send_text(res, 200, job->paths_document());
   });
 
   add("GET", R"(/api/studies/([^/]+)/events)",

@@ -268,7 +268,7 @@ std::vector<std::shared_ptr<Run>> RunManager::submit_group_impl(const std::vecto
   }
   {
     std::lock_guard lock(mutex_);
-    for (const auto& run : runs) queue_.push_back(run);
+    for (const auto& run : runs) queue_.push_back({run, nullptr});
   }
   for (const auto& run : runs) {
     queued_.notify_one();
@@ -326,7 +326,8 @@ RunCounts RunManager::counts() const {
   std::set<std::uint64_t> live;
   {
     std::lock_guard lock(mutex_);
-    counts.queued = queue_.size();
+    counts.queued = static_cast<std::size_t>(
+        std::count_if(queue_.begin(), queue_.end(), [](const QueueEntry& e) { return e.run != nullptr; }));
     for (const auto& [id, run] : active_) {
       ++counts.by_status[to_string(run->snapshot().status)];
       live.insert(id);
@@ -350,7 +351,9 @@ bool RunManager::cancel(const std::shared_ptr<Run>& run) {
   run->cancelled_.notify_all();
   if (previous == RunStatus::queued) {
     std::lock_guard lock(mutex_);
-    queue_.erase(std::remove(queue_.begin(), queue_.end(), run), queue_.end());
+    queue_.erase(std::remove_if(queue_.begin(), queue_.end(),
+                                [&](const QueueEntry& e) { return e.run == run; }),
+                 queue_.end());
   }
   touch(run);
   spdlog::info("run {} cancelled (was {})", run->id(), to_string(previous));
@@ -359,14 +362,51 @@ bool RunManager::cancel(const std::shared_ptr<Run>& run) {
 
 void RunManager::begin_stop() {
   std::vector<std::shared_ptr<Run>> runs;
+  std::vector<std::shared_ptr<QueuedWork>> work = {};
   {
     std::lock_guard lock(mutex_);
     if (stopping_) return;
     stopping_ = true;
     for (auto& [number, run] : active_) runs.push_back(run);
+    for (auto& entry : queue_) {
+      if (entry.work) work.push_back(std::move(entry.work));
+    }
+    queue_.erase(std::remove_if(queue_.begin(), queue_.end(),
+                                [](const QueueEntry& e) { return e.run == nullptr; }),
+                 queue_.end());
+    work.insert(work.end(), running_work_.begin(), running_work_.end());
   }
   queued_.notify_all();
   for (auto& run : runs) cancel(run);
+  // Studies end like runs: cancelled, their streams closed with the final events.
+  for (auto& w : work) w->cancel();
+}
+
+void RunManager::submit_work(std::shared_ptr<QueuedWork> work) {
+  {
+    std::lock_guard lock(mutex_);
+    if (stopping_) throw std::runtime_error("the server is shutting down");
+    if (static_cast<int>(queue_.size()) >= config_.max_queued_runs) {
+      throw QueueFull("too many queued runs and studies (at most " +
+                      std::to_string(config_.max_queued_runs) + "); try again when one has started");
+    }
+    queue_.push_back({nullptr, std::move(work)});
+  }
+  queued_.notify_one();
+}
+
+bool RunManager::withdraw(const std::shared_ptr<QueuedWork>& work) {
+  std::lock_guard lock(mutex_);
+  const auto it = std::find_if(queue_.begin(), queue_.end(),
+                               [&](const QueueEntry& e) { return e.work == work; });
+  if (it == queue_.end()) return false;
+  queue_.erase(it);
+  return true;
+}
+
+void RunManager::set_data_trimmer(std::function<bool()> trimmer) {
+  std::lock_guard lock(trimmer_mutex_);
+  trimmer_ = std::move(trimmer);
 }
 
 void RunManager::stop() {
@@ -384,15 +424,22 @@ void RunManager::stop() {
 
 void RunManager::work() {
   for (;;) {
-    std::shared_ptr<Run> run;
+    QueueEntry next;
     {
       std::unique_lock lock(mutex_);
       queued_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
       if (stopping_) return;
-      run = queue_.front();
+      next = std::move(queue_.front());
       queue_.pop_front();
+      if (next.work) running_work_.push_back(next.work);
     }
-    execute(run);
+    if (next.run) {
+      execute(next.run);
+      continue;
+    }
+    next.work->execute();
+    std::lock_guard lock(mutex_);
+    running_work_.erase(std::find(running_work_.begin(), running_work_.end(), next.work));
   }
 }
 
@@ -555,6 +602,11 @@ void RunManager::enforce_retention() {
   }
   drop(std::move(over), "finished runs are capped by --max-finished");
   while (max_bytes > 0 && store_->data_bytes() > max_bytes) {
+    {
+      // Finished studies go first (README, "Robustness studies").
+      std::lock_guard lock(trimmer_mutex_);
+      if (trimmer_ && trimmer_()) continue;
+    }
     std::uint64_t oldest = 0;
     {
       std::lock_guard lock(mutex_);

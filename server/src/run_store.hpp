@@ -4,6 +4,8 @@
 // that whatever a document holds (controller kind, compare group, scorecard) is kept without a
 // column per field, and a restart serves the same bytes. Two implementations: SQLite in a data
 // directory (run_store_sqlite.cpp, the only file with SQL) and memory (`--data-dir ""`).
+// Robustness studies are kept the same way, beside the runs (ids of their own): their documents
+// as text, and their event stream, trial lines and paths appended batch by batch.
 
 #include <cstddef>
 #include <cstdint>
@@ -35,11 +37,41 @@ struct RunWrite {
   std::vector<std::string> events;  ///< consecutive ids from first_event
 };
 
+//! One study as stored. Documents are JSON text as served.
+struct StudyRecord {
+  std::uint64_t id = 0;
+  std::string status;  ///< RunStatus name
+  bool final = false;
+  std::string entry;   ///< GET /api/studies entry
+  std::string detail;  ///< GET /api/studies/{id} (with the summary once done)
+};
+
+//! The parts of a study that grow: each an append-only sequence of items.
+enum class StudyPart {
+  events = 0, ///< formatted events ("id: …\n\n" each), ids 1, 2, …
+  trials = 1, ///< trial lines, each ending in "\n", in trial order
+  paths = 2,  ///< {"path", "trial"} documents of the first trials, each ending in "\n"
+};
+
+//! What a study adds to the store in one batch: its record (written whole) and, per part, the
+//! items that follow those stored.
+struct StudyWrite {
+  StudyRecord record;
+  struct Items {
+    std::uint64_t first = 0;         ///< 1-based index of items.front(); 0 if none
+    std::vector<std::string> items;  ///< formatted as stored (with their terminators)
+  };
+  Items events, trials, paths;
+};
+
 //! One transaction.
 struct WriteBatch {
   std::vector<RunWrite> runs;
   std::vector<std::uint64_t> removed; ///< runs to delete with their events
   std::uint64_t next_id = 0;          ///< the next run id to hand out (never decreases)
+  std::vector<StudyWrite> studies;
+  std::vector<std::uint64_t> removed_studies; ///< studies to delete with their parts
+  std::uint64_t next_study_id = 0;            ///< the next study id (never decreases)
 };
 
 //! The store failed (I/O error, corrupt file, full disk). The message names the path.
@@ -69,12 +101,21 @@ class RunStore {
   virtual std::vector<std::pair<std::uint64_t, std::string>> statuses() const = 0;
   //! Ids of the runs whose status is final, oldest first.
   virtual std::vector<std::uint64_t> finished() const = 0;
-  //! Bytes the stored runs take (live pages for SQLite).
+  //! Bytes the stored runs and studies take (live pages for SQLite).
   virtual std::size_t data_bytes() const = 0;
   //! The first id never handed out (1 for an empty store).
   virtual std::uint64_t next_id() const = 0;
   //! Where the data lives, for messages ("memory" or the database file).
   virtual std::string location() const = 0;
+
+  //! Every stored study, oldest first: id, status, final and entry (no detail).
+  virtual std::vector<StudyRecord> studies() const = 0;
+  //! The whole record, or nothing if there is no such study.
+  virtual std::optional<StudyRecord> load_study(std::uint64_t id) const = 0;
+  //! One part of a study: its items concatenated, in order ("" if none).
+  virtual std::string study_part(std::uint64_t id, StudyPart part) const = 0;
+  //! The first study id never handed out (1 for an empty store).
+  virtual std::uint64_t next_study_id() const = 0;
 };
 
 //! Everything in this process's memory, lost at exit.
@@ -84,6 +125,9 @@ std::unique_ptr<RunStore> make_memory_store();
 //! WAL mode. Throws StoreError naming the path if the directory cannot be created or written,
 //! or the file is not a sound database.
 std::unique_ptr<RunStore> open_sqlite_store(const std::string& data_dir);
+
+//! Splits concatenated lines (each ending in "\n") back into lines, "\n" kept.
+std::vector<std::string> split_lines(const std::string& text);
 
 //! Splits concatenated formatted events ("id: …\n…\n\n" each) back into single events.
 std::vector<std::string> split_events(const std::string& text);

@@ -32,6 +32,59 @@ class MemoryStore final : public RunStore {
       runs_.erase(it);
     }
     next_id_ = std::max(next_id_, batch.next_id);
+    for (const StudyWrite& w : batch.studies) {
+      StudyEntry& entry = studies_[w.record.id];
+      bytes_ -= entry.bytes();
+      entry.record = w.record;
+      const std::pair<StudyPart, const StudyWrite::Items*> parts[] = {
+          {StudyPart::events, &w.events}, {StudyPart::trials, &w.trials}, {StudyPart::paths, &w.paths}};
+      for (const auto& [part, items] : parts) {
+        auto& stored = entry.parts[static_cast<int>(part)];
+        if (!items->items.empty() && items->first == stored.size() + 1) {
+          stored.insert(stored.end(), items->items.begin(), items->items.end());
+        }
+      }
+      bytes_ += entry.bytes();
+    }
+    for (std::uint64_t id : batch.removed_studies) {
+      auto it = studies_.find(id);
+      if (it == studies_.end()) continue;
+      bytes_ -= it->second.bytes();
+      studies_.erase(it);
+    }
+    next_study_id_ = std::max(next_study_id_, batch.next_study_id);
+  }
+
+  std::vector<StudyRecord> studies() const override {
+    std::lock_guard lock(mutex_);
+    std::vector<StudyRecord> out;
+    for (const auto& [id, entry] : studies_) {
+      StudyRecord r = entry.record;
+      r.detail.clear();
+      out.push_back(std::move(r));
+    }
+    return out;
+  }
+
+  std::optional<StudyRecord> load_study(std::uint64_t id) const override {
+    std::lock_guard lock(mutex_);
+    auto it = studies_.find(id);
+    if (it == studies_.end()) return std::nullopt;
+    return it->second.record;
+  }
+
+  std::string study_part(std::uint64_t id, StudyPart part) const override {
+    std::lock_guard lock(mutex_);
+    auto it = studies_.find(id);
+    std::string out;
+    if (it == studies_.end()) return out;
+    for (const auto& item : it->second.parts[static_cast<int>(part)]) out += item;
+    return out;
+  }
+
+  std::uint64_t next_study_id() const override {
+    std::lock_guard lock(mutex_);
+    return next_study_id_;
   }
 
   std::vector<RunRecord> list(std::uint64_t before, std::size_t limit) const override {
@@ -95,6 +148,18 @@ class MemoryStore final : public RunStore {
     }
   };
 
+  struct StudyEntry {
+    StudyRecord record;
+    std::vector<std::string> parts[3];  ///< by StudyPart
+    std::size_t bytes() const {
+      std::size_t n = record.entry.size() + record.detail.size();
+      for (const auto& part : parts) {
+        for (const auto& item : part) n += item.size();
+      }
+      return n;
+    }
+  };
+
   std::vector<std::uint64_t> ids(bool final) const {
     std::lock_guard lock(mutex_);
     std::vector<std::uint64_t> out;
@@ -108,11 +173,28 @@ class MemoryStore final : public RunStore {
   std::map<std::uint64_t, Entry> runs_;
   std::size_t bytes_ = 0;
   std::uint64_t next_id_ = 1;
+  std::map<std::uint64_t, StudyEntry> studies_;
+  std::uint64_t next_study_id_ = 1;
 };
 
 }  // namespace
 
 std::unique_ptr<RunStore> make_memory_store() { return std::make_unique<MemoryStore>(); }
+
+std::vector<std::string> split_lines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::size_t start = 0;
+  while (start < text.size()) {
+    const std::size_t end = text.find('\n', start);
+    if (end == std::string::npos) {
+      lines.push_back(text.substr(start));
+      break;
+    }
+    lines.push_back(text.substr(start, end + 1 - start));
+    start = end + 1;
+  }
+  return lines;
+}
 
 std::vector<std::string> split_events(const std::string& text) {
   std::vector<std::string> events;

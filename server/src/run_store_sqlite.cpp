@@ -3,7 +3,9 @@
 // C API through Debian's libsqlite3-dev is one dependency fewer for the image and the build.
 //
 // Layout: runs(id, status, final, summary, detail, result, csv), events(run_id, first_event,
-// last_event, text) with one row per written batch of a run's formatted events, meta(next_id).
+// last_event, text) with one row per written batch of a run's formatted events, meta(next_id,
+// next_study_id); studies(id, status, final, entry, detail) and study_parts(study_id, part,
+// first_item, last_item, text) with one row per written batch of a part (StudyPart).
 // WAL mode with synchronous=NORMAL: a committed batch survives the process being killed (the
 // OS has it); a power cut may lose the last batches, never the file's consistency.
 #include <sqlite3.h>
@@ -130,6 +132,22 @@ CREATE TABLE IF NOT EXISTS events (
   PRIMARY KEY (run_id, first_event)
 ) WITHOUT ROWID;
 INSERT OR IGNORE INTO meta (key, value) VALUES ('next_id', 1);
+CREATE TABLE IF NOT EXISTS studies (
+  id INTEGER PRIMARY KEY,
+  status TEXT NOT NULL,
+  final INTEGER NOT NULL,
+  entry TEXT NOT NULL,
+  detail TEXT NOT NULL
+);
+CREATE TABLE IF NOT EXISTS study_parts (
+  study_id INTEGER NOT NULL,
+  part INTEGER NOT NULL,
+  first_item INTEGER NOT NULL,
+  last_item INTEGER NOT NULL,
+  text TEXT NOT NULL,
+  PRIMARY KEY (study_id, part, first_item)
+) WITHOUT ROWID;
+INSERT OR IGNORE INTO meta (key, value) VALUES ('next_study_id', 1);
 )";
 
 class SqliteStore final : public RunStore {
@@ -198,6 +216,7 @@ class SqliteStore final : public RunStore {
       }
       Statement next(writer_, "UPDATE meta SET value = max(value, ?1) WHERE key = 'next_id'");
       next.bind(1, static_cast<std::int64_t>(batch.next_id)).run();
+      write_studies(batch);
       writer_.exec("COMMIT");
     } catch (...) {
       sqlite3_exec(writer_.get(), "ROLLBACK", nullptr, nullptr, nullptr);
@@ -279,7 +298,90 @@ class SqliteStore final : public RunStore {
 
   std::string location() const override { return writer_.path(); }
 
+  std::vector<StudyRecord> studies() const override {
+    std::lock_guard lock(read_mutex_);
+    Statement query(*reader_, "SELECT id, status, final, entry FROM studies ORDER BY id");
+    std::vector<StudyRecord> out;
+    while (query.step()) {
+      StudyRecord r;
+      r.id = static_cast<std::uint64_t>(query.integer(0));
+      r.status = query.text(1);
+      r.final = query.integer(2) != 0;
+      r.entry = query.text(3);
+      out.push_back(std::move(r));
+    }
+    return out;
+  }
+
+  std::optional<StudyRecord> load_study(std::uint64_t id) const override {
+    std::lock_guard lock(read_mutex_);
+    Statement query(*reader_, "SELECT status, final, entry, detail FROM studies WHERE id = ?1");
+    query.bind(1, static_cast<std::int64_t>(id));
+    if (!query.step()) return std::nullopt;
+    StudyRecord r;
+    r.id = id;
+    r.status = query.text(0);
+    r.final = query.integer(1) != 0;
+    r.entry = query.text(2);
+    r.detail = query.text(3);
+    return r;
+  }
+
+  std::string study_part(std::uint64_t id, StudyPart part) const override {
+    std::lock_guard lock(read_mutex_);
+    Statement query(*reader_,
+                    "SELECT text FROM study_parts WHERE study_id = ?1 AND part = ?2 "
+                    "ORDER BY first_item");
+    query.bind(1, static_cast<std::int64_t>(id)).bind(2, static_cast<std::int64_t>(part));
+    std::string out;
+    while (query.step()) out += query.text(0);
+    return out;
+  }
+
+  std::uint64_t next_study_id() const override {
+    std::lock_guard lock(read_mutex_);
+    Statement query(*reader_, "SELECT value FROM meta WHERE key = 'next_study_id'");
+    return query.step() ? static_cast<std::uint64_t>(query.integer(0)) : 1;
+  }
+
  private:
+  //! The studies of a batch, inside write()'s transaction.
+  void write_studies(const WriteBatch& batch) {
+    Statement put(writer_,
+                  "INSERT INTO studies (id, status, final, entry, detail) VALUES (?1, ?2, ?3, ?4, ?5) "
+                  "ON CONFLICT (id) DO UPDATE SET status = ?2, final = ?3, entry = ?4, detail = ?5");
+    Statement add_part(writer_,
+                       "INSERT OR REPLACE INTO study_parts (study_id, part, first_item, last_item, text) "
+                       "VALUES (?1, ?2, ?3, ?4, ?5)");
+    for (const StudyWrite& w : batch.studies) {
+      const StudyRecord& r = w.record;
+      put.bind(1, static_cast<std::int64_t>(r.id)).bind(2, r.status)
+          .bind(3, std::int64_t{r.final ? 1 : 0}).bind(4, r.entry).bind(5, r.detail);
+      put.run();
+      const std::pair<StudyPart, const StudyWrite::Items*> parts[] = {
+          {StudyPart::events, &w.events}, {StudyPart::trials, &w.trials}, {StudyPart::paths, &w.paths}};
+      for (const auto& [part, items] : parts) {
+        if (items->items.empty()) continue;
+        std::string text;
+        for (const auto& item : items->items) text += item;
+        add_part.bind(1, static_cast<std::int64_t>(r.id))
+            .bind(2, static_cast<std::int64_t>(part))
+            .bind(3, static_cast<std::int64_t>(items->first))
+            .bind(4, static_cast<std::int64_t>(items->first + items->items.size() - 1))
+            .bind(5, text);
+        add_part.run();
+      }
+    }
+    Statement remove_study(writer_, "DELETE FROM studies WHERE id = ?1");
+    Statement remove_parts(writer_, "DELETE FROM study_parts WHERE study_id = ?1");
+    for (std::uint64_t id : batch.removed_studies) {
+      remove_study.bind(1, static_cast<std::int64_t>(id)).run();
+      remove_parts.bind(1, static_cast<std::int64_t>(id)).run();
+    }
+    Statement next(writer_, "UPDATE meta SET value = max(value, ?1) WHERE key = 'next_study_id'");
+    next.bind(1, static_cast<std::int64_t>(batch.next_study_id)).run();
+  }
+
   std::vector<std::uint64_t> ids(int final) const {
     std::lock_guard lock(read_mutex_);
     Statement query(*reader_, "SELECT id FROM runs WHERE final = ?1 ORDER BY id");

@@ -1,18 +1,22 @@
 #pragma once
-// Robustness studies on the server: a queue of studies, one run at a time by a study worker on
-// the tuning pool the runs share (leased like a run's, so a study and the runs divide the
-// cores), with the trial lines,
-// the decimated paths of the first trials, an event log and, once done, the summary.
+// Robustness studies on the server. A study is queued with the runs and executed by one of the
+// run workers (RunManager::submit_work), so studies and runs share the --max-runs slots, the
+// --max-queued cap and the tuning pool. Its trial lines, the decimated paths of the first
+// trials, its event log and, once done, its summary are kept in the runs' store beside them
+// (run_store.hpp) by a writer thread that batches each study's changes, as runs are: a restart
+// serves the same bytes, and a study the previous process did not finish is `interrupted`.
 
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -23,7 +27,7 @@
 #include "cdnc/server/run_manager.hpp"
 #include "cdnc/server/server_config.hpp"
 #include "cdnc/study.hpp"
-#include "cdnc/task_pool.hpp"
+#include "run_store.hpp"
 
 namespace cdnc::server {
 
@@ -38,25 +42,38 @@ struct StudySnapshot {
   int failed = 0;     ///< of those, failed
   std::chrono::system_clock::time_point created, started, finished;
   std::string error;
+  //! study-summary's document, once done.
+  std::shared_ptr<const nlohmann::ordered_json> summary;
 };
 
-class StudyJob {
+class StudyManager;
+
+class StudyJob final : public QueuedWork, public std::enable_shared_from_this<StudyJob> {
  public:
-  StudyJob(std::string id, Study study, std::optional<std::string> source_run);
+  StudyJob(std::string id, Study study, std::optional<std::string> source_run,
+           std::weak_ptr<StudyManager> manager);
+  //! A study read back from the store: its documents and parts as they were served.
+  StudyJob(const StudyRecord& record, std::vector<std::string> events, std::string trial_lines,
+           const std::string& paths);
 
   const std::string& id() const { return id_; }
   const Study& study() const { return study_; }
   //! The run whose configuration and weights the study took (`"run": ID`), if any.
   const std::optional<std::string>& source_run() const { return source_run_; }
   const EventLog& events() const { return events_; }
+  //! The stored record of a study read from the store (its documents are served as stored);
+  //! null for a study of this process.
+  const StudyRecord* stored() const { return stored_.get(); }
 
   StudySnapshot snapshot() const;
   //! The trial lines so far, each ending in "\n", in trial order.
   std::string trial_lines() const;
-  //! {"paths": [{"trial", "path": [[x, y]…]}…]} of the first kStudyPathTrials trials so far.
-  nlohmann::json paths() const;
-  //! The summary (study-summary's document), once done.
-  std::optional<nlohmann::ordered_json> summary() const;
+  //! {"paths": [{"path": [[x, y]…], "trial"}…]} of the first kStudyPathTrials trials so far.
+  std::string paths_document() const;
+
+  // QueuedWork: a run worker runs the study; begin_stop() cancels it.
+  void execute() override;
+  void cancel() override;
 
  private:
   friend class StudyManager;
@@ -65,48 +82,92 @@ class StudyJob {
   const std::string id_;
   const Study study_;
   const std::optional<std::string> source_run_;
+  const std::weak_ptr<StudyManager> manager_;
   std::atomic<bool> cancel_{false};
 
   mutable std::mutex mutex_;
   StudySnapshot state_;
-  std::vector<std::string> lines_;
+  std::vector<std::string> lines_;         ///< trial lines, each ending in "\n"
   std::vector<TrialRecord> records_;
-  std::vector<std::pair<int, std::vector<PathPoint>>> paths_;
-  std::optional<nlohmann::ordered_json> summary_;
+  std::vector<std::string> path_entries_;  ///< {"path", "trial"} documents
   int reported_percent_ = -1;
   EventLog events_;
+  std::shared_ptr<const StudyRecord> stored_;
+
+  // The store writer's side (its thread only, but for `dirty_`).
+  std::atomic<bool> dirty_{false};
+  std::uint64_t stored_events_ = 0, stored_lines_ = 0, stored_paths_ = 0;
 };
 
-class StudyManager {
+//! How the API renders a study (routes_studies.cpp) from a consistent snapshot; the store
+//! keeps these documents.
+struct StudyViews {
+  std::function<std::string(const StudyJob&, const StudySnapshot&)> entry;
+  std::function<std::string(const StudyJob&, const StudySnapshot&)> detail;
+};
+
+//! One entry of GET /api/studies: a study of this process, or a stored entry.
+struct StudyListing {
+  std::shared_ptr<StudyJob> live;
+  std::string entry;  ///< when `live` is null
+};
+
+class StudyManager : public std::enable_shared_from_this<StudyManager> {
  public:
-  StudyManager(const ServerConfig& config, TaskPool& pool);
+  //! Takes the studies of the runs' store over: queued or running ones become interrupted.
+  //! Throws StoreError if the store fails meanwhile.
+  StudyManager(const ServerConfig& config, RunManager& runs, StudyViews views);
   ~StudyManager();
   StudyManager(const StudyManager&) = delete;
   StudyManager& operator=(const StudyManager&) = delete;
 
-  //! Queues a validated study. Throws QueueFull beyond max_queued_runs queued studies.
+  //! Queues a validated study with the runs and stores it. Throws QueueFull beyond
+  //! --max-queued queued runs and studies, StoreError if it cannot be stored.
   std::shared_ptr<StudyJob> submit(const Study& study, std::optional<std::string> source_run);
+  //! The study with this id (of this process or from the store), or null.
   std::shared_ptr<StudyJob> find(const std::string& id) const;
   //! Newest first.
-  std::vector<std::shared_ptr<StudyJob>> list() const;
+  std::vector<StudyListing> list() const;
   //! Cancels a queued or running study (the core stops between trials); false if already final.
   bool cancel(const std::shared_ptr<StudyJob>& job);
-  //! Cancels everything, stops the worker.
-  void stop();
 
  private:
-  void work();
+  friend class StudyJob;
   void execute(const std::shared_ptr<StudyJob>& job);
+  void recover();
+  void touch(const std::shared_ptr<StudyJob>& job);
+  bool flush_and_wait();
+  void write_loop();
+  void write_changes(std::map<std::uint64_t, std::shared_ptr<StudyJob>> changed);
+  //! Drops the oldest finished studies beyond --max-finished.
+  void enforce_cap();
+  //! Drops the oldest finished study (for --max-data-mb); false if there is none.
+  bool drop_oldest();
+  void drop(std::vector<std::uint64_t> ids, const char* why);
 
   const ServerConfig config_;
-  TaskPool& pool_;
+  RunManager& runs_;
+  RunStore& store_;
+  const StudyViews views_;
+
   mutable std::mutex mutex_;
-  std::condition_variable queued_;
-  std::deque<std::shared_ptr<StudyJob>> queue_;
-  std::map<std::uint64_t, std::shared_ptr<StudyJob>> studies_;
+  //! Studies of this process the store does not have in their final state yet, by id.
+  std::map<std::uint64_t, std::shared_ptr<StudyJob>> active_;
+  //! Finished studies recently read from (or written to) the store, newest use last.
+  mutable std::deque<std::shared_ptr<StudyJob>> recent_;
+  std::set<std::uint64_t> finished_;  ///< ids of the finished studies in the store
   std::uint64_t next_id_ = 1;
-  bool stopping_ = false;
-  std::thread worker_;
+
+  std::mutex write_mutex_;
+  std::condition_variable write_wanted_;
+  std::condition_variable written_;
+  std::map<std::uint64_t, std::shared_ptr<StudyJob>> changed_;
+  std::uint64_t write_requested_ = 0;
+  std::uint64_t write_done_ = 0;
+  bool write_failed_ = false;
+  bool urgent_ = false;
+  bool writer_stop_ = false;
+  std::thread writer_;
 };
 
 }  // namespace cdnc::server

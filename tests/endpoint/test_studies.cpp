@@ -210,7 +210,7 @@ TEST_CASE("bad study documents are 400s naming the field, and start nothing") {
   CHECK(missing->status == 404);
 }
 
-TEST_CASE("DELETE cancels a running study; a second DELETE is a 409") {
+TEST_CASE("DELETE cancels a running study, and a second DELETE is a 409") {
   ServerProcess server;
   auto client = server.client();
   json body = small_study(100000);

@@ -137,6 +137,18 @@ struct RunCounts {
   std::size_t queued = 0;
 };
 
+//! Work other than a run (a robustness study, study_manager.cpp) that waits in the runs' queue,
+//! counts against --max-queued and takes one of the --max-runs worker slots while it runs, so
+//! that studies and runs share the workers and the caps.
+class QueuedWork {
+ public:
+  virtual ~QueuedWork() = default;
+  //! Does the work on a run worker; returns once it is done or cancelled.
+  virtual void execute() = 0;
+  //! Cancels it; begin_stop() calls it for queued and running work alike. Any thread.
+  virtual void cancel() = 0;
+};
+
 //! POST /api/runs beyond ServerConfig::max_queued_runs.
 class QueueFull : public std::runtime_error {
  public:
@@ -182,6 +194,21 @@ class RunManager {
   //! begin_stop(), then waits for the workers and writes what the store does not have yet.
   void stop();
 
+  //! Queues work beside the runs (first come, first served). Throws QueueFull, or
+  //! std::runtime_error once stopping.
+  void submit_work(std::shared_ptr<QueuedWork> work);
+  //! Takes work out of the queue; false if a worker has it already (or it was not queued).
+  bool withdraw(const std::shared_ptr<QueuedWork>& work);
+
+  //! The store the runs are kept in; studies are kept beside them (study_manager.cpp).
+  RunStore& store() { return *store_; }
+  //! Called while the store is over --max-data-mb, before a run is dropped: drops something
+  //! else (the oldest finished study) and returns true, or returns false if it has nothing.
+  //! An empty function removes it; set_data_trimmer waits for a call in progress.
+  void set_data_trimmer(std::function<bool()> trimmer);
+  //! Applies --max-finished and --max-data-mb now (after another writer stored something).
+  void trim_store() { enforce_retention(); }
+
   const ServerConfig& config() const { return config_; }
   //! The tuning pool every run shares; studies lease it too (study_manager.cpp).
   TaskPool& pool() { return pool_; }
@@ -213,7 +240,15 @@ class RunManager {
 
   mutable std::mutex mutex_;
   std::condition_variable queued_;
-  std::deque<std::shared_ptr<Run>> queue_;
+  //! A run, or other work (a study).
+  struct QueueEntry {
+    std::shared_ptr<Run> run;
+    std::shared_ptr<QueuedWork> work;
+  };
+  std::deque<QueueEntry> queue_;
+  std::vector<std::shared_ptr<QueuedWork>> running_work_; ///< work a worker has taken
+  std::mutex trimmer_mutex_;
+  std::function<bool()> trimmer_;
   //! Runs of this process the store does not have in their final state yet, by id.
   std::map<std::uint64_t, std::shared_ptr<Run>> active_;
   //! Finished runs recently read from (or written to) the store, newest use last.
