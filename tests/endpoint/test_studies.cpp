@@ -1,7 +1,11 @@
 // /api/studies: submit (with base or "run": ID), list, detail with the summary, trial lines,
-// paths, the event stream with Last-Event-ID, cancel, and bad documents naming the field.
+// paths, the event stream with Last-Event-ID, cancel, and bad documents naming the field;
+// studies sharing the run workers and caps, kept across restarts, ended cleanly by SIGTERM.
 #include <doctest/doctest.h>
+#include <signal.h>
+#include <sys/wait.h>
 
+#include <filesystem>
 #include <sstream>
 
 #include "server_process.hpp"
@@ -27,6 +31,49 @@ std::string start_study(httplib::Client& client, const json& body) {
   const json doc = body_json(result);
   CHECK(result->get_header_value("Location") == "/api/studies/" + doc["id"].get<std::string>());
   return doc["id"].get<std::string>();
+}
+
+//! A long study: 100,000 trials of 120 s, minutes of work unless cancelled.
+json long_study() {
+  json body = small_study(100000);
+  body["base"]["trajectory"]["duration"] = 120.0;
+  return body;
+}
+
+//! A fresh temporary directory, removed with everything in it at scope exit.
+struct TempDir {
+  TempDir() {
+    char pattern[] = "/tmp/cdnc-studies-XXXXXX";
+    REQUIRE(mkdtemp(pattern) != nullptr);
+    path = pattern;
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path, ec);
+  }
+  std::string path;
+};
+
+//! GET path: the body, with the status CHECKed.
+std::string get_text(httplib::Client& client, const std::string& path, int status = 200) {
+  auto res = client.Get(path);
+  REQUIRE(res);
+  CHECK_MESSAGE(res->status == status, path, ": ", res->body);
+  return res->body;
+}
+
+//! Polls GET /api/studies/{id} until `ready` holds for it (at most 20 s); the last document.
+template <class Ready>
+json wait_for_study(httplib::Client& client, const std::string& id, Ready ready) {
+  const auto deadline = Clock::now() + 20s;
+  json doc;
+  while (Clock::now() < deadline) {
+    doc = body_json(client.Get("/api/studies/" + id));
+    if (ready(doc)) return doc;
+    std::this_thread::sleep_for(20ms);
+  }
+  FAIL("study " << id << " never got there: " << doc.dump());
+  return doc;
 }
 
 json wait_until_final(httplib::Client& client, const std::string& id) {
@@ -259,5 +306,258 @@ TEST_CASE("study event streams count against --max-streams like run streams") {
   auto served = client->Get("/api/studies/" + study + "/events");
   REQUIRE(served);
   CHECK(served->status == 200);
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+namespace {
+
+//! What a finished study serves, as bytes.
+struct StudyBytes {
+  std::string detail, trials, paths, events;
+};
+
+StudyBytes study_bytes(httplib::Client& client, const std::string& id) {
+  const std::string base = "/api/studies/" + id;
+  return {get_text(client, base), get_text(client, base + "/trials"), get_text(client, base + "/paths"),
+          get_text(client, base + "/events")};
+}
+
+}  // namespace
+
+TEST_CASE("studies come back byte for byte after a kill, unfinished ones interrupted, and ids go on") {
+  TempDir data;
+  // One worker: the long study runs, the study behind it waits.
+  const std::vector<std::string> args = {"--data-dir", data.path, "--max-runs", "1"};
+  std::string done, cancelled, running, queued;
+  StudyBytes done_bytes, cancelled_bytes;
+  std::string list_before;
+  int running_completed = 0;
+  {
+    ServerProcess server(args);
+    auto client = server.client();
+    done = start_study(*client, small_study(130));
+    REQUIRE(wait_until_final(*client, done)["status"] == "done");
+    cancelled = start_study(*client, long_study());
+    REQUIRE(client->Delete("/api/studies/" + cancelled));
+    running = start_study(*client, long_study());
+    queued = start_study(*client, small_study(5));
+    wait_for_study(*client, running, [](const json& d) { return d.value("completed", 0) >= 3; });
+    CHECK(body_json(client->Get("/api/studies/" + queued))["status"] == "queued");
+    done_bytes = study_bytes(*client, done);
+    cancelled_bytes = study_bytes(*client, cancelled);
+    const json list = body_json(client->Get("/api/studies"))["studies"];
+    REQUIRE(list.size() == 4);
+    list_before = list[2].dump() + list[3].dump();  // newest first: cancelled, done
+    // The writer stores a batch every 100 ms: let it store some trials, then kill.
+    std::this_thread::sleep_for(400ms);
+    CHECK(server.stop(SIGKILL, 2s));
+  }
+
+  ServerProcess server(args);
+  auto client = server.client();
+  // Finished studies: the same bytes, documents, summary, lines, paths and events.
+  const StudyBytes done_after = study_bytes(*client, done);
+  CHECK((done_after.detail == done_bytes.detail));  // not printed: megabytes
+  CHECK(json::parse(done_after.detail)["summary"]["trials"] == 130);
+  CHECK((done_after.trials == done_bytes.trials));  // not printed: megabytes
+  CHECK(std::count(done_after.trials.begin(), done_after.trials.end(), '\n') == 130);
+  CHECK((done_after.paths == done_bytes.paths));  // not printed: megabytes
+  CHECK((done_after.events == done_bytes.events));  // not printed: megabytes
+  const StudyBytes cancelled_after = study_bytes(*client, cancelled);
+  CHECK((cancelled_after.detail == cancelled_bytes.detail));  // not printed: megabytes
+  CHECK((cancelled_after.events == cancelled_bytes.events));  // not printed: megabytes
+  const json list = body_json(client->Get("/api/studies"))["studies"];
+  REQUIRE(list.size() == 4);
+  CHECK(list[2].dump() + list[3].dump() == list_before);
+
+  // The running and the queued study: interrupted, with what was stored of them.
+  for (const std::string& id : {running, queued}) {
+    CAPTURE(id);
+    const json detail = body_json(client->Get("/api/studies/" + id));
+    CHECK(detail["status"] == "interrupted");
+    CHECK(detail["error"].get<std::string>().find("stopped") != std::string::npos);
+    CHECK(detail["finished"].is_string());
+    const std::string lines = get_text(*client, "/api/studies/" + id + "/trials");
+    const auto count = std::count(lines.begin(), lines.end(), '\n');
+    CHECK(detail["completed"] == count);
+    if (id == running) {
+      running_completed = static_cast<int>(count);
+      CHECK(count > 0);
+    }
+    const auto events = read_study_events(server.port(), id);
+    REQUIRE(events.size() >= 3);
+    CHECK(events.back().type == "done");
+    CHECK(events.back().data["status"] == "interrupted");
+    CHECK(events.back().data["completed"] == count);
+    CHECK(events[events.size() - 2].data["status"] == "interrupted");
+    int trials = 0;
+    for (std::size_t i = 0; i < events.size(); ++i) {
+      CHECK(events[i].id == i + 1);
+      if (events[i].type == "trial") CHECK(events[i].data["trial"] == trials++);
+    }
+    CHECK(trials == count);
+    // Final now: a DELETE is a 409.
+    auto again = client->Delete("/api/studies/" + id);
+    REQUIRE(again);
+    CHECK(again->status == 409);
+  }
+  CHECK(running_completed < 100000);
+  // Ids are not handed out again.
+  const std::string next = start_study(*client, small_study(3));
+  CHECK(next == std::to_string(std::stoi(queued) + 1));
+  CHECK(wait_until_final(*client, next)["status"] == "done");
+  CHECK(server.log().find("study " + running + " was running when the server stopped") != std::string::npos);
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("SIGTERM ends an open study stream with its done event, and the study stays cancelled") {
+  TempDir data;
+  const std::vector<std::string> args = {"--data-dir", data.path};
+  std::string id;
+  std::vector<Event> events;
+  std::string stored_events;
+  {
+    ServerProcess server(args);
+    auto client = server.client();
+    id = start_study(*client, long_study());
+    wait_for_study(*client, id, [](const json& d) { return d.value("completed", 0) >= 2; });
+    std::thread reader([&] { events = read_study_events(server.port(), id); });
+    std::this_thread::sleep_for(300ms);  // the stream is open and has sent events
+    const auto stopped = server.stop(SIGTERM, 3s);
+    reader.join();
+    REQUIRE(stopped);
+    CAPTURE(stopped->count());
+    CHECK(stopped->count() < 1000);
+    CHECK(WIFEXITED(server.exit_status()));
+    CHECK(WEXITSTATUS(server.exit_status()) == 0);
+  }
+  REQUIRE(events.size() > 2);
+  CHECK(events.back().type == "done");
+  CHECK(events.back().data["status"] == "cancelled");
+  CHECK(events[events.size() - 2].type == "status");
+  CHECK(events[events.size() - 2].data["status"] == "cancelled");
+  // Stopped cleanly, it was stored as cancelled (not interrupted), with the events the stream
+  // had, and every trial line the done event counted.
+  ServerProcess server(args);
+  auto client = server.client();
+  const json detail = body_json(client->Get("/api/studies/" + id));
+  CHECK(detail["status"] == "cancelled");
+  CHECK(detail["error"].is_null());
+  const auto replayed = read_study_events(server.port(), id);
+  REQUIRE(replayed.size() == events.size());
+  for (std::size_t i = 0; i < events.size(); ++i) {
+    CHECK(replayed[i].id == events[i].id);
+    CHECK(replayed[i].type == events[i].type);
+    CHECK(replayed[i].data == events[i].data);
+  }
+  const std::string lines = get_text(*client, "/api/studies/" + id + "/trials");
+  CHECK(std::count(lines.begin(), lines.end(), '\n') == events.back().data["completed"].get<int>());
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("studies and runs share the worker slots and the queue cap, first come first served") {
+  ServerProcess server({"--max-runs", "1", "--max-queued", "2"});
+  auto client = server.client();
+  // The one slot: a paced run of a minute.
+  const std::string paced = start_run(*client, long_paced());
+  REQUIRE(wait_for_status(*client, paced, {"running"}) == "running");
+  const std::string study = start_study(*client, small_study(20));
+  const std::string run = start_run(*client, online_small());
+  // The queue holds both (2 of 2): neither a run nor a study gets in now.
+  auto refused_run = client->Post("/api/runs", online_small().dump(), "application/json");
+  REQUIRE(refused_run);
+  CHECK(refused_run->status == 503);
+  auto refused_study = client->Post("/api/studies", small_study(3).dump(), "application/json");
+  REQUIRE(refused_study);
+  CHECK(refused_study->status == 503);
+  CHECK(body_json(refused_study)["error"].get<std::string>().find("queued") != std::string::npos);
+  // While the paced run holds the slot the study does not start.
+  std::this_thread::sleep_for(500ms);
+  json doc = body_json(client->Get("/api/studies/" + study));
+  CHECK(doc["status"] == "queued");
+  CHECK(doc["completed"] == 0);
+  CHECK(body_json(client->Get("/api/runs/" + run))["status"] == "queued");
+  // Freeing the slot lets the study run, then the run behind it: both finish, one at a time.
+  REQUIRE(client->Delete("/api/runs/" + paced));
+  doc = wait_until_final(*client, study);
+  CHECK(doc["status"] == "done");
+  CHECK(wait_for_status(*client, run, {"done", "failed"}) == "done");
+  const json paced_doc = body_json(client->Get("/api/runs/" + paced));
+  const json run_doc = body_json(client->Get("/api/runs/" + run));
+  CAPTURE(doc.dump());
+  CAPTURE(run_doc.dump());
+  // ISO 8601 UTC with milliseconds: the strings compare as the times do.
+  CHECK(doc["started"].get<std::string>() >= paced_doc["finished"].get<std::string>());
+  CHECK(run_doc["started"].get<std::string>() >= doc["finished"].get<std::string>());
+  // A cancelled queued study gives its place back.
+  const std::string blocker = start_run(*client, long_paced());
+  REQUIRE(wait_for_status(*client, blocker, {"running"}) == "running");
+  const std::string a = start_study(*client, small_study(3));
+  const std::string b = start_study(*client, small_study(3));
+  CHECK(client->Post("/api/studies", small_study(3).dump(), "application/json")->status == 503);
+  REQUIRE(client->Delete("/api/studies/" + a));
+  const std::string c = start_study(*client, small_study(3));
+  REQUIRE(client->Delete("/api/runs/" + blocker));
+  CHECK(wait_until_final(*client, b)["status"] == "done");
+  CHECK(wait_until_final(*client, c)["status"] == "done");
+  CHECK(body_json(client->Get("/api/studies/" + a))["completed"] == 0);
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("--max-finished keeps that many finished studies, dropping the oldest, apart from runs") {
+  TempDir data;
+  ServerProcess server({"--data-dir", data.path, "--max-finished", "2"});
+  auto client = server.client();
+  const std::string run = start_run(*client, online_small());
+  REQUIRE(wait_for_status(*client, run, {"done"}) == "done");
+  std::vector<std::string> ids;
+  for (int i = 0; i < 3; ++i) {
+    ids.push_back(start_study(*client, small_study(3)));
+    REQUIRE(wait_until_final(*client, ids.back())["status"] == "done");
+  }
+  // The writer drops the oldest once it has stored the third's final state.
+  const auto deadline = Clock::now() + 5s;
+  while (Clock::now() < deadline && client->Get("/api/studies/" + ids[0])->status != 404) {
+    std::this_thread::sleep_for(20ms);
+  }
+  CHECK(client->Get("/api/studies/" + ids[0])->status == 404);
+  const json list = body_json(client->Get("/api/studies"))["studies"];
+  REQUIRE(list.size() == 2);
+  CHECK(list[0]["id"] == ids[2]);
+  CHECK(list[1]["id"] == ids[1]);
+  // The run is counted apart: still there.
+  CHECK(body_json(client->Get("/api/runs/" + run))["status"] == "done");
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("--max-data-mb drops the oldest finished studies before any run") {
+  TempDir data;
+  ServerProcess server({"--data-dir", data.path, "--max-data-mb", "2"});
+  auto client = server.client();
+  const std::string run = start_run(*client, online_small());
+  REQUIRE(wait_for_status(*client, run, {"done"}) == "done");
+  // A 130-trial study stores about 0.35 MiB: its paths twice (in /paths and in the trial
+  // events), the trial lines twice (in /trials and in the events).
+  std::vector<std::string> ids;
+  std::size_t bytes = 0;
+  for (int i = 0; i < 8; ++i) {
+    ids.push_back(start_study(*client, small_study(130)));
+    REQUIRE(wait_until_final(*client, ids.back())["status"] == "done");
+    const StudyBytes b = study_bytes(*client, ids.back());
+    bytes = b.detail.size() + b.trials.size() + b.paths.size() + b.events.size();
+  }
+  CAPTURE(bytes);
+  CHECK(bytes > 300 * 1024);   // so that eight are over the 2 MiB
+  CHECK(bytes < 1024 * 1024);  // and one with the run is under it
+  std::this_thread::sleep_for(300ms);  // the writer applies the size cap after its batch
+  const json list = body_json(client->Get("/api/studies"))["studies"];
+  CAPTURE(list.dump());
+  CHECK(list.size() < ids.size());
+  REQUIRE(!list.empty());
+  CHECK(list[0]["id"] == ids.back());
+  CHECK(client->Get("/api/studies/" + ids.front())->status == 404);
+  // The run, older than every study, is still there.
+  CHECK(client->Get("/api/runs/" + run)->status == 200);
+  CHECK(server.log().find("stored runs and studies are capped by --max-data-mb") != std::string::npos);
   CHECK(server.stop(SIGTERM, 2s));
 }
