@@ -119,6 +119,9 @@ void StudyJob::finish_locked(RunStatus status) {
     for (const Variation& v : study_.variations) fields.emplace_back(to_string(v.field));
     state_.summary = std::make_shared<const ordered_json>(io::summary_to_json(summarize(fields, records_)));
   }
+  // Only the summary needed them; a finished study keeps its lines for the API.
+  records_.clear();
+  records_.shrink_to_fit();
   events_.close(status_data(state_, study_.trials),
                 done_data(status, state_.completed, state_.failed, state_.error));
 }

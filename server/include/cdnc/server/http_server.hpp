@@ -38,7 +38,7 @@ class HttpServer {
   int bind();
   //! Serves until stop(); false if the server could not listen.
   bool listen();
-  //! Cancels every run, lets the open event streams send their last events (for at most
+  //! Cancels every run and study, lets the open event streams send their last events (for at most
   //! 300 ms), ends them and makes listen() return. Any thread.
   void stop();
   //! Event streams being served.
