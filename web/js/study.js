@@ -236,7 +236,7 @@ export class StudyView {
   }
 
   draw() {
-    const running = this.id && !['done', 'cancelled', 'failed'].includes(this.status);
+    const running = this.id && !['done', 'cancelled', 'failed', 'interrupted'].includes(this.status);
     this.el.start.disabled = !!running;
     this.el.stop.disabled = !running;
     this.el.status.textContent = this.id
