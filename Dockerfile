@@ -49,7 +49,7 @@ FROM debian:bookworm-slim AS build
 RUN apt-get update \
     && apt-get install -y --no-install-recommends \
          cmake g++ make pkg-config \
-         libcpp-httplib-dev nlohmann-json3-dev libspdlog-dev libsqlite3-dev \
+         libcpp-httplib-dev nlohmann-json3-dev libspdlog-dev libsqlite3-dev libeigen3-dev \
     && apt-get clean && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY . .

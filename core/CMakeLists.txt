@@ -19,7 +19,7 @@ add_library(cdnc_core
 add_library(cdnc::core ALIAS cdnc_core)
 target_include_directories(cdnc_core PUBLIC include PRIVATE src)
 target_compile_features(cdnc_core PUBLIC cxx_std_20)
-target_link_libraries(cdnc_core PRIVATE cdnc_warnings PUBLIC Threads::Threads)
+target_link_libraries(cdnc_core PRIVATE cdnc_warnings PUBLIC Threads::Threads Eigen3::Eigen)
 # Same numbers on every SIMD path and thread count: no fused multiply-add where one path would
 # contract and another not (the batch kernels do each lane's arithmetic in the scalar order).
 target_compile_options(cdnc_core PRIVATE -ffp-contract=off)

@@ -26,14 +26,11 @@ CDNC_LANES_INLINE bool claim_episode(const EpisodeProblem& pb, const HorizonBatc
   constexpr double kInf = std::numeric_limits<double>::infinity();
   const int p = batch.next->fetch_add(1, std::memory_order_relaxed);
   if (p >= batch.count) {
-    a.live[l] = 0;
-    a.weights[l] = batch.weights;  // any valid weights: the lane's results are not read
+    a.live[l] = 0;  // the lane idles on: its results are not read
     return false;
   }
-  const Weights& w = batch.weights[p];
-  for (int d = 0; d < w.size(); ++d) a.w[d][l] = w[d];
+  load_weights<L>(batch, a, l, p);
   a.particle[l] = p;
-  a.weights[l] = &w;
   a.sample[l] = 0;
   a.live[l] = -1;
   a.predicted[l] = 0;

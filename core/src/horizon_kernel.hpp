@@ -8,6 +8,7 @@
 
 #include <array>
 #include <atomic>
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 
@@ -34,11 +35,13 @@ struct HorizonProblem {
   double normaliser = 1;  ///< Σ γ^(j−1), j = 1 … H
 };
 
-//! The particles to score: particle p has weights[p] and bound bounds[p] (bounds null: none),
-//! and its fitness goes to fitness[p]. Every caller of horizon_stream on one batch claims
-//! particles from `next`, so several threads can share it.
+//! The particles to score: particle p has the `dimensions` parameters from
+//! weights + p · dimensions (a column of Swarm::Matrix) and bound bounds[p] (bounds null: none),
+//! and its fitness goes to fitness[p]. Every caller of a stream on one batch claims particles
+//! from `next`, so several threads can share it.
 struct HorizonBatch {
-  const Weights* weights = nullptr;
+  const double* weights = nullptr;
+  int dimensions = 0;
   const double* bounds = nullptr;
   double* fitness = nullptr;
   int count = 0;
@@ -94,14 +97,14 @@ CDNC_LANES_INLINE void cdnc_torques(const lanes::Real<L>* w, const LaneError<L>&
 //! sin/cos are the library's, and these laws are not the default's hot path.
 template <int L>
 CDNC_LANES_INLINE void baseline_torques(const Config& config, const Reference& ref,
-                                        const Weights* const* weights, const int* samples,
+                                        const Weights* weights, const int* samples,
                                         const LaneState<L>& s, const LaneError<L>& e,
                                         lanes::Real<L>& right, lanes::Real<L>& left) {
   for (int l = 0; l < L; ++l) {
     ControllerMemory unused;
     const int k = samples[l];
     const ControlInput in{{e.x[l], e.y[l], e.theta[l]}, ref.v[k], ref.omega[k], s.v[l], s.omega[l]};
-    const Torques tau = control(config, *weights[l], in, unused);
+    const Torques tau = control(config, weights[l], in, unused);
     right[l] = tau.right;
     left[l] = tau.left;
   }
@@ -120,8 +123,16 @@ struct Lanes {
   lanes::Mask<L> predicted{}; ///< samples the lane has predicted for its particle
   int particle[L] = {};
   int sample[L] = {};                 ///< k + samples predicted: where the lane's robot is
-  const Weights* weights[L] = {};
+  Weights weights[L];                 ///< the lane's particle's (the baselines' laws read them)
 };
+
+//! Loads particle p of `batch` into lane l's weights.
+template <int L>
+CDNC_LANES_INLINE void load_weights(const HorizonBatch& batch, Lanes<L>& a, int l, int p) {
+  const double* w = batch.weights + static_cast<std::ptrdiff_t>(p) * batch.dimensions;
+  a.weights[l] = Weights(batch.dimensions);
+  for (int d = 0; d < batch.dimensions; ++d) a.w[d][l] = a.weights[l][d] = w[d];
+}
 
 //! Gives lane l the next unclaimed particle, at the start of the horizon; false if none is left.
 template <int L>
@@ -130,14 +141,11 @@ CDNC_LANES_INLINE bool claim(const HorizonProblem& pb, const HorizonBatch& batch
   constexpr double kInf = std::numeric_limits<double>::infinity();
   const int p = batch.next->fetch_add(1, std::memory_order_relaxed);
   if (p >= batch.count) {
-    a.live[l] = 0;
-    a.weights[l] = batch.weights;  // any valid weights: the lane's results are not read
+    a.live[l] = 0;  // the lane idles on: its results are not read
     return false;
   }
-  const Weights& w = batch.weights[p];
-  for (int d = 0; d < w.size(); ++d) a.w[d][l] = w[d];
+  load_weights<L>(batch, a, l, p);
   a.particle[l] = p;
-  a.weights[l] = &w;
   a.sample[l] = pb.k;
   a.live[l] = -1;
   a.predicted[l] = 0;

@@ -8,19 +8,30 @@
 namespace cdnc {
 namespace {
 
-Weights random_position(const PsoParams& pso, Random& random) {
-  Weights y(pso.lower.size());
-  for (int d = 0; d < y.size(); ++d) y[d] = pso.lower[d] + random.uniform() * (pso.upper[d] - pso.lower[d]);
-  return y;
+//! A column of at most kMaxWeights entries, on the stack (the sample loop must not allocate).
+using Column = Eigen::Array<double, Eigen::Dynamic, 1, 0, kMaxWeights, 1>;
+using ConstColumnMap = Eigen::Map<const Eigen::Array<double, Eigen::Dynamic, 1>>;
+
+void randomise(Swarm::Matrix& matrix, int p, const PsoParams& pso, Random& random) {
+  for (int d = 0; d < pso.lower.size(); ++d) {
+    matrix(d, p) = pso.lower[d] + random.uniform() * (pso.upper[d] - pso.lower[d]);
+  }
 }
 
 }  // namespace
 
+Weights Swarm::weights_of(const Matrix& matrix, int p) {
+  Weights w(static_cast<int>(matrix.rows()));
+  for (int d = 0; d < w.size(); ++d) w[d] = matrix(d, p);
+  return w;
+}
+
 Swarm make_swarm(const PsoParams& pso, Random& random) {
   Swarm swarm;
-  swarm.position.resize(pso.particles);
-  swarm.velocity.assign(pso.particles, Weights(pso.lower.size()));
-  for (Weights& y : swarm.position) y = random_position(pso, random);
+  const int dimensions = pso.lower.size();
+  swarm.position.resize(dimensions, pso.particles);
+  for (int p = 0; p < pso.particles; ++p) randomise(swarm.position, p, pso, random);
+  swarm.velocity = Swarm::Matrix::Zero(dimensions, pso.particles);
   swarm.best_position = swarm.position;
   swarm.best_fitness.assign(pso.particles, std::numeric_limits<double>::infinity());
   return swarm;
@@ -29,8 +40,8 @@ Swarm make_swarm(const PsoParams& pso, Random& random) {
 void scatter_swarm(Swarm& swarm, const PsoParams& pso, Random& random, int keep) {
   for (int p = 0; p < swarm.size(); ++p) {
     if (p == keep) continue;
-    swarm.position[p] = random_position(pso, random);
-    swarm.velocity[p] = Weights(pso.lower.size());
+    randomise(swarm.position, p, pso, random);
+    swarm.velocity.col(p).setZero();
   }
 }
 
@@ -39,30 +50,24 @@ void draw_move(int particles, int dimensions, Random& random, std::vector<double
   for (double& r : draws) r = random.uniform();
 }
 
-void move_particle(Swarm& swarm, int p, const PsoParams& pso, const double* draws, const Weights& global) {
-  Weights& y = swarm.position[p];
-  Weights& v = swarm.velocity[p];
-  const Weights& personal = swarm.best_position[p];
-  for (int d = 0; d < y.size(); ++d) {
-    const double r1 = draws[2 * d];
-    const double r2 = draws[2 * d + 1];
-    const double v_max = pso.velocity_clamp * (pso.upper[d] - pso.lower[d]);
-    v[d] = pso.inertia * v[d] + pso.c1 * r1 * (personal[d] - y[d]) + pso.c2 * r2 * (global[d] - y[d]);
-    v[d] = std::clamp(v[d], -v_max, v_max);
-    y[d] = std::clamp(y[d] + v[d], pso.lower[d], pso.upper[d]);
+void move_swarm(Swarm& swarm, const PsoParams& pso, const std::vector<double>& draws) {
+  const int dimensions = swarm.dimensions();
+  // r1 and r2 alternate in draws, particle after particle.
+  using Stride = Eigen::Stride<Eigen::Dynamic, 2>;
+  using Draws = Eigen::Map<const Swarm::Matrix, 0, Stride>;
+  const Draws r1(draws.data(), dimensions, swarm.size(), Stride(2 * dimensions, 2));
+  const Draws r2(draws.data() + 1, dimensions, swarm.size(), Stride(2 * dimensions, 2));
+  const ConstColumnMap lower(pso.lower.data(), dimensions), upper(pso.upper.data(), dimensions);
+  const Column v_max = pso.velocity_clamp * (upper - lower);
+  const Column global = swarm.best_position.col(swarm.best);  // a copy: personal bests change meanwhile
+  for (int p = 0; p < swarm.size(); ++p) {
+    auto y = swarm.position.col(p);
+    auto v = swarm.velocity.col(p);
+    v = pso.inertia * v + pso.c1 * r1.col(p) * (swarm.best_position.col(p) - y) +
+        pso.c2 * r2.col(p) * (global - y);
+    v = v.max(-v_max).min(v_max);  // std::clamp, for lower ≤ upper
+    y = (y + v).max(lower).min(upper);
   }
-}
-
-void offer(Swarm& swarm, int p, double fitness) {
-  if (fitness < swarm.best_fitness[p]) {
-    swarm.best_fitness[p] = fitness;
-    swarm.best_position[p] = swarm.position[p];
-  }
-}
-
-void pick_global_best(Swarm& swarm) {
-  swarm.best = static_cast<int>(
-      std::min_element(swarm.best_fitness.begin(), swarm.best_fitness.end()) - swarm.best_fitness.begin());
 }
 
 void move_swarm(Swarm& swarm, const PsoParams& pso, Random& random) {
@@ -71,12 +76,16 @@ void move_swarm(Swarm& swarm, const PsoParams& pso, Random& random) {
   move_swarm(swarm, pso, draws);
 }
 
-void move_swarm(Swarm& swarm, const PsoParams& pso, const std::vector<double>& draws) {
-  const auto dimensions = static_cast<std::size_t>(swarm.dimensions());
-  const Weights global = swarm.global_best();  // a copy: personal bests change meanwhile
-  for (int p = 0; p < swarm.size(); ++p) {
-    move_particle(swarm, p, pso, &draws[2 * dimensions * static_cast<std::size_t>(p)], global);
+void offer(Swarm& swarm, int p, double fitness) {
+  if (fitness < swarm.best_fitness[p]) {
+    swarm.best_fitness[p] = fitness;
+    swarm.best_position.col(p) = swarm.position.col(p);
   }
+}
+
+void pick_global_best(Swarm& swarm) {
+  swarm.best = static_cast<int>(
+      std::min_element(swarm.best_fitness.begin(), swarm.best_fitness.end()) - swarm.best_fitness.begin());
 }
 
 void update_bests(Swarm& swarm, const std::vector<double>& fitness) {
@@ -94,16 +103,15 @@ SwarmSpread swarm_spread(const Swarm& swarm, const PsoParams& pso) {
     const double width = pso.upper[d] - pso.lower[d];
     inverse_width[d] = width > 0 ? 1.0 / width : 0.0;
   }
-  const Weights& global = swarm.global_best();
+  const auto global = swarm.best_position.col(swarm.best);
   double sum = 0, worst = -std::numeric_limits<double>::infinity(), distances = 0;
   for (int p = 0; p < particles; ++p) {
     const double f = swarm.best_fitness[p];
     sum += f;
     worst = std::max(worst, f);
-    const Weights& y = swarm.position[p];
     double squares = 0;
     for (int d = 0; d < dimensions; ++d) {
-      const double u = (y[d] - global[d]) * inverse_width[d];
+      const double u = (swarm.position(d, p) - global(d)) * inverse_width[d];
       squares += u * u;
     }
     distances += dimensions > 0 ? std::sqrt(squares / dimensions) : 0.0;

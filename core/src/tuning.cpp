@@ -89,17 +89,18 @@ void iterate(Swarm& swarm, const PsoParams& pso, Random& random, std::vector<dou
   pick_global_best(swarm);
 }
 
-//! Fitness of particles `weights` (bounds: null or one a particle) by a batch kernel,
+//! Fitness of the particles in the columns of `weights` (bounds: null or one a particle) by a batch kernel,
 //! evaluate(batch, advances): one stream of lanes a thread, each claiming the next particle
 //! as a lane frees up. A particle's fitness depends only on its weights and bound, never on
 //! which lane or thread scored it. `advances` needs a slot for each of the pool's threads.
 template <class Evaluate>
-void score(TaskPool& pool, SimdPath simd, const std::vector<Weights>& weights, const double* bounds,
+void score(TaskPool& pool, SimdPath simd, const Swarm::Matrix& weights, const double* bounds,
            std::vector<double>& fitness, std::vector<std::uint64_t>& advances, Evaluate&& evaluate) {
-  const int particles = static_cast<int>(weights.size());
-  fitness.resize(weights.size());
+  const int particles = static_cast<int>(weights.cols());
+  fitness.resize(static_cast<std::size_t>(particles));
   std::atomic<int> next{0};
-  const detail::HorizonBatch batch{weights.data(), bounds, fitness.data(), particles, &next};
+  const detail::HorizonBatch batch{weights.data(), static_cast<int>(weights.rows()), bounds,
+                                   fitness.data(), particles, &next};
   const int lanes = simd_lanes(simd);
   const int streams = std::min({pool.threads(), (particles + lanes - 1) / lanes,
                                 static_cast<int>(advances.size())});
@@ -214,7 +215,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
   const SimdPath simd = simd_path(options);
   // One slot a thread of the pool, one for the calling thread's reported best.
   std::vector<std::uint64_t> advances(static_cast<std::size_t>(pool.threads()), 0), reported(1, 0);
-  std::vector<Weights> lone(1);           // the best, scored unshaped for the report
+  Swarm::Matrix lone(swarm.dimensions(), 1);  // the best, scored unshaped for the report
   std::vector<double> lone_fitness(1);
 
   TuningResult result;
@@ -245,7 +246,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
             score(pool, simd, swarm.position, swarm.best_fitness.data(), fitness, advances, horizons);
           });
         }
-        const Weights& best = swarm.global_best();
+        const Weights best = swarm.global_best();
         // Reported as eq. 21's plain mean over the horizon, whatever shapes the fitness.
         double best_mse = swarm.global_best_fitness();
         if (!shaped.is_plain()) {
@@ -253,7 +254,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
           problem.terminal_weight = 0;
           problem.discount = 1;
           problem.normaliser = horizon;
-          lone[0] = best;
+          lone.col(0) = swarm.best_position.col(swarm.best);
           score(pool, simd, lone, nullptr, lone_fitness, reported, horizons);
           best_mse = lone_fitness[0];
         }

@@ -11,6 +11,7 @@
 #include "cdnc/random.hpp"
 #include "cdnc/robot.hpp"
 #include "cdnc/simulation.hpp"
+#include "cdnc/swarm.hpp"
 #include "cdnc/simd.hpp"
 #include "cdnc/tuning.hpp"
 #include "horizon_batch.hpp"
@@ -157,10 +158,15 @@ TEST_CASE("an episode lane scores what episode_cost scores, to 1e-9 relative, bo
       const double cost = episode_cost(config, grid, weights[p], std::numeric_limits<double>::infinity(), nullptr);
       bounds[p] = p % 3 == 0 ? cost / 2 : std::numeric_limits<double>::infinity();  // a third cut short
     }
+    Swarm::Matrix columns(base.size(), static_cast<Eigen::Index>(weights.size()));
+    for (std::size_t p = 0; p < weights.size(); ++p) {
+      for (int d = 0; d < base.size(); ++d) columns(d, static_cast<Eigen::Index>(p)) = weights[p][d];
+    }
     for (SimdPath path : supported_paths()) {
       std::vector<double> fitness(weights.size());
       std::atomic<int> next{0};
-      const detail::HorizonBatch batch{weights.data(), bounds.data(), fitness.data(), static_cast<int>(weights.size()), &next};
+      const detail::HorizonBatch batch{columns.data(), base.size(), bounds.data(), fitness.data(),
+                                       static_cast<int>(weights.size()), &next};
       std::uint64_t advances = 0;
       detail::evaluate_episodes(path, {&config, &grid}, batch, advances);
       for (std::size_t p = 0; p < weights.size(); ++p) {

@@ -1,5 +1,6 @@
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -23,18 +24,19 @@ TEST_CASE("particles start in the box at rest and stay in the box") {
   Random random(7);
   Swarm swarm = make_swarm(pso, random);
   REQUIRE(swarm.size() == 20);
-  for (const Weights& v : swarm.velocity) CHECK(v == Weights(kWeightCount));
+  CHECK(swarm.dimensions() == kWeightCount);
+  CHECK((swarm.velocity == 0).all());
   for (int step = 0; step < 50; ++step) {
     std::vector<double> fitness(swarm.size());
-    for (int p = 0; p < swarm.size(); ++p) fitness[p] = swarm.position[p][0] * swarm.position[p][0];
+    for (int p = 0; p < swarm.size(); ++p) fitness[p] = swarm.position(0, p) * swarm.position(0, p);
     update_bests(swarm, fitness);
     move_swarm(swarm, pso, random);
     for (int p = 0; p < swarm.size(); ++p) {
       for (int d = 0; d < kWeightCount; ++d) {
         CAPTURE(step);
-        CHECK(swarm.position[p][d] >= pso.lower[d]);
-        CHECK(swarm.position[p][d] <= pso.upper[d]);
-        CHECK(std::abs(swarm.velocity[p][d]) <= pso.velocity_clamp * (pso.upper[d] - pso.lower[d]) + 1e-15);
+        CHECK(swarm.position(d, p) >= pso.lower[d]);
+        CHECK(swarm.position(d, p) <= pso.upper[d]);
+        CHECK(std::abs(swarm.velocity(d, p)) <= pso.velocity_clamp * (pso.upper[d] - pso.lower[d]) + 1e-15);
       }
     }
   }
@@ -52,7 +54,7 @@ TEST_CASE("global best PSO minimises a sphere") {
   std::vector<double> fitness(swarm.size());
   double previous = INFINITY;
   for (int iteration = 0; iteration < 200; ++iteration) {
-    for (int p = 0; p < swarm.size(); ++p) fitness[p] = sphere(swarm.position[p]);
+    for (int p = 0; p < swarm.size(); ++p) fitness[p] = sphere(Swarm::weights_of(swarm.position, p));
     update_bests(swarm, fitness);
     CHECK(swarm.global_best_fitness() <= previous);  // never increases
     previous = swarm.global_best_fitness();
@@ -61,16 +63,45 @@ TEST_CASE("global best PSO minimises a sphere") {
   CHECK(previous < 1e-3);
 }
 
+TEST_CASE("the vectorised move is eqs. 22–23 coordinate by coordinate, clamps included") {
+  PsoParams pso;
+  pso.particles = 5;
+  pso.velocity_clamp = 0.05;  // tight, so that some velocities clamp
+  Random random(9);
+  Swarm swarm = make_swarm(pso, random);
+  for (int p = 0; p < 5; ++p) swarm.best_position.col(p) = swarm.position.col((p + 2) % 5);
+  swarm.best = 3;
+  std::vector<double> draws;
+  draw_move(5, swarm.dimensions(), random, draws);
+  const Swarm before = swarm;
+  move_swarm(swarm, pso, draws);
+  bool clamped = false;
+  for (int p = 0; p < 5; ++p) {
+    for (int d = 0; d < swarm.dimensions(); ++d) {
+      const double r1 = draws[2 * (p * swarm.dimensions() + d)], r2 = draws[2 * (p * swarm.dimensions() + d) + 1];
+      const double v_max = pso.velocity_clamp * (pso.upper[d] - pso.lower[d]);
+      const double y = before.position(d, p);
+      const double free = pso.inertia * before.velocity(d, p) + pso.c1 * r1 * (before.best_position(d, p) - y) +
+                          pso.c2 * r2 * (before.best_position(d, 3) - y);
+      const double v = std::clamp(free, -v_max, v_max);
+      clamped |= v != free;
+      CHECK(swarm.velocity(d, p) == v);
+      CHECK(swarm.position(d, p) == std::clamp(y + v, pso.lower[d], pso.upper[d]));
+    }
+  }
+  CHECK(clamped);
+}
+
 TEST_CASE("scatter keeps the personal bests and the kept particle") {
   PsoParams pso;
   Random random(3);
   Swarm swarm = make_swarm(pso, random);
-  const auto bests = swarm.best_position;
-  const Weights kept = swarm.position[4];
+  const Swarm::Matrix bests = swarm.best_position;
+  const Weights kept = Swarm::weights_of(swarm.position, 4);
   scatter_swarm(swarm, pso, random, 4);
-  CHECK(swarm.best_position == bests);
-  CHECK(swarm.position[4] == kept);
-  CHECK(swarm.position[5] != bests[5]);
+  CHECK((swarm.best_position == bests).all());
+  CHECK(Swarm::weights_of(swarm.position, 4) == kept);
+  CHECK(!(Swarm::weights_of(swarm.position, 5) == Swarm::weights_of(bests, 5)));
 }
 
 TEST_CASE("swarm spread: fitness over the personal bests, diversity in box widths, by hand") {
@@ -80,10 +111,12 @@ TEST_CASE("swarm spread: fitness over the personal bests, diversity in box width
   pso.upper = {2, 3};  // widths 2 and 4
   Random random(1);
   Swarm swarm = make_swarm(pso, random);
-  swarm.position = {{1, 1}, {2, 1}, {1, 3}};
+  swarm.position.resize(2, 3);
+  swarm.position << 1, 2, 1,  // column p is particle p
+                    1, 1, 3;
   swarm.best_fitness = {0.5, 0.25, 2.0};
   pick_global_best(swarm);
-  swarm.best_position[1] = {1, 1};  // the global best sits on particle 0's position
+  swarm.best_position.col(1) << 1, 1;  // the global best sits on particle 0's position
   const SwarmSpread spread = swarm_spread(swarm, pso);
   CHECK(spread.best == 0.25);
   CHECK(spread.mean == doctest::Approx((0.5 + 0.25 + 2.0) / 3));
@@ -112,7 +145,7 @@ TEST_CASE("swarm spread: fitness over the personal bests, diversity in box width
     const double d = swarm_spread(uniform, wide).diversity;
     CHECK(d > 0.3);
     CHECK(d < 0.6);
-    for (Weights& y : uniform.position) y = uniform.global_best();
+    uniform.position.colwise() = uniform.best_position.col(uniform.best);
     CHECK(swarm_spread(uniform, wide).diversity == 0.0);
   }
 }

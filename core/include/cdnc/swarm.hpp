@@ -6,21 +6,28 @@
 
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "cdnc/config.hpp"
 #include "cdnc/random.hpp"
 
 namespace cdnc {
 
 struct Swarm {
-  std::vector<Weights> position;       ///< Y, eq. 23
-  std::vector<Weights> velocity;       ///< V, eq. 22
-  std::vector<Weights> best_position;  ///< Xp_best
+  //! dimensions × particles: column p is particle p, contiguous, so the batch kernels read a
+  //! particle's parameters in place and the moves are whole-array operations.
+  using Matrix = Eigen::Array<double, Eigen::Dynamic, Eigen::Dynamic>;
+  Matrix position;                     ///< Y, eq. 23
+  Matrix velocity;                     ///< V, eq. 22
+  Matrix best_position;                ///< Xp_best
   std::vector<double> best_fitness;    ///< fitness of best_position (+∞ until scored)
   int best = 0;                        ///< index of G_best in best_position
-  int size() const { return static_cast<int>(position.size()); }
-  int dimensions() const { return position.empty() ? 0 : position.front().size(); }
-  const Weights& global_best() const { return best_position[best]; }
+  int size() const { return static_cast<int>(position.cols()); }
+  int dimensions() const { return static_cast<int>(position.rows()); }
+  Weights global_best() const { return weights_of(best_position, best); }
   double global_best_fitness() const { return best_fitness[best]; }
+  //! Column p of one of the matrices as a controller's parameters.
+  static Weights weights_of(const Matrix& matrix, int p);
 };
 
 //! Positions uniform in the box, velocities zero, personal bests = positions, unscored.
@@ -35,9 +42,6 @@ void scatter_swarm(Swarm& swarm, const PsoParams& pso, Random& random, int keep)
 //! particles move on any thread while the numbers stay those of one sequential stream.
 void draw_move(int particles, int dimensions, Random& random, std::vector<double>& draws);
 
-//! Eqs. 22–23 for particle p, with its 2 × dimensions draws and the global best of this iteration:
-//! velocity clamped to ±velocity_clamp × range, position clamped to the box.
-void move_particle(Swarm& swarm, int p, const PsoParams& pso, const double* draws, const Weights& global);
 
 //! A strictly better fitness makes the particle's position its personal best.
 void offer(Swarm& swarm, int p, double fitness);
@@ -48,7 +52,8 @@ void pick_global_best(Swarm& swarm);
 //! Every particle moved (draw_move, then move_particle for each).
 void move_swarm(Swarm& swarm, const PsoParams& pso, Random& random);
 
-//! Every particle moved with the draws of draw_move, towards this iteration's global best.
+//! Eqs. 22–23 for every particle with the draws of draw_move, towards this iteration's global
+//! best: velocity clamped to ±velocity_clamp × range, position clamped to the box.
 void move_swarm(Swarm& swarm, const PsoParams& pso, const std::vector<double>& draws);
 
 //! Every particle offered its fitness, then pick_global_best.
