@@ -19,34 +19,6 @@ struct EpisodeProblem {
   const RunGrid* grid = nullptr;
 };
 
-//! Gives lane l the next unclaimed particle at the episode's start; false if none is left.
-template <int L>
-CDNC_LANES_INLINE bool claim_episode(const EpisodeProblem& pb, const HorizonBatch& batch, Lanes<L>& a,
-                                     int l) {
-  constexpr double kInf = std::numeric_limits<double>::infinity();
-  const int p = batch.next->fetch_add(1, std::memory_order_relaxed);
-  if (p >= batch.count) {
-    a.live[l] = 0;  // the lane idles on: its results are not read
-    return false;
-  }
-  load_weights<L>(batch, a, l, p);
-  a.particle[l] = p;
-  a.sample[l] = 0;
-  a.live[l] = -1;
-  a.predicted[l] = 0;
-  a.total[l] = 0;
-  a.total_bound[l] = (batch.bounds != nullptr ? batch.bounds[p] : kInf) * pb.grid->samples;
-  const RobotState s = initial_state(pb.config->initial_pose);
-  const Heading heading = Heading::of(s.theta);
-  const double fields[] = {s.x, s.y, s.theta, s.v, s.omega, heading.cos, heading.sin};
-  lanes::Real<L>* state[] = {&a.state.x, &a.state.y, &a.state.theta, &a.state.v, &a.state.omega,
-                             &a.state.cos, &a.state.sin};
-  for (int f = 0; f < 7; ++f) (*state[f])[l] = fields[f];
-  a.memory.error.x[l] = a.memory.error.y[l] = a.memory.error.theta[l] = 0;
-  a.memory.right[l] = a.memory.left[l] = 0;
-  return true;
-}
-
 //! Scores particles of `batch` by whole episodes until none is left unclaimed, and adds the
 //! samples advanced to `advances`.
 template <int L>
@@ -66,9 +38,14 @@ CDNC_LANES_INLINE void episode_stream(const EpisodeProblem& pb, const HorizonBat
   const bool network = config.controller.kind == ControllerKind::cdnc;
   const double limit = config.controller.torque_limit;
 
+  const RobotState start = initial_state(config.initial_pose);
+  const Heading heading = Heading::of(start.theta);
+  auto take = [&](Lanes<L>& lanes, int l) {  // the episode's start, with a fresh memory
+    return claim<L>(batch, lanes, l, 0, samples, start, heading, {}, {});
+  };
   Lanes<L> a;
   bool any_live = false;
-  for (int l = 0; l < L; ++l) any_live |= claim_episode<L>(pb, batch, a, l);
+  for (int l = 0; l < L; ++l) any_live |= take(a, l);
   while (any_live) {
     // Sample k of each lane: its error and cost.
     Real ref_x, ref_y, ref_theta, ref_right, ref_left;
@@ -125,7 +102,7 @@ CDNC_LANES_INLINE void episode_stream(const EpisodeProblem& pb, const HorizonBat
       if (done[l]) {
         batch.fitness[a.particle[l]] = fitness[l];
         advances += static_cast<std::uint64_t>(a.predicted[l]);
-        claim_episode<L>(pb, batch, a, l);
+        take(a, l);
       }
       any_live |= a.live[l] != 0;
     }

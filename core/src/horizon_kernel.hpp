@@ -134,10 +134,13 @@ CDNC_LANES_INLINE void load_weights(const HorizonBatch& batch, Lanes<L>& a, int 
   for (int d = 0; d < batch.dimensions; ++d) a.w[d][l] = a.weights[l][d] = w[d];
 }
 
-//! Gives lane l the next unclaimed particle, at the start of the horizon; false if none is left.
+//! Gives lane l the next unclaimed particle of `batch`, at `sample` from `state` (cos/sin in
+//! `heading`) with `error` and the controller `memory`, its bound times `bound_scale`; false
+//! if none is left.
 template <int L>
-CDNC_LANES_INLINE bool claim(const HorizonProblem& pb, const HorizonBatch& batch, Lanes<L>& a, int l,
-                             const Heading& heading) {
+CDNC_LANES_INLINE bool claim(const HorizonBatch& batch, Lanes<L>& a, int l, int sample, double bound_scale,
+                             const RobotState& state, const Heading& heading, const TrackingError& error,
+                             const ControllerMemory& memory) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   const int p = batch.next->fetch_add(1, std::memory_order_relaxed);
   if (p >= batch.count) {
@@ -146,25 +149,24 @@ CDNC_LANES_INLINE bool claim(const HorizonProblem& pb, const HorizonBatch& batch
   }
   load_weights<L>(batch, a, l, p);
   a.particle[l] = p;
-  a.sample[l] = pb.k;
+  a.sample[l] = sample;
   a.live[l] = -1;
   a.predicted[l] = 0;
   a.total[l] = 0;
   a.factor[l] = 1;  // γ^(j−1)
-  a.total_bound[l] = (batch.bounds != nullptr ? batch.bounds[p] : kInf) * pb.normaliser;
-  const RobotState& s = pb.state;
-  const double fields[] = {s.x, s.y, s.theta, s.v, s.omega, heading.cos, heading.sin};
-  lanes::Real<L>* state[] = {&a.state.x, &a.state.y, &a.state.theta, &a.state.v, &a.state.omega,
-                             &a.state.cos, &a.state.sin};
-  for (int f = 0; f < 7; ++f) (*state[f])[l] = fields[f];
-  a.error.x[l] = pb.error.x;
-  a.error.y[l] = pb.error.y;
-  a.error.theta[l] = pb.error.theta;
-  a.memory.error.x[l] = pb.memory.error.x;
-  a.memory.error.y[l] = pb.memory.error.y;
-  a.memory.error.theta[l] = pb.memory.error.theta;
-  a.memory.right[l] = pb.memory.torques.right;
-  a.memory.left[l] = pb.memory.torques.left;
+  a.total_bound[l] = (batch.bounds != nullptr ? batch.bounds[p] : kInf) * bound_scale;
+  const double fields[] = {state.x, state.y, state.theta, state.v, state.omega, heading.cos, heading.sin};
+  lanes::Real<L>* lane_state[] = {&a.state.x, &a.state.y, &a.state.theta, &a.state.v, &a.state.omega,
+                                  &a.state.cos, &a.state.sin};
+  for (int f = 0; f < 7; ++f) (*lane_state[f])[l] = fields[f];
+  a.error.x[l] = error.x;
+  a.error.y[l] = error.y;
+  a.error.theta[l] = error.theta;
+  a.memory.error.x[l] = memory.error.x;
+  a.memory.error.y[l] = memory.error.y;
+  a.memory.error.theta[l] = memory.error.theta;
+  a.memory.right[l] = memory.torques.right;
+  a.memory.left[l] = memory.torques.left;
   return true;
 }
 
@@ -184,9 +186,12 @@ CDNC_LANES_INLINE void horizon_stream(const HorizonProblem& pb, const HorizonBat
   const double limit = config.controller.torque_limit;
   const Heading heading = Heading::of(pb.state.theta);
 
+  auto take = [&](Lanes<L>& lanes, int l) {  // the horizon's start, the same for every particle
+    return claim<L>(batch, lanes, l, pb.k, pb.normaliser, pb.state, heading, pb.error, pb.memory);
+  };
   Lanes<L> a;
   bool any_live = false;
-  for (int l = 0; l < L; ++l) any_live |= claim<L>(pb, batch, a, l, heading);
+  for (int l = 0; l < L; ++l) any_live |= take(a, l);
   while (any_live) {
     Real right, left;
     if (network) {
@@ -234,7 +239,7 @@ CDNC_LANES_INLINE void horizon_stream(const HorizonProblem& pb, const HorizonBat
       if (done[l]) {
         batch.fitness[a.particle[l]] = fitness[l];
         advances += static_cast<std::uint64_t>(a.predicted[l]);
-        claim<L>(pb, batch, a, l, heading);
+        take(a, l);
       }
       any_live |= a.live[l] != 0;
     }
