@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <cstring>
 
+
 // Everything a kernel calls must be inlined into its target-specific caller: an out-of-line
 // copy would be compiled once, for one instruction set, and shared by all.
 #define CDNC_LANES_INLINE inline __attribute__((always_inline))
@@ -39,16 +40,43 @@ CDNC_LANES_INLINE Real<L> select(Mask<L> m, Real<L> if_true, Real<L> if_false) {
   return m ? if_true : if_false;
 }
 
+//! Whether any lane of the mask is set: halves folded together by shuffles, which compile to a
+//! few vector instructions where extracting every lane took one scalar move each.
 template <int L>
 CDNC_LANES_INLINE bool any(Mask<L> m) {
-  std::int64_t folded = 0;
-  for (int l = 0; l < L; ++l) folded |= m[l];
-  return folded != 0;
+  if constexpr (L == 8) {
+    m |= __builtin_shufflevector(m, m, 4, 5, 6, 7, 0, 1, 2, 3);
+    m |= __builtin_shufflevector(m, m, 2, 3, 0, 1, 6, 7, 4, 5);
+    m |= __builtin_shufflevector(m, m, 1, 0, 3, 2, 5, 4, 7, 6);
+  } else if constexpr (L == 4) {
+    m |= __builtin_shufflevector(m, m, 2, 3, 0, 1);
+    m |= __builtin_shufflevector(m, m, 1, 0, 3, 2);
+  } else if constexpr (L == 2) {
+    m |= __builtin_shufflevector(m, m, 1, 0);
+  } else {
+    static_assert(L == 1, "lanes come in 1, 2, 4 or 8");
+  }
+  return m[0] != 0;
 }
 
+//! Reinterprets the bits (no conversion).
+template <int L>
+CDNC_LANES_INLINE Mask<L> bits_of(Real<L> x) {
+  Mask<L> m;
+  std::memcpy(&m, &x, sizeof m);
+  return m;
+}
+template <int L>
+CDNC_LANES_INLINE Real<L> real_of(Mask<L> m) {
+  Real<L> x;
+  std::memcpy(&x, &m, sizeof x);
+  return x;
+}
+
+//! |x| by clearing the sign bit (one instruction).
 template <int L>
 CDNC_LANES_INLINE Real<L> abs(Real<L> x) {
-  return x < 0 ? -x : x;
+  return real_of<L>(bits_of<L>(x) & 0x7fffffffffffffff);
 }
 
 //! std::clamp(x, lo, hi) lane by lane, NaN passing through as it does there.
@@ -67,20 +95,6 @@ CDNC_LANES_INLINE Real<L> fclamp(Real<L> x, double lo, double hi) {
 template <int L>
 CDNC_LANES_INLINE Mask<L> is_finite(Real<L> x) {
   return (x - x) == 0;  // inf − inf and NaN − NaN are NaN
-}
-
-//! Reinterprets the bits (no conversion).
-template <int L>
-CDNC_LANES_INLINE Mask<L> bits_of(Real<L> x) {
-  Mask<L> m;
-  std::memcpy(&m, &x, sizeof m);
-  return m;
-}
-template <int L>
-CDNC_LANES_INLINE Real<L> real_of(Mask<L> m) {
-  Real<L> x;
-  std::memcpy(&x, &m, sizeof x);
-  return x;
 }
 
 inline constexpr double kRoundMagic = 0x1.8p52;  ///< x + it − it rounds x to an integer (|x| < 2^51)
