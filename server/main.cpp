@@ -57,6 +57,9 @@ void print_help(const ServerConfig& d) {
       "  --write-timeout SECONDS a client that takes nothing for this long is dropped, an\n"
       "                         event stream that stopped reading included (default %.0f)\n"
       "  --keep-alive SECONDS   comment sent on idle event streams (default %.0f)\n"
+      "  --event-interval MS    an event stream writes at most once per MS milliseconds,\n"
+      "                         a busy run's events in batches, `done` at once (default %d;\n"
+      "                         0 = each event as it comes)\n"
       "  --log-level LEVEL      trace, debug, info, warn, error or off (default info)\n"
       "  --version              print the version and exit\n"
       "  -h, --help             print this help and exit\n",
@@ -64,7 +67,8 @@ void print_help(const ServerConfig& d) {
       d.max_queued_runs, d.max_finished_runs, d.max_data_mb, d.data_dir.c_str(), d.http_threads,
       d.max_streams, std::chrono::duration<double>(d.read_timeout).count(),
       std::chrono::duration<double>(d.write_timeout).count(),
-      std::chrono::duration<double>(d.keep_alive_interval).count());
+      std::chrono::duration<double>(d.keep_alive_interval).count(),
+      static_cast<int>(d.event_interval.count()));
 }
 
 [[noreturn]] void usage_error(const std::string& message) {
@@ -141,6 +145,8 @@ ServerConfig parse_flags(int argc, char** argv) {
     } else if (flag == "--keep-alive") {
       config.keep_alive_interval = std::chrono::milliseconds(
           static_cast<long long>(parse_seconds(flag, value()) * 1000.0));
+    } else if (flag == "--event-interval") {
+      config.event_interval = std::chrono::milliseconds(parse_int(flag, value(), 0, 1000));
     } else if (flag == "--log-level") {
       const std::string level = value();
       const auto parsed = spdlog::level::from_str(level);

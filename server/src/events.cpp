@@ -29,13 +29,15 @@ std::string format_event(std::uint64_t id, EventType type, std::string_view data
 
 std::uint64_t EventLog::append(EventType type, std::string_view data) {
   std::uint64_t id = 0;
+  bool wake = false;
   {
     std::lock_guard lock(mutex_);
     if (closed_) return 0;
     id = events_.size() + 1;
     events_.push_back(format_event(id, type, data));
+    wake = waiting_ > 0;
   }
-  appended_.notify_all();
+  if (wake) appended_.notify_all();
   return id;
 }
 
@@ -52,9 +54,18 @@ bool EventLog::close(std::string_view status_data, std::string_view done_data) {
 }
 
 EventLog::Batch EventLog::read_after(std::uint64_t cursor, std::chrono::milliseconds timeout,
+                                     std::chrono::steady_clock::time_point not_before,
                                      std::size_t max_bytes) const {
   std::unique_lock lock(mutex_);
-  appended_.wait_for(lock, timeout, [&] { return closed_ || events_.size() > cursor; });
+  const auto news = [&] { return closed_ || events_.size() > cursor; };
+  if (!news()) {
+    ++waiting_;
+    appended_.wait_for(lock, timeout, news);
+    --waiting_;
+  }
+  if (!closed_ && events_.size() > cursor) {
+    appended_.wait_until(lock, not_before, [&] { return closed_; });
+  }
   Batch batch;
   batch.last_id = cursor;
   while (batch.last_id < events_.size() && (batch.text.empty() || batch.text.size() < max_bytes)) {

@@ -194,7 +194,8 @@ struct StreamState {
   const EventLog& log;
   std::string name;
   std::uint64_t cursor = 0;
-  std::chrono::steady_clock::time_point last_write;
+  std::chrono::steady_clock::time_point last_write;  ///< of anything, keep-alive comments too
+  std::chrono::steady_clock::time_point last_events; ///< of the last batch of events
   std::atomic<int>& open_streams;
 };
 
@@ -228,17 +229,20 @@ void serve_event_log(httplib::Response& res, std::shared_ptr<const void> owner, 
   res.set_header("X-Accel-Buffering", "no");
   const auto poll = config.stream_poll;
   const auto keep_alive = config.keep_alive_interval;
+  const auto interval = config.event_interval;
   // The provider returns at least every `poll` so that httplib can notice stop(); it writes
-  // whatever the log holds past this subscriber's cursor.
+  // whatever the log holds past this subscriber's cursor, at most once an `interval` (the
+  // `done` event at once): a write per event would wake this thread and the client hundreds
+  // of times a second, on the cores the run computes with.
   res.set_chunked_content_provider(
       "text/event-stream",
-      [state, poll, keep_alive](std::size_t, httplib::DataSink& sink) {
-        auto batch = state->log.read_after(state->cursor, poll);
+      [state, poll, keep_alive, interval](std::size_t, httplib::DataSink& sink) {
+        auto batch = state->log.read_after(state->cursor, poll, state->last_events + interval);
         const auto now = std::chrono::steady_clock::now();
         if (!batch.text.empty()) {
           if (!sink.write(batch.text.data(), batch.text.size())) return false;
           state->cursor = batch.last_id;
-          state->last_write = now;
+          state->last_write = state->last_events = now;
         } else if (now - state->last_write >= keep_alive) {
           if (!sink.write(kKeepAliveComment.data(), kKeepAliveComment.size())) return false;
           state->last_write = now;

@@ -119,8 +119,15 @@ void Run::publish_locked(EventType type, const std::string& data) {
 }
 
 namespace {
+//! {"progress": …, "status": …}, as json{…}.dump() writes it (a status event goes out at
+//! every whole percent, from the tuning thread).
 std::string status_data(const RunSnapshot& state) {
-  return json{{"status", to_string(state.status)}, {"progress", state.progress}}.dump();
+  std::string text = "{\"progress\":";
+  io::append_number(text, state.progress);
+  text += ",\"status\":\"";
+  text += to_string(state.status);
+  text += "\"}";
+  return text;
 }
 }  // namespace
 
@@ -595,6 +602,9 @@ void RunManager::execute(const std::shared_ptr<Run>& run) {
   Clock::time_point wall_start;
   double t_first = 0;
 
+  // The events' data are written into one buffer, formatted as the JSON views would write
+  // them but without building a JSON tree (see io::append_sample_json).
+  std::string data;
   TuningObserver observer;
   observer.on_sample = [&](const Sample& sample, double progress) {
     if (factor > 0) {
@@ -610,7 +620,8 @@ void RunManager::execute(const std::shared_ptr<Run>& run) {
         run->cancelled_.wait_until(lock, due, [&] { return run->cancel_.load(); });
       }
     }
-    const std::string data = io::sample_to_json(sample).dump();
+    data.clear();
+    io::append_sample_json(data, sample);
     {
       std::lock_guard lock(run->mutex_);
       run->publish_locked(EventType::sample, data);
@@ -619,7 +630,7 @@ void RunManager::execute(const std::shared_ptr<Run>& run) {
     touch(run);
   };
   observer.on_iteration = [&](const IterationRecord& record, double progress) {
-    const std::string data =
+    data =
         json{{"iteration", record.iteration}, {"best_mse", io::number_or_null(record.best_mse)}}
             .dump();
     {
@@ -632,7 +643,8 @@ void RunManager::execute(const std::shared_ptr<Run>& run) {
 
   const TuningMode mode = run->config().tuning.mode;
   observer.on_swarm = [&](const SwarmRecord& record) {
-    const std::string data = io::swarm_record_to_json(record, mode).dump();
+    data.clear();
+    io::append_swarm_record_json(data, record, mode);
     std::lock_guard lock(run->mutex_);
     run->publish_locked(EventType::swarm, data);
   };

@@ -305,7 +305,8 @@ void parse_block(const std::string& block, SseStream& stream) {
     } else if (line.rfind("event: ", 0) == 0) {
       event.event = line.substr(7);
     } else if (line.rfind("data: ", 0) == 0) {
-      event.data = json::parse(line.substr(6), nullptr, false);
+      event.raw = line.substr(6);
+      event.data = json::parse(event.raw, nullptr, false);
       if (event.data.is_discarded()) stream.malformed = true;
     } else if (line.rfind("retry: ", 0) != 0) {
       stream.malformed = true;
@@ -336,11 +337,14 @@ SseStream read_events(int port, const std::string& run_id, const httplib::Header
       },
       [&](const char* data, std::size_t length) {
         buffer.append(data, length);
+        const std::size_t before = stream.events.size();
         for (std::size_t end; stream.events.size() < stop_after &&
                               (end = buffer.find("\n\n")) != std::string::npos;) {
           parse_block(buffer.substr(0, end + 1), stream);
+          stream.text.append(buffer, 0, end + 2);
           buffer.erase(0, end + 2);
         }
+        if (stream.events.size() > before) ++stream.deliveries;
         return stream.events.size() < stop_after;
       });
   if (result && stream.status == 0) stream.status = result->status;

@@ -66,6 +66,7 @@ struct SseEvent {
   std::uint64_t id = 0;
   std::string event;
   json data;
+  std::string raw;  ///< the data line's text, as sent
   Clock::time_point received;
 };
 
@@ -73,6 +74,8 @@ struct SseStream {
   int status = 0;                   ///< HTTP status (0: no response)
   std::string content_type;
   std::vector<SseEvent> events;
+  std::string text;                 ///< the body, byte for byte (up to the last event read)
+  int deliveries = 0;               ///< reads of the body that completed at least one event
   int keep_alive_comments = 0;
   bool saw_done = false;
   bool malformed = false;           ///< a block that is not id/event/data

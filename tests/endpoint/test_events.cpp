@@ -355,3 +355,53 @@ TEST_CASE("clients that disconnect mid-stream do not disturb the run or other su
   REQUIRE(client->Delete("/api/runs/" + id));
   CHECK(server.stop(SIGTERM, 2s));
 }
+
+TEST_CASE("event data are written as the JSON library writes them, and batching changes no byte") {
+  // Runs are deterministic: the same run on a server that writes every event at once and on
+  // one that gathers them for 200 ms must stream the same bytes.
+  ServerProcess eager({"--event-interval", "0"});
+  ServerProcess batched({"--event-interval", "200"});
+  for (const json& body : {offline_small(), online_small()}) {
+    CAPTURE(body.dump());
+    auto eager_client = eager.client();
+    auto batched_client = batched.client();
+    const SseStream one = read_events(eager.port(), start_run(*eager_client, body));
+    const SseStream other = read_events(batched.port(), start_run(*batched_client, body));
+    check_well_formed(one);
+    check_well_formed(other);
+    CHECK(one.text == other.text);
+    // The data are the JSON library's own text (sorted keys, its number format), as before
+    // they were written without building a JSON tree.
+    for (const SseEvent& event : one.events) {
+      CAPTURE(event.raw);
+      CHECK(event.raw == event.data.dump());
+    }
+    CHECK(of_type(one, "sample").size() > 1);
+    CHECK(of_type(one, "swarm").size() > 1);
+  }
+  CHECK(eager.stop(SIGTERM, 2s));
+  CHECK(batched.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("a busy run's events go out in batches, at most one write an --event-interval") {
+  // 20 samples 25 ms apart (0.475 s): written as they come, nearly each is a read of its own;
+  // gathered for 200 ms, the whole run takes a handful of writes (the first at once, `done`
+  // at once).
+  auto paced = [](int interval_ms) {
+    ServerProcess server({"--event-interval", std::to_string(interval_ms)});
+    auto client = server.client();
+    json body = offline_small();
+    body["realtime_factor"] = 4.0;
+    const SseStream stream = read_events(server.port(), start_run(*client, body));
+    check_well_formed(stream);
+    CHECK(server.stop(SIGTERM, 2s));
+    return stream;
+  };
+  const SseStream eager = paced(0);
+  const SseStream batched = paced(200);
+  CHECK(ids_of(eager) == ids_of(batched));
+  CAPTURE(eager.deliveries);
+  CAPTURE(batched.deliveries);
+  CHECK(eager.deliveries >= 15);
+  CHECK(batched.deliveries <= 10);
+}

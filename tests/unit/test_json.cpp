@@ -1,5 +1,9 @@
 #include <doctest/doctest.h>
 
+#include <cstdint>
+#include <cstring>
+#include <limits>
+
 #include "cdnc/io/json.hpp"
 
 using namespace cdnc;
@@ -186,4 +190,79 @@ TEST_CASE("the controller catalogue lists every kind with names, units, defaults
   CHECK(doc[2]["defaults"] == json{2, 0.7, 2.5, 2.5});
   CHECK(doc[2]["lower"] == json{0, 0, 0, 0});
   CHECK(doc[2]["upper"] == json{10, 1, 5, 5});
+}
+
+namespace {
+
+//! Doubles of every kind the formatter must lay out alike: each exponent range (fixed, "0.000…",
+//! exponential with one to three exponent digits), integers, ±0, subnormals, the extremes, and
+//! non-finite values; then random bit patterns.
+std::vector<double> awkward_doubles() {
+  std::vector<double> values = {0.0, -0.0, 1.0, -1.0, 0.1, 0.3, 1e-4, 1e-5, 1.5e-5, 9.999e-5,
+                                1e15, 1e16, 1.2345678901234567e15, 123456789012345678.0, 1e21,
+                                1e22, 1e100, 1e-100, 1.7976931348623157e308, 5e-324,
+                                2.2250738585072014e-308, -2.5e-310, 0.30000000000000004,
+                                4.35, 2.0 / 3.0, -1.472592106487793, 1e300, -1e-300,
+                                std::numeric_limits<double>::infinity(),
+                                -std::numeric_limits<double>::infinity(),
+                                std::numeric_limits<double>::quiet_NaN()};
+  std::uint64_t state = 0x9e3779b97f4a7c15ULL;  // splitmix64: fixed, so a failure repeats
+  for (int i = 0; i < 20000; ++i) {
+    std::uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    z ^= z >> 31;
+    double value = 0;
+    std::memcpy(&value, &z, sizeof value);
+    values.push_back(value);
+    values.push_back(static_cast<double>(static_cast<std::int64_t>(z >> 20)) * 1e-6);  // plain ones
+  }
+  return values;
+}
+
+}  // namespace
+
+TEST_CASE("event texts written directly are byte for byte what dump() of the JSON views writes") {
+  const std::vector<double> values = awkward_doubles();
+  SUBCASE("numbers") {
+    for (double value : values) {
+      CAPTURE(value);
+      std::string text;
+      io::append_number(text, value);
+      CHECK(text == io::number_or_null(value).dump());
+      CHECK(text == json(value).dump());  // what the views put in without number_or_null too
+    }
+  }
+  SUBCASE("samples") {
+    std::size_t next = 0;
+    for (int n = 0; n < 1200; ++n) {
+      Sample sample{};
+      for (const SampleColumn& column : kSampleColumns) sample.*column.member = values[next++ % values.size()];
+      std::string text = "kept|";  // appends, does not overwrite
+      io::append_sample_json(text, sample);
+      CAPTURE(n);
+      CHECK(text == "kept|" + io::sample_to_json(sample).dump());
+    }
+  }
+  SUBCASE("swarm records, online and offline, any weight count") {
+    std::size_t next = 3;
+    for (int n = 0; n < 1200; ++n) {
+      SwarmRecord record;
+      record.iteration = n % 7 == 0 ? -n : n * 1013;
+      record.t = values[next++ % values.size()];
+      record.best_fitness = values[next++ % values.size()];
+      record.mean_fitness = values[next++ % values.size()];
+      record.worst_fitness = values[next++ % values.size()];
+      record.diversity = values[next++ % values.size()];
+      record.best_weights = Weights(n % (kMaxWeights + 1));
+      for (double& w : record.best_weights) w = values[next++ % values.size()];
+      for (TuningMode mode : {TuningMode::online, TuningMode::offline}) {
+        CAPTURE(n);
+        CAPTURE(to_string(mode));
+        std::string text;
+        io::append_swarm_record_json(text, record, mode);
+        CHECK(text == io::swarm_record_to_json(record, mode).dump());
+      }
+    }
+  }
 }

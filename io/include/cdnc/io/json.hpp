@@ -82,4 +82,16 @@ std::string samples_to_csv(const std::vector<Sample>& samples);
 //! A finite double as JSON; NaN or infinity as null.
 json number_or_null(double value);
 
+// The texts of the server's per-sample events, written straight into `out` without a JSON tree
+// (they go out hundreds of times a run, on the tuning thread). Each appends exactly the bytes
+// that dump() of the function named writes: keys in the same (sorted) order, numbers through
+// the JSON library's own shortest-round-trip formatter, non-finite as null.
+
+//! number_or_null(value).dump()
+void append_number(std::string& out, double value);
+//! sample_to_json(sample).dump()
+void append_sample_json(std::string& out, const Sample& sample);
+//! swarm_record_to_json(record, mode).dump()
+void append_swarm_record_json(std::string& out, const SwarmRecord& record, TuningMode mode);
+
 }  // namespace cdnc::io

@@ -44,8 +44,11 @@ class EventLog {
   bool close(std::string_view status_data, std::string_view done_data);
 
   //! The events after `cursor` (at most `max_bytes` of them, at least one if any), waiting up
-  //! to `timeout` for one to arrive.
+  //! to `timeout` for one to arrive. Once one is there, it waits on until `not_before` (or the
+  //! log closes) for more: a subscriber that sets it to its last write + an interval gets one
+  //! batch an interval however fast events come, and each event at once after a quiet spell.
   Batch read_after(std::uint64_t cursor, std::chrono::milliseconds timeout,
+                   std::chrono::steady_clock::time_point not_before = {},
                    std::size_t max_bytes = 256 * 1024) const;
 
   //! Copies of the formatted events after the first `count`.
@@ -59,6 +62,10 @@ class EventLog {
   mutable std::condition_variable appended_;
   std::vector<std::string> events_; ///< formatted; events_[i] has id i + 1
   bool closed_ = false;
+  //! Subscribers waiting for a first new event. An append wakes only them: one that gathers a
+  //! batch until its `not_before` is woken by close() alone, so a run appending hundreds of
+  //! events a second does not wake every stream hundreds of times.
+  mutable int waiting_ = 0;
 };
 
 }  // namespace cdnc::server

@@ -29,6 +29,10 @@ struct ServerConfig {
   std::size_t max_body_bytes = 1 << 20; ///< larger request bodies get 413
   std::chrono::milliseconds keep_alive_interval{15000}; ///< SSE comment on idle streams
   std::chrono::milliseconds stream_poll{100}; ///< how often a stream checks for shutdown
+  //! An event stream writes at most once per interval: the events of a busy run go out in
+  //! batches, an event after a quiet spell at once, `done` always at once; 0 = every event
+  //! as it comes.
+  std::chrono::milliseconds event_interval{25};
 };
 
 //! Fills in the "0 = automatic" fields.
