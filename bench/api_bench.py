@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Through the API against `cdnc tune`: the default run's wall time, median of N each.
    api_bench.py BUILD_DIR [--runs N]
-Starts cdnc-server (memory store) on a free port; a run's time is from POST /api/runs to its
+Starts cdnc-server (memory store, or SQLite with --sqlite) on a free port; a run's time is from POST /api/runs to its
 `done` event on the event stream, the CLI's the whole process; the two alternate. Also times two and four runs started together (each run's
 time, and the whole batch), and checks that every result equals the CLI's output byte for byte.
 CPU times (less disturbed by other load than wall times): the CLI process's user + system time,
@@ -24,8 +24,14 @@ p = argparse.ArgumentParser()
 p.add_argument("build")
 p.add_argument("--runs", type=int, default=5)
 p.add_argument("--no-data-dir", action="store_true", help="for a server before --data-dir existed")
+p.add_argument("--sqlite", action="store_true",
+               help="keep the runs in SQLite (a temporary --data-dir, the server's default store)"
+               " rather than in memory")
 p.add_argument("--server-arg", action="append", default=[],
                help="passed on to cdnc-server (repeat it), e.g. --server-arg=--event-interval --server-arg=0")
+p.add_argument("--threads", type=int, default=0,
+               help="tuning threads for both (cdnc tune --threads, cdnc-server --tuning-threads);"
+               " 1 leaves no spin-waiting, so CPU times measure the work alone")
 p.add_argument("--rounds-only", action="store_true", help="lone runs only, no concurrent batches")
 args = p.parse_args()
 cli = f"{args.build}/cli/cdnc"
@@ -43,7 +49,8 @@ def cli_run():
     global cli_out
     c0 = children_cpu()
     t0 = time.perf_counter()
-    cli_out = subprocess.run([cli, "tune", "-"], input=b"{}", capture_output=True, check=True).stdout
+    threads = ["--threads", str(args.threads)] if args.threads else []
+    cli_out = subprocess.run([cli, "tune", *threads, "-"], input=b"{}", capture_output=True, check=True).stdout
     cli_times.append(time.perf_counter() - t0)
     cli_cpu.append(children_cpu() - c0)
 
@@ -52,8 +59,11 @@ cli_run()  # warm the page cache; not counted
 cli_times.clear()
 
 log = tempfile.NamedTemporaryFile(prefix="cdnc-bench-", suffix=".log")
-store = [] if args.no_data_dir else ["--data-dir", ""]
-server = subprocess.Popen([server_bin, "--port", "0", *store, "--log-level", "warn", *args.server_arg],
+data_dir = tempfile.TemporaryDirectory(prefix="cdnc-bench-") if args.sqlite else None
+store = [] if args.no_data_dir else ["--data-dir", data_dir.name if data_dir else ""]
+server = subprocess.Popen([server_bin, "--port", "0", *store, "--log-level", "warn",
+                           *(["--tuning-threads", str(args.threads)] if args.threads else []),
+                           *args.server_arg],
                           stdout=log, stderr=subprocess.STDOUT)
 # warn level hides the "listening" line: ask the OS for the port instead.
 port = None
@@ -137,6 +147,7 @@ try:
     print(f"cdnc tune (process):      median {statistics.median(cli_times):.3f} s of {args.runs}")
     print(f"POST /api/runs → done:    median {statistics.median(api_times):.3f} s of {args.runs}"
           f" ({100 * (statistics.median(api_times) / statistics.median(cli_times) - 1):+.1f} %)")
+    print(f"  paired (API / CLI):     median ratio {statistics.median(a / c for a, c in zip(api_times, cli_times)):.3f}")
     print(f"  created → finished:     median {statistics.median(server_side):.3f} s (the server's own timestamps)")
     ratios = [a / c for a, c in zip(api_cpu, cli_cpu)]
     print(f"CPU time: cdnc tune median {statistics.median(cli_cpu):.3f} s, server during a run"
