@@ -79,6 +79,7 @@ assert port, "server did not start"
 
 server_side = []  # created → finished as the server recorded them [s]
 client_cpu = []  # the client thread's CPU time for a run [s]
+post_times = []  # POST /api/runs → 201 (the run is stored then) [s]
 
 
 def server_cpu():
@@ -104,6 +105,7 @@ def one_run(times, results):
     t0 = time.perf_counter()
     conn.request("POST", "/api/runs", body=b"{}", headers={"Content-Type": "application/json"})
     run_id = json.loads(conn.getresponse().read())["id"]
+    post_times.append(time.perf_counter() - t0)
     conn.request("GET", f"/api/runs/{run_id}/events")
     res = conn.getresponse()
     buffer = b""
@@ -148,6 +150,8 @@ try:
     print(f"POST /api/runs → done:    median {statistics.median(api_times):.3f} s of {args.runs}"
           f" ({100 * (statistics.median(api_times) / statistics.median(cli_times) - 1):+.1f} %)")
     print(f"  paired (API / CLI):     median ratio {statistics.median(a / c for a, c in zip(api_times, cli_times)):.3f}")
+    print(f"  POST → 201:             median {1000 * statistics.median(post_times[:args.runs]):.1f} ms"
+          f" (max {1000 * max(post_times[:args.runs]):.1f})")
     print(f"  created → finished:     median {statistics.median(server_side):.3f} s (the server's own timestamps)")
     ratios = [a / c for a, c in zip(api_cpu, cli_cpu)]
     print(f"CPU time: cdnc tune median {statistics.median(cli_cpu):.3f} s, server during a run"

@@ -58,8 +58,8 @@ void print_help(const ServerConfig& d) {
       "                         event stream that stopped reading included (default %.0f)\n"
       "  --keep-alive SECONDS   comment sent on idle event streams (default %.0f)\n"
       "  --event-interval MS    an event stream writes at most once per MS milliseconds,\n"
-      "                         a busy run's events in batches, `done` at once (default %d;\n"
-      "                         0 = each event as it comes)\n"
+      "                         a busy run's events in batches, `done` at once (0 … 250,\n"
+      "                         default %d; 0 = each event as it comes)\n"
       "  --log-level LEVEL      trace, debug, info, warn, error or off (default info)\n"
       "  --version              print the version and exit\n"
       "  -h, --help             print this help and exit\n",
@@ -146,7 +146,7 @@ ServerConfig parse_flags(int argc, char** argv) {
       config.keep_alive_interval = std::chrono::milliseconds(
           static_cast<long long>(parse_seconds(flag, value()) * 1000.0));
     } else if (flag == "--event-interval") {
-      config.event_interval = std::chrono::milliseconds(parse_int(flag, value(), 0, 1000));
+      config.event_interval = std::chrono::milliseconds(parse_int(flag, value(), 0, 250));
     } else if (flag == "--log-level") {
       const std::string level = value();
       const auto parsed = spdlog::level::from_str(level);

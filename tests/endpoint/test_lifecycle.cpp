@@ -155,10 +155,13 @@ TEST_CASE("--help describes the flags and a bad flag is an error") {
     const int status = pclose(pipe);
     CHECK(WEXITSTATUS(status) == 0);
     for (const char* option : {"--host", "--port", "--web-root", "--max-runs", "--max-finished",
-                               "--keep-alive", "--help"}) {
+                               "--keep-alive", "--event-interval", "--help"}) {
       CHECK(out.find(option) != std::string::npos);
     }
   }
   const std::string bad = std::string(CDNC_SERVER_BIN) + " --port nope 2>/dev/null";
   CHECK(WEXITSTATUS(std::system(bad.c_str())) == 2);
+  // Past 250 ms a stream could gather longer than the stop deadline allows.
+  const std::string slow = std::string(CDNC_SERVER_BIN) + " --event-interval 251 2>/dev/null";
+  CHECK(WEXITSTATUS(std::system(slow.c_str())) == 2);
 }
