@@ -5,8 +5,8 @@ Starts cdnc-server (memory store, or SQLite with --sqlite) on a free port; a run
 `done` event on the event stream, the CLI's the whole process; the two alternate. Also times two and four runs started together (each run's
 time, and the whole batch), and checks that every result equals the CLI's output byte for byte.
 CPU times (less disturbed by other load than wall times): the CLI process's user + system time,
-the server's on-CPU time during a lone run (every thread, from /proc/PID/task/*/schedstat) and
-the client thread's own."""
+the server's on-CPU time from the POST to the `done` event of a lone run (every thread, from
+/proc/PID/task/*/schedstat) and the client thread's own."""
 import argparse
 import http.client
 import os
@@ -80,6 +80,7 @@ assert port, "server did not start"
 server_side = []  # created → finished as the server recorded them [s]
 client_cpu = []  # the client thread's CPU time for a run [s]
 post_times = []  # POST /api/runs → 201 (the run is stored then) [s]
+done_cpu = []  # the server's CPU time when a run's `done` arrived [s]
 
 
 def server_cpu():
@@ -115,6 +116,7 @@ def one_run(times, results):
             break
         buffer = buffer[-64:] + chunk
     times.append(time.perf_counter() - t0)
+    done_cpu.append(server_cpu())  # before the GETs below: formatting the result is not the run
     client_cpu.append(time.thread_time() - c0)
     conn.close()
     conn = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
@@ -143,7 +145,7 @@ try:
         cli_run()
         s0 = server_cpu()
         times, _, results = batch(1)
-        api_cpu.append(server_cpu() - s0)  # the GETs after `done` are in it too (< 1 ms)
+        api_cpu.append(done_cpu[-1] - s0)  # POST → done
         api_times += times
         identical &= all(r + b"\n" == cli_out for r in results)  # the CLI adds a newline
     print(f"cdnc tune (process):      median {statistics.median(cli_times):.3f} s of {args.runs}")
