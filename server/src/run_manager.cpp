@@ -152,11 +152,6 @@ namespace {
 //! Finished runs kept in memory after the store has them, so that a client that just watched a
 //! run finish reads its result without a trip to the store.
 constexpr std::size_t kRecentRuns = 16;
-//! The writer gathers a run's events for this long before it writes them in one transaction.
-constexpr std::chrono::milliseconds kWriteInterval{100};
-//! After a failed write, the next try waits this long.
-constexpr std::chrono::milliseconds kRetryInterval{1000};
-
 constexpr const char* kInterruptedError =
     "the server stopped before the run finished (it was killed or crashed)";
 
@@ -174,9 +169,13 @@ RunManager::RunManager(const ServerConfig& config, std::unique_ptr<RunStore> sto
     : config_(resolved(config)),
       store_(store ? std::move(store) : make_memory_store()),
       views_(std::move(views)),
-      pool_(config_.tuning_threads) {
+      pool_(config_.tuning_threads),
+      writer_([this](BatchedWriter<Run>::Changes changed) { write_changes(std::move(changed)); },
+              [this](const std::exception& e) {
+                spdlog::error("cannot write runs to {}: {}", store_->location(), e.what());
+              }) {
   recover();
-  writer_ = std::thread([this] { write_loop(); });
+  writer_.start();
   workers_.reserve(static_cast<std::size_t>(config_.max_concurrent_runs));
   for (int i = 0; i < config_.max_concurrent_runs; ++i) workers_.emplace_back([this] { work(); });
 }
@@ -269,7 +268,7 @@ std::vector<std::shared_ptr<Run>> RunManager::submit_group_impl(const std::vecto
   }
   for (const auto& run : runs) touch(run);
   // The runs are in the store (and their ids taken for good) before anyone hears of them.
-  if (!flush_and_wait()) {
+  if (!writer_.flush_and_wait()) {
     for (const auto& run : runs) cancel(run);
     throw StoreError("cannot store the run in " + store_->location() + " (see the server log)");
   }
@@ -421,12 +420,7 @@ void RunManager::stop() {
   for (auto& worker : workers_) {
     if (worker.joinable()) worker.join();
   }
-  {
-    std::lock_guard lock(write_mutex_);
-    writer_stop_ = true;
-  }
-  write_wanted_.notify_all();
-  if (writer_.joinable()) writer_.join();
+  writer_.stop();
 }
 
 void RunManager::work() {
@@ -452,56 +446,7 @@ void RunManager::work() {
 
 void RunManager::touch(const std::shared_ptr<Run>& run) {
   if (run->dirty_.exchange(true)) return;
-  bool wake = false;
-  {
-    std::lock_guard lock(write_mutex_);
-    wake = changed_.empty();
-    changed_.emplace(parse_id(run->id()), run);
-  }
-  if (wake) write_wanted_.notify_one();
-}
-
-bool RunManager::flush_and_wait() {
-  std::unique_lock lock(write_mutex_);
-  const std::uint64_t ticket = ++write_requested_;
-  urgent_ = true;
-  write_wanted_.notify_one();
-  written_.wait(lock, [&] { return write_done_ >= ticket || writer_stop_; });
-  return write_done_ >= ticket && !write_failed_;
-}
-
-void RunManager::write_loop() {
-  std::unique_lock lock(write_mutex_);
-  for (;;) {
-    write_wanted_.wait(lock, [&] {
-      return writer_stop_ || !changed_.empty() || write_requested_ > write_done_;
-    });
-    // Gather more changes for a while unless a request waits or the server stops.
-    if (!urgent_ && !writer_stop_) {
-      write_wanted_.wait_for(lock, kWriteInterval, [&] { return urgent_ || writer_stop_; });
-    }
-    const bool stopping = writer_stop_;
-    auto changed = std::move(changed_);
-    changed_.clear();
-    const std::uint64_t ticket = write_requested_;
-    urgent_ = false;
-    lock.unlock();
-    bool failed = false;
-    try {
-      write_changes(std::move(changed));
-    } catch (const std::exception& e) {
-      failed = true;
-      spdlog::error("cannot write runs to {}: {}", store_->location(), e.what());
-    }
-    lock.lock();
-    write_failed_ = failed;
-    write_done_ = ticket;
-    written_.notify_all();
-    if (failed && !stopping) {
-      write_wanted_.wait_for(lock, kRetryInterval, [&] { return writer_stop_; });
-    }
-    if (stopping && changed_.empty()) return;
-  }
+  writer_.mark(parse_id(run->id()), run);
 }
 
 void RunManager::write_changes(std::map<std::uint64_t, std::shared_ptr<Run>> changed) {

@@ -18,8 +18,6 @@ using nlohmann::ordered_json;
 //! Finished studies kept in memory after the store has them (a study's lines can be megabytes).
 constexpr std::size_t kRecentStudies = 4;
 //! As for runs: a study's changes are gathered this long and written in one transaction.
-constexpr std::chrono::milliseconds kWriteInterval{100};
-constexpr std::chrono::milliseconds kRetryInterval{1000};
 
 constexpr const char* kInterruptedError =
     "the server stopped before the study finished (it was killed or crashed)";
@@ -130,9 +128,16 @@ void StudyJob::finish_locked(RunStatus status) {
 // StudyManager
 
 StudyManager::StudyManager(const ServerConfig& config, RunManager& runs, StudyViews views)
-    : config_(resolved(config)), runs_(runs), store_(runs.store()), views_(std::move(views)) {
+    : config_(resolved(config)),
+      runs_(runs),
+      store_(runs.store()),
+      views_(std::move(views)),
+      writer_([this](BatchedWriter<StudyJob>::Changes changed) { write_changes(std::move(changed)); },
+              [this](const std::exception& e) {
+                spdlog::error("cannot write studies to {}: {}", store_.location(), e.what());
+              }) {
   recover();
-  writer_ = std::thread([this] { write_loop(); });
+  writer_.start();
   // Under --max-data-mb the oldest finished study goes before any run.
   runs_.set_data_trimmer([this] { return drop_oldest(); });
 }
@@ -155,12 +160,7 @@ StudyManager::~StudyManager() {
     }
     touch(job);
   }
-  {
-    std::lock_guard lock(write_mutex_);
-    writer_stop_ = true;
-  }
-  write_wanted_.notify_all();
-  if (writer_.joinable()) writer_.join();
+  writer_.stop();
 }
 
 void StudyManager::recover() {
@@ -228,7 +228,7 @@ std::shared_ptr<StudyJob> StudyManager::submit(const Study& study, std::optional
   }
   // The study is in the store (and its id taken for good) before anyone hears of it.
   touch(job);
-  if (!flush_and_wait()) {
+  if (!writer_.flush_and_wait()) {
     cancel(job);
     throw StoreError("cannot store the study in " + store_.location() + " (see the server log)");
   }
@@ -348,59 +348,11 @@ void StudyManager::execute(const std::shared_ptr<StudyJob>& job) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// The store writer: RunManager's, for studies.
+// The store writer's batches (BatchedWriter calls write_changes).
 
 void StudyManager::touch(const std::shared_ptr<StudyJob>& job) {
   if (job->dirty_.exchange(true)) return;
-  bool wake = false;
-  {
-    std::lock_guard lock(write_mutex_);
-    wake = changed_.empty();
-    changed_.emplace(parse_id(job->id()), job);
-  }
-  if (wake) write_wanted_.notify_one();
-}
-
-bool StudyManager::flush_and_wait() {
-  std::unique_lock lock(write_mutex_);
-  const std::uint64_t ticket = ++write_requested_;
-  urgent_ = true;
-  write_wanted_.notify_one();
-  written_.wait(lock, [&] { return write_done_ >= ticket || writer_stop_; });
-  return write_done_ >= ticket && !write_failed_;
-}
-
-void StudyManager::write_loop() {
-  std::unique_lock lock(write_mutex_);
-  for (;;) {
-    write_wanted_.wait(lock, [&] {
-      return writer_stop_ || !changed_.empty() || write_requested_ > write_done_;
-    });
-    if (!urgent_ && !writer_stop_) {
-      write_wanted_.wait_for(lock, kWriteInterval, [&] { return urgent_ || writer_stop_; });
-    }
-    const bool stopping = writer_stop_;
-    auto changed = std::move(changed_);
-    changed_.clear();
-    const std::uint64_t ticket = write_requested_;
-    urgent_ = false;
-    lock.unlock();
-    bool failed = false;
-    try {
-      write_changes(std::move(changed));
-    } catch (const std::exception& e) {
-      failed = true;
-      spdlog::error("cannot write studies to {}: {}", store_.location(), e.what());
-    }
-    lock.lock();
-    write_failed_ = failed;
-    write_done_ = ticket;
-    written_.notify_all();
-    if (failed && !stopping) {
-      write_wanted_.wait_for(lock, kRetryInterval, [&] { return writer_stop_; });
-    }
-    if (stopping && (changed_.empty() || failed)) return;
-  }
+  writer_.mark(parse_id(job->id()), job);
 }
 
 void StudyManager::write_changes(std::map<std::uint64_t, std::shared_ptr<StudyJob>> changed) {

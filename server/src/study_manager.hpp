@@ -23,6 +23,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cdnc/server/batched_writer.hpp"
 #include "cdnc/server/events.hpp"
 #include "cdnc/server/run_manager.hpp"
 #include "cdnc/server/server_config.hpp"
@@ -136,8 +137,6 @@ class StudyManager : public std::enable_shared_from_this<StudyManager> {
   void execute(const std::shared_ptr<StudyJob>& job);
   void recover();
   void touch(const std::shared_ptr<StudyJob>& job);
-  bool flush_and_wait();
-  void write_loop();
   void write_changes(std::map<std::uint64_t, std::shared_ptr<StudyJob>> changed);
   //! Drops the oldest finished studies beyond --max-finished.
   void enforce_cap();
@@ -158,16 +157,7 @@ class StudyManager : public std::enable_shared_from_this<StudyManager> {
   std::set<std::uint64_t> finished_;  ///< ids of the finished studies in the store
   std::uint64_t next_id_ = 1;
 
-  std::mutex write_mutex_;
-  std::condition_variable write_wanted_;
-  std::condition_variable written_;
-  std::map<std::uint64_t, std::shared_ptr<StudyJob>> changed_;
-  std::uint64_t write_requested_ = 0;
-  std::uint64_t write_done_ = 0;
-  bool write_failed_ = false;
-  bool urgent_ = false;
-  bool writer_stop_ = false;
-  std::thread writer_;
+  BatchedWriter<StudyJob> writer_;  ///< last: it stops (writing what is left) before the rest goes
 };
 
 }  // namespace cdnc::server

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "cdnc/config.hpp"
+#include "cdnc/server/batched_writer.hpp"
 #include "cdnc/server/events.hpp"
 #include "cdnc/server/server_config.hpp"
 #include "cdnc/task_pool.hpp"
@@ -221,8 +222,6 @@ class RunManager {
   //! Marks a run changed for the writer (cheap when it is already marked).
   void touch(const std::shared_ptr<Run>& run);
   //! Writes the changed runs now and waits until the store has them; false if it failed.
-  bool flush_and_wait();
-  void write_loop();
   //! One batch: every changed run's record and new events. Runs whose final state it stored
   //! leave the active set.
   void write_changes(std::map<std::uint64_t, std::shared_ptr<Run>> changed);
@@ -259,16 +258,7 @@ class RunManager {
   bool stopping_ = false;
   std::vector<std::thread> workers_;
 
-  std::mutex write_mutex_;
-  std::condition_variable write_wanted_;
-  std::condition_variable written_;
-  std::map<std::uint64_t, std::shared_ptr<Run>> changed_;
-  std::uint64_t write_requested_ = 0; ///< tickets: a flush_and_wait() waits for its own
-  std::uint64_t write_done_ = 0;
-  bool write_failed_ = false;  ///< the last batch failed
-  bool urgent_ = false;        ///< a request waits: write without the batching delay
-  bool writer_stop_ = false;
-  std::thread writer_;
+  BatchedWriter<Run> writer_;  ///< last: it stops (writing what is left) before the rest goes
 };
 
 }  // namespace cdnc::server
