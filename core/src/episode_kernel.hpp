@@ -97,15 +97,7 @@ CDNC_LANES_INLINE void episode_stream(const EpisodeProblem& pb, const HorizonBat
     const Mask done = scored | diverged;
     if (!lanes::any<L>(done)) continue;
     const Real fitness = (over | diverged) ? lanes::broadcast<L>(kInf) : a.total / samples;
-    any_live = false;
-    for (int l = 0; l < L; ++l) {
-      if (done[l]) {
-        batch.fitness[a.particle[l]] = fitness[l];
-        advances += static_cast<std::uint64_t>(a.predicted[l]);
-        take(a, l);
-      }
-      any_live |= a.live[l] != 0;
-    }
+    any_live = hand_over<L>(batch, a, done, fitness, advances, take);
   }
 }
 

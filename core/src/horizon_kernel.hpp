@@ -170,6 +170,23 @@ CDNC_LANES_INLINE bool claim(const HorizonBatch& batch, Lanes<L>& a, int l, int 
   return true;
 }
 
+//! Writes the fitness of every `done` lane's particle, counts its samples into `advances` and
+//! gives the lane the next particle by take(lanes, l); true while any lane still has one.
+template <int L, class Take>
+CDNC_LANES_INLINE bool hand_over(const HorizonBatch& batch, Lanes<L>& a, lanes::Mask<L> done,
+                                 lanes::Real<L> fitness, std::uint64_t& advances, Take&& take) {
+  bool any_live = false;
+  for (int l = 0; l < L; ++l) {
+    if (done[l]) {
+      batch.fitness[a.particle[l]] = fitness[l];
+      advances += static_cast<std::uint64_t>(a.predicted[l]);
+      take(a, l);
+    }
+    any_live |= a.live[l] != 0;
+  }
+  return any_live;
+}
+
 //! Scores particles of `batch` until none is left unclaimed, L lanes at a time, and adds the
 //! samples predicted to `advances`.
 template <int L>
@@ -234,15 +251,7 @@ CDNC_LANES_INLINE void horizon_stream(const HorizonProblem& pb, const HorizonBat
     const Mask done = a.live & (diverged | over | last);
     if (!lanes::any<L>(done)) continue;
     const Real fitness = (diverged | over) ? lanes::broadcast<L>(kInf) : a.total / pb.normaliser;
-    any_live = false;
-    for (int l = 0; l < L; ++l) {
-      if (done[l]) {
-        batch.fitness[a.particle[l]] = fitness[l];
-        advances += static_cast<std::uint64_t>(a.predicted[l]);
-        take(a, l);
-      }
-      any_live |= a.live[l] != 0;
-    }
+    any_live = hand_over<L>(batch, a, done, fitness, advances, take);
   }
 }
 
