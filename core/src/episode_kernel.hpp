@@ -76,7 +76,7 @@ CDNC_LANES_INLINE void episode_stream(const EpisodeProblem& pb, const HorizonBat
     if (network) {
       cdnc_torques<L>(a.w.data(), e, a.memory, limit, right, left);
     } else {
-      baseline_torques<L>(config, ref, a.weights, a.sample, s, e, right, left);
+      baseline_torques<L>(config, ref, a.w.data(), a.sample, s, e, right, left);
     }
     const Real accel = (right + left) / plant.accel_per_torque_sum;
     const Real angular_accel = plant.alpha_numerator * (right - left) / plant.alpha_denominator;

@@ -93,21 +93,43 @@ CDNC_LANES_INLINE void cdnc_torques(const lanes::Real<L>* w, const LaneError<L>&
   m = {e, right, left};
 }
 
-//! A baseline law lane by lane through control() itself, at each lane's own sample: its
-//! sin/cos are the library's, and these laws are not the default's hot path.
+//! A baseline law (kanayama.cpp, ramsete.cpp) and the dynamic inversion (controller.cpp) in
+//! lanes, then the actuator limit, each lane at its own sample; `w` holds gain d of every lane
+//! in w[d]. The heading error's sin/cos are sincos_wrapped's, the rest the scalar arithmetic.
 template <int L>
-CDNC_LANES_INLINE void baseline_torques(const Config& config, const Reference& ref,
-                                        const Weights* weights, const int* samples,
-                                        const LaneState<L>& s, const LaneError<L>& e,
+CDNC_LANES_INLINE void baseline_torques(const Config& config, const Reference& ref, const lanes::Real<L>* w,
+                                        const int* samples, const LaneState<L>& s, const LaneError<L>& e,
                                         lanes::Real<L>& right, lanes::Real<L>& left) {
+  using Real = lanes::Real<L>;
+  Real v_ref, omega_ref;
   for (int l = 0; l < L; ++l) {
-    ControllerMemory unused;
-    const int k = samples[l];
-    const ControlInput in{{e.x[l], e.y[l], e.theta[l]}, ref.v[k], ref.omega[k], s.v[l], s.omega[l]};
-    const Torques tau = control(config, weights[l], in, unused);
-    right[l] = tau.right;
-    left[l] = tau.left;
+    v_ref[l] = ref.v[samples[l]];
+    omega_ref[l] = ref.omega[samples[l]];
   }
+  Real sin, cos;
+  lanes::sincos_wrapped<L>(e.theta, sin, cos);
+  Real v_c, omega_c, k_v, k_omega;
+  if (config.controller.kind == ControllerKind::kanayama) {  // gains k_x k_y k_θ k_v k_ω
+    v_c = v_ref * cos + w[0] * e.x;
+    omega_c = omega_ref + v_ref * (w[1] * e.y + w[2] * sin);
+    k_v = w[3];
+    k_omega = w[4];
+  } else {  // ramsete: b ζ k_v k_ω
+    const Real& b = w[0];
+    const Real k = 2 * w[1] * lanes::sqrt<L>(omega_ref * omega_ref + b * v_ref * v_ref);
+    const Real sinc = e.theta == 0 ? lanes::broadcast<L>(1.0) : sin / e.theta;
+    v_c = v_ref * cos + k * e.x;
+    omega_c = omega_ref + k * e.theta + b * v_ref * sinc * e.y;
+    k_v = w[2];
+    k_omega = w[3];
+  }
+  const RobotParams& robot = config.robot;
+  const double r = robot.wheel_radius;
+  const Real linear = robot.mass * r * (k_v * (v_c - s.v));
+  const Real angular = 2 * r * robot.inertia * (k_omega * (omega_c - s.omega)) / robot.track_width;
+  const double limit = config.controller.torque_limit;
+  right = lanes::clamp<L>((linear + angular) / 2, -limit, limit);
+  left = lanes::clamp<L>((linear - angular) / 2, -limit, limit);
 }
 
 //! Everything a lane carries for its particle.
@@ -123,15 +145,13 @@ struct Lanes {
   lanes::Mask<L> predicted{}; ///< samples the lane has predicted for its particle
   int particle[L] = {};
   int sample[L] = {};                 ///< k + samples predicted: where the lane's robot is
-  Weights weights[L];                 ///< the lane's particle's (the baselines' laws read them)
 };
 
 //! Loads particle p of `batch` into lane l's weights.
 template <int L>
 CDNC_LANES_INLINE void load_weights(const HorizonBatch& batch, Lanes<L>& a, int l, int p) {
   const double* w = batch.weights + static_cast<std::ptrdiff_t>(p) * batch.dimensions;
-  a.weights[l] = Weights(batch.dimensions);
-  for (int d = 0; d < batch.dimensions; ++d) a.w[d][l] = a.weights[l][d] = w[d];
+  for (int d = 0; d < batch.dimensions; ++d) a.w[d][l] = w[d];
 }
 
 //! Gives lane l the next unclaimed particle of `batch`, at `sample` from `state` (cos/sin in
@@ -214,7 +234,7 @@ CDNC_LANES_INLINE void horizon_stream(const HorizonProblem& pb, const HorizonBat
     if (network) {
       cdnc_torques<L>(a.w.data(), a.error, a.memory, limit, right, left);
     } else {
-      baseline_torques<L>(config, ref, a.weights, a.sample, a.state, a.error, right, left);
+      baseline_torques<L>(config, ref, a.w.data(), a.sample, a.state, a.error, right, left);
     }
     advance<L>(model, a.state, right, left);
     a.predicted -= a.live;  // live lanes are all ones: −1

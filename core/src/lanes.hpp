@@ -10,6 +10,7 @@
 // fused multiply-add (core builds with -ffp-contract=off), so a lane's result does not depend
 // on L or on the instruction set: one lane (L = 1) is the scalar reference path.
 
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 
@@ -153,13 +154,29 @@ CDNC_LANES_INLINE Real<L> bipolar_sigmoid(Real<L> x) {
   return x < 0 ? -magnitude : magnitude;
 }
 
-//! Calls f(lane) → double for each lane: a library function (cos, sin) the kernels need only
-//! on rare or non-default paths, the same call in every lane and path.
-template <int L, class F>
-CDNC_LANES_INLINE Real<L> each(F&& f) {
-  Real<L> out;
-  for (int l = 0; l < L; ++l) out[l] = f(l);
-  return out;
+//! std::sqrt lane by lane (correctly rounded, so the same in every lane and path).
+template <int L>
+CDNC_LANES_INLINE Real<L> sqrt(Real<L> x) {
+  Real<L> root;
+  for (int l = 0; l < L; ++l) root[l] = std::sqrt(x[l]);
+  return root;
+}
+
+//! sin x and cos x for |x| ≤ π (a wrapped heading error) to within 2e-15: Taylor polynomials
+//! at x/8 (|x/8| ≤ 0.4, remainders below 1e-18), then three angle doublings.
+template <int L>
+CDNC_LANES_INLINE void sincos_wrapped(Real<L> x, Real<L>& sin, Real<L>& cos) {
+  const Real<L> y = x * 0.125;
+  const Real<L> z = y * y;
+  Real<L> s = y * (1 + z * (-1.0 / 6 + z * (1.0 / 120 + z * (-1.0 / 5040 + z * (1.0 / 362880 + z * (-1.0 / 39916800 + z * (1.0 / 6227020800)))))));
+  Real<L> c = 1 + z * (-0.5 + z * (1.0 / 24 + z * (-1.0 / 720 + z * (1.0 / 40320 + z * (-1.0 / 3628800 + z * (1.0 / 479001600 + z * (-1.0 / 87178291200)))))));
+  for (int doubling = 0; doubling < 3; ++doubling) {
+    const Real<L> s2 = 2 * s * c;
+    c = c * c - s * s;
+    s = s2;
+  }
+  sin = s;
+  cos = c;
 }
 
 }  // namespace cdnc::lanes

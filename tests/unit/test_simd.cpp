@@ -2,6 +2,7 @@
 // and whole tuning runs byte for byte the same on every path this CPU has.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -64,6 +65,20 @@ TEST_CASE("the lanes' ceil is std::ceil for every finite double, and e^(−a) is
     CAPTURE(a);
     CHECK(std::abs(lanes::exp_minus<1>(lanes::Real<1>{a})[0] - std::exp(-a)) <= 4.5e-16 * std::exp(-a));
   }
+}
+
+TEST_CASE("the lanes' sin and cos of a wrapped angle are the library's to within 2e-15") {
+  double worst = 0;
+  for (double x = -3.14159265358979; x <= 3.14159265358980; x += 1e-3) {
+    lanes::Real<1> sin, cos;
+    lanes::sincos_wrapped<1>(lanes::Real<1>{x}, sin, cos);
+    worst = std::max({worst, std::abs(sin[0] - std::sin(x)), std::abs(cos[0] - std::cos(x))});
+  }
+  CHECK(worst < 2e-15);
+  lanes::Real<1> sin, cos;
+  lanes::sincos_wrapped<1>(lanes::Real<1>{0.0}, sin, cos);
+  CHECK(sin[0] == 0.0);
+  CHECK(cos[0] == 1.0);
 }
 
 TEST_CASE("every lane of a batch advances exactly as one robot does") {
