@@ -48,22 +48,12 @@ CDNC_LANES_INLINE void episode_stream(const EpisodeProblem& pb, const HorizonBat
   for (int l = 0; l < L; ++l) any_live |= take(a, l);
   while (any_live) {
     // Sample k of each lane: its error and cost.
-    Real ref_x, ref_y, ref_theta, ref_right, ref_left;
-    for (int l = 0; l < L; ++l) {
-      const int k = a.sample[l];
-      ref_x[l] = ref.x[k];
-      ref_y[l] = ref.y[k];
-      ref_theta[l] = ref.theta[k];
-      ref_right[l] = ref.wheel_right[k];
-      ref_left[l] = ref.wheel_left[k];
-    }
     LaneState<L>& s = a.state;
-    const Real dx = ref_x - s.x;
-    const Real dy = ref_y - s.y;
-    a.error = {dx * s.cos + dy * s.sin, dy * s.cos - dx * s.sin, wrap_angle<L>(ref_theta - s.theta)};
+    const LaneReference<L> at(ref, a.sample);
+    a.error = tracking_error<L>(at, s);
     const LaneError<L>& e = a.error;
-    const Real off_right = ref_right - (s.v + s.omega * plant.half_track) / plant.radius;
-    const Real off_left = ref_left - (s.v - s.omega * plant.half_track) / plant.radius;
+    const Real off_right = at.wheel_right - (s.v + s.omega * plant.half_track) / plant.radius;
+    const Real off_left = at.wheel_left - (s.v - s.omega * plant.half_track) / plant.radius;
     const Real terms[kCostTerms] = {e.x * e.x, e.y * e.y, e.theta * e.theta, off_right * off_right,
                                     off_left * off_left};
     for (int i = 0; i < kCostTerms; ++i) a.total += cost_weights[i] * terms[i];

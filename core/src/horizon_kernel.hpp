@@ -60,12 +60,28 @@ CDNC_LANES_INLINE lanes::Real<L> wrap_angle(lanes::Real<L> angle) {
   return angle - 2 * pi * lanes::ceil<L>((angle - pi) / (2 * pi));
 }
 
-//! tracking_error (controller.cpp) in lanes, eqs. 8–10.
+//! The reference at each lane's own sample.
 template <int L>
-CDNC_LANES_INLINE LaneError<L> tracking_error(const Reference& ref, int k, const LaneState<L>& s) {
-  const lanes::Real<L> dx = ref.x[k] - s.x;
-  const lanes::Real<L> dy = ref.y[k] - s.y;
-  return {dx * s.cos + dy * s.sin, dy * s.cos - dx * s.sin, wrap_angle<L>(ref.theta[k] - s.theta)};
+struct LaneReference {
+  lanes::Real<L> x, y, theta, wheel_right, wheel_left;
+  CDNC_LANES_INLINE LaneReference(const Reference& ref, const int* samples) {
+    for (int l = 0; l < L; ++l) {
+      const int k = samples[l];
+      x[l] = ref.x[k];
+      y[l] = ref.y[k];
+      theta[l] = ref.theta[k];
+      wheel_right[l] = ref.wheel_right[k];
+      wheel_left[l] = ref.wheel_left[k];
+    }
+  }
+};
+
+//! tracking_error (controller.cpp) in lanes, eqs. 8–10, with cos/sin of θ carried in `s`.
+template <int L>
+CDNC_LANES_INLINE LaneError<L> tracking_error(const LaneReference<L>& ref, const LaneState<L>& s) {
+  const lanes::Real<L> dx = ref.x - s.x;
+  const lanes::Real<L> dy = ref.y - s.y;
+  return {dx * s.cos + dy * s.sin, dy * s.cos - dx * s.sin, wrap_angle<L>(ref.theta - s.theta)};
 }
 
 //! The CDNC's memory in lanes: e(k−1) and the applied τ(k−1).
@@ -240,23 +256,11 @@ CDNC_LANES_INLINE void horizon_stream(const HorizonProblem& pb, const HorizonBat
     a.predicted -= a.live;  // live lanes are all ones: −1
     for (int l = 0; l < L; ++l) a.sample[l] += a.live[l] != 0;  // idle lanes stay in range
     const Mask diverged = ~is_finite<L>(a.state);
-    // The reference where each lane's robot now is.
-    Real ref_x, ref_y, ref_theta, ref_right, ref_left;
-    for (int l = 0; l < L; ++l) {
-      const int k = a.sample[l];
-      ref_x[l] = ref.x[k];
-      ref_y[l] = ref.y[k];
-      ref_theta[l] = ref.theta[k];
-      ref_right[l] = ref.wheel_right[k];
-      ref_left[l] = ref.wheel_left[k];
-    }
-    const Real dx = ref_x - a.state.x;
-    const Real dy = ref_y - a.state.y;
-    a.error = {dx * a.state.cos + dy * a.state.sin, dy * a.state.cos - dx * a.state.sin,
-               wrap_angle<L>(ref_theta - a.state.theta)};
+    const LaneReference<L> at(ref, a.sample);  // where each lane's robot now is
+    a.error = tracking_error<L>(at, a.state);
     const LaneError<L>& e = a.error;
-    const Real off_right = ref_right - (a.state.v + a.state.omega * model.half_track) * model.inv_radius;
-    const Real off_left = ref_left - (a.state.v - a.state.omega * model.half_track) * model.inv_radius;
+    const Real off_right = at.wheel_right - (a.state.v + a.state.omega * model.half_track) * model.inv_radius;
+    const Real off_left = at.wheel_left - (a.state.v - a.state.omega * model.half_track) * model.inv_radius;
     const Real terms[kCostTerms] = {e.x * e.x, e.y * e.y, e.theta * e.theta, off_right * off_right,
                                     off_left * off_left};
     for (int i = 0; i < kCostTerms; ++i) a.total += a.factor * pb.cost_weights[i] * terms[i];
