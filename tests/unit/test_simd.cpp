@@ -77,8 +77,9 @@ TEST_CASE("the lanes' sin and cos of a wrapped angle are the library's to within
   CHECK(worst < 2e-15);
   lanes::Real<1> sin, cos;
   lanes::sincos_wrapped<1>(lanes::Real<1>{0.0}, sin, cos);
-  CHECK(sin[0] == 0.0);
-  CHECK(cos[0] == 1.0);
+  const double sin0 = sin[0], cos0 = cos[0];  // doctest cannot hold a vector element by reference
+  CHECK(sin0 == 0.0);
+  CHECK(cos0 == 1.0);
 }
 
 TEST_CASE("every lane of a batch advances exactly as one robot does") {
