@@ -20,6 +20,27 @@
 
 namespace cdnc::detail {
 
+//! What shapes the online fitness (TuningParams): sample j of the horizon counts discount^(j−1)
+//! times the cost weights, the last adds the terminal cost, and the total is divided by
+//! normaliser = Σ discount^(j−1). plain() is MODEL.md's eq. 21 mean over the horizon.
+struct HorizonShaping {
+  std::array<double, kCostTerms> cost_weights = {1, 1, 1, 1, 1};
+  double terminal_weight = 0;
+  double discount = 1;
+  double normaliser = 1;
+
+  static HorizonShaping of(const TuningParams& tuning) {
+    HorizonShaping s{tuning.cost_weights, tuning.terminal_weight, tuning.discount, 0};
+    double factor = 1;  // exactly H when the discount is 1
+    for (int j = 1; j <= tuning.horizon; ++j, factor *= s.discount) s.normaliser += factor;
+    return s;
+  }
+  static HorizonShaping plain(int horizon) { return {{1, 1, 1, 1, 1}, 0, 1, static_cast<double>(horizon)}; }
+  bool is_plain() const {
+    return cost_weights == HorizonShaping{}.cost_weights && terminal_weight == 0 && discount == 1;
+  }
+};
+
 //! What every particle's horizon shares at sample k.
 struct HorizonProblem {
   const Config* config = nullptr;
@@ -27,12 +48,10 @@ struct HorizonProblem {
   const Reference* reference = nullptr;  ///< at least k + horizon + 1 samples
   int k = 0;
   RobotState state;         ///< of the real plant at k
+  Heading heading;          ///< cos and sin of state.theta
   TrackingError error;      ///< at k
   ControllerMemory memory;  ///< of the real run at k
-  std::array<double, kCostTerms> cost_weights = {1, 1, 1, 1, 1};
-  double terminal_weight = 0;
-  double discount = 1;
-  double normaliser = 1;  ///< Σ γ^(j−1), j = 1 … H
+  HorizonShaping shaping;
 };
 
 //! The particles to score: particle p has the `dimensions` parameters from
@@ -237,10 +256,10 @@ CDNC_LANES_INLINE void horizon_stream(const HorizonProblem& pb, const HorizonBat
   const int horizon = config.tuning.horizon;
   const bool network = config.controller.kind == ControllerKind::cdnc;
   const double limit = config.controller.torque_limit;
-  const Heading heading = Heading::of(pb.state.theta);
+  const HorizonShaping& shaping = pb.shaping;
 
   auto take = [&](Lanes<L>& lanes, int l) {  // the horizon's start, the same for every particle
-    return claim<L>(batch, lanes, l, pb.k, pb.normaliser, pb.state, heading, pb.error, pb.memory);
+    return claim<L>(batch, lanes, l, pb.k, shaping.normaliser, pb.state, pb.heading, pb.error, pb.memory);
   };
   Lanes<L> a;
   bool any_live = false;
@@ -263,18 +282,18 @@ CDNC_LANES_INLINE void horizon_stream(const HorizonProblem& pb, const HorizonBat
     const Real off_left = at.wheel_left - (a.state.v - a.state.omega * model.half_track) * model.inv_radius;
     const Real terms[kCostTerms] = {e.x * e.x, e.y * e.y, e.theta * e.theta, off_right * off_right,
                                     off_left * off_left};
-    for (int i = 0; i < kCostTerms; ++i) a.total += a.factor * pb.cost_weights[i] * terms[i];
+    for (int i = 0; i < kCostTerms; ++i) a.total += a.factor * shaping.cost_weights[i] * terms[i];
     const Mask last = a.predicted == horizon;
-    if (pb.terminal_weight > 0) {
-      a.total = last ? a.total + a.factor * pb.terminal_weight * (e.x * e.x + e.y * e.y) : a.total;
+    if (shaping.terminal_weight > 0) {
+      a.total = last ? a.total + a.factor * shaping.terminal_weight * (e.x * e.x + e.y * e.y) : a.total;
     }
     const Mask over = a.total >= a.total_bound;
-    a.factor *= pb.discount;
+    a.factor *= shaping.discount;
     // A lane is done when its prediction diverged, its total reached the bound (+∞ for both) or
     // its horizon is complete; it then takes the next particle.
     const Mask done = a.live & (diverged | over | last);
     if (!lanes::any<L>(done)) continue;
-    const Real fitness = (diverged | over) ? lanes::broadcast<L>(kInf) : a.total / pb.normaliser;
+    const Real fitness = (diverged | over) ? lanes::broadcast<L>(kInf) : a.total / shaping.normaliser;
     any_live = hand_over<L>(batch, a, done, fitness, advances, take);
   }
 }

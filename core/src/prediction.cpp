@@ -19,10 +19,6 @@ PredictionModel::PredictionModel(const RobotParams& robot, double sample_time, i
       half_radius(robot.wheel_radius / 2),
       radius_over_track(robot.wheel_radius / robot.track_width) {}
 
-WheelSpeeds PredictionModel::wheel_speeds(const RobotState& s) const {
-  return {(s.v + s.omega * half_track) * inv_radius, (s.v - s.omega * half_track) * inv_radius};
-}
-
 // The batch kernels' model with one lane, so that one robot and a lane of a batch integrate
 // bit for bit alike. With d = 0 and torques held, v and ω ramp linearly, so RK4's stage
 // headings are θ plus known small angles (δ2 = hω/2, δ3 = hω₂/2, δ4 = 2·δ3, ω₂ = ω + hα/2) and

@@ -42,25 +42,6 @@ int thread_count(const TuningOptions& options, int particles) {
   return std::clamp(threads, 1, particles);
 }
 
-//! What shapes the online fitness (TuningParams); `plain()` is eq. 21's mean over the horizon.
-struct Shaping {
-  std::array<double, kCostTerms> cost_weights = {1, 1, 1, 1, 1};
-  double terminal_weight = 0;
-  double discount = 1;
-  static Shaping of(const TuningParams& t) { return {t.cost_weights, t.terminal_weight, t.discount}; }
-  bool is_plain() const {
-    return cost_weights == Shaping{}.cost_weights && terminal_weight == 0 && discount == 1;
-  }
-};
-
-//! Σ γ^(j−1) for j = 1 … H; exactly H when γ = 1.
-double discount_sum(double discount, int horizon) {
-  if (discount == 1.0) return horizon;
-  double sum = 0, factor = 1;
-  for (int j = 1; j <= horizon; ++j, factor *= discount) sum += factor;
-  return sum;
-}
-
 //! The shared pool of the options (leased for the run), or one of this run's own.
 struct PoolChoice {
   PoolChoice(const TuningOptions& options, int particles) {
@@ -211,7 +192,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
   Random random(pso.seed);
   Swarm swarm = make_swarm(pso, random);
   std::vector<double> fitness, draws;
-  const Shaping shaped = Shaping::of(config.tuning);
+  const detail::HorizonShaping shaped = detail::HorizonShaping::of(config.tuning);
   const SimdPath simd = simd_path(options);
   // One slot a thread of the pool, one for the calling thread's reported best.
   std::vector<std::uint64_t> advances(static_cast<std::size_t>(pool.threads()), 0), reported(1, 0);
@@ -225,9 +206,8 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
   SimulationResult run = detail::run_real_plant(
       config, options.plant_robot ? *options.plant_robot : config.robot, grid, samples,
       [&](int k, const RobotState& state, const TrackingError& error) -> std::optional<Torques> {
-        detail::HorizonProblem problem{&config, &model, &ref, k, state, error, memory,
-                                       shaped.cost_weights, shaped.terminal_weight, shaped.discount,
-                                       discount_sum(shaped.discount, horizon)};
+        detail::HorizonProblem problem{&config, &model, &ref, k, state, Heading::of(state.theta),
+                                       error, memory, shaped};
         // The state has moved since the last sample: every personal best is scored afresh
         // (at k = 0 the personal bests are the initial positions).
         auto horizons = [&](const detail::HorizonBatch& batch, std::uint64_t& advanced) {
@@ -250,10 +230,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
         // Reported as eq. 21's plain mean over the horizon, whatever shapes the fitness.
         double best_mse = swarm.global_best_fitness();
         if (!shaped.is_plain()) {
-          problem.cost_weights = Shaping{}.cost_weights;
-          problem.terminal_weight = 0;
-          problem.discount = 1;
-          problem.normaliser = horizon;
+          problem.shaping = detail::HorizonShaping::plain(horizon);
           lone.col(0) = swarm.best_position.col(swarm.best);
           score(pool, simd, lone, nullptr, lone_fitness, reported, horizons);
           best_mse = lone_fitness[0];

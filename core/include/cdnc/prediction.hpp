@@ -24,8 +24,6 @@ struct PredictionModel {
   //! `heading` must hold cos/sin of state.theta and is kept in step with it.
   void advance(RobotState& state, Heading& heading, Torques torques) const;
 
-  WheelSpeeds wheel_speeds(const RobotState& state) const;
-
   int substeps;
   double h;                 ///< substep [s]
   double accel_per_torque;  ///< 1 / (m r)
