@@ -33,13 +33,13 @@ threshold.
 import json
 import math
 import os
-import subprocess
 import sys
 import time
 
 sys.dont_write_bytecode = True  # keep the source tree clean
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import reference_model as rm  # noqa: E402
+from check_simulate import rel_diff as col_diff, run_binary  # noqa: E402  (the same measure and runner)
 
 TOL = 1e-9
 
@@ -286,24 +286,6 @@ COMPARE_CASES = [
 ]
 
 KIND_ORDER = ["cdnc", "kanayama", "ramsete"]
-
-
-def run_binary(exe, request, command="simulate"):
-    proc = subprocess.run([exe, command, "-"], input=json.dumps(request),
-                          stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                          universal_newlines=True, timeout=60)
-    if proc.returncode != 0:
-        raise RuntimeError("cdnc exited %d: %s" % (proc.returncode, proc.stderr.strip()))
-    return json.loads(proc.stdout)
-
-
-def col_diff(a, b):
-    """check_simulate.py's measure: relative above 1, absolute below."""
-    if a is None or b is None:
-        return float("inf")
-    if math.isinf(a) or math.isinf(b) or math.isnan(a) or math.isnan(b):
-        return 0.0 if (a == b or (math.isnan(a) and math.isnan(b))) else float("inf")
-    return abs(a - b) / max(1.0, abs(a), abs(b))
 
 
 def metric_diff(a, b):
@@ -572,27 +554,13 @@ def main():
     start = time.time()
     failures = 0 if check_reference_figures() else 1
     worst = mworst = 0.0
-    for name, config, weights, torques in CASES:
+    checks = ([(name, lambda n=name, c=config, w=weights, t=torques: check_case(exe, n, c, w, t))
+               for name, config, weights, torques in CASES]
+              + [(name, lambda n=name, c=config: check_tune(exe, n, c)) for name, config in TUNE_CASES]
+              + [(name, lambda n=name, c=config: check_compare(exe, n, c)) for name, config in COMPARE_CASES])
+    for name, check in checks:
         try:
-            ok, w, mw = check_case(exe, name, config, weights, torques)
-            worst, mworst = max(worst, w), max(mworst, mw)
-            if not ok:
-                failures += 1
-        except Exception as exc:  # noqa: BLE001
-            print("FAIL %-44s error: %s" % (name, exc))
-            failures += 1
-    for name, config in TUNE_CASES:
-        try:
-            ok, w, mw = check_tune(exe, name, config)
-            worst, mworst = max(worst, w), max(mworst, mw)
-            if not ok:
-                failures += 1
-        except Exception as exc:  # noqa: BLE001
-            print("FAIL %-44s error: %s" % (name, exc))
-            failures += 1
-    for name, config in COMPARE_CASES:
-        try:
-            ok, w, mw = check_compare(exe, name, config)
+            ok, w, mw = check()
             worst, mworst = max(worst, w), max(mworst, mw)
             if not ok:
                 failures += 1

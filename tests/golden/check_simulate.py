@@ -104,8 +104,8 @@ CASES = [
 ]
 
 
-def run_binary(exe, request):
-    proc = subprocess.run([exe, "simulate", "-"], input=json.dumps(request),
+def run_binary(exe, request, command="simulate"):
+    proc = subprocess.run([exe, command, "-"], input=json.dumps(request),
                           stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                           universal_newlines=True, timeout=60)
     if proc.returncode != 0:
