@@ -18,23 +18,16 @@ const METRICS = ['mse', 'rms_position', 'max_position', 'rms_heading', 'iae_posi
 const KINDS = ['cdnc', 'kanayama', 'ramsete'];
 const chromium = await harness.prerequisites();
 
-let server, browser, page, base;
-let catalogue;
+let dashboard, browser, page, base, catalogue;
 let provoked400 = 0;   // "Failed to load resource ... 400" lines we cause on purpose
 
 before(async () => {
-  server = await harness.startServer('server-compare.log');
-  base = server.base;
-  browser = await harness.launchBrowser(chromium);
-  ({ page } = browser);
-  await page.goto(`${base}/`);
-  await page.waitForSelector('body[data-ready="true"]', { timeout: 10000 });
-  catalogue = new Map((await (await fetch(`${base}/api/controllers`)).json()).controllers.map((c) => [c.kind, c]));
+  dashboard = await harness.openDashboard(chromium, 'server-compare.log');
+  ({ browser, page, base, catalogue } = dashboard);
 });
 
 after(async () => {
-  await browser?.close();
-  await server?.stop();
+  await dashboard?.close();
 });
 
 const shot = (name, fullPage = false) => harness.shot(page, name, fullPage);

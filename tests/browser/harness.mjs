@@ -124,6 +124,25 @@ export async function launchBrowser(chromium, viewport = { width: 1400, height: 
   };
 }
 
+//! A server and a browser on its dashboard, ready (body[data-ready]); the controller catalogue
+//! of GET /api/controllers by kind. close() stops both.
+export async function openDashboard(chromium, logName) {
+  const server = await startServer(logName);
+  const browser = await launchBrowser(chromium);
+  const { page } = browser;
+  await page.goto(`${server.base}/`);
+  await page.waitForSelector('body[data-ready="true"]', { timeout: 10000 });
+  const catalogue = new Map((await (await fetch(`${server.base}/api/controllers`)).json()).controllers
+    .map((c) => [c.kind, c]));
+  return {
+    server, browser, page, base: server.base, catalogue,
+    async close() {
+      await browser.close();
+      await server.stop();
+    },
+  };
+}
+
 //! Sets a form field by its dotted key (a select or an input); a hidden field is left alone.
 export async function setField(page, key, value) {
   const sel = `[data-field="${key}"]`;

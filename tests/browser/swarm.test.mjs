@@ -13,21 +13,15 @@ import * as harness from './harness.mjs';
 
 const chromium = await harness.prerequisites();
 
-let server, browser, page, base, catalogue;
+let dashboard, browser, page, base, catalogue;
 
 before(async () => {
-  server = await harness.startServer('server-swarm.log');
-  base = server.base;
-  browser = await harness.launchBrowser(chromium);
-  ({ page } = browser);
-  await page.goto(`${base}/`);
-  await page.waitForSelector('body[data-ready="true"]', { timeout: 10000 });
-  catalogue = new Map((await (await fetch(`${base}/api/controllers`)).json()).controllers.map((c) => [c.kind, c]));
+  dashboard = await harness.openDashboard(chromium, 'server-swarm.log');
+  ({ browser, page, base, catalogue } = dashboard);
 });
 
 after(async () => {
-  await browser?.close();
-  await server?.stop();
+  await dashboard?.close();
 });
 
 const shot = (name, fullPage = false) => harness.shot(page, name, fullPage);
