@@ -1,21 +1,12 @@
 """End-to-end checks of the cdnc command line: output documents, exit status 2 with a message
 naming the field for bad input, and byte-identical tuning output for any thread count."""
 import json
-import subprocess
+import os
 import sys
 
-CDNC = sys.argv[1]
-failures = 0
-
-
-def run(args, stdin=""):
-    return subprocess.run([CDNC, *args], input=stdin, capture_output=True, text=True, timeout=120)
-
-
-def check(name, ok, detail=""):
-    global failures
-    print(("PASS " if ok else "FAIL ") + name + ("" if ok else ": " + detail))
-    failures += 0 if ok else 1
+sys.dont_write_bytecode = True  # keep the source tree clean
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from harness import CDNC, check, finish, run  # noqa: E402
 
 
 COLUMNS = ("t x y theta v omega wheel_right wheel_left tau_right tau_left x_ref y_ref theta_ref "
@@ -153,4 +144,4 @@ for entry in entries:
           one.returncode == 0 and tuned["weights"] == entry["weights"] and tuned["mse"] == entry["mse"]
           and tuned["metrics"] == entry["metrics"], one.stderr)
 
-sys.exit(1 if failures else 0)
+finish()

@@ -9,18 +9,9 @@ import pty
 import subprocess
 import sys
 
-CDNC = sys.argv[1]
-failures = 0
-
-
-def run(args, stdin=""):
-    return subprocess.run([CDNC, *args], input=stdin, capture_output=True, text=True, timeout=300)
-
-
-def check(name, ok, detail=""):
-    global failures
-    print(("PASS " if ok else "FAIL ") + name + ("" if ok else ": " + str(detail)[:400]))
-    failures += 0 if ok else 1
+sys.dont_write_bytecode = True  # keep the source tree clean
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from harness import CDNC, check, finish, run  # noqa: E402
 
 
 METRICS = ["mse", "rms_position", "max_position", "rms_heading", "iae_position", "effort", "saturated",
@@ -219,4 +210,4 @@ os.close(master)
 check("on a terminal, stderr shows a progress bar ending at 41/41", b"41/41" in bar and b"#" in bar, bar[-200:])
 check("the progress bar leaves stdout unchanged", stdout.decode() == whole)
 
-sys.exit(1 if failures else 0)
+finish()
