@@ -23,8 +23,11 @@ TORQUE_BOX = {"lower": [-3.0] * 9 + [-1.0] * 6 + [0.0, 0.0],                    
 
 def variant(box, **tuning):
     base = {"warmup_iterations": 375, "rescatter": True, "terminal_weight": 0, "discount": 1,
-            "cost_weights": [1, 1, 1, 1, 1]}
+            "first_weight": 1, "horizon_cost_weights": [1, 1, 1, 1, 1], "cost_weights": [1, 1, 1, 1, 1]}
     return {"pso": dict(box), "tuning": {**base, **tuning}}
+
+
+PATH = [50, 50, 5, 1, 1]  # horizon_cost_weights: the path's terms up, the wheels' as eq. 21
 
 
 # name → (description, overlay). Every overlay sets every field that differs between rows, so a
@@ -40,7 +43,18 @@ VARIANTS = {
     "box-T200": ("± 1 box + terminal_weight 200", variant(TORQUE_BOX, terminal_weight=200)),
     "box-T200-g0.9": ("± 1 box + terminal_weight 200 + discount 0.9", variant(TORQUE_BOX, terminal_weight=200, discount=0.9)),
     "box-T1000-g0.9": ("± 1 box + terminal_weight 1000 + discount 0.9", variant(TORQUE_BOX, terminal_weight=1000, discount=0.9)),
-    "default": ("± 1 box + terminal_weight 500 + discount 0.95 (the default)", {}),
+    "issue12": ("± 1 box + terminal_weight 500 + discount 0.95 (issue 12's swarm-series default)",
+                variant(TORQUE_BOX, terminal_weight=500, discount=0.95)),
+    "fw5": ("issue12 + first_weight 5", variant(TORQUE_BOX, terminal_weight=500, discount=0.95, first_weight=5)),
+    "fw20": ("issue12 + first_weight 20", variant(TORQUE_BOX, terminal_weight=500, discount=0.95, first_weight=20)),
+    "fw20-path": ("issue12 + first_weight 20 + horizon_cost_weights 50, 50, 5, 1, 1",
+                  variant(TORQUE_BOX, terminal_weight=500, discount=0.95, first_weight=20, horizon_cost_weights=PATH)),
+    "g0.9-path": ("issue12 + discount 0.9 + horizon_cost_weights 50, 50, 5, 1, 1",
+                  variant(TORQUE_BOX, terminal_weight=500, discount=0.9, horizon_cost_weights=PATH)),
+    "fw20-g0.9": ("issue12 + first_weight 20 + discount 0.9",
+                  variant(TORQUE_BOX, terminal_weight=500, discount=0.9, first_weight=20)),
+    "default": ("± 1 box + terminal_weight 500 + discount 0.9 + first_weight 20 + horizon_cost_weights "
+                "50, 50, 5, 1, 1 (the default)", {}),
 }
 
 

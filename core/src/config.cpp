@@ -122,6 +122,10 @@ void validate(const Config& c) {
     throw ConfigError("tuning.discount",
                       "tuning.discount must be greater than 0 and at most 1, got " + format(t.discount));
   }
+  require_positive_at_most("tuning.first_weight", t.first_weight, 1e6);
+  for (int i = 0; i < kCostTerms; ++i) {
+    require_between(indexed("tuning.horizon_cost_weights", i), t.horizon_cost_weights[i], 0.0, 1e6);
+  }
   for (int i = 0; i < kCostTerms; ++i) {
     require_between(indexed("tuning.cost_weights", i), t.cost_weights[i], 0.0, 1e6);
   }

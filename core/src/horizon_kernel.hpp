@@ -21,23 +21,27 @@
 namespace cdnc::detail {
 
 //! What shapes the online fitness (TuningParams): sample j of the horizon counts discount^(j−1)
-//! times the cost weights, the last adds the terminal cost, and the total is divided by
-//! normaliser = Σ discount^(j−1). plain() is MODEL.md's eq. 21 mean over the horizon.
+//! (the first first_weight instead of 1) times the cost weights (cost_weights times
+//! horizon_cost_weights), the last adds the terminal cost, and the total is divided by
+//! normaliser = the sum of those factors. plain() is MODEL.md's eq. 21 mean over the horizon.
 struct HorizonShaping {
   std::array<double, kCostTerms> cost_weights = {1, 1, 1, 1, 1};
   double terminal_weight = 0;
   double discount = 1;
+  double first_weight = 1;
   double normaliser = 1;
 
   static HorizonShaping of(const TuningParams& tuning) {
-    HorizonShaping s{tuning.cost_weights, tuning.terminal_weight, tuning.discount, 0};
-    double factor = 1;  // exactly H when the discount is 1
-    for (int j = 1; j <= tuning.horizon; ++j, factor *= s.discount) s.normaliser += factor;
+    HorizonShaping s{tuning.cost_weights, tuning.terminal_weight, tuning.discount, tuning.first_weight, 0};
+    for (int i = 0; i < kCostTerms; ++i) s.cost_weights[i] *= tuning.horizon_cost_weights[i];
+    double factor = 1;  // exactly H when the discount and the first weight are 1
+    for (int j = 1; j <= tuning.horizon; ++j, factor *= s.discount) s.normaliser += j == 1 ? s.first_weight : factor;
     return s;
   }
-  static HorizonShaping plain(int horizon) { return {{1, 1, 1, 1, 1}, 0, 1, static_cast<double>(horizon)}; }
+  static HorizonShaping plain(int horizon) { return {{1, 1, 1, 1, 1}, 0, 1, 1, static_cast<double>(horizon)}; }
   bool is_plain() const {
-    return cost_weights == HorizonShaping{}.cost_weights && terminal_weight == 0 && discount == 1;
+    return cost_weights == HorizonShaping{}.cost_weights && terminal_weight == 0 && discount == 1 &&
+           first_weight == 1;
   }
 };
 
@@ -208,7 +212,7 @@ CDNC_LANES_INLINE bool claim(const HorizonBatch& batch, Lanes<L>& a, int l, int 
   a.live[l] = -1;
   a.predicted[l] = 0;
   a.total[l] = 0;
-  a.factor[l] = 1;  // γ^(j−1)
+  a.factor[l] = 1;  // the horizon's take sets its first weight
   a.total_bound[l] = (batch.bounds != nullptr ? batch.bounds[p] : kInf) * bound_scale;
   const double fields[] = {state.x, state.y, state.theta, state.v, state.omega, heading.cos, heading.sin};
   lanes::Real<L>* lane_state[] = {&a.state.x, &a.state.y, &a.state.theta, &a.state.v, &a.state.omega,
@@ -259,7 +263,9 @@ CDNC_LANES_INLINE void horizon_stream(const HorizonProblem& pb, const HorizonBat
   const HorizonShaping& shaping = pb.shaping;
 
   auto take = [&](Lanes<L>& lanes, int l) {  // the horizon's start, the same for every particle
-    return claim<L>(batch, lanes, l, pb.k, shaping.normaliser, pb.state, pb.heading, pb.error, pb.memory);
+    const bool claimed = claim<L>(batch, lanes, l, pb.k, shaping.normaliser, pb.state, pb.heading, pb.error, pb.memory);
+    lanes.factor[l] = shaping.first_weight;  // sample 1's, then γ^(j−1)
+    return claimed;
   };
   Lanes<L> a;
   bool any_live = false;
@@ -288,7 +294,8 @@ CDNC_LANES_INLINE void horizon_stream(const HorizonProblem& pb, const HorizonBat
       a.total = last ? a.total + a.factor * shaping.terminal_weight * (e.x * e.x + e.y * e.y) : a.total;
     }
     const Mask over = a.total >= a.total_bound;
-    a.factor *= shaping.discount;
+    // γ^(j−1) from the second sample on, the same chain of products whatever the first weight.
+    a.factor = a.predicted == 1 ? lanes::broadcast<L>(shaping.discount) : a.factor * shaping.discount;
     // A lane is done when its prediction diverged, its total reached the bound (+∞ for both) or
     // its horizon is complete; it then takes the next particle.
     const Mask done = a.live & (diverged | over | last);

@@ -185,6 +185,10 @@ void read_config(const json& doc, Config& c, const std::vector<std::string>& ext
       {"warmup_iterations", int_into(c.tuning.warmup_iterations)},
       {"terminal_weight", number_into(c.tuning.terminal_weight)},
       {"discount", number_into(c.tuning.discount)},
+      {"first_weight", number_into(c.tuning.first_weight)},
+      {"horizon_cost_weights", [&](const json& v, const std::string& f) {
+         c.tuning.horizon_cost_weights = read_numbers<kCostTerms>(v, f);
+       }},
       {"rescatter", [&](const json& v, const std::string& f) {
          if (!v.is_boolean()) wrong_type(f, "true or false", v);
          c.tuning.rescatter = v.get<bool>();
@@ -382,6 +386,8 @@ json config_to_json(const Config& c) {
         {"rescatter", c.tuning.rescatter},
         {"terminal_weight", c.tuning.terminal_weight},
         {"discount", c.tuning.discount},
+        {"first_weight", c.tuning.first_weight},
+        {"horizon_cost_weights", c.tuning.horizon_cost_weights},
         {"cost_weights", c.tuning.cost_weights}}},
       {"scorecard", {{"settle_time", c.scorecard.settle_time}}},
   };

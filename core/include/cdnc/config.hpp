@@ -73,8 +73,9 @@ struct TuningParams {
   int horizon = 20; ///< samples predicted per fitness evaluation (online)
   std::array<double, kCostTerms> cost_weights = {1, 1, 1, 1, 1}; ///< shape the fitness only
   // Extensions to MODEL.md's online tuning (README, "Tuning"). MODEL.md's plain algorithm:
-  // warmup_iterations = pso.iterations, rescatter = false, terminal_weight = 0, discount = 1
-  // (and, for the CDNC, MODEL.md's ±3 box for all 15 network weights in pso.lower/upper).
+  // warmup_iterations = pso.iterations, rescatter = false, terminal_weight = 0, discount = 1,
+  // first_weight = 1, horizon_cost_weights all 1 (and, for the CDNC, MODEL.md's ±3 box for all
+  // 15 network weights in pso.lower/upper).
   int warmup_iterations = 375; ///< online: PSO iterations at sample 0, robot and swarm both new
   bool rescatter = true;       ///< online: every pso.iterations moves, every particle but the
                                ///< global best's restarts at a random position at rest (personal
@@ -83,8 +84,17 @@ struct TuningParams {
   //! added to the fitness's sum before dividing by H [1/m²·(unit of c)]; 0 is MODEL.md's fitness.
   double terminal_weight = 500.0;
   //! online: the j-th predicted sample (j = 1 … H) counts γ^(j−1) in the fitness, a weighted
-  //! mean Σ γ^(j−1) c(k+j) / Σ γ^(j−1) (the terminal cost counts γ^(H−1) too); 1 is MODEL.md's mean.
-  double discount = 0.95;
+  //! mean Σ γ^(j−1) c(k+j) / Σ γ^(j−1) (the terminal cost counts γ^(H−1) too; the first sample
+  //! first_weight instead of γ⁰, in both sums); 1 is MODEL.md's mean.
+  double discount = 0.9;
+  //! online: the first predicted sample counts first_weight instead of 1 (the later ones keep
+  //! γ^(j−1)) [1]. Only the first sample's torques are ever applied, and the wheel speeds at k+1
+  //! they give are predicted exactly (the disturbance acts on the pose only); 1 is MODEL.md's.
+  double first_weight = 20.0;
+  //! online: the horizon fitness weighs the terms e_x², e_y², e_θ², right and left wheel of each
+  //! predicted c(k+j) by these, times cost_weights [1]; all 1 is MODEL.md's. The default keeps
+  //! the robot on the path while the first weight and the discount chase the wheel speeds.
+  std::array<double, kCostTerms> horizon_cost_weights = {50, 50, 5, 1, 1};
 };
 
 //! The figures that judge a run (BASELINES.md, "Scorecard").
