@@ -34,9 +34,16 @@ TEST_CASE("config round-trips through JSON with every field filled in") {
   c.pso.seed = 123456789012345ULL;
   c.tuning.mode = TuningMode::offline;
   c.tuning.rescatter = false;
+  c.tuning.first_weight = 3.5;
+  c.tuning.horizon_cost_weights = {9, 8, 7, 6, 0.5};
   const json doc = io::config_to_json(c);
   CHECK(doc["pso"]["lower"].size() == 17);
   CHECK(doc["tuning"]["cost_weights"].size() == 5);
+  CHECK(doc["tuning"]["first_weight"] == 3.5);
+  CHECK(doc["tuning"]["horizon_cost_weights"] == json::array({9, 8, 7, 6, 0.5}));
+  const Config back = io::config_from_json(doc);
+  CHECK(back.tuning.first_weight == 3.5);
+  CHECK(back.tuning.horizon_cost_weights == c.tuning.horizon_cost_weights);
   CHECK(io::config_to_json(io::config_from_json(doc)) == doc);
 }
 
@@ -53,6 +60,8 @@ TEST_CASE("input errors name the dotted field") {
   CHECK(field_of(config(R"({"trajectory": {"kind": "square"}})")).find("trajectory.kind must be one of") != std::string::npos);
   CHECK(field_of(config(R"({"tuning": {"mode": "sometimes"}})")).find("tuning.mode must be \"online\" or \"offline\"") != std::string::npos);
   CHECK(field_of(config(R"({"tuning": {"rescatter": 1}})")) == "tuning.rescatter: tuning.rescatter must be true or false, got a number");
+  CHECK(field_of(config(R"({"tuning": {"first_weight": "20"}})")).rfind("tuning.first_weight: ", 0) == 0);
+  CHECK(field_of(config(R"({"tuning": {"horizon_cost_weights": [1, 1, 1]}})")).rfind("tuning.horizon_cost_weights: ", 0) == 0);
   CHECK(field_of(config(R"({"pso": {"seed": -1}})")).rfind("pso.seed:", 0) == 0);
   CHECK(field_of(config("{\"robot\": ")).rfind(": malformed JSON", 0) == 0);
   CHECK(field_of(config("[1, 2]")) == ": the document must be a JSON object, got an array");

@@ -201,6 +201,80 @@ TEST_CASE("an episode lane scores what episode_cost scores, to 1e-9 relative, bo
   }
 }
 
+TEST_CASE("a horizon lane scores the shaped fitness written out by hand, first weight and all") {
+  // The fitness (TuningParams): Σ_j f_j Σ_i cost_weights_i · horizon_cost_weights_i · term_i(k+j)
+  // plus f_H · terminal_weight · (e_x² + e_y²)(k+H), over Σ_j f_j, with f_1 = first_weight and
+  // f_j = discount^(j−1) after; predicted by hand with the scalar model and controller.
+  Config config;
+  config.tuning.horizon = 6;
+  config.tuning.first_weight = 7;
+  config.tuning.discount = 0.8;
+  config.tuning.terminal_weight = 300;
+  config.tuning.horizon_cost_weights = {50, 40, 5, 2, 1};
+  config.tuning.cost_weights = {1, 2, 1, 1, 3};
+  const RunGrid grid = make_run_grid(config, config.tuning.horizon);
+  const PredictionModel model(config.robot, config.sample_time, config.substeps);
+  const int k = 3;
+  const RobotState start{0.25, -0.05, -1.3, 0.1, -0.2};
+  const TrackingError error = tracking_error(grid.reference, k, start);
+  const ControllerMemory memory{{0.02, -0.01, 0.1}, {0.05, -0.02}};
+  Random random(5);
+  Swarm::Matrix columns(kWeightCount, 5);
+  for (int p = 0; p < columns.cols(); ++p) {
+    for (int d = 0; d < kWeightCount; ++d) columns(d, p) = (d >= 15 ? 0.5 : 0.4) * random.uniform();
+  }
+  std::vector<double> expected(static_cast<std::size_t>(columns.cols()));
+  for (int p = 0; p < columns.cols(); ++p) {
+    const Weights w = Swarm::weights_of(columns, p);
+    RobotState state = start;
+    Heading heading = Heading::of(state.theta);
+    TrackingError e = error;
+    ControllerMemory m = memory;
+    double total = 0, norm = 0;
+    for (int j = 1; j <= config.tuning.horizon; ++j) {
+      const Torques tau = control(config, w, control_input(grid.reference, k + j - 1, state, e), m);
+      model.advance(state, heading, tau);
+      e = tracking_error(grid.reference, k + j, state);
+      const auto terms = cost_terms(grid.reference, k + j, e, wheel_speeds(config.robot, state));
+      const double f = j == 1 ? config.tuning.first_weight : std::pow(config.tuning.discount, j - 1);
+      for (int i = 0; i < kCostTerms; ++i) {
+        total += f * config.tuning.cost_weights[i] * config.tuning.horizon_cost_weights[i] * terms[i];
+      }
+      if (j == config.tuning.horizon) total += f * config.tuning.terminal_weight * (e.x * e.x + e.y * e.y);
+      norm += f;
+    }
+    expected[p] = total / norm;
+  }
+  const detail::HorizonProblem problem{&config, &model, &grid.reference, k, start, Heading::of(start.theta),
+                                       error, memory, detail::HorizonShaping::of(config.tuning)};
+  for (SimdPath path : supported_paths()) {
+    std::vector<double> fitness(expected.size());
+    std::atomic<int> next{0};
+    const detail::HorizonBatch batch{columns.data(), kWeightCount, nullptr, fitness.data(),
+                                     static_cast<int>(columns.cols()), &next};
+    std::uint64_t advances = 0;
+    detail::evaluate_horizons(path, problem, batch, advances);
+    for (std::size_t p = 0; p < expected.size(); ++p) {
+      CAPTURE(to_string(path));
+      CAPTURE(p);
+      CHECK(std::abs(fitness[p] - expected[p]) <= 1e-9 * expected[p]);
+    }
+    CHECK(advances == expected.size() * static_cast<std::uint64_t>(config.tuning.horizon));
+  }
+  // The same weights under first_weight 1 score otherwise: the weight reaches the fitness.
+  Config unweighted = config;
+  unweighted.tuning.first_weight = 1;
+  detail::HorizonProblem other = problem;
+  other.shaping = detail::HorizonShaping::of(unweighted.tuning);
+  std::vector<double> fitness(expected.size());
+  std::atomic<int> next{0};
+  const detail::HorizonBatch batch{columns.data(), kWeightCount, nullptr, fitness.data(),
+                                   static_cast<int>(columns.cols()), &next};
+  std::uint64_t advances = 0;
+  detail::evaluate_horizons(SimdPath::scalar, other, batch, advances);
+  for (std::size_t p = 0; p < expected.size(); ++p) CHECK(std::abs(fitness[p] - expected[p]) > 1e-6 * expected[p]);
+}
+
 TEST_CASE("tuning is byte-identical on every SIMD path, for every kind, both modes and any thread count") {
   for (ControllerKind kind : kControllerKinds) {
    for (TuningMode mode : {TuningMode::online, TuningMode::offline}) {

@@ -1,5 +1,6 @@
 #include <doctest/doctest.h>
 
+#include <array>
 #include <atomic>
 #include <cstring>
 #include <thread>
@@ -21,6 +22,14 @@ Config small(TuningMode mode) {
   c.tuning.horizon = 5;
   c.tuning.warmup_iterations = 10;
   return c;
+}
+
+//! MODEL.md's fitness, eq. 21's plain mean over the horizon (the rest of the defaults kept).
+void plain_fitness(Config& c) {
+  c.tuning.terminal_weight = 0;
+  c.tuning.discount = 1;
+  c.tuning.first_weight = 1;
+  c.tuning.horizon_cost_weights = {1, 1, 1, 1, 1};
 }
 
 }  // namespace
@@ -164,8 +173,7 @@ TEST_CASE("swarm series: one record per offline iteration, none for the final ru
 
 TEST_CASE("swarm series: one record per online sample, before its sample, at its time") {
   Config config = small(TuningMode::online);
-  config.tuning.terminal_weight = 0;  // MODEL.md's fitness: the swarm's best is the reported figure
-  config.tuning.discount = 1;
+  plain_fitness(config);  // MODEL.md's fitness: the swarm's best is the reported figure
   std::vector<SwarmRecord> seen;
   int samples = 0;
   TuningObserver observer;
@@ -208,21 +216,34 @@ TEST_CASE("swarm series: one record per online sample, before its sample, at its
   }
 }
 
-TEST_CASE("fitness shaping: the terminal cost and the discount change the search, the reported figure stays eq. 21's") {
+TEST_CASE("fitness shaping: each extension changes the search, deterministically, and the reported figure stays eq. 21's") {
   Config config = small(TuningMode::online);
-  config.tuning.terminal_weight = 0;
-  config.tuning.discount = 1;
+  plain_fitness(config);
   const TuningResult plain = tune(config);
   for (std::size_t k = 0; k < plain.swarm.size(); ++k) CHECK(plain.swarm[k].best_fitness == plain.iterations[k].best_mse);
-  for (const auto& shaping : {std::pair{50.0, 1.0}, {0.0, 0.8}, {200.0, 0.9}}) {
-    const double terminal = shaping.first;  // plain variables: clang cannot capture a binding
-    const double discount = shaping.second;
-    CAPTURE(terminal);
-    CAPTURE(discount);
-    config.tuning.terminal_weight = terminal;
-    config.tuning.discount = discount;
+  struct Shaping {
+    const char* name;
+    double terminal, discount, first;
+    std::array<double, kCostTerms> path;
+  };
+  const Shaping shapings[] = {
+      {"terminal cost", 50.0, 1.0, 1.0, {1, 1, 1, 1, 1}},
+      {"discount", 0.0, 0.8, 1.0, {1, 1, 1, 1, 1}},
+      {"terminal cost and discount", 200.0, 0.9, 1.0, {1, 1, 1, 1, 1}},
+      {"first weight", 0.0, 1.0, 20.0, {1, 1, 1, 1, 1}},
+      {"first weight below 1", 0.0, 1.0, 0.25, {1, 1, 1, 1, 1}},
+      {"horizon cost weights", 0.0, 1.0, 1.0, {50, 50, 5, 1, 1}},
+      {"the default's kind", 500.0, 0.9, 20.0, {50, 50, 5, 1, 1}},
+  };
+  for (const Shaping& shaping : shapings) {
+    CAPTURE(shaping.name);
+    config.tuning.terminal_weight = shaping.terminal;
+    config.tuning.discount = shaping.discount;
+    config.tuning.first_weight = shaping.first;
+    config.tuning.horizon_cost_weights = shaping.path;
     const TuningResult shaped = tune(config, {}, {.threads = 1});
     CHECK(same_bits(shaped, tune(config, {}, {.threads = 2})));
+    CHECK(same_bits(shaped, tune(config, {}, {.threads = 3})));
     CHECK_FALSE(same_bits(shaped, plain));
     // The swarm's figure is the shaped fitness, the iteration record eq. 21's plain mean of the
     // same weights: they differ.
@@ -230,7 +251,7 @@ TEST_CASE("fitness shaping: the terminal cost and the discount change the search
     for (std::size_t k = 0; k < shaped.swarm.size(); ++k) differ += shaped.swarm[k].best_fitness != shaped.iterations[k].best_mse;
     CHECK(differ > 15);
     // A terminal cost only adds (so the shaped figure is the higher one with γ = 1).
-    if (discount == 1.0) {
+    if (shaping.discount == 1.0 && shaping.first == 1.0 && shaping.path == std::array<double, kCostTerms>{1, 1, 1, 1, 1}) {
       for (std::size_t k = 0; k < shaped.swarm.size(); ++k) CHECK(shaped.swarm[k].best_fitness >= shaped.iterations[k].best_mse);
     }
   }
