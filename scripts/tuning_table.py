@@ -105,7 +105,8 @@ def main():
     parser.add_argument("--per-seed", action="store_true", help="also print each seed's MSE")
     args = parser.parse_args()
 
-    print("| variant | seeds 1–10: median MSE | worst | median RMS pos. [cm] | seeds 1–40: median MSE "
+    given = f"{args.seeds[0]}–{args.seeds[-1]}"
+    print(f"| variant | seeds 1–10: median MSE | worst | median RMS pos. [cm] | seeds {given}: median MSE "
           "| worst | median RMS pos. [cm] | worst RMS pos. [cm] | evaluations per run |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
     for spec in args.variant:
@@ -120,9 +121,10 @@ def main():
         resolved = json.loads(subprocess.run([args.cdnc, "config"], capture_output=True, text=True).stdout)
         cost = evaluations(merge(resolved, overlay), len(docs[0]["samples"]["t"]))
         first = [d for s, d in zip(args.seeds, docs) if s <= 10]
-        a = summary(first) if first else (float("nan"),) * 4
         b = summary(docs)
-        print(f"| {description} | {a[0]:.3f} | {a[1]:.3f} | {a[2]:.1f} | {b[0]:.3f} | {b[1]:.3f} | "
+        # Without any of seeds 1-10 (e.g. --seeds 41-80, the check on unseen seeds) those cells are empty.
+        a = f"{summary(first)[0]:.3f} | {summary(first)[1]:.3f} | {summary(first)[2]:.1f}" if first else "– | – | –"
+        print(f"| {description} | {a} | {b[0]:.3f} | {b[1]:.3f} | "
               f"{b[2]:.1f} | {b[3]:.1f} | {cost:,} |", flush=True)
         if args.per_seed:
             print("  " + " ".join(f"{s}:{d['mse']:.3f}/{d['metrics']['rms_position'] * 100:.0f}"
