@@ -60,6 +60,12 @@ CDNC_LANES_INLINE bool any(Mask<L> m) {
   return m[0] != 0;
 }
 
+//! Whether every lane of the mask is set.
+template <int L>
+CDNC_LANES_INLINE bool all(Mask<L> m) {
+  return !any<L>(~m);
+}
+
 //! Reinterprets the bits (no conversion).
 template <int L>
 CDNC_LANES_INLINE Mask<L> bits_of(Real<L> x) {

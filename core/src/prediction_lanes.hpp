@@ -21,15 +21,19 @@ struct LaneHeading {
   lanes::Real<L> cos, sin;
 };
 
-//! cos δ and sin δ by Taylor polynomials (exact to rounding for |δ| ≤ 0.3, the size of one
-//! substep's turn), the library in the lanes beyond.
-template <int L>
+//! The largest turn rotation() computes by its polynomials.
+constexpr double kPolynomialTurn = 0.3;
+
+//! cos δ and sin δ by Taylor polynomials (exact to rounding for |δ| ≤ kPolynomialTurn, the
+//! size of one substep's turn), the library in the lanes beyond; `kNarrow`: no lane is beyond.
+template <int L, bool kNarrow = false>
 CDNC_LANES_INLINE LaneHeading<L> rotation(lanes::Real<L> delta) {
   const lanes::Real<L> z = delta * delta;
   LaneHeading<L> r;
   r.sin = delta * (1 + z * (-1.0 / 6 + z * (1.0 / 120 + z * (-1.0 / 5040 + z * (1.0 / 362880 + z * (-1.0 / 39916800))))));
   r.cos = 1 + z * (-0.5 + z * (1.0 / 24 + z * (-1.0 / 720 + z * (1.0 / 40320 + z * (-1.0 / 3628800 + z * (1.0 / 479001600))))));
-  const lanes::Mask<L> wide = lanes::abs<L>(delta) > 0.3;
+  if constexpr (kNarrow) return r;
+  const lanes::Mask<L> wide = lanes::abs<L>(delta) > kPolynomialTurn;
   if (lanes::any<L>(wide)) {
     for (int l = 0; l < L; ++l) {
       if (wide[l]) {
@@ -70,23 +74,35 @@ CDNC_LANES_INLINE void clamp_wheels(const PredictionModel& m, LaneState<L>& s) {
   s.omega = outside ? m.radius_over_track * (right_clamped - left_clamped) : s.omega;
 }
 
-//! One sample with the torques held, as PredictionModel::advance explains.
+//! Whether, in every lane, no substep of the sample can turn by more than kPolynomialTurn or
+//! reach the wheel limit. While no wheel clamps, v and ω change linearly over the sample, and
+//! the clamp never raises |v ± ωL/2| or |ω|; so their size at the sample's start plus the
+//! whole sample's change bounds every substep's (with a margin for rounding). A NaN fails.
 template <int L>
-CDNC_LANES_INLINE void advance(const PredictionModel& m, LaneState<L>& s, lanes::Real<L> tau_right,
-                               lanes::Real<L> tau_left) {
+CDNC_LANES_INLINE bool calm_sample(const PredictionModel& m, const LaneState<L>& s, lanes::Real<L> accel,
+                                   lanes::Real<L> angular_accel) {
+  using lanes::abs;
+  constexpr double kMargin = 1 - 1e-9;
+  const double span = m.substeps * m.h;
+  const lanes::Real<L> omega = abs<L>(s.omega) + span * abs<L>(angular_accel);  // ≥ every |ω|
+  const lanes::Real<L> turn = m.h / 2 * (omega + m.h / 2 * abs<L>(angular_accel));  // ≥ every |h/2 · ω_mid|
+  const lanes::Real<L> wheel = (abs<L>(s.v) + span * abs<L>(accel) + omega * m.half_track) * m.inv_radius;
+  return lanes::all<L>((turn <= kPolynomialTurn * kMargin) & (wheel <= m.max_wheel_speed * kMargin));
+}
+
+//! The substeps of advance(); `kCalm`: calm_sample holds, so no lane needs the library's turn
+//! or the clamp, and the checks for them are left out (the same numbers either way).
+template <int L, bool kCalm>
+CDNC_LANES_INLINE void substeps(const PredictionModel& m, LaneState<L>& s, lanes::Real<L> accel,
+                                lanes::Real<L> angular_accel, const LaneHeading<L>& back) {
   using Real = lanes::Real<L>;
   const double h = m.h;
-  const Real accel = (tau_right + tau_left) * m.accel_per_torque;
-  const Real angular_accel = (tau_right - tau_left) * m.alpha_per_torque;
-  // δ3 − δ2 = (h/2)² α whatever ω is, so the second stage's heading is the third's turned back
-  // by a rotation fixed for the whole sample: one polynomial a substep instead of two.
-  const LaneHeading<L> back = rotation<L>(-(h / 2) * (h / 2) * angular_accel);
   for (int j = 0; j < m.substeps; ++j) {
     const LaneHeading<L> heading{s.cos, s.sin};
     const Real v_mid = s.v + h / 2 * accel;
     const Real v_end = s.v + h * accel;
     const Real omega_mid = s.omega + h / 2 * angular_accel;
-    const LaneHeading<L> half3 = rotation<L>(h / 2 * omega_mid);
+    const LaneHeading<L> half3 = rotation<L, kCalm>(h / 2 * omega_mid);
     const LaneHeading<L> r3 = rotate<L>(heading, half3);
     const LaneHeading<L> r2 = rotate<L>(r3, back);
     const LaneHeading<L> r4 = rotate<L>(heading, doubled<L>(half3));
@@ -97,7 +113,24 @@ CDNC_LANES_INLINE void advance(const PredictionModel& m, LaneState<L>& s, lanes:
     s.omega += h * angular_accel;
     s.cos = r4.cos;
     s.sin = r4.sin;
-    clamp_wheels<L>(m, s);
+    if constexpr (!kCalm) clamp_wheels<L>(m, s);
+  }
+}
+
+//! One sample with the torques held, as PredictionModel::advance explains.
+template <int L>
+CDNC_LANES_INLINE void advance(const PredictionModel& m, LaneState<L>& s, lanes::Real<L> tau_right,
+                               lanes::Real<L> tau_left) {
+  const double h = m.h;
+  const lanes::Real<L> accel = (tau_right + tau_left) * m.accel_per_torque;
+  const lanes::Real<L> angular_accel = (tau_right - tau_left) * m.alpha_per_torque;
+  // δ3 − δ2 = (h/2)² α whatever ω is, so the second stage's heading is the third's turned back
+  // by a rotation fixed for the whole sample: one polynomial a substep instead of two.
+  const LaneHeading<L> back = rotation<L>(-(h / 2) * (h / 2) * angular_accel);
+  if (calm_sample<L>(m, s, accel, angular_accel)) {
+    substeps<L, true>(m, s, accel, angular_accel, back);
+  } else {
+    substeps<L, false>(m, s, accel, angular_accel, back);
   }
 }
 
