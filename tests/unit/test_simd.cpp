@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <vector>
 
@@ -115,6 +116,55 @@ TEST_CASE("every lane of a batch advances exactly as one robot does") {
       }
     }
   }
+}
+
+TEST_CASE("a sample judged calm skips its checks without changing a bit, near the wheel limit too") {
+  const Config config;
+  const PredictionModel model(config.robot, config.sample_time, config.substeps);
+  const double limit = model.max_wheel_speed;
+  Random random(17);
+  int calm = 0, checked = 0, calm_near_limit = 0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    // Wheels anywhere up to the limit, torques from tiny to the actuator's: some samples clamp.
+    const double right = (2 * random.uniform() - 1) * limit, left = (2 * random.uniform() - 1) * limit;
+    const double scale = std::pow(10.0, -3 * random.uniform());
+    const lanes::Real<1> tau_right{(2 * random.uniform() - 1) * 3 * scale}, tau_left{(2 * random.uniform() - 1) * 3 * scale};
+    detail::LaneState<1> start;
+    start.x[0] = random.uniform();
+    start.y[0] = random.uniform();
+    start.theta[0] = 6 * random.uniform() - 3;
+    start.v[0] = model.half_radius * (right + left);
+    start.omega[0] = model.radius_over_track * (right - left);
+    start.cos[0] = std::cos(start.theta[0]);
+    start.sin[0] = std::sin(start.theta[0]);
+    const lanes::Real<1> accel = (tau_right + tau_left) * model.accel_per_torque;
+    const lanes::Real<1> alpha = (tau_right - tau_left) * model.alpha_per_torque;
+    const bool is_calm = detail::calm_sample<1>(model, start, accel, alpha);
+    detail::LaneState<1> fast = start, reference = start;
+    detail::advance<1>(model, fast, tau_right, tau_left);
+    const double h = model.h;
+    detail::substeps<1, false>(model, reference, accel, alpha, detail::rotation<1>(-(h / 2) * (h / 2) * alpha));
+    const double got[] = {fast.x[0], fast.y[0], fast.theta[0], fast.v[0], fast.omega[0], fast.cos[0], fast.sin[0]};
+    const double want[] = {reference.x[0], reference.y[0], reference.theta[0], reference.v[0], reference.omega[0],
+                           reference.cos[0], reference.sin[0]};
+    for (int f = 0; f < 7; ++f) {
+      CAPTURE(trial);
+      CAPTURE(f);
+      CHECK(std::memcmp(&got[f], &want[f], sizeof(double)) == 0);
+    }
+    const double wheel = std::max(std::abs(fast.v[0] + fast.omega[0] * model.half_track),
+                                  std::abs(fast.v[0] - fast.omega[0] * model.half_track)) * model.inv_radius;
+    if (is_calm) {
+      ++calm;
+      calm_near_limit += wheel > 0.95 * limit;
+    } else {
+      ++checked;
+    }
+  }
+  // Both kinds of sample occur, and calm ones come close to the limit.
+  CHECK(calm > 1000);
+  CHECK(checked > 1000);
+  CHECK(calm_near_limit > 10);
 }
 
 TEST_CASE("the lanes' real plant stays within 1e-11 of advance_sample over a run, disturbance and clamp included") {
