@@ -120,7 +120,10 @@ TEST_CASE("every lane of a batch advances exactly as one robot does") {
 
 TEST_CASE("a sample judged calm skips its checks without changing a bit, near the wheel limit too") {
   const Config config;
-  const PredictionModel model(config.robot, config.sample_time, config.substeps);
+  int substeps = 10;
+  SUBCASE("10 substeps: two blocks of calm_substeps") { substeps = 10; }
+  SUBCASE("7 substeps: a block, then two single ones") { substeps = 7; }
+  const PredictionModel model(config.robot, config.sample_time, substeps);
   const double limit = model.max_wheel_speed;
   Random random(17);
   int calm = 0, checked = 0, calm_near_limit = 0;
@@ -143,7 +146,7 @@ TEST_CASE("a sample judged calm skips its checks without changing a bit, near th
     detail::LaneState<1> fast = start, reference = start;
     detail::advance<1>(model, fast, tau_right, tau_left);
     const double h = model.h;
-    detail::substeps<1, false>(model, reference, accel, alpha, detail::rotation<1>(-(h / 2) * (h / 2) * alpha));
+    detail::checked_substeps<1>(model, reference, accel, alpha, detail::rotation<1>(-(h / 2) * (h / 2) * alpha));
     const double got[] = {fast.x[0], fast.y[0], fast.theta[0], fast.v[0], fast.omega[0], fast.cos[0], fast.sin[0]};
     const double want[] = {reference.x[0], reference.y[0], reference.theta[0], reference.v[0], reference.omega[0],
                            reference.cos[0], reference.sin[0]};
