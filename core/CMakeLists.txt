@@ -11,6 +11,7 @@ add_library(cdnc_core
   src/ramsete.cpp
   src/scorecard.cpp
   src/simulation.cpp
+  src/sample_search.cpp
   src/swarm.cpp
   src/task_pool.cpp
   src/tuning.cpp

@@ -71,6 +71,32 @@ struct HorizonBatch {
   std::atomic<int>* next = nullptr;
 };
 
+//! Particles handed to lanes one at a time while a search runs: the lanes of every thread
+//! claim from it and report to it, and it may have more particles later than now (the next
+//! PSO iteration, once this one is complete). Implemented by SampleSearch (sample_search.hpp);
+//! virtual, so that its work between iterations (moves, draws, personal bests) stays out of
+//! the kernels compiled once per instruction set.
+class ParticleQueue {
+ public:
+  struct Claim {
+    int particle = 0;
+    const double* weights = nullptr;  ///< the particle's parameters, `dimensions` of them
+    int dimensions = 0;
+    double bound = 0;  ///< its fitness can only count below this (+∞: none)
+  };
+  enum class Status { claimed, later, finished };
+  //! A particle to score now, none yet (`later`: ask again), or none ever again.
+  virtual Status claim(Claim& claim) = 0;
+  //! The fitness of a claimed particle.
+  virtual void report(int particle, double fitness) = 0;
+  //! Returns once a claim may succeed (or the queue has finished): for a thread whose lanes
+  //! all wait. Spins a while, then sleeps, so a thread that was preempted gets the core.
+  virtual void idle() = 0;
+
+ protected:
+  ~ParticleQueue() = default;
+};
+
 template <int L>
 struct LaneError {
   lanes::Real<L> x, y, theta;
@@ -186,11 +212,33 @@ struct Lanes {
   int sample[L] = {};                 ///< k + samples predicted: where the lane's robot is
 };
 
-//! Loads particle p of `batch` into lane l's weights.
+//! Puts a particle into lane l: `weights` (`dimensions` of them), at `sample` from `state`
+//! (cos/sin in `heading`) with `error` and the controller `memory`, its running total bounded
+//! by `bound`.
 template <int L>
-CDNC_LANES_INLINE void load_weights(const HorizonBatch& batch, Lanes<L>& a, int l, int p) {
-  const double* w = batch.weights + static_cast<std::ptrdiff_t>(p) * batch.dimensions;
-  for (int d = 0; d < batch.dimensions; ++d) a.w[d][l] = w[d];
+CDNC_LANES_INLINE void load_lane(Lanes<L>& a, int l, int particle, const double* weights, int dimensions,
+                                 double bound, int sample, const RobotState& state, const Heading& heading,
+                                 const TrackingError& error, const ControllerMemory& memory) {
+  for (int d = 0; d < dimensions; ++d) a.w[d][l] = weights[d];
+  a.particle[l] = particle;
+  a.sample[l] = sample;
+  a.live[l] = -1;
+  a.predicted[l] = 0;
+  a.total[l] = 0;
+  a.factor[l] = 1;  // the horizon's take sets its first weight
+  a.total_bound[l] = bound;
+  const double fields[] = {state.x, state.y, state.theta, state.v, state.omega, heading.cos, heading.sin};
+  lanes::Real<L>* lane_state[] = {&a.state.x, &a.state.y, &a.state.theta, &a.state.v, &a.state.omega,
+                                  &a.state.cos, &a.state.sin};
+  for (int f = 0; f < 7; ++f) (*lane_state[f])[l] = fields[f];
+  a.error.x[l] = error.x;
+  a.error.y[l] = error.y;
+  a.error.theta[l] = error.theta;
+  a.memory.error.x[l] = memory.error.x;
+  a.memory.error.y[l] = memory.error.y;
+  a.memory.error.theta[l] = memory.error.theta;
+  a.memory.right[l] = memory.torques.right;
+  a.memory.left[l] = memory.torques.left;
 }
 
 //! Gives lane l the next unclaimed particle of `batch`, at `sample` from `state` (cos/sin in
@@ -206,38 +254,22 @@ CDNC_LANES_INLINE bool claim(const HorizonBatch& batch, Lanes<L>& a, int l, int 
     a.live[l] = 0;  // the lane idles on: its results are not read
     return false;
   }
-  load_weights<L>(batch, a, l, p);
-  a.particle[l] = p;
-  a.sample[l] = sample;
-  a.live[l] = -1;
-  a.predicted[l] = 0;
-  a.total[l] = 0;
-  a.factor[l] = 1;  // the horizon's take sets its first weight
-  a.total_bound[l] = (batch.bounds != nullptr ? batch.bounds[p] : kInf) * bound_scale;
-  const double fields[] = {state.x, state.y, state.theta, state.v, state.omega, heading.cos, heading.sin};
-  lanes::Real<L>* lane_state[] = {&a.state.x, &a.state.y, &a.state.theta, &a.state.v, &a.state.omega,
-                                  &a.state.cos, &a.state.sin};
-  for (int f = 0; f < 7; ++f) (*lane_state[f])[l] = fields[f];
-  a.error.x[l] = error.x;
-  a.error.y[l] = error.y;
-  a.error.theta[l] = error.theta;
-  a.memory.error.x[l] = memory.error.x;
-  a.memory.error.y[l] = memory.error.y;
-  a.memory.error.theta[l] = memory.error.theta;
-  a.memory.right[l] = memory.torques.right;
-  a.memory.left[l] = memory.torques.left;
+  const double bound = (batch.bounds != nullptr ? batch.bounds[p] : kInf) * bound_scale;
+  load_lane<L>(a, l, p, batch.weights + static_cast<std::ptrdiff_t>(p) * batch.dimensions, batch.dimensions,
+               bound, sample, state, heading, error, memory);
   return true;
 }
 
-//! Writes the fitness of every `done` lane's particle, counts its samples into `advances` and
-//! gives the lane the next particle by take(lanes, l); true while any lane still has one.
-template <int L, class Take>
-CDNC_LANES_INLINE bool hand_over(const HorizonBatch& batch, Lanes<L>& a, lanes::Mask<L> done,
-                                 lanes::Real<L> fitness, std::uint64_t& advances, Take&& take) {
+//! Gives the fitness of every `done` lane's particle to give(particle, fitness), counts its
+//! samples into `advances` and gives the lane the next particle by take(lanes, l); true while
+//! any lane still has one.
+template <int L, class Give, class Take>
+CDNC_LANES_INLINE bool hand_over(Lanes<L>& a, lanes::Mask<L> done, lanes::Real<L> fitness,
+                                 std::uint64_t& advances, Give&& give, Take&& take) {
   bool any_live = false;
   for (int l = 0; l < L; ++l) {
     if (done[l]) {
-      batch.fitness[a.particle[l]] = fitness[l];
+      give(a.particle[l], fitness[l]);
       advances += static_cast<std::uint64_t>(a.predicted[l]);
       take(a, l);
     }
@@ -246,11 +278,20 @@ CDNC_LANES_INLINE bool hand_over(const HorizonBatch& batch, Lanes<L>& a, lanes::
   return any_live;
 }
 
-//! Scores particles of `batch` until none is left unclaimed, L lanes at a time, and adds the
-//! samples predicted to `advances`.
-template <int L>
-CDNC_LANES_INLINE void horizon_stream(const HorizonProblem& pb, const HorizonBatch& batch,
-                                      std::uint64_t& advances) {
+//! The particles of a HorizonBatch as horizon_lanes() takes them: all there from the start.
+struct BatchSource {
+  const HorizonBatch& batch;
+  void give(int particle, double fitness) const { batch.fitness[particle] = fitness; }
+  static bool more() { return false; }
+  static void idle() {}
+};
+
+//! Scores the particles that take(lanes, l) puts into lanes, L at a time, gives each fitness to
+//! source.give(particle, fitness) and adds the samples predicted to `advances`. Returns once
+//! every lane is idle and source.more() says no particle will come.
+template <int L, class Source, class Take>
+CDNC_LANES_INLINE void horizon_lanes(const HorizonProblem& pb, Source& source, Take&& take,
+                                     std::uint64_t& advances) {
   using Real = lanes::Real<L>;
   using Mask = lanes::Mask<L>;
   constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -262,15 +303,16 @@ CDNC_LANES_INLINE void horizon_stream(const HorizonProblem& pb, const HorizonBat
   const double limit = config.controller.torque_limit;
   const HorizonShaping& shaping = pb.shaping;
 
-  auto take = [&](Lanes<L>& lanes, int l) {  // the horizon's start, the same for every particle
-    const bool claimed = claim<L>(batch, lanes, l, pb.k, shaping.normaliser, pb.state, pb.heading, pb.error, pb.memory);
-    lanes.factor[l] = shaping.first_weight;  // sample 1's, then γ^(j−1)
-    return claimed;
-  };
   Lanes<L> a;
   bool any_live = false;
   for (int l = 0; l < L; ++l) any_live |= take(a, l);
-  while (any_live) {
+  for (;;) {
+    if (!any_live) {
+      if (!source.more()) return;
+      source.idle();
+      for (int l = 0; l < L; ++l) any_live |= take(a, l);
+      continue;
+    }
     Real right, left;
     if (network) {
       cdnc_torques<L>(a.w.data(), a.error, a.memory, limit, right, left);
@@ -299,10 +341,64 @@ CDNC_LANES_INLINE void horizon_stream(const HorizonProblem& pb, const HorizonBat
     // A lane is done when its prediction diverged, its total reached the bound (+∞ for both) or
     // its horizon is complete; it then takes the next particle.
     const Mask done = a.live & (diverged | over | last);
-    if (!lanes::any<L>(done)) continue;
+    if (!lanes::any<L>(done)) {
+      // Lanes idle while the source has nothing may get a particle of its next round.
+      if (source.more() && !lanes::all<L>(a.live)) {
+        for (int l = 0; l < L; ++l) {
+          if (!a.live[l]) take(a, l);
+        }
+      }
+      continue;
+    }
     const Real fitness = (diverged | over) ? lanes::broadcast<L>(kInf) : a.total / shaping.normaliser;
-    any_live = hand_over<L>(batch, a, done, fitness, advances, take);
+    auto give = [&](int particle, double f) { source.give(particle, f); };
+    any_live = hand_over<L>(a, done, fitness, advances, give, take);
   }
+}
+
+//! Scores particles of `batch` until none is left unclaimed, L lanes at a time, and adds the
+//! samples predicted to `advances`.
+template <int L>
+CDNC_LANES_INLINE void horizon_stream(const HorizonProblem& pb, const HorizonBatch& batch,
+                                      std::uint64_t& advances) {
+  BatchSource source{batch};
+  auto take = [&](Lanes<L>& lanes, int l) {  // the horizon's start, the same for every particle
+    const bool claimed = claim<L>(batch, lanes, l, pb.k, pb.shaping.normaliser, pb.state, pb.heading, pb.error, pb.memory);
+    lanes.factor[l] = pb.shaping.first_weight;  // sample 1's, then γ^(j−1)
+    return claimed;
+  };
+  horizon_lanes<L>(pb, source, take, advances);
+}
+
+//! The particles of `queue` as horizon_lanes() takes them: claimed one at a time, and more
+//! may come until the queue has finished.
+struct QueueSource {
+  ParticleQueue& queue;
+  bool finished = false;
+  void give(int particle, double fitness) const { queue.report(particle, fitness); }
+  bool more() const { return !finished; }
+  void idle() const { queue.idle(); }
+};
+
+//! Scores the particles of `queue` with this thread's L lanes until the queue has finished,
+//! and adds the samples predicted to `advances`. Any number of threads may share one queue.
+template <int L>
+CDNC_LANES_INLINE void queue_stream(const HorizonProblem& pb, ParticleQueue& queue, std::uint64_t& advances) {
+  QueueSource source{queue};
+  auto take = [&](Lanes<L>& lanes, int l) {
+    ParticleQueue::Claim c;
+    const ParticleQueue::Status status = source.finished ? ParticleQueue::Status::finished : queue.claim(c);
+    if (status != ParticleQueue::Status::claimed) {
+      source.finished = status == ParticleQueue::Status::finished;
+      lanes.live[l] = 0;
+      return false;
+    }
+    load_lane<L>(lanes, l, c.particle, c.weights, c.dimensions, c.bound * pb.shaping.normaliser, pb.k, pb.state,
+                 pb.heading, pb.error, pb.memory);
+    lanes.factor[l] = pb.shaping.first_weight;  // sample 1's, then γ^(j−1)
+    return true;
+  };
+  horizon_lanes<L>(pb, source, take, advances);
 }
 
 }  // namespace cdnc::detail

@@ -38,9 +38,23 @@ Swarm make_swarm(const PsoParams& pso, Random& random) {
 }
 
 void scatter_swarm(Swarm& swarm, const PsoParams& pso, Random& random, int keep) {
+  std::vector<double> draws;
+  draw_scatter(swarm.size(), swarm.dimensions(), random, draws);
+  scatter_swarm(swarm, pso, draws, keep);
+}
+
+void draw_scatter(int particles, int dimensions, Random& random, std::vector<double>& draws) {
+  draws.resize(static_cast<std::size_t>(dimensions) * static_cast<std::size_t>(std::max(0, particles - 1)));
+  for (double& r : draws) r = random.uniform();
+}
+
+void scatter_swarm(Swarm& swarm, const PsoParams& pso, const std::vector<double>& draws, int keep) {
+  const double* r = draws.data();
   for (int p = 0; p < swarm.size(); ++p) {
     if (p == keep) continue;
-    randomise(swarm.position, p, pso, random);
+    for (int d = 0; d < swarm.dimensions(); ++d, ++r) {
+      swarm.position(d, p) = pso.lower[d] + *r * (pso.upper[d] - pso.lower[d]);
+    }
     swarm.velocity.col(p).setZero();
   }
 }
@@ -50,24 +64,27 @@ void draw_move(int particles, int dimensions, Random& random, std::vector<double
   for (double& r : draws) r = random.uniform();
 }
 
-void move_swarm(Swarm& swarm, const PsoParams& pso, const std::vector<double>& draws) {
+void move_particle(Swarm& swarm, const PsoParams& pso, int p, const std::vector<double>& draws) {
   const int dimensions = swarm.dimensions();
   // r1 and r2 alternate in draws, particle after particle.
-  using Stride = Eigen::Stride<Eigen::Dynamic, 2>;
-  using Draws = Eigen::Map<const Swarm::Matrix, 0, Stride>;
-  const Draws r1(draws.data(), dimensions, swarm.size(), Stride(2 * dimensions, 2));
-  const Draws r2(draws.data() + 1, dimensions, swarm.size(), Stride(2 * dimensions, 2));
+  using Stride = Eigen::InnerStride<2>;
+  using Draws = Eigen::Map<const Eigen::Array<double, Eigen::Dynamic, 1>, 0, Stride>;
+  const double* mine = draws.data() + 2 * static_cast<std::ptrdiff_t>(dimensions) * p;
+  const Draws r1(mine, dimensions), r2(mine + 1, dimensions);
   const ConstColumnMap lower(pso.lower.data(), dimensions), upper(pso.upper.data(), dimensions);
   const Column v_max = pso.velocity_clamp * (upper - lower);
-  const Column global = swarm.best_position.col(swarm.best);  // a copy: personal bests change meanwhile
-  for (int p = 0; p < swarm.size(); ++p) {
-    auto y = swarm.position.col(p);
-    auto v = swarm.velocity.col(p);
-    v = pso.inertia * v + pso.c1 * r1.col(p) * (swarm.best_position.col(p) - y) +
-        pso.c2 * r2.col(p) * (global - y);
-    v = v.max(-v_max).min(v_max);  // std::clamp, for lower ≤ upper
-    y = (y + v).max(lower).min(upper);
-  }
+  auto y = swarm.position.col(p);
+  auto v = swarm.velocity.col(p);
+  // The personal bests do not change during a move (offer() comes after scoring), so the
+  // global best is read in place.
+  v = pso.inertia * v + pso.c1 * r1 * (swarm.best_position.col(p) - y) +
+      pso.c2 * r2 * (swarm.best_position.col(swarm.best) - y);
+  v = v.max(-v_max).min(v_max);  // std::clamp, for lower ≤ upper
+  y = (y + v).max(lower).min(upper);
+}
+
+void move_swarm(Swarm& swarm, const PsoParams& pso, const std::vector<double>& draws) {
+  for (int p = 0; p < swarm.size(); ++p) move_particle(swarm, pso, p, draws);
 }
 
 void move_swarm(Swarm& swarm, const PsoParams& pso, Random& random) {

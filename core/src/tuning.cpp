@@ -16,14 +16,12 @@
 #include "cdnc/task_pool.hpp"
 #include "horizon_batch.hpp"
 #include "plant_loop.hpp"
+#include "sample_search.hpp"
 
 namespace cdnc {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-
-//! A fitness for comparisons: NaN (an evaluation gone wrong) never wins.
-double comparable(double fitness) { return std::isnan(fitness) ? kInf : fitness; }
 
 //! RK4 substeps of a real-plant run: it advances after every row but a completed run's last.
 std::uint64_t real_plant_substeps(const Config& config, const SimulationResult& run) {
@@ -66,7 +64,7 @@ void iterate(Swarm& swarm, const PsoParams& pso, Random& random, std::vector<dou
   move_swarm(swarm, pso, draws);
   fitness.resize(static_cast<std::size_t>(swarm.size()));
   score();
-  for (int p = 0; p < swarm.size(); ++p) offer(swarm, p, comparable(fitness[p]));
+  for (int p = 0; p < swarm.size(); ++p) offer(swarm, p, detail::comparable(fitness[p]));
   pick_global_best(swarm);
 }
 
@@ -86,7 +84,7 @@ void score(TaskPool& pool, SimdPath simd, const Swarm::Matrix& weights, const do
   const int streams = std::min({pool.threads(), (particles + lanes - 1) / lanes,
                                 static_cast<int>(advances.size())});
   pool.run(streams, [&](int stream) { evaluate(batch, advances[stream]); });
-  for (double& f : fitness) f = comparable(f);
+  for (double& f : fitness) f = detail::comparable(f);
 }
 
 //! The SIMD path of the options, checked.
@@ -191,7 +189,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
   TaskPool& pool = choice.get(options);
   Random random(pso.seed);
   Swarm swarm = make_swarm(pso, random);
-  std::vector<double> fitness, draws;
+  detail::SampleSearch search(swarm, pso, random);
   const detail::HorizonShaping shaped = detail::HorizonShaping::of(config.tuning);
   const SimdPath simd = simd_path(options);
   // One slot a thread of the pool, one for the calling thread's reported best.
@@ -209,23 +207,15 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
         detail::HorizonProblem problem{&config, &model, &ref, k, state, Heading::of(state.theta),
                                        error, memory, shaped};
         // The state has moved since the last sample: every personal best is scored afresh
-        // (at k = 0 the personal bests are the initial positions).
+        // (at k = 0 the personal bests are the initial positions), then the swarm moves. Every
+        // pso.iterations moves (so once a sample, and every round of the warm-up) the search
+        // starts afresh around the best found; the initial swarm is already fresh.
+        const detail::SearchRounds rounds{k == 0 ? config.tuning.warmup_iterations : pso.iterations,
+                                          config.tuning.rescatter ? pso.iterations : 0, k > 0};
+        if (!search.run(pool, simd, problem, rounds, options.cancel, advances)) return std::nullopt;
         auto horizons = [&](const detail::HorizonBatch& batch, std::uint64_t& advanced) {
           detail::evaluate_horizons(simd, problem, batch, advanced);
         };
-        score(pool, simd, swarm.best_position, nullptr, fitness, advances, horizons);
-        rescore_bests(swarm, fitness);
-        const int iterations = k == 0 ? config.tuning.warmup_iterations : pso.iterations;
-        for (int iteration = 0; iteration < iterations; ++iteration) {
-          if (cancelled(options)) return std::nullopt;
-          // Every pso.iterations moves (so once a sample, and every round of the warm-up) the
-          // search starts afresh around the best found; the initial swarm is already fresh.
-          const bool fresh_round = iteration % pso.iterations == 0 && (k > 0 || iteration > 0);
-          if (config.tuning.rescatter && fresh_round) scatter_swarm(swarm, pso, random, swarm.best);
-          iterate(swarm, pso, random, draws, fitness, [&] {
-            score(pool, simd, swarm.position, swarm.best_fitness.data(), fitness, advances, horizons);
-          });
-        }
         const Weights best = swarm.global_best();
         // Reported as eq. 21's plain mean over the horizon, whatever shapes the fitness.
         double best_mse = swarm.global_best_fitness();

@@ -104,6 +104,37 @@ TEST_CASE("scatter keeps the personal bests and the kept particle") {
   CHECK(!(Swarm::weights_of(swarm.position, 5) == Swarm::weights_of(bests, 5)));
 }
 
+TEST_CASE("scatter from draws made apart: the positions of drawing in place, the kept particle untouched") {
+  PsoParams pso;
+  pso.particles = 4;
+  pso.lower = {0, -1, 2};
+  pso.upper = {2, 3, 2};  // a dimension of zero width stays at its bound
+  Random random(9);
+  Swarm swarm = make_swarm(pso, random);
+  swarm.velocity.setConstant(0.5);
+  const Weights kept = Swarm::weights_of(swarm.position, 1);
+  Random drawing(3), by_hand(3);
+  std::vector<double> draws;
+  draw_scatter(swarm.size(), swarm.dimensions(), drawing, draws);
+  CHECK(draws.size() == 9);  // 3 particles × 3 dimensions
+  scatter_swarm(swarm, pso, draws, 1);
+  for (int p = 0; p < swarm.size(); ++p) {
+    for (int d = 0; d < swarm.dimensions(); ++d) {
+      const double position = swarm.position(d, p);
+      const double velocity = swarm.velocity(d, p);
+      if (p == 1) {
+        CHECK(position == kept[d]);
+        CHECK(velocity == 0.5);
+      } else {
+        const double expected = pso.lower[d] + by_hand.uniform() * (pso.upper[d] - pso.lower[d]);
+        CHECK(position == expected);
+        CHECK(velocity == 0.0);
+      }
+    }
+  }
+  CHECK(drawing.next() == by_hand.next());  // the same number of draws
+}
+
 TEST_CASE("swarm spread: fitness over the personal bests, diversity in box widths, by hand") {
   PsoParams pso;
   pso.particles = 3;

@@ -37,6 +37,13 @@ Swarm make_swarm(const PsoParams& pso, Random& random);
 //! personal bests stay. Online tuning uses it to keep the swarm exploring as the robot moves.
 void scatter_swarm(Swarm& swarm, const PsoParams& pso, Random& random, int keep);
 
+//! The draws of one scatter_swarm apart from the arithmetic (as draw_move for a move): the
+//! `dimensions` uniforms of each of particles − 1 particles, in order.
+void draw_scatter(int particles, int dimensions, Random& random, std::vector<double>& draws);
+
+//! scatter_swarm with the draws of draw_scatter: the same positions as drawing them in place.
+void scatter_swarm(Swarm& swarm, const PsoParams& pso, const std::vector<double>& draws, int keep);
+
 //! Draws the random factors of one move of the whole swarm into `draws`: r1, r2 ∈ [0, 1) for
 //! each particle and dimension, in that order. Drawing them apart from the arithmetic lets the
 //! particles move on any thread while the numbers stay those of one sequential stream.
@@ -49,11 +56,15 @@ void offer(Swarm& swarm, int p, double fitness);
 //! The global best: the first of the lowest personal bests.
 void pick_global_best(Swarm& swarm);
 
+//! Eqs. 22–23 for particle p alone with its r1, r2 from draw_move's `draws`, towards the
+//! global best: velocity clamped to ±velocity_clamp × range, position clamped to the box.
+//! Particles may move on different threads at once; nothing else may change the swarm then.
+void move_particle(Swarm& swarm, const PsoParams& pso, int p, const std::vector<double>& draws);
+
 //! Every particle moved (draw_move, then move_particle for each).
 void move_swarm(Swarm& swarm, const PsoParams& pso, Random& random);
 
-//! Eqs. 22–23 for every particle with the draws of draw_move, towards this iteration's global
-//! best: velocity clamped to ±velocity_clamp × range, position clamped to the box.
+//! move_particle for every particle with the draws of draw_move.
 void move_swarm(Swarm& swarm, const PsoParams& pso, const std::vector<double>& draws);
 
 //! Every particle offered its fitness, then pick_global_best.

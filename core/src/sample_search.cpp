@@ -1,0 +1,147 @@
+#include "sample_search.hpp"
+
+#include <algorithm>
+#include <limits>
+#include <thread>
+
+#include "horizon_batch.hpp"
+
+namespace cdnc::detail {
+namespace {
+
+//! Pauses a waiting thread spins before it sleeps (or yields): a few tens of microseconds,
+//! longer than an iteration's tail on an idle machine.
+constexpr int kSpins = 2000;
+
+}  // namespace
+
+SampleSearch::SampleSearch(Swarm& swarm, const PsoParams& pso, Random& random)
+    : swarm_(swarm), pso_(pso), random_(random) {
+  // Sized once, so that no sample allocates.
+  const auto particles = static_cast<std::size_t>(swarm.size());
+  const auto dimensions = static_cast<std::size_t>(swarm.dimensions());
+  fitness_.resize(particles);
+  for (int i = 0; i < 2; ++i) {
+    move_draws_[i].reserve(2 * dimensions * particles);
+    scatter_draws_[i].reserve(dimensions * particles);
+  }
+}
+
+bool SampleSearch::run(TaskPool& pool, SimdPath simd, const HorizonProblem& problem, const SearchRounds& rounds,
+                       const std::atomic<bool>* cancel, std::vector<std::uint64_t>& advances) {
+  problem_ = &problem;
+  rounds_ = rounds;
+  cancel_ = cancel;
+  cancelled_ = false;
+  phase_ = -1;
+  reported_.store(0, std::memory_order_relaxed);
+  drawing_.store(-1, std::memory_order_relaxed);
+  drawn_.store(-1, std::memory_order_relaxed);
+  publish(pack(-1, 0));
+  const int lanes = simd_lanes(simd);
+  const int streams = std::min({pool.threads(), (swarm_.size() + lanes - 1) / lanes,
+                                static_cast<int>(advances.size())});
+  pool.run(streams, [&](int stream) { evaluate_queue(simd, problem, *this, advances[stream]); });
+  return !cancelled_;
+}
+
+bool SampleSearch::fresh_round(int iteration) const {
+  return rounds_.rescatter_period > 0 && iteration % rounds_.rescatter_period == 0 &&
+         (iteration > 0 || rounds_.scatter_first);
+}
+
+ParticleQueue::Status SampleSearch::claim(Claim& claim) {
+  std::uint64_t word = word_.load(std::memory_order_acquire);
+  if (finished(word)) return Status::finished;
+  if (next_of(word) >= swarm_.size()) {  // the phase's last particles are being scored
+    draw_after(phase_of(word));
+    return Status::later;
+  }
+  word = word_.fetch_add(1, std::memory_order_acq_rel);
+  if (finished(word)) return Status::finished;
+  const int phase = phase_of(word);
+  const int p = next_of(word);
+  if (p >= swarm_.size()) return Status::later;
+  claim.particle = p;
+  claim.dimensions = swarm_.dimensions();
+  if (phase < 0) {  // the personal best, scored afresh: no bound
+    claim.weights = &swarm_.best_position(0, p);
+    claim.bound = std::numeric_limits<double>::infinity();
+  } else {
+    move_particle(swarm_, pso_, p, move_draws_[phase % 2]);
+    claim.weights = &swarm_.position(0, p);
+    claim.bound = swarm_.best_fitness[static_cast<std::size_t>(p)];
+  }
+  return Status::claimed;
+}
+
+bool SampleSearch::claimable() const {
+  const std::uint64_t word = word_.load(std::memory_order_acquire);
+  return finished(word) || next_of(word) < swarm_.size();
+}
+
+void SampleSearch::publish(std::uint64_t word) {
+  word_.store(word, std::memory_order_release);
+  epoch_.fetch_add(1, std::memory_order_release);
+  epoch_.notify_all();  // no system call while nobody sleeps
+}
+
+void SampleSearch::idle() {
+  for (int spin = 0; spin < kSpins; ++spin) {
+    if (claimable()) return;
+    lanes::pause();
+  }
+  // The epoch is read before the word is checked once more, so a phase opened after the
+  // check changes the epoch and ends the wait.
+  const std::uint32_t seen = epoch_.load(std::memory_order_acquire);
+  if (claimable()) return;
+  epoch_.wait(seen, std::memory_order_acquire);
+}
+
+void SampleSearch::report(int particle, double fitness) {
+  fitness_[static_cast<std::size_t>(particle)] = fitness;
+  // acq_rel: the thread that reports last sees every other report of the phase.
+  if (reported_.fetch_add(1, std::memory_order_acq_rel) + 1 == swarm_.size()) finish_phase();
+}
+
+void SampleSearch::draw_after(int phase) {
+  const int iteration = phase + 1;
+  if (iteration >= rounds_.iterations) return;
+  int expected = phase;
+  if (drawing_.load(std::memory_order_relaxed) != phase) return;  // begun already
+  if (!drawing_.compare_exchange_strong(expected, iteration, std::memory_order_acq_rel)) return;
+  // Scatter first, then move: the order the iteration uses them in.
+  if (fresh_round(iteration)) draw_scatter(swarm_.size(), swarm_.dimensions(), random_, scatter_draws_[iteration % 2]);
+  draw_move(swarm_.size(), swarm_.dimensions(), random_, move_draws_[iteration % 2]);
+  drawn_.store(iteration, std::memory_order_release);
+}
+
+void SampleSearch::finish_phase() {
+  for (double& f : fitness_) f = comparable(f);
+  if (phase_ < 0) {
+    rescore_bests(swarm_, fitness_);
+  } else {
+    for (int p = 0; p < swarm_.size(); ++p) offer(swarm_, p, fitness_[static_cast<std::size_t>(p)]);
+    pick_global_best(swarm_);
+  }
+  const int iteration = phase_ + 1;
+  cancelled_ = iteration < rounds_.iterations && cancel_ != nullptr && cancel_->load(std::memory_order_relaxed);
+  if (iteration >= rounds_.iterations || cancelled_) {
+    publish(kFinished);
+    return;
+  }
+  draw_after(phase_);  // unless a thread with idle lanes already has
+  for (int spin = 0; drawn_.load(std::memory_order_acquire) != iteration; ++spin) {
+    if (spin < kSpins) {
+      lanes::pause();
+    } else {
+      std::this_thread::yield();  // the drawing thread was preempted
+    }
+  }
+  if (fresh_round(iteration)) scatter_swarm(swarm_, pso_, scatter_draws_[iteration % 2], swarm_.best);
+  phase_ = iteration;
+  reported_.store(0, std::memory_order_relaxed);
+  publish(pack(iteration, 0));
+}
+
+}  // namespace cdnc::detail

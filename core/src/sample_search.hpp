@@ -1,0 +1,96 @@
+#pragma once
+// One sample of online tuning's search (README, "Tuning"): every personal best scored afresh,
+// then a number of PSO iterations (eqs. 22–23), each preceded by a rescatter where a fresh
+// round starts. It runs as one fork of the pool for the whole sample instead of one a
+// iteration: the threads' lanes claim particles from it, and whichever lane reports an
+// iteration's last fitness does the work between iterations (the personal and global bests,
+// the rescatter) and opens the next. While the last particles of an iteration are still being
+// scored, a thread whose lanes ran dry draws the next iteration's random numbers, and each
+// particle moves on the thread that claims it. The result is the same as moving, scoring and
+// updating the whole swarm iteration after iteration: the draws come from the one generator
+// in the same order, and the bests are updated in particle order once an iteration is complete.
+
+#include <atomic>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "cdnc/config.hpp"
+#include "cdnc/random.hpp"
+#include "cdnc/simd.hpp"
+#include "cdnc/swarm.hpp"
+#include "cdnc/task_pool.hpp"
+#include "horizon_kernel.hpp"
+
+namespace cdnc::detail {
+
+//! A fitness for comparisons: NaN (an evaluation gone wrong) never wins.
+inline double comparable(double fitness) {
+  return fitness != fitness ? std::numeric_limits<double>::infinity() : fitness;
+}
+
+//! What one sample's search does after rescoring the personal bests.
+struct SearchRounds {
+  int iterations = 0;        ///< PSO iterations (moves)
+  int rescatter_period = 0;  ///< iteration i starts a fresh round (scatter_swarm) when i is a
+                             ///< multiple of this; 0: never
+  bool scatter_first = false;  ///< whether iteration 0 starts one too (not for the new swarm)
+};
+
+class SampleSearch final : public ParticleQueue {
+ public:
+  SampleSearch(Swarm& swarm, const PsoParams& pso, Random& random);
+
+  //! Searches at the sample of `problem` with the pool's threads (at most advances.size()
+  //! of them; each adds its samples predicted to its slot). False if `cancel` was set
+  //! between two iterations; the swarm then holds the bests of the iterations completed.
+  bool run(TaskPool& pool, SimdPath simd, const HorizonProblem& problem, const SearchRounds& rounds,
+           const std::atomic<bool>* cancel, std::vector<std::uint64_t>& advances);
+
+  Status claim(Claim& claim) override;
+  void report(int particle, double fitness) override;
+  void idle() override;
+
+ private:
+  //! Phase −1 rescores the personal bests, phase i ≥ 0 is iteration i. The phase and the
+  //! next particle to claim share one word, so that a claim can never pair a particle with a
+  //! stale phase.
+  static std::uint64_t pack(int phase, int next) {
+    return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(phase + 1)) << 32) |
+           static_cast<std::uint32_t>(next);
+  }
+  static int phase_of(std::uint64_t word) { return static_cast<int>(word >> 32) - 1; }
+  static int next_of(std::uint64_t word) { return static_cast<int>(word & 0xffffffffu); }
+  static constexpr std::uint64_t kFinished = 0xffffffff00000000u;
+  static bool finished(std::uint64_t word) { return (word & kFinished) == kFinished; }
+
+  bool fresh_round(int iteration) const;
+  //! Whether a claim may succeed now, or the search has finished.
+  bool claimable() const;
+  //! Opens phase `word` (pack() or kFinished) and wakes the threads in idle().
+  void publish(std::uint64_t word);
+  //! Draws the random numbers of iteration phase + 1, unless another thread has begun to.
+  void draw_after(int phase);
+  //! The bests after a complete phase, then the next phase opened (or the search finished).
+  void finish_phase();
+
+  Swarm& swarm_;
+  const PsoParams& pso_;
+  Random& random_;
+  const HorizonProblem* problem_ = nullptr;
+  SearchRounds rounds_;
+  const std::atomic<bool>* cancel_ = nullptr;
+  bool cancelled_ = false;
+  int phase_ = -1;  ///< written between phases only, by the thread that finishes one
+  std::vector<double> fitness_;
+  //! Iteration i moves with move_draws_[i % 2] and scatters with scatter_draws_[i % 2], so the
+  //! next iteration's can be drawn while this one's particles are still moving.
+  std::vector<double> move_draws_[2], scatter_draws_[2];
+  std::atomic<std::uint64_t> word_{pack(-1, 0)};
+  std::atomic<std::uint32_t> epoch_{0};  ///< counts publish(): what idle() sleeps on
+  std::atomic<int> reported_{0};  ///< fitness reports of the current phase
+  std::atomic<int> drawing_{-1};  ///< the latest iteration whose draws a thread has begun
+  std::atomic<int> drawn_{-1};    ///< the latest iteration whose draws are complete
+};
+
+}  // namespace cdnc::detail
