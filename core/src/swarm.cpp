@@ -61,16 +61,20 @@ void scatter_swarm(Swarm& swarm, const PsoParams& pso, const std::vector<double>
 
 void draw_move(int particles, int dimensions, Random& random, std::vector<double>& draws) {
   draws.resize(2 * static_cast<std::size_t>(dimensions) * static_cast<std::size_t>(particles));
-  for (double& r : draws) r = random.uniform();
+  for (int p = 0; p < particles; ++p) {
+    double* r1 = draws.data() + 2 * static_cast<std::ptrdiff_t>(dimensions) * p;
+    double* r2 = r1 + dimensions;
+    for (int d = 0; d < dimensions; ++d) {
+      r1[d] = random.uniform();
+      r2[d] = random.uniform();
+    }
+  }
 }
 
 void move_particle(Swarm& swarm, const PsoParams& pso, int p, const std::vector<double>& draws) {
   const int dimensions = swarm.dimensions();
-  // r1 and r2 alternate in draws, particle after particle.
-  using Stride = Eigen::InnerStride<2>;
-  using Draws = Eigen::Map<const Eigen::Array<double, Eigen::Dynamic, 1>, 0, Stride>;
   const double* mine = draws.data() + 2 * static_cast<std::ptrdiff_t>(dimensions) * p;
-  const Draws r1(mine, dimensions), r2(mine + 1, dimensions);
+  const ConstColumnMap r1(mine, dimensions), r2(mine + dimensions, dimensions);
   const ConstColumnMap lower(pso.lower.data(), dimensions), upper(pso.upper.data(), dimensions);
   const Column v_max = pso.velocity_clamp * (upper - lower);
   auto y = swarm.position.col(p);

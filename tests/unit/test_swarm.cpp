@@ -72,13 +72,22 @@ TEST_CASE("the vectorised move is eqs. 22–23 coordinate by coordinate, clamps 
   for (int p = 0; p < 5; ++p) swarm.best_position.col(p) = swarm.position.col((p + 2) % 5);
   swarm.best = 3;
   std::vector<double> draws;
+  Random by_hand = random;
   draw_move(5, swarm.dimensions(), random, draws);
+  for (int p = 0; p < 5; ++p) {  // drawn r1, r2 by dimension, laid out r1 … then r2 …
+    for (int d = 0; d < swarm.dimensions(); ++d) {
+      const double r1 = by_hand.uniform(), r2 = by_hand.uniform();
+      CHECK(draws[static_cast<std::size_t>(2 * p * swarm.dimensions() + d)] == r1);
+      CHECK(draws[static_cast<std::size_t>(2 * p * swarm.dimensions() + swarm.dimensions() + d)] == r2);
+    }
+  }
   const Swarm before = swarm;
   move_swarm(swarm, pso, draws);
   bool clamped = false;
   for (int p = 0; p < 5; ++p) {
     for (int d = 0; d < swarm.dimensions(); ++d) {
-      const double r1 = draws[2 * (p * swarm.dimensions() + d)], r2 = draws[2 * (p * swarm.dimensions() + d) + 1];
+      const int dims = swarm.dimensions();
+      const double r1 = draws[2 * p * dims + d], r2 = draws[2 * p * dims + dims + d];
       const double v_max = pso.velocity_clamp * (pso.upper[d] - pso.lower[d]);
       const double y = before.position(d, p);
       const double free = pso.inertia * before.velocity(d, p) + pso.c1 * r1 * (before.best_position(d, p) - y) +

@@ -45,7 +45,8 @@ void draw_scatter(int particles, int dimensions, Random& random, std::vector<dou
 void scatter_swarm(Swarm& swarm, const PsoParams& pso, const std::vector<double>& draws, int keep);
 
 //! Draws the random factors of one move of the whole swarm into `draws`: r1, r2 ∈ [0, 1) for
-//! each particle and dimension, in that order. Drawing them apart from the arithmetic lets the
+//! each particle and dimension, drawn in that order and laid out per particle as its r1 for
+//! every dimension, then its r2 (contiguous, so the move is whole-column arithmetic). Drawing them apart from the arithmetic lets the
 //! particles move on any thread while the numbers stay those of one sequential stream.
 void draw_move(int particles, int dimensions, Random& random, std::vector<double>& draws);
 
