@@ -53,10 +53,7 @@ bool SampleSearch::fresh_round(int iteration) const {
 ParticleQueue::Status SampleSearch::claim(Claim& claim) {
   std::uint64_t word = word_.load(std::memory_order_acquire);
   if (finished(word)) return Status::finished;
-  if (next_of(word) >= swarm_.size()) {  // the phase's last particles are being scored
-    draw_after(phase_of(word));
-    return Status::later;
-  }
+  if (next_of(word) >= swarm_.size()) return Status::later;  // its last particles are being scored
   word = word_.fetch_add(1, std::memory_order_acq_rel);
   if (finished(word)) return Status::finished;
   const int phase = phase_of(word);
@@ -87,6 +84,10 @@ void SampleSearch::publish(std::uint64_t word) {
 }
 
 void SampleSearch::idle() {
+  // Every lane of this thread waits for the phase's last particles: draw the next phase's
+  // numbers meanwhile, if nobody has (not while a lane scores: it may hold the last one).
+  const std::uint64_t word = word_.load(std::memory_order_acquire);
+  if (!finished(word)) draw_after(phase_of(word));
   for (int spin = 0; spin < kSpins; ++spin) {
     if (claimable()) return;
     lanes::pause();
@@ -130,7 +131,7 @@ void SampleSearch::finish_phase() {
     publish(kFinished);
     return;
   }
-  draw_after(phase_);  // unless a thread with idle lanes already has
+  draw_after(phase_);  // unless a waiting thread already has
   for (int spin = 0; drawn_.load(std::memory_order_acquire) != iteration; ++spin) {
     if (spin < kSpins) {
       lanes::pause();
