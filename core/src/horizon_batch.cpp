@@ -33,7 +33,7 @@ CDNC_LANES_INLINE void advance_laid_out(const PredictionModel& model, double* st
 #define CDNC_HORIZONS_ARGS const HorizonProblem &problem, const HorizonBatch &batch, std::uint64_t &advances
 #define CDNC_EPISODES_ARGS const EpisodeProblem &problem, const HorizonBatch &batch, std::uint64_t &advances
 #define CDNC_ADVANCE_ARGS const PredictionModel &model, double *state, const double *tau
-#define CDNC_QUEUE_ARGS const HorizonProblem &problem, ParticleQueue &queue, std::uint64_t &advances
+#define CDNC_QUEUE_ARGS const HorizonProblem &problem, ParticleQueue &queue, int stream, std::uint64_t &advances
 
 __attribute__((flatten)) void horizons_scalar(CDNC_HORIZONS_ARGS) {
   horizon_stream<kScalarLanes>(problem, batch, advances);
@@ -41,8 +41,8 @@ __attribute__((flatten)) void horizons_scalar(CDNC_HORIZONS_ARGS) {
 __attribute__((flatten)) void horizons_sse2(CDNC_HORIZONS_ARGS) {
   horizon_stream<kSse2Lanes>(problem, batch, advances);
 }
-__attribute__((flatten)) void queue_scalar(CDNC_QUEUE_ARGS) { queue_stream<kScalarLanes>(problem, queue, advances); }
-__attribute__((flatten)) void queue_sse2(CDNC_QUEUE_ARGS) { queue_stream<kSse2Lanes>(problem, queue, advances); }
+__attribute__((flatten)) void queue_scalar(CDNC_QUEUE_ARGS) { queue_stream<kScalarLanes>(problem, queue, stream, advances); }
+__attribute__((flatten)) void queue_sse2(CDNC_QUEUE_ARGS) { queue_stream<kSse2Lanes>(problem, queue, stream, advances); }
 __attribute__((flatten)) void episodes_scalar(CDNC_EPISODES_ARGS) {
   episode_stream<kScalarLanes>(problem, batch, advances);
 }
@@ -59,10 +59,10 @@ __attribute__((flatten, target("avx512f,avx512vl"))) void horizons_avx512(CDNC_H
   horizon_stream<kAvx512Lanes>(problem, batch, advances);
 }
 __attribute__((flatten, target("avx2"))) void queue_avx2(CDNC_QUEUE_ARGS) {
-  queue_stream<kAvx2Lanes>(problem, queue, advances);
+  queue_stream<kAvx2Lanes>(problem, queue, stream, advances);
 }
 __attribute__((flatten, target("avx512f,avx512vl"))) void queue_avx512(CDNC_QUEUE_ARGS) {
-  queue_stream<kAvx512Lanes>(problem, queue, advances);
+  queue_stream<kAvx512Lanes>(problem, queue, stream, advances);
 }
 __attribute__((flatten, target("avx2"))) void episodes_avx2(CDNC_EPISODES_ARGS) {
   episode_stream<kAvx2Lanes>(problem, batch, advances);
@@ -102,13 +102,14 @@ void evaluate_horizons(SimdPath path, const HorizonProblem& problem, const Horiz
   }
 }
 
-void evaluate_queue(SimdPath path, const HorizonProblem& problem, ParticleQueue& queue, std::uint64_t& advances) {
+void evaluate_queue(SimdPath path, const HorizonProblem& problem, ParticleQueue& queue, int stream,
+                    std::uint64_t& advances) {
   switch (path) {
-    case SimdPath::scalar: return queue_scalar(problem, queue, advances);
-    case SimdPath::sse2: return queue_sse2(problem, queue, advances);
+    case SimdPath::scalar: return queue_scalar(problem, queue, stream, advances);
+    case SimdPath::sse2: return queue_sse2(problem, queue, stream, advances);
 #if defined(__x86_64__)
-    case SimdPath::avx2: return queue_avx2(problem, queue, advances);
-    case SimdPath::avx512: return queue_avx512(problem, queue, advances);
+    case SimdPath::avx2: return queue_avx2(problem, queue, stream, advances);
+    case SimdPath::avx512: return queue_avx512(problem, queue, stream, advances);
 #endif
     default: unsupported(path);
   }

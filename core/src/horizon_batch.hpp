@@ -14,9 +14,10 @@ namespace cdnc::detail {
 void evaluate_horizons(SimdPath path, const HorizonProblem& problem, const HorizonBatch& batch,
                        std::uint64_t& advances);
 
-//! queue_stream with simd_lanes(path) lanes on `path` (resolved and supported): this thread's
-//! share of the queue's particles, until it has finished.
-void evaluate_queue(SimdPath path, const HorizonProblem& problem, ParticleQueue& queue, std::uint64_t& advances);
+//! queue_stream with simd_lanes(path) lanes on `path` (resolved and supported): the particles
+//! thread `stream` scores of the queue's, until it has finished.
+void evaluate_queue(SimdPath path, const HorizonProblem& problem, ParticleQueue& queue, int stream,
+                    std::uint64_t& advances);
 
 //! episode_stream with simd_lanes(path) lanes on `path` (resolved and supported).
 void evaluate_episodes(SimdPath path, const EpisodeProblem& problem, const HorizonBatch& batch,

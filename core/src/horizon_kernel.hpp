@@ -85,8 +85,9 @@ class ParticleQueue {
     double bound = 0;  ///< its fitness can only count below this (+∞: none)
   };
   enum class Status { claimed, later, finished };
-  //! A particle to score now, none yet (`later`: ask again), or none ever again.
-  virtual Status claim(Claim& claim) = 0;
+  //! A particle for thread `stream` (0 … the threads sharing the queue − 1) to score now,
+  //! none yet (`later`: ask again), or none ever again.
+  virtual Status claim(int stream, Claim& claim) = 0;
   //! The fitness of a claimed particle.
   virtual void report(int particle, double fitness) = 0;
   //! Returns once a claim may succeed (or the queue has finished): for a thread whose lanes
@@ -383,11 +384,12 @@ struct QueueSource {
 //! Scores the particles of `queue` with this thread's L lanes until the queue has finished,
 //! and adds the samples predicted to `advances`. Any number of threads may share one queue.
 template <int L>
-CDNC_LANES_INLINE void queue_stream(const HorizonProblem& pb, ParticleQueue& queue, std::uint64_t& advances) {
+CDNC_LANES_INLINE void queue_stream(const HorizonProblem& pb, ParticleQueue& queue, int stream,
+                                    std::uint64_t& advances) {
   QueueSource source{queue};
   auto take = [&](Lanes<L>& lanes, int l) {
     ParticleQueue::Claim c;
-    const ParticleQueue::Status status = source.finished ? ParticleQueue::Status::finished : queue.claim(c);
+    const ParticleQueue::Status status = source.finished ? ParticleQueue::Status::finished : queue.claim(stream, c);
     if (status != ParticleQueue::Status::claimed) {
       source.finished = status == ParticleQueue::Status::finished;
       lanes.live[l] = 0;

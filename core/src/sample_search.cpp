@@ -37,11 +37,15 @@ bool SampleSearch::run(TaskPool& pool, SimdPath simd, const HorizonProblem& prob
   reported_.store(0, std::memory_order_relaxed);
   drawing_.store(-1, std::memory_order_relaxed);
   drawn_.store(-1, std::memory_order_relaxed);
-  publish(pack(-1, 0));
   const int lanes = simd_lanes(simd);
-  const int streams = std::min({pool.threads(), (swarm_.size() + lanes - 1) / lanes,
-                                static_cast<int>(advances.size())});
-  pool.run(streams, [&](int stream) { evaluate_queue(simd, problem, *this, advances[stream]); });
+  streams_ = std::min({pool.threads(), (swarm_.size() + lanes - 1) / lanes, static_cast<int>(advances.size()),
+                       kMaxStreams});
+  for (int s = 0; s < streams_; ++s) {
+    shares_[s].begin = swarm_.size() * s / streams_;
+    shares_[s].end = swarm_.size() * (s + 1) / streams_;
+  }
+  publish(pack(-1, 0));
+  pool.run(streams_, [&](int stream) { evaluate_queue(simd, problem, *this, stream, advances[stream]); });
   return !cancelled_;
 }
 
@@ -50,15 +54,24 @@ bool SampleSearch::fresh_round(int iteration) const {
          (iteration > 0 || rounds_.scatter_first);
 }
 
-ParticleQueue::Status SampleSearch::claim(Claim& claim) {
-  std::uint64_t word = word_.load(std::memory_order_acquire);
+ParticleQueue::Status SampleSearch::claim(int stream, Claim& claim) {
+  // Its own share first, then the others' in turn.
+  for (int n = 0; n < streams_; ++n) {
+    const Status status = claim_from(shares_[(stream + n) % streams_], claim);
+    if (status != Status::later) return status;
+  }
+  return Status::later;
+}
+
+ParticleQueue::Status SampleSearch::claim_from(Share& share, Claim& claim) {
+  std::uint64_t word = share.word.load(std::memory_order_acquire);
   if (finished(word)) return Status::finished;
-  if (next_of(word) >= swarm_.size()) return Status::later;  // its last particles are being scored
-  word = word_.fetch_add(1, std::memory_order_acq_rel);
+  if (share.begin + next_of(word) >= share.end) return Status::later;  // its last particles are being scored
+  word = share.word.fetch_add(1, std::memory_order_acq_rel);
   if (finished(word)) return Status::finished;
   const int phase = phase_of(word);
-  const int p = next_of(word);
-  if (p >= swarm_.size()) return Status::later;
+  const int p = share.begin + next_of(word);
+  if (p >= share.end) return Status::later;
   claim.particle = p;
   claim.dimensions = swarm_.dimensions();
   if (phase < 0) {  // the personal best, scored afresh: no bound
@@ -73,12 +86,15 @@ ParticleQueue::Status SampleSearch::claim(Claim& claim) {
 }
 
 bool SampleSearch::claimable() const {
-  const std::uint64_t word = word_.load(std::memory_order_acquire);
-  return finished(word) || next_of(word) < swarm_.size();
+  for (int s = 0; s < streams_; ++s) {
+    const std::uint64_t word = shares_[s].word.load(std::memory_order_acquire);
+    if (finished(word) || shares_[s].begin + next_of(word) < shares_[s].end) return true;
+  }
+  return false;
 }
 
 void SampleSearch::publish(std::uint64_t word) {
-  word_.store(word, std::memory_order_release);
+  for (int s = 0; s < streams_; ++s) shares_[s].word.store(word, std::memory_order_release);
   epoch_.fetch_add(1, std::memory_order_release);
   epoch_.notify_all();  // no system call while nobody sleeps
 }
@@ -86,7 +102,7 @@ void SampleSearch::publish(std::uint64_t word) {
 void SampleSearch::idle() {
   // Every lane of this thread waits for the phase's last particles: draw the next phase's
   // numbers meanwhile, if nobody has (not while a lane scores: it may hold the last one).
-  const std::uint64_t word = word_.load(std::memory_order_acquire);
+  const std::uint64_t word = shares_[0].word.load(std::memory_order_acquire);
   if (!finished(word)) draw_after(phase_of(word));
   for (int spin = 0; spin < kSpins; ++spin) {
     if (claimable()) return;

@@ -47,14 +47,21 @@ class SampleSearch final : public ParticleQueue {
   bool run(TaskPool& pool, SimdPath simd, const HorizonProblem& problem, const SearchRounds& rounds,
            const std::atomic<bool>* cancel, std::vector<std::uint64_t>& advances);
 
-  Status claim(Claim& claim) override;
+  Status claim(int stream, Claim& claim) override;
   void report(int particle, double fitness) override;
   void idle() override;
 
  private:
-  //! Phase −1 rescores the personal bests, phase i ≥ 0 is iteration i. The phase and the
-  //! next particle to claim share one word, so that a claim can never pair a particle with a
-  //! stale phase.
+  //! Phase −1 rescores the personal bests, phase i ≥ 0 is iteration i. Each stream (thread)
+  //! has a share of the particles, [begin, end), that it claims first, so that a particle's
+  //! columns mostly stay in one core's cache from one iteration to the next; then it takes
+  //! what is left of the others'. A share's phase and its next particle are one word, so
+  //! that a claim can never pair a particle with a stale phase.
+  static constexpr int kMaxStreams = 16;
+  struct alignas(64) Share {
+    std::atomic<std::uint64_t> word{0};
+    int begin = 0, end = 0;
+  };
   static std::uint64_t pack(int phase, int next) {
     return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(phase + 1)) << 32) |
            static_cast<std::uint32_t>(next);
@@ -65,6 +72,8 @@ class SampleSearch final : public ParticleQueue {
   static bool finished(std::uint64_t word) { return (word & kFinished) == kFinished; }
 
   bool fresh_round(int iteration) const;
+  //! The next particle of one share, or why there is none.
+  Status claim_from(Share& share, Claim& claim);
   //! Whether a claim may succeed now, or the search has finished.
   bool claimable() const;
   //! Opens phase `word` (pack() or kFinished) and wakes the threads in idle().
@@ -86,8 +95,9 @@ class SampleSearch final : public ParticleQueue {
   //! Iteration i moves with move_draws_[i % 2] and scatters with scatter_draws_[i % 2], so the
   //! next iteration's can be drawn while this one's particles are still moving.
   std::vector<double> move_draws_[2], scatter_draws_[2];
-  std::atomic<std::uint64_t> word_{pack(-1, 0)};
-  std::atomic<std::uint32_t> epoch_{0};  ///< counts publish(): what idle() sleeps on
+  Share shares_[kMaxStreams];
+  int streams_ = 1;
+  alignas(64) std::atomic<std::uint32_t> epoch_{0};  ///< counts publish(): what idle() sleeps on
   std::atomic<int> reported_{0};  ///< fitness reports of the current phase
   std::atomic<int> drawing_{-1};  ///< the latest iteration whose draws a thread has begun
   std::atomic<int> drawn_{-1};    ///< the latest iteration whose draws are complete
