@@ -90,9 +90,12 @@ class ParticleQueue {
   virtual Status claim(int stream, Claim& claim) = 0;
   //! The fitness of a claimed particle.
   virtual void report(int particle, double fitness) = 0;
-  //! Returns once a claim may succeed (or the queue has finished): for a thread whose lanes
-  //! all wait. Spins a while, then sleeps, so a thread that was preempted gets the core.
-  virtual void idle() = 0;
+  //! Returns once `opened` differs from `seen`: for a thread whose lanes all wait. Spins a
+  //! while, then sleeps, so a thread that was preempted gets the core.
+  virtual void idle(std::uint32_t seen) = 0;
+  //! Counts the rounds of particles opened (and the queue's finish): a claim that found none
+  //! will find none until this changes, so a lane need not ask again before.
+  std::atomic<std::uint32_t> opened{0};
 
  protected:
   ~ParticleQueue() = default;
@@ -376,9 +379,10 @@ CDNC_LANES_INLINE void horizon_stream(const HorizonProblem& pb, const HorizonBat
 struct QueueSource {
   ParticleQueue& queue;
   bool finished = false;
+  std::uint32_t exhausted = ~0u;  ///< queue.opened when a claim last found nothing
   void give(int particle, double fitness) const { queue.report(particle, fitness); }
   bool more() const { return !finished; }
-  void idle() const { queue.idle(); }
+  void idle() const { queue.idle(exhausted); }
 };
 
 //! Scores the particles of `queue` with this thread's L lanes until the queue has finished,
@@ -388,10 +392,15 @@ CDNC_LANES_INLINE void queue_stream(const HorizonProblem& pb, ParticleQueue& que
                                     std::uint64_t& advances) {
   QueueSource source{queue};
   auto take = [&](Lanes<L>& lanes, int l) {
+    // Read before the claim, so that a round opened meanwhile makes the lane ask again.
+    const std::uint32_t opened = queue.opened.load(std::memory_order_acquire);
     ParticleQueue::Claim c;
-    const ParticleQueue::Status status = source.finished ? ParticleQueue::Status::finished : queue.claim(stream, c);
+    const ParticleQueue::Status status = source.finished || opened == source.exhausted
+                                             ? ParticleQueue::Status::later
+                                             : queue.claim(stream, c);
     if (status != ParticleQueue::Status::claimed) {
-      source.finished = status == ParticleQueue::Status::finished;
+      source.finished |= status == ParticleQueue::Status::finished;
+      if (status == ParticleQueue::Status::later) source.exhausted = opened;
       lanes.live[l] = 0;
       return false;
     }

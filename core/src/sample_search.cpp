@@ -85,34 +85,22 @@ ParticleQueue::Status SampleSearch::claim_from(Share& share, Claim& claim) {
   return Status::claimed;
 }
 
-bool SampleSearch::claimable() const {
-  for (int s = 0; s < streams_; ++s) {
-    const std::uint64_t word = shares_[s].word.load(std::memory_order_acquire);
-    if (finished(word) || shares_[s].begin + next_of(word) < shares_[s].end) return true;
-  }
-  return false;
-}
-
 void SampleSearch::publish(std::uint64_t word) {
   for (int s = 0; s < streams_; ++s) shares_[s].word.store(word, std::memory_order_release);
-  epoch_.fetch_add(1, std::memory_order_release);
-  epoch_.notify_all();  // no system call while nobody sleeps
+  opened.fetch_add(1, std::memory_order_release);
+  opened.notify_all();  // no system call while nobody sleeps
 }
 
-void SampleSearch::idle() {
+void SampleSearch::idle(std::uint32_t seen) {
   // Every lane of this thread waits for the phase's last particles: draw the next phase's
   // numbers meanwhile, if nobody has (not while a lane scores: it may hold the last one).
   const std::uint64_t word = shares_[0].word.load(std::memory_order_acquire);
   if (!finished(word)) draw_after(phase_of(word));
   for (int spin = 0; spin < kSpins; ++spin) {
-    if (claimable()) return;
+    if (opened.load(std::memory_order_acquire) != seen) return;
     lanes::pause();
   }
-  // The epoch is read before the word is checked once more, so a phase opened after the
-  // check changes the epoch and ends the wait.
-  const std::uint32_t seen = epoch_.load(std::memory_order_acquire);
-  if (claimable()) return;
-  epoch_.wait(seen, std::memory_order_acquire);
+  opened.wait(seen, std::memory_order_acquire);
 }
 
 void SampleSearch::report(int particle, double fitness) {

@@ -49,7 +49,7 @@ class SampleSearch final : public ParticleQueue {
 
   Status claim(int stream, Claim& claim) override;
   void report(int particle, double fitness) override;
-  void idle() override;
+  void idle(std::uint32_t seen) override;
 
  private:
   //! Phase −1 rescores the personal bests, phase i ≥ 0 is iteration i. Each stream (thread)
@@ -74,9 +74,8 @@ class SampleSearch final : public ParticleQueue {
   bool fresh_round(int iteration) const;
   //! The next particle of one share, or why there is none.
   Status claim_from(Share& share, Claim& claim);
-  //! Whether a claim may succeed now, or the search has finished.
-  bool claimable() const;
-  //! Opens phase `word` (pack() or kFinished) and wakes the threads in idle().
+  //! Opens phase `word` (pack() or kFinished), counts it in `opened` and wakes the threads in
+  //! idle().
   void publish(std::uint64_t word);
   //! Draws the random numbers of iteration phase + 1, unless another thread has begun to.
   void draw_after(int phase);
@@ -97,7 +96,6 @@ class SampleSearch final : public ParticleQueue {
   std::vector<double> move_draws_[2], scatter_draws_[2];
   Share shares_[kMaxStreams];
   int streams_ = 1;
-  alignas(64) std::atomic<std::uint32_t> epoch_{0};  ///< counts publish(): what idle() sleeps on
   std::atomic<int> reported_{0};  ///< fitness reports of the current phase
   std::atomic<int> drawing_{-1};  ///< the latest iteration whose draws a thread has begun
   std::atomic<int> drawn_{-1};    ///< the latest iteration whose draws are complete
