@@ -87,7 +87,7 @@ CDNC_LANES_INLINE void episode_stream(const EpisodeProblem& pb, const HorizonBat
     const Mask done = scored | diverged;
     if (!lanes::any<L>(done)) continue;
     const Real fitness = (over | diverged) ? lanes::broadcast<L>(kInf) : a.total / samples;
-    auto give = [&](int particle, double f) { batch.fitness[particle] = f; };
+    auto give = [&](const Lanes<L>& lanes, int l, double f) { batch.fitness[lanes.particle[l]] = f; };
     any_live = hand_over<L>(a, done, fitness, advances, give, take);
   }
 }

@@ -23,7 +23,7 @@ namespace cdnc::detail {
 //! What shapes the online fitness (TuningParams): sample j of the horizon counts discount^(j−1)
 //! (the first first_weight instead of 1) times the cost weights (cost_weights times
 //! horizon_cost_weights), the last adds the terminal cost, and the total is divided by
-//! normaliser = the sum of those factors. plain() is MODEL.md's eq. 21 mean over the horizon.
+//! normaliser = the sum of those factors. The lanes add up MODEL.md's plain costs alongside.
 struct HorizonShaping {
   std::array<double, kCostTerms> cost_weights = {1, 1, 1, 1, 1};
   double terminal_weight = 0;
@@ -38,7 +38,6 @@ struct HorizonShaping {
     for (int j = 1; j <= tuning.horizon; ++j, factor *= s.discount) s.normaliser += j == 1 ? s.first_weight : factor;
     return s;
   }
-  static HorizonShaping plain(int horizon) { return {{1, 1, 1, 1, 1}, 0, 1, 1, static_cast<double>(horizon)}; }
   bool is_plain() const {
     return cost_weights == HorizonShaping{}.cost_weights && terminal_weight == 0 && discount == 1 &&
            first_weight == 1;
@@ -88,8 +87,9 @@ class ParticleQueue {
   //! A particle for thread `stream` (0 … the threads sharing the queue − 1) to score now,
   //! none yet (`later`: ask again), or none ever again.
   virtual Status claim(int stream, Claim& claim) = 0;
-  //! The fitness of a claimed particle.
-  virtual void report(int particle, double fitness) = 0;
+  //! The fitness of a claimed particle, and eq. 21's plain sum of the costs it predicted
+  //! (the unshaped figure of the same horizon; +∞ where the fitness is).
+  virtual void report(int particle, double fitness, double plain_total) = 0;
   //! Returns once `opened` differs from `seen`: for a thread whose lanes all wait. Spins a
   //! while, then sleeps, so a thread that was preempted gets the core.
   virtual void idle(std::uint32_t seen) = 0;
@@ -210,6 +210,7 @@ struct Lanes {
   LaneMemory<L> memory;
   std::array<Real, kMaxWeights> w{};  ///< structure of arrays: weight d of every lane
   Real total{}, total_bound{}, factor{};
+  Real plain{};  ///< the sum of the unweighted costs predicted (MODEL.md's fitness × samples)
   lanes::Mask<L> live{};      ///< all ones while the lane holds a particle
   lanes::Mask<L> predicted{}; ///< samples the lane has predicted for its particle
   int particle[L] = {};
@@ -229,6 +230,7 @@ CDNC_LANES_INLINE void load_lane(Lanes<L>& a, int l, int particle, const double*
   a.live[l] = -1;
   a.predicted[l] = 0;
   a.total[l] = 0;
+  a.plain[l] = 0;
   a.factor[l] = 1;  // the horizon's take sets its first weight
   a.total_bound[l] = bound;
   const double fields[] = {state.x, state.y, state.theta, state.v, state.omega, heading.cos, heading.sin};
@@ -264,7 +266,7 @@ CDNC_LANES_INLINE bool claim(const HorizonBatch& batch, Lanes<L>& a, int l, int 
   return true;
 }
 
-//! Gives the fitness of every `done` lane's particle to give(particle, fitness), counts its
+//! Gives the fitness of every `done` lane's particle to give(lanes, l, fitness), counts its
 //! samples into `advances` and gives the lane the next particle by take(lanes, l); true while
 //! any lane still has one.
 template <int L, class Give, class Take>
@@ -273,7 +275,7 @@ CDNC_LANES_INLINE bool hand_over(Lanes<L>& a, lanes::Mask<L> done, lanes::Real<L
   bool any_live = false;
   for (int l = 0; l < L; ++l) {
     if (done[l]) {
-      give(a.particle[l], fitness[l]);
+      give(a, l, fitness[l]);
       advances += static_cast<std::uint64_t>(a.predicted[l]);
       take(a, l);
     }
@@ -285,7 +287,10 @@ CDNC_LANES_INLINE bool hand_over(Lanes<L>& a, lanes::Mask<L> done, lanes::Real<L
 //! The particles of a HorizonBatch as horizon_lanes() takes them: all there from the start.
 struct BatchSource {
   const HorizonBatch& batch;
-  void give(int particle, double fitness) const { batch.fitness[particle] = fitness; }
+  template <int L>
+  void give(const Lanes<L>& a, int l, double fitness) const {
+    batch.fitness[a.particle[l]] = fitness;
+  }
   static bool more() { return false; }
   static void idle() {}
 };
@@ -335,6 +340,9 @@ CDNC_LANES_INLINE void horizon_lanes(const HorizonProblem& pb, Source& source, T
     const Real terms[kCostTerms] = {e.x * e.x, e.y * e.y, e.theta * e.theta, off_right * off_right,
                                     off_left * off_left};
     for (int i = 0; i < kCostTerms; ++i) a.total += a.factor * shaping.cost_weights[i] * terms[i];
+    // The same sums with MODEL.md's plain fitness (factor and weights 1, no terminal cost), so
+    // that the best's unshaped figure needs no evaluation of its own.
+    for (int i = 0; i < kCostTerms; ++i) a.plain += terms[i];
     const Mask last = a.predicted == horizon;
     if (shaping.terminal_weight > 0) {
       a.total = last ? a.total + a.factor * shaping.terminal_weight * (e.x * e.x + e.y * e.y) : a.total;
@@ -355,7 +363,7 @@ CDNC_LANES_INLINE void horizon_lanes(const HorizonProblem& pb, Source& source, T
       continue;
     }
     const Real fitness = (diverged | over) ? lanes::broadcast<L>(kInf) : a.total / shaping.normaliser;
-    auto give = [&](int particle, double f) { source.give(particle, f); };
+    auto give = [&](const Lanes<L>& lanes, int l, double f) { source.template give<L>(lanes, l, f); };
     any_live = hand_over<L>(a, done, fitness, advances, give, take);
   }
 }
@@ -380,7 +388,10 @@ struct QueueSource {
   ParticleQueue& queue;
   bool finished = false;
   std::uint32_t exhausted = ~0u;  ///< queue.opened when a claim last found nothing
-  void give(int particle, double fitness) const { queue.report(particle, fitness); }
+  template <int L>
+  void give(const Lanes<L>& a, int l, double fitness) const {
+    queue.report(a.particle[l], fitness, fitness == std::numeric_limits<double>::infinity() ? fitness : a.plain[l]);
+  }
   bool more() const { return !finished; }
   void idle() const { queue.idle(exhausted); }
 };

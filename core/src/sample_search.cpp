@@ -21,6 +21,8 @@ SampleSearch::SampleSearch(Swarm& swarm, const PsoParams& pso, Random& random)
   const auto particles = static_cast<std::size_t>(swarm.size());
   const auto dimensions = static_cast<std::size_t>(swarm.dimensions());
   fitness_.resize(particles);
+  plain_.resize(particles);
+  best_plain_.assign(particles, std::numeric_limits<double>::infinity());
   for (int i = 0; i < 2; ++i) {
     move_draws_[i].reserve(2 * dimensions * particles);
     scatter_draws_[i].reserve(dimensions * particles);
@@ -103,8 +105,9 @@ void SampleSearch::idle(std::uint32_t seen) {
   opened.wait(seen, std::memory_order_acquire);
 }
 
-void SampleSearch::report(int particle, double fitness) {
+void SampleSearch::report(int particle, double fitness, double plain_total) {
   fitness_[static_cast<std::size_t>(particle)] = fitness;
+  plain_[static_cast<std::size_t>(particle)] = plain_total;
   // acq_rel: the thread that reports last sees every other report of the phase.
   if (reported_.fetch_add(1, std::memory_order_acq_rel) + 1 == swarm_.size()) finish_phase();
 }
@@ -125,8 +128,13 @@ void SampleSearch::finish_phase() {
   for (double& f : fitness_) f = comparable(f);
   if (phase_ < 0) {
     rescore_bests(swarm_, fitness_);
+    best_plain_ = plain_;
   } else {
-    for (int p = 0; p < swarm_.size(); ++p) offer(swarm_, p, fitness_[static_cast<std::size_t>(p)]);
+    for (int p = 0; p < swarm_.size(); ++p) {
+      const auto i = static_cast<std::size_t>(p);
+      if (fitness_[i] < swarm_.best_fitness[i]) best_plain_[i] = plain_[i];  // what offer() keeps
+      offer(swarm_, p, fitness_[i]);
+    }
     pick_global_best(swarm_);
   }
   const int iteration = phase_ + 1;

@@ -48,7 +48,10 @@ class SampleSearch final : public ParticleQueue {
            const std::atomic<bool>* cancel, std::vector<std::uint64_t>& advances);
 
   Status claim(int stream, Claim& claim) override;
-  void report(int particle, double fitness) override;
+  void report(int particle, double fitness, double plain_total) override;
+  //! Eq. 21's plain sum of the costs the global best's personal best predicted at this sample
+  //! (its fitness unshaped, times the horizon): what scoring it again unshaped would give.
+  double global_best_plain_total() const { return best_plain_[static_cast<std::size_t>(swarm_.best)]; }
   void idle(std::uint32_t seen) override;
 
  private:
@@ -90,7 +93,8 @@ class SampleSearch final : public ParticleQueue {
   const std::atomic<bool>* cancel_ = nullptr;
   bool cancelled_ = false;
   int phase_ = -1;  ///< written between phases only, by the thread that finishes one
-  std::vector<double> fitness_;
+  std::vector<double> fitness_, plain_;  ///< the current phase's reports
+  std::vector<double> best_plain_;        ///< of each personal best, at this sample
   //! Iteration i moves with move_draws_[i % 2] and scatters with scatter_draws_[i % 2], so the
   //! next iteration's can be drawn while this one's particles are still moving.
   std::vector<double> move_draws_[2], scatter_draws_[2];

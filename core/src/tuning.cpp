@@ -192,10 +192,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
   detail::SampleSearch search(swarm, pso, random);
   const detail::HorizonShaping shaped = detail::HorizonShaping::of(config.tuning);
   const SimdPath simd = simd_path(options);
-  // One slot a thread of the pool, one for the calling thread's reported best.
-  std::vector<std::uint64_t> advances(static_cast<std::size_t>(pool.threads()), 0), reported(1, 0);
-  Swarm::Matrix lone(swarm.dimensions(), 1);  // the best, scored unshaped for the report
-  std::vector<double> lone_fitness(1);
+  std::vector<std::uint64_t> advances(static_cast<std::size_t>(pool.threads()), 0);  // a slot a thread
 
   TuningResult result;
   result.iterations.reserve(static_cast<std::size_t>(samples));
@@ -213,18 +210,11 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
         const detail::SearchRounds rounds{k == 0 ? config.tuning.warmup_iterations : pso.iterations,
                                           config.tuning.rescatter ? pso.iterations : 0, k > 0};
         if (!search.run(pool, simd, problem, rounds, options.cancel, advances)) return std::nullopt;
-        auto horizons = [&](const detail::HorizonBatch& batch, std::uint64_t& advanced) {
-          detail::evaluate_horizons(simd, problem, batch, advanced);
-        };
         const Weights best = swarm.global_best();
-        // Reported as eq. 21's plain mean over the horizon, whatever shapes the fitness.
-        double best_mse = swarm.global_best_fitness();
-        if (!shaped.is_plain()) {
-          problem.shaping = detail::HorizonShaping::plain(horizon);
-          lone.col(0) = swarm.best_position.col(swarm.best);
-          score(pool, simd, lone, nullptr, lone_fitness, reported, horizons);
-          best_mse = lone_fitness[0];
-        }
+        // Reported as eq. 21's plain mean over the horizon, whatever shapes the fitness: the
+        // kernels add up the plain costs alongside (the best's prediction ran to its end).
+        const double best_mse = shaped.is_plain() ? swarm.global_best_fitness()
+                                                  : search.global_best_plain_total() / horizon;
         result.iterations.push_back({k + 1, best_mse});
         record_swarm(result, observer, swarm, pso, k + 1, k * config.sample_time);
         result.weights = best;
@@ -236,7 +226,6 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
         }
       });
   for (std::uint64_t a : advances) result.substeps += a * static_cast<std::uint64_t>(config.substeps);
-  result.substeps += reported[0] * static_cast<std::uint64_t>(config.substeps);
   result.substeps += real_plant_substeps(config, run);
   result.samples = std::move(run.samples);
   result.mse = run.mse;

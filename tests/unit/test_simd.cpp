@@ -353,6 +353,45 @@ TEST_CASE("tuning is byte-identical on every SIMD path, for every kind, both mod
   }
 }
 
+TEST_CASE("an online run's reported best MSE is its best's horizon scored again with MODEL.md's plain fitness") {
+  // The kernels add up the plain costs alongside the shaped fitness; score each sample's best
+  // again, unshaped and unbounded, from the real run's state and memory at that sample.
+  for (ControllerKind kind : {ControllerKind::cdnc, ControllerKind::kanayama}) {
+    CAPTURE(to_string(kind));
+    Config config = default_config(kind);
+    config.trajectory.duration = 8;  // 20 samples
+    config.tuning.warmup_iterations = 50;
+    const TuningResult result = tune(config, {}, {.threads = 2});
+    REQUIRE(result.outcome == Outcome::completed);
+    const RunGrid grid = make_run_grid(config, config.tuning.horizon);
+    const PredictionModel model(config.robot, config.sample_time, config.substeps);
+    const detail::HorizonShaping plain{{1, 1, 1, 1, 1}, 0, 1, 1, static_cast<double>(config.tuning.horizon)};
+    int differ = 0;
+    for (std::size_t k = 0; k < result.samples.size(); ++k) {
+      const Sample& row = result.samples[k];
+      ControllerMemory memory;
+      if (k > 0) {
+        const Sample& before = result.samples[k - 1];
+        memory = {{before.e_x, before.e_y, before.e_theta}, {before.tau_right, before.tau_left}};
+      }
+      const RobotState state{row.x, row.y, row.theta, row.v, row.omega};
+      const detail::HorizonProblem problem{&config, &model, &grid.reference, static_cast<int>(k), state,
+                                           Heading::of(row.theta), {row.e_x, row.e_y, row.e_theta}, memory, plain};
+      const Weights& best = result.swarm[k].best_weights;
+      std::vector<double> fitness(1);
+      std::atomic<int> next{0};
+      const detail::HorizonBatch batch{best.data(), best.size(), nullptr, fitness.data(), 1, &next};
+      std::uint64_t advances = 0;
+      detail::evaluate_horizons(SimdPath::scalar, problem, batch, advances);
+      CAPTURE(k);
+      const double reported = result.iterations[k].best_mse, scored = fitness[0];
+      CHECK(std::memcmp(&reported, &scored, sizeof(double)) == 0);
+      differ += result.iterations[k].best_mse != result.swarm[k].best_fitness;
+    }
+    CHECK(differ > 0);  // the shaped fitness is another figure
+  }
+}
+
 TEST_CASE("the SIMD path's name round-trips, and automatic resolves to a supported path") {
   for (SimdPath path : {SimdPath::automatic, SimdPath::scalar, SimdPath::sse2, SimdPath::avx2, SimdPath::avx512}) {
     CHECK(parse_simd_path(to_string(path)) == path);
