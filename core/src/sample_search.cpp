@@ -106,10 +106,28 @@ void SampleSearch::idle(std::uint32_t seen) {
 }
 
 void SampleSearch::report(int particle, double fitness, double plain_total) {
-  fitness_[static_cast<std::size_t>(particle)] = fitness;
-  plain_[static_cast<std::size_t>(particle)] = plain_total;
+  const auto p = static_cast<std::size_t>(particle);
+  fitness = comparable(fitness);
+  // Each particle's best is updated as it reports, on its own thread: until the phase ends
+  // nothing reads a particle's best but its own claim, and the moves the global best's,
+  // whose update waits for finish_phase.
+  if (phase_ < 0) {  // the problem has changed under the swarm: the score is replaced
+    swarm_.best_fitness[p] = fitness;
+    best_plain_[p] = plain_total;
+  } else if (particle != swarm_.best) {
+    offer_plain(particle, fitness, plain_total);
+  } else {
+    fitness_[p] = fitness;
+    plain_[p] = plain_total;
+  }
   // acq_rel: the thread that reports last sees every other report of the phase.
   if (reported_.fetch_add(1, std::memory_order_acq_rel) + 1 == swarm_.size()) finish_phase();
+}
+
+void SampleSearch::offer_plain(int particle, double fitness, double plain_total) {
+  const auto p = static_cast<std::size_t>(particle);
+  if (fitness < swarm_.best_fitness[p]) best_plain_[p] = plain_total;  // what offer() keeps
+  offer(swarm_, particle, fitness);
 }
 
 void SampleSearch::draw_after(int phase) {
@@ -125,18 +143,11 @@ void SampleSearch::draw_after(int phase) {
 }
 
 void SampleSearch::finish_phase() {
-  for (double& f : fitness_) f = comparable(f);
-  if (phase_ < 0) {
-    rescore_bests(swarm_, fitness_);
-    best_plain_ = plain_;
-  } else {
-    for (int p = 0; p < swarm_.size(); ++p) {
-      const auto i = static_cast<std::size_t>(p);
-      if (fitness_[i] < swarm_.best_fitness[i]) best_plain_[i] = plain_[i];  // what offer() keeps
-      offer(swarm_, p, fitness_[i]);
-    }
-    pick_global_best(swarm_);
+  if (phase_ >= 0) {
+    const int best = swarm_.best;
+    offer_plain(best, fitness_[static_cast<std::size_t>(best)], plain_[static_cast<std::size_t>(best)]);
   }
+  pick_global_best(swarm_);
   const int iteration = phase_ + 1;
   cancelled_ = iteration < rounds_.iterations && cancel_ != nullptr && cancel_->load(std::memory_order_relaxed);
   if (iteration >= rounds_.iterations || cancelled_) {

@@ -82,7 +82,9 @@ class SampleSearch final : public ParticleQueue {
   void publish(std::uint64_t word);
   //! Draws the random numbers of iteration phase + 1, unless another thread has begun to.
   void draw_after(int phase);
-  //! The bests after a complete phase, then the next phase opened (or the search finished).
+  //! offer() of a particle's fitness, keeping best_plain_ with its personal best.
+  void offer_plain(int particle, double fitness, double plain_total);
+  //! The global best after a complete phase, then the next phase opened (or the search finished).
   void finish_phase();
 
   Swarm& swarm_;
@@ -93,7 +95,7 @@ class SampleSearch final : public ParticleQueue {
   const std::atomic<bool>* cancel_ = nullptr;
   bool cancelled_ = false;
   int phase_ = -1;  ///< written between phases only, by the thread that finishes one
-  std::vector<double> fitness_, plain_;  ///< the current phase's reports
+  std::vector<double> fitness_, plain_;  ///< the global best's report, kept for finish_phase
   std::vector<double> best_plain_;        ///< of each personal best, at this sample
   //! Iteration i moves with move_draws_[i % 2] and scatters with scatter_draws_[i % 2], so the
   //! next iteration's can be drawn while this one's particles are still moving.

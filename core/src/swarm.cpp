@@ -144,9 +144,5 @@ SwarmSpread swarm_spread(const Swarm& swarm, const PsoParams& pso) {
   return spread;
 }
 
-void rescore_bests(Swarm& swarm, const std::vector<double>& fitness) {
-  swarm.best_fitness = fitness;
-  pick_global_best(swarm);
-}
 
 }  // namespace cdnc

@@ -79,8 +79,4 @@ struct SwarmSpread {
 };
 SwarmSpread swarm_spread(const Swarm& swarm, const PsoParams& pso);
 
-//! Replaces every personal best's score (the problem changed under the swarm) and picks the
-//! global best again.
-void rescore_bests(Swarm& swarm, const std::vector<double>& fitness);
-
 }  // namespace cdnc
