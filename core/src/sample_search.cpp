@@ -31,7 +31,6 @@ SampleSearch::SampleSearch(Swarm& swarm, const PsoParams& pso, Random& random)
 
 bool SampleSearch::run(TaskPool& pool, SimdPath simd, const HorizonProblem& problem, const SearchRounds& rounds,
                        const std::atomic<bool>* cancel, std::vector<std::uint64_t>& advances) {
-  problem_ = &problem;
   rounds_ = rounds;
   cancel_ = cancel;
   cancelled_ = false;

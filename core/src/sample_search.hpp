@@ -1,14 +1,15 @@
 #pragma once
 // One sample of online tuning's search (README, "Tuning"): every personal best scored afresh,
 // then a number of PSO iterations (eqs. 22–23), each preceded by a rescatter where a fresh
-// round starts. It runs as one fork of the pool for the whole sample instead of one a
-// iteration: the threads' lanes claim particles from it, and whichever lane reports an
-// iteration's last fitness does the work between iterations (the personal and global bests,
-// the rescatter) and opens the next. While the last particles of an iteration are still being
-// scored, a thread whose lanes ran dry draws the next iteration's random numbers, and each
-// particle moves on the thread that claims it. The result is the same as moving, scoring and
-// updating the whole swarm iteration after iteration: the draws come from the one generator
-// in the same order, and the bests are updated in particle order once an iteration is complete.
+// round starts. It runs as one fork of the pool for the whole sample instead of one an
+// iteration: the threads' lanes claim particles from it, each thread from its own share first.
+// A particle moves on the thread that claims it, and its personal best is updated when it
+// reports; whichever report completes an iteration updates the global best, rescatters where a
+// round starts, and opens the next iteration. A thread whose lanes all wait for an iteration's
+// last particles draws the next iteration's random numbers meanwhile. The result is the same
+// as moving, scoring and updating the whole swarm iteration after iteration: the draws come
+// from the one generator in the same order, every move sees the bests of the iteration before,
+// and a particle's best is nobody else's business until the iteration is complete.
 
 #include <atomic>
 #include <cstdint>
@@ -90,7 +91,6 @@ class SampleSearch final : public ParticleQueue {
   Swarm& swarm_;
   const PsoParams& pso_;
   Random& random_;
-  const HorizonProblem* problem_ = nullptr;
   SearchRounds rounds_;
   const std::atomic<bool>* cancel_ = nullptr;
   bool cancelled_ = false;
