@@ -1,6 +1,8 @@
 #include "horizon_batch.hpp"
 
+#include <cstddef>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -30,17 +32,10 @@ CDNC_LANES_INLINE void advance_laid_out(const PredictionModel& model, double* st
 
 // One entry point per path. `flatten` inlines the whole kernel, so all of it is compiled for
 // the path's instruction set (the lane helpers are always_inline for the same reason).
-#define CDNC_HORIZONS_ARGS const HorizonProblem &problem, const HorizonBatch &batch, std::uint64_t &advances
 #define CDNC_EPISODES_ARGS const EpisodeProblem &problem, const HorizonBatch &batch, std::uint64_t &advances
 #define CDNC_ADVANCE_ARGS const PredictionModel &model, double *state, const double *tau
 #define CDNC_QUEUE_ARGS const HorizonProblem &problem, ParticleQueue &queue, int stream, std::uint64_t &advances
 
-__attribute__((flatten)) void horizons_scalar(CDNC_HORIZONS_ARGS) {
-  horizon_stream<kScalarLanes>(problem, batch, advances);
-}
-__attribute__((flatten)) void horizons_sse2(CDNC_HORIZONS_ARGS) {
-  horizon_stream<kSse2Lanes>(problem, batch, advances);
-}
 __attribute__((flatten)) void queue_scalar(CDNC_QUEUE_ARGS) { queue_stream<kScalarLanes>(problem, queue, stream, advances); }
 __attribute__((flatten)) void queue_sse2(CDNC_QUEUE_ARGS) { queue_stream<kSse2Lanes>(problem, queue, stream, advances); }
 __attribute__((flatten)) void episodes_scalar(CDNC_EPISODES_ARGS) {
@@ -52,12 +47,6 @@ __attribute__((flatten)) void episodes_sse2(CDNC_EPISODES_ARGS) {
 __attribute__((flatten)) void advance_scalar(CDNC_ADVANCE_ARGS) { advance_laid_out<kScalarLanes>(model, state, tau); }
 __attribute__((flatten)) void advance_sse2(CDNC_ADVANCE_ARGS) { advance_laid_out<kSse2Lanes>(model, state, tau); }
 #if defined(__x86_64__)
-__attribute__((flatten, target("avx2"))) void horizons_avx2(CDNC_HORIZONS_ARGS) {
-  horizon_stream<kAvx2Lanes>(problem, batch, advances);
-}
-__attribute__((flatten, target("avx512f,avx512vl"))) void horizons_avx512(CDNC_HORIZONS_ARGS) {
-  horizon_stream<kAvx512Lanes>(problem, batch, advances);
-}
 __attribute__((flatten, target("avx2"))) void queue_avx2(CDNC_QUEUE_ARGS) {
   queue_stream<kAvx2Lanes>(problem, queue, stream, advances);
 }
@@ -78,10 +67,30 @@ __attribute__((flatten, target("avx512f,avx512vl"))) void advance_avx512(CDNC_AD
 }
 #endif
 
-#undef CDNC_HORIZONS_ARGS
 #undef CDNC_ADVANCE_ARGS
 #undef CDNC_EPISODES_ARGS
 #undef CDNC_QUEUE_ARGS
+
+//! A HorizonBatch as a queue for queue_stream: its particles all there from the start, each
+//! claimed once by whichever thread asks first.
+class BatchQueue final : public ParticleQueue {
+ public:
+  explicit BatchQueue(const HorizonBatch& batch) : batch_(batch) {}
+  Status claim(int /*stream*/, Claim& claim) override {
+    const int p = batch_.next->fetch_add(1, std::memory_order_relaxed);
+    if (p >= batch_.count) return Status::finished;
+    claim.particle = p;
+    claim.dimensions = batch_.dimensions;
+    claim.weights = batch_.weights + static_cast<std::ptrdiff_t>(p) * batch_.dimensions;
+    claim.bound = batch_.bounds != nullptr ? batch_.bounds[p] : std::numeric_limits<double>::infinity();
+    return Status::claimed;
+  }
+  void report(int particle, double fitness, double /*plain_total*/) override { batch_.fitness[particle] = fitness; }
+  void idle(std::uint32_t /*seen*/) override {}  // never called: a claim succeeds or finishes
+
+ private:
+  const HorizonBatch& batch_;
+};
 
 [[noreturn]] void unsupported(SimdPath path) {
   throw std::invalid_argument("SIMD path " + std::string(to_string(path)) + " is not supported by this CPU");
@@ -91,15 +100,8 @@ __attribute__((flatten, target("avx512f,avx512vl"))) void advance_avx512(CDNC_AD
 
 void evaluate_horizons(SimdPath path, const HorizonProblem& problem, const HorizonBatch& batch,
                        std::uint64_t& advances) {
-  switch (path) {
-    case SimdPath::scalar: return horizons_scalar(problem, batch, advances);
-    case SimdPath::sse2: return horizons_sse2(problem, batch, advances);
-#if defined(__x86_64__)
-    case SimdPath::avx2: return horizons_avx2(problem, batch, advances);
-    case SimdPath::avx512: return horizons_avx512(problem, batch, advances);
-#endif
-    default: unsupported(path);
-  }
+  BatchQueue queue(batch);
+  evaluate_queue(path, problem, queue, 0, advances);
 }
 
 void evaluate_queue(SimdPath path, const HorizonProblem& problem, ParticleQueue& queue, int stream,

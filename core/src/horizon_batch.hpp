@@ -10,7 +10,8 @@
 
 namespace cdnc::detail {
 
-//! horizon_stream with simd_lanes(path) lanes on `path` (resolved and supported).
+//! The particles of a fixed batch scored by queue_stream on `path` (resolved and supported),
+//! on this thread (several threads may share the batch).
 void evaluate_horizons(SimdPath path, const HorizonProblem& problem, const HorizonBatch& batch,
                        std::uint64_t& advances);
 

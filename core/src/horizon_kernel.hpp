@@ -284,17 +284,6 @@ CDNC_LANES_INLINE bool hand_over(Lanes<L>& a, lanes::Mask<L> done, lanes::Real<L
   return any_live;
 }
 
-//! The particles of a HorizonBatch as horizon_lanes() takes them: all there from the start.
-struct BatchSource {
-  const HorizonBatch& batch;
-  template <int L>
-  void give(const Lanes<L>& a, int l, double fitness) const {
-    batch.fitness[a.particle[l]] = fitness;
-  }
-  static bool more() { return false; }
-  static void idle() {}
-};
-
 //! Scores the particles that take(lanes, l) puts into lanes, L at a time, gives each fitness to
 //! source.give(particle, fitness) and adds the samples predicted to `advances`. Returns once
 //! every lane is idle and source.more() says no particle will come.
@@ -366,20 +355,6 @@ CDNC_LANES_INLINE void horizon_lanes(const HorizonProblem& pb, Source& source, T
     auto give = [&](const Lanes<L>& lanes, int l, double f) { source.template give<L>(lanes, l, f); };
     any_live = hand_over<L>(a, done, fitness, advances, give, take);
   }
-}
-
-//! Scores particles of `batch` until none is left unclaimed, L lanes at a time, and adds the
-//! samples predicted to `advances`.
-template <int L>
-CDNC_LANES_INLINE void horizon_stream(const HorizonProblem& pb, const HorizonBatch& batch,
-                                      std::uint64_t& advances) {
-  BatchSource source{batch};
-  auto take = [&](Lanes<L>& lanes, int l) {  // the horizon's start, the same for every particle
-    const bool claimed = claim<L>(batch, lanes, l, pb.k, pb.shaping.normaliser, pb.state, pb.heading, pb.error, pb.memory);
-    lanes.factor[l] = pb.shaping.first_weight;  // sample 1's, then γ^(j−1)
-    return claimed;
-  };
-  horizon_lanes<L>(pb, source, take, advances);
 }
 
 //! The particles of `queue` as horizon_lanes() takes them: claimed one at a time, and more
