@@ -231,7 +231,6 @@ CDNC_LANES_INLINE void load_lane(Lanes<L>& a, int l, int particle, const double*
   a.predicted[l] = 0;
   a.total[l] = 0;
   a.plain[l] = 0;
-  a.factor[l] = 1;  // the horizon's take sets its first weight
   a.total_bound[l] = bound;
   const double fields[] = {state.x, state.y, state.theta, state.v, state.omega, heading.cos, heading.sin};
   lanes::Real<L>* lane_state[] = {&a.state.x, &a.state.y, &a.state.theta, &a.state.v, &a.state.omega,
@@ -392,7 +391,7 @@ CDNC_LANES_INLINE void queue_stream(const HorizonProblem& pb, ParticleQueue& que
     }
     load_lane<L>(lanes, l, c.particle, c.weights, c.dimensions, c.bound * pb.shaping.normaliser, pb.k, pb.state,
                  pb.heading, pb.error, pb.memory);
-    lanes.factor[l] = pb.shaping.first_weight;  // sample 1's, then γ^(j−1)
+    lanes.factor[l] = pb.shaping.first_weight;  // sample 1's weight, then γ^(j−1) (horizons only)
     return true;
   };
   horizon_lanes<L>(pb, source, take, advances);
