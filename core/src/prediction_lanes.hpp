@@ -90,41 +90,16 @@ CDNC_LANES_INLINE bool calm_sample(const PredictionModel& m, const LaneState<L>&
   return lanes::all<L>((turn <= kPolynomialTurn * kMargin) & (wheel <= m.max_wheel_speed * kMargin));
 }
 
-//! The substeps of advance() with every check: the library's turn where a lane's is too wide,
-//! and the wheel clamp after each substep.
-template <int L>
-CDNC_LANES_INLINE void checked_substeps(const PredictionModel& m, LaneState<L>& s, lanes::Real<L> accel,
-                                        lanes::Real<L> angular_accel, const LaneHeading<L>& back) {
-  using Real = lanes::Real<L>;
-  const double h = m.h;
-  for (int j = 0; j < m.substeps; ++j) {
-    const LaneHeading<L> heading{s.cos, s.sin};
-    const Real v_mid = s.v + h / 2 * accel;
-    const Real v_end = s.v + h * accel;
-    const Real omega_mid = s.omega + h / 2 * angular_accel;
-    const LaneHeading<L> half3 = rotation<L>(h / 2 * omega_mid);
-    const LaneHeading<L> r3 = rotate<L>(heading, half3);
-    const LaneHeading<L> r2 = rotate<L>(r3, back);
-    const LaneHeading<L> r4 = rotate<L>(heading, doubled<L>(half3));
-    s.x += h / 6 * (s.v * heading.cos + 2 * v_mid * (r2.cos + r3.cos) + v_end * r4.cos);
-    s.y += h / 6 * (s.v * heading.sin + 2 * v_mid * (r2.sin + r3.sin) + v_end * r4.sin);
-    s.theta += h * omega_mid;
-    s.v = v_end;
-    s.omega += h * angular_accel;
-    s.cos = r4.cos;
-    s.sin = r4.sin;
-    clamp_wheels<L>(m, s);
-  }
-}
-
-//! B substeps of a calm sample (calm_sample), without the checks it makes needless: the
-//! operations of checked_substeps otherwise, in a different order (so the same numbers): first
-//! what does not depend on the heading (v, ω, θ and each substep's turn), then the heading's
-//! chain of rotations and the position. Substep by substep, the turn's polynomials sat on the
-//! chain from one heading to the next; apart, B of them are computed side by side.
-template <int L, int B>
-CDNC_LANES_INLINE void calm_substeps(const PredictionModel& m, LaneState<L>& s, lanes::Real<L> accel,
-                                     lanes::Real<L> angular_accel, const LaneHeading<L>& back) {
+//! B RK4 substeps: first what does not depend on the heading (v, ω, θ and each substep's
+//! turn), then the heading's chain of rotations and the position. Substep by substep, the
+//! turn's polynomials sat on the chain from one heading to the next; apart, B of them are
+//! computed side by side, with the same operations on the same values. `kCalm`: calm_sample
+//! holds, so no lane needs the library's turn or the wheel clamp; otherwise both are checked,
+//! and B is 1 (a clamp changes the ω the next substep turns by).
+template <int L, int B, bool kCalm>
+CDNC_LANES_INLINE void substeps(const PredictionModel& m, LaneState<L>& s, lanes::Real<L> accel,
+                                lanes::Real<L> angular_accel, const LaneHeading<L>& back) {
+  static_assert(kCalm || B == 1, "a checked substep's clamp decides the next one's turn");
   using Real = lanes::Real<L>;
   const double h = m.h;
   Real v_start[B], v_mid[B], v_end[B];
@@ -134,7 +109,7 @@ CDNC_LANES_INLINE void calm_substeps(const PredictionModel& m, LaneState<L>& s, 
     v_mid[b] = s.v + h / 2 * accel;
     v_end[b] = s.v + h * accel;
     const Real omega_mid = s.omega + h / 2 * angular_accel;
-    half3[b] = rotation<L, true>(h / 2 * omega_mid);
+    half3[b] = rotation<L, kCalm>(h / 2 * omega_mid);
     twice[b] = doubled<L>(half3[b]);
     s.theta += h * omega_mid;
     s.v = v_end[b];
@@ -150,6 +125,15 @@ CDNC_LANES_INLINE void calm_substeps(const PredictionModel& m, LaneState<L>& s, 
     s.cos = r4.cos;
     s.sin = r4.sin;
   }
+  if constexpr (!kCalm) clamp_wheels<L>(m, s);
+}
+
+//! The substeps of advance() with every check: the library's turn where a lane's is too wide,
+//! and the wheel clamp after each substep.
+template <int L>
+CDNC_LANES_INLINE void checked_substeps(const PredictionModel& m, LaneState<L>& s, lanes::Real<L> accel,
+                                        lanes::Real<L> angular_accel, const LaneHeading<L>& back) {
+  for (int j = 0; j < m.substeps; ++j) substeps<L, 1, false>(m, s, accel, angular_accel, back);
 }
 
 //! One sample with the torques held, as PredictionModel::advance explains.
@@ -165,8 +149,8 @@ CDNC_LANES_INLINE void advance(const PredictionModel& m, LaneState<L>& s, lanes:
   if (calm_sample<L>(m, s, accel, angular_accel)) {
     constexpr int kBlock = 5;  // substeps whose turns are computed side by side
     int j = 0;
-    for (; j + kBlock <= m.substeps; j += kBlock) calm_substeps<L, kBlock>(m, s, accel, angular_accel, back);
-    for (; j < m.substeps; ++j) calm_substeps<L, 1>(m, s, accel, angular_accel, back);
+    for (; j + kBlock <= m.substeps; j += kBlock) substeps<L, kBlock, true>(m, s, accel, angular_accel, back);
+    for (; j < m.substeps; ++j) substeps<L, 1, true>(m, s, accel, angular_accel, back);
   } else {
     checked_substeps<L>(m, s, accel, angular_accel, back);
   }

@@ -121,7 +121,7 @@ TEST_CASE("every lane of a batch advances exactly as one robot does") {
 TEST_CASE("a sample judged calm skips its checks without changing a bit, near the wheel limit too") {
   const Config config;
   int substeps = 10;
-  SUBCASE("10 substeps: two blocks of calm_substeps") { substeps = 10; }
+  SUBCASE("10 substeps: two blocks of five calm substeps") { substeps = 10; }
   SUBCASE("7 substeps: a block, then two single ones") { substeps = 7; }
   const PredictionModel model(config.robot, config.sample_time, substeps);
   const double limit = model.max_wheel_speed;
