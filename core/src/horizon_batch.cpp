@@ -159,6 +159,12 @@ bool simd_supported(SimdPath path) {
   return false;
 }
 
+SimdPath supported_simd(SimdPath path) {
+  const SimdPath resolved = resolve_simd(path);
+  if (!simd_supported(resolved)) detail::unsupported(resolved);
+  return resolved;
+}
+
 SimdPath resolve_simd(SimdPath path) {
   if (path != SimdPath::automatic) return path;
   for (SimdPath widest : {SimdPath::avx512, SimdPath::avx2, SimdPath::sse2}) {

@@ -6,8 +6,6 @@
 #include <cstdint>
 #include <limits>
 #include <optional>
-#include <stdexcept>
-#include <string>
 #include <thread>
 
 #include "cdnc/prediction.hpp"
@@ -54,9 +52,9 @@ struct PoolChoice {
   std::optional<TaskPool::Lease> lease;
 };
 
-//! One PSO iteration: the draws and the moves on this thread (a few hundred operations), then
-//! score() fills fitness[p] for every particle's new position, its personal best the bound,
-//! and each particle is offered its score in order.
+//! One offline PSO iteration: the draws and the moves on this thread (a few hundred
+//! operations), then score() fills fitness[p] for every particle's new position, its personal
+//! best the bound, and each particle is offered its score in order.
 template <class Score>
 void iterate(Swarm& swarm, const PsoParams& pso, Random& random, std::vector<double>& draws,
              std::vector<double>& fitness, Score&& score) {
@@ -87,15 +85,6 @@ void score(TaskPool& pool, SimdPath simd, const Swarm::Matrix& weights, const do
   for (double& f : fitness) f = detail::comparable(f);
 }
 
-//! The SIMD path of the options, checked.
-SimdPath simd_path(const TuningOptions& options) {
-  const SimdPath simd = resolve_simd(options.simd);
-  if (!simd_supported(simd)) {
-    throw std::invalid_argument("SIMD path " + std::string(to_string(simd)) + " is not supported by this CPU");
-  }
-  return simd;
-}
-
 //! The swarm's record for the observer and the result; `result.swarm` was reserved, so this
 //! allocates nothing.
 void record_swarm(TuningResult& result, const TuningObserver& observer, const Swarm& swarm,
@@ -120,7 +109,7 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
   TuningResult result;
   result.iterations.reserve(static_cast<std::size_t>(pso.iterations));
   result.swarm.reserve(static_cast<std::size_t>(pso.iterations));
-  const SimdPath simd = simd_path(options);
+  const SimdPath simd = supported_simd(options.simd);
   const detail::EpisodeProblem problem{&config, &grid};
   auto run_episodes = [&](const detail::HorizonBatch& batch, std::uint64_t& advanced) {
     detail::evaluate_episodes(simd, problem, batch, advanced);
@@ -191,7 +180,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
   Swarm swarm = make_swarm(pso, random);
   detail::SampleSearch search(swarm, pso, random);
   const detail::HorizonShaping shaped = detail::HorizonShaping::of(config.tuning);
-  const SimdPath simd = simd_path(options);
+  const SimdPath simd = supported_simd(options.simd);
   std::vector<std::uint64_t> advances(static_cast<std::size_t>(pool.threads()), 0);  // a slot a thread
 
   TuningResult result;

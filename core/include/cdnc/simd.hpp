@@ -25,6 +25,9 @@ bool simd_supported(SimdPath path);
 //! `path`, or for automatic the widest supported one.
 SimdPath resolve_simd(SimdPath path);
 
+//! resolve_simd(path) if this CPU can run it; throws std::invalid_argument if not.
+SimdPath supported_simd(SimdPath path);
+
 //! Particles a kernel call evaluates at once (automatic resolved first).
 int simd_lanes(SimdPath path);
 
