@@ -62,8 +62,7 @@ void iterate(Swarm& swarm, const PsoParams& pso, Random& random, std::vector<dou
   move_swarm(swarm, pso, draws);
   fitness.resize(static_cast<std::size_t>(swarm.size()));
   score();
-  for (int p = 0; p < swarm.size(); ++p) offer(swarm, p, detail::comparable(fitness[p]));
-  pick_global_best(swarm);
+  update_bests(swarm, fitness);  // score() made NaN comparable
 }
 
 //! Fitness of the particles in the columns of `weights` (bounds: null or one a particle) by a batch kernel,
