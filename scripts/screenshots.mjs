@@ -1,0 +1,71 @@
+#!/usr/bin/env node
+// Makes the documentation's pictures with the product itself: starts cdnc-server on a free
+// loopback port, drives the dashboard in headless Chromium and writes docs/img/*.png:
+//   dashboard-run.png      a default online run, mid-run
+//   dashboard-compare.png  the controllers compared on the default settings, done
+//   dashboard-study.png    a robustness study of a finished run, done
+//
+//   node scripts/screenshots.mjs [--server build/server/cdnc-server] [--web-root web]
+//
+// Needs what the browser tests need (npm ci && npm run vendor, chromium). Each picture is a PNG of one
+// part of the page, kept under 300 KB (tests/docs checks it).
+
+import fs from 'node:fs';
+import path from 'node:path';
+import * as harness from '../tests/browser/harness.mjs';
+
+const out = path.join(harness.repo, 'docs', 'img');
+fs.mkdirSync(out, { recursive: true });
+const chromium = await harness.prerequisites();
+const server = await harness.startServer('server-screenshots.log');
+const browser = await harness.launchBrowser(chromium, { width: 1280, height: 900 });
+const { page } = browser;
+
+//! A PNG of the page's top `height` pixels (the run panel and the first figures).
+async function picture(name, height = 900) {
+  await page.evaluate(() => window.scrollTo(0, 0));
+  await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+  const file = path.join(out, `${name}.png`);
+  await page.screenshot({ path: file, clip: { x: 0, y: 0, width: 1280, height } });
+  console.log(`${path.relative(harness.repo, file)}: ${fs.statSync(file).size} bytes`);
+}
+
+try {
+  await page.goto(`${server.base}/`);
+  await page.waitForSelector('body[data-ready="true"]', { timeout: 10000 });
+
+  // A run at ten times real time, caught at about a third of the path.
+  await harness.setField(page, 'realtime_factor', 10);
+  await page.click('[data-action="start"]');
+  await page.waitForFunction(() => Number(document.querySelector('[data-progress]').value) > 0.35,
+    null, { timeout: 60000 });
+  await picture('dashboard-run');
+  await page.waitForFunction(() => /done/.test(document.querySelector('[data-status]').textContent),
+    null, { timeout: 120000 });
+
+  // The study of that run, from the prefilled document.
+  await page.click('[data-action="open-study"]');
+  await page.waitForSelector('[data-study]:not([hidden])');
+  await page.waitForSelector('[data-action="start-study"]:not([disabled])');
+  await page.click('[data-action="start-study"]');
+  await page.waitForFunction(() => /done|failed|cancelled/.test(document.querySelector('[data-study-status]').textContent),
+    null, { timeout: 300000 });
+  await page.locator('[data-study]').screenshot({ path: path.join(out, 'dashboard-study.png') });
+  console.log(`docs/img/dashboard-study.png: ${fs.statSync(path.join(out, 'dashboard-study.png')).size} bytes`);
+
+  // The controllers side by side, as fast as possible.
+  await page.reload();
+  await page.waitForSelector('body[data-ready="true"]', { timeout: 10000 });
+  await harness.setField(page, 'realtime_factor', 0);
+  await page.click('[data-action="compare"]');
+  // Done when every run of the key (colour, id, kind, status) says so.
+  await page.waitForFunction(() => {
+    const key = document.querySelector('[data-shown]').textContent;
+    return /done/.test(key) && !/running|queued/.test(key);
+  }, null, { timeout: 180000 });
+  await page.waitForSelector('[data-scorecard]:not([hidden])');
+  await picture('dashboard-compare', 1100);
+} finally {
+  await browser.close();
+  await server.stop();
+}

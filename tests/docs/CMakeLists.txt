@@ -1,0 +1,12 @@
+# The docs say only what exists (tests/docs/check_docs.py): README.md's and docs/'s links,
+# anchors and images resolve, and every CLI flag and configuration field they name is real.
+set(CDNC_SYSTEM_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with python3-jsonschema and python3-prometheus-client")
+if(CDNC_BUILD_BENCH)
+  set(docs_bench $<TARGET_FILE:cdnc_bench>)
+else()
+  set(docs_bench -)
+endif()
+add_test(NAME docs.check
+  COMMAND ${CDNC_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_docs.py ${PROJECT_SOURCE_DIR}
+          $<TARGET_FILE:cdnc> $<TARGET_FILE:cdnc-server> ${docs_bench} ${PROJECT_SOURCE_DIR}/web)
+set_tests_properties(docs.check PROPERTIES LABELS docs TIMEOUT 60)
