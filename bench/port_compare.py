@@ -7,7 +7,7 @@ Each round runs, in an order that rotates from round to round,
   (a) port     DIR/bench/cdnc_scalar_port             (one thread, MODEL.md's default run)
   (b) plain    DIR/cli/cdnc tune --threads N PLAIN    (the project on MODEL.md's plain algorithm)
   (c) default  DIR/cli/cdnc tune --threads N {}       (the project's default on-line run)
-where PLAIN is the ```json block that README.md gives as "MODEL.md's plain algorithm". Wall time
+where PLAIN is the ```json block that docs/tuning.md gives as "MODEL.md's plain algorithm". Wall time
 is measured around each process, CPU time (user + system) from the child's own rusage. Prints
 the median of the rounds for each, the load average, and each run's MSE (the same every round:
 the runs are deterministic). --seeds N also compares the MSE of (a) and (b) over pso.seed 1..N
@@ -29,7 +29,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def plain_configuration(readme_path):
-    """The plain-algorithm JSON block of README.md's "Extensions to MODEL.md's online tuning"."""
+    """The plain-algorithm JSON block of docs/tuning.md's "Extensions to MODEL.md's online tuning"."""
     with open(readme_path, encoding="utf-8") as f:
         text = f.read()
     match = re.search(r"MODEL\.md's plain algorithm is exactly\s*```json\n(.*?)```", text, re.S)
@@ -70,7 +70,7 @@ def main():
     for program in (port, cdnc):
         if not os.access(program, os.X_OK):
             sys.exit(f"{program} not found: cmake --build {args.build} --target cdnc cdnc_scalar_port")
-    plain = plain_configuration(os.path.join(ROOT, "README.md"))
+    plain = plain_configuration(os.path.join(ROOT, "docs", "tuning.md"))
 
     with tempfile.TemporaryDirectory() as tmp:
         plain_path = os.path.join(tmp, "plain.json")

@@ -3,7 +3,7 @@
 
 For each kind: its textbook gains (seed-free; the CDNC has none), then `cdnc compare` tuned
 offline and online for pso.seed 1..5. Each figure is the median over the seeds, taken per
-figure. Prints a Markdown table (the README's) and, with --json FILE, the raw documents.
+figure. Prints a Markdown table (docs/controllers.md's) and, with --json FILE, the raw documents.
 
     scripts/controller_table.py [--cdnc build/cli/cdnc] [--seeds 1-5] [--threads N] [--json FILE]
 """

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The on-line tuner's quality, variant by variant, on the default configuration (README, "Tuning").
+"""The on-line tuner's quality, variant by variant, on the default configuration (docs/tuning.md).
 
 Each variant is a JSON overlay on the default configuration (its `tuning` and `pso` fields); each
 is tuned with `cdnc tune --threads 1` for every pso.seed given. Prints one Markdown row per
