@@ -16,6 +16,7 @@ add_library(cdnc_core
   src/task_pool.cpp
   src/tuning.cpp
   src/study.cpp
+  src/mpc.cpp
 )
 add_library(cdnc::core ALIAS cdnc_core)
 target_include_directories(cdnc_core PUBLIC include PRIVATE src)
