@@ -193,10 +193,11 @@ double MpcSolver::pass(const Reference& ref, int k, const RobotState& start, con
     if constexpr (kJacobian) {
       const SampleJacobian jac = advance_with_jacobian(model_, s, heading, tau);
       // S_{j+1} = A_j S_j + [0 … B_j … 0]: only the first 2(j+1) columns are nonzero.
+      // Column by column, through a fixed-size temporary: no allocation.
       const int cols = 2 * j;
-      if (cols > 0) {
-        const Eigen::Matrix<double, 5, Eigen::Dynamic> prev = sensitivity_.leftCols(cols);
-        sensitivity_.leftCols(cols).noalias() = jac.leftCols<5>() * prev;
+      for (int c = 0; c < cols; ++c) {
+        const Eigen::Matrix<double, 5, 1> before = sensitivity_.col(c);
+        sensitivity_.col(c).noalias() = jac.leftCols<5>() * before;
       }
       sensitivity_.middleCols<2>(cols) = jac.rightCols<2>();
     } else {

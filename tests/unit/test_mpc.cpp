@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 #include <thread>
@@ -15,6 +16,9 @@
 using namespace cdnc;
 
 namespace {
+
+const MpcParams kEq21{1, 1, 1, 1, 0};         // BASELINES.md's weights: ℓ = c(k)
+const MpcParams kTight{50, 50, 5, 1, 500};    // issue 20's second row
 
 Config small_horizon_config(int horizon) {
   Config config;
@@ -49,12 +53,6 @@ SampleJacobian finite_difference_jacobian(const PredictionModel& model, const st
 bool any_wheel_clamped(const RobotParams& robot, const RobotState& s) {
   const WheelSpeeds w = wheel_speeds(robot, s);
   return std::max(std::abs(w.right), std::abs(w.left)) >= robot.max_wheel_speed - 1e-9;
-}
-
-std::vector<Torques> torques_of(const Eigen::VectorXd& u) {
-  std::vector<Torques> t(u.size() / 2);
-  for (std::size_t j = 0; j < t.size(); ++j) t[j] = {u[2 * j], u[2 * j + 1]};
-  return t;
 }
 
 //! Largest |component| of the projected gradient P(U − g) − U at U in the box ±limit.
@@ -175,7 +173,7 @@ TEST_CASE("mpc: the sample Jacobian is the derivative of the prediction model") 
 
 TEST_CASE("mpc: dJ/dU is the derivative of J, also where the box and the wheel clamp are active") {
   const Situation& s = default_run();
-  MpcSolver solver(s.config, MpcParams{50, 50, 5, 1, 500});
+  MpcSolver solver(s.config, kTight);
   int clamped_cases = 0, boxed_cases = 0;
   for (int k : {0, 1, 5, 40, 150, 299}) {
     CAPTURE(k);
@@ -275,7 +273,7 @@ TEST_CASE("mpc: the solver finds a known optimum on the box (a reference out of 
 
 TEST_CASE("mpc: at a solution no feasible descent is left and an independent optimiser finds no lower J") {
   const Situation& s = default_run();
-  for (const MpcParams& params : {MpcParams{}, MpcParams{50, 50, 5, 1, 500}}) {
+  for (const MpcParams& params : {MpcParams{}, kEq21, kTight}) {
     MpcSolver solver(s.config, params);
     for (int k : {0, 3, 60, 200}) {
       CAPTURE(k);
@@ -293,7 +291,21 @@ TEST_CASE("mpc: at a solution no feasible descent is left and an independent opt
       Eigen::VectorXd g;
       const double j = solver.objective(s.grid.reference, k, state, plan.torques, &g);
       CHECK(j == plan.objective);
-      CHECK(projected_gradient_norm(plan.torques, g, 3.0) < 1e-3 * std::max(1.0, j));
+      // The stopping rule (J falling by less than 1e-8·max(1, J)) leaves a projected gradient of
+      // ~1e-3 where J is already within ~1e-10 of its minimum: the solver converges linearly
+      // by ~25× an iteration, so running on to tolerance 0 shrinks it to nothing.
+      CHECK(projected_gradient_norm(plan.torques, g, 3.0) < 1e-2 * std::max(1.0, j));
+      MpcParams exhaustive = params;
+      exhaustive.tolerance = 0;
+      exhaustive.max_iterations = 1000;
+      MpcSolver to_the_end(s.config, exhaustive);
+      MpcPlan limit = plan;
+      to_the_end.solve(s.grid.reference, k, state, limit);
+      CHECK(limit.objective <= plan.objective);
+      CHECK(limit.objective >= plan.objective * (1 - 1e-9));
+      Eigen::VectorXd g_limit;
+      to_the_end.objective(s.grid.reference, k, state, limit.torques, &g_limit);
+      CHECK(projected_gradient_norm(limit.torques, g_limit, 3.0) < 1e-5 * std::max(1.0, j));
       const double other = independent_minimum(solver, s.grid.reference, k, state, plan.torques, 3.0, 60);
       CHECK(other >= plan.objective * (1 - 1e-3));
     }
@@ -303,7 +315,7 @@ TEST_CASE("mpc: at a solution no feasible descent is left and an independent opt
 TEST_CASE("mpc: solves are deterministic, on any thread") {
   const Situation& s = default_run();
   auto solve_all = [&](std::vector<MpcPlan>& out) {
-    MpcSolver solver(s.config, MpcParams{50, 50, 5, 1, 500});
+    MpcSolver solver(s.config, kTight);
     for (int k = 0; k < 40; ++k) {
       MpcPlan plan;
       plan.torques = s.run.plans[k].torques;
@@ -337,8 +349,10 @@ TEST_CASE("mpc: a closed-loop run on the default configuration") {
   CHECK(r.solve_seconds.size() == 300);
   CHECK(r.run.saturated_samples == 0);  // the plan lies in the box
   CHECK(r.run.metrics.mse == r.run.mse);
-  // Eq. 21's weights reach close to the open-loop floor of 0.128 (issue 20).
-  CHECK(r.run.mse < 0.16);
+  // The default weights track the path to about 1.5 cm after the first 10 s (benchmark figures
+  // in docs/controllers.md; here with a margin for a test).
+  CHECK(r.run.mse < 0.18);
+  CHECK(*r.run.metrics.rms_position < 0.02);
   for (int k = 0; k < 300; ++k) {
     CAPTURE(k);
     const MpcPlan& plan = r.plans[k];
@@ -352,6 +366,18 @@ TEST_CASE("mpc: a closed-loop run on the default configuration") {
       CHECK(std::hypot(plan.path[0].x - next.x, plan.path[0].y - next.y) < 0.01);
     }
   }
+}
+
+TEST_CASE("mpc: eq. 21's weights come close to the open-loop floor, tight weights to the path") {
+  // Issue 20: the open-loop optimum of the whole run is MSE 0.128; an independent L-BFGS-B MPC
+  // measured 0.136 / 12.8 cm with eq. 21's weights and 0.196 / 1.4 cm with the tight ones.
+  const MpcRunResult eq21 = simulate_mpc(Config{}, kEq21);
+  CHECK(eq21.run.mse > 0.128);
+  CHECK(eq21.run.mse < 0.14);
+  CHECK(*eq21.run.metrics.rms_position > 0.1);
+  const MpcRunResult tight = simulate_mpc(Config{}, kTight);
+  CHECK(tight.run.mse < 0.21);
+  CHECK(*tight.run.metrics.rms_position < 0.015);
 }
 
 TEST_CASE("mpc: the run's hooks see every sample and can cancel") {
@@ -419,7 +445,7 @@ TEST_CASE("mpc: bad parameters are refused naming the field") {
   p.q_x = std::nan("");
   refused(p, "weights", "q_x");
   CHECK_THROWS_WITH_AS(mpc_params(Weights{1, 2, 3}), doctest::Contains("5 values"), ConfigError);
-  const MpcParams round = mpc_params(mpc_weights(MpcParams{50, 50, 5, 1, 500}));
+  const MpcParams round = mpc_params(mpc_weights(kTight));
   CHECK(round.q_terminal == 500);
   CHECK(round.q_theta == 5);
   Config config;
@@ -428,9 +454,10 @@ TEST_CASE("mpc: bad parameters are refused naming the field") {
 }
 
 // Figures for docs/controllers.md, not a check: `cdnc_unit_tests -ts='*mpc-figures*' --no-skip`.
-// Env CDNC_MPC_WEIGHTS="q_x,q_y,q_θ,q_w,q_T;…" measures those weight sets instead.
+// Env CDNC_MPC_WEIGHTS="q_x,q_y,q_θ,q_w,q_T;…" measures those weight sets instead, and
+// CDNC_MPC_DISCOUNT sets γ.
 TEST_CASE("mpc-figures" * doctest::skip()) {
-  std::vector<MpcParams> sets = {MpcParams{}, MpcParams{50, 50, 5, 1, 500}};
+  std::vector<MpcParams> sets = {MpcParams{}, kEq21, kTight};
   if (const char* env = std::getenv("CDNC_MPC_WEIGHTS")) {
     sets.clear();
     for (const char* p = env; *p;) {
@@ -446,19 +473,21 @@ TEST_CASE("mpc-figures" * doctest::skip()) {
     for (const MpcParams& params : sets) {
       Config config;
       config.trajectory.kind = kind;
+      MpcParams run_params = params;
+      if (const char* g = std::getenv("CDNC_MPC_DISCOUNT")) run_params.discount = std::atof(g);
       const auto start = std::chrono::steady_clock::now();
-      const MpcRunResult r = simulate_mpc(config, params);
+      const MpcRunResult r = simulate_mpc(config, run_params);
       const std::chrono::duration<double> wall = std::chrono::steady_clock::now() - start;
       std::vector<double> t = r.solve_seconds;
       std::sort(t.begin(), t.end());
       double iterations = 0;
       for (const MpcPlan& p : r.plans) iterations += p.iterations;
-      std::printf("%-12s q=(%g,%g,%g,%g,%g) mse %.4f rms_pos %.2f cm max_pos %.2f cm  median solve %.3f ms"
+      std::printf("%-12s q=(%g,%g,%g,%g,%g) γ %g mse %.4f rms_pos %.3f cm max_pos %.2f cm  median solve %.3f ms"
                   "  p90 %.3f ms  iter/solve %.1f  run wall %.3f s\n",
                   to_string(kind), params.q_x, params.q_y, params.q_theta, params.q_w, params.q_terminal,
-                  r.run.mse, 100 * r.run.metrics.rms_position.value_or(NAN),
+                  run_params.discount, r.run.mse, 100 * r.run.metrics.rms_position.value_or(NAN),
                   100 * r.run.metrics.max_position.value_or(NAN), 1e3 * t[t.size() / 2],
-                  1e3 * t[t.size() * 9 / 10], iterations / r.plans.size(), wall.count());
+                  1e3 * t[t.size() * 9 / 10], iterations / static_cast<double>(r.plans.size()), wall.count());
     }
   }
 }

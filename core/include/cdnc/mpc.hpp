@@ -27,12 +27,15 @@ namespace cdnc {
 //! The number of MPC weights (q_x, q_y, q_θ, q_w, q_T), the kind's parameter vector.
 inline constexpr int kMpcWeightCount = 5;
 
-//! The weights of J and the solver's settings. Defaults: BASELINES.md's (ℓ is then eq. 21's
-//! cost c and there is no terminal cost); docs/controllers.md measures other weights.
+//! The weights of J and the solver's settings. BASELINES.md's default weights (1, 1, 1, 1, 0)
+//! make ℓ eq. 21's cost c; these defaults are the scorecard's choice instead (docs/controllers.md,
+//! "MPC"): on the default configuration they give MSE 0.170 and 1.50 cm RMS position after 10 s
+//! where eq. 21's weights give 0.136 and 12.8 cm. The position weights buy the path; the MSE they
+//! cost is spent in the first 10 s only (after it their c(k) is lower than eq. 21's weights').
 struct MpcParams {
-  double q_x = 1;          ///< along-track error weight [1/m²], box [0, 1000]
-  double q_y = 1;          ///< cross-track error weight [1/m²], box [0, 1000]
-  double q_theta = 1;      ///< heading error weight [1/rad²], box [0, 1000]
+  double q_x = 40;         ///< along-track error weight [1/m²], box [0, 1000]
+  double q_y = 20;         ///< cross-track error weight [1/m²], box [0, 1000]
+  double q_theta = 0;      ///< heading error weight [1/rad²], box [0, 1000]
   double q_w = 1;          ///< wheel-speed error weight [s²/rad²], box [0, 100]
   double q_terminal = 0;   ///< q_T, position error at k+H [1/m²], box [0, 10000]
   double discount = 1;     ///< γ: predicted sample j counts γ^(j−1), (0, 1] [1]
