@@ -8,6 +8,7 @@
 #include <Eigen/Cholesky>
 
 #include "cdnc/controller.hpp"
+#include "format_number.hpp"
 #include "plant_loop.hpp"
 
 namespace cdnc {
@@ -16,11 +17,14 @@ namespace {
 constexpr int kResidualsPerStage = 5;  // e_x, e_y, e_θ, right and left wheel
 constexpr int kTerminalResiduals = 2;  // e_x, e_y at k+H
 
-void require_range(const std::string& field, const char* name, double value, double lower,
-                   double upper) {
-  if (!(value >= lower && value <= upper)) {
-    throw ConfigError(field, std::string(name) + " must be in [" + std::to_string(lower) + ", " +
-                                 std::to_string(upper) + "], got " + std::to_string(value));
+using detail::format;
+
+//! A weight inside its box; `index` is its place in the kind's weight vector.
+void require_weight(int index, const char* name, double value, double upper) {
+  if (!(value >= 0 && value <= upper)) {
+    const std::string field = "weights[" + std::to_string(index) + "]";
+    throw ConfigError(field, field + " (" + name + ") must be between 0 and " + format(upper) +
+                                 ", got " + format(value));
   }
 }
 
@@ -28,23 +32,25 @@ void require_range(const std::string& field, const char* name, double value, dou
 
 void validate(const MpcParams& p) {
   // The weights' boxes are BASELINES.md's PSO boxes: a weight outside them is not a tuning.
-  require_range("weights", "q_x", p.q_x, 0, 1000);
-  require_range("weights", "q_y", p.q_y, 0, 1000);
-  require_range("weights", "q_theta", p.q_theta, 0, 1000);
-  require_range("weights", "q_w", p.q_w, 0, 100);
-  require_range("weights", "q_T", p.q_terminal, 0, 10000);
+  require_weight(0, "q_x", p.q_x, 1000);
+  require_weight(1, "q_y", p.q_y, 1000);
+  require_weight(2, "q_theta", p.q_theta, 1000);
+  require_weight(3, "q_w", p.q_w, 100);
+  require_weight(4, "q_T", p.q_terminal, 10000);
   if (!(p.discount > 0 && p.discount <= 1)) {
     throw ConfigError("controller.mpc.discount",
-                      "controller.mpc.discount must be in (0, 1], got " + std::to_string(p.discount));
+                      "controller.mpc.discount must be greater than 0 and at most 1, got " +
+                          format(p.discount));
   }
   if (p.max_iterations < 1 || p.max_iterations > 1000) {
     throw ConfigError("controller.mpc.max_iterations",
-                      "controller.mpc.max_iterations must be in 1 … 1000, got " +
+                      "controller.mpc.max_iterations must be between 1 and 1000, got " +
                           std::to_string(p.max_iterations));
   }
   if (!(p.tolerance >= 0 && p.tolerance < 1)) {
     throw ConfigError("controller.mpc.tolerance",
-                      "controller.mpc.tolerance must be in [0, 1), got " + std::to_string(p.tolerance));
+                      "controller.mpc.tolerance must be at least 0 and below 1, got " +
+                          format(p.tolerance));
   }
 }
 

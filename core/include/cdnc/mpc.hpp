@@ -43,8 +43,8 @@ struct MpcParams {
   double tolerance = 1e-8; ///< stop when an iteration lowers J by less than tolerance·max(1, J)
 };
 
-//! Throws ConfigError for the first field out of range: `weights` for a weight (the message
-//! names q_x … q_T), `controller.mpc.discount`, `controller.mpc.max_iterations`,
+//! Throws ConfigError for the first field out of range: `weights[i]` for a weight outside its
+//! box (the message names it, q_x … q_T), `controller.mpc.discount`, `controller.mpc.max_iterations`,
 //! `controller.mpc.tolerance`.
 void validate(const MpcParams& params);
 
