@@ -7,6 +7,7 @@ find_package(spdlog REQUIRED)
 find_package(SQLite3 REQUIRED)
 
 add_library(cdnc_server
+  src/access.cpp
   src/events.cpp
   src/connection_server.cpp
   src/http_server.cpp

@@ -5,7 +5,9 @@
 #include <sys/resource.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <charconv>
+#include <cmath>
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
@@ -65,6 +67,25 @@ void print_help(const ServerConfig& d) {
       "  --event-interval MS    an event stream writes at most once per MS milliseconds,\n"
       "                         a busy run's events in batches, `done` at once (0 … 250,\n"
       "                         default %d; 0 = each event as it comes)\n"
+      "\n"
+      "Access (docs/operations.md, \"Access control\"):\n"
+      "  --token-file PATH      the full token (grants everything) is in PATH; also --token\n"
+      "                         TOKEN or the CDNC_TOKEN variable\n"
+      "  --read-token-file PATH a read-only token (a POST or DELETE with it is a 403); also\n"
+      "                         --read-token TOKEN or CDNC_READ_TOKEN\n"
+      "  --no-auth              no token even when bound beyond loopback (a warning is\n"
+      "                         logged); without a token such a bind makes one and logs\n"
+      "                         the dashboard's sign-in URL once\n"
+      "  --session-hours H      a browser session's life (default %.0f)\n"
+      "  --auth-failures N      failed authentications a client address may make a minute;\n"
+      "                         beyond, 429 with Retry-After (default %d)\n"
+      "  --max-runs-per-minute N  runs, comparisons and studies a role and address may\n"
+      "                         start a minute; beyond, 429 (default 0: no limit)\n"
+      "  --cors-origin ORIGIN   allow cross-origin requests from ORIGIN (repeatable);\n"
+      "                         none by default\n"
+      "  --tls-cert PEM         serve HTTPS only, with this certificate (and --tls-key)\n"
+      "  --tls-key PEM          the certificate's private key\n"
+      "\n"
       "  --log-level LEVEL      trace, debug, info, warn, error or off (default info)\n"
       "  --version              print the version and exit\n"
       "  -h, --help             print this help and exit\n",
@@ -73,7 +94,9 @@ void print_help(const ServerConfig& d) {
       d.max_streams, std::chrono::duration<double>(d.read_timeout).count(),
       std::chrono::duration<double>(d.write_timeout).count(),
       std::chrono::duration<double>(d.keep_alive_interval).count(),
-      static_cast<int>(d.event_interval.count()));
+      static_cast<int>(d.event_interval.count()),
+      std::chrono::duration<double, std::ratio<3600>>(d.access.session_ttl).count(),
+      d.access.failures_per_minute);
 }
 
 [[noreturn]] void usage_error(const std::string& message) {
@@ -152,6 +175,34 @@ ServerConfig parse_flags(int argc, char** argv) {
           static_cast<long long>(parse_seconds(flag, value()) * 1000.0));
     } else if (flag == "--event-interval") {
       config.event_interval = std::chrono::milliseconds(parse_int(flag, value(), 0, 250));
+    } else if (flag == "--token") {
+      config.access.token = value();
+    } else if (flag == "--token-file") {
+      config.access.token_file = value();
+    } else if (flag == "--read-token") {
+      config.access.read_token = value();
+    } else if (flag == "--read-token-file") {
+      config.access.read_token_file = value();
+    } else if (flag == "--no-auth") {
+      config.access.no_auth = true;
+    } else if (flag == "--session-hours") {
+      const std::string text = value();
+      char* end = nullptr;
+      const double hours = std::strtod(text.c_str(), &end);
+      if (text.empty() || end != text.c_str() + text.size() || !(hours >= 0.0001) || !(hours <= 8760)) {
+        usage_error("--session-hours takes hours in [0.0001, 8760], got \"" + text + "\"");
+      }
+      config.access.session_ttl = std::chrono::seconds(std::max(1LL, std::llround(hours * 3600.0)));
+    } else if (flag == "--auth-failures") {
+      config.access.failures_per_minute = parse_int(flag, value(), 1, 1000000);
+    } else if (flag == "--max-runs-per-minute") {
+      config.access.max_runs_per_minute = parse_int(flag, value(), 0, 1000000);
+    } else if (flag == "--cors-origin") {
+      config.access.cors_origins.push_back(value());
+    } else if (flag == "--tls-cert") {
+      config.tls_cert = value();
+    } else if (flag == "--tls-key") {
+      config.tls_key = value();
     } else if (flag == "--log-level") {
       const std::string level = value();
       const auto parsed = spdlog::level::from_str(level);
@@ -163,6 +214,9 @@ ServerConfig parse_flags(int argc, char** argv) {
     } else {
       usage_error("unknown option \"" + std::string(flag) + "\"");
     }
+  }
+  if (config.tls_cert.empty() != config.tls_key.empty()) {
+    usage_error("--tls-cert and --tls-key go together");
   }
   return config;
 }
@@ -210,6 +264,10 @@ int main(int argc, char** argv) {
   std::unique_ptr<cdnc::server::HttpServer> server_ptr;
   try {
     server_ptr = std::make_unique<cdnc::server::HttpServer>(config);
+  } catch (const std::invalid_argument& e) {
+    spdlog::critical("{}", e.what());
+    spdlog::default_logger()->flush();
+    return 2;
   } catch (const std::exception& e) {
     spdlog::critical("cannot use the data directory \"{}\": {}", config.data_dir, e.what());
     spdlog::default_logger()->flush();
@@ -224,12 +282,18 @@ int main(int argc, char** argv) {
     return 1;
   }
   const ServerConfig& used = server.config();
-  spdlog::info("cdnc-server {} listening on http://{}:{} (web root {}, runs in {}, {} concurrent "
+  spdlog::info("cdnc-server {} listening on {}://{}:{} (web root {}, runs in {}, {} concurrent "
                "runs sharing {} tuning threads, up to {} event streams and {} other requests at "
                "once)",
-               cdnc::server::version(), used.host, port, used.web_root,
+               cdnc::server::version(), used.tls_cert.empty() ? "http" : "https", used.host, port,
+               used.web_root,
                server.runs().store_location(), used.max_concurrent_runs, used.tuning_threads,
                used.max_streams, used.http_threads);
+  if (const auto url = server.sign_in_url()) {
+    // The one line that holds a token: the operator needs it to open the dashboard.
+    spdlog::warn("no token was configured for a bind beyond loopback, so this one was made; "
+                 "open the dashboard at {}", *url);
+  }
   spdlog::default_logger()->flush();
 
   bool listen_failed = false;

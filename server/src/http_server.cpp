@@ -2,6 +2,7 @@
 
 // cdnc headers before <httplib.h> (see NOTES.md: <resolv.h> macros).
 #include "cdnc/io/json.hpp"
+#include "access.hpp"
 #include "connection_server.hpp"
 #include "metrics.hpp"
 #include "routes.hpp"
@@ -25,11 +26,81 @@ namespace cdnc::server {
 
 namespace {
 
+ConnectionLimits limits_from(const ServerConfig& config);
+bool is_api(const std::string& path);
+
 using SteadyClock = std::chrono::steady_clock;
 
 //! When the request being served on this thread arrived (httplib serves a request, its
 //! handlers and its logger on one thread).
 thread_local std::optional<SteadyClock::time_point> request_start;
+//! The role the request being served on this thread was let in with, for the audit line.
+thread_local Role request_role = Role::none;
+
+//! The headers every response carries. The dashboard and /api/docs load their scripts and styles
+//! from files only, so the policy needs no 'unsafe-inline'; figures export through data: URLs.
+httplib::Headers security_headers(bool tls) {
+  httplib::Headers headers{
+      {"Content-Security-Policy",
+       "default-src 'self'; img-src 'self' data: blob:; object-src 'none'; base-uri 'none'; "
+       "form-action 'self'; frame-ancestors 'none'"},
+      {"X-Content-Type-Options", "nosniff"},
+      {"Referrer-Policy", "no-referrer"},
+      {"X-Frame-Options", "DENY"},
+  };
+  if (tls) headers.emplace("Strict-Transport-Security", "max-age=31536000");
+  return headers;
+}
+
+AccessRequest access_request(const httplib::Request& req) {
+  AccessRequest request;
+  request.method = req.method;
+  request.path = req.path;
+  request.remote_addr = req.remote_addr;
+  request.authorization = req.get_header_value("Authorization");
+  request.cookie = req.get_header_value("Cookie");
+  request.origin = req.get_header_value("Origin");
+  request.referer = req.get_header_value("Referer");
+  request.host = req.get_header_value("Host");
+  if (req.method == "GET" && (req.path == "/" || req.path == "/index.html") && req.has_param("token")) {
+    request.has_query_token = true;
+    request.query_token = req.get_param_value("token");
+  }
+  request.preflight = req.method == "OPTIONS" && req.has_header("Access-Control-Request-Method");
+  return request;
+}
+
+//! The answer of a request that access control stops: JSON under /api, a short page elsewhere.
+void answer_refused(const httplib::Request& req, httplib::Response& res, const AccessDecision& decision) {
+  for (const auto& [name, value] : decision.headers) res.set_header(name, value);
+  res.status = decision.status;
+  if (decision.status == 204 || decision.status == 303) return;
+  if (is_api(req.path) || req.path == "/metrics") {
+    send_error(res, decision.status, decision.message);
+  } else {
+    res.set_content("<!doctype html><meta charset=\"utf-8\"><title>cdnc: sign in</title>"
+                    "<p>" + decision.message + ". <a href=\"/\">Sign in again</a>.</p>\n",
+                    "text/html");
+  }
+}
+
+//! HTTPS through cpp-httplib's OpenSSL server, or the connection front of connection_server.hpp.
+std::unique_ptr<httplib::Server> make_transport(const ServerConfig& config) {
+  if (config.tls_cert.empty()) return std::make_unique<ConnectionServer>(limits_from(config));
+  auto https = std::make_unique<httplib::SSLServer>(config.tls_cert.c_str(), config.tls_key.c_str());
+  if (!https->is_valid()) {
+    throw std::invalid_argument("cannot serve HTTPS with --tls-cert " + config.tls_cert + " and --tls-key " +
+                             config.tls_key + ": not a readable PEM certificate and matching key");
+  }
+  // The library's own pool: a thread a connection, an event stream included.
+  const auto threads = static_cast<std::size_t>(config.http_threads) +
+                       static_cast<std::size_t>(std::min(config.max_streams, 256));
+  https->new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
+  https->set_read_timeout(std::chrono::duration_cast<std::chrono::seconds>(config.read_timeout).count(), 0);
+  https->set_write_timeout(std::chrono::duration_cast<std::chrono::seconds>(config.write_timeout).count(), 0);
+  https->set_keep_alive_timeout(std::chrono::duration_cast<std::chrono::seconds>(config.keep_alive_timeout).count());
+  return https;
+}
 
 constexpr const char* kPlaceholderPage = R"(<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>cdnc-server</title></head>
@@ -116,9 +187,16 @@ HttpServer::HttpServer(const ServerConfig& config)
     : config_(resolved(config)),
       runs_(config_, open_store(config_), api_views()),
       metrics_(std::make_shared<MetricsRegistry>()),
-      http_(std::make_unique<ConnectionServer>(limits_from(config_))) {
+      http_(make_transport(config_)) {
   if (config_.web_root.empty()) config_.web_root = default_web_root();
+  config_.access = resolve_access(config_, &token_generated_);
+  if (config_.access.no_auth) {
+    spdlog::warn("--no-auth: anyone who reaches {}:{} may start, read and delete runs", config_.host,
+                 config_.port);
+  }
+  access_ = std::make_shared<AccessControl>(config_.access, !config_.tls_cert.empty());
   auto& http = *http_;
+  http.set_default_headers(security_headers(!config_.tls_cert.empty()));
 
   // Connections, threads and timeouts: connection_server.hpp.
   http.set_tcp_nodelay(true);
@@ -134,6 +212,13 @@ HttpServer::HttpServer(const ServerConfig& config)
       request_start.reset();
     }
     spdlog::info("{} {} {} {:.1f} ms", req.method, req.path, res.status, ms);
+    // The audit trail of every change: who (address and role), what and how it ended. It never
+    // holds a credential: the path has no query, and no header is logged.
+    if (req.method == "POST" || req.method == "DELETE") {
+      spdlog::info("audit: {} role={} {} {} -> {}", req.remote_addr, role_name(request_role), req.method,
+                   req.path, res.status);
+    }
+    request_role = Role::none;
     // Metrics by route pattern; a path no route matches is "unmatched" (API) or "static".
     // Only API paths and /metrics are routes; the patterns are not tried on static files.
     const bool api_path = is_api(req.path);
@@ -182,8 +267,15 @@ HttpServer::HttpServer(const ServerConfig& config)
     add_service_routes(routes, http, runs_, *metrics_, open_streams_, config_.web_root);
   });
   *api_table = api;
-  http.set_pre_routing_handler([api](const httplib::Request& req, httplib::Response& res) {
+  http.set_pre_routing_handler([api, access = access_](const httplib::Request& req, httplib::Response& res) {
     request_start = SteadyClock::now();
+    const AccessDecision decision = access->decide(access_request(req));
+    request_role = decision.role;
+    if (!decision.allowed) {
+      answer_refused(req, res, decision);
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    for (const auto& [name, value] : decision.headers) res.set_header(name, value);
     // For a POST, PUT or PATCH without Content-Length (curl -X PUT sends none) httplib waits
     // for a body until its read timeout, then answers 400 before any route sees it. Under
     // /api such a request is answered here at once: 405 for a wrong method, else 411.
@@ -237,14 +329,14 @@ int HttpServer::bind() {
     throw std::runtime_error("cannot listen on " + config_.host + ":" +
                              std::to_string(config_.port));
   }
-  static_cast<ConnectionServer&>(*http_).after_bind();
+  if (auto* front = dynamic_cast<ConnectionServer*>(http_.get())) front->after_bind();
   config_.port = port;
   return port;
 }
 
 bool HttpServer::listen() {
   const bool ok = http_->listen_after_bind();
-  static_cast<ConnectionServer&>(*http_).shutdown_connections();
+  if (auto* front = dynamic_cast<ConnectionServer*>(http_.get())) front->shutdown_connections();
   return ok;
 }
 
@@ -260,5 +352,11 @@ void HttpServer::stop() {
 }
 
 bool HttpServer::is_running() const { return http_->is_running(); }
+
+std::optional<std::string> HttpServer::sign_in_url() const {
+  if (!token_generated_) return std::nullopt;
+  const std::string scheme = config_.tls_cert.empty() ? "http" : "https";
+  return scheme + "://" + config_.host + ":" + std::to_string(config_.port) + "/?token=" + config_.access.token;
+}
 
 }  // namespace cdnc::server

@@ -11,16 +11,16 @@ import urllib.request
 
 
 class Server:
-    def __init__(self, binary, web_root, *args):
+    def __init__(self, binary, web_root, *args, env=None):
         self.log = tempfile.NamedTemporaryFile(prefix="cdnc-api-", suffix=".log", delete=False)
         self.process = subprocess.Popen(
             [binary, "--host", "127.0.0.1", "--port", "0", "--data-dir", "", "--web-root", web_root,
              "--log-level", "debug", *args],
-            stdout=self.log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+            stdout=self.log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=env)
         deadline = time.time() + 10
         self.port = None
         while time.time() < deadline and self.port is None:
-            match = re.search(r"listening on http://127\.0\.0\.1:(\d+)", self.text())
+            match = re.search(r"listening on https?://[^\s:]+:(\d+)", self.text())
             if match:
                 self.port = int(match.group(1))
             elif self.process.poll() is not None:

@@ -189,6 +189,20 @@ else
   fail "/api/health body lacks \"status\":\"ok\": $(head -c 200 "$work/body")"
 fi
 
+# The image binds 0.0.0.0 and was given no token, so the server made one and logged the sign-in
+# URL once (docs/operations.md, "Access control"): the API refuses requests without it. From
+# here on every curl sends it, through the .curlrc in $CURL_HOME.
+take_token() {
+  token=$(podman logs "$container" 2>&1 | sed -nE 's|.*open the dashboard at http://[^/]+/\?token=([0-9a-f]+).*|\1|p' | tail -n 1)
+  [[ -n $token ]] || { show_logs; die "the container logged no sign-in URL"; }
+  printf 'header = "Authorization: Bearer %s"\n' "$token" >"$work/.curlrc"
+}
+export CURL_HOME=$work
+rm -f "$work/.curlrc"
+get "$base_url/api/runs"
+if [[ $code == 401 ]]; then pass "GET /api/runs without a token is 401"; else fail "GET /api/runs without a token gave $code"; fi
+take_token
+pass "the container logged its sign-in URL (a ${#token}-digit token)"
 get "$base_url/"
 if [[ $code == 200 ]] && grep -iq '^content-type:[[:space:]]*text/html' "$work/headers" &&
   grep -Eiq '<(!doctype html|html)' "$work/body"; then
@@ -362,6 +376,7 @@ if podman start "$container" >/dev/null 2>>"$work/run.err"; then
     sleep 0.25
   done
   if ((up)); then
+    take_token   # a new process made a new token: sessions and generated tokens end on restart
     get "$base_url/api/runs/$kept_id/result"
     if [[ $code == 200 && $(md5sum <"$work/body") == "$kept_result" ]]; then
       pass "after a restart run $kept_id has the same result (kept in /data)"

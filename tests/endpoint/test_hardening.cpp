@@ -153,9 +153,11 @@ TEST_CASE("a half-sent request is answered 408 and closed after the read timeout
   CHECK(nothing.empty());
 }
 
-TEST_CASE("5000 mutated bodies to /api/simulate and /api/runs: each answer a 2xx or a 4xx error document") {
-  ServerProcess server({"--max-queued", "10000", "--max-runs", "1", "--max-finished", "8"});
-  auto client = server.client(20s);
+namespace {
+
+//! Posts `total` mutated bodies (every eighth of each kind of mutation) through `client`; every
+//! answer must be a 2xx or a 4xx error document, never a 500.
+void post_mutated_bodies(ServerProcess& server, httplib::Client& client, int total) {
   const std::uint32_t seed = 20261213;
   CAPTURE(seed);
   std::mt19937 rng(seed);
@@ -239,13 +241,12 @@ TEST_CASE("5000 mutated bodies to /api/simulate and /api/runs: each answer a 2xx
   };
 
   const std::vector<std::string> kinds = {"utf8", "nesting", "nesting-value", "random", "truncate", "unknown-key", "wrong-type", "huge-number"};
-  const int total = sanitized_build() ? 5000 : 6000;
   int failures = 0;
   for (int i = 0; i < total; ++i) {
     const std::string kind = kinds[static_cast<std::size_t>(i) % kinds.size()];
     const std::string path = (static_cast<std::size_t>(i) / kinds.size()) % 2 ? "/api/runs" : "/api/simulate";
     const std::string body = mutate(bases[pick(bases.size())].dump(), kind);
-    auto result = client->Post(path, body, "application/json");
+    auto result = client.Post(path, body, "application/json");
     ++by_class[kind];
     if (!result) {
       ++failures;
@@ -260,7 +261,7 @@ TEST_CASE("5000 mutated bodies to /api/simulate and /api/runs: each answer a 2xx
       FAIL_CHECK(path << " (" << kind << ") answered " << result->status << " " << result->body.substr(0, 300)
                       << "\n  to the body (hex-escaped where not ASCII): " << json(body).dump(-1, ' ', true, json::error_handler_t::replace).substr(0, 400));
     }
-    if (result->status == 201 && doc.contains("id")) client->Delete("/api/runs/" + doc["id"].get<std::string>());
+    if (result->status == 201 && doc.contains("id")) client.Delete("/api/runs/" + doc["id"].get<std::string>());
   }
   CHECK(failures == 0);
   CHECK(by_status.count(500) == 0);
@@ -269,6 +270,31 @@ TEST_CASE("5000 mutated bodies to /api/simulate and /api/runs: each answer a 2xx
   for (const auto& [status, count] : by_status) summary += " " + std::to_string(status) + "×" + std::to_string(count);
   MESSAGE(total << " mutated bodies, statuses:" << summary);
   CHECK(server.client()->Get("/api/health")->status == 200);
+}
+
+}  // namespace
+
+TEST_CASE("5000 mutated bodies to /api/simulate and /api/runs: each answer a 2xx or a 4xx error document") {
+  ServerProcess server({"--max-queued", "10000", "--max-runs", "1", "--max-finished", "8"});
+  auto client = server.client(20s);
+  post_mutated_bodies(server, *client, sanitized_build() ? 5000 : 6000);
+}
+
+TEST_CASE("mutated bodies with a token configured: the token's requests as without one, the others a 401 document") {
+  const std::string token = "fuzz-token-0123456789abcdef0123456789";
+  ServerProcess server({"--max-queued", "10000", "--max-runs", "1", "--max-finished", "8", "--token", token});
+  auto client = server.client(20s);
+  client->set_bearer_token_auth(token.c_str());
+  post_mutated_bodies(server, *client, 2000);
+  // Without the token every mutated body is refused before it is read, with a JSON 401.
+  auto anonymous = server.client(20s);
+  for (const std::string& body : {std::string("{\"robot\": {\"mass\": \"\xFF\"}}"), std::string(5000, '['),
+                                  std::string("{}")}) {
+    auto result = anonymous->Post("/api/runs", body, "application/json");
+    REQUIRE(result);
+    CHECK(result->status == 401);
+    CHECK(is_error_document(strict_json(result->body)));
+  }
 }
 
 TEST_CASE("the harness recognises sanitizer reports in a server log") {

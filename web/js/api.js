@@ -1,5 +1,7 @@
 // Thin client for cdnc-server's REST API (issue 3). Every error answer is JSON {error, field}.
 
+import { showSignIn } from './signin.js';
+
 export class ApiError extends Error {
   constructor(status, body) {
     super(body?.error ?? `HTTP ${status}`);
@@ -18,6 +20,7 @@ async function request(method, path, body) {
   const text = await res.text();
   let json = null;
   try { json = text ? JSON.parse(text) : null; } catch { json = { error: text.slice(0, 200) }; }
+  if (res.status === 401) showSignIn(json?.error);
   if (!res.ok) throw new ApiError(res.status, json);
   return json;
 }

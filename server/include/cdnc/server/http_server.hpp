@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "cdnc/server/run_manager.hpp"
@@ -16,6 +17,7 @@ class Server;
 namespace cdnc::server {
 
 class MetricsRegistry;
+class AccessControl;
 
 //! The web root used when ServerConfig::web_root is empty: ../share/cdnc/web from the
 //! executable (the installed layout, mirrored in the build tree).
@@ -47,12 +49,17 @@ class HttpServer {
   bool is_running() const;
   const ServerConfig& config() const { return config_; }
   RunManager& runs() { return runs_; }
+  //! The dashboard's sign-in URL when the server made its own token (a non-loopback bind with
+  //! none configured), to be logged once; nothing otherwise.
+  std::optional<std::string> sign_in_url() const;
 
  private:
   ServerConfig config_;
   RunManager runs_;
   std::shared_ptr<MetricsRegistry> metrics_;
   std::atomic<int> open_streams_{0};
+  std::shared_ptr<AccessControl> access_;
+  bool token_generated_ = false;
   std::unique_ptr<httplib::Server> http_;
 };
 

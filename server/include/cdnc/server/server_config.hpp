@@ -4,8 +4,23 @@
 #include <chrono>
 #include <cstddef>
 #include <string>
+#include <vector>
 
 namespace cdnc::server {
+
+//! Who may use the API (docs/operations.md, "Access control"). A token is a secret string; the
+//! files hold one token each (surrounding whitespace ignored).
+struct AccessConfig {
+  std::string token;            ///< grants everything (--token, --token-file, CDNC_TOKEN)
+  std::string read_token;       ///< may read, not change (--read-token, …, CDNC_READ_TOKEN)
+  std::string token_file;       ///< read at start into `token`
+  std::string read_token_file;  ///< read at start into `read_token`
+  bool no_auth = false;         ///< no token even on a non-loopback bind (logged as a warning)
+  std::chrono::seconds session_ttl{12 * 3600};  ///< a browser session's life
+  int failures_per_minute = 10; ///< failed authentications per client address; beyond, 429
+  int max_runs_per_minute = 0;  ///< POSTs that queue work per role and address; 0 = no limit
+  std::vector<std::string> cors_origins;  ///< origins allowed cross-origin requests
+};
 
 //! Hardware threads, at least 1.
 int hardware_cores();
@@ -33,6 +48,9 @@ struct ServerConfig {
   //! batches, an event after a quiet spell at once, `done` always at once; 0 = every event
   //! as it comes.
   std::chrono::milliseconds event_interval{25};
+  AccessConfig access;
+  std::string tls_cert;                ///< PEM certificate: serve HTTPS only; empty = HTTP
+  std::string tls_key;                 ///< PEM private key of tls_cert
 };
 
 //! Fills in the "0 = automatic" fields.

@@ -1,0 +1,76 @@
+// Browser test of access control (issue 21): a server with a token shows the sign-in form, a
+// sign-in through /?token= sets the session cookie, the dashboard then runs on the cookie alone
+// (fetch and EventSource), /api/docs renders, and no Content-Security-Policy violation (nor any
+// other console error beyond the expected 401s before signing in) appears.
+//
+//   node tests/browser/auth.test.mjs --server build/server/cdnc-server --web-root web
+
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import * as harness from './harness.mjs';
+
+const TOKEN = 'browser-test-token-0123456789abcdef';
+const chromium = await harness.prerequisites();
+let server, browser, page;
+
+before(async () => {
+  server = await harness.startServer('server-auth.log', ['--token', TOKEN]);
+  browser = await harness.launchBrowser(chromium);
+  ({ page } = browser);
+});
+
+after(async () => {
+  await browser?.close();
+  await server?.stop();
+});
+
+const violations = () => browser.errors.filter((e) => /Content Security Policy|Refused to/i.test(e));
+
+test('without a session the page asks for the token', async () => {
+  await page.goto(`${server.base}/`);
+  await page.waitForSelector('dialog[data-signin][open]', { timeout: 10000 });
+  assert.match(await page.textContent('dialog[data-signin]'), /token/);
+  await harness.shot(page, 'auth-signin');
+});
+
+test('a wrong token is refused, the right one signs in and the dashboard becomes ready', async () => {
+  await page.fill('dialog[data-signin] input[name="token"]', 'not-the-token');
+  await page.click('dialog[data-signin] button[type="submit"]');
+  await page.waitForLoadState('load');
+  assert.match(await page.textContent('body'), /not accepted/);
+  await page.goto(`${server.base}/`);
+  await page.waitForSelector('dialog[data-signin][open]', { timeout: 10000 });
+  await page.fill('dialog[data-signin] input[name="token"]', TOKEN);
+  await page.click('dialog[data-signin] button[type="submit"]');
+  await page.waitForSelector('body[data-ready="true"]', { timeout: 10000 });
+  assert.equal(new URL(page.url()).search, '', 'the token stays in the URL');
+  const cookies = await browser.context.cookies(server.base);
+  const session = cookies.find((c) => c.name === 'cdnc_session');
+  assert.ok(session && session.httpOnly && session.sameSite === 'Strict', JSON.stringify(cookies));
+  assert.notEqual(session.value, TOKEN);
+  assert.equal(await page.locator('dialog[data-signin]').count(), 0);
+});
+
+test('a run streams and finishes on the session cookie alone', async () => {
+  await harness.setFields(page, { 'trajectory.duration': 8, realtime_factor: 0 });
+  await page.click('[data-action="start"]');
+  await page.waitForFunction(() => /done/.test(document.querySelector('[data-status]').textContent),
+    null, { timeout: 60000 });
+  const samples = await page.evaluate(() => document.querySelector('[data-run-detail]').textContent);
+  assert.match(samples, /20\/20|20 samples/, samples);
+  await harness.shot(page, 'auth-run');
+});
+
+test('/api/docs renders under the policy', async () => {
+  await page.goto(`${server.base}/api/docs`);
+  await page.waitForSelector('.swagger-ui .opblock', { timeout: 20000 });
+});
+
+test('no Content-Security-Policy violation, no unexpected console error', async () => {
+  console.log(`# console errors: ${JSON.stringify(browser.errors)}`);
+  assert.deepEqual(violations(), []);
+  // The page before signing in asked for its defaults and got 401s; the wrong token a 401 page;
+  // a server without a favicon answers the browser's request for one with a 404.
+  const unexpected = browser.errors.filter((e) => !/status of (401|404)/.test(e));
+  assert.deepEqual(unexpected, []);
+});
