@@ -1,12 +1,16 @@
 // cdnc: the simulation core on the command line. Reads a JSON configuration from a file or
 // stdin, prints a JSON result on stdout. Bad input: a message naming the field on stderr and
-// exit status 2.
+// exit status 2. Output that cannot be written (a full disk): a message on
+// stderr and exit status 1, so that a batch job never "succeeds" with a truncated file.
 
+#include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <iterator>
+#include <atomic>
 #include <sstream>
 #include <optional>
 #include <string>
@@ -21,6 +25,11 @@
 namespace {
 
 constexpr int kBadInput = 2;
+constexpr int kWriteFailed = 1;
+
+#ifndef CDNC_VERSION
+#define CDNC_VERSION "0.0.0"
+#endif
 
 const char* kUsage = R"(usage:
   cdnc simulate FILE|-              run fixed weights or open-loop torques
@@ -32,7 +41,7 @@ const char* kUsage = R"(usage:
   cdnc study [--shard I/N] [--threads N] FILE|-
                                     run a robustness study: one JSON line per trial
   cdnc study-summary                read trial lines on stdin, print the summary
-  cdnc --help
+  cdnc --help | --version
 
 FILE holds a JSON configuration (partial: it merges over the defaults); - reads stdin.
 controller.kind is cdnc (default), kanayama or ramsete; weights, pso.lower and pso.upper have
@@ -44,7 +53,7 @@ compare prints {"controllers": [{"kind", "weights", "mse", "metrics", "outcome"}
 study prints {"trial", "values", "outcome", "failed", "metrics"} per trial, in trial order;
 --shard I/N runs the trials whose index is I mod N (0 <= I < N): the lines of all N shards,
 sorted by trial, are byte for byte those of the whole study.
-Exit status 2 on bad input.
+Exit status 2 on bad input, 1 if the output cannot be written.
 )";
 
 //! Wrong command-line words: the message, then the usage text.
@@ -57,13 +66,36 @@ struct InputError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+//! stdout failed (full disk, closed pipe): the message alone, exit status 1.
+struct OutputError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
 std::string read_input(const std::string& path) {
   if (path == "-") return {std::istreambuf_iterator<char>(std::cin), std::istreambuf_iterator<char>()};
+  // A directory opens as a stream on Linux and reads as nothing, which would be "malformed JSON".
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw InputError("cannot read " + path + ": it is a directory");
   std::ifstream file(path, std::ios::binary);
   if (!file) throw InputError("cannot read " + path + ": " + std::strerror(errno));
   std::ostringstream text;
   text << file.rdbuf();
+  if (file.bad()) throw InputError("cannot read " + path + ": " + std::strerror(errno));
   return text.str();
+}
+
+//! Throws OutputError once a write to stdout has failed (cout's state, or stdio's when cout is
+//! synchronised with it). `flush` pushes out what is buffered first.
+void check_stdout(bool flush) {
+  errno = 0;
+  if (flush) {
+    std::cout.flush();
+    std::fflush(stdout);
+  }
+  if (std::cout.good() && !std::ferror(stdout)) return;
+  const int error = errno;
+  throw OutputError(std::string("cannot write the output to stdout") +
+                    (error != 0 ? std::string(": ") + std::strerror(error) : std::string()));
 }
 
 int parse_threads(const std::string& text) {
@@ -108,13 +140,21 @@ std::pair<int, int> parse_shard(const std::string& text) {
   return {shard, shards};
 }
 
-//! The value of `--name V` or `--name=V` at argv[i] (then i is past it), or nothing.
-std::optional<std::string> flag_value(int argc, char** argv, int& i, const std::string& name) {
+//! The value of `--name V` or `--name=V` at argv[i] (then i is past it), or nothing if argv[i]
+//! is another word. `--name` as the last word is a UsageError naming the missing value.
+std::optional<std::string> flag_value(int argc, char** argv, int& i, const std::string& name,
+                                      const char* what) {
   const std::string arg = argv[i];
-  if (arg == name && i + 1 < argc) return std::string(argv[++i]);
+  if (arg == name) {
+    if (i + 1 >= argc) throw UsageError(name + " needs a value (" + what + ")");
+    return std::string(argv[++i]);
+  }
   if (arg.rfind(name + "=", 0) == 0) return arg.substr(name.size() + 1);
   return std::nullopt;
 }
+
+constexpr const char* kThreadsValue = "an integer between 1 and 256";
+constexpr const char* kSimdValue = "auto, scalar, sse2, avx2 or avx512";
 
 //! A progress bar on stderr, drawn only when stderr is a terminal.
 class ProgressBar {
@@ -142,9 +182,9 @@ int run_study_command(int argc, char** argv) {
   std::string path;
   for (int i = 2; i < argc; ++i) {
     const std::string arg = argv[i];
-    if (auto threads = flag_value(argc, argv, i, "--threads")) {
+    if (auto threads = flag_value(argc, argv, i, "--threads", kThreadsValue)) {
       options.threads = parse_threads(*threads);
-    } else if (auto shard = flag_value(argc, argv, i, "--shard")) {
+    } else if (auto shard = flag_value(argc, argv, i, "--shard", "I/N")) {
       std::tie(options.shard, options.shards) = parse_shard(*shard);
     } else if (path.empty() && (arg == "-" || arg[0] != '-')) {
       path = arg;
@@ -159,11 +199,16 @@ int run_study_command(int argc, char** argv) {
                         : 0;
   ProgressBar progress(count);
   std::ios::sync_with_stdio(false);
+  // A failed write stops the study between trials: the rest would be lost all the same.
+  std::atomic<bool> write_failed{false};
+  options.cancel = &write_failed;
   run_study(study, options, [&](const TrialResult& trial) {
+    if (write_failed) return;
     std::cout << io::trial_line(study, trial) << '\n';
+    if (!std::cout.good()) write_failed = true;
     progress.advance();
   });
-  std::cout.flush();
+  check_stdout(true);
   return 0;
 }
 
@@ -184,8 +229,19 @@ int run(int argc, char** argv) {
     std::cout << kUsage;
     return 0;
   }
-  if (command == "config" && (argc == 2 || (argc == 4 && std::string(argv[2]) == "--kind"))) {
-    const ControllerKind kind = argc == 4 ? io::kind_from_string(argv[3], "--kind") : ControllerKind::cdnc;
+  if (command == "--version") {
+    std::cout << "cdnc " << CDNC_VERSION << "\n";
+    return 0;
+  }
+  if (command == "config") {
+    ControllerKind kind = ControllerKind::cdnc;
+    for (int i = 2; i < argc; ++i) {
+      if (auto name = flag_value(argc, argv, i, "--kind", "cdnc, kanayama or ramsete")) {
+        kind = io::kind_from_string(*name, "--kind");
+      } else {
+        throw UsageError(std::string("unexpected argument ") + argv[i]);
+      }
+    }
     std::cout << io::config_to_json(default_config(kind)).dump(2) << "\n";
     return 0;
   }
@@ -201,9 +257,9 @@ int run(int argc, char** argv) {
     std::string path;
     for (int i = 2; i < argc; ++i) {
       const std::string arg = argv[i];
-      if (auto threads = flag_value(argc, argv, i, "--threads")) {
+      if (auto threads = flag_value(argc, argv, i, "--threads", kThreadsValue)) {
         options.threads = parse_threads(*threads);
-      } else if (auto simd = flag_value(argc, argv, i, "--simd")) {
+      } else if (auto simd = flag_value(argc, argv, i, "--simd", kSimdValue)) {
         options.simd = parse_simd(*simd);
       } else if (path.empty() && (arg == "-" || arg[0] != '-')) {
         path = arg;
@@ -231,7 +287,12 @@ int run(int argc, char** argv) {
 
 int main(int argc, char** argv) {
   try {
-    return run(argc, argv);
+    const int status = run(argc, argv);
+    check_stdout(true);
+    return status;
+  } catch (const OutputError& e) {
+    std::cerr << "cdnc: " << e.what() << "\n";
+    return kWriteFailed;
   } catch (const cdnc::ConfigError& e) {
     std::cerr << "cdnc: " << e.what() << "\n";  // the message names the field
   } catch (const UsageError& e) {
