@@ -22,22 +22,29 @@ std::string join(const std::string& path, const std::string& key) {
   return path.empty() ? key : path + "." + key;
 }
 
-//! An integer, also when written as 20.0; `lo`/`hi` only guard the conversion, validate()
-//! states the real range.
+std::string integer_text(double bound) { return std::to_string(static_cast<long long>(bound)); }
+
+//! An integer, also when written as 20.0; `lo`/`hi` guard the conversion (validate() states a
+//! narrower range where there is one). Integer literals are compared exactly: 2^53 + 1 is not
+//! 2^53. `lo` and `hi` must be integers of magnitude at most 2^53.
 long long read_integer(const json& value, const std::string& field, double lo, double hi) {
+  const auto out_of_range = [&] {
+    return ConfigError(field, field + " must be an integer in [" + integer_text(lo) + ", " +
+                                  integer_text(hi) + "], got " + value.dump());
+  };
   if (value.is_number_integer()) {
     if (value.is_number_unsigned()) {
       const auto u = value.get<unsigned long long>();
-      if (static_cast<double>(u) > hi) throw ConfigError(field, field + " is too large, got " + value.dump());
+      if (hi < 0 || u > static_cast<unsigned long long>(hi)) throw out_of_range();
       return static_cast<long long>(u);
     }
     const auto i = value.get<long long>();
-    if (static_cast<double>(i) < lo) throw ConfigError(field, field + " is too small, got " + value.dump());
+    if (i < static_cast<long long>(lo) || i > static_cast<long long>(hi)) throw out_of_range();
     return i;
   }
   const double number = read_double(value, field);
   if (number != std::floor(number)) throw ConfigError(field, field + " must be an integer, got " + value.dump());
-  if (number < lo || number > hi) throw ConfigError(field, field + " is out of range, got " + value.dump());
+  if (number < lo || number > hi) throw out_of_range();
   return static_cast<long long>(number);
 }
 
@@ -81,8 +88,12 @@ void read_object(const json& object, const std::string& path, const FieldTable& 
     if (const auto reader = table.find(key); reader != table.end()) {
       reader->second(value, field);
     } else if (std::find(extra_keys.begin(), extra_keys.end(), key) == extra_keys.end()) {
+      // The caller's keys are fields here too (weights, torques, realtime_factor, run …).
+      std::vector<std::string> names = extra_keys;
+      for (const auto& entry : table) names.push_back(entry.first);
+      std::sort(names.begin(), names.end());
       std::string known;
-      for (const auto& entry : table) known += (known.empty() ? "" : ", ") + entry.first;
+      for (const auto& name : names) known += (known.empty() ? "" : ", ") + name;
       throw ConfigError(field, "unknown field " + field + " (known here: " + known + ")");
     }
   }
@@ -174,7 +185,7 @@ void read_config(const json& doc, Config& c, const std::vector<std::string>& ext
          c.pso.upper = read_parameters(v, f, c.controller.kind);
        }},
       {"seed", [&](const json& v, const std::string& f) {
-         c.pso.seed = static_cast<std::uint64_t>(read_integer(v, f, 0, 9007199254740992.0));
+         c.pso.seed = static_cast<std::uint64_t>(read_integer(v, f, 0, 9007199254740992.0));  // 2^53
        }},
   };
   FieldTable tuning = {

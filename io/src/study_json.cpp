@@ -74,16 +74,27 @@ void read_base(const json& base, Study& study, bool weights_optional) {
     if (base.contains("torques")) {
       throw ConfigError("torques", "torques cannot be given to a study: it needs a controller with weights");
     }
-    if (weights_optional && !base.contains("weights")) {
+    if (!base.contains("weights")) {
       study.base = config_from_json(base, {"weights"});
-      if (const auto& defaults = controller_info(study.base.controller.kind).defaults) study.weights = *defaults;
+      const ControllerKind kind = study.base.controller.kind;
+      if (const auto& defaults = controller_info(kind).defaults) {
+        study.weights = *defaults;
+      } else if (!weights_optional) {
+        throw ConfigError("weights", "weights is missing: a study of controller.kind " + std::string(to_string(kind)) +
+                                         " needs its " + std::to_string(parameter_count(kind)) +
+                                         " weights (or \"tune\": true)");
+      }
       return;
     }
     const SimulateRequest request = simulate_request_from_json(base);
     study.base = request.config;
     study.weights = *request.weights;
   } catch (const ConfigError& e) {
-    throw ConfigError(e.field().empty() ? "base" : "base." + e.field(), "base." + std::string(e.what()));
+    // Messages start with their field ("weights is missing"): prefix it, else the field apart.
+    const std::string what = e.what();
+    const bool leads = !e.field().empty() && what.rfind(e.field(), 0) == 0;
+    throw ConfigError(e.field().empty() ? "base" : "base." + e.field(),
+                      leads ? "base." + what : "base: " + what);
   }
 }
 
@@ -94,7 +105,9 @@ Study study_from_json(const json& doc, const std::vector<std::string>& extra_key
   for (const auto& [key, value] : doc.items()) {
     if (std::find(known.begin(), known.end(), key) == known.end() &&
         std::find(extra_keys.begin(), extra_keys.end(), key) == extra_keys.end()) {
-      throw ConfigError(key, key + " is not a field of a study (base, trials, seed, variations, failure, tune)");
+      std::string fields = "base, trials, seed, variations, failure, tune";
+      for (const auto& extra : extra_keys) fields += ", " + extra;
+      throw ConfigError(key, key + " is not a field of a study (" + fields + ")");
     }
   }
   Study study;

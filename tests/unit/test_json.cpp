@@ -62,7 +62,19 @@ TEST_CASE("input errors name the dotted field") {
   CHECK(field_of(config(R"({"tuning": {"rescatter": 1}})")) == "tuning.rescatter: tuning.rescatter must be true or false, got a number");
   CHECK(field_of(config(R"({"tuning": {"first_weight": "20"}})")).rfind("tuning.first_weight: ", 0) == 0);
   CHECK(field_of(config(R"({"tuning": {"horizon_cost_weights": [1, 1, 1]}})")).rfind("tuning.horizon_cost_weights: ", 0) == 0);
-  CHECK(field_of(config(R"({"pso": {"seed": -1}})")).rfind("pso.seed:", 0) == 0);
+  CHECK(field_of(config(R"({"pso": {"seed": -1}})")) ==
+        "pso.seed: pso.seed must be an integer in [0, 9007199254740992], got -1");
+  // 2^53 is the last seed: 2^53 + 1 rounds to it as a double, but is refused (exact comparison).
+  CHECK(field_of(config(R"({"pso": {"seed": 9007199254740993}})")) ==
+        "pso.seed: pso.seed must be an integer in [0, 9007199254740992], got 9007199254740993");
+  CHECK(io::config_from_json(io::parse_document(R"({"pso": {"seed": 9007199254740992}})")).pso.seed ==
+        9007199254740992ULL);
+  CHECK(field_of(config(R"({"substeps": 3000000000})")) ==
+        "substeps: substeps must be an integer in [-2147483648, 2147483647], got 3000000000");
+  // The caller's own fields are among those listed as known.
+  CHECK(field_of([] { io::simulate_request_from_json(io::parse_document(R"({"colour": 1})")); })
+            .find("(known here: controller, disturbance, initial_pose, pso, robot, sample_time, "
+                  "scorecard, substeps, torques, trajectory, tuning, weights)") != std::string::npos);
   CHECK(field_of(config("{\"robot\": ")).rfind(": malformed JSON", 0) == 0);
   CHECK(field_of(config("[1, 2]")) == ": the document must be a JSON object, got an array");
   CHECK(field_of(config("{\"x\": NaN}")).rfind(": malformed JSON", 0) == 0);

@@ -84,6 +84,8 @@ TEST_CASE("a bad study document names the field") {
   doc["base"]["controller"]["kind"] = "cdnc";
   doc["base"].erase("weights");
   CHECK(error_of(doc).first == "base.weights");  // the CDNC has no default weights
+  CHECK(error_of(doc).second ==
+        "base.weights is missing: a study of controller.kind cdnc needs its 17 weights (or \"tune\": true)");
   doc["tune"] = true;
   CHECK(error_of(doc).first.empty());  // a tuned study needs none
 }
