@@ -89,6 +89,11 @@ std::uint64_t EventLog::size() const {
   return events_.size();
 }
 
+bool EventLog::wait_closed(std::chrono::steady_clock::time_point deadline) const {
+  std::unique_lock lock(mutex_);
+  return appended_.wait_until(lock, deadline, [&] { return closed_; });
+}
+
 bool EventLog::closed() const {
   std::lock_guard lock(mutex_);
   return closed_;

@@ -12,6 +12,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <regex>
 
@@ -34,6 +35,8 @@ json optional_group(const Run& run) {
   return run.group() ? json(*run.group()) : json(nullptr);
 }
 
+json optional_label(const Run& run) { return run.label().empty() ? json(nullptr) : json(run.label()); }
+
 }  // namespace
 
 json run_summary(const Run& run) {
@@ -46,6 +49,7 @@ json run_summary(const Run& run) {
           {"created", timestamp_or_null(s.created)},
           {"kind", to_string(run.kind())},
           {"group", optional_group(run)},
+          {"label", optional_label(run)},
           {"metrics", optional_metrics(s.metrics)}};
 }
 
@@ -61,6 +65,7 @@ json run_detail(const Run& run) {
            {"weights", nullptr},
            {"kind", to_string(run.kind())},
            {"group", optional_group(run)},
+           {"label", optional_label(run)},
            {"metrics", optional_metrics(s.metrics)},
            {"outcome", s.outcome ? json(to_string(*s.outcome)) : json(nullptr)},
            {"created", timestamp_or_null(s.created)},
@@ -78,7 +83,7 @@ std::shared_ptr<Run> find_run(const RunManager& runs, const httplib::Request& re
                               httplib::Response& res) {
   const std::string id = req.matches[1];
   auto run = runs.find(id);
-  if (!run) send_error(res, 404, "no run with id \"" + id + "\" (unknown, or dropped)");
+  if (!run) send_not_found(res, "run", id);
   return run;
 }
 
@@ -86,17 +91,45 @@ std::shared_ptr<Run> find_run(const RunManager& runs, const httplib::Request& re
 std::optional<std::string> finished_result(const Run& run, httplib::Response& res, bool csv) {
   auto result = csv ? run.result_csv() : run.result_document();
   if (!result) {
-    const RunStatus status = run.snapshot().status;
-    json body{{"error", "run " + run.id() + " is " + to_string(status) +
-                            "; a result exists only once it is done"},
-              {"field", nullptr},
-              {"status", to_string(status)}};
-    send_json(res, 409, body);
+    send_status_conflict(res, "run", run.id(), run.snapshot().status,
+                         "a result exists only once it is done");
   }
   return result;
 }
 
 }  // namespace
+
+std::string not_found_message(const std::string& what, const std::string& id) {
+  return "no " + what + " with id \"" + id + "\" (unknown, or dropped)";
+}
+
+void send_not_found(httplib::Response& res, const std::string& what, const std::string& id) {
+  send_error(res, 404, not_found_message(what, id));
+}
+
+void send_status_conflict(httplib::Response& res, const std::string& what, const std::string& id,
+                          RunStatus status, const std::string& rule) {
+  send_json(res, 409,
+            {{"error", what + " " + id + " is " + to_string(status) + ": " + rule},
+             {"field", nullptr},
+             {"status", to_string(status)}});
+}
+
+std::string label_from(const json& doc) {
+  const auto it = doc.find("label");
+  if (it == doc.end()) return {};
+  const std::string rule = "label must be a string of 1 to " + std::to_string(kMaxLabelBytes) +
+                           " bytes without control characters";
+  if (!it->is_string()) throw ConfigError("label", rule + ", got " + it->dump());
+  const std::string label = it->get<std::string>();
+  if (label.empty() || label.size() > kMaxLabelBytes) {
+    throw ConfigError("label", rule + ", got " + std::to_string(label.size()) + " bytes");
+  }
+  for (unsigned char c : label) {
+    if (c < 0x20 || c == 0x7f) throw ConfigError("label", rule + ", got " + it->dump());
+  }
+  return label;
+}
 
 std::uint64_t resume_cursor(const httplib::Request& req) {
   std::string text;
@@ -156,10 +189,25 @@ std::optional<std::uint64_t> group_filter(const httplib::Request& req) {
   return group;
 }
 
+//! A 400 naming the first query parameter the route does not take, as an unknown body field is.
+void refuse_unknown_parameters(const httplib::Request& req, const std::vector<std::string>& known) {
+  for (const auto& [name, value] : req.params) {
+    if (std::find(known.begin(), known.end(), name) != known.end()) continue;
+    std::string list;
+    for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+    throw ConfigError(name, "unknown query parameter " + name + " (" +
+                                (known.empty() ? std::string("this endpoint takes none")
+                                               : "known here: " + list) +
+                                ")");
+  }
+}
+
 //! Maps a handler's exceptions to error documents: ConfigError → 400 naming the field.
-Handler guarded(Handler handler) {
-  return [handler = std::move(handler)](const httplib::Request& req, httplib::Response& res) {
+Handler guarded(Handler handler, std::vector<std::string> query) {
+  return [handler = std::move(handler), query = std::move(query)](const httplib::Request& req,
+                                                                  httplib::Response& res) {
     try {
+      refuse_unknown_parameters(req, query);
       handler(req, res);
     } catch (const ConfigError& e) {
       send_error(res, 400, e.what(), e.field());
@@ -263,6 +311,63 @@ void send_json(httplib::Response& res, int status, const json& body) {
   res.set_content(body.dump(-1, ' ', false, json::error_handler_t::replace), "application/json");
 }
 
+namespace {
+
+//! Whether a POST body of this Content-Type is read as JSON text: none, JSON (application/json
+//! or a +json type), or form-encoded, which is how `curl -d` and urllib send JSON text unless
+//! told otherwise (the text is not form fields, and is never decoded as such).
+bool accepted_content_type(const std::string& header) {
+  std::string type = header.substr(0, header.find(';'));
+  type.erase(0, type.find_first_not_of(" \t"));
+  type.erase(type.find_last_not_of(" \t") + 1);
+  std::transform(type.begin(), type.end(), type.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  const std::string suffix = "+json";
+  return type.empty() || type == "application/json" || type == "application/x-www-form-urlencoded" ||
+         (type.rfind("application/", 0) == 0 && type.size() > suffix.size() &&
+          type.compare(type.size() - suffix.size(), suffix.size(), suffix) == 0);
+}
+
+//! A POST route: reads the body itself, so that httplib neither parses a form-encoded body into
+//! query parameters nor caps it at its own 8 KiB form limit (CPPHTTPLIB_FORM_URL_ENCODED_
+//! PAYLOAD_MAX_LENGTH); --max-body-bytes (set_payload_max_length) is the only limit.
+httplib::Server::HandlerWithContentReader with_body(ApiRoutes::Handler handler) {
+  return [handler = std::move(handler)](const httplib::Request& req, httplib::Response& res,
+                                        const httplib::ContentReader& read) {
+    std::string body;
+    const auto append = [&body](const char* data, std::size_t n) {
+      body.append(data, n);
+      return true;
+    };
+    // The body is read (or skipped) whatever its type, so that the connection stays in step.
+    const bool complete =
+        req.is_multipart_form_data()
+            ? read([](const httplib::MultipartFormData&) { return true; },
+                   [](const char*, std::size_t) { return true; })
+            : read(append);
+    if (!complete) {
+      // 413 beyond --max-body-bytes (its message comes from the server's error handler), 400
+      // for a body that ended early or is not valid chunked/multipart encoding.
+      if (res.status != 413) send_error(res, 400, "the request body could not be read");
+      return;
+    }
+    const std::string type = req.get_header_value("Content-Type");
+    if (!accepted_content_type(type)) {
+      send_error(res, 415,
+                 "Content-Type " + type +
+                     " is not accepted: send the JSON document as application/json",
+                 "Content-Type");
+      return;
+    }
+    // httplib hands a content-reader handler the Request it owns (not a const object); the
+    // body goes where the other handlers read it.
+    const_cast<httplib::Request&>(req).body = std::move(body);
+    handler(req, res);
+  };
+}
+
+}  // namespace
+
 //! The request body as a JSON object; an empty body is the empty object (all defaults).
 json parse_body(const httplib::Request& req) {
   if (req.body.find_first_not_of(" \t\r\n") == std::string::npos) return json::object();
@@ -287,7 +392,7 @@ void ApiRoutes::add(httplib::Server& http, const std::string& method, const std:
   if (method == "GET") {
     http.Get(pattern, std::move(handler));
   } else if (method == "POST") {
-    http.Post(pattern, std::move(handler));
+    http.Post(pattern, with_body(std::move(handler)));
   } else if (method == "DELETE") {
     http.Delete(pattern, std::move(handler));
   } else {
@@ -344,15 +449,16 @@ std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManage
                                                 std::atomic<int>& open_streams,
                                                 const std::function<void(ApiRoutes&)>& more) {
   auto api = std::make_shared<ApiRoutes>();
-  auto add = [&](const char* method, const std::string& pattern, Handler handler) {
-    api->add(http, method, pattern, guarded(std::move(handler)));
-  };
+  const AddRoute add{[&http, api](const char* method, const std::string& pattern,
+                                   std::vector<std::string> query, Handler handler) {
+    api->add(http, method, pattern, guarded(std::move(handler), std::move(query)));
+  }};
 
   add("GET", "/api/health", [](const httplib::Request&, httplib::Response& res) {
     send_json(res, 200, {{"status", "ok"}, {"version", version()}});
   });
 
-  add("GET", "/api/config", [](const httplib::Request& req, httplib::Response& res) {
+  add("GET", "/api/config", {"kind"}, [](const httplib::Request& req, httplib::Response& res) {
     const ControllerKind kind =
         req.has_param("kind") ? io::kind_from_string(req.get_param_value("kind"), "kind") : ControllerKind::cdnc;
     send_json(res, 200, io::config_to_json(default_config(kind)));
@@ -368,20 +474,24 @@ std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManage
 
   add("POST", "/api/runs", [&runs](const httplib::Request& req, httplib::Response& res) {
     const json doc = parse_body(req);
-    const Config run_config = io::config_from_json(doc, {"realtime_factor"});
+    const Config run_config = io::config_from_json(doc, {"label", "realtime_factor"});
     validate_for_tuning(run_config);
     const double factor = realtime_factor_from(doc, run_config);
-    auto run = runs.submit(run_config, factor);
+    auto run = runs.submit(run_config, factor, label_from(doc));
     res.set_header("Location", "/api/runs/" + run->id());
     send_json(res, 201, {{"id", run->id()}, {"status", to_string(run->snapshot().status)}});
   });
 
-  add("GET", "/api/runs", [&runs](const httplib::Request& req, httplib::Response& res) {
+  add("GET", "/api/runs", {"before", "group", "label", "limit"},
+      [&runs](const httplib::Request& req, httplib::Response& res) {
     const std::optional<std::uint64_t> group = group_filter(req);
+    const std::optional<std::string> label =
+        req.has_param("label") ? std::optional(req.get_param_value("label")) : std::nullopt;
+    const bool filtered = group || label;
     const std::uint64_t limit = query_integer(req, "limit", kDefaultPageSize, 1, kMaxPageSize);
     std::uint64_t before = query_integer(req, "before", 0, 1, UINT64_MAX);
-    // One more than asked tells whether there is a next page. A group filter reads on through
-    // the pages until it has that many of the group's runs (a group's ids are consecutive).
+    // One more than asked tells whether there is a next page. A filter reads on through the
+    // pages until it has that many of the runs it selects (or there are no more).
     json list = json::array();
     for (;;) {
       const auto page = runs.page(before, static_cast<std::size_t>(limit) + 1);
@@ -389,11 +499,11 @@ std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManage
       for (const auto& entry : page) {
         json summary = entry.live ? run_summary(*entry.live) : json::parse(entry.summary);
         last_id = summary["id"].get<std::string>();
-        if (!group || summary.value("group", json(nullptr)) == json(*group)) {
-          list.push_back(std::move(summary));
-        }
+        if (group && summary.value("group", json(nullptr)) != json(*group)) continue;
+        if (label && summary.value("label", json(nullptr)) != json(*label)) continue;
+        list.push_back(std::move(summary));
       }
-      if (!group || list.size() > limit || page.size() <= limit) break;
+      if (!filtered || list.size() > limit || page.size() <= limit) break;
       before = std::stoull(last_id);
     }
     const bool has_more = list.size() > limit;
@@ -403,9 +513,29 @@ std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManage
     send_json(res, 200, {{"runs", std::move(list)}, {"next_before", std::move(next)}});
   });
 
-  add("GET", R"(/api/runs/([^/]+))",
-      [&runs](const httplib::Request& req, httplib::Response& res) {
-        if (auto run = find_run(runs, req, res)) send_json(res, 200, run_detail(*run));
+  // ?wait=S: a long poll that answers once the run has reached a final status, or after S
+  // seconds, whichever comes first (the document says which by its status).
+  add("GET", R"(/api/runs/([^/]+))", {"wait"},
+      [&runs, &config, &open_streams](const httplib::Request& req, httplib::Response& res) {
+        const std::uint64_t wait = query_integer(req, "wait", 0, 0, kMaxWaitSeconds);
+        auto run = find_run(runs, req, res);
+        if (!run) return;
+        if (wait > 0 && !is_final(run->snapshot().status)) {
+          if (open_streams.fetch_add(1) >= config.max_streams) {
+            --open_streams;
+            res.set_header("Retry-After", "5");
+            send_error(res, 503, "too many open event streams and long polls (the limit is " +
+                                     std::to_string(config.max_streams) + "); retry later");
+            return;
+          }
+          struct Slot {
+            std::atomic<int>& open;
+            ~Slot() { --open; }
+          } slot{open_streams};
+          // The log closes with the final status (and at shutdown, which cancels every run).
+          run->events().wait_closed(std::chrono::steady_clock::now() + std::chrono::seconds(wait));
+        }
+        send_json(res, 200, run_detail(*run));
       });
 
   add("DELETE", R"(/api/runs/([^/]+))",
@@ -413,11 +543,8 @@ std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManage
         auto run = find_run(runs, req, res);
         if (!run) return;
         if (!runs.cancel(run)) {
-          const RunStatus status = run->snapshot().status;
-          send_json(res, 409,
-                    {{"error", "run " + run->id() + " is already " + to_string(status)},
-                     {"field", nullptr},
-                     {"status", to_string(status)}});
+          send_status_conflict(res, "run", run->id(), run->snapshot().status,
+                               "only a queued or running run can be cancelled");
           return;
         }
         send_json(res, 200, run_detail(*run));
@@ -443,7 +570,7 @@ std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManage
         }
       });
 
-  add("GET", R"(/api/runs/([^/]+)/events)",
+  add("GET", R"(/api/runs/([^/]+)/events)", {"last_event_id"},
       [&runs, &config, &open_streams](const httplib::Request& req, httplib::Response& res) {
         stream_events(req, res, runs, config, open_streams);
       });

@@ -27,7 +27,9 @@ class ApiRoutes {
  public:
   using Handler = std::function<void(const httplib::Request&, httplib::Response&)>;
 
-  //! Registers `handler` for `method` (GET, POST or DELETE) on the regex `pattern`.
+  //! Registers `handler` for `method` (GET, POST or DELETE) on the regex `pattern`. A POST's
+  //! body is read here whatever its Content-Type (JSON, or JSON text sent form-encoded by
+  //! `curl -d`), up to --max-body-bytes; any other Content-Type is a 415 naming the header.
   void add(httplib::Server& http, const std::string& method, const std::string& pattern, Handler handler);
 
   //! 405 with Allow (204 for OPTIONS) when req's method has no route on a known path; false,
@@ -60,8 +62,34 @@ std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManage
 nlohmann::json run_summary(const Run& run);
 nlohmann::json run_detail(const Run& run);
 
-//! Registers a guarded handler (ConfigError → 400 naming the field, QueueFull → 503, …).
-using AddRoute = std::function<void(const char* method, const std::string& pattern, ApiRoutes::Handler)>;
+//! Registers a guarded handler (ConfigError → 400 naming the field, QueueFull → 503, …) that
+//! takes the query parameters listed (any other is a 400 naming it) and no others.
+struct AddRoute {
+  std::function<void(const char* method, const std::string& pattern, std::vector<std::string> query,
+                     ApiRoutes::Handler)>
+      add;
+  void operator()(const char* method, const std::string& pattern, ApiRoutes::Handler handler) const {
+    add(method, pattern, {}, std::move(handler));
+  }
+  void operator()(const char* method, const std::string& pattern, std::vector<std::string> query,
+                  ApiRoutes::Handler handler) const {
+    add(method, pattern, std::move(query), std::move(handler));
+  }
+};
+
+//! The wording of the errors runs and studies share; `what` is "run" or "study".
+//! A 400/404 message for an id that names nothing.
+std::string not_found_message(const std::string& what, const std::string& id);
+//! 404 for an unknown (or dropped) run or study.
+void send_not_found(httplib::Response& res, const std::string& what, const std::string& id);
+//! 409 {"error": "<what> <id> is <status>: <rule>", "field": null, "status": <status>}.
+void send_status_conflict(httplib::Response& res, const std::string& what, const std::string& id,
+                          RunStatus status, const std::string& rule);
+
+//! `label` of a run request: at most kMaxLabelBytes bytes of UTF-8 without control characters,
+//! not empty; "" when absent. ConfigError (field `label`) otherwise.
+inline constexpr std::size_t kMaxLabelBytes = 64;
+std::string label_from(const nlohmann::json& doc);
 
 //! GET /api/controllers and POST /api/compare (routes_controllers.cpp).
 void install_controller_routes(const AddRoute& add, RunManager& runs);
@@ -77,6 +105,10 @@ nlohmann::json parse_body(const httplib::Request& req);
 double realtime_factor_from(const nlohmann::json& doc, const Config& config);
 
 void send_json(httplib::Response& res, int status, const nlohmann::json& body);
+
+//! Long polls and event streams each hold an HTTP thread: a long poll (GET /api/runs/{id}?wait=)
+//! counts against --max-streams as a stream does. `wait` is at most this many seconds.
+inline constexpr std::uint64_t kMaxWaitSeconds = 60;
 
 //! Last-Event-ID (header, or `last_event_id` in the query for a first connection): the last
 //! event the client has; 0 when neither is given. ConfigError naming the one given if bad.

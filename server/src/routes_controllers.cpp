@@ -16,9 +16,9 @@ void install_controller_routes(const AddRoute& add, RunManager& runs) {
   // Same body as POST /api/runs, minus the fields that belong to one kind.
   add("POST", "/api/compare", [&runs](const httplib::Request& req, httplib::Response& res) {
     const nlohmann::json doc = parse_body(req);
-    const std::vector<Config> configs = io::compare_configs_from_json(doc, {"realtime_factor"});
+    const std::vector<Config> configs = io::compare_configs_from_json(doc, {"label", "realtime_factor"});
     const double factor = realtime_factor_from(doc, configs.front());
-    const auto group = runs.submit_group(configs, factor);
+    const auto group = runs.submit_group(configs, factor, label_from(doc));
     nlohmann::json ids = nlohmann::json::array();
     for (const auto& run : group) ids.push_back(run->id());
     res.set_header("Location", "/api/runs?group=" + std::to_string(*group.front()->group()));

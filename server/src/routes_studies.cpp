@@ -11,6 +11,7 @@
 #include <httplib.h>
 
 #include <charconv>
+#include <tuple>
 
 namespace cdnc::server {
 namespace {
@@ -69,14 +70,35 @@ std::shared_ptr<StudyJob> find_study(const StudyManager& studies, const httplib:
                                      httplib::Response& res) {
   const std::string id = req.matches[1];
   auto job = studies.find(id);
-  if (!job) send_error(res, 404, "no study " + id);
+  if (!job) send_not_found(res, "study", id);
   return job;
+}
+
+//! What a study takes from a done run: its configuration and weights. A run of this process
+//! has them in memory; one read back from the store has them in its stored detail document
+//! (the same fields GET /api/runs/{id} serves), read and validated as a request's would be.
+std::pair<Config, Weights> done_run_parameters(const Run& run, const std::string& id) {
+  if (!run.stored()) {
+    const RunSnapshot snapshot = run.snapshot();
+    return {run.config(), *snapshot.weights};
+  }
+  const json detail = json::parse(run.stored()->detail);
+  const json config = detail.value("config", json(nullptr));
+  const json weights = detail.value("weights", json(nullptr));
+  if (!config.is_object() || !weights.is_array()) {
+    throw ConfigError("run", "run " + id + " is stored without its configuration and weights");
+  }
+  json request = config;
+  request["weights"] = weights;
+  const io::SimulateRequest parsed = io::simulate_request_from_json(request);
+  return {parsed.config, *parsed.weights};
 }
 
 
 //! `"run": ID` instead of `base`: that finished run's configuration and weights.
 Study study_from_request(const json& doc, const RunManager& runs, std::optional<std::string>& source) {
-  if (!doc.contains("run")) return io::study_from_json(doc);
+  // `run` is listed among the fields whether or not it is given.
+  if (!doc.contains("run")) return io::study_from_json(doc, {"run"});
   if (doc.contains("base")) throw ConfigError("run", "give either base or run, not both");
   const json& ref = doc["run"];
   std::string id;
@@ -88,15 +110,15 @@ Study study_from_request(const json& doc, const RunManager& runs, std::optional<
     throw ConfigError("run", "run must be a run id (\"3\" or 3), got " + ref.dump());
   }
   const auto run = runs.find(id);
-  if (!run) throw ConfigError("run", "run " + id + " does not exist (or is no longer kept)");
-  const RunSnapshot snapshot = run->snapshot();
-  if (snapshot.status != RunStatus::done || !snapshot.weights) {
-    throw ConfigError("run", "run " + id + " is " + to_string(snapshot.status) +
-                                 ": a study takes the weights of a finished (done) run");
+  if (!run) throw ConfigError("run", not_found_message("run", id));
+  const RunStatus status = run->snapshot().status;
+  if (status != RunStatus::done) {
+    throw ConfigError("run", "run " + id + " is " + to_string(status) +
+                                 ": a study takes the weights of a done run" +
+                                 (is_final(status) ? "" : " (wait until it is done)"));
   }
   Study study = io::study_from_json(doc, {"run"}, /*base_optional=*/true);
-  study.base = run->config();
-  study.weights = *snapshot.weights;
+  std::tie(study.base, study.weights) = done_run_parameters(*run, id);
   validate(study);
   source = id;
   return study;
@@ -138,11 +160,8 @@ void install_study_routes(const AddRoute& add, RunManager& runs, const ServerCon
     auto job = find_study(*studies, req, res);
     if (!job) return;
     if (!studies->cancel(job)) {
-      const RunStatus status = job->snapshot().status;
-      send_json(res, 409,
-                {{"error", "study " + job->id() + " is already " + to_string(status)},
-                 {"field", nullptr},
-                 {"status", to_string(status)}});
+      send_status_conflict(res, "study", job->id(), job->snapshot().status,
+                           "only a queued or running study can be cancelled");
       return;
     }
     send_text(res, 200, detail_text(*job));
@@ -159,7 +178,7 @@ void install_study_routes(const AddRoute& add, RunManager& runs, const ServerCon
     if (auto job = find_study(*studies, req, res)) send_text(res, 200, job->paths_document());
   });
 
-  add("GET", R"(/api/studies/([^/]+)/events)",
+  add("GET", R"(/api/studies/([^/]+)/events)", {"last_event_id"},
       [studies, &config, &open_streams](const httplib::Request& req, httplib::Response& res) {
         auto job = find_study(*studies, req, res);
         if (!job) return;

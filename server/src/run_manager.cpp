@@ -70,8 +70,13 @@ void validate_realtime_factor(double factor, const Config& config) {
 // ---------------------------------------------------------------------------------------------
 // Run
 
-Run::Run(std::string id, Config config, double realtime_factor, std::optional<std::uint64_t> group)
-    : id_(std::move(id)), config_(std::move(config)), realtime_factor_(realtime_factor), group_(group) {
+Run::Run(std::string id, Config config, double realtime_factor, std::optional<std::uint64_t> group,
+         std::string label)
+    : id_(std::move(id)),
+      config_(std::move(config)),
+      realtime_factor_(realtime_factor),
+      group_(group),
+      label_(std::move(label)) {
   state_.id = id_;
   state_.created = std::chrono::system_clock::now();
 }
@@ -231,18 +236,21 @@ void RunManager::recover() {
                store_->finished().size(), next_id_);
 }
 
-std::shared_ptr<Run> RunManager::submit(const Config& config, double realtime_factor) {
-  return submit_group_impl({config}, realtime_factor, false).front();
+std::shared_ptr<Run> RunManager::submit(const Config& config, double realtime_factor,
+                                       const std::string& label) {
+  return submit_group_impl({config}, realtime_factor, false, label).front();
 }
 
 std::vector<std::shared_ptr<Run>> RunManager::submit_group(const std::vector<Config>& configs,
-                                                           double realtime_factor) {
-  return submit_group_impl(configs, realtime_factor, true);
+                                                           double realtime_factor,
+                                                           const std::string& label) {
+  return submit_group_impl(configs, realtime_factor, true, label);
 }
 
 std::vector<std::shared_ptr<Run>> RunManager::submit_group_impl(const std::vector<Config>& configs,
                                                                 double realtime_factor,
-                                                                bool grouped) {
+                                                                bool grouped,
+                                                                const std::string& label) {
   std::vector<std::shared_ptr<Run>> runs;
   {
     std::lock_guard lock(mutex_);
@@ -257,7 +265,7 @@ std::vector<std::shared_ptr<Run>> RunManager::submit_group_impl(const std::vecto
         grouped ? std::optional<std::uint64_t>(next_group_++) : std::nullopt;
     for (const Config& config : configs) {
       const std::uint64_t number = next_id_++;
-      auto run = std::make_shared<Run>(std::to_string(number), config, realtime_factor, group);
+      auto run = std::make_shared<Run>(std::to_string(number), config, realtime_factor, group, label);
       {
         std::lock_guard run_lock(run->mutex_);
         run->publish_status_locked();

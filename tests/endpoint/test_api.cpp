@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <sstream>
+#include <thread>
 
 #include "server_process.hpp"
 
@@ -242,4 +243,90 @@ TEST_CASE("a web root without index.html gets a placeholder page at /") {
   CHECK(result->body.find("cdnc-server") != std::string::npos);
   CHECK(server.stop(SIGTERM, 2s));
   CHECK(probe.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("labels: POST /api/runs takes one, GET /api/runs?label= lists that set page by page") {
+  ServerProcess server;
+  auto client = server.client();
+  std::vector<std::string> sweep;
+  for (int seed = 1; seed <= 3; ++seed) {
+    json body = online_small();
+    body["pso"]["seed"] = seed;
+    body["label"] = "sweep-a";
+    sweep.push_back(start_run(*client, body));
+    json other = online_small();
+    other["label"] = "sweep-b";
+    start_run(*client, other);
+  }
+  start_run(*client, online_small());  // no label
+  const json all = body_json(client->Get("/api/runs?label=sweep-a"));
+  REQUIRE(all["runs"].size() == 3);
+  CHECK(all["next_before"].is_null());
+  for (std::size_t i = 0; i < 3; ++i) {
+    CHECK(all["runs"][i]["id"] == sweep[2 - i]);  // newest first
+    CHECK(all["runs"][i]["label"] == "sweep-a");
+  }
+  const json first = body_json(client->Get("/api/runs?label=sweep-a&limit=2"));
+  REQUIRE(first["runs"].size() == 2);
+  REQUIRE(first["next_before"] == sweep[1]);
+  const json rest = body_json(client->Get("/api/runs?label=sweep-a&limit=2&before=" + sweep[1]));
+  REQUIRE(rest["runs"].size() == 1);
+  CHECK(rest["runs"][0]["id"] == sweep[0]);
+  CHECK(rest["next_before"].is_null());
+  CHECK(body_json(client->Get("/api/runs?label=none-such"))["runs"].empty());
+  CHECK(body_json(client->Get("/api/runs/" + sweep[0]))["label"] == "sweep-a");
+  CHECK(body_json(client->Get("/api/runs?limit=1"))["runs"][0]["label"].is_null());
+
+  for (const json& bad : {json(""), json(std::string(65, 'x')), json(5), json("tab\there")}) {
+    CAPTURE(bad.dump());
+    json body = online_small();
+    body["label"] = bad;
+    auto res = client->Post("/api/runs", body.dump(), "application/json");
+    REQUIRE(res);
+    CHECK(res->status == 400);
+    CHECK(body_json(res)["field"] == "label");
+    CHECK(body_json(res)["error"].get<std::string>().rfind(
+              "label must be a string of 1 to 64 bytes without control characters, got ", 0) == 0);
+  }
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("GET /api/runs/{id}?wait=S answers when the run ends, or after S seconds") {
+  ServerProcess server;
+  auto client = server.client(70s);
+  // A run that ends: the long poll answers with its final document.
+  const std::string quick = start_run(*client, online_small());
+  auto done = client->Get("/api/runs/" + quick + "?wait=30");
+  REQUIRE(done);
+  CHECK(done->status == 200);
+  CHECK(body_json(done)["status"] == "done");
+
+  // A run that does not end within the wait: the document as it is then.
+  const std::string paced = start_run(*client, long_paced());
+  const auto start = Clock::now();
+  auto still = client->Get("/api/runs/" + paced + "?wait=1");
+  const auto waited = Clock::now() - start;
+  REQUIRE(still);
+  CHECK(still->status == 200);
+  CHECK(body_json(still)["status"] != "done");
+  CHECK(waited >= 900ms);
+
+  // A cancel wakes a waiting poll at once.
+  std::thread canceller([&] {
+    std::this_thread::sleep_for(300ms);
+    server.client()->Delete("/api/runs/" + paced);
+  });
+  const auto before_cancel = Clock::now();
+  auto cancelled = client->Get("/api/runs/" + paced + "?wait=60");
+  canceller.join();
+  REQUIRE(cancelled);
+  CHECK(body_json(cancelled)["status"] == "cancelled");
+  CHECK(Clock::now() - before_cancel < 30s);
+
+  auto bad = client->Get("/api/runs/" + quick + "?wait=61");
+  REQUIRE(bad);
+  CHECK(bad->status == 400);
+  CHECK(body_json(bad)["field"] == "wait");
+  CHECK(body_json(bad)["error"] == "wait must be an integer in [0, 60], got \"61\"");
+  CHECK(server.stop(SIGTERM, 2s));
 }

@@ -232,3 +232,109 @@ TEST_CASE("the queue is capped: 503 beyond --max-queued") {
   check_error(client->Post("/api/runs", long_paced().dump(), "application/json"), {503, nullptr});
   CHECK(server.stop(SIGTERM, 2s));
 }
+
+TEST_CASE("bodies are read whatever their Content-Type up to the limit; other types are 415") {
+  ServerProcess server;
+  auto client = server.client();
+  // 300 torque pairs padded with JSON whitespace to 500 KB, sent as `curl -d @file` sends it.
+  json body = {{"trajectory", {{"duration", 30.0}}}, {"torques", json::array()}};
+  for (int k = 0; k < 300; ++k) body["torques"].push_back({0.0123456789, -0.0123456789});
+  std::string text = body.dump();
+  text += std::string(500 * 1000 - text.size(), ' ');
+  for (const char* type : {"application/x-www-form-urlencoded", "application/json",
+                           "application/json; charset=utf-8", "application/merge-patch+json"}) {
+    CAPTURE(type);
+    auto res = client->Post("/api/simulate", text, type);
+    REQUIRE(res);
+    CHECK(res->status == 200);
+    CHECK(body_json(res)["samples"]["t"].size() == 301);
+  }
+  // Beyond the limit, whatever the type: 413 stating the real limit.
+  const std::string over(1048577, ' ');
+  for (const char* type : {"application/x-www-form-urlencoded", "application/json"}) {
+    CAPTURE(type);
+    auto res = client->Post("/api/runs", over, type);
+    check_error(res, {413, nullptr});
+    CHECK(body_json(res)["error"] == "request body too large (the limit is 1048576 bytes)");
+  }
+  // Neither JSON nor form-encoded: 415 naming the header; the connection serves on.
+  for (const char* type : {"text/plain", "multipart/form-data; boundary=x", "application/xml"}) {
+    CAPTURE(type);
+    auto res = client->Post("/api/runs", "{}", type);
+    check_error(res, {415, "Content-Type"});
+    CHECK(body_json(res)["error"].get<std::string>().find(std::string("Content-Type ") + type) == 0);
+  }
+  // A form-encoded body is JSON text, never form fields taken for query parameters.
+  auto form = client->Post("/api/runs", "a=1&b=2", "application/x-www-form-urlencoded");
+  check_error(form, {400, nullptr});
+  CHECK(body_json(form)["error"].get<std::string>().rfind("malformed JSON", 0) == 0);
+  CHECK(client->Get("/api/health")->status == 200);
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("unknown query parameters are 400s naming the parameter, as unknown body fields are") {
+  ServerProcess server;
+  auto client = server.client();
+  auto res = client->Get("/api/runs?limit=5&colour=red");
+  check_error(res, {400, "colour"});
+  CHECK(body_json(res)["error"] ==
+        "unknown query parameter colour (known here: before, group, label, limit)");
+  res = client->Get("/api/health?verbose=1");
+  check_error(res, {400, "verbose"});
+  CHECK(body_json(res)["error"] == "unknown query parameter verbose (this endpoint takes none)");
+  check_error(client->Post("/api/runs?dry_run=1", "{}", "application/json"), {400, "dry_run"});
+  check_error(client->Get("/api/config?kind=ramsete&x=1"), {400, "x"});
+  check_error(client->Get("/api/runs/1?wait=1&timeout=3"), {400, "timeout"});
+  CHECK(client->Get("/api/config?kind=ramsete")->status == 200);
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("the edges: pso.seed up to 2^53 exactly, ranges in messages, known fields, one wording") {
+  ServerProcess server;
+  auto client = server.client();
+  auto post = [&](const std::string& path, const std::string& body) {
+    return client->Post(path, body, "application/json");
+  };
+  const std::string range = "pso.seed must be an integer in [0, 9007199254740992], got ";
+  for (const char* seed : {"9007199254740993", "18446744073709551615", "-1", "1e300"}) {
+    CAPTURE(seed);
+    auto res = post("/api/runs", std::string(R"({"pso": {"seed": )") + seed + "}}");
+    check_error(res, {400, "pso.seed"});
+    CHECK(body_json(res)["error"].get<std::string>().rfind(range, 0) == 0);
+  }
+  json top = offline_small();
+  top["pso"]["seed"] = 9007199254740992ULL;
+  auto accepted = post("/api/runs", top.dump());
+  REQUIRE(accepted);
+  CHECK(accepted->status == 201);
+
+  // The lists of known fields name the fields the endpoint takes beside the configuration.
+  auto unknown = post("/api/simulate", R"({"colour": 1})");
+  check_error(unknown, {400, "colour"});
+  const std::string simulate = body_json(unknown)["error"];
+  CHECK(simulate.find("torques") != std::string::npos);
+  CHECK(simulate.find("weights") != std::string::npos);
+  const std::string runs = body_json(post("/api/runs", R"({"colour": 1})"))["error"];
+  CHECK(runs.find("label") != std::string::npos);
+  CHECK(runs.find("realtime_factor") != std::string::npos);
+  const std::string studies = body_json(post("/api/studies", R"({"colour": 1})"))["error"];
+  CHECK(studies.find("tune, run)") != std::string::npos);
+
+  // A study's base without weights: the field and what it needs, with one prefix.
+  auto base = post("/api/studies", R"({"base": {"trajectory": {"duration": 2}}, "trials": 2})");
+  check_error(base, {400, "base.weights"});
+  CHECK(body_json(base)["error"] ==
+        "base.weights is missing: a study of controller.kind cdnc needs its 17 weights (or \"tune\": true)");
+
+  // One wording for runs and studies.
+  auto run = client->Get("/api/runs/42");
+  auto study = client->Get("/api/studies/42");
+  check_error(run, {404, nullptr});
+  check_error(study, {404, nullptr});
+  CHECK(body_json(run)["error"] == "no run with id \"42\" (unknown, or dropped)");
+  CHECK(body_json(study)["error"] == "no study with id \"42\" (unknown, or dropped)");
+  auto source = post("/api/studies", R"({"run": "42", "trials": 2})");
+  check_error(source, {400, "run"});
+  CHECK(body_json(source)["error"] == "no run with id \"42\" (unknown, or dropped)");
+  CHECK(server.stop(SIGTERM, 2s));
+}

@@ -122,9 +122,9 @@ TEST_CASE("a URI over 8 KiB is 414 and a header block over 32 KiB is 431, as JSO
 
   // Limits just below the caps are served.
   auto [ok_status, ok_body] = raw_request(
-      server.port(), "GET /api/health?pad=" + std::string(8000, 'a') + " HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+      server.port(), "GET /api/runs?label=" + std::string(8000, 'a') + " HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
   CHECK(ok_status == 200);
-  CHECK(strict_json(ok_body)["status"] == "ok");
+  CHECK(strict_json(ok_body)["runs"].empty());
   // The server is still healthy.
   CHECK(server.client()->Get("/api/health")->status == 200);
 }

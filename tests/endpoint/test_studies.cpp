@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <sstream>
+#include <thread>
 
 #include "server_process.hpp"
 
@@ -231,7 +232,8 @@ TEST_CASE("a study can take a finished run's configuration and weights") {
   check_400(client->Post("/api/studies", body.dump(), "application/json"), "run", "either base or run");
   body.erase("base");
   body["run"] = "999";
-  check_400(client->Post("/api/studies", body.dump(), "application/json"), "run", "run 999 does not exist");
+  check_400(client->Post("/api/studies", body.dump(), "application/json"), "run",
+            "no run with id \"999\" (unknown, or dropped)");
 }
 
 TEST_CASE("bad study documents are 400s naming the field, and start nothing") {
@@ -560,4 +562,57 @@ TEST_CASE("--max-data-mb drops the oldest finished studies before any run") {
   CHECK(client->Get("/api/runs/" + run)->status == 200);
   CHECK(server.log().find("stored runs and studies are capped by --max-data-mb") != std::string::npos);
   CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("a study takes any done run: one read back from the store, before and after a restart") {
+  TempDir data;
+  const std::vector<std::string> args = {"--data-dir", data.path};
+  json tuned = offline_small();
+  tuned["controller"]["kind"] = "kanayama";
+  tuned["label"] = "oldest";
+  std::string oldest;
+  json oldest_doc;
+  json body = small_study(3);
+  body.erase("base");
+  {
+    ServerProcess server(args);
+    auto client = server.client();
+    oldest = start_run(*client, tuned);
+    REQUIRE(wait_for_status(*client, oldest, {"done"}) == "done");
+    oldest_doc = body_json(client->Get("/api/runs/" + oldest));
+    // More done runs than the server keeps in memory (16): the oldest is read from the store.
+    std::vector<std::string> later;
+    for (int i = 0; i < 17; ++i) later.push_back(start_run(*client, online_small()));
+    for (const auto& id : later) REQUIRE(wait_for_status(*client, id, {"done"}, 30s) == "done");
+    body["run"] = oldest;
+    const json done = wait_until_final(*client, start_study(*client, body));
+    CHECK(done["status"] == "done");
+    CHECK(done["weights"] == oldest_doc["weights"]);
+    CHECK(done["base"] == oldest_doc["config"]);
+    // A run that is not done: its status, and why it cannot serve.
+    const std::string paced = start_run(*client, long_paced());
+    REQUIRE(wait_for_status(*client, paced, {"running"}) == "running");
+    body["run"] = paced;
+    check_400(client->Post("/api/studies", body.dump(), "application/json"), "run",
+              "run " + paced + " is running: a study takes the weights of a done run (wait until it is done)");
+    REQUIRE(client->Delete("/api/runs/" + paced));
+    check_400(client->Post("/api/studies", body.dump(), "application/json"), "run",
+              "run " + paced + " is cancelled: a study takes the weights of a done run");
+    std::this_thread::sleep_for(500ms);  // the writer's last batch
+    CHECK(server.stop(SIGTERM, 5s));
+  }
+  ServerProcess server(args);
+  auto client = server.client();
+  body["run"] = oldest;
+  const json done = wait_until_final(*client, start_study(*client, body));
+  CHECK(done["status"] == "done");
+  CHECK(done["run"] == oldest);
+  CHECK(done["kind"] == "kanayama");
+  CHECK(done["weights"] == oldest_doc["weights"]);
+  CHECK(done["base"] == oldest_doc["config"]);
+  // The label came back with the run.
+  const json labelled = body_json(client->Get("/api/runs?label=oldest"));
+  REQUIRE(labelled["runs"].size() == 1);
+  CHECK(labelled["runs"][0]["id"] == oldest);
+  CHECK(server.stop(SIGTERM, 5s));
 }

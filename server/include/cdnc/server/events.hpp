@@ -56,6 +56,9 @@ class EventLog {
 
   std::uint64_t size() const;
   bool closed() const;
+  //! Waits until the log is closed or `deadline` passes; whether it is closed. Appends do not
+  //! wake it.
+  bool wait_closed(std::chrono::steady_clock::time_point deadline) const;
 
  private:
   mutable std::mutex mutex_;

@@ -68,7 +68,7 @@ class RunManager;
 class Run {
  public:
   Run(std::string id, Config config, double realtime_factor,
-      std::optional<std::uint64_t> group = std::nullopt);
+      std::optional<std::uint64_t> group = std::nullopt, std::string label = {});
   //! A finished run read back from the store: its documents and events as they were served.
   Run(const RunRecord& record, std::vector<std::string> events);
   ~Run();
@@ -78,6 +78,8 @@ class Run {
   ControllerKind kind() const { return config_.controller.kind; }
   //! The compare group the run belongs to (POST /api/compare), if any.
   std::optional<std::uint64_t> group() const { return group_; }
+  //! The client's label (POST /api/runs `label`), "" if none; a stored run's is in its documents.
+  const std::string& label() const { return label_; }
   double realtime_factor() const { return realtime_factor_; }
   const EventLog& events() const { return events_; }
 
@@ -104,6 +106,7 @@ class Run {
   const Config config_;
   const double realtime_factor_;
   const std::optional<std::uint64_t> group_;
+  const std::string label_;
   std::atomic<bool> cancel_{false};
 
   mutable std::mutex mutex_;
@@ -166,11 +169,13 @@ class RunManager {
   RunManager& operator=(const RunManager&) = delete;
 
   //! Queues a validated configuration. Throws QueueFull, or std::runtime_error once stopping.
-  std::shared_ptr<Run> submit(const Config& config, double realtime_factor);
+  std::shared_ptr<Run> submit(const Config& config, double realtime_factor,
+                              const std::string& label = {});
   //! Queues one run per configuration as a new group (ids 1, 2, …), all or none: QueueFull if
   //! the queue cannot take every one.
   std::vector<std::shared_ptr<Run>> submit_group(const std::vector<Config>& configs,
-                                                 double realtime_factor);
+                                                 double realtime_factor,
+                                                 const std::string& label = {});
 
   //! The run with this id, or null (unknown or dropped).
   std::shared_ptr<Run> find(const std::string& id) const;
@@ -216,7 +221,8 @@ class RunManager {
 
  private:
   std::vector<std::shared_ptr<Run>> submit_group_impl(const std::vector<Config>& configs,
-                                                      double realtime_factor, bool grouped);
+                                                      double realtime_factor, bool grouped,
+                                                      const std::string& label);
   void work();
   void execute(const std::shared_ptr<Run>& run);
   //! Marks a run changed for the writer (cheap when it is already marked).
