@@ -339,24 +339,27 @@ httplib::Server::HandlerWithContentReader with_body(ApiRoutes::Handler handler) 
       body.append(data, n);
       return true;
     };
-    // The body is read (or skipped) whatever its type, so that the connection stays in step.
+    const std::string type = req.get_header_value("Content-Type");
+    const bool accepted = accepted_content_type(type);
+    // The body is read (or, for a type refused, skipped) whatever its type, so that the
+    // connection stays in step for the next request.
     const bool complete =
         req.is_multipart_form_data()
             ? read([](const httplib::MultipartFormData&) { return true; },
                    [](const char*, std::size_t) { return true; })
-            : read(append);
-    if (!complete) {
-      // 413 beyond --max-body-bytes (its message comes from the server's error handler), 400
-      // for a body that ended early or is not valid chunked/multipart encoding.
-      if (res.status != 413) send_error(res, 400, "the request body could not be read");
-      return;
-    }
-    const std::string type = req.get_header_value("Content-Type");
-    if (!accepted_content_type(type)) {
+            : read(accepted ? std::function<bool(const char*, std::size_t)>(append)
+                            : [](const char*, std::size_t) { return true; });
+    // 413 beyond --max-body-bytes: its message comes from the server's error handler.
+    if (!complete && res.status == 413) return;
+    if (!accepted) {
       send_error(res, 415,
                  "Content-Type " + type +
                      " is not accepted: send the JSON document as application/json",
                  "Content-Type");
+      return;
+    }
+    if (!complete) {
+      send_error(res, 400, "the request body could not be read (cut short, or bad chunked encoding)");
       return;
     }
     // httplib hands a content-reader handler the Request it owns (not a const object); the

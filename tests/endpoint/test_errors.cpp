@@ -233,11 +233,11 @@ TEST_CASE("the queue is capped: 503 beyond --max-queued") {
   CHECK(server.stop(SIGTERM, 2s));
 }
 
-TEST_CASE("bodies are read whatever their Content-Type up to the limit; other types are 415") {
+TEST_CASE("bodies are read whatever their Content-Type up to the limit, other types are 415") {
   ServerProcess server;
   auto client = server.client();
   // 300 torque pairs padded with JSON whitespace to 500 KB, sent as `curl -d @file` sends it.
-  json body = {{"trajectory", {{"duration", 30.0}}}, {"torques", json::array()}};
+  json body = {{"sample_time", 0.1}, {"trajectory", {{"duration", 30.0}}}, {"torques", json::array()}};
   for (int k = 0; k < 300; ++k) body["torques"].push_back({0.0123456789, -0.0123456789});
   std::string text = body.dump();
   text += std::string(500 * 1000 - text.size(), ' ');
@@ -247,7 +247,7 @@ TEST_CASE("bodies are read whatever their Content-Type up to the limit; other ty
     auto res = client->Post("/api/simulate", text, type);
     REQUIRE(res);
     CHECK(res->status == 200);
-    CHECK(body_json(res)["samples"]["t"].size() == 301);
+    CHECK(body_json(res)["samples"]["t"].size() == 300);
   }
   // Beyond the limit, whatever the type: 413 stating the real limit.
   const std::string over(1048577, ' ');
