@@ -199,6 +199,20 @@ def main(binary, web_root):
         check("GET", "/api/config", "/api/config?kind=pid", expect=400)
         check("POST", "/api/compare", "/api/compare", dict(small, weights=[0.0] * 17), expect=400)
         check("PUT" if False else "GET", "/api/runs/{id}/events", f"/api/runs/{done}/events?last_event_id=x", expect=400)
+        # Issue 23: labels, the long poll, query parameters and Content-Types.
+        status, _, body = server.request("POST", "/api/runs", dict(small, label="openapi-sweep"))
+        labelled = json.loads(body)["id"]
+        check("GET", "/api/runs/{id}", f"/api/runs/{labelled}?wait=30", expect=200)
+        _, listed = check("GET", "/api/runs", "/api/runs?label=openapi-sweep&limit=5", expect=200)
+        if [r["id"] for r in json.loads(listed)["runs"]] != [labelled]:
+            fail(f"?label=openapi-sweep listed {listed[:200]!r}")
+        check("GET", "/api/runs/{id}", f"/api/runs/{done}?wait=61", expect=400)
+        check("GET", "/api/runs", "/api/runs?colour=red", expect=400)
+        check("POST", "/api/runs", "/api/runs", dict(small, label="x" * 65), expect=400)
+        check("POST", "/api/runs", "/api/runs", raw=b"{}", headers={"Content-Type": "text/plain"}, expect=415)
+        check("POST", "/api/simulate", "/api/simulate", raw=json.dumps(
+            {"trajectory": {"duration": 0.8}, "weights": [0.0] * 17}).encode(),
+            headers={"Content-Type": "application/x-www-form-urlencoded"}, expect=200)
         status, headers, payload = server.request("PUT", "/api/runs", raw=b"{}")
         if status != 405 or "405" not in spec["paths"]["/api/runs"]["post"]["responses"]:
             fail(f"PUT /api/runs → {status}: 405 must be documented")
@@ -211,7 +225,8 @@ def main(binary, web_root):
         schema_of("Config").validate(config)
         for field, bad, good in [(("pso", "particles"), 1001, 1000), (("substeps",), 0, 1),
                                  (("pso", "inertia"), 2.5, 2.0), (("sample_time",), 0, 0.4),
-                                 (("trajectory", "kind"), "square", "circle")]:
+                                 (("trajectory", "kind"), "square", "circle"),
+                                 (("pso", "seed"), 2**53 + 1, 2**53)]:
             for value, accepted in ((bad, False), (good, True)):
                 doc = {"trajectory": {"duration": 0.8}, "weights": [0.0] * 17}
                 target = doc
