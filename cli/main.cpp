@@ -85,15 +85,14 @@ std::string read_input(const std::string& path) {
 }
 
 //! Throws OutputError once a write to stdout has failed (cout's state, or stdio's when cout is
-//! synchronised with it). `flush` pushes out what is buffered first.
-void check_stdout(bool flush) {
+//! synchronised with it), after pushing out what is buffered. `earlier` is the errno of a
+//! failure seen before (0 if none), for the message.
+void check_stdout(int earlier = 0) {
   errno = 0;
-  if (flush) {
-    std::cout.flush();
-    std::fflush(stdout);
-  }
+  std::cout.flush();
+  std::fflush(stdout);
   if (std::cout.good() && !std::ferror(stdout)) return;
-  const int error = errno;
+  const int error = earlier != 0 ? earlier : errno;
   throw OutputError(std::string("cannot write the output to stdout") +
                     (error != 0 ? std::string(": ") + std::strerror(error) : std::string()));
 }
@@ -201,14 +200,19 @@ int run_study_command(int argc, char** argv) {
   std::ios::sync_with_stdio(false);
   // A failed write stops the study between trials: the rest would be lost all the same.
   std::atomic<bool> write_failed{false};
+  int write_errno = 0;
   options.cancel = &write_failed;
   run_study(study, options, [&](const TrialResult& trial) {
     if (write_failed) return;
+    errno = 0;
     std::cout << io::trial_line(study, trial) << '\n';
-    if (!std::cout.good()) write_failed = true;
+    if (!std::cout.good()) {
+      write_errno = errno;
+      write_failed = true;
+    }
     progress.advance();
   });
-  check_stdout(true);
+  check_stdout(write_errno);
   return 0;
 }
 
@@ -288,7 +292,7 @@ int run(int argc, char** argv) {
 int main(int argc, char** argv) {
   try {
     const int status = run(argc, argv);
-    check_stdout(true);
+    check_stdout();
     return status;
   } catch (const OutputError& e) {
     std::cerr << "cdnc: " << e.what() << "\n";

@@ -33,6 +33,8 @@ cases = [
     (["compare", "-"], json.dumps(small)),
     (["study", "-"], json.dumps(study)),
     (["study-summary"], trial_lines),
+    # Enough lines to fill the output buffer: the write fails while the study runs, not at exit.
+    (["study", "-"], json.dumps({**study, "trials": 3000})),
 ]
 for args, stdin in cases:
     out = to_full(args, stdin)
