@@ -27,6 +27,21 @@ std::string format_event(std::uint64_t id, EventType type, std::string_view data
   return text;
 }
 
+std::string status_events(std::string_view text) {
+  std::string kept;
+  for (std::size_t start = 0; start < text.size();) {
+    const std::size_t end = std::min(text.find("\n\n", start), text.size() - 2) + 2;
+    const std::string_view event = text.substr(start, end - start);
+    // "id: N\nevent: TYPE\ndata: …": data is one line, so the type line is unambiguous.
+    if (event.find("\nevent: status\n") != std::string_view::npos ||
+        event.find("\nevent: done\n") != std::string_view::npos) {
+      kept += event;
+    }
+    start = end;
+  }
+  return kept;
+}
+
 std::uint64_t EventLog::append(EventType type, std::string_view data) {
   std::uint64_t id = 0;
   bool wake = false;

@@ -253,23 +253,37 @@ void stream_events(const httplib::Request& req, httplib::Response& res, const Ru
   if (!run) return;
   const EventLog& log = run->events();
   serve_event_log(res, std::move(run), log, "run " + req.matches[1].str(), resume_cursor(req),
-                  config, open_streams);
+                  config, open_streams, status_only(req));
 }
 
 }  // namespace
 
+bool take_stream_slot(httplib::Response& res, const ServerConfig& config,
+                      std::atomic<int>& open_streams) {
+  // Each open stream or long poll holds a worker thread; past the cap a client is told to come
+  // back rather than left waiting.
+  if (open_streams.fetch_add(1) < config.max_streams) return true;
+  --open_streams;
+  res.set_header("Retry-After", "5");
+  send_error(res, 503, "too many open event streams and long polls (the limit is " +
+                           std::to_string(config.max_streams) + "); retry later");
+  return false;
+}
+
+bool status_only(const httplib::Request& req) {
+  if (!req.has_param("only")) return false;
+  const std::string value = req.get_param_value("only");
+  if (value != "status") {
+    throw ConfigError("only", "only must be \"status\" (the status and done events alone), got \"" +
+                                  value + "\"");
+  }
+  return true;
+}
+
 void serve_event_log(httplib::Response& res, std::shared_ptr<const void> owner, const EventLog& log,
                      std::string name, std::uint64_t cursor, const ServerConfig& config,
-                     std::atomic<int>& open_streams) {
-  // Each open stream holds a worker thread; past the cap a subscriber is told to come back
-  // rather than left waiting.
-  if (open_streams.fetch_add(1) >= config.max_streams) {
-    --open_streams;
-    res.set_header("Retry-After", "5");
-    send_error(res, 503, "too many open event streams (the limit is " +
-                             std::to_string(config.max_streams) + "); retry later");
-    return;
-  }
+                     std::atomic<int>& open_streams, bool only_status) {
+  if (!take_stream_slot(res, config, open_streams)) return;
   auto state = std::make_shared<StreamState>(std::move(owner), log, std::move(name), cursor,
                                              open_streams);
   state->last_write = std::chrono::steady_clock::now();
@@ -284,13 +298,18 @@ void serve_event_log(httplib::Response& res, std::shared_ptr<const void> owner, 
   // of times a second, on the cores the run computes with.
   res.set_chunked_content_provider(
       "text/event-stream",
-      [state, poll, keep_alive, interval](std::size_t, httplib::DataSink& sink) {
+      [state, poll, keep_alive, interval, only_status](std::size_t, httplib::DataSink& sink) {
         auto batch = state->log.read_after(state->cursor, poll, state->last_events + interval);
         const auto now = std::chrono::steady_clock::now();
+        // Filtered, a batch may hold nothing to send: the cursor moves past it all the same.
+        if (only_status) batch.text = status_events(batch.text);
+        if (batch.last_id > state->cursor) {
+          state->cursor = batch.last_id;
+          state->last_events = now;
+        }
         if (!batch.text.empty()) {
           if (!sink.write(batch.text.data(), batch.text.size())) return false;
-          state->cursor = batch.last_id;
-          state->last_write = state->last_events = now;
+          state->last_write = now;
         } else if (now - state->last_write >= keep_alive) {
           if (!sink.write(kKeepAliveComment.data(), kKeepAliveComment.size())) return false;
           state->last_write = now;
@@ -524,13 +543,7 @@ std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManage
         auto run = find_run(runs, req, res);
         if (!run) return;
         if (wait > 0 && !is_final(run->snapshot().status)) {
-          if (open_streams.fetch_add(1) >= config.max_streams) {
-            --open_streams;
-            res.set_header("Retry-After", "5");
-            send_error(res, 503, "too many open event streams and long polls (the limit is " +
-                                     std::to_string(config.max_streams) + "); retry later");
-            return;
-          }
+          if (!take_stream_slot(res, config, open_streams)) return;
           struct Slot {
             std::atomic<int>& open;
             ~Slot() { --open; }
@@ -573,7 +586,7 @@ std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManage
         }
       });
 
-  add("GET", R"(/api/runs/([^/]+)/events)", {"last_event_id"},
+  add("GET", R"(/api/runs/([^/]+)/events)", {"last_event_id", "only"},
       [&runs, &config, &open_streams](const httplib::Request& req, httplib::Response& res) {
         stream_events(req, res, runs, config, open_streams);
       });

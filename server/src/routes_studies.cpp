@@ -178,13 +178,13 @@ void install_study_routes(const AddRoute& add, RunManager& runs, const ServerCon
     if (auto job = find_study(*studies, req, res)) send_text(res, 200, job->paths_document());
   });
 
-  add("GET", R"(/api/studies/([^/]+)/events)", {"last_event_id"},
+  add("GET", R"(/api/studies/([^/]+)/events)", {"last_event_id", "only"},
       [studies, &config, &open_streams](const httplib::Request& req, httplib::Response& res) {
         auto job = find_study(*studies, req, res);
         if (!job) return;
         const EventLog& log = job->events();
         serve_event_log(res, std::move(job), log, "study " + req.matches[1].str(),
-                        resume_cursor(req), config, open_streams);
+                        resume_cursor(req), config, open_streams, status_only(req));
       });
 }
 

@@ -330,3 +330,32 @@ TEST_CASE("GET /api/runs/{id}?wait=S answers when the run ends, or after S secon
   CHECK(body_json(bad)["error"] == "wait must be an integer in [0, 60], got \"61\"");
   CHECK(server.stop(SIGTERM, 2s));
 }
+
+TEST_CASE("GET /api/runs/{id}/events?only=status streams the status and done events alone") {
+  ServerProcess server;
+  auto client = server.client();
+  const std::string id = start_run(*client, online_small());
+  const SseStream all = read_events(server.port(), id);
+  const SseStream status = read_events(server.port(), id, {}, SIZE_MAX, "?only=status");
+  REQUIRE(all.saw_done);
+  REQUIRE(status.saw_done);
+  std::vector<SseEvent> expected;
+  for (const auto& e : all.events) {
+    if (e.event == "status" || e.event == "done") expected.push_back(e);
+  }
+  REQUIRE(status.events.size() == expected.size());
+  REQUIRE(expected.size() < all.events.size());
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    CHECK(status.events[i].id == expected[i].id);  // the ids of the whole stream
+    CHECK(status.events[i].raw == expected[i].raw);
+  }
+  // Resuming the filtered stream after its first event gives the rest.
+  const SseStream resumed = read_events(server.port(), id, {{"Last-Event-ID", std::to_string(expected[0].id)}},
+                                        SIZE_MAX, "?only=status");
+  CHECK(resumed.events.size() == expected.size() - 1);
+  auto bad = client->Get("/api/runs/" + id + "/events?only=samples");
+  REQUIRE(bad);
+  CHECK(bad->status == 400);
+  CHECK(body_json(bad)["field"] == "only");
+  CHECK(server.stop(SIGTERM, 2s));
+}

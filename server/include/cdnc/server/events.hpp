@@ -20,6 +20,10 @@ const char* to_string(EventType type);
 //! One SSE message: "id: <id>\nevent: <type>\ndata: <data>\n\n". `data` must be one line.
 std::string format_event(std::uint64_t id, EventType type, std::string_view data);
 
+//! The `status` and `done` events of concatenated formatted events (what `?only=status`
+//! streams), in order.
+std::string status_events(std::string_view text);
+
 //! The comment that keeps an idle stream (and the proxies on its way) from timing out.
 inline constexpr std::string_view kKeepAliveComment = ": keep-alive\n\n";
 
