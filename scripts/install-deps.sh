@@ -7,7 +7,10 @@ set -euo pipefail
 build_packages=(cmake g++ make pkg-config libcpp-httplib-dev nlohmann-json3-dev libspdlog-dev libeigen3-dev
                 libsqlite3-dev doctest-dev nodejs npm python3)
 test_packages=(chromium podman buildah runc debootstrap curl python3-jsonschema
-               python3-prometheus-client clang-14 libclang-rt-14-dev slurm-wlm munge python3-yaml)
+               python3-prometheus-client clang-14 libclang-rt-14-dev slurm-wlm munge python3-yaml
+               # the Python client's tests: a venv, an offline pip install, the notebook example
+               python3-venv python3-pip python3-setuptools python3-wheel python3-nbconvert
+               python3-ipykernel python3-pandas python3-matplotlib)
 
 case "${1:-build}" in
   build) wanted=("${build_packages[@]}") ;;

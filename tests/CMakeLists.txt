@@ -6,6 +6,7 @@ add_subdirectory(fuzz)
 if(CDNC_BUILD_SERVER)
   add_subdirectory(endpoint)
   add_subdirectory(api)
+  add_subdirectory(client)
   # The dashboard and the image test run against the normal build only.
   if(NOT CDNC_SANITIZE)
     add_subdirectory(browser)

@@ -1,0 +1,230 @@
+"""What the server answers, as dataclasses.
+
+Each class keeps the document it came from in `raw`, so a field a newer server adds is not
+lost. Times are ISO 8601 UTC strings as the server writes them; units are those of the API
+(docs/api.md): metres, radians, seconds, newton-metres.
+"""
+
+from dataclasses import dataclass, field, fields
+from typing import Any, Dict, List, Optional
+
+#: The sample columns, in the CSV's order (t [s], x, y [m], theta [rad], v [m/s], omega, wheel
+#: speeds [rad/s], torques [N·m], the reference pose, the errors e_x, e_y [m], e_theta [rad], cost).
+COLUMNS = ("t", "x", "y", "theta", "v", "omega", "wheel_right", "wheel_left", "tau_right",
+           "tau_left", "x_ref", "y_ref", "theta_ref", "e_x", "e_y", "e_theta", "cost")
+
+#: The statuses after which a run or a study no longer changes.
+FINAL_STATUSES = frozenset({"done", "failed", "cancelled", "interrupted"})
+
+PANDAS_HINT = ("to_frame() needs pandas, which is optional: pip install pandas "
+               "(on Debian: apt install python3-pandas)")
+
+
+def _from(cls, doc):
+    """An instance of dataclass `cls` from the keys of `doc` it has; the document kept in raw."""
+    doc = doc or {}
+    names = {f.name for f in fields(cls)} - {"raw"}
+    return cls(**{k: v for k, v in doc.items() if k in names}, raw=doc)
+
+
+def _frame(columns):
+    try:
+        import pandas
+    except ImportError as e:
+        raise ImportError(PANDAS_HINT) from e
+    return pandas.DataFrame(dict(columns))
+
+
+class Columns(dict):
+    """Columns by name, each a list of equal length (`samples["x"]`); `None` stands for NaN."""
+
+    def __len__(self):  # the number of rows, not of columns
+        return len(next(iter(self.values()), []))
+
+    @property
+    def names(self):
+        return list(self.keys())
+
+    def rows(self):
+        """The rows, each a dict of column → value."""
+        keys = list(self.keys())
+        return [dict(zip(keys, row)) for row in zip(*self.values())]
+
+    def to_frame(self):
+        """A pandas DataFrame of the columns (pandas is optional; ImportError says how to get it)."""
+        return _frame(self)
+
+
+@dataclass
+class Metrics:
+    """The scorecard of a simulation (BASELINES.md). Position and heading figures are None when
+    no sample is settled."""
+    mse: Optional[float] = None
+    rms_position: Optional[float] = None     # [m]
+    max_position: Optional[float] = None     # [m]
+    rms_heading: Optional[float] = None      # [rad]
+    iae_position: Optional[float] = None     # [m·s]
+    effort: Optional[float] = None           # [N²·m²·s]
+    saturated: Optional[float] = None        # fraction of samples at the torque limit
+    wheel_limited: Optional[float] = None    # fraction of samples at the wheel-speed limit
+    raw: Dict[str, Any] = field(default_factory=dict, repr=False)
+
+    @classmethod
+    def parse(cls, doc):
+        return None if doc is None else _from(cls, doc)
+
+
+@dataclass
+class Result:
+    """A simulation (POST /api/simulate) or a tuning result (GET /api/runs/{id}/result).
+
+    `samples` holds one list per column (COLUMNS); `weights`, `iterations`, `swarm` and `kind`
+    are there for a tuning result only (None for a simulation).
+    """
+    samples: Columns
+    mse: Optional[float]
+    metrics: Optional[Metrics]
+    outcome: Optional[str]          # completed, cancelled, diverged (None until known)
+    weights: Optional[List[Optional[float]]] = None
+    iterations: Optional[Columns] = None   # iteration, best_mse
+    swarm: Optional[Columns] = None        # best/mean/worst_fitness, diversity, best_weights
+    kind: Optional[str] = None
+    raw: Dict[str, Any] = field(default_factory=dict, repr=False)
+
+    @classmethod
+    def parse(cls, doc):
+        def cols(key):
+            return None if doc.get(key) is None else Columns(doc[key])
+        samples = doc.get("samples") or {}
+        # the server's keys come sorted; the CSV's column order reads better in a table
+        ordered = Columns({k: samples[k] for k in COLUMNS if k in samples})
+        ordered.update((k, v) for k, v in samples.items() if k not in ordered)
+        return cls(samples=ordered, mse=doc.get("mse"),
+                   metrics=Metrics.parse(doc.get("metrics")), outcome=doc.get("outcome"),
+                   weights=doc.get("weights"), iterations=cols("iterations"), swarm=cols("swarm"),
+                   kind=doc.get("kind"), raw=doc)
+
+    def to_frame(self):
+        """The samples as a pandas DataFrame, a column per name of COLUMNS (pandas is optional)."""
+        return _frame(self.samples)
+
+
+@dataclass
+class Run:
+    """A run: GET /api/runs/{id} gives every field, a page of GET /api/runs the summary ones
+    (config, weights, started, finished and error are then None)."""
+    id: str
+    status: str                     # queued, running, done, failed, cancelled, interrupted
+    progress: float = 0.0           # 0 … 1
+    mse: Optional[float] = None
+    created: Optional[str] = None
+    started: Optional[str] = None
+    finished: Optional[str] = None
+    kind: Optional[str] = None
+    group: Optional[int] = None     # the compare group, if any
+    label: Optional[str] = None
+    config: Optional[Dict[str, Any]] = None
+    realtime_factor: Optional[float] = None
+    weights: Optional[List[Optional[float]]] = None
+    outcome: Optional[str] = None
+    error: Optional[str] = None
+    metrics: Optional[Metrics] = None
+    raw: Dict[str, Any] = field(default_factory=dict, repr=False)
+
+    @classmethod
+    def parse(cls, doc):
+        run = _from(cls, doc)
+        run.metrics = Metrics.parse(doc.get("metrics"))
+        return run
+
+    @property
+    def is_final(self):
+        """True once the run no longer changes (done, failed, cancelled or interrupted)."""
+        return self.status in FINAL_STATUSES
+
+
+@dataclass
+class Comparison:
+    """POST /api/compare: the group id and one run id per controller kind."""
+    group: int
+    runs: List[str]
+    raw: Dict[str, Any] = field(default_factory=dict, repr=False)
+
+
+@dataclass
+class Controller:
+    """A controller kind from GET /api/controllers: its parameters, units, default gains (None
+    for cdnc, which has none) and default PSO box."""
+    kind: str
+    parameters: List[str]
+    units: List[str]
+    defaults: Optional[List[float]]
+    lower: List[float]
+    upper: List[float]
+    raw: Dict[str, Any] = field(default_factory=dict, repr=False)
+
+
+@dataclass
+class Study:
+    """A robustness study. The list (GET /api/studies) fills the entry fields; GET
+    /api/studies/{id} adds what it varies and, once done, `summary`."""
+    id: str
+    status: str
+    progress: float = 0.0
+    trials: int = 0
+    completed: int = 0
+    failed: int = 0
+    run: Optional[str] = None
+    created: Optional[str] = None
+    started: Optional[str] = None
+    finished: Optional[str] = None
+    kind: Optional[str] = None
+    seed: Optional[int] = None
+    tune: Optional[bool] = None
+    fields: Optional[List[str]] = None
+    failure: Optional[Dict[str, float]] = None
+    base: Optional[Dict[str, Any]] = None
+    weights: Optional[List[Optional[float]]] = None
+    error: Optional[str] = None
+    summary: Optional[Dict[str, Any]] = None
+    raw: Dict[str, Any] = field(default_factory=dict, repr=False)
+
+    @classmethod
+    def parse(cls, doc):
+        return _from(cls, doc)
+
+    @property
+    def is_final(self):
+        return self.status in FINAL_STATUSES
+
+
+@dataclass
+class Trial:
+    """One trial of a study: the values drawn, how it ended, whether it failed the criteria, its
+    metrics and (trials 0–99 in events only) its decimated x–y path."""
+    trial: int
+    values: Dict[str, float]
+    outcome: str
+    failed: bool
+    metrics: Optional[Metrics]
+    path: Optional[List[List[Optional[float]]]] = None
+    raw: Dict[str, Any] = field(default_factory=dict, repr=False)
+
+    @classmethod
+    def parse(cls, doc):
+        trial = _from(cls, doc)
+        trial.metrics = Metrics.parse(doc.get("metrics"))
+        return trial
+
+
+def trials_frame(trials):
+    """The trials as a pandas DataFrame: trial, outcome, failed, one column per varied value and
+    one per metric (pandas is optional)."""
+    rows = []
+    for t in trials:
+        row = {"trial": t.trial, "outcome": t.outcome, "failed": t.failed}
+        row.update(t.values)
+        row.update({k: v for k, v in (t.metrics.raw if t.metrics else {}).items()})
+        rows.append(row)
+    keys = list(dict.fromkeys(k for row in rows for k in row))
+    return _frame({k: [row.get(k) for row in rows] for k in keys})
