@@ -20,8 +20,7 @@ CONFIG = {
 def main():
     seeds = range(1, 1 + (int(sys.argv[1]) if len(sys.argv) > 1 else 5))
     client = Client(os.environ.get("CDNC_URL", "http://127.0.0.1:8080"))
-    ids = {seed: client.start_run({**CONFIG, "pso": {**CONFIG["pso"], "seed": seed}},
-                                  label="seed-sweep")
+    ids = {seed: client.start_run({**CONFIG, "pso": {**CONFIG["pso"], "seed": seed}})
            for seed in seeds}
     print(f"{'seed':>4}  {'run':>5}  {'status':<9}  {'MSE':>10}  {'RMS pos [m]':>11}")
     for seed, run_id in ids.items():
