@@ -277,7 +277,7 @@ def errors(c):
 
 def busy():
     """--max-streams 1: a second event stream is 503 with Retry-After, retried, then Busy."""
-    server = Server(SERVER, WEB, "--max-streams", "1")
+    server = Server(SERVER, WEB, "--max-streams", "1", "--max-runs", "1", "--max-queued", "1")
     try:
         c = Client(f"http://127.0.0.1:{server.port}")
         live = c.start_run({**TINY, "trajectory": {"duration": 20.0}}, realtime_factor=10.0)
@@ -293,6 +293,11 @@ def busy():
         check("a 503 with Retry-After is retried (capped wait), then raises Busy",
               isinstance(e, Busy) and e.retry_after == 5 and count == 3 and
               time.monotonic() - began < 3, (e, count))
+        queued = c.start_run(TINY)  # waits behind the live run: the queue is now full
+        e = raises(lambda: Client(c.base_url, retries=0).start_run(TINY), Busy)
+        check("a full queue raises Busy (a 503 without Retry-After)", isinstance(e, Busy) and
+              e.retry_after is None and "queue" in e.message, e)
+        c.cancel(queued)
         c.cancel(live)
         holder.close()
     finally:
@@ -313,6 +318,8 @@ def stubbed():
                 busy_left["n"] -= 1
                 return 503, {"Retry-After": "0"}, {"error": "queue full", "field": None}
             return 200, {}, {"status": "ok", "version": "stub"}
+        if path == "/api/boom":
+            return 500, {}, {"error": "internal error", "field": None}
         if path == "/api/runs" and method == "POST":
             return 201, {}, {"id": "1", "status": "queued"}
         if path == "/api/runs" and method == "GET":
@@ -379,6 +386,8 @@ def stubbed():
         e = raises(lambda: Client(stub.url, retries=2)._json("GET", "/api/busy"), Busy)
         check("Busy after the retries", isinstance(e, Busy) and e.retry_after == 0 and
               len([s for s in stub.seen if s[1] == "/api/busy"]) == 6, e)
+        e = raises(lambda: Client(stub.url)._json("GET", "/api/boom"), cdnc_client.ApiError)
+        check("a 500 raises ApiError, not swallowed", type(e) is cdnc_client.ApiError and e.status == 500, e)
     finally:
         stub.close()
 

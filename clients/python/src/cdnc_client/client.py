@@ -372,8 +372,8 @@ class Client:
 
 
 def _id(value):
-    """A run or study id for a path: 7, "7" → "7"; anything else is refused here."""
-    text = str(value)
+    """A run or study id for a path: 7, "7", a Run or a Study → "7"; anything else is refused."""
+    text = str(getattr(value, "id", value))
     if not text.isdigit():
         raise ValueError(f"an id is a positive integer, got {value!r}")
     return text

@@ -8,7 +8,7 @@ back as Last-Event-ID. An event type this client does not know arrives as `Event
 from dataclasses import dataclass, field, fields
 from typing import Any, Dict, List, Optional
 
-from .models import Metrics
+from .models import Metrics, Trial
 
 
 @dataclass
@@ -82,16 +82,10 @@ class Swarm:
 
 
 @dataclass
-class TrialEvent:
-    """One trial of a study, in trial order (trials 0–99 with their decimated `path`)."""
-    id: int
-    trial: int
-    values: Dict[str, float]
-    outcome: str
-    failed: bool
-    metrics: Optional[Metrics]
-    path: Optional[List[List[Optional[float]]]] = None
-    raw: Dict[str, Any] = field(default_factory=dict, repr=False)
+class TrialEvent(Trial):
+    """One trial of a study, in trial order: a Trial (trials 0–99 with their decimated `path`)
+    and the event's id."""
+    id: Optional[int] = None
     type = "trial"
 
 

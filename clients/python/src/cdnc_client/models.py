@@ -123,7 +123,7 @@ class Run:
     kind: Optional[str] = None
     group: Optional[int] = None     # the compare group, if any
     label: Optional[str] = None
-    config: Optional[Dict[str, Any]] = None
+    config: Optional[Dict[str, Any]] = field(default=None, repr=False)
     realtime_factor: Optional[float] = None
     weights: Optional[List[Optional[float]]] = None
     outcome: Optional[str] = None
@@ -183,10 +183,10 @@ class Study:
     tune: Optional[bool] = None
     fields: Optional[List[str]] = None
     failure: Optional[Dict[str, float]] = None
-    base: Optional[Dict[str, Any]] = None
+    base: Optional[Dict[str, Any]] = field(default=None, repr=False)
     weights: Optional[List[Optional[float]]] = None
     error: Optional[str] = None
-    summary: Optional[Dict[str, Any]] = None
+    summary: Optional[Dict[str, Any]] = field(default=None, repr=False)
     raw: Dict[str, Any] = field(default_factory=dict, repr=False)
 
     @classmethod
