@@ -57,7 +57,7 @@ def section(name, fn):
     try:
         fn()
     except Exception:  # noqa: BLE001
-        check(name + " (raised)", False, traceback.format_exc())
+        check(name + " (raised)", False, traceback.format_exc().strip().splitlines()[-1])
 
 
 def installed():
@@ -152,9 +152,11 @@ def runs(c):
     e = raises(lambda: c.result(slow), Conflict)
     check("result of a cancelled run raises Conflict", isinstance(e, Conflict), e)
 
-    live = c.start_run({**TINY, "trajectory": {"duration": 40.0}}, realtime_factor=40.0)
-    e = raises(lambda: c.wait(live, timeout=0.3), TimeoutError)
-    check("wait(timeout=) raises TimeoutError", isinstance(e, TimeoutError), e)
+    live = c.start_run({**TINY, "trajectory": {"duration": 40.0}}, realtime_factor=4.0)
+    began = time.monotonic()
+    e = raises(lambda: c.wait(live, timeout=1.5), TimeoutError)
+    took = time.monotonic() - began
+    check("wait(timeout=) raises TimeoutError on time", isinstance(e, TimeoutError) and 1.4 < took < 2.5, (e, took))
     c.cancel(live)
 
 
@@ -226,6 +228,37 @@ def events(c, port):
               (proxy.cut, [e.id for e in seen][:40]))
     finally:
         proxy.close()
+
+
+def labels_and_long_poll(c):
+    """Run labels and the ?wait= long poll for real, once the server's document has them
+    (issue 23); until then the stub in stubbed() stands in."""
+    doc = c.openapi()
+    listed = {p.get("name") for p in doc["paths"]["/api/runs"]["get"].get("parameters", [])}
+    waits = {p.get("name") for p in doc["paths"]["/api/runs/{id}"]["get"].get("parameters", [])}
+    if "label" in listed:
+        tagged = [c.start_run(TINY, label="client-sweep") for _ in range(3)]
+        other = c.start_run(TINY)
+        for i in tagged + [other]:
+            c.wait(i, timeout=120)
+        before = len(c.sent)
+        got = list(c.runs(label="client-sweep", limit=2))
+        pages = [s for s in c.sent[before:] if s[1] == "/api/runs"]
+        check("runs(label=) lists the labelled runs, page by page",
+              sorted(r.id for r in got) == sorted(tagged) and all(r.label == "client-sweep" for r in got) and
+              len(pages) == 2, [(r.id, r.label) for r in got])
+        check("the label is on the run", c.run(tagged[0]).label == "client-sweep" and c.run(other).label is None)
+    else:
+        print("SKIP run labels against the server: its document has no ?label= yet (the stub checks them)")
+    if "wait" in waits:
+        live = c.start_run({**TINY, "trajectory": {"duration": 20.0}}, realtime_factor=25.0)
+        before = len(c.sent)
+        run = c.wait(live, timeout=60, poll=0.01)
+        gets = [s for s in c.sent[before:] if s[1] == f"/api/runs/{live}"]
+        check("wait holds one long poll until the run ends", run.status == "done" and len(gets) <= 2 and
+              all("wait" in s[2] for s in gets), gets)
+    else:
+        print("SKIP the ?wait= long poll against the server: its document has none yet (the stub checks it)")
 
 
 def studies(c):
@@ -419,7 +452,7 @@ def main():
     server = Server(SERVER, WEB)
     try:
         c = RecordingClient(f"http://127.0.0.1:{server.port}", token="ignored-by-todays-server")
-        for group in (service, golden, runs, paging, compare, errors, studies):
+        for group in (service, golden, runs, paging, compare, errors, labels_and_long_poll, studies):
             section(group.__name__, lambda group=group: group(c))
         section("events", lambda: events(c, server.port))
         section("busy", busy)

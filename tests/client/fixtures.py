@@ -16,10 +16,10 @@ class RecordingClient(Client):
         super().__init__(*args, **kwargs)
         self.sent = []
 
-    def _open(self, method, path, body=None, query=None, headers=None, timeout=None):
+    def _open(self, method, path, body=None, query=None, headers=None, timeout=None, retry=True):
         self.sent.append((method, path, {k: v for k, v in (query or {}).items() if v is not None},
                           dict(headers or {})))
-        return super()._open(method, path, body, query, headers, timeout)
+        return super()._open(method, path, body, query, headers, timeout, retry)
 
 
 class CuttingProxy:

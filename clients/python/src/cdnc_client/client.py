@@ -94,8 +94,9 @@ class Client:
         query = {k: v for k, v in (query or {}).items() if v is not None}
         return self.base_url + path + ("?" + urllib.parse.urlencode(query) if query else "")
 
-    def _open(self, method, path, body=None, query=None, headers=None, timeout=None):
-        """The open response of a 2xx answer, retrying 503s; raises for everything else."""
+    def _open(self, method, path, body=None, query=None, headers=None, timeout=None, retry=True):
+        """The open response of a 2xx answer, retrying 503s (unless not `retry`); raises for
+        everything else."""
         url = self._url(path, query)
         data = None if body is None else json.dumps(body, allow_nan=False).encode("utf-8")
         head = {"Accept": "application/json"}
@@ -111,7 +112,7 @@ class Client:
                 return self._opener.open(request, timeout=timeout or self.timeout)
             except urllib.error.HTTPError as e:
                 error = self._error(e, url)
-                if not isinstance(error, errors.Busy) or attempt >= self.retries:
+                if not isinstance(error, errors.Busy) or not retry or attempt >= self.retries:
                     raise error from None
                 attempt += 1
                 wait = error.retry_after if error.retry_after is not None else 1.0
@@ -141,17 +142,17 @@ class Client:
             return errors.Busy(503, message, field, url, doc, retry_after)
         return errors.error_for(e.code, message, field, url, doc)
 
-    def _read(self, method, path, body=None, query=None, timeout=None):
+    def _read(self, method, path, body=None, query=None, timeout=None, retry=True):
         url = self._url(path, query)
-        with self._open(method, path, body, query, timeout=timeout) as res:
+        with self._open(method, path, body, query, timeout=timeout, retry=retry) as res:
             try:
                 payload = res.read()
             except (http.client.HTTPException, OSError) as e:
                 raise errors.ConnectionFailed(url, e) from e
             return payload, res.headers.get_content_type()
 
-    def _json(self, method, path, body=None, query=None, timeout=None):
-        payload, _ = self._read(method, path, body, query, timeout)
+    def _json(self, method, path, body=None, query=None, timeout=None, retry=True):
+        payload, _ = self._read(method, path, body, query, timeout, retry)
         return json.loads(payload)
 
     def _text(self, path):
@@ -222,20 +223,26 @@ class Client:
             remaining = None if deadline is None else deadline - time.monotonic()
             if remaining is not None and remaining <= 0:
                 raise TimeoutError(f"run {run_id} did not finish within {timeout} s")
-            if self._long_poll:
-                seconds = LONG_POLL_SECONDS if remaining is None else max(1, min(LONG_POLL_SECONDS, int(remaining)))
+            # ?wait= takes whole seconds: under one second left, a plain request keeps the timeout
+            if self._long_poll and (remaining is None or remaining >= 1):
+                seconds = LONG_POLL_SECONDS if remaining is None else min(LONG_POLL_SECONDS, int(remaining))
                 began = time.monotonic()
                 try:
                     run = Run.parse(self._json("GET", path, query={"wait": seconds},
-                                               timeout=self.timeout + seconds))
+                                               timeout=self.timeout + seconds, retry=False))
                 except errors.ConfigError as e:
-                    if e.field != "wait" and "wait" not in e.message:
+                    if e.field != "wait":
                         raise
                     self._long_poll = False  # an older server: poll instead
                     continue
+                except errors.Busy:
+                    # a long poll holds a connection like an event stream and counts against
+                    # the server's stream limit; a plain request is still answered
+                    run = self.run(run_id)
+                    began = None
                 if run.is_final:
                     return run
-                if time.monotonic() - began < seconds / 2:  # answered at once: it ignored ?wait=
+                if began is None or time.monotonic() - began < seconds / 2:  # answered at once
                     time.sleep(_pause(poll, deadline))
             else:
                 run = self.run(run_id)
@@ -271,9 +278,13 @@ class Client:
             if before is None:
                 return
 
-    def compare(self, config=None):
-        """Starts one run per controller kind on one configuration: a Comparison (group, runs)."""
-        doc = self._json("POST", "/api/compare", dict(config or {}))
+    def compare(self, config=None, label=None):
+        """Starts one run per controller kind on one configuration: a Comparison (group, runs).
+        `label` tags the three runs, as for start_run."""
+        body = dict(config or {})
+        if label is not None:
+            body["label"] = label
+        doc = self._json("POST", "/api/compare", body)
         return Comparison(group=doc["group"], runs=list(doc["runs"]), raw=doc)
 
     def events(self, run_id, last_event_id=None):
