@@ -383,6 +383,16 @@ def stubbed():
             del os.environ["CDNC_TOKEN"]
         Client(stub.url).health()
         check("no Authorization header without a token", "Authorization" not in stub.seen[-1][3])
+        saved = {k: os.environ.pop(k, None) for k in ("http_proxy", "HTTP_PROXY", "no_proxy", "NO_PROXY")}
+        os.environ["http_proxy"] = "http://127.0.0.1:9"  # nothing listens there
+        try:
+            ok = Client(stub.url).health()["version"] == "stub"
+        except Exception as e:  # noqa: BLE001
+            ok = e
+        finally:
+            os.environ.pop("http_proxy")
+            os.environ.update({k: v for k, v in saved.items() if v is not None})
+        check("a server on 127.0.0.1 is reached directly whatever http_proxy says", ok is True, ok)
 
         c = Client(stub.url)
         c.start_run(TINY, label="sweep-1")

@@ -10,7 +10,6 @@
 import http.client
 import json
 import os
-import socket
 import time
 import urllib.error
 import urllib.parse
@@ -18,7 +17,7 @@ import urllib.request
 
 from . import errors
 from .events import parse_stream, typed_event
-from .models import Columns, Comparison, Controller, Result, Run, Study, Trial, _from
+from .models import Comparison, Controller, Result, Run, Study, Trial, _from
 
 DEFAULT_URL = "http://127.0.0.1:8080"
 
@@ -57,10 +56,6 @@ LEFT_OUT = {
 LONG_POLL_SECONDS = 30
 
 
-def _is_final(status):
-    return status in ("done", "failed", "cancelled", "interrupted")
-
-
 class Client:
     """A connection to one cdnc-server.
 
@@ -82,8 +77,11 @@ class Client:
         self.max_reconnects = max_reconnects
         self.reconnect_delay = reconnect_delay
         self._long_poll = True  # False once the server refused ?wait= (400 naming it)
-        # No proxy for a server on this machine; others follow the environment as urllib does.
-        self._opener = urllib.request.build_opener()
+        # A server on this machine is reached directly even when http_proxy is set (urllib
+        # would send it to the proxy unless no_proxy lists it); others follow the environment.
+        host = urllib.parse.urlsplit(self.base_url).hostname or ""
+        local = host in ("localhost", "::1") or host.startswith("127.")
+        self._opener = urllib.request.build_opener(*([urllib.request.ProxyHandler({})] if local else []))
 
     def __repr__(self):
         return f"Client({self.base_url!r})"
@@ -149,14 +147,13 @@ class Client:
                 payload = res.read()
             except (http.client.HTTPException, OSError) as e:
                 raise errors.ConnectionFailed(url, e) from e
-            return payload, res.headers.get_content_type()
+            return payload
 
     def _json(self, method, path, body=None, query=None, timeout=None, retry=True):
-        payload, _ = self._read(method, path, body, query, timeout, retry)
-        return json.loads(payload)
+        return json.loads(self._read(method, path, body, query, timeout, retry))
 
     def _text(self, path):
-        return self._read("GET", path)[0].decode("utf-8")
+        return self._read("GET", path).decode("utf-8")
 
     # ---- service and configuration ----
 
