@@ -228,6 +228,15 @@ def events(c, port):
               (proxy.cut, [e.id for e in seen][:40]))
     finally:
         proxy.close()
+    proxy = CuttingProxy(port, f"/api/runs/{run_id}/events", after=0, cuts=100)
+    try:
+        e = raises(lambda: list(Client(f"http://127.0.0.1:{proxy.port}", max_reconnects=2,
+                                       reconnect_delay=0.01).events(run_id)), ConnectionFailed)
+        check("a stream that never gets through raises ConnectionFailed after max_reconnects",
+              isinstance(e, ConnectionFailed) and "2 reconnections" in str(e) and proxy.cut == 3 and
+              f"/api/runs/{run_id}/events" in str(e), e)
+    finally:
+        proxy.close()
 
 
 def labels_and_long_poll(c):
@@ -261,7 +270,7 @@ def labels_and_long_poll(c):
         print("SKIP the ?wait= long poll against the server: its document has none yet (the stub checks it)")
 
 
-def studies(c):
+def studies(c, port):
     doc = {"base": {"controller": {"kind": "kanayama"}, "trajectory": {"duration": 20.0}},
            "trials": 12, "seed": 3, "variations": [{"field": "robot.mass", "uniform": [8.0, 12.0]}]}
     study_id = c.start_study(doc)
@@ -270,6 +279,14 @@ def studies(c):
     check("study_events: a TrialEvent per trial, Done last",
           [t.trial for t in trials_seen] == list(range(12)) and isinstance(got[-1], Done) and
           got[-1].completed == 12 and [e.id for e in got] == list(range(1, len(got) + 1)), got[-1])
+    proxy = CuttingProxy(port, f"/api/studies/{study_id}/events", after=2500)
+    try:
+        resumed = list(Client(f"http://127.0.0.1:{proxy.port}", reconnect_delay=0.05).study_events(study_id))
+        check("study_events resume after a cut: no duplicate, no gap", proxy.cut == 1 and
+              [e.raw for e in resumed] == [e.raw for e in got] and [e.id for e in resumed] == [e.id for e in got],
+              [e.id for e in resumed])
+    finally:
+        proxy.close()
     study = c.wait_study(study_id, timeout=120)
     check("study / wait_study", study.status == "done" and study.completed == 12 and
           study.fields == ["robot.mass"] and study.summary["trials"] == 12, study)
@@ -462,8 +479,9 @@ def main():
     server = Server(SERVER, WEB)
     try:
         c = RecordingClient(f"http://127.0.0.1:{server.port}", token="ignored-by-todays-server")
-        for group in (service, golden, runs, paging, compare, errors, labels_and_long_poll, studies):
+        for group in (service, golden, runs, paging, compare, errors, labels_and_long_poll):
             section(group.__name__, lambda group=group: group(c))
+        section("studies", lambda: studies(c, server.port))
         section("events", lambda: events(c, server.port))
         section("busy", busy)
         section("stubbed", stubbed)

@@ -348,10 +348,10 @@ class Client:
             url = self._url(path)
             try:
                 res = self._open("GET", path, headers=headers)
-            except errors.ConnectionFailed:
+            except errors.ConnectionFailed as e:
                 failures += 1
                 if failures > self.max_reconnects:
-                    raise
+                    raise self._gave_up(url, e.reason) from e
                 time.sleep(self.reconnect_delay)
                 continue
             progressed = False
@@ -374,9 +374,12 @@ class Client:
                 cause = "the stream ended before its done event"
             failures = 0 if progressed else failures + 1
             if failures > self.max_reconnects:
-                raise errors.ConnectionFailed(url, f"{cause} ({self.max_reconnects} reconnections "
-                                                   "without a new event)")
+                raise self._gave_up(url, cause)
             time.sleep(self.reconnect_delay if failures else 0)
+
+    def _gave_up(self, url, cause):
+        return errors.ConnectionFailed(url, f"{cause} ({self.max_reconnects} reconnections without "
+                                            "a new event)")
 
 
 def _id(value):
