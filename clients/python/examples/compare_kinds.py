@@ -8,11 +8,7 @@ import os
 
 from cdnc_client import Client
 
-CONFIG = {
-    "tuning": {"mode": "offline"},
-    "pso": {"particles": 8, "iterations": 4},
-    "trajectory": {"kind": "circle", "radius": 1.0, "period": 30.0, "duration": 30.0},
-}
+CONFIG = {"trajectory": {"kind": "circle", "radius": 1.0, "period": 30.0, "duration": 60.0}}
 
 
 def main():
@@ -33,7 +29,7 @@ def main():
         weights = ", ".join(f"{w:.3g}" for w in result.weights[:5])
         more = ", …" if len(result.weights) > 5 else ""
         print(f"{run.kind:<9}  {num(m.mse, '.5f'):>10}  {num(m.rms_position, '.4f'):>11}  "
-              f"{num(m.max_position, '.4f'):>11}  {num(m.effort, '.2f'):>9}  [{weights}{more}]")
+              f"{num(m.max_position, '.4f'):>11}  {num(m.effort, '.3g'):>9}  [{weights}{more}]")
 
 
 if __name__ == "__main__":

@@ -3,19 +3,16 @@
     CDNC_URL=http://127.0.0.1:8080 python3 live_plot.py [--save run.png]
 
 matplotlib is optional (pip install matplotlib, or apt install python3-matplotlib); without it
-the example prints the tracking error as the run goes. The run is paced (realtime_factor) so
-there is something to watch; events() resumes by itself if the connection drops.
+the example prints the tracking error as the run goes. The run is paced (realtime_factor 30:
+120 s of path in 4 s; CDNC_PACE changes it) so there is something to watch; events() resumes by
+itself if the connection drops.
 """
 import os
 import sys
 
 from cdnc_client import Client, Done, Iteration, Sample
 
-CONFIG = {
-    "tuning": {"mode": "offline"},
-    "pso": {"particles": 8, "iterations": 4},
-    "trajectory": {"duration": 30.0},
-}
+CONFIG = {}  # the defaults: the paper's online tuning on its 120 s path
 
 
 def main():

@@ -9,12 +9,9 @@ import sys
 
 from cdnc_client import Client
 
-# Small enough to finish in seconds: offline PSO (whole episodes) on a 20 s stretch of the path.
-CONFIG = {
-    "tuning": {"mode": "offline"},
-    "pso": {"particles": 8, "iterations": 4},
-    "trajectory": {"duration": 20.0},
-}
+# The defaults (the paper's online tuning on its 120 s path) plus a seed: well under a second a
+# run here. A partial configuration like this merges over GET /api/config.
+CONFIG = {"pso": {"seed": 1}}
 
 
 def main():

@@ -117,7 +117,7 @@ class Client:
                 time.sleep(min(max(wait, 0.0), self.max_retry_wait))
             except (urllib.error.URLError, http.client.HTTPException, OSError) as e:
                 reason = getattr(e, "reason", None) or e
-                raise errors.ConnectionFailed(url, reason) from e
+                raise errors.ConnectionFailed(url, reason) from None  # the reason is in the message
 
     @staticmethod
     def _error(e, url):
