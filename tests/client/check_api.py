@@ -298,7 +298,8 @@ def studies(c, port):
     check("studies", study_id in [s.id for s in c.studies()])
     e = raises(lambda: c.cancel_study(study_id), Conflict)
     check("cancel_study of a done study raises Conflict", isinstance(e, Conflict), e)
-    big = c.start_study({**doc, "trials": 100000})
+    # long enough to be running when the cancel arrives (5000 trials of the whole 120 s path)
+    big = c.start_study({**doc, "base": {"controller": {"kind": "kanayama"}}, "trials": 5000})
     check("cancel_study", c.cancel_study(big).status == "cancelled")
 
 
