@@ -293,6 +293,12 @@ def studies(c, port):
     trials = c.trials(study_id)
     check("trials", [t.trial for t in trials] == list(range(12)) and
           all(8.0 <= t.values["robot.mass"] <= 12.0 and t.metrics.mse > 0 for t in trials), trials[:1])
+    try:
+        frame = cdnc_client.trials_frame(trials)
+        check("trials_frame", len(frame) == 12 and {"trial", "robot.mass", "rms_position"} <= set(frame.columns),
+              list(frame.columns))
+    except ImportError as e:
+        check("trials_frame says how to get pandas", "pip install pandas" in str(e), e)
     paths = c.study_paths(study_id)
     check("study_paths", sorted(paths) == list(range(12)) and 2 <= len(paths[0]) <= 150, list(paths)[:3])
     check("studies", study_id in [s.id for s in c.studies()])
