@@ -375,6 +375,8 @@ def stubbed():
                 busy_left["n"] -= 1
                 return 503, {"Retry-After": "0"}, {"error": "queue full", "field": None}
             return 200, {}, {"status": "ok", "version": "stub"}
+        if path == "/api/private":
+            return 401, {"WWW-Authenticate": "Bearer"}, {"error": "a bearer token is required", "field": "Authorization"}
         if path == "/api/boom":
             return 500, {}, {"error": "internal error", "field": None}
         if path == "/api/runs" and method == "POST":
@@ -453,6 +455,8 @@ def stubbed():
         e = raises(lambda: Client(stub.url, retries=2)._json("GET", "/api/busy"), Busy)
         check("Busy after the retries", isinstance(e, Busy) and e.retry_after == 0 and
               len([s for s in stub.seen if s[1] == "/api/busy"]) == 6, e)
+        e = raises(lambda: Client(stub.url)._json("GET", "/api/private"), cdnc_client.Unauthorized)
+        check("a 401 raises Unauthorized", isinstance(e, cdnc_client.Unauthorized) and e.status == 401, e)
         e = raises(lambda: Client(stub.url)._json("GET", "/api/boom"), cdnc_client.ApiError)
         check("a 500 raises ApiError, not swallowed", type(e) is cdnc_client.ApiError and e.status == 500, e)
     finally:

@@ -64,7 +64,8 @@ def main():
                   "e_x =" in p.stdout, p.stdout[-800:] + p.stderr)
 
         notebook = os.path.join(EXAMPLES, "first_sweep.ipynb")
-        if has("nbconvert") and has("ipykernel"):
+        # CDNC_CLIENT_NOTEBOOK_AS_SCRIPT=1 tries the path of a machine without nbconvert
+        if has("nbconvert") and has("ipykernel") and not os.environ.get("CDNC_CLIENT_NOTEBOOK_AS_SCRIPT"):
             out = os.path.join(tmp, "executed.ipynb")
             # Debian's "python3" kernel is /usr/bin/python3, which has no cdnc_client: a kernel of
             # the venv's own, as docs/python.md tells a student to make.
@@ -88,7 +89,7 @@ def main():
             with open(script, "w", encoding="utf-8") as f:
                 f.write("\n\n".join("".join(c["source"]) for c in cells if c["cell_type"] == "code"))
             p = run(env, script)
-            check("the notebook's cells run as a script (nbconvert is not installed)",
+            check("the notebook's cells run as a script (no nbconvert)",
                   p.returncode == 0 and "field: pso.particles" in p.stdout, p.stdout + p.stderr)
     finally:
         server.stop()
