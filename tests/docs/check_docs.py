@@ -26,7 +26,8 @@ MAX_IMAGE_BYTES = 300 * 1024
 SBATCH_FLAGS = ("--array", "--dependency", "--wait", "--partition", "--cpus-per-task")
 # A code line that starts with one of these runs another program: its flags are not ours.
 EXTERNAL_TOOLS = ("curl", "docker", "podman", "sbatch", "kubectl", "npm", "node", "cmake", "ctest", "git",
-                  "apt-get", "pip", "openssl", "hyperfine", "wrk", "srun", "squeue", "scancel")
+                  "apt-get", "pip", "openssl", "hyperfine", "wrk", "srun", "squeue", "scancel",
+                  "python3 -m venv", "python -m ipykernel")
 
 
 def slug(heading):
