@@ -1,6 +1,9 @@
 add_library(cdnc_core
   src/config.cpp
   src/reference.cpp
+  src/reference_steps.cpp
+  src/waypoints.cpp
+  src/feasibility.cpp
   src/robot.cpp
   src/prediction.cpp
   src/horizon_batch.cpp

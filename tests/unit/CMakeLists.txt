@@ -5,6 +5,8 @@ add_executable(cdnc_unit_tests
   main.cpp
   test_config.cpp
   test_reference.cpp
+  test_waypoints.cpp
+  test_feasibility.cpp
   test_robot.cpp
   test_controller_kind.cpp
   test_controller.cpp
