@@ -20,17 +20,9 @@ double distance(const std::array<double, 2>& a, const std::array<double, 2>& b) 
   return std::hypot(b[0] - a[0], b[1] - a[1]);
 }
 
-void require_gap(const WaypointPath& path, int i, int previous) {
-  const double gap = distance(path.points[previous], path.points[i]);
-  if (!(gap >= kMinWaypointGap)) {
-    throw ConfigError(point_field(i), point_field(i) + " must be at least 1e-9 m from " + point_field(previous) +
-                                          (previous == 0 && i > 1 ? " (a closed path returns to its first point by itself)"
-                                                                  : "") +
-                                          ", got " + format(gap) + " m");
-  }
-}
-
-void validate_points(const WaypointPath& path) {
+//! The chords |P_i − P_{i−1}| for i = 1 … n−1 and, closed, |P_0 − P_{n−1}| (segment i's is
+//! chords[i]); throws ConfigError for a bad count, a point out of range or too close to the last.
+std::vector<double> validated_chords(const WaypointPath& path) {
   const int n = static_cast<int>(path.points.size());
   const int fewest = path.closed ? 3 : 2;
   if (n < fewest || n > kMaxWaypoints) {
@@ -39,6 +31,14 @@ void validate_points(const WaypointPath& path) {
                                                (path.closed ? " with trajectory.closed" : "") + ", got " +
                                                std::to_string(n));
   }
+  const auto require_gap = [&](int i, int previous, double gap) {
+    if (gap >= kMinWaypointGap) return;
+    throw ConfigError(point_field(i), point_field(i) + " must be at least 1e-9 m from " + point_field(previous) +
+                                          (previous == 0 && i > 1 ? " (a closed path returns to its first point by itself)" : "") +
+                                          ", got " + format(gap) + " m");
+  };
+  std::vector<double> chords;
+  chords.reserve(n);
   for (int i = 0; i < n; ++i) {
     const auto& p = path.points[i];
     const auto inside = [](double v) { return std::isfinite(v) && std::abs(v) <= kMaxWaypointCoordinate; };
@@ -47,9 +47,31 @@ void validate_points(const WaypointPath& path) {
                                             format(kMaxWaypointCoordinate) + ", got [" + format(p[0]) + ", " +
                                             format(p[1]) + "]");
     }
-    if (i > 0) require_gap(path, i, i - 1);
+    if (i == 0) continue;
+    chords.push_back(distance(path.points[i - 1], p));
+    require_gap(i, i - 1, chords.back());
   }
-  if (path.closed) require_gap(path, n - 1, 0);
+  if (path.closed) {
+    chords.push_back(distance(path.points[n - 1], path.points[0]));
+    require_gap(n - 1, 0, chords.back());
+  }
+  return chords;
+}
+
+//! Chord-length knots (PATHS.md, trajectory.speed): t_0 = 0, t_i = t_{i−1} + chord_i / speed.
+std::vector<double> chord_knots(const std::vector<double>& chords, double speed) {
+  std::vector<double> t(chords.size() + 1);
+  t[0] = 0;
+  for (std::size_t i = 0; i < chords.size(); ++i) t[i + 1] = t[i] + chords[i] / speed;
+  return t;
+}
+
+std::vector<double> chords_of(const WaypointPath& path) {
+  std::vector<double> chords;
+  const std::size_t n = path.points.size();
+  for (std::size_t i = 1; i < n; ++i) chords.push_back(distance(path.points[i - 1], path.points[i]));
+  if (path.closed && n > 0) chords.push_back(distance(path.points[n - 1], path.points[0]));
+  return chords;
 }
 
 void validate_times(const WaypointPath& path) {
@@ -77,20 +99,9 @@ void validate_times(const WaypointPath& path) {
   }
 }
 
-//! Chord-length knots (PATHS.md, trajectory.speed); unchecked.
-std::vector<double> chord_knots(const WaypointPath& path) {
-  const int n = static_cast<int>(path.points.size());
-  std::vector<double> t(n + (path.closed ? 1 : 0));
-  t[0] = 0;
-  for (int i = 1; i < n; ++i) t[i] = t[i - 1] + distance(path.points[i - 1], path.points[i]) / path.speed;
-  if (path.closed) t[n] = t[n - 1] + distance(path.points[n - 1], path.points[0]) / path.speed;
-  return t;
-}
-
 //! Chord-length knots can still fail to increase where a step of 1e-9 m at a high speed is below
 //! the rounding of a large t; such a step is the later point's fault.
-void validate_chord_knots(const WaypointPath& path) {
-  const std::vector<double> t = chord_knots(path);
+void validate_chord_knots(const WaypointPath& path, const std::vector<double>& t) {
   const int n = static_cast<int>(path.points.size());
   for (int i = 1; i < static_cast<int>(t.size()); ++i) {
     if (!std::isfinite(t[i])) {
@@ -106,115 +117,97 @@ void validate_chord_knots(const WaypointPath& path) {
   }
 }
 
-//! The knot values of one coordinate: the points, and P_0 again when closed.
-std::vector<double> knot_values(const WaypointPath& path, int axis) {
-  std::vector<double> v;
-  v.reserve(path.points.size() + 1);
-  for (const auto& p : path.points) v.push_back(p[axis]);
-  if (path.closed) v.push_back(path.points[0][axis]);
-  return v;
-}
-
-//! Second derivatives M_0 … M_m of the cubic spline through (t_i, X_i) and (t_i, Y_i), columns x
-//! and y. Natural: M_0 = M_m = 0 and the interior rows are the tridiagonal system
-//! h_{i−1} M_{i−1} + 2 (h_{i−1} + h_i) M_i + h_i M_{i+1} = 6 (δ_i − δ_{i−1}), δ_i = ΔX_i / h_i.
-//! Periodic: the same rows for i = 0 … m−1 with indices mod m (M_m = M_0), a cyclic system.
-//! Both matrices are symmetric and strictly diagonally dominant, so a sparse LDLᵀ solves them.
-Eigen::MatrixX2d second_derivatives(const std::vector<double>& t, const std::vector<double>& x,
-                                    const std::vector<double>& y, bool periodic) {
-  const int m = static_cast<int>(t.size()) - 1;
-  Eigen::MatrixX2d second = Eigen::MatrixX2d::Zero(m + 1, 2);
-  const int first = periodic ? 0 : 1;  // the first unknown's knot
-  const int unknowns = periodic ? m : m - 1;
-  if (unknowns <= 0) return second;  // two knots, natural: the straight segment
-  const auto h = [&](int i) { return t[(i + m) % m + 1] - t[(i + m) % m]; };
-  const auto slope = [&](const std::vector<double>& v, int i) {
-    const int j = (i + m) % m;
-    return (v[j + 1] - v[j]) / (t[j + 1] - t[j]);
-  };
-
-  std::vector<Eigen::Triplet<double>> entries;
-  entries.reserve(3 * unknowns);
-  Eigen::MatrixX2d rhs(unknowns, 2);
-  for (int row = 0; row < unknowns; ++row) {
-    const int i = row + first;
-    entries.emplace_back(row, row, 2 * (h(i - 1) + h(i)));
-    if (periodic) {
-      entries.emplace_back(row, (row + m - 1) % m, h(i - 1));
-      entries.emplace_back(row, (row + 1) % m, h(i));
-    } else {
-      if (row > 0) entries.emplace_back(row, row - 1, h(i - 1));
-      if (row + 1 < unknowns) entries.emplace_back(row, row + 1, h(i));
-    }
-    rhs(row, 0) = 6 * (slope(x, i) - slope(x, i - 1));
-    rhs(row, 1) = 6 * (slope(y, i) - slope(y, i - 1));
-  }
-  Eigen::SparseMatrix<double> a(unknowns, unknowns);
-  a.setFromTriplets(entries.begin(), entries.end());
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(a);
-  const Eigen::MatrixX2d solved = solver.solve(rhs);
-  second.middleRows(first, unknowns) = solved;
-  if (periodic) second.row(m) = second.row(0);
-  return second;
-}
-
-}  // namespace
-
-void validate_waypoints(const WaypointPath& path) {
-  validate_points(path);
+//! The knots of a path, validating every field on the way (one pass over the points).
+std::vector<double> checked_knots(const WaypointPath& path) {
+  const std::vector<double> chords = validated_chords(path);
   if (!std::isfinite(path.speed) || !(path.speed > 0 && path.speed <= kMaxWaypointSpeed)) {
     throw ConfigError("trajectory.speed", "trajectory.speed must be greater than 0 and at most " +
                                               format(kMaxWaypointSpeed) + ", got " + format(path.speed));
   }
-  if (path.times.empty()) {
-    validate_chord_knots(path);
-  } else {
+  if (!path.times.empty()) {
     validate_times(path);
+    return path.times;
   }
+  std::vector<double> t = chord_knots(chords, path.speed);
+  validate_chord_knots(path, t);
+  return t;
 }
 
+//! Fills the second derivatives M_i of the cubic spline through (t_i, X_i) and (t_i, Y_i), the
+//! entries [2] and [3] of each knot (both 0 on entry). Natural: M_0 = M_m = 0 and the interior
+//! rows are the tridiagonal system
+//!   h_{i−1} M_{i−1} + 2 (h_{i−1} + h_i) M_i + h_i M_{i+1} = 6 (δ_i − δ_{i−1}),  δ_i = ΔX_i / h_i.
+//! Periodic: the same rows for i = 0 … m−1 with indices mod m (M_m = M_0), a cyclic system.
+//! Both matrices are symmetric and strictly diagonally dominant, so a sparse LDLᵀ solves them.
+void solve_second_derivatives(const std::vector<double>& t, std::vector<std::array<double, 4>>& knot, bool periodic) {
+  const int m = static_cast<int>(t.size()) - 1;
+  const int first = periodic ? 0 : 1;  // the first unknown's knot
+  const int unknowns = periodic ? m : m - 1;
+  if (unknowns <= 0) return;  // two knots, natural: the straight segment
+  const auto h = [&](int i) { return t[(i + m) % m + 1] - t[(i + m) % m]; };
+  const auto slope = [&](int axis, int i) {
+    const int j = (i + m) % m;
+    return (knot[j + 1][axis] - knot[j][axis]) / (t[j + 1] - t[j]);
+  };
+
+  // The lower triangle only (all LDLᵀ reads), written column by column into a reserved
+  // matrix: no triplet list and no transposing copy (a 10 000-point path is a run's cost).
+  Eigen::SparseMatrix<double> a(unknowns, unknowns);
+  a.reserve(Eigen::VectorXi::Constant(unknowns, periodic ? 3 : 2));
+  Eigen::MatrixX2d second(unknowns, 2);  // the right-hand sides, then the solution
+  for (int row = 0; row < unknowns; ++row) {
+    const int i = row + first;
+    a.insert(row, row) = 2 * (h(i - 1) + h(i));
+    if (row + 1 < unknowns) a.insert(row + 1, row) = h(i);
+    second(row, 0) = 6 * (slope(0, i) - slope(0, i - 1));
+    second(row, 1) = 6 * (slope(1, i) - slope(1, i - 1));
+  }
+  if (periodic) a.coeffRef(m - 1, 0) += h(-1);  // the cycle: M_{m−1} beside M_0 (m ≥ 3)
+  a.makeCompressed();
+  // Natural ordering: a tridiagonal matrix factors without fill-in, a cyclic one fills only its
+  // last row, so the solve is O(m); AMD ordering would cost more than the solve itself.
+  const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::NaturalOrdering<int>> solver(a);
+  second = solver.solve(second);
+  for (int row = 0; row < unknowns; ++row) {
+    knot[row + first][2] = second(row, 0);
+    knot[row + first][3] = second(row, 1);
+  }
+  if (periodic) knot[m] = {knot[m][0], knot[m][1], knot[0][2], knot[0][3]};
+}
+
+}  // namespace
+
+void validate_waypoints(const WaypointPath& path) { checked_knots(path); }
+
 std::vector<double> waypoint_knots(const WaypointPath& path) {
-  return path.times.empty() ? chord_knots(path) : path.times;
+  return path.times.empty() ? chord_knots(chords_of(path), path.speed) : path.times;
 }
 
 double waypoint_duration(const WaypointPath& path) { return waypoint_knots(path).back(); }
 
-WaypointSpline::WaypointSpline(const WaypointPath& path) : closed_(path.closed) {
-  validate_waypoints(path);
-  knots_ = waypoint_knots(path);
-  const std::vector<double> x = knot_values(path, 0);
-  const std::vector<double> y = knot_values(path, 1);
-  const int m = static_cast<int>(knots_.size()) - 1;
-  const bool cubic = path.interpolation == Interpolation::cubic;
-  const Eigen::MatrixX2d second =
-      cubic ? second_derivatives(knots_, x, y, path.closed) : Eigen::MatrixX2d::Zero(m + 1, 2);
-  last_ = {x[m], y[m]};
-  x_.resize(m);
-  y_.resize(m);
-  for (int i = 0; i < m; ++i) {
-    const double h = knots_[i + 1] - knots_[i];
-    const auto segment = [&](const std::vector<double>& v, int axis) {
-      const double mi = second(i, axis), mj = second(i + 1, axis);
-      return Cubic{v[i], (v[i + 1] - v[i]) / h - h * (2 * mi + mj) / 6, mi / 2, (mj - mi) / (6 * h)};
-    };
-    x_[i] = segment(x, 0);
-    y_[i] = segment(y, 1);
-  }
+WaypointSpline::WaypointSpline(const WaypointPath& path)
+    : knots_(checked_knots(path)), closed_(path.closed) {
+  const std::size_t n = path.points.size();
+  knot_.resize(knots_.size());
+  for (std::size_t i = 0; i < n; ++i) knot_[i] = {path.points[i][0], path.points[i][1], 0, 0};
+  if (closed_) knot_[n] = knot_[0];  // P_0 again at t_m = T
+  if (path.interpolation == Interpolation::cubic) solve_second_derivatives(knots_, knot_, closed_);
+}
+
+WaypointSpline::Cubic WaypointSpline::cubic(int i, int axis) const {
+  const double h = knots_[i + 1] - knots_[i];
+  const double v = knot_[i][axis], w = knot_[i + 1][axis];
+  const double mi = knot_[i][axis + 2], mj = knot_[i + 1][axis + 2];
+  return {v, (w - v) / h - h * (2 * mi + mj) / 6, mi / 2, (mj - mi) / (6 * h)};
 }
 
 bool WaypointSpline::locate(double t, int& segment, double& s) const {
-  const int m = static_cast<int>(x_.size());
+  const int m = static_cast<int>(knots_.size()) - 1;
   double tau = t;
   if (closed_) {
     tau = std::fmod(t, end_time());
     if (tau < 0) tau += end_time();
-  } else if (t > end_time()) {
-    segment = m - 1;
-    s = knots_[m] - knots_[m - 1];
-    return false;
-  } else if (t < knots_[0]) {
-    segment = 0;
-    s = 0;
+  } else if (t > end_time() || t < knots_[0]) {
     return false;
   }
   // A time at a knot belongs to the segment that starts there, the last knot to the last one.
@@ -225,11 +218,14 @@ bool WaypointSpline::locate(double t, int& segment, double& s) const {
 }
 
 std::array<double, 2> WaypointSpline::position(double t) const {
+  // At and past an open end exactly the last point, not the last cubic's rounding of it: a zero
+  // step must stay zero there (PATHS.md's heading rule), however large the coordinates.
+  if (!closed_ && t >= end_time()) return {knot_.back()[0], knot_.back()[1]};
   int i = 0;
   double s = 0;
-  if (!locate(t, i, s)) return t > end_time() ? last_ : std::array<double, 2>{x_[0].a, y_[0].a};
+  if (!locate(t, i, s)) return {knot_[0][0], knot_[0][1]};
   const auto at = [s](const Cubic& c) { return c.a + s * (c.b + s * (c.c + s * c.d)); };
-  return {at(x_[i]), at(y_[i])};
+  return {at(cubic(i, 0)), at(cubic(i, 1))};
 }
 
 std::array<double, 2> WaypointSpline::velocity(double t) const {
@@ -237,14 +233,15 @@ std::array<double, 2> WaypointSpline::velocity(double t) const {
   double s = 0;
   if (!locate(t, i, s)) return {0, 0};
   const auto at = [s](const Cubic& c) { return c.b + s * (2 * c.c + s * 3 * c.d); };
-  return {at(x_[i]), at(y_[i])};
+  return {at(cubic(i, 0)), at(cubic(i, 1))};
 }
 
 std::array<double, 2> WaypointSpline::acceleration(double t) const {
   int i = 0;
   double s = 0;
   if (!locate(t, i, s)) return {0, 0};
-  return {2 * x_[i].c + 6 * x_[i].d * s, 2 * y_[i].c + 6 * y_[i].d * s};
+  const auto at = [s](const Cubic& c) { return 2 * c.c + 6 * c.d * s; };
+  return {at(cubic(i, 0)), at(cubic(i, 1))};
 }
 
 void WaypointSpline::sample(double sample_time, int count, std::vector<double>& x, std::vector<double>& y) const {

@@ -5,3 +5,10 @@ add_test(NAME golden.simulate
 add_test(NAME golden.baselines
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_baselines.py $<TARGET_FILE:cdnc>)
 set_tests_properties(golden.simulate golden.baselines PROPERTIES LABELS golden TIMEOUT 120)
+
+# the waypoint reference of spec/PATHS.md against waypoints_model.py (SciPy's splines)
+add_executable(cdnc_waypoint_reference waypoint_reference.cpp)
+target_link_libraries(cdnc_waypoint_reference PRIVATE cdnc::core nlohmann_json::nlohmann_json cdnc_warnings)
+add_test(NAME golden.waypoints
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_waypoints.py $<TARGET_FILE:cdnc_waypoint_reference>)
+set_tests_properties(golden.waypoints PROPERTIES LABELS golden TIMEOUT 120)

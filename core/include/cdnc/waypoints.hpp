@@ -46,8 +46,8 @@ std::vector<double> waypoint_knots(const WaypointPath& path);
 //! A path's default trajectory.duration: its last knot t_end (the period when closed) [s].
 double waypoint_duration(const WaypointPath& path);
 
-//! x(t), y(t) of a valid path: the knots, and per segment i the cubic
-//! X(t) = a_i + b_i s + c_i s² + d_i s³ with s = t − t_i (c = d = 0 when linear).
+//! x(t), y(t) of a valid path: the knots with their values and second derivatives, so segment i
+//! is the cubic X(t) = a_i + b_i s + c_i s² + d_i s³ with s = t − t_i (c = d = 0 when linear).
 class WaypointSpline {
  public:
   //! Validates the path (ConfigError as validate_waypoints) and solves the spline once.
@@ -70,13 +70,15 @@ class WaypointSpline {
   struct Cubic {
     double a, b, c, d;
   };
+  //! Segment i's cubic of one axis (0: x, 1: y), from its knots' values and second derivatives.
+  Cubic cubic(int i, int axis) const;
   //! The segment of t (wrapped into [t_0, t_m] when closed) and s = t − t_i; false outside an
   //! open path's knots, where it rests.
   bool locate(double t, int& segment, double& s) const;
 
   std::vector<double> knots_;
-  std::vector<Cubic> x_, y_; ///< one per segment
-  std::array<double, 2> last_{}; ///< X_m, Y_m: where an open path rests
+  //! Per knot: X_i, Y_i [m] and the second derivatives M_i of x and y [m/s²] (0 when linear).
+  std::vector<std::array<double, 4>> knot_;
   bool closed_ = false;
 };
 
