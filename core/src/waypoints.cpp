@@ -77,7 +77,8 @@ std::vector<double> chords_of(const WaypointPath& path) {
 void validate_times(const WaypointPath& path) {
   const int n = static_cast<int>(path.points.size());
   const int expected = n + (path.closed ? 1 : 0);
-  const int count = static_cast<int>(path.times.size());
+  const std::vector<double>& times = *path.times;
+  const int count = static_cast<int>(times.size());
   if (count != expected) {
     throw ConfigError("trajectory.times",
                       "trajectory.times must have " + std::to_string(expected) +
@@ -85,12 +86,12 @@ void validate_times(const WaypointPath& path) {
                           ", got " + std::to_string(count));
   }
   for (int i = 0; i < count; ++i) {
-    const double t = path.times[i];
+    const double t = times[i];
     if (!std::isfinite(t)) throw ConfigError(time_field(i), time_field(i) + " must be a finite number, got " + format(t));
     if (i == 0 && t != 0) throw ConfigError(time_field(0), time_field(0) + " must be 0, got " + format(t));
-    if (i > 0 && !(t > path.times[i - 1])) {
+    if (i > 0 && !(t > times[i - 1])) {
       throw ConfigError(time_field(i), time_field(i) + " must be greater than " + time_field(i - 1) + " (" +
-                                           format(path.times[i - 1]) + "), got " + format(t));
+                                           format(times[i - 1]) + "), got " + format(t));
     }
     if (t > kMaxWaypointTime) {
       throw ConfigError(time_field(i), time_field(i) + " must be at most " + format(kMaxWaypointTime) + ", got " +
@@ -124,9 +125,9 @@ std::vector<double> checked_knots(const WaypointPath& path) {
     throw ConfigError("trajectory.speed", "trajectory.speed must be greater than 0 and at most " +
                                               format(kMaxWaypointSpeed) + ", got " + format(path.speed));
   }
-  if (!path.times.empty()) {
+  if (path.times) {
     validate_times(path);
-    return path.times;
+    return *path.times;
   }
   std::vector<double> t = chord_knots(chords, path.speed);
   validate_chord_knots(path, t);
@@ -180,7 +181,7 @@ void solve_second_derivatives(const std::vector<double>& t, std::vector<std::arr
 void validate_waypoints(const WaypointPath& path) { checked_knots(path); }
 
 std::vector<double> waypoint_knots(const WaypointPath& path) {
-  return path.times.empty() ? chord_knots(chords_of(path), path.speed) : path.times;
+  return path.times ? *path.times : chord_knots(chords_of(path), path.speed);
 }
 
 double waypoint_duration(const WaypointPath& path) { return waypoint_knots(path).back(); }
@@ -353,7 +354,9 @@ WaypointPath waypoint_path_from_csv(std::string_view text, bool closed, Interpol
   path.closed = closed;
   path.interpolation = interpolation;
   path.speed = speed;
-  const auto returns = [&] { return csv.points.size() >= 2 && distance(csv.points.front(), csv.points.back()) < kMinWaypointGap; };
+  const auto returns = [&] {
+    return csv.points.size() >= 2 && distance(csv.points.front(), csv.points.back()) < kMinWaypointGap;
+  };
   if (closed && !csv.times.empty()) {
     // The period is the time of a last line back at the first point.
     if (!returns()) {
@@ -366,7 +369,7 @@ WaypointPath waypoint_path_from_csv(std::string_view text, bool closed, Interpol
     csv.points.pop_back();
   } else if (closed && returns()) {
     csv.points.pop_back();  // a closed path given with its first point repeated at the end
-  } else {
+  } else if (!csv.times.empty()) {
     path.times = std::move(csv.times);
   }
   path.points = std::move(csv.points);

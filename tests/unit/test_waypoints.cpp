@@ -17,9 +17,14 @@ using std::numbers::pi;
 
 namespace {
 
-WaypointPath path_of(std::vector<std::array<double, 2>> points, std::vector<double> times = {}) {
+WaypointPath path_of(std::vector<std::array<double, 2>> points) {
   WaypointPath path;
   path.points = std::move(points);
+  return path;
+}
+
+WaypointPath path_of(std::vector<std::array<double, 2>> points, std::vector<double> times) {
+  WaypointPath path = path_of(std::move(points));
   path.times = std::move(times);
   return path;
 }
@@ -126,7 +131,7 @@ TEST_CASE("the knot rule: chord length over speed, one more knot back to P0 when
   CHECK(waypoint_duration(path) == Approx(12 + 2 * std::sqrt(34.0)));
   // Given times win over speed.
   path.times = {0, 1, 2, 5};
-  CHECK(waypoint_knots(path) == path.times);
+  CHECK(waypoint_knots(path) == *path.times);
   CHECK(waypoint_duration(path) == 5.0);
 }
 
@@ -238,7 +243,10 @@ TEST_CASE("validation names the field, the index, the value and the rule") {
   fails(slow, "trajectory.speed", "trajectory.speed must be greater than 0 and at most 1000, got 1001");
 
   const std::vector<std::array<double, 2>> three = {{0, 0}, {1, 0}, {1, 1}};
-  fails(path_of(three, {0, 1}), "trajectory.times", "trajectory.times must have 3 values (one per point), got 2");
+  fails(path_of(three, std::vector<double>{0, 1}), "trajectory.times",
+        "trajectory.times must have 3 values (one per point), got 2");
+  fails(path_of(three, std::vector<double>{}), "trajectory.times",
+        "trajectory.times must have 3 values (one per point), got 0");  // given empty is not left out
   WaypointPath closed = path_of(three, {0, 1, 2});
   closed.closed = true;
   fails(closed, "trajectory.times",
@@ -301,6 +309,7 @@ TEST_CASE("a bad CSV line is an error that names it") {
   WaypointPath loop = waypoint_path_from_csv("t,x,y\n0,0,0\n1,1,0\n2,1,1\n4,0,0\n", true);
   CHECK(loop.points.size() == 3);
   CHECK(loop.times == std::vector<double>{0, 1, 2, 4});
+  CHECK_FALSE(waypoint_path_from_csv("0,0\n1,0\n", false).times.has_value());
   CHECK_NOTHROW(validate_waypoints(loop));
   try {
     waypoint_path_from_csv("t,x,y\n0,0,0\n1,1,0\n2,1,1\n", true);

@@ -9,6 +9,7 @@
 // Only standard headers here, so that config.hpp can hold a WaypointPath by value.
 
 #include <array>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -27,9 +28,10 @@ enum class Interpolation { cubic, linear };
 
 struct WaypointPath {
   std::vector<std::array<double, 2>> points; ///< P_i = [x, y] [m]; 2 … 10 000 (3 with closed)
-  //! Knot times [s]: empty (the default) derives them from `speed` by chord length; otherwise
-  //! one per point, and with `closed` one more, the period T (the return to P_0).
-  std::vector<double> times;
+  //! Knot times [s]: left out (the default), they come from `speed` by chord length; given, one
+  //! per point, and with `closed` one more, the period T (the return to P_0). Given empty is an
+  //! error, as in JSON `"times": []`.
+  std::optional<std::vector<double>> times;
   double speed = 0.2;                                 ///< [m/s], used only without times
   Interpolation interpolation = Interpolation::cubic; ///< cubic: natural (open) or periodic
   bool closed = false; ///< true: returns to P_0 at the last knot T and repeats with period T
