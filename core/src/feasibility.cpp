@@ -1,5 +1,6 @@
 #include "cdnc/feasibility.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -16,14 +17,15 @@ std::string brief(double value) {
 
 }  // namespace
 
-std::vector<Warning> feasibility_warnings(const Reference& ref, const RobotParams& robot, double sample_time) {
+std::vector<Warning> feasibility_warnings(const Reference& ref, const RobotParams& robot, double sample_time,
+                                          int samples) {
   std::vector<Warning> warnings;
   int wheel_at = -1;
   bool right = true;
   double wheel = robot.max_wheel_speed;  // the largest |ω_rr|, |ω_rl| above the limit
   int turn_at = -1;
   double turn = std::numbers::pi / 2;  // the largest |θ_r(k+1) − θ_r(k)| above π/2
-  for (int k = 0; k < ref.size(); ++k) {
+  for (int k = 0; k < std::min(samples, ref.size()); ++k) {
     if (std::abs(ref.wheel_right[k]) > wheel) {
       wheel = std::abs(ref.wheel_right[k]);
       wheel_at = k;

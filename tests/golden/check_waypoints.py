@@ -182,7 +182,7 @@ def check_case(name, case, got):
             kinds.append(("turn", number_in(w["message"], r"turns by ([0-9.e+-]+) rad")))
         else:
             problems.append("unknown warning %r" % w["message"])
-    expected = wm.warnings(want, robot, ts)
+    expected = wm.warnings(want, robot, ts, wm.samples_for(traj, ts))
     if [k for k, _ in kinds] != [k for k, _ in expected]:
         problems.append("warnings %s, model %s" % (got["warnings"], expected))
     else:

@@ -50,11 +50,12 @@ struct Run {
 //! What make_reference will do for the kind: build once, sample N + horizon + 2 positions.
 Run run(const WaypointPath& path, const RobotParams& robot, double sample_time, double duration, int horizon) {
   const WaypointSpline spline(path);
-  const int samples = static_cast<int>(std::lround(duration / sample_time)) + horizon;
+  const int run_samples = static_cast<int>(std::lround(duration / sample_time));
+  const int samples = run_samples + horizon;
   std::vector<double> x, y;
   spline.sample(sample_time, samples + 2, x, y);
   Run out{spline.knots(), reference_from_positions(x, y, robot, sample_time, samples), {}};
-  out.warnings = feasibility_warnings(out.reference, robot, sample_time);
+  out.warnings = feasibility_warnings(out.reference, robot, sample_time, run_samples);
   return out;
 }
 
@@ -125,7 +126,7 @@ int bench() {
     std::vector<double> x, y;
     spline.sample(sample_time, samples + 2, x, y);
     const Reference ref = reference_from_positions(x, y, robot, sample_time, samples);
-    const std::vector<Warning> warnings = feasibility_warnings(ref, robot, sample_time);
+    const std::vector<Warning> warnings = feasibility_warnings(ref, robot, sample_time, samples);
     const Clock t2 = Clock::now();
     const Reference builtin = make_reference(TrajectoryParams{}, robot, sample_time, samples);
     const Clock t3 = Clock::now();

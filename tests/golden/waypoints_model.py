@@ -178,14 +178,14 @@ def samples_for(traj, ts, horizon=0):
     return int(math.floor(duration / ts + 0.5)) + horizon
 
 
-def warnings(cols, robot, ts):
-    """PATHS.md's two feasibility warnings, as (kind, largest value, its time)."""
+def warnings(cols, robot, ts, n):
+    """PATHS.md's two feasibility warnings over the run's n samples, as (kind, largest value)."""
     limit = float(robot.get("max_wheel_speed", 13.33))
     out = []
-    wheels = [abs(v) for v in cols["wheel_right_ref"] + cols["wheel_left_ref"]]
+    wheels = [abs(v) for v in cols["wheel_right_ref"][:n] + cols["wheel_left_ref"][:n]]
     if wheels and max(wheels) > limit:
         out.append(("wheel", max(wheels)))
-    turns = [abs(w) * ts for w in cols["omega_ref"]]
+    turns = [abs(w) * ts for w in cols["omega_ref"][:n]]
     if turns and max(turns) > math.pi / 2:
         out.append(("turn", max(turns)))
     return out

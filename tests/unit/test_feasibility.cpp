@@ -28,7 +28,7 @@ TEST_CASE("the built-in kinds at their defaults warn of nothing") {
     TrajectoryParams trajectory;
     trajectory.kind = kind;
     const Reference ref = make_reference(trajectory, RobotParams{}, 0.4, 300);
-    CHECK(feasibility_warnings(ref, RobotParams{}, 0.4).empty());
+    CHECK(feasibility_warnings(ref, RobotParams{}, 0.4, ref.size()).empty());
   }
 }
 
@@ -40,7 +40,9 @@ TEST_CASE("a path too fast for the wheels names the largest wheel speed and its 
   path.times = {0, 2, 2.4, 6};
   path.interpolation = Interpolation::linear;
   const Reference ref = waypoint_reference(path, 0.4, 12);
-  const std::vector<Warning> warnings = feasibility_warnings(ref, RobotParams{}, 0.4);
+  const std::vector<Warning> warnings = feasibility_warnings(ref, RobotParams{}, 0.4, ref.size());
+  // Only the run's samples count: the fast sample (k = 5) lies past a 5-sample run.
+  CHECK(feasibility_warnings(ref, RobotParams{}, 0.4, 5).empty());
   REQUIRE(warnings.size() == 1);
   CHECK(warnings[0].field == "trajectory");
   CHECK(warnings[0].message ==
@@ -59,14 +61,14 @@ TEST_CASE("a corner sharper than pi/2 in one sample warns that the path is too c
   std::vector<double> x, y;
   spline.sample(1.0, 5, x, y);
   const Reference ref = reference_from_positions(x, y, robot, 1.0, 3);
-  const std::vector<Warning> warnings = feasibility_warnings(ref, robot, 1.0);
+  const std::vector<Warning> warnings = feasibility_warnings(ref, robot, 1.0, ref.size());
   REQUIRE(warnings.size() == 1);
   CHECK(warnings[0].field == "trajectory");
   CHECK(warnings[0].message ==
         "the reference turns by 2.356 rad between t = 0 s and t = 1 s, more than pi/2 in one sample: the path "
         "is too tight for sample_time 1 s");
   // Both at once, in the documented order.
-  const std::vector<Warning> both = feasibility_warnings(ref, RobotParams{}, 1.0);
+  const std::vector<Warning> both = feasibility_warnings(ref, RobotParams{}, 1.0, ref.size());
   REQUIRE(both.size() == 2);
   CHECK(both[0].message.find("right wheel") != std::string::npos);
   CHECK(both[1].message.find("turns by") != std::string::npos);
