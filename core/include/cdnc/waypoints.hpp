@@ -2,7 +2,7 @@
 // The user's own path (shared/spec/PATHS.md, `trajectory.kind: "waypoints"`):
 // - WaypointPath: the fields as the user gives them (points, times or speed, interpolation,
 //   closed), plain data with PATHS.md's defaults; validate_waypoints() checks them.
-// - WaypointSpline: the knots and the per-segment cubics of x(t) and y(t), built once per run
+// - WaypointSpline: the knots and the spline of x(t) and y(t) through them, built once per run
 //   (natural or periodic spline through Eigen's sparse LDLᵀ, or linear) and evaluated at any
 //   t ≥ 0, past the end too (a closed path laps, an open one rests at its last point).
 // - parse_waypoint_csv(): PATHS.md's text form, errors naming the line.
@@ -101,14 +101,15 @@ class CsvError : public std::invalid_argument {
 };
 
 //! PATHS.md's CSV: one point a line, `x,y` or `t,x,y` (every line alike), an optional first line
-//! of column names (`x,y` or `t,x,y`), `#` comment lines and blank lines skipped, spaces around
+//! of column names (`x,y` or `t,x,y`, any case), `#` comment lines and blank lines skipped, spaces around
 //! a field and a trailing CR allowed. Throws CsvError naming the first bad line. The counts and
 //! values are checked later, by validate_waypoints.
 WaypointCsv parse_waypoint_csv(std::string_view text);
 
 //! A path from CSV text. With times and `closed`, the last line must return to the first point:
 //! its time is the period T and the point itself is dropped (CsvError naming that line if not);
-//! without times a last line back at the first point is dropped too. Not validated (call validate_waypoints, or build a WaypointSpline).
+//! without times a last line back at the first point is dropped too. Not validated: call
+//! validate_waypoints or build a WaypointSpline (parse_waypoint_csv's `lines` maps an index back).
 WaypointPath waypoint_path_from_csv(std::string_view text, bool closed,
                                     Interpolation interpolation = Interpolation::cubic,
                                     double speed = 0.2);
