@@ -184,7 +184,10 @@ std::vector<double> waypoint_knots(const WaypointPath& path) {
   return path.times ? *path.times : chord_knots(chords_of(path), path.speed);
 }
 
-double waypoint_duration(const WaypointPath& path) { return waypoint_knots(path).back(); }
+double waypoint_duration(const WaypointPath& path) {
+  const std::vector<double> t = waypoint_knots(path);
+  return t.empty() ? 0.0 : t.back();  // 0 only for an invalid path, which validation refuses
+}
 
 WaypointSpline::WaypointSpline(const WaypointPath& path)
     : knots_(checked_knots(path)), closed_(path.closed) {

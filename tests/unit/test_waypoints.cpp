@@ -133,6 +133,8 @@ TEST_CASE("the knot rule: chord length over speed, one more knot back to P0 when
   path.times = {0, 1, 2, 5};
   CHECK(waypoint_knots(path) == *path.times);
   CHECK(waypoint_duration(path) == 5.0);
+  path.times = std::vector<double>{};  // invalid, but the default duration is asked for first
+  CHECK(waypoint_duration(path) == 0.0);
 }
 
 TEST_CASE("a time exactly at a knot belongs to the segment that starts there") {

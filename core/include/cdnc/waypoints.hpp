@@ -45,7 +45,8 @@ void validate_waypoints(const WaypointPath& path);
 //! t_i = t_{i−1} + |P_i − P_{i−1}| / speed (and, with closed, one more knot back to P_0).
 std::vector<double> waypoint_knots(const WaypointPath& path);
 
-//! A path's default trajectory.duration: its last knot t_end (the period when closed) [s].
+//! A path's default trajectory.duration: its last knot t_end (the period when closed) [s];
+//! safe to call before validation (0 where there is no knot).
 double waypoint_duration(const WaypointPath& path);
 
 //! x(t), y(t) of a valid path: the knots with their values and second derivatives, so segment i
