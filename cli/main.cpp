@@ -41,6 +41,9 @@ const char* kUsage = R"(usage:
   cdnc study [--shard I/N] [--threads N] FILE|-
                                     run a robustness study: one JSON line per trial
   cdnc study-summary                read trial lines on stdin, print the summary
+  cdnc path [--speed V] [--closed] [--interpolation cubic|linear] FILE.csv|-
+                                    read a CSV path (x,y or t,x,y lines), print its trajectory
+  cdnc path --preview FILE|-        print a configuration's reference and its warnings, no run
   cdnc --help | --version
 
 FILE holds a JSON configuration (partial: it merges over the defaults); - reads stdin.
@@ -49,10 +52,14 @@ its length (17, 5, 4). simulate needs "weights" or "torques" ([[tau_right, tau_l
 except that kanayama and ramsete default to their textbook gains.
 compare takes no weights, pso.lower, pso.upper or controller.kind: each kind has its own.
 Output on stdout: {"samples": {column: [...]}, "mse": ..., "metrics": {...}, ...};
-compare prints {"controllers": [{"kind", "weights", "mse", "metrics", "outcome"}, ...]}.
+compare prints {"controllers": [{"kind", "weights", "mse", "metrics", "outcome", "warnings"}, ...],
+"warnings": [...]}; every result has "warnings": [{"field", "message"}], [] when none applies.
 study prints {"trial", "values", "outcome", "failed", "metrics"} per trial, in trial order;
 --shard I/N runs the trials whose index is I mod N (0 <= I < N): the lines of all N shards,
 sorted by trial, are byte for byte those of the whole study.
+path prints {"kind": "waypoints", "points": [[x, y], ...], ...} to paste as "trajectory" (a bad
+line names its number); path --preview prints {"samples": {"t", "x_ref", "y_ref", "theta_ref",
+"v_ref", "omega_ref", "wheel_right_ref", "wheel_left_ref"}, "warnings": [{"field", "message"}]}.
 Exit status 2 on bad input, 1 if the output cannot be written.
 )";
 
@@ -225,6 +232,65 @@ int run_summary_command() {
   return 0;
 }
 
+//! A number of --speed: the whole word, finite (the range is validate's).
+double parse_speed(const std::string& text) {
+  std::size_t used = 0;
+  double value = 0;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size()) throw UsageError("--speed must be a number in m/s, got " + text);
+  return value;
+}
+
+int run_path_command(int argc, char** argv) {
+  using namespace cdnc;
+  Config config;
+  config.trajectory.kind = TrajectoryKind::waypoints;
+  WaypointPath& path = config.trajectory.waypoints;
+  bool preview = false;
+  std::string file;
+  for (int i = 2; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (auto speed = flag_value(argc, argv, i, "--speed", "a speed in m/s")) {
+      path.speed = parse_speed(*speed);
+    } else if (auto interpolation = flag_value(argc, argv, i, "--interpolation", "cubic or linear")) {
+      if (*interpolation != "cubic" && *interpolation != "linear") {
+        throw UsageError("--interpolation must be cubic or linear, got " + *interpolation);
+      }
+      path.interpolation = *interpolation == "linear" ? Interpolation::linear : Interpolation::cubic;
+    } else if (arg == "--closed") {
+      path.closed = true;
+    } else if (arg == "--preview") {
+      preview = true;
+    } else if (file.empty() && (arg == "-" || arg[0] != '-')) {
+      file = arg;
+    } else {
+      throw UsageError("unexpected argument " + arg);
+    }
+  }
+  if (file.empty()) throw UsageError(std::string("path needs ") + (preview ? "FILE or -" : "FILE.csv or -"));
+  const std::string text = read_input(file);
+  if (preview) {
+    std::cout << io::path_preview_to_json(io::config_from_json(io::parse_document(text))).dump() << "\n";
+    return 0;
+  }
+  try {
+    path = waypoint_path_from_csv(text, path.closed, path.interpolation, path.speed);
+  } catch (const CsvError& e) {
+    throw InputError((file == "-" ? std::string("stdin") : file) + ": " + e.what());
+  }
+  config.trajectory.duration = waypoint_duration(path);
+  validate(config);  // the points, times and speed, as a configuration would be refused
+  io::json trajectory = io::trajectory_to_json(config.trajectory);
+  trajectory.erase("duration");  // the default, the last knot, follows any later edit
+  if (trajectory["times"].is_null()) trajectory.erase("times");
+  std::cout << trajectory.dump() << "\n";
+  return 0;
+}
+
 int run(int argc, char** argv) {
   using namespace cdnc;
   if (argc < 2) throw UsageError("missing command");
@@ -255,6 +321,7 @@ int run(int argc, char** argv) {
     return 0;
   }
   if (command == "study") return run_study_command(argc, argv);
+  if (command == "path") return run_path_command(argc, argv);
   if (command == "study-summary" && argc == 2) return run_summary_command();
   if (command == "tune" || command == "compare") {
     TuningOptions options;
@@ -278,10 +345,14 @@ int run(int argc, char** argv) {
       return 0;
     }
     io::json controllers = io::json::array();
+    std::vector<Warning> warnings;  // one reference for every kind: the same warnings
     for (const Config& config : io::compare_configs_from_json(doc)) {
-      controllers.push_back(io::compare_entry_to_json(tune(config, {}, options)));
+      TuningResult result = tune(config, {}, options);
+      warnings = result.warnings;
+      controllers.push_back(io::compare_entry_to_json(result));
     }
-    std::cout << io::json{{"controllers", std::move(controllers)}}.dump() << "\n";
+    std::cout << io::json{{"controllers", std::move(controllers)}, {"warnings", io::warnings_to_json(warnings)}}.dump()
+              << "\n";
     return 0;
   }
   throw UsageError("unknown command or arguments: " + command);

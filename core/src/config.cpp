@@ -69,6 +69,16 @@ void validate(const Config& c) {
   require_positive_at_most("robot.max_wheel_speed", r.max_wheel_speed, 1e4);
 
   const TrajectoryParams& p = c.trajectory;
+  const bool waypoints = p.kind == TrajectoryKind::waypoints;
+  for (const std::string& name : p.named) {
+    if (is_waypoint_field(name) == waypoints) continue;
+    const std::string field = "trajectory." + name;
+    throw ConfigError(field, field + " is not a field of trajectory.kind \"" + to_string(p.kind) + "\" (" +
+                                 (waypoints ? "radius, amplitude and period belong to circle and figure_eight"
+                                            : "points, times, speed, interpolation and closed belong to waypoints") +
+                                 ")");
+  }
+  if (waypoints) validate_waypoints(p.waypoints);  // before duration: its default is the last knot
   require_positive_at_most("trajectory.radius", p.radius, 1e4);
   require_positive_at_most("trajectory.amplitude", p.amplitude, 1e4);
   require_positive_at_most("trajectory.period", p.period, 1e6);
@@ -132,6 +142,10 @@ void validate(const Config& c) {
   require_between("scorecard.settle_time", c.scorecard.settle_time, 0.0, 1e6);
 }
 
+bool is_waypoint_field(const std::string& name) {
+  return name == "points" || name == "times" || name == "speed" || name == "interpolation" || name == "closed";
+}
+
 void require_parameter_count(const std::string& field, ControllerKind kind, int count) {
   const int expected = parameter_count(kind);
   if (count != expected) {
@@ -171,6 +185,7 @@ const char* to_string(TrajectoryKind kind) {
     case TrajectoryKind::paper: return "paper";
     case TrajectoryKind::circle: return "circle";
     case TrajectoryKind::figure_eight: return "figure_eight";
+    case TrajectoryKind::waypoints: return "waypoints";
   }
   return "?";
 }

@@ -47,6 +47,7 @@ SimulationResult run_real_plant(const Config& config, const RobotParams& plant, 
   }
   result.mse = result.samples.empty() ? 0.0 : total_cost / static_cast<double>(result.samples.size());
   result.metrics = scorecard(config, result.samples, result.saturated_samples);
+  result.warnings = grid.warnings;
   return result;
 }
 

@@ -3,6 +3,9 @@
 #include <cmath>
 #include <numbers>
 
+#include "cdnc/reference_steps.hpp"
+#include "cdnc/waypoints.hpp"
+
 namespace cdnc {
 
 using std::numbers::pi;
@@ -20,6 +23,10 @@ ReferencePoint reference_position(const TrajectoryParams& p, double t) {
       const double phase = 2 * pi * t / p.period;
       return {p.amplitude * std::sin(phase), p.amplitude * std::sin(phase) * std::cos(phase)};
     }
+    case TrajectoryKind::waypoints: {  // one point: a spline per call (make_reference builds one per run)
+      const auto at = WaypointSpline(p.waypoints).position(t);
+      return {at[0], at[1]};
+    }
   }
   return {};
 }
@@ -32,6 +39,13 @@ Reference make_reference(const TrajectoryParams& trajectory, const RobotParams& 
                          double sample_time, int samples) {
   // θ_r(k) needs p_{k+1} and ω_r(k) needs θ_r(k+1): positions run two samples past the end.
   const int points = samples + 2;
+  if (trajectory.kind == TrajectoryKind::waypoints) {
+    // The spline is solved once here, for the run and its online horizon past the end; only
+    // this kind can rest (a zero step), so only it needs PATHS.md's zero-step heading rule.
+    std::vector<double> x, y;
+    WaypointSpline(trajectory.waypoints).sample(sample_time, points, x, y);
+    return reference_from_positions(x, y, robot, sample_time, samples);
+  }
   std::vector<ReferencePoint> p(points);
   for (int k = 0; k < points; ++k) p[k] = reference_position(trajectory, k * sample_time);
 

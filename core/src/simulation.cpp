@@ -23,6 +23,7 @@ RunGrid make_run_grid(const Config& config, int extra_reference_samples) {
                                   grid.samples + extra_reference_samples);
   grid.disturbance =
       disturbance_table(config.disturbance, config.sample_time, config.substeps, grid.samples);
+  grid.warnings = feasibility_warnings(grid.reference, config.robot, config.sample_time, grid.samples);
   return grid;
 }
 

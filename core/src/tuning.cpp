@@ -106,6 +106,8 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
   const double episodes = pso.iterations + 1.0;  // the initial swarm, then each iteration
 
   TuningResult result;
+  result.warnings = grid.warnings;
+  if (observer.on_warnings) observer.on_warnings(grid.warnings);
   result.iterations.reserve(static_cast<std::size_t>(pso.iterations));
   result.swarm.reserve(static_cast<std::size_t>(pso.iterations));
   const SimdPath simd = supported_simd(options.simd);
@@ -183,6 +185,8 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
   std::vector<std::uint64_t> advances(static_cast<std::size_t>(pool.threads()), 0);  // a slot a thread
 
   TuningResult result;
+  result.warnings = grid.warnings;
+  if (observer.on_warnings) observer.on_warnings(grid.warnings);
   result.iterations.reserve(static_cast<std::size_t>(samples));
   result.swarm.reserve(static_cast<std::size_t>(samples));
   ControllerMemory memory;  // of the real run

@@ -127,6 +127,43 @@ Enum read_choice(const json& value, const std::string& field, std::initializer_l
   throw ConfigError(field, field + " must be " + rule + ", got \"" + name + "\"");
 }
 
+TrajectoryKind read_trajectory_kind(const json& value, const std::string& field) {
+  return read_choice(value, field,
+                     {TrajectoryKind::paper, TrajectoryKind::circle, TrajectoryKind::figure_eight,
+                      TrajectoryKind::waypoints});
+}
+
+//! An array of at most `most` numbers (the count's rule is validate's; this bound keeps a huge
+//! array from being read at all).
+std::vector<double> read_number_list(const json& value, const std::string& field, std::size_t most) {
+  if (!value.is_array()) wrong_type(field, "an array of numbers", value);
+  if (value.size() > most) {
+    throw ConfigError(field, field + " must have at most " + std::to_string(most) + " values, got " +
+                                 std::to_string(value.size()));
+  }
+  std::vector<double> numbers;
+  numbers.reserve(value.size());
+  for (std::size_t i = 0; i < value.size(); ++i) {
+    numbers.push_back(read_double(value[i], field + "[" + std::to_string(i) + "]"));
+  }
+  return numbers;
+}
+
+//! trajectory.points: [[x, y], ...], each pair named by its index when malformed.
+std::vector<std::array<double, 2>> read_points(const json& value, const std::string& field) {
+  if (!value.is_array()) wrong_type(field, "an array of [x, y] pairs", value);
+  if (value.size() > static_cast<std::size_t>(kMaxWaypoints)) {
+    throw ConfigError(field, field + " must have at most " + std::to_string(kMaxWaypoints) + " points, got " +
+                                 std::to_string(value.size()));
+  }
+  std::vector<std::array<double, 2>> points;
+  points.reserve(value.size());
+  for (std::size_t i = 0; i < value.size(); ++i) {
+    points.push_back(read_numbers<2>(value[i], field + "[" + std::to_string(i) + "]"));
+  }
+  return points;
+}
+
 ControllerKind read_kind(const json& value, const std::string& field) {
   return read_choice(value, field, {ControllerKind::cdnc, ControllerKind::kanayama, ControllerKind::ramsete});
 }
@@ -148,15 +185,40 @@ void read_config(const json& doc, Config& c, const std::vector<std::string>& ext
       {"inertia", number_into(c.robot.inertia)},
       {"max_wheel_speed", number_into(c.robot.max_wheel_speed)},
   };
+  // The kind-specific fields are noted as read, for validate() to refuse those of another kind.
+  bool duration_given = false;
+  const auto named = [&](const char* name, FieldReader read) {
+    return std::pair<const std::string, FieldReader>(name, [&c, name, read](const json& v, const std::string& f) {
+      c.trajectory.named.push_back(name);
+      read(v, f);
+    });
+  };
+  WaypointPath& path = c.trajectory.waypoints;
   FieldTable trajectory = {
-      {"kind", [&](const json& v, const std::string& f) {
-         c.trajectory.kind =
-             read_choice(v, f, {TrajectoryKind::paper, TrajectoryKind::circle, TrajectoryKind::figure_eight});
+      {"kind", [&](const json& v, const std::string& f) { c.trajectory.kind = read_trajectory_kind(v, f); }},
+      {"duration", [&](const json& v, const std::string& f) {
+         c.trajectory.duration = read_double(v, f);
+         duration_given = true;
        }},
-      {"duration", number_into(c.trajectory.duration)},
-      {"radius", number_into(c.trajectory.radius)},
-      {"amplitude", number_into(c.trajectory.amplitude)},
-      {"period", number_into(c.trajectory.period)},
+      named("radius", number_into(c.trajectory.radius)),
+      named("amplitude", number_into(c.trajectory.amplitude)),
+      named("period", number_into(c.trajectory.period)),
+      named("points", [&path](const json& v, const std::string& f) { path.points = read_points(v, f); }),
+      named("times", [&path](const json& v, const std::string& f) {
+        if (v.is_null()) {
+          path.times.reset();  // null: left out, as config_to_json writes it
+        } else {
+          path.times = read_number_list(v, f, kMaxWaypoints + 1);
+        }
+      }),
+      named("speed", number_into(path.speed)),
+      named("interpolation", [&path](const json& v, const std::string& f) {
+        path.interpolation = read_choice(v, f, {Interpolation::cubic, Interpolation::linear});
+      }),
+      named("closed", [&path](const json& v, const std::string& f) {
+        if (!v.is_boolean()) wrong_type(f, "true or false", v);
+        path.closed = v.get<bool>();
+      }),
   };
   FieldTable pose = {
       {"x", number_into(c.initial_pose.x)},
@@ -221,6 +283,10 @@ void read_config(const json& doc, Config& c, const std::vector<std::string>& ext
       {"scorecard", object_into({{"settle_time", number_into(c.scorecard.settle_time)}})},
   };
   read_object(doc, "", top, extra_keys);
+  // PATHS.md: a waypoint path runs to its last knot unless told otherwise.
+  if (c.trajectory.kind == TrajectoryKind::waypoints && !duration_given) {
+    c.trajectory.duration = waypoint_duration(c.trajectory.waypoints);
+  }
 }
 
 json numbers_to_json(const Weights& values) {
@@ -361,6 +427,65 @@ Config config_from_json(const json& doc, const std::vector<std::string>& extra_k
   return config;
 }
 
+json trajectory_to_json(const TrajectoryParams& t) {
+  if (t.kind != TrajectoryKind::waypoints) {
+    return {{"kind", to_string(t.kind)},
+            {"duration", t.duration},
+            {"radius", t.radius},
+            {"amplitude", t.amplitude},
+            {"period", t.period}};
+  }
+  // Only the kind's own fields, so that the document reads back (radius & co. are refused here).
+  const WaypointPath& path = t.waypoints;
+  json points = json::array();
+  for (const auto& p : path.points) points.push_back({p[0], p[1]});
+  return {{"kind", to_string(t.kind)},
+          {"duration", t.duration},
+          {"points", std::move(points)},
+          {"times", path.times ? json(*path.times) : json(nullptr)},
+          {"speed", path.speed},
+          {"interpolation", to_string(path.interpolation)},
+          {"closed", path.closed}};
+}
+
+TrajectoryKind trajectory_kind_from_string(const std::string& name, const std::string& field) {
+  return read_trajectory_kind(json(name), field);
+}
+
+json warnings_to_json(const std::vector<Warning>& warnings) {
+  json list = json::array();
+  for (const Warning& w : warnings) list.push_back({{"field", w.field}, {"message", w.message}});
+  return list;
+}
+
+json reference_to_json(const Reference& ref, double sample_time, int samples) {
+  const int n = std::min(samples, ref.size());
+  json t = json::array();
+  for (int k = 0; k < n; ++k) t.push_back(k * sample_time);
+  const auto column = [n](const std::vector<double>& values) {
+    json out = json::array();
+    for (int k = 0; k < n; ++k) out.push_back(number_or_null(values[k]));
+    return out;
+  };
+  return {{"t", std::move(t)},
+          {"x_ref", column(ref.x)},
+          {"y_ref", column(ref.y)},
+          {"theta_ref", column(ref.theta)},
+          {"v_ref", column(ref.v)},
+          {"omega_ref", column(ref.omega)},
+          {"wheel_right_ref", column(ref.wheel_right)},
+          {"wheel_left_ref", column(ref.wheel_left)}};
+}
+
+json path_preview_to_json(const Config& config) {
+  const int samples = sample_count(config);
+  const Reference ref = make_reference(config.trajectory, config.robot, config.sample_time, samples);
+  return {{"samples", reference_to_json(ref, config.sample_time, samples)},
+          {"duration", config.trajectory.duration},
+          {"sample_time", config.sample_time},
+          {"warnings", warnings_to_json(feasibility_warnings(ref, config.robot, config.sample_time, samples))}};
+}
+
 json config_to_json(const Config& c) {
   return {
       {"robot",
@@ -369,12 +494,7 @@ json config_to_json(const Config& c) {
         {"mass", c.robot.mass},
         {"inertia", c.robot.inertia},
         {"max_wheel_speed", c.robot.max_wheel_speed}}},
-      {"trajectory",
-       {{"kind", to_string(c.trajectory.kind)},
-        {"duration", c.trajectory.duration},
-        {"radius", c.trajectory.radius},
-        {"amplitude", c.trajectory.amplitude},
-        {"period", c.trajectory.period}}},
+      {"trajectory", trajectory_to_json(c.trajectory)},
       {"sample_time", c.sample_time},
       {"substeps", c.substeps},
       {"initial_pose", {{"x", c.initial_pose.x}, {"y", c.initial_pose.y}, {"theta", c.initial_pose.theta}}},
@@ -520,7 +640,8 @@ json result_to_json(const SimulationResult& result) {
   return {{"samples", samples_to_json(result.samples)},
           {"mse", number_or_null(result.mse)},
           {"metrics", metrics_to_json(result.metrics)},
-          {"outcome", to_string(result.outcome)}};
+          {"outcome", to_string(result.outcome)},
+          {"warnings", warnings_to_json(result.warnings)}};
 }
 
 json result_to_json(const TuningResult& result) {
@@ -531,7 +652,8 @@ json result_to_json(const TuningResult& result) {
           {"weights", weights_to_json(result.weights)},
           {"mse", number_or_null(result.mse)},
           {"metrics", metrics_to_json(result.metrics)},
-          {"outcome", to_string(result.outcome)}};
+          {"outcome", to_string(result.outcome)},
+          {"warnings", warnings_to_json(result.warnings)}};
 }
 
 std::vector<Config> compare_configs_from_json(const json& doc, const std::vector<std::string>& extra_keys) {

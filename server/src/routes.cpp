@@ -37,6 +37,14 @@ json optional_group(const Run& run) {
 
 json optional_label(const Run& run) { return run.label().empty() ? json(nullptr) : json(run.label()); }
 
+//! GET /api/config?trajectory=waypoints: examples/paths/lane-change.csv, so that the document
+//! shows every field of the kind and runs as it is.
+WaypointPath example_waypoints() {
+  WaypointPath path;
+  path.points = {{0, 0}, {2, 0}, {3, 0.75}, {4, 1.5}, {6, 1.5}};
+  return path;
+}
+
 }  // namespace
 
 json run_summary(const Run& run) {
@@ -70,7 +78,8 @@ json run_detail(const Run& run) {
            {"outcome", s.outcome ? json(to_string(*s.outcome)) : json(nullptr)},
            {"created", timestamp_or_null(s.created)},
            {"started", timestamp_or_null(s.started)},
-           {"finished", timestamp_or_null(s.finished)}};
+           {"finished", timestamp_or_null(s.finished)},
+           {"warnings", io::warnings_to_json(s.warnings)}};
   if (s.weights) doc["weights"] = io::weights_to_json(*s.weights);
   if (!s.error.empty()) doc["error"] = s.error;
   return doc;
@@ -480,10 +489,25 @@ std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManage
     send_json(res, 200, {{"status", "ok"}, {"version", version()}});
   });
 
-  add("GET", "/api/config", {"kind"}, [](const httplib::Request& req, httplib::Response& res) {
+  // ?kind= a controller kind's defaults; ?trajectory=waypoints a waypoint path's fields (with
+  // an example path: points are required, so there is no default one).
+  add("GET", "/api/config", {"kind", "trajectory"}, [](const httplib::Request& req, httplib::Response& res) {
     const ControllerKind kind =
         req.has_param("kind") ? io::kind_from_string(req.get_param_value("kind"), "kind") : ControllerKind::cdnc;
-    send_json(res, 200, io::config_to_json(default_config(kind)));
+    Config config = default_config(kind);
+    if (req.has_param("trajectory")) {
+      config.trajectory.kind = io::trajectory_kind_from_string(req.get_param_value("trajectory"), "trajectory");
+      if (config.trajectory.kind == TrajectoryKind::waypoints) {
+        config.trajectory.waypoints = example_waypoints();
+        config.trajectory.duration = waypoint_duration(config.trajectory.waypoints);
+      }
+    }
+    send_json(res, 200, io::config_to_json(config));
+  });
+
+  // The reference of a configuration (usually just its trajectory) and its warnings, no run.
+  add("POST", "/api/paths/preview", [](const httplib::Request& req, httplib::Response& res) {
+    send_json(res, 200, io::path_preview_to_json(io::config_from_json(parse_body(req))));
   });
 
   add("POST", "/api/simulate", [&runs](const httplib::Request& req, httplib::Response& res) {

@@ -144,7 +144,8 @@ void Run::finish_locked(RunStatus status) {
   if (status == RunStatus::done) state_.progress = 1.0;
   json done{{"status", to_string(status)},
             {"mse", state_.mse ? io::number_or_null(*state_.mse) : json(nullptr)},
-            {"metrics", state_.metrics ? io::metrics_to_json(*state_.metrics) : json(nullptr)}};
+            {"metrics", state_.metrics ? io::metrics_to_json(*state_.metrics) : json(nullptr)},
+            {"warnings", io::warnings_to_json(state_.warnings)}};
   if (!state_.error.empty()) done["error"] = state_.error;
   events_.close(status_data(state_), done.dump());
 }
@@ -644,6 +645,11 @@ void RunManager::execute(const std::shared_ptr<Run>& run) {
       report_progress(progress);
     }
     touch(run);
+  };
+
+  observer.on_warnings = [&](const std::vector<Warning>& warnings) {
+    std::lock_guard lock(run->mutex_);
+    run->state_.warnings = warnings;
   };
 
   const TuningMode mode = run->config().tuning.mode;

@@ -77,6 +77,12 @@ def service(c):
     kanayama = c.config("kanayama")
     check("config(kind)", kanayama["controller"]["kind"] == "kanayama" and len(kanayama["pso"]["lower"]) == 5,
           kanayama)
+    preview = c.preview_path({"kind": "waypoints", "points": [[0, 0], [2, 0], [3, 1]], "speed": 0.5},
+                             sample_time=0.5)
+    check("preview_path", len(preview["samples"]["x_ref"]) == round(preview["duration"] / 0.5) and
+          preview["samples"]["x_ref"][0] == 0 and preview["warnings"] == [], preview.get("warnings"))
+    e = raises(lambda: c.preview_path({"kind": "waypoints", "points": [[0, 0], [0, 0]]}), cdnc_client.ConfigError)
+    check("preview_path: a bad point raises ConfigError naming it", e.field == "trajectory.points[1]", e)
     kinds = {k.kind: k for k in c.controllers()}
     check("controllers", set(kinds) == {"cdnc", "kanayama", "ramsete"} and
           len(kinds["cdnc"].parameters) == 17 and kinds["cdnc"].defaults is None and

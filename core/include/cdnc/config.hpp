@@ -6,8 +6,10 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "cdnc/controller_kind.hpp"
+#include "cdnc/waypoints.hpp"
 #include "cdnc/weights.hpp"
 
 namespace cdnc {
@@ -27,15 +29,24 @@ struct RobotParams {
   double max_wheel_speed = 13.33; ///< clamp on each wheel's speed [rad/s]
 };
 
-enum class TrajectoryKind { paper, circle, figure_eight };
+enum class TrajectoryKind { paper, circle, figure_eight, waypoints };
 
 struct TrajectoryParams {
   TrajectoryKind kind = TrajectoryKind::paper;
-  double duration = 120.0; ///< run length [s]; N = round(duration / sample_time) samples
+  //! Run length [s]; N = round(duration / sample_time) samples. A waypoint path read from a
+  //! document without one gets its last knot (waypoint_duration).
+  double duration = 120.0;
   double radius = 1.0;     ///< circle radius R [m]
   double amplitude = 1.0;  ///< figure-eight amplitude A [m]
   double period = 60.0;    ///< circle and figure-eight period P [s]
+  WaypointPath waypoints;  ///< kind waypoints: the user's path (shared/spec/PATHS.md)
+  //! The kind-specific fields a document named ("radius", "points", …), so that validate()
+  //! refuses those of another kind; C++ callers that set fields directly leave it empty.
+  std::vector<std::string> named;
 };
+
+//! Whether `name` (without "trajectory.") is a field of kind waypoints alone.
+bool is_waypoint_field(const std::string& name);
 
 struct Pose {
   double x = 0.2;     ///< [m]

@@ -10,6 +10,7 @@
 
 #include "cdnc/config.hpp"
 #include "cdnc/controller.hpp"
+#include "cdnc/feasibility.hpp"
 #include "cdnc/reference.hpp"
 #include "cdnc/robot.hpp"
 #include "cdnc/scorecard.hpp"
@@ -64,6 +65,7 @@ struct SimulationResult {
   Outcome outcome = Outcome::completed;
   int saturated_samples = 0; ///< rows at which the requested torque exceeded the limit
   Metrics metrics;           ///< the scorecard of `samples`
+  std::vector<Warning> warnings; ///< what the reference asks beyond the robot (RunGrid::warnings)
 };
 
 //! Work every run of one configuration shares: the reference (with `extra` samples past the
@@ -72,6 +74,7 @@ struct RunGrid {
   Reference reference;
   std::vector<double> disturbance;
   int samples = 0; ///< N
+  std::vector<Warning> warnings; ///< feasibility_warnings of the reference's N samples
 };
 
 RunGrid make_run_grid(const Config& config, int extra_reference_samples = 0);

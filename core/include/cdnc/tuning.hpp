@@ -47,6 +47,8 @@ struct TuningObserver {
   //! Once per offline PSO iteration (after on_iteration) and once per online sample (before
   //! that sample's on_sample); never for the samples of the offline run with the best weights.
   std::function<void(const SwarmRecord&)> on_swarm;
+  //! Once, before the first sample: the reference's feasibility warnings (maybe none).
+  std::function<void(const std::vector<Warning>&)> on_warnings;
 };
 
 class TaskPool;
@@ -74,6 +76,7 @@ struct TuningResult {
   Outcome outcome = Outcome::completed;
   Metrics metrics;                         ///< the scorecard of `samples`
   std::uint64_t substeps = 0; ///< RK4 substeps integrated, plant and prediction model together
+  std::vector<Warning> warnings; ///< the reference's feasibility warnings (RunGrid::warnings)
 };
 
 //! Runs the configured tuning. The result is bit for bit the same for any `threads`.

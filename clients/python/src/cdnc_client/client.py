@@ -26,6 +26,7 @@ DEFAULT_URL = "http://127.0.0.1:8080"
 OPERATIONS = {
     "health": "health",
     "getConfig": "config",
+    "previewPath": "preview_path",
     "listControllers": "controllers",
     "simulate": "simulate",
     "startRun": "start_run",
@@ -173,6 +174,21 @@ class Client:
         """The default configuration (a dict), or that of controller `kind` (cdnc, kanayama,
         ramsete) with its PSO box filled in."""
         return self._json("GET", "/api/config", query={"kind": kind})
+
+    def preview_path(self, trajectory, **config):
+        """The reference a trajectory gives, without a run: {"samples": {"t", "x_ref", "y_ref",
+        "theta_ref", "v_ref", "omega_ref", "wheel_right_ref", "wheel_left_ref"} (a Columns),
+        "duration", "sample_time", "warnings": [{"field", "message"}]}.
+
+        `trajectory` is the configuration's trajectory object, e.g. {"kind": "waypoints",
+        "points": [[0, 0], [2, 0], [3, 1]]}; other sections (robot=, sample_time=) may follow
+        as keywords, since they shape the reference and its warnings.
+        """
+        body = dict(config)
+        body["trajectory"] = dict(trajectory)
+        doc = self._json("POST", "/api/paths/preview", body)
+        doc["samples"] = Columns(doc["samples"])
+        return doc
 
     def controllers(self):
         """The controller kinds: a list of Controller (parameters, units, defaults, box)."""

@@ -89,6 +89,8 @@ class Result:
     iterations: Optional[Columns] = None   # iteration, best_mse
     swarm: Optional[Columns] = None        # best/mean/worst_fitness, diversity, best_weights
     kind: Optional[str] = None
+    # what the reference asks beyond the robot: [{"field", "message"}], [] when none applies
+    warnings: List[Dict[str, str]] = field(default_factory=list)
     raw: Dict[str, Any] = field(default_factory=dict, repr=False)
 
     @classmethod
@@ -102,7 +104,7 @@ class Result:
         return cls(samples=ordered, mse=doc.get("mse"),
                    metrics=Metrics.parse(doc.get("metrics")), outcome=doc.get("outcome"),
                    weights=doc.get("weights"), iterations=cols("iterations"), swarm=cols("swarm"),
-                   kind=doc.get("kind"), raw=doc)
+                   kind=doc.get("kind"), warnings=doc.get("warnings") or [], raw=doc)
 
     def to_frame(self):
         """The samples as a pandas DataFrame, a column per name of COLUMNS (pandas is optional)."""

@@ -27,6 +27,24 @@ Config config_from_json(const json& doc, const std::vector<std::string>& extra_k
 //! Every configuration field, filled in.
 json config_to_json(const Config& config);
 
+//! The trajectory object of a configuration: the kind's own fields only (a waypoint path's
+//! `times` is null when left out), so that it reads back as the same trajectory.
+json trajectory_to_json(const TrajectoryParams& trajectory);
+
+//! "paper", "circle", "figure_eight" or "waypoints"; ConfigError naming `field` otherwise.
+TrajectoryKind trajectory_kind_from_string(const std::string& name, const std::string& field);
+
+//! [{"field", "message"}, ...]: feasibility warnings, [] when none applies.
+json warnings_to_json(const std::vector<Warning>& warnings);
+
+//! The reference's first `samples` samples as columns t, x_ref, y_ref, theta_ref, v_ref,
+//! omega_ref, wheel_right_ref, wheel_left_ref.
+json reference_to_json(const Reference& reference, double sample_time, int samples);
+
+//! A configuration's reference without a run (POST /api/paths/preview, cdnc path --preview):
+//! {"samples": reference_to_json, "duration", "sample_time", "warnings"}.
+json path_preview_to_json(const Config& config);
+
 //! A configuration plus either `weights` (the kind's parameter count of numbers) or `torques`
 //! ([[τ_r, τ_l], …]). For a baseline kind with neither, the kind's default gains.
 struct SimulateRequest {

@@ -61,6 +61,7 @@ struct RunSnapshot {
   std::optional<Metrics> metrics; ///< once done
   std::optional<Outcome> outcome; ///< once done or cancelled by the core
   std::string error;              ///< why it failed
+  std::vector<Warning> warnings;  ///< the reference's feasibility warnings, once it has started
 };
 
 class RunManager;
