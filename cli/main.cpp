@@ -52,7 +52,7 @@ its length (17, 5, 4). simulate needs "weights" or "torques" ([[tau_right, tau_l
 except that kanayama and ramsete default to their textbook gains.
 compare takes no weights, pso.lower, pso.upper or controller.kind: each kind has its own.
 Output on stdout: {"samples": {column: [...]}, "mse": ..., "metrics": {...}, ...};
-compare prints {"controllers": [{"kind", "weights", "mse", "metrics", "outcome", "warnings"}, ...],
+compare prints {"controllers": [{"kind", "weights", "mse", "metrics", "outcome"}, ...],
 "warnings": [...]}; every result has "warnings": [{"field", "message"}], [] when none applies.
 study prints {"trial", "values", "outcome", "failed", "metrics"} per trial, in trial order;
 --shard I/N runs the trials whose index is I mod N (0 <= I < N): the lines of all N shards,

@@ -5,3 +5,5 @@ add_test(NAME cli.study
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_study.py $<TARGET_FILE:cdnc>)
 add_test(NAME cli.output
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_output.py $<TARGET_FILE:cdnc>)
+add_test(NAME cli.path
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_path.py $<TARGET_FILE:cdnc>)

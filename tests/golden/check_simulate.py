@@ -104,6 +104,36 @@ CASES = [
 ]
 
 
+LANE = [[0, 0], [1, 0], [1.5, 0.4], [2, 0.8], [3, 0.8]]
+LOOP = [[1.0, 0.0], [0.7, 0.7], [0.0, 1.0], [-0.7, 0.7], [-1.0, 0.0], [-0.7, -0.7], [0.0, -1.0], [0.7, -0.7]]
+# Waypoint paths (PATHS.md): the reference from waypoints_model.py, the plant from
+# reference_model.py; screened like the cases above (a 1e-14 nudge of initial_pose.x moves
+# nothing by more than ~1e-11).
+CASES += [
+    ("waypoints_lane_cubic_speed_rests_past_end",
+     {"trajectory": {"kind": "waypoints", "points": LANE, "speed": 0.2, "duration": 24.0},
+      "initial_pose": {"x": 0.0, "y": -0.1, "theta": 0.0}},
+     W_GENTLE_HALF, None),
+    ("waypoints_loop_closed_cubic_two_laps_kanayama",
+     {"trajectory": {"kind": "waypoints", "points": LOOP, "closed": True, "speed": 0.25, "duration": 50.0},
+      "controller": {"kind": "kanayama"}, "initial_pose": {"x": 1.1, "y": 0.0, "theta": 1.6}},
+     None, None),
+    ("waypoints_times_linear_ramsete_Ts0.25",
+     {"trajectory": {"kind": "waypoints", "points": LANE, "times": [0, 4, 7, 10, 15],
+                     "interpolation": "linear"},
+      "controller": {"kind": "ramsete"}, "sample_time": 0.25, "initial_pose": {"x": 0.0, "y": 0.05, "theta": 0.0}},
+     None, None),
+    ("waypoints_closed_times_cdnc_default_duration",
+     {"trajectory": {"kind": "waypoints", "points": LOOP, "closed": True,
+                     "times": [0, 3, 6, 9, 12, 15, 18, 21, 24]},
+      "initial_pose": {"x": 1.0, "y": 0.0, "theta": 1.57}},
+     W_GENTLE_HALF, None),
+    ("waypoints_openloop_torques",
+     {"trajectory": {"kind": "waypoints", "points": LANE, "speed": 0.3}},
+     None, torque_list(25, 0.5, 99)),
+]
+
+
 def run_binary(exe, request, command="simulate"):
     proc = subprocess.run([exe, command, "-"], input=json.dumps(request),
                           stdout=subprocess.PIPE, stderr=subprocess.PIPE,

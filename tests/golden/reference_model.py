@@ -118,6 +118,13 @@ def reference(cfg, n):
     r = float(cfg["robot"]["wheel_radius"])
     L = float(cfg["robot"]["track_width"])
     traj = cfg["trajectory"]
+    if traj["kind"] == "waypoints":  # PATHS.md's reference, from its own model (SciPy's splines)
+        import waypoints_model
+        own = {k: v for k, v in traj.items() if k not in ("radius", "amplitude", "period")}
+        cols = waypoints_model.reference(own, n, ts, cfg["robot"])
+        return [{"x": cols["x_ref"][k], "y": cols["y_ref"][k], "theta": cols["theta_ref"][k],
+                 "v": cols["v_ref"][k], "omega": cols["omega_ref"][k],
+                 "wrr": cols["wheel_right_ref"][k], "wrl": cols["wheel_left_ref"][k]} for k in range(n)]
     # theta_r(k) needs p_{k+1}; omega_r(n-1) needs theta_r(n) -> points 0..n+1
     pts = [path_point(traj, k * ts) for k in range(n + 2)]
     th = []
@@ -288,6 +295,10 @@ def run_with_requests(config_dict=None, weights=None, torques=None):
             raise ValueError("the cdnc kind needs weights or torques")
         weights = DEFAULT_GAINS[kind]
     ts = float(cfg["sample_time"])
+    given = (config_dict or {}).get("trajectory", {})
+    if cfg["trajectory"]["kind"] == "waypoints" and "duration" not in given:
+        import waypoints_model  # PATHS.md: the default duration is the last knot
+        cfg["trajectory"]["duration"] = waypoints_model.knots(given)[-1]
     n = round_half_away(float(cfg["trajectory"]["duration"]) / ts)
     if torques is not None:
         if len(torques) > n:
