@@ -44,6 +44,7 @@ json study_detail(const StudyJob& job, const StudySnapshot& s) {
   doc["fields"] = std::move(fields);
   doc["failure"] = std::move(failure);
   doc["base"] = io::config_to_json(study.base);
+  doc["warnings"] = io::warnings_to_json(job.base_warnings());
   doc["weights"] = io::weights_to_json(study.weights);
   doc["started"] = timestamp_or_null(s.started);
   doc["finished"] = timestamp_or_null(s.finished);

@@ -56,7 +56,10 @@ std::uint64_t parse_id(const std::string& id) {
 
 StudyJob::StudyJob(std::string id, Study study, std::optional<std::string> source_run,
                    std::weak_ptr<StudyManager> manager)
-    : id_(std::move(id)), study_(std::move(study)), source_run_(std::move(source_run)),
+    : id_(std::move(id)),
+      study_(std::move(study)),
+      base_warnings_(make_run_grid(study_.base).warnings),
+      source_run_(std::move(source_run)),
       manager_(std::move(manager)) {
   state_.id = id_;
   state_.created = std::chrono::system_clock::now();

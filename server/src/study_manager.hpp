@@ -59,6 +59,8 @@ class StudyJob final : public QueuedWork, public std::enable_shared_from_this<St
 
   const std::string& id() const { return id_; }
   const Study& study() const { return study_; }
+  //! The base's reference feasibility warnings (PATHS.md), worked out once at submission.
+  const std::vector<Warning>& base_warnings() const { return base_warnings_; }
   //! The run whose configuration and weights the study took (`"run": ID`), if any.
   const std::optional<std::string>& source_run() const { return source_run_; }
   const EventLog& events() const { return events_; }
@@ -82,6 +84,7 @@ class StudyJob final : public QueuedWork, public std::enable_shared_from_this<St
 
   const std::string id_;
   const Study study_;
+  const std::vector<Warning> base_warnings_;
   const std::optional<std::string> source_run_;
   const std::weak_ptr<StudyManager> manager_;
   std::atomic<bool> cancel_{false};

@@ -1,7 +1,7 @@
 find_package(Python3 COMPONENTS Interpreter REQUIRED)
+# /usr/bin/python3: the waypoint cases take their reference from waypoints_model.py (SciPy)
 add_test(NAME golden.simulate
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_simulate.py $<TARGET_FILE:cdnc>)
-# (/usr/bin/python3: the waypoint cases take their reference from waypoints_model.py, which uses SciPy)
 # baseline controllers and the scorecard (spec/BASELINES.md)
 add_test(NAME golden.baselines
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_baselines.py $<TARGET_FILE:cdnc>)

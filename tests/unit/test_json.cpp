@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "cdnc/io/json.hpp"
+#include "cdnc/reference_steps.hpp"
 
 using namespace cdnc;
 using io::json;
@@ -286,4 +287,88 @@ TEST_CASE("event texts written directly are byte for byte what dump() of the JSO
       }
     }
   }
+}
+
+TEST_CASE("trajectory.kind waypoints: the fields, the default duration and a round trip") {
+  const Config c = io::config_from_json(json::parse(
+      R"({"trajectory": {"kind": "waypoints", "points": [[0, 0], [3, 4], [3, 5]], "speed": 0.5,
+          "interpolation": "linear"}})"));
+  CHECK(c.trajectory.kind == TrajectoryKind::waypoints);
+  CHECK(c.trajectory.waypoints.points.size() == 3);
+  CHECK(c.trajectory.duration == doctest::Approx(12.0));  // (5 + 1) m / 0.5 m/s: the last knot
+  CHECK(!c.trajectory.waypoints.times);
+  const json doc = io::config_to_json(c);
+  CHECK(!doc["trajectory"].contains("radius"));
+  CHECK(doc["trajectory"]["times"].is_null());
+  const Config back = io::config_from_json(doc);
+  CHECK(io::config_to_json(back) == doc);
+  CHECK(back.trajectory.duration == c.trajectory.duration);
+
+  const Config timed = io::config_from_json(json::parse(
+      R"({"trajectory": {"kind": "waypoints", "points": [[0, 0], [1, 0], [1, 1]], "times": [0, 2, 7],
+          "duration": 9}})"));
+  CHECK(timed.trajectory.duration == 9);  // given: longer than t_end rests at the last point
+  CHECK(*timed.trajectory.waypoints.times == std::vector<double>{0, 2, 7});
+  CHECK(io::config_from_json(io::config_to_json(timed)).trajectory.waypoints.times == timed.trajectory.waypoints.times);
+  // The paper's document is as before: radius, amplitude and period, no waypoint field.
+  const json paper = io::config_to_json(Config{});
+  CHECK(paper["trajectory"] == json::parse(R"({"kind": "paper", "duration": 120.0, "radius": 1.0,
+                                               "amplitude": 1.0, "period": 60.0})"));
+}
+
+TEST_CASE("waypoint fields: each refusal names the field and, for a point or a time, its index") {
+  const auto error = [](const char* trajectory) {
+    return field_of([&] { io::config_from_json(json::parse(std::string(R"({"trajectory": )") + trajectory + "}")); });
+  };
+  CHECK(error(R"({"kind": "waypoints"})").starts_with("trajectory.points: trajectory.points must have 2 to 10000 points, got 0"));
+  CHECK(error(R"({"kind": "waypoints", "points": [[0, 0], [1, 0], [1, 0]]})")
+            .starts_with("trajectory.points[2]: trajectory.points[2] must be at least 1e-9 m from trajectory.points[1]"));
+  CHECK(error(R"({"kind": "waypoints", "points": [[0, 0], [1, "a"]]})").starts_with("trajectory.points[1][1]: "));
+  CHECK(error(R"({"kind": "waypoints", "points": [[0, 0], [1]]})").starts_with("trajectory.points[1]: "));
+  CHECK(error(R"({"kind": "waypoints", "points": [[0, 0], [2e6, 0]]})").starts_with("trajectory.points[1]: "));
+  CHECK(error(R"({"kind": "waypoints", "points": [[0, 0], [1, 0], [2, 0]], "times": [0, 3, 2]})")
+            .starts_with("trajectory.times[2]: trajectory.times[2] must be greater than trajectory.times[1] (3), got 2"));
+  CHECK(error(R"({"kind": "waypoints", "points": [[0, 0], [1, 0]], "times": [0]})").starts_with("trajectory.times: "));
+  CHECK(error(R"({"kind": "waypoints", "points": [[0, 0], [1, 0]], "times": "soon"})").starts_with("trajectory.times: "));
+  CHECK(error(R"({"kind": "waypoints", "points": [[0, 0], [1, 0]], "speed": 0})").starts_with("trajectory.speed: "));
+  CHECK(error(R"({"kind": "waypoints", "points": [[0, 0], [1, 0]], "interpolation": "spline"})")
+            .starts_with(R"(trajectory.interpolation: trajectory.interpolation must be "cubic" or "linear")"));
+  CHECK(error(R"({"kind": "waypoints", "points": [[0, 0], [1, 0]], "closed": 1})").starts_with("trajectory.closed: "));
+  CHECK(error(R"({"kind": "waypoints", "points": [[0, 0], [1, 0]], "closed": true})")
+            .starts_with("trajectory.points: trajectory.points must have 3 to 10000 points with trajectory.closed"));
+  for (const char* other : {"radius", "amplitude", "period"}) {
+    CHECK(error((std::string(R"({"kind": "waypoints", "points": [[0, 0], [1, 0]], ")") + other + R"(": 2})").c_str())
+              .starts_with(std::string("trajectory.") + other + ": trajectory." + other +
+                           R"( is not a field of trajectory.kind "waypoints")"));
+  }
+  for (const char* own : {R"("points": [[0, 0], [1, 0]])", R"("times": null)", R"("speed": 1)",
+                          R"("interpolation": "linear")", R"("closed": false)"}) {
+    const std::string name = std::string(own).substr(1, std::string(own).find('"', 1) - 1);
+    CHECK(error((std::string(R"({"kind": "circle", )") + own + "}").c_str())
+              .starts_with("trajectory." + name + ": trajectory." + name + R"( is not a field of trajectory.kind "circle")"));
+  }
+  // The kind may come after its fields: the check is validate()'s, once the document is read.
+  CHECK(error(R"({"points": [[0, 0], [1, 0]], "kind": "waypoints"})") == "(accepted)");
+  CHECK(error(R"({"duration": 2e6, "kind": "waypoints", "points": [[0, 0], [1, 0]]})").starts_with("trajectory.duration: "));
+}
+
+TEST_CASE("a waypoint run: the spline's reference, its warnings in the result") {
+  Config c = io::config_from_json(json::parse(
+      R"({"trajectory": {"kind": "waypoints", "points": [[0, 0], [1, 0], [1, 1]], "times": [0, 1, 2], "duration": 3},
+          "controller": {"kind": "kanayama"}})"));
+  const RunGrid grid = make_run_grid(c, 4);
+  std::vector<double> x, y;
+  WaypointSpline(c.trajectory.waypoints).sample(c.sample_time, grid.reference.size() + 2, x, y);
+  const Reference expected = reference_from_positions(x, y, c.robot, c.sample_time, grid.reference.size());
+  CHECK(grid.reference.x == expected.x);
+  CHECK(grid.reference.theta == expected.theta);
+  CHECK(grid.reference.wheel_left == expected.wheel_left);
+  // 1 m in 1 s with a right-angle turn: more than 13.33 rad/s on a wheel.
+  REQUIRE(!grid.warnings.empty());
+  CHECK(grid.warnings.front().field == "trajectory");
+  const SimulationResult result = simulate(c, *controller_info(ControllerKind::kanayama).defaults);
+  CHECK(result.warnings == grid.warnings);
+  CHECK(io::result_to_json(result)["warnings"][0]["message"].get<std::string>().find("robot.max_wheel_speed is 13.33") !=
+        std::string::npos);
+  CHECK(io::result_to_json(simulate(Config{}, Weights(17)))["warnings"] == json::array());
 }
