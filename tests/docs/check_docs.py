@@ -7,7 +7,7 @@ usage: check_docs.py REPO_ROOT CDNC CDNC_SERVER CDNC_BENCH|- WEB_ROOT
 - Every `--flag` in a code span or block that runs `cdnc`, `cdnc-server`, `scripts/run.sh` or
   `cdnc_bench` is one that the program's `--help` lists.
 - Every configuration field named in a code span (`robot.mass`, `tuning.horizon`, ...) is a field
-  of `GET /api/config` for some controller kind.
+  of `GET /api/config` for some controller kind, or of `GET /api/config?trajectory=waypoints`.
 """
 import json
 import os
@@ -77,8 +77,9 @@ def config_fields(server):
 
     _, _, body = server.request("GET", "/api/controllers")
     kinds = [c["kind"] for c in json.loads(body)["controllers"]]
-    for kind in [None] + kinds:
-        status, _, body = server.request("GET", "/api/config" + (f"?kind={kind}" if kind else ""))
+    # Each controller kind's, and the waypoint path's trajectory fields (?trajectory=waypoints).
+    for query in [""] + [f"?kind={kind}" for kind in kinds] + ["?trajectory=waypoints"]:
+        status, _, body = server.request("GET", "/api/config" + query)
         assert status == 200, body
         for key, value in json.loads(body).items():
             walk(key, value)
