@@ -197,6 +197,15 @@ def main(binary, web_root):
         check("GET", "/api/runs", "/api/runs?group=x", expect=400)
         check("GET", "/api/config", "/api/config?kind=kanayama", expect=200)
         check("GET", "/api/config", "/api/config?kind=pid", expect=400)
+        # Waypoint paths (issue 19): the kind's fields, the preview, results with warnings.
+        check("GET", "/api/config", "/api/config?trajectory=waypoints", expect=200)
+        check("GET", "/api/config", "/api/config?trajectory=spiral", expect=400)
+        fast = {"kind": "waypoints", "points": [[0, 0], [1, 0], [1, 1]], "times": [0, 1, 2]}
+        check("POST", "/api/paths/preview", "/api/paths/preview", {"trajectory": fast}, expect=200)
+        check("POST", "/api/paths/preview", "/api/paths/preview",
+              {"trajectory": dict(fast, points=[[0, 0], [0, 0], [1, 1]])}, expect=400)
+        check("POST", "/api/simulate", "/api/simulate",
+              {"trajectory": fast, "controller": {"kind": "kanayama"}}, expect=200)
         check("POST", "/api/compare", "/api/compare", dict(small, weights=[0.0] * 17), expect=400)
         check("PUT" if False else "GET", "/api/runs/{id}/events", f"/api/runs/{done}/events?last_event_id=x", expect=400)
         # Issue 23: labels, the long poll, query parameters and Content-Types.

@@ -74,8 +74,10 @@ TEST_CASE("POST /api/paths/preview answers the reference columns and the warning
   // The robot and the sample time shape the warnings; nothing was run.
   const json fast = body_json(post(*client, "/api/paths/preview", {{"trajectory", kTooFast}}));
   CHECK(has_wheel_warning(fast["warnings"]));
+  // Back almost the way it came within one sample: a turn of 2.9 rad.
+  const json hairpin = {{"kind", "waypoints"}, {"points", {{0, 0}, {1, 0}, {0, 0.2}}}, {"times", {0, 1, 2}}};
   const json coarse = body_json(post(*client, "/api/paths/preview",
-                                     {{"trajectory", kTooFast}, {"robot", {{"max_wheel_speed", 100}}}, {"sample_time", 1.0}}));
+                                     {{"trajectory", hairpin}, {"robot", {{"max_wheel_speed", 100}}}, {"sample_time", 1.0}}));
   REQUIRE(coarse["warnings"].size() == 1);
   CHECK(coarse["warnings"][0]["message"].get<std::string>().find("more than pi/2 in one sample") != std::string::npos);
   // The built-in kinds preview too (the dashboard draws any kind), with no warnings.
@@ -128,7 +130,9 @@ TEST_CASE("every invalid waypoint field is a 400 naming it, and its index") {
       {{{"trajectory", {{"kind", "spline"}}}}, "trajectory.kind",
        "must be one of \"paper\", \"circle\", \"figure_eight\", \"waypoints\""},
       {with({{"duration", 0}}), "trajectory.duration", "must be greater than 0"},
-      {with({{"speed", 1e-6}}), "trajectory.duration", "samples"},  // a 3e6 s path: over 100 000 samples
+      // The default duration, the last knot, is then 3.3e6 s.
+      {with({{"speed", 1e-6}}), "trajectory.duration", "at most 1000000, got 3280624.8"},
+      {with({{"speed", 5e-5}}), "trajectory.duration", "must give between 1 and 100000 samples, got 164031"},
   };
   for (const Case& c : cases) {
     CAPTURE(c.body.dump());

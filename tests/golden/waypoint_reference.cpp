@@ -23,6 +23,7 @@
 #include "cdnc/feasibility.hpp"
 #include "cdnc/reference.hpp"
 #include "cdnc/reference_steps.hpp"
+#include "cdnc/simulation.hpp"
 #include "cdnc/waypoints.hpp"
 
 using nlohmann::json;
@@ -117,9 +118,27 @@ int bench() {
       return {std::chrono::duration<double, std::milli>(wall).count(), static_cast<double>(cpu.tv_sec) * 1e3 + static_cast<double>(cpu.tv_nsec) * 1e-6};
     }
   };
-  std::vector<double> build, sample, total, total_cpu, paper;
+  std::vector<double> build, sample, total, total_cpu, paper, grid_cpu, paper_grid_cpu;
   double sink = 0;
+  // What a run pays: validate() and make_run_grid() (the reference with the online horizon,
+  // the warnings and the disturbance table), a waypoint configuration against the paper's.
+  Config waypoints;
+  waypoints.trajectory.kind = TrajectoryKind::waypoints;
+  waypoints.trajectory.waypoints = path;
+  waypoints.trajectory.duration = samples * sample_time;
+  Config builtin_config;
+  builtin_config.trajectory.duration = samples * sample_time;
   for (int rep = 0; rep < 31; ++rep) {
+    const Clock g0 = Clock::now();
+    validate(waypoints);
+    const RunGrid grid = make_run_grid(waypoints, waypoints.tuning.horizon);
+    const Clock g1 = Clock::now();
+    validate(builtin_config);
+    const RunGrid builtin_grid = make_run_grid(builtin_config, builtin_config.tuning.horizon);
+    const Clock g2 = Clock::now();
+    sink += grid.reference.x.back() + builtin_grid.reference.x.back();
+    grid_cpu.push_back(g1.cpu - g0.cpu);
+    paper_grid_cpu.push_back(g2.cpu - g1.cpu);
     const Clock t0 = Clock::now();
     const WaypointSpline spline(path);
     const Clock t1 = Clock::now();
@@ -139,8 +158,13 @@ int bench() {
   }
   std::printf(
       "{\"points\": %d, \"samples\": %d, \"build_ms\": %.3f, \"sample_ms\": %.3f, \"total_ms\": %.3f, "
-      "\"total_cpu_ms\": %.3f, \"paper_reference_ms\": %.3f, \"check\": %.6g}\n",
-      kMaxWaypoints, samples, median(build), median(sample), median(total), median(total_cpu), median(paper), sink);
+      "\"total_cpu_ms\": %.3f, \"paper_reference_ms\": %.3f, \"run_grid_cpu_ms\": %.3f, "
+      "\"paper_run_grid_cpu_ms\": %.3f, \"added_to_a_run_cpu_ms\": %.3f, \"best_added_cpu_ms\": %.3f, \"check\": %.6g}\n",
+      kMaxWaypoints, samples, median(build), median(sample), median(total), median(total_cpu), median(paper),
+      median(grid_cpu), median(paper_grid_cpu), median(grid_cpu) - median(paper_grid_cpu),
+      *std::min_element(grid_cpu.begin(), grid_cpu.end()) -
+          *std::min_element(paper_grid_cpu.begin(), paper_grid_cpu.end()),
+      sink);
   return 0;
 }
 
