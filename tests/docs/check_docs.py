@@ -101,6 +101,8 @@ def main():
                    "bench/port_compare.py"):
         flags[os.path.basename(script)] = help_flags([sys.executable, os.path.join(root, script)])
     flags["check_baselines.py"] = {"--screen"}
+    # The waypoint bench (tests/golden/waypoint_reference.cpp) has one flag and no --help.
+    flags["cdnc_waypoint_reference"] = {"--bench"}
     # submit.sh passes sbatch's options on, and takes --wait itself.
     flags["submit.sh"] = set(SBATCH_FLAGS)
     anyone = set().union(*(f for f in flags.values() if f)) | set(SBATCH_FLAGS)

@@ -222,7 +222,7 @@ TEST_CASE("compare runs every kind on a waypoint path, each run with its warning
   }
 }
 
-TEST_CASE("a study on a user's path: base a waypoint path, varying initial_pose.*; or a done waypoint run") {
+TEST_CASE("a study on a user's path: a waypoint base varying initial_pose, and a done waypoint run as the base") {
   ServerProcess server;
   auto client = server.client();
   json study = {{"base", {{"trajectory", kLane}, {"controller", {{"kind", "kanayama"}}}}},

@@ -17,7 +17,7 @@ import urllib.request
 
 from . import errors
 from .events import parse_stream, typed_event
-from .models import Comparison, Controller, Result, Run, Study, Trial, _from
+from .models import Columns, Comparison, Controller, Result, Run, Study, Trial, _from
 
 DEFAULT_URL = "http://127.0.0.1:8080"
 
