@@ -117,3 +117,31 @@ TEST_CASE("the tuning-work cap counts what the run integrates") {
   c.tuning.mode = TuningMode::offline;
   CHECK(tuning_work(c) == doctest::Approx((20.0 * 26 + 1) * 300 * 10));
 }
+
+TEST_CASE("validate() checks a waypoint path with the rest, and each kind's fields only for that kind") {
+  Config c;
+  c.trajectory.kind = TrajectoryKind::waypoints;
+  CHECK_THROWS_WITH_AS(validate(c), doctest::Contains("trajectory.points must have 2 to 10000 points, got 0"),
+                       ConfigError);
+  c.trajectory.waypoints.points = {{0, 0}, {1, 0}, {1, 1}};
+  c.trajectory.duration = waypoint_duration(c.trajectory.waypoints);
+  CHECK(c.trajectory.duration == doctest::Approx(10.0));  // 2 m at 0.2 m/s
+  CHECK_NOTHROW(validate(c));
+  c.trajectory.named = {"points", "speed", "radius"};  // as a document that gave radius
+  try {
+    validate(c);
+    FAIL("radius accepted for waypoints");
+  } catch (const ConfigError& e) {
+    CHECK(e.field() == "trajectory.radius");
+    CHECK(std::string(e.what()).starts_with("trajectory.radius is not a field of trajectory.kind \"waypoints\""));
+  }
+  c.trajectory.kind = TrajectoryKind::circle;
+  c.trajectory.named = {"radius", "closed"};
+  CHECK_THROWS_WITH_AS(validate(c), doctest::Contains("trajectory.closed is not a field of trajectory.kind \"circle\""),
+                       ConfigError);
+  c.trajectory.named = {"radius", "period"};
+  CHECK_NOTHROW(validate(c));  // the path's fields, left over, are not looked at for a circle
+  CHECK(std::string(to_string(TrajectoryKind::waypoints)) == "waypoints");
+  for (const char* name : {"points", "times", "speed", "interpolation", "closed"}) CHECK(is_waypoint_field(name));
+  for (const char* name : {"radius", "amplitude", "period", "duration", "kind"}) CHECK(!is_waypoint_field(name));
+}
