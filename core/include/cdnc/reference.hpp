@@ -13,7 +13,8 @@ struct ReferencePoint {
   double y = 0;
 };
 
-//! The path's position at time t [s].
+//! The path's position at time t [s]. A waypoint path solves its spline on every call: for
+//! many times, sample a WaypointSpline (make_reference builds one per run).
 ReferencePoint reference_position(const TrajectoryParams& trajectory, double t);
 
 //! Columnar reference for samples k = 0 … size−1.
@@ -26,8 +27,9 @@ struct Reference {
   int size() const { return static_cast<int>(x.size()); }
 };
 
-//! The reference for `samples` samples; past the run's end the path's formula simply continues,
-//! so ask for N + horizon samples when predicting ahead.
+//! The reference for `samples` samples; past the run's end the path's formula simply continues
+//! (a closed waypoint path laps, an open one rests at its last point with PATHS.md's zero-step
+//! heading rule), so ask for N + horizon samples when predicting ahead.
 Reference make_reference(const TrajectoryParams& trajectory, const RobotParams& robot,
                          double sample_time, int samples);
 
