@@ -37,7 +37,9 @@ const char* kUsage = R"(usage:
                                     tune the controller by PSO (offline or online)
   cdnc compare [--threads N] [--simd PATH] FILE|-
                                     tune every controller kind on one configuration
-  cdnc config [--kind KIND]         print the default configuration (of a kind)
+  cdnc config [--kind KIND] [--trajectory PATH]
+                                    print the default configuration (of a kind; PATH
+                                    waypoints: a waypoint path's fields, on an example path)
   cdnc study [--shard I/N] [--threads N] FILE|-
                                     run a robustness study: one JSON line per trial
   cdnc study-summary                read trial lines on stdin, print the summary
@@ -305,14 +307,19 @@ int run(int argc, char** argv) {
   }
   if (command == "config") {
     ControllerKind kind = ControllerKind::cdnc;
+    std::optional<TrajectoryKind> trajectory;
     for (int i = 2; i < argc; ++i) {
       if (auto name = flag_value(argc, argv, i, "--kind", "cdnc, kanayama or ramsete")) {
         kind = io::kind_from_string(*name, "--kind");
+      } else if (auto path = flag_value(argc, argv, i, "--trajectory", "paper, circle, figure_eight or waypoints")) {
+        trajectory = io::trajectory_kind_from_string(*path, "--trajectory");
       } else {
         throw UsageError(std::string("unexpected argument ") + argv[i]);
       }
     }
-    std::cout << io::config_to_json(default_config(kind)).dump(2) << "\n";
+    Config config = default_config(kind);
+    if (trajectory) use_trajectory_kind(config, *trajectory);
+    std::cout << io::config_to_json(config).dump(2) << "\n";
     return 0;
   }
   if (command == "simulate" && argc == 3) {

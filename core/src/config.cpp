@@ -161,6 +161,13 @@ void use_kind(Config& config, ControllerKind kind) {
   config.pso.upper = controller_info(kind).upper;
 }
 
+void use_trajectory_kind(Config& config, TrajectoryKind kind) {
+  config.trajectory.kind = kind;
+  if (kind != TrajectoryKind::waypoints) return;
+  config.trajectory.waypoints = example_waypoint_path();
+  config.trajectory.duration = waypoint_duration(config.trajectory.waypoints);
+}
+
 Config default_config(ControllerKind kind) {
   Config config;
   use_kind(config, kind);

@@ -178,6 +178,12 @@ void solve_second_derivatives(const std::vector<double>& t, std::vector<std::arr
 
 }  // namespace
 
+WaypointPath example_waypoint_path() {
+  WaypointPath path;
+  path.points = {{0, 0}, {2, 0}, {3, 0.75}, {4, 1.5}, {6, 1.5}};
+  return path;
+}
+
 void validate_waypoints(const WaypointPath& path) { checked_knots(path); }
 
 std::vector<double> waypoint_knots(const WaypointPath& path) {

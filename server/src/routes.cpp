@@ -37,14 +37,6 @@ json optional_group(const Run& run) {
 
 json optional_label(const Run& run) { return run.label().empty() ? json(nullptr) : json(run.label()); }
 
-//! GET /api/config?trajectory=waypoints: examples/paths/lane-change.csv, so that the document
-//! shows every field of the kind and runs as it is.
-WaypointPath example_waypoints() {
-  WaypointPath path;
-  path.points = {{0, 0}, {2, 0}, {3, 0.75}, {4, 1.5}, {6, 1.5}};
-  return path;
-}
-
 }  // namespace
 
 json run_summary(const Run& run) {
@@ -494,15 +486,11 @@ std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManage
   add("GET", "/api/config", {"kind", "trajectory"}, [](const httplib::Request& req, httplib::Response& res) {
     const ControllerKind kind =
         req.has_param("kind") ? io::kind_from_string(req.get_param_value("kind"), "kind") : ControllerKind::cdnc;
-    Config config = default_config(kind);
+    Config defaults = default_config(kind);
     if (req.has_param("trajectory")) {
-      config.trajectory.kind = io::trajectory_kind_from_string(req.get_param_value("trajectory"), "trajectory");
-      if (config.trajectory.kind == TrajectoryKind::waypoints) {
-        config.trajectory.waypoints = example_waypoints();
-        config.trajectory.duration = waypoint_duration(config.trajectory.waypoints);
-      }
+      use_trajectory_kind(defaults, io::trajectory_kind_from_string(req.get_param_value("trajectory"), "trajectory"));
     }
-    send_json(res, 200, io::config_to_json(config));
+    send_json(res, 200, io::config_to_json(defaults));
   });
 
   // The reference of a configuration (usually just its trajectory) and its warnings, no run.

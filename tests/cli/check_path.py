@@ -107,6 +107,14 @@ check("compare on a too fast waypoint path: every kind ran, with the wheel warni
       and any("on the right wheel" in w["message"] or "on the left wheel" in w["message"] for w in doc["warnings"]),
       out.stdout[:300] + out.stderr)
 
+out = run(["config", "--trajectory", "waypoints"])
+doc = json.loads(out.stdout) if out.returncode == 0 else {}
+check("config --trajectory waypoints: the kind's fields on the lane change, a document that runs",
+      out.returncode == 0 and doc["trajectory"]["points"][-1] == [6.0, 1.5] and "radius" not in doc["trajectory"]
+      and run(["simulate", "-"], json.dumps({**doc, "weights": [0.0] * 17})).returncode == 0, out.stderr)
+out = run(["config", "--trajectory", "spiral"])
+check("config --trajectory spiral exits 2", out.returncode == 2 and "--trajectory must be one of" in out.stderr, out.stderr)
+
 # Existing kinds: no warnings, and the document of the paper's run keeps radius & co.
 out = run(["simulate", "-"], json.dumps({"controller": {"kind": "kanayama"}}))
 check("the paper's reference has no warnings", out.returncode == 0 and json.loads(out.stdout)["warnings"] == [])

@@ -129,6 +129,10 @@ struct Config {
 //! Sets controller.kind and the PSO box to that kind's default box.
 void use_kind(Config& config, ControllerKind kind);
 
+//! Sets trajectory.kind; for waypoints also example_waypoint_path() and its duration (a waypoint
+//! path has no default points): the defaults GET /api/config?trajectory= and cdnc config show.
+void use_trajectory_kind(Config& config, TrajectoryKind kind);
+
 //! The default configuration for a kind (its box filled in).
 Config default_config(ControllerKind kind);
 

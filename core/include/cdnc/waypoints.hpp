@@ -37,6 +37,11 @@ struct WaypointPath {
   bool closed = false; ///< true: returns to P_0 at the last knot T and repeats with period T
 };
 
+//! An example path, examples/paths/lane-change.csv (open, by speed): what
+//! `GET /api/config?trajectory=waypoints` and `cdnc config --trajectory waypoints` fill in, as a
+//! waypoint path has no default points.
+WaypointPath example_waypoint_path();
+
 //! Throws ConfigError for the first invalid field; the field names the index of a bad point or
 //! time (`trajectory.points[3]`, `trajectory.times[2]`) and the message the value and the rule.
 void validate_waypoints(const WaypointPath& path);
