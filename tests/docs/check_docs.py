@@ -133,8 +133,8 @@ def main():
 
         for code in code_texts(text):
             owner = None
-            if re.match(r"\s*(\$ )?(%s)\b" % "|".join(EXTERNAL_TOOLS), code):
-                pass  # another program's flags
+            if re.match(r"\s*(\$ )?(%s)\b" % "|".join(EXTERNAL_TOOLS), code) or "build/tests/" in code:
+                pass  # another program's flags, or a test program's (doctest's, a golden driver's)
             elif re.search(r"\bcdnc_bench\b", code):
                 owner = "bench"
             elif re.search(r"\bcdnc-server\b|scripts/run\.sh", code):
