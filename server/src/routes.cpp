@@ -216,6 +216,10 @@ Handler guarded(Handler handler, std::vector<std::string> query) {
       // a number it cannot hold (1e999), which is malformed input all the same.
       send_error(res, 400, std::string("malformed JSON: ") + e.what());
     } catch (const QueueFull& e) {
+      res.set_header("Retry-After", std::to_string(kRetryAfterSeconds));
+      send_error(res, 503, e.what());
+    } catch (const ShuttingDown& e) {
+      res.set_header("Retry-After", std::to_string(kRetryAfterSeconds));
       send_error(res, 503, e.what());
     } catch (const StoreError& e) {
       spdlog::error("{} {}: {}", req.method, req.path, e.what());
@@ -264,7 +268,7 @@ bool take_stream_slot(httplib::Response& res, const ServerConfig& config,
   // back rather than left waiting.
   if (open_streams.fetch_add(1) < config.max_streams) return true;
   --open_streams;
-  res.set_header("Retry-After", "5");
+  res.set_header("Retry-After", std::to_string(kRetryAfterSeconds));
   send_error(res, 503, "too many open event streams and long polls (the limit is " +
                            std::to_string(config.max_streams) + "); retry later");
   return false;

@@ -130,6 +130,9 @@ void serve_event_log(httplib::Response& res, std::shared_ptr<const void> owner, 
                      std::string name, std::uint64_t cursor, const ServerConfig& config,
                      std::atomic<int>& open_streams, bool only_status = false);
 
+//! What a 503 asks the client to wait (a full queue, a stopping server, too many streams) [s].
+inline constexpr int kRetryAfterSeconds = 5;
+
 //! The whole message of a 500: what went wrong goes to the log, not to the client.
 inline constexpr const char* kInternalErrorMessage = "internal error (the server log has the details)";
 

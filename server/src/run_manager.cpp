@@ -254,7 +254,7 @@ std::vector<std::shared_ptr<Run>> RunManager::submit_group_impl(const std::vecto
   std::vector<std::shared_ptr<Run>> runs;
   {
     std::lock_guard lock(mutex_);
-    if (stopping_) throw std::runtime_error("the server is shutting down");
+    if (stopping_) throw ShuttingDown();
     if (static_cast<int>(queue_.size() + configs.size()) > config_.max_queued_runs) {
       const std::string group_size =
           configs.size() > 1 ? ", and this group needs " + std::to_string(configs.size()) : std::string();
@@ -399,7 +399,7 @@ void RunManager::begin_stop() {
 void RunManager::submit_work(std::shared_ptr<QueuedWork> work) {
   {
     std::lock_guard lock(mutex_);
-    if (stopping_) throw std::runtime_error("the server is shutting down");
+    if (stopping_) throw ShuttingDown();
     if (static_cast<int>(queue_.size()) >= config_.max_queued_runs) {
       throw QueueFull("too many queued runs and studies (at most " +
                       std::to_string(config_.max_queued_runs) + "); try again when one has started");

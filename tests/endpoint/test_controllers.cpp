@@ -256,6 +256,7 @@ TEST_CASE("POST /api/compare is 503 and starts none when the queue cannot take a
   auto result = client->Post("/api/compare", long_paced().dump(), "application/json");
   REQUIRE(result);
   CHECK(result->status == 503);
+  CHECK(result->get_header_value("Retry-After") == "5");  // a client may come back
   CHECK(body_json(result)["error"].get<std::string>().find("queued") != std::string::npos);
   CHECK(body_json(client->Get("/api/runs"))["runs"].size() == 1);  // only the running one
   CHECK(server.stop(SIGTERM, 2s));

@@ -159,6 +159,13 @@ class QueueFull : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+//! A submission after the server began to stop: a 503 the client may retry (elsewhere, or once
+//! the service is back), not an internal error.
+class ShuttingDown : public std::runtime_error {
+ public:
+  ShuttingDown() : std::runtime_error("the server is shutting down") {}
+};
+
 class RunManager {
  public:
   //! Takes the runs of `store` over: queued or running ones (the previous process did not
