@@ -10,3 +10,9 @@ add_test(NAME docs.check
   COMMAND ${CDNC_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_docs.py ${PROJECT_SOURCE_DIR}
           $<TARGET_FILE:cdnc> $<TARGET_FILE:cdnc-server> ${docs_bench} ${PROJECT_SOURCE_DIR}/web)
 set_tests_properties(docs.check PROPERTIES LABELS docs TIMEOUT 60)
+
+# The README's Python block and its curl examples with a stated answer, run against the server.
+add_test(NAME docs.readme
+  COMMAND ${CDNC_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_readme.py ${PROJECT_SOURCE_DIR}
+          $<TARGET_FILE:cdnc-server> ${PROJECT_SOURCE_DIR}/web)
+set_tests_properties(docs.readme PROPERTIES LABELS docs TIMEOUT 120)
