@@ -233,7 +233,7 @@ int main(int argc, char** argv) {
   try {
     return run(argc, argv);
   } catch (const cdnc::ConfigError& e) {
-    std::cerr << "cdnc: " << e.what() << "\n";  // the message names the field
+    for (const cdnc::FieldError& f : e.errors()) std::cerr << "cdnc: " << f.message << "\n";  // each names its field
   } catch (const UsageError& e) {
     std::cerr << "cdnc: " << e.what() << "\n\n" << kUsage;
   } catch (const std::exception& e) {

@@ -15,33 +15,56 @@ std::string indexed(const std::string& field, int index) {
   return field + "[" + std::to_string(index) + "]";
 }
 
-void require_finite(const std::string& field, double value) {
-  if (!std::isfinite(value)) throw ConfigError(field, field + " must be a finite number, got " + format(value));
-}
-
-//! lo < value ≤ hi.
-void require_positive_at_most(const std::string& field, double value, double hi) {
-  require_finite(field, value);
-  if (!(value > 0 && value <= hi)) {
-    throw ConfigError(field, field + " must be greater than 0 and at most " + format(hi) + ", got " +
-                                 format(value));
+//! Collects every rule a configuration breaks, so that one answer names them all. A field is
+//! reported once: its first broken rule.
+class Checks {
+ public:
+  void fail(const std::string& field, std::string message) {
+    for (const FieldError& e : errors_) {
+      if (e.field == field) return;
+    }
+    errors_.push_back({field, std::move(message)});
   }
-}
 
-void require_between(const std::string& field, double value, double lo, double hi) {
-  require_finite(field, value);
-  if (!(value >= lo && value <= hi)) {
-    throw ConfigError(field, field + " must be between " + format(lo) + " and " + format(hi) +
-                                 ", got " + format(value));
+  bool finite(const std::string& field, double value) {
+    if (std::isfinite(value)) return true;
+    fail(field, field + " must be a finite number, got " + format(value));
+    return false;
   }
-}
 
-void require_int_between(const std::string& field, int value, int lo, int hi) {
-  if (value < lo || value > hi) {
-    throw ConfigError(field, field + " must be between " + std::to_string(lo) + " and " +
-                                 std::to_string(hi) + ", got " + std::to_string(value));
+  //! 0 < value ≤ hi; true when it is.
+  bool positive_at_most(const std::string& field, double value, double hi) {
+    if (!finite(field, value)) return false;
+    if (value > 0 && value <= hi) return true;
+    fail(field, field + " must be greater than 0 and at most " + format(hi) + ", got " + format(value));
+    return false;
   }
-}
+
+  //! lo ≤ value ≤ hi; true when it is. `subject` is how the message names the field.
+  bool between(const std::string& field, double value, double lo, double hi,
+               const std::string& subject = {}) {
+    const std::string& who = subject.empty() ? field : subject;
+    if (!std::isfinite(value)) {
+      fail(field, who + " must be a finite number, got " + format(value));
+      return false;
+    }
+    if (value >= lo && value <= hi) return true;
+    fail(field, who + " must be between " + format(lo) + " and " + format(hi) + ", got " + format(value));
+    return false;
+  }
+
+  void int_between(const std::string& field, int value, int lo, int hi) {
+    if (value < lo || value > hi) {
+      fail(field, field + " must be between " + std::to_string(lo) + " and " + std::to_string(hi) +
+                      ", got " + std::to_string(value));
+    }
+  }
+
+  std::vector<FieldError> take() { return std::move(errors_); }
+
+ private:
+  std::vector<FieldError> errors_;
+};
 
 }  // namespace
 
@@ -60,76 +83,90 @@ double tuning_work(const Config& config) {
   return (evaluations + 1.0) * samples * config.substeps;
 }
 
-void validate(const Config& c) {
+std::vector<FieldError> validation_errors(const Config& c) {
+  Checks check;
   const RobotParams& r = c.robot;
-  require_positive_at_most("robot.wheel_radius", r.wheel_radius, 10.0);
-  require_positive_at_most("robot.track_width", r.track_width, 100.0);
-  require_positive_at_most("robot.mass", r.mass, 1e6);
-  require_positive_at_most("robot.inertia", r.inertia, 1e6);
-  require_positive_at_most("robot.max_wheel_speed", r.max_wheel_speed, 1e4);
+  check.positive_at_most("robot.wheel_radius", r.wheel_radius, 10.0);
+  check.positive_at_most("robot.track_width", r.track_width, 100.0);
+  check.positive_at_most("robot.mass", r.mass, 1e6);
+  check.positive_at_most("robot.inertia", r.inertia, 1e6);
+  check.positive_at_most("robot.max_wheel_speed", r.max_wheel_speed, 1e4);
 
   const TrajectoryParams& p = c.trajectory;
-  require_positive_at_most("trajectory.radius", p.radius, 1e4);
-  require_positive_at_most("trajectory.amplitude", p.amplitude, 1e4);
-  require_positive_at_most("trajectory.period", p.period, 1e6);
-  require_positive_at_most("trajectory.duration", p.duration, 1e6);
+  check.positive_at_most("trajectory.radius", p.radius, 1e4);
+  check.positive_at_most("trajectory.amplitude", p.amplitude, 1e4);
+  check.positive_at_most("trajectory.period", p.period, 1e6);
+  const bool duration_ok = check.positive_at_most("trajectory.duration", p.duration, 1e6);
 
-  require_positive_at_most("sample_time", c.sample_time, 60.0);
-  require_int_between("substeps", c.substeps, 1, 1000);
+  const bool sample_time_ok = check.positive_at_most("sample_time", c.sample_time, 60.0);
+  check.int_between("substeps", c.substeps, 1, 1000);
   const double samples = std::round(p.duration / c.sample_time);
-  if (samples < 1 || samples > kMaxSamples) {
-    throw ConfigError("trajectory.duration",
-                      "trajectory.duration / sample_time must give between 1 and " +
-                          std::to_string(kMaxSamples) + " samples, got " + format(samples));
-  }
-  if (samples * c.substeps > kMaxSimulationSubsteps) {
-    throw ConfigError("substeps", "samples × substeps must be at most " +
-                                      format(kMaxSimulationSubsteps) + ", got " +
-                                      format(samples * c.substeps));
+  if (!duration_ok || !sample_time_ok) {
+    // The sample count follows from two numbers already reported.
+  } else if (!(samples >= 1 && samples <= kMaxSamples)) {
+    check.fail("trajectory.duration", "trajectory.duration / sample_time must give between 1 and " +
+                                          std::to_string(kMaxSamples) + " samples, got " + format(samples));
+  } else if (samples * c.substeps > kMaxSimulationSubsteps) {
+    check.fail("substeps", "samples × substeps must be at most " + format(kMaxSimulationSubsteps) +
+                               ", got " + format(samples * c.substeps));
   }
 
-  require_between("initial_pose.x", c.initial_pose.x, -1e6, 1e6);
-  require_between("initial_pose.y", c.initial_pose.y, -1e6, 1e6);
-  require_between("initial_pose.theta", c.initial_pose.theta, -1e3, 1e3);
-  require_between("disturbance.amplitude", c.disturbance.amplitude, -100.0, 100.0);
-  require_between("disturbance.frequency", c.disturbance.frequency, -1e4, 1e4);
-  require_positive_at_most("controller.torque_limit", c.controller.torque_limit, 1e6);
+  check.between("initial_pose.x", c.initial_pose.x, -1e6, 1e6);
+  check.between("initial_pose.y", c.initial_pose.y, -1e6, 1e6);
+  check.between("initial_pose.theta", c.initial_pose.theta, -1e3, 1e3);
+  check.between("disturbance.amplitude", c.disturbance.amplitude, -100.0, 100.0);
+  check.between("disturbance.frequency", c.disturbance.frequency, -1e4, 1e4);
+  check.positive_at_most("controller.torque_limit", c.controller.torque_limit, 1e6);
 
   const PsoParams& s = c.pso;
-  require_int_between("pso.particles", s.particles, 1, 1000);
-  require_int_between("pso.iterations", s.iterations, 1, 10000);
-  require_between("pso.inertia", s.inertia, 0.0, 2.0);
-  require_between("pso.c1", s.c1, 0.0, 10.0);
-  require_between("pso.c2", s.c2, 0.0, 10.0);
-  require_positive_at_most("pso.velocity_clamp", s.velocity_clamp, 10.0);
-  require_parameter_count("pso.lower", c.controller.kind, s.lower.size());
-  require_parameter_count("pso.upper", c.controller.kind, s.upper.size());
-  for (int i = 0; i < s.lower.size(); ++i) {
-    require_between(indexed("pso.lower", i), s.lower[i], -1e3, 1e3);
-    require_between(indexed("pso.upper", i), s.upper[i], -1e3, 1e3);
-    if (s.lower[i] > s.upper[i]) {
-      throw ConfigError(indexed("pso.upper", i),
-                        indexed("pso.upper", i) + " must be at least pso.lower[" + std::to_string(i) +
-                            "] = " + format(s.lower[i]) + ", got " + format(s.upper[i]));
+  check.int_between("pso.particles", s.particles, 1, 1000);
+  check.int_between("pso.iterations", s.iterations, 1, 10000);
+  check.between("pso.inertia", s.inertia, 0.0, 2.0);
+  check.between("pso.c1", s.c1, 0.0, 10.0);
+  check.between("pso.c2", s.c2, 0.0, 10.0);
+  check.positive_at_most("pso.velocity_clamp", s.velocity_clamp, 10.0);
+  const ControllerInfo& info = controller_info(c.controller.kind);
+  const int count = parameter_count(c.controller.kind);
+  for (const auto* bound : {"pso.lower", "pso.upper"}) {
+    const int size = std::string(bound) == "pso.lower" ? s.lower.size() : s.upper.size();
+    if (size != count) {
+      check.fail(bound, std::string(bound) + " must have " + std::to_string(count) +
+                            " values for controller.kind " + to_string(c.controller.kind) +
+                            ", got " + std::to_string(size));
+    }
+  }
+  const int common = std::min({count, static_cast<int>(s.lower.size()), static_cast<int>(s.upper.size())});
+  for (int i = 0; i < common; ++i) {
+    // The form shows the box as one row per parameter: its name is what the user looks for.
+    const std::string name(info.parameters[i]);
+    const std::string lower = indexed("pso.lower", i), upper = indexed("pso.upper", i);
+    const bool lower_ok = check.between(lower, s.lower[i], -1e3, 1e3, name + "'s lower bound (" + lower + ")");
+    const bool upper_ok = check.between(upper, s.upper[i], -1e3, 1e3, name + "'s upper bound (" + upper + ")");
+    if (lower_ok && upper_ok && s.lower[i] > s.upper[i]) {
+      check.fail(upper, name + "'s upper bound (" + upper + ") must be at least its lower bound " +
+                            format(s.lower[i]) + ", got " + format(s.upper[i]));
     }
   }
 
   const TuningParams& t = c.tuning;
-  require_int_between("tuning.horizon", t.horizon, 1, 1000);
-  require_int_between("tuning.warmup_iterations", t.warmup_iterations, 1, 100000);
-  require_between("tuning.terminal_weight", t.terminal_weight, 0.0, 1e6);
-  if (!(t.discount > 0 && t.discount <= 1)) {
-    throw ConfigError("tuning.discount",
-                      "tuning.discount must be greater than 0 and at most 1, got " + format(t.discount));
-  }
-  require_positive_at_most("tuning.first_weight", t.first_weight, 1e6);
+  check.int_between("tuning.horizon", t.horizon, 1, 1000);
+  check.int_between("tuning.warmup_iterations", t.warmup_iterations, 1, 100000);
+  check.between("tuning.terminal_weight", t.terminal_weight, 0.0, 1e6);
+  check.positive_at_most("tuning.discount", t.discount, 1.0);
+  check.positive_at_most("tuning.first_weight", t.first_weight, 1e6);
   for (int i = 0; i < kCostTerms; ++i) {
-    require_between(indexed("tuning.horizon_cost_weights", i), t.horizon_cost_weights[i], 0.0, 1e6);
+    check.between(indexed("tuning.horizon_cost_weights", i), t.horizon_cost_weights[i], 0.0, 1e6);
   }
   for (int i = 0; i < kCostTerms; ++i) {
-    require_between(indexed("tuning.cost_weights", i), t.cost_weights[i], 0.0, 1e6);
+    check.between(indexed("tuning.cost_weights", i), t.cost_weights[i], 0.0, 1e6);
   }
-  require_between("scorecard.settle_time", c.scorecard.settle_time, 0.0, 1e6);
+  check.between("scorecard.settle_time", c.scorecard.settle_time, 0.0, 1e6);
+  return check.take();
+}
+
+void validate(const Config& config) {
+  auto errors = validation_errors(config);
+  if (!errors.empty()) throw ConfigError(std::move(errors));
 }
 
 void require_parameter_count(const std::string& field, ControllerKind kind, int count) {

@@ -76,16 +76,23 @@ Weights read_parameters(const json& value, const std::string& field, ControllerK
 void read_object(const json& object, const std::string& path, const FieldTable& table,
                  const std::vector<std::string>& extra_keys = {}) {
   if (!object.is_object()) wrong_type(path.empty() ? "the document" : path, "an object", object);
+  // Every field is read, so that one answer names every bad one.
+  std::vector<FieldError> errors;
   for (const auto& [key, value] : object.items()) {
     const std::string field = join(path, key);
     if (const auto reader = table.find(key); reader != table.end()) {
-      reader->second(value, field);
+      try {
+        reader->second(value, field);
+      } catch (const ConfigError& e) {
+        errors.insert(errors.end(), e.errors().begin(), e.errors().end());
+      }
     } else if (std::find(extra_keys.begin(), extra_keys.end(), key) == extra_keys.end()) {
       std::string known;
       for (const auto& entry : table) known += (known.empty() ? "" : ", ") + entry.first;
-      throw ConfigError(field, "unknown field " + field + " (known here: " + known + ")");
+      errors.push_back({field, "unknown field " + field + " (known here: " + known + ")"});
     }
   }
+  if (!errors.empty()) throw ConfigError(std::move(errors));
 }
 
 FieldReader number_into(double& target) {
@@ -345,8 +352,18 @@ json parse_document(std::string_view text) {
 
 Config config_from_json(const json& doc, const std::vector<std::string>& extra_keys) {
   Config config;
-  read_config(doc, config, extra_keys);
-  validate(config);
+  std::vector<FieldError> errors;
+  try {
+    read_config(doc, config, extra_keys);
+  } catch (const ConfigError& e) {
+    errors = e.errors();
+  }
+  // A field that could not be read kept its default; the rules are checked on the others too.
+  for (FieldError& e : validation_errors(config)) {
+    const bool known = std::any_of(errors.begin(), errors.end(), [&](const FieldError& r) { return r.field == e.field; });
+    if (!known) errors.push_back(std::move(e));
+  }
+  if (!errors.empty()) throw ConfigError(std::move(errors));
   return config;
 }
 

@@ -83,7 +83,11 @@ void read_base(const json& base, Study& study, bool weights_optional) {
     study.base = request.config;
     study.weights = *request.weights;
   } catch (const ConfigError& e) {
-    throw ConfigError(e.field().empty() ? "base" : "base." + e.field(), "base." + std::string(e.what()));
+    std::vector<FieldError> errors;
+    for (const FieldError& f : e.errors()) {
+      errors.push_back({f.field.empty() ? "base" : "base." + f.field, "base." + f.message});
+    }
+    throw ConfigError(std::move(errors));
   }
 }
 

@@ -162,7 +162,7 @@ Handler guarded(Handler handler) {
     try {
       handler(req, res);
     } catch (const ConfigError& e) {
-      send_error(res, 400, e.what(), e.field());
+      send_config_error(res, e);
     } catch (const json::exception& e) {
       // parse_document reports syntax errors as ConfigError; nlohmann throws out_of_range for
       // a number it cannot hold (1e999), which is malformed input all the same.
@@ -337,6 +337,14 @@ void send_error(httplib::Response& res, int status, const std::string& message,
                 const std::string& field) {
   send_json(res, status,
             json{{"error", message}, {"field", field.empty() ? json(nullptr) : json(field)}});
+}
+
+void send_config_error(httplib::Response& res, const ConfigError& e) {
+  const auto field_or_null = [](const std::string& f) { return f.empty() ? json(nullptr) : json(f); };
+  json errors = json::array();
+  for (const FieldError& f : e.errors()) errors.push_back({{"field", field_or_null(f.field)}, {"message", f.message}});
+  // error/field repeat the first entry for clients that read one.
+  send_json(res, 400, json{{"error", e.what()}, {"field", field_or_null(e.field())}, {"errors", std::move(errors)}});
 }
 
 std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManager& runs,

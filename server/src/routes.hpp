@@ -97,4 +97,8 @@ inline constexpr const char* kInternalErrorMessage = "internal error (the server
 void send_error(httplib::Response& res, int status, const std::string& message,
                 const std::string& field = {});
 
+//! A 400 naming every invalid field: {"error", "field"} of the first (for clients that read one)
+//! and "errors": [{"field", "message"}] with all of them.
+void send_config_error(httplib::Response& res, const ConfigError& e);
+
 }  // namespace cdnc::server

@@ -27,6 +27,12 @@ void check_error(const httplib::Result& result, const Expected& expected) {
   CHECK_FALSE(doc["error"].get<std::string>().empty());
   CHECK(doc.contains("field"));
   CHECK(doc["field"] == expected.field);
+  if (doc.contains("errors")) {  // every invalid field; the first is error/field
+    REQUIRE(doc["errors"].is_array());
+    REQUIRE_FALSE(doc["errors"].empty());
+    CHECK(doc["errors"][0]["field"] == doc["field"]);
+    CHECK(doc["errors"][0]["message"] == doc["error"]);
+  }
 }
 
 json with_weights(std::size_t count) {
@@ -123,6 +129,45 @@ TEST_CASE("bad configurations are 400 with the dotted field") {
                               httplib::Headers{{"Last-Event-ID", "abc"}});
     check_error(result, {400, "Last-Event-ID"});
   }
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("a 400 names every invalid field at once, the first as error and field") {
+  ServerProcess server;
+  auto client = server.client();
+  // Two out of range, one of the wrong type, one unknown, one inverted box bound.
+  const auto result = client->Post(
+      "/api/runs",
+      R"({"robot": {"mass": -5, "inertia": "abc"}, "pso": {"particles": 0, "lower": [5, -3, -3, -3, -3, -3, -3, -3, -3, -3, -3, -3, -3, -3, -3, 0, 0]}, "colour": 1})",
+      "application/json");
+  REQUIRE(result);
+  CHECK(result->status == 400);
+  const json doc = body_json(result);
+  REQUIRE(doc["errors"].is_array());
+  std::vector<std::string> fields;
+  for (const json& e : doc["errors"]) {
+    CHECK(e["message"].is_string());
+    fields.push_back(e["field"].get<std::string>());
+  }
+  // Read errors (type, unknown key) come first, by key; then the rules, in declaration order.
+  CHECK(fields == std::vector<std::string>{"colour", "robot.inertia", "robot.mass", "pso.particles", "pso.upper[0]"});
+  CHECK(doc["field"] == "colour");
+  CHECK(doc["error"] == doc["errors"][0]["message"]);
+  const std::string box = doc["errors"][4]["message"].get<std::string>();
+  CAPTURE(box);
+  CHECK(box.find("v11") == 0);  // named as the form's row, not only by its path
+  CHECK(box.find("pso.upper[0]") != std::string::npos);
+
+  // A study names them under base.
+  const auto study = client->Post(
+      "/api/studies", R"({"base": {"robot": {"mass": -5}, "pso": {"particles": 0}, "weights": [0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0]}})",
+      "application/json");
+  REQUIRE(study);
+  CHECK(study->status == 400);
+  const json sdoc = body_json(study);
+  REQUIRE(sdoc["errors"].size() == 2);
+  CHECK(sdoc["errors"][0]["field"] == "base.robot.mass");
+  CHECK(sdoc["errors"][1]["field"] == "base.pso.particles");
   CHECK(server.stop(SIGTERM, 2s));
 }
 

@@ -4,6 +4,7 @@
 #include <functional>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include "cdnc/config.hpp"
 
@@ -61,8 +62,8 @@ TEST_CASE("every validation message names the field, the value and the rule") {
       {"pso.c1", [](Config& c) { c.pso.c1 = 11; }, "pso.c1 must be between 0 and 10"},
       {"pso.c2", [](Config& c) { c.pso.c2 = nan; }, "pso.c2 must be a finite number"},
       {"pso.velocity_clamp", [](Config& c) { c.pso.velocity_clamp = 0; }, "pso.velocity_clamp must be greater than 0"},
-      {"pso.lower[3]", [](Config& c) { c.pso.lower[3] = inf; }, "pso.lower[3] must be a finite number"},
-      {"pso.upper[2]", [](Config& c) { c.pso.upper[2] = -4; }, "pso.upper[2] must be at least pso.lower[2] = -3, got -4"},
+      {"pso.lower[3]", [](Config& c) { c.pso.lower[3] = inf; }, "v24's lower bound (pso.lower[3]) must be a finite number"},
+      {"pso.upper[2]", [](Config& c) { c.pso.upper[2] = -4; }, "v13's upper bound (pso.upper[2]) must be at least its lower bound -3, got -4"},
       {"robot.wheel_radius", [](Config& c) { c.robot.wheel_radius = 0; }, "robot.wheel_radius must be greater than 0 and at most 10, got 0"},
       {"robot.track_width", [](Config& c) { c.robot.track_width = -1; }, "robot.track_width must be greater than 0"},
       {"robot.mass", [](Config& c) { c.robot.mass = -1; }, "robot.mass must be greater than 0 and at most 1000000, got -1"},
@@ -96,7 +97,7 @@ TEST_CASE("every validation message names the field, the value and the rule") {
       {"pso.iterations", [](Config& c) { c.pso.particles = 1000; c.pso.iterations = 1000; }, "the cap is"},
       {"pso.lower", [](Config& c) { c.controller.kind = ControllerKind::kanayama; }, "pso.lower must have 5 values for controller.kind kanayama, got 17"},
       {"pso.upper", [](Config& c) { use_kind(c, ControllerKind::ramsete); c.pso.upper = Weights{1, 1, 1}; }, "pso.upper must have 4 values for controller.kind ramsete, got 3"},
-      {"pso.upper[1]", [](Config& c) { use_kind(c, ControllerKind::ramsete); c.pso.upper[1] = -1; }, "pso.upper[1] must be at least pso.lower[1] = 0, got -1"},
+      {"pso.upper[1]", [](Config& c) { use_kind(c, ControllerKind::ramsete); c.pso.upper[1] = -1; }, "zeta's upper bound (pso.upper[1]) must be at least its lower bound 0, got -1"},
       {"scorecard.settle_time", [](Config& c) { c.scorecard.settle_time = nan; }, "scorecard.settle_time must be a finite number"},
       {"scorecard.settle_time", [](Config& c) { c.scorecard.settle_time = 2e6; }, "scorecard.settle_time must be between 0 and 1000000, got 2000000"},
   };
@@ -108,6 +109,30 @@ TEST_CASE("every validation message names the field, the value and the rule") {
     CHECK(field == test.field);
     CHECK(message.find(test.message) != std::string::npos);
   }
+}
+
+TEST_CASE("validation reports every invalid field at once, each once, the first as field()") {
+  Config c;
+  c.robot.mass = -5;
+  c.pso.particles = 0;
+  c.pso.lower[0] = 5;  // above v11's upper bound 3
+  c.sample_time = 0;   // the sample count it spoils is not reported again
+  const std::vector<FieldError> errors = validation_errors(c);
+  REQUIRE(errors.size() == 4);
+  CHECK(errors[0].field == "robot.mass");
+  CHECK(errors[1].field == "sample_time");
+  CHECK(errors[2].field == "pso.particles");
+  CHECK(errors[3].field == "pso.upper[0]");
+  CHECK(errors[3].message == "v11's upper bound (pso.upper[0]) must be at least its lower bound 5, got 3");
+  try {
+    validate(c);
+    FAIL("validate accepted an invalid configuration");
+  } catch (const ConfigError& e) {
+    CHECK(e.field() == "robot.mass");
+    CHECK(std::string(e.what()) == errors[0].message);
+    CHECK(e.errors().size() == 4);
+  }
+  CHECK(validation_errors(Config{}).empty());
 }
 
 TEST_CASE("the tuning-work cap counts what the run integrates") {

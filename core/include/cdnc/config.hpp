@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "cdnc/controller_kind.hpp"
 #include "cdnc/weights.hpp"
@@ -121,15 +122,27 @@ void use_kind(Config& config, ControllerKind kind);
 //! The default configuration for a kind (its box filled in).
 Config default_config(ControllerKind kind);
 
-//! Bad input: `field` is the dotted JSON path (`pso.particles`), `what()` names value and rule.
+//! One invalid field: its dotted JSON path (`pso.particles`, empty for the whole document) and a
+//! message naming value and rule.
+struct FieldError {
+  std::string field;
+  std::string message;
+};
+
+//! Bad input: every invalid field found at once (`errors()`, never empty); `field()` and
+//! `what()` are the first of them, for callers that report one.
 class ConfigError : public std::invalid_argument {
  public:
   ConfigError(std::string field, const std::string& message)
-      : std::invalid_argument(message), field_(std::move(field)) {}
-  const std::string& field() const { return field_; }
+      : std::invalid_argument(message), errors_{{std::move(field), message}} {}
+  //! `errors` must not be empty.
+  explicit ConfigError(std::vector<FieldError> errors)
+      : std::invalid_argument(errors.front().message), errors_(std::move(errors)) {}
+  const std::string& field() const { return errors_.front().field; }
+  const std::vector<FieldError>& errors() const { return errors_; }
 
  private:
-  std::string field_;
+  std::vector<FieldError> errors_;
 };
 
 //! Limits that keep one request from occupying the machine for hours.
@@ -147,7 +160,10 @@ double tuning_work(const Config& config);
 //! "weights must have 5 values for controller.kind kanayama, got 17".
 void require_parameter_count(const std::string& field, ControllerKind kind, int count);
 
-//! Throws ConfigError for the first field out of its range; the message names value and rule.
+//! Every field out of its range, in declaration order (empty when the configuration is valid).
+//! A box bound's message names the parameter (`v11`, `k_x`) as well as its path.
+std::vector<FieldError> validation_errors(const Config& config);
+//! Throws one ConfigError carrying every validation_errors() entry, if there is any.
 void validate(const Config& config);
 //! validate() plus the tuning-work cap.
 void validate_for_tuning(const Config& config);
