@@ -1,10 +1,15 @@
-// Thin client for cdnc-server's REST API (issue 3). Every error answer is JSON {error, field}.
+// Thin client for cdnc-server's REST API (issue 3). Every error answer is JSON {error, field}; a
+// 400 for invalid input also lists every invalid field in `errors: [{field, message}]`.
 
 export class ApiError extends Error {
   constructor(status, body) {
     super(body?.error ?? `HTTP ${status}`);
     this.status = status;
     this.field = body?.field ?? '';
+    //! Every invalid field (an older server names only the first).
+    this.errors = Array.isArray(body?.errors) && body.errors.length
+      ? body.errors.map((e) => ({ field: e.field ?? '', message: e.message ?? '' }))
+      : [{ field: this.field, message: this.message }];
   }
 }
 
@@ -25,7 +30,11 @@ async function request(method, path, body) {
 export const health = () => request('GET', '/api/health');
 export const defaultConfig = (kind) => request('GET', kind ? `/api/config?kind=${encodeURIComponent(kind)}` : '/api/config');
 export const controllers = () => request('GET', '/api/controllers');
-export const listRuns = (group) => request('GET', group != null ? `/api/runs?group=${encodeURIComponent(group)}` : '/api/runs');
+//! GET /api/runs, optionally of one compare group, with more filters (`label`, `status`) as given.
+export const listRuns = (group, filters = {}) => {
+  const query = new URLSearchParams(Object.entries({ ...(group != null ? { group } : {}), ...filters }).map(([k, v]) => [k, String(v)]));
+  return request('GET', query.size || [...query].length ? `/api/runs?${query}` : '/api/runs');
+};
 export const getRun = (id) => request('GET', `/api/runs/${encodeURIComponent(id)}`);
 export const startRun = (body) => request('POST', '/api/runs', body);
 //! One run per controller kind on the same settings: 201 {group, runs: [ids]}.

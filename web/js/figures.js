@@ -5,7 +5,8 @@
 // its reference orange dashed; the right wheel (τ_r, ω_R) green, the left wheel (τ_l, ω_L) purple,
 // their references the same hue dashed; the performance index red-brown.
 // Two to four runs (a comparison): one colour per RUN instead, the same in every figure and in the
-// scorecard (RUN_COLORS, by position in the list of shown runs). Within a run the left wheel is
+// scorecard and the exports (RUN_COLORS, by the run's colour slot: a run keeps its colour for as
+// long as it is shown, whatever is removed around it). Within a run the left wheel is
 // dashed; the reference, shared by runs that follow the same path, is grey and dotted.
 
 import uPlot from '../vendor/uPlot.esm.js';
@@ -21,6 +22,8 @@ export const COLOR = {
 //! colour-blind viewers too; Okabe–Ito's vermilion keeps clear of the single-run orange reference).
 export const RUN_COLORS = ['#1f6fb4', '#d55e00', '#1b9e57', '#8e44ad'];
 export const MAX_RUNS = RUN_COLORS.length;
+//! A shown run's colour: its slot (set by the page when the run is first shown), else its position.
+export const runColor = (run, index) => RUN_COLORS[run?.colorSlot ?? index] ?? RUN_COLORS[0];
 const REF_DASH = [7, 4];
 const MULTI_REF_DASH = [2, 3];
 const MULTI_REF_GREYS = ['#4b5563', '#9ca3af'];    // first / second reference of a figure
@@ -73,7 +76,7 @@ function referenceGroups(runs) {
     const c = run.config ?? {};
     const key = JSON.stringify([c.trajectory, c.sample_time, c.robot?.wheel_radius, c.robot?.track_width, c.initial_pose]);
     const g = groups.get(key);
-    if (!g) groups.set(key, { run, index });
+    if (!g) groups.set(key, { run, index, owner: run });   // owner: whose colour the reference takes
     else if (run.length > g.run.length) g.run = run;
   });
   return [...groups.values()];
@@ -166,6 +169,7 @@ class Figure {
       this.u.setData(d.data, d.resetScales ?? true);
     }
     this.afterData?.(this.u);
+    this.drawnRuns = (d.drawn ?? runs).filter((r) => r?.id);
     // For tests and the console: samples drawn of the current run, of the first overlay, of each.
     this.panel.dataset.points = String(d.points);
     this.panel.dataset.comparePoints = String(d.comparePoints ?? 0);
@@ -178,21 +182,38 @@ class Figure {
     this.panel.dataset.draws = String(this.draws);
   }
 
-  //! The chart as a PNG data URL: white background, title, canvas, and the legend (wrapped).
-  png(runsLabel) {
+  //! The runs this figure draws now (the swarm and weights figures: the current run only).
+  runsLabel() {
+    const runs = this.drawnRuns ?? [];
+    return runs.length > 1 ? `runs ${runs.map((r) => `${r.id} (${r.kind})`).join(', ')}`
+      : runs.length ? `run ${runs[0].id} (${runs[0].kind})` : '';
+  }
+
+  //! The chart as a PNG data URL: white background, the caption as on screen (its note too),
+  //! the runs it draws, the canvas, and the legend (wrapped).
+  png() {
     const u = this.u;
     const canvas = u.ctx.canvas;
     const dpr = canvas.width / u.width;
     const caption = this.panel.querySelector('figcaption')?.cloneNode(true);
+    const note = [...(caption?.querySelectorAll('.dim') ?? [])].map((n) => n.textContent.trim()).filter(Boolean).join(' ');
     caption?.querySelectorAll('.dim').forEach((n) => n.remove());
     const measure = document.createElement('canvas').getContext('2d');
     const titleFont = `600 ${13 * dpr}px system-ui, sans-serif`;
     measure.font = titleFont;
+    const runsLabel = this.runsLabel();
     // The title names the runs; when that is wider than the chart, the runs go on a second line.
     const caption1 = caption?.textContent.trim() ?? '';
     const oneLine = `${caption1}${runsLabel ? ` — ${runsLabel}` : ''}`;
-    const titleLines = measure.measureText(oneLine).width <= canvas.width - 16 * dpr ? [oneLine] : [caption1, runsLabel];
+    const titleLines = measure.measureText(oneLine).width <= canvas.width - 16 * dpr || !runsLabel ? [oneLine] : [caption1, runsLabel];
+    // The caption's note, wrapped to the width, in the legend's font.
     measure.font = `${12 * dpr}px system-ui, sans-serif`;
+    const noteLines = [];
+    for (const word of note.split(/\s+/).filter(Boolean)) {
+      const last = noteLines.length ? noteLines[noteLines.length - 1] : null;
+      if (last !== null && measure.measureText(`${last} ${word}`).width <= canvas.width - 16 * dpr) noteLines[noteLines.length - 1] = `${last} ${word}`;
+      else noteLines.push(word);
+    }
     // Lay the legend entries out in rows that fit the canvas width.
     const entries = [];
     let x = 8 * dpr, row = 0;
@@ -203,7 +224,7 @@ class Figure {
       entries.push({ s, i, x, row });
       x += w;
     });
-    const rowH = 18 * dpr, titleH = (8 + 18 * titleLines.length) * dpr;
+    const rowH = 18 * dpr, titleH = (8 + 18 * titleLines.length + 16 * noteLines.length) * dpr;
     const legendH = (row + 1) * rowH + 6 * dpr;
     const out = document.createElement('canvas');
     out.width = canvas.width;
@@ -214,6 +235,9 @@ class Figure {
     g.fillStyle = '#1d2330';
     g.font = titleFont;
     titleLines.forEach((line, i) => g.fillText(line, 8 * dpr, (18 + 18 * i) * dpr));
+    g.font = `${12 * dpr}px system-ui, sans-serif`;
+    g.fillStyle = '#4b5563';
+    noteLines.forEach((line, i) => g.fillText(line, 8 * dpr, (18 + 18 * titleLines.length + 16 * i) * dpr));
     g.drawImage(canvas, 0, titleH);
     g.font = `${12 * dpr}px system-ui, sans-serif`;
     for (const { s, i, x: ex, row: r } of entries) {
@@ -245,13 +269,13 @@ function timeFigure(id) {
       tables.push(table(runs[0], spec.series.map((s) => s.col)));
     } else {
       runs.forEach((run, i) => {
-        own.forEach((s, j) => series.push(seriesOpts(`${s.label} · ${runName(run)}`, RUN_COLORS[i], { dash: OWN_DASH[j] })));
+        own.forEach((s, j) => series.push(seriesOpts(`${s.label} · ${runName(run)}`, runColor(run, i), { dash: OWN_DASH[j] })));
         tables.push(table(run, own.map((s) => s.col)));
       });
       const groups = referenceGroups(runs);
       for (const g of groups) {
         refs.forEach((s, j) => series.push(groups.length > 1
-          ? seriesOpts(`${s.label} · run ${g.run.id}`, RUN_COLORS[g.index], { ref: true, dash: MULTI_REF_DASH })
+          ? seriesOpts(`${s.label} · run ${g.run.id}`, runColor(g.owner, g.index), { ref: true, dash: MULTI_REF_DASH })
           : seriesOpts(s.label, MULTI_REF_GREYS[j], { ref: true, dash: MULTI_REF_DASH })));
         tables.push(table(g.run, refs.map((s) => s.col)));
       }
@@ -289,16 +313,17 @@ function performanceFigure(modeLabel) {
     const label = offline ? 'best MSE' : 'cost c(k)';
     const series = [{ label: offline ? 'iteration' : 't [s]', value: (u, v) => fmt(v) }];
     if (runs.length <= 1) series.push(seriesOpts(label, COLOR.cost, { points: offline }));
-    else for (const r of drawn) series.push(seriesOpts(`${label} · ${runName(r)}`, RUN_COLORS[runs.indexOf(r)], { points: offline }));
+    else for (const r of drawn) series.push(seriesOpts(`${label} · ${runName(r)}`, runColor(r, runs.indexOf(r)), { points: offline }));
     const tables = runs.length <= 1 ? [runs[0] ? [xOf(runs[0]), yOf(runs[0])] : [[], []]] : drawn.map((r) => [xOf(r), yOf(r)]);
     const left = runs.length - drawn.length;
     modeLabel.textContent = (offline
-      ? '(offline: best-so-far MSE per PSO iteration, eq. 21, log scale'
-      : '(online: per-sample cost c(k), eq. 21, log scale') + (left ? `; ${left} run${left > 1 ? 's' : ''} tuned the other way not drawn)` : ')');
+      ? '(offline: best-so-far MSE of the cost per PSO iteration, log scale'
+      : '(online: the cost c(k) of each sample, log scale') + (left ? `; ${left} run${left > 1 ? 's' : ''} tuned the other way not drawn)` : ')');
     xEnd = offline ? Math.max(1, ...drawn.map((r) => r.config?.pso?.iterations ?? 1))
       : Math.max(1, ...drawn.map((r) => r.config?.trajectory?.duration ?? 1));
     return {
       axis: offline ? 'iteration' : 'time',
+      drawn: runs.length <= 1 ? runs : drawn,
       signature: `8|${mode}|${series.map((s) => s.label).join('|')}`,
       points: runs[0] ? count(runs[0]) : 0,
       comparePoints: runs[1] && runs[1].mode === mode ? count(runs[1]) : 0,
@@ -311,7 +336,7 @@ function performanceFigure(modeLabel) {
           x: { time: false, range: (u, min, max) => [offline ? 1 : 0, Math.max(xEnd, max ?? 0, offline ? 2 : 0)] },
           y: { distr: 3, log: 10, range: logRange },
         },
-        axes: [{ label: offline ? 'PSO iteration' : 't [s]' }, { label: offline ? 'MSE (eq. 21)' : 'c(k)', size: 56, splits: decades, values: decadeLabel }],
+        axes: [{ label: offline ? 'PSO iteration' : 't [s]' }, { label: offline ? 'MSE' : 'c(k)', size: 56, splits: decades, values: decadeLabel }],
         cursor: offline ? {} : { sync: { key: SYNC.key } },
         legend: { live: true },
       },
@@ -377,7 +402,7 @@ function pathFigure() {
       const run = shown[i];
       if (!run.length) continue;
       const k = run.length - 1;
-      drawPose(u, run.cols.x[k], run.cols.y[k], run.cols.theta[k], shown.length > 1 ? RUN_COLORS[i] : COLOR.actual, i === 0 ? 11 : 9);
+      drawPose(u, run.cols.x[k], run.cols.y[k], run.cols.theta[k], shown.length > 1 ? runColor(run, i) : COLOR.actual, i === 0 ? 11 : 9);
     }
   };
   return (runs) => {
@@ -394,13 +419,13 @@ function pathFigure() {
       data.push(run ? [run.desired.x, run.desired.y] : [[], []]);
     } else {
       runs.forEach((run, i) => {
-        series.push({ ...seriesOpts(`x, y · ${runName(run)}`, RUN_COLORS[i]), facets: facets() });
+        series.push({ ...seriesOpts(`x, y · ${runName(run)}`, runColor(run, i)), facets: facets() });
         data.push([run.cols.x, run.cols.y]);
       });
       const groups = referenceGroups(runs);
       for (const g of groups) {
         series.push({ ...(groups.length > 1
-          ? seriesOpts(`desired · run ${g.run.id}`, RUN_COLORS[g.index], { ref: true, dash: MULTI_REF_DASH })
+          ? seriesOpts(`desired · run ${g.run.id}`, runColor(g.owner, g.index), { ref: true, dash: MULTI_REF_DASH })
           : seriesOpts('desired x_r, y_r', MULTI_REF_GREYS[0], { ref: true, dash: REF_DASH })), facets: facets() });
         data.push([g.run.desired.x, g.run.desired.y]);
       }
@@ -458,6 +483,7 @@ function swarmFigure(caption) {
     }
     return {
       axis: offline ? 'iteration' : 'time',
+      drawn: run ? [run] : [],
       signature: `swarm|${offline ? 'offline' : 'online'}`,
       points: x.length,
       runPoints: String(x.length),
@@ -503,6 +529,7 @@ function weightsFigure(names, caption) {
     }
     return {
       axis: offline ? 'iteration' : 'time',
+      drawn: run ? [run] : [],
       signature: `weights|${offline ? 'offline' : 'online'}|${kind}|${labels.join(',')}`,
       points: w ? w.x.length : 0,
       runPoints: String(w ? w.x.length : 0),
@@ -547,5 +574,8 @@ export class Figures {
     for (const f of Object.values(this.items)) f.update(list);
   }
 
-  png(id, runId) { return this.items[id].png(runId); }
+  png(id) { return this.items[id].png(); }
+
+  //! The ids of the runs figure `id` draws now (for the PNG's file name).
+  drawnIds(id) { return (this.items[id].drawnRuns ?? []).map((r) => r.id); }
 }

@@ -1,6 +1,9 @@
 // The settings form: built from a field table, filled from GET /api/config, read back into the
 // partial configuration that POST /api/runs takes. Each field has an error slot, addressed by the
-// dotted path the server names in a 400 {"error", "field"}.
+// dotted path the server names in a 400 (`errors: [{field, message}]`, every invalid field at once).
+//
+// Number fields are text inputs with our own parser (`parseNumber`): a browser's number input
+// drops letters silently and refuses "1e" without a word; here every refusal says why.
 //
 // The controller kind (`controller.kind`) picks the PSO search box shown under "More": one row
 // per parameter of that kind (names, units and default box from GET /api/controllers), with
@@ -10,7 +13,7 @@
 //! How the controller selector names each kind (a kind the server adds later shows its bare name).
 export const KIND_LABEL = { cdnc: 'CDNC (neural)', kanayama: 'Kanayama', ramsete: 'Ramsete' };
 
-const TRAJECTORY_KINDS = [['paper', 'paper, eq. 24–25'], ['circle', 'circle'], ['figure_eight', 'figure eight']];
+const TRAJECTORY_KINDS = [['paper', 'paper'], ['circle', 'circle'], ['figure_eight', 'figure eight']];
 
 // key: dotted JSON path (or `realtime_factor`, sent beside the config); int: sent as an integer;
 // when: shown only while the predicate on the form's current values holds.
@@ -64,6 +67,22 @@ function set(obj, path, value) {
   o[keys[keys.length - 1]] = value;
 }
 const cssId = (key) => `f-${key.replace(/[^a-z0-9]+/gi, '-')}`;
+
+//! What a person types for a number: `-0.5`, `.5`, `1e-3`, `2E6`, `+3`, spaces around it.
+//! {value} or {error}, the error saying why (`integer` fields refuse fractions).
+export function parseNumber(text, { integer = false } = {}) {
+  const raw = String(text ?? '').trim();
+  if (raw === '') return { error: 'a number is required' };
+  if (/^[+-]?\d+,\d+$/.test(raw)) return { error: `"${raw}": write the decimal point as ".", not ","` };
+  if (/^[+-]?(\d+\.?\d*|\.\d+)[eE][+-]?$/.test(raw)) return { error: `"${raw}": the exponent has no digits (1e-3 is 0.001)` };
+  if (!/^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$/.test(raw)) {
+    return { error: /[a-df-z]/i.test(raw) ? `"${raw}" is not a number: letters other than an exponent's e` : `"${raw}" is not a number` };
+  }
+  const value = Number(raw);
+  if (!Number.isFinite(value)) return { error: `"${raw}" is too large` };
+  if (integer && !Number.isInteger(value)) return { error: `"${raw}" must be a whole number` };
+  return { value };
+}
 
 export class SettingsForm {
   constructor(form) {
@@ -153,9 +172,10 @@ export class SettingsForm {
       }
       for (const bound of ['lower', 'upper']) {
         const input = document.createElement('input');
-        input.type = 'number';
-        input.step = 'any';
+        input.type = 'text';
         input.inputMode = 'decimal';
+        input.autocomplete = 'off';
+        input.spellcheck = false;
         input.name = `pso.${bound}[${i}]`;
         input.dataset.field = `pso.${bound}[${i}]`;
         input.dataset.bound = bound;
@@ -185,9 +205,10 @@ export class SettingsForm {
       for (const [value, text] of f.options) input.append(new Option(text, value));
     } else {
       input = document.createElement('input');
-      input.type = 'number';
-      input.step = f.int ? '1' : 'any';
+      input.type = 'text';
       input.inputMode = f.int ? 'numeric' : 'decimal';
+      input.autocomplete = 'off';
+      input.spellcheck = false;
     }
     input.id = cssId(f.key);
     input.name = f.key;
@@ -237,37 +258,36 @@ export class SettingsForm {
     }
   }
 
-  //! The POST /api/runs body, or null after marking the fields that are not numbers.
+  //! The POST /api/runs body, or null after marking every field that is not a number (all of
+  //! them at once; the ranges are the server's to check, and it names every one it refuses).
   //! `perKind: false` leaves out the kind and its box (and does not check the box).
   body({ perKind = true } = {}) {
     this.clearErrors();
     const body = {};
-    let ok = true;
+    const errors = [];
     const v = this.values();
     for (const f of FIELDS) {
       if (f.when && !f.when(v)) continue;          // hidden parameters keep the server's value
       if (f.key === 'controller.kind' && !(perKind && this.kindsKnown)) continue;   // compare, or a server without kinds
       const raw = this.inputs[f.key].value.trim();
       if (f.options) { set(body, f.key, raw); continue; }
-      if (raw === '') { this.showError(f.key, 'a number is required'); ok = false; continue; }
-      const n = Number(raw);
-      if (!Number.isFinite(n)) { this.showError(f.key, 'not a number'); ok = false; continue; }
-      set(body, f.key, n);
+      const n = parseNumber(raw, { integer: f.int });
+      if (n.error) errors.push({ field: f.key, message: n.error });
+      else set(body, f.key, n.value);
     }
     if (perKind && this.kindsKnown && this.boxInputs?.lower.length) {
+      const names = this.catalogue.get(this.boxKind)?.parameters ?? [];
       for (const bound of ['lower', 'upper']) {
         const values = this.boxInputs[bound].map((input, i) => {
-          const n = input.value.trim() === '' ? NaN : Number(input.value);
-          if (!Number.isFinite(n)) {
-            this.showError(`pso.${bound}[${i}]`, `pso.${bound}[${i}] (${this.catalogue.get(this.boxKind)?.parameters[i]}) is not a number`);
-            ok = false;
-          }
-          return n;
+          const n = parseNumber(input.value);
+          if (n.error) errors.push({ field: `pso.${bound}[${i}]`, message: `${names[i] ?? `#${i + 1}`}'s ${bound} bound: ${n.error}` });
+          return n.value ?? null;
         });
         set(body, `pso.${bound}`, values);
       }
     }
-    return ok ? body : null;
+    if (errors.length) { this.showErrors(errors); return null; }
+    return body;
   }
 
   //! The POST /api/compare body: the same settings without what is per kind (the kind itself,
@@ -284,27 +304,51 @@ export class SettingsForm {
       if (f.key === 'realtime_factor') continue;
       const raw = v[f.key].trim();
       if (f.options) set(config, f.key, raw);
-      else if (raw !== '' && Number.isFinite(Number(raw))) set(config, f.key, Number(raw));
+      else {
+        const n = parseNumber(raw);
+        if (!n.error) set(config, f.key, n.value);
+      }
     }
     return config;
   }
 
-  //! Shows a server error next to the field it names; returns the key used ('' = whole form).
-  showError(field, message) {
+  //! Shows every error next to its field, and focuses the first: [{field, message}].
+  showErrors(errors) {
+    let first = true;
+    for (const e of errors) {
+      this.showError(e.field, e.message, { focus: first, append: true });
+      first = false;
+    }
+  }
+
+  //! Shows an error next to the field it names; returns the key used ('' = whole form). With
+  //! `append`, a slot that already holds a message keeps it (several errors of one box or form).
+  showError(field, message, { focus = true, append = false } = {}) {
+    const put = (slot, text) => {
+      if (append && slot.textContent) {
+        const line = document.createElement('div');
+        line.textContent = text;
+        slot.append(line);
+      } else {
+        slot.textContent = text;
+      }
+    };
     const boxMatch = /^(pso\.(lower|upper)|weights)(\[(\d+)\])?$/.exec(field ?? '');
     if (boxMatch && this.boxEl && !this.boxEl.hidden) {
-      this.form.querySelector('[data-error-for="pso.box"]').textContent = message;
+      put(this.form.querySelector('[data-error-for="pso.box"]'), message);
       const inputs = boxMatch[2] ? this.boxInputs[boxMatch[2]] : [];
       const marked = boxMatch[4] !== undefined ? [inputs[Number(boxMatch[4])]].filter(Boolean) : inputs;
       for (const input of marked) input.setAttribute('aria-invalid', 'true');
       this.boxEl.closest('details').open = true;
-      (marked[0] ?? this.boxEl).scrollIntoView?.({ block: 'nearest' });
-      marked[0]?.focus({ preventScroll: true });
+      if (focus) {
+        (marked[0] ?? this.boxEl).scrollIntoView?.({ block: 'nearest' });
+        marked[0]?.focus({ preventScroll: true });
+      }
       return 'pso.box';
     }
     const key = this.resolve(field);
     const slot = this.form.querySelector(`[data-error-for="${CSS.escape(key)}"]`);
-    slot.textContent = key === field || !field ? message : `${field}: ${message}`;
+    put(slot, key === field || !field ? message : `${field}: ${message}`);
     if (key) {
       const input = this.inputs[key];
       input.setAttribute('aria-invalid', 'true');
@@ -312,7 +356,7 @@ export class SettingsForm {
       if (row.hidden) row.hidden = false;
       const more = input.closest('details');
       if (more) more.open = true;
-      input.focus({ preventScroll: false });
+      if (focus) input.focus({ preventScroll: false });
     }
     return key;
   }

@@ -15,7 +15,13 @@ export class Inspector {
     this.state = root.querySelector('[data-inspect-swarm]');
     this.table = root.querySelector('[data-inspect-weights]');
     this.unpin = root.querySelector('[data-action="unpin"]');
-    this.unpin.addEventListener('click', () => { this.pinned = false; this.unpin.hidden = true; this.root.dataset.pinned = 'false'; });
+    const release = () => { this.pinned = false; this.unpin.hidden = true; this.root.dataset.pinned = 'false'; };
+    this.unpin.addEventListener('click', release);
+    root.querySelector('[data-action="close-inspect"]')?.addEventListener('click', release);
+    // On a touch screen there is no hover: a tap picks and pins.
+    if (window.matchMedia?.('(hover: none)').matches) {
+      this.hint.textContent = 'Tap a time in any figure to see the weights that drove the robot there and the swarm\'s state.';
+    }
     this.signature = '';
   }
 

@@ -7,9 +7,9 @@
 // of one compare group; "overlay" in the past-runs list adds any run.
 
 import * as api from './api.js';
-import { Figures, MAX_RUNS, RUN_COLORS } from './figures.js';
+import { Figures, MAX_RUNS, runColor } from './figures.js';
 import { SettingsForm } from './form.js';
-import { Run } from './run.js';
+import { Run, failureNote } from './run.js';
 import { Inspector } from './inspect.js';
 import { Scorecard } from './scorecard.js';
 import { RunStream } from './stream.js';
@@ -25,6 +25,11 @@ const el = {
   overlayPrevious: $('[data-overlay-previous]'),
   status: $('[data-status]'),
   progress: $('[data-progress]'),
+  progressLabel: $('[data-progress-label]'),
+  playback: $('[data-playback]'),
+  playbackLabel: $('[data-playback-label]'),
+  failure: $('[data-run-failure]'),
+  runsFilter: $('[data-runs-filter]'),
   runId: $('[data-run-id]'),
   detail: $('[data-run-detail]'),
   mse: $('[data-mse]'),
@@ -42,7 +47,8 @@ const scorecard = new Scorecard($('[data-scorecard]'));
 const inspector = new Inspector($('[data-inspect]'), figures.names);
 figures.onInspect = (x, axis, pinned) => inspector.pick(current(), x, axis, pinned);
 // `preview` is an empty run of the form's settings, shown before any run so that 4a draws the path.
-// `started` holds the runs this page started: Stop cancels those, and Start waits for them.
+// `started` holds the runs this page owns: those it started, and after a load or a reload those of
+// the URL that the server says are still running. Stop cancels those, and Start waits for them.
 const state = { defaults: null, preview: null, shown: [], streams: new Map(), runs: new Map(), started: new Set() };
 const current = () => state.shown[0] ?? null;
 
@@ -69,23 +75,39 @@ function renderRunPanel() {
   el.status.textContent = status;
   el.status.dataset.state = status;
   el.runId.textContent = run ? `${run.id} · ${run.kind}` : '–';
-  el.progress.value = run ? run.displayProgress() : 0;
+  // Online the swarm tunes as the robot moves: one bar. Offline the search comes first and the
+  // playback of the tuned run after it: two bars, each in its own words.
+  const offline = run?.mode === 'offline';
+  const iterations = run?.config?.pso?.iterations ?? 0;
+  const tuned = offline ? Math.min(1, run.status === 'done' ? 1 : run.iter.iteration.length / Math.max(1, iterations)) : 0;
+  const played = run ? (run.status === 'done' ? 1 : Math.min(1, run.length / Math.max(1, run.expected))) : 0;
+  el.progress.value = !run ? 0 : offline ? tuned : run.displayProgress();
+  el.progressLabel.textContent = !run ? 'progress' : offline
+    ? `tuning ${Math.round(tuned * 100)} % · ${run.iter.iteration.length}/${iterations} PSO iterations`
+    : `tuning and playback ${Math.round(run.displayProgress() * 100)} % · ${run.length}/${run.expected} samples`;
+  el.playback.hidden = !offline;
+  el.playbackLabel.hidden = !offline;
+  el.playback.value = played;
+  el.playbackLabel.textContent = offline ? `playback ${Math.round(played * 100)} % · ${run.length}/${run.expected} samples` : '';
   el.mse.textContent = run && Number.isFinite(run.mse) ? run.mse.toPrecision(4) : '–';
   if (run) {
-    const parts = [`${run.mode}`, `${run.length}/${run.expected} samples`];
-    if (run.mode === 'offline') parts.push(`${run.iter.iteration.length}/${run.config.pso.iterations} iterations`);
+    const parts = [run.mode === 'offline' ? 'tuned offline' : 'tuned online'];
     if (run.error) parts.push(`error: ${run.error}`);
     el.detail.textContent = parts.join(' · ');
   }
-  const active = busy() || (run && !run.finished);
+  renderFailure(el.failure, run);
+  const active = shownActive().length > 0;
   el.stop.disabled = !active;
   el.start.disabled = busy();
   el.compare.disabled = busy();
+  // Focus that sat on a button now disabled would fall to the page: move it to the other one.
+  if (document.activeElement === el.start && el.start.disabled && !el.stop.disabled) el.stop.focus();
+  else if (document.activeElement === el.stop && el.stop.disabled && !el.start.disabled) el.start.focus();
   const ready = run && run.status === 'done';
   for (const [a, url, ext] of [[el.csv, api.csvUrl, 'csv'], [el.json, api.jsonUrl, 'json']]) {
     if (ready) {
       a.href = url(run.id);
-      a.download = `cdnc-${run.id}.${ext}`;
+      a.download = `cdnc-run-${run.id}.${ext}`;
       a.removeAttribute('aria-disabled');
     } else {
       a.removeAttribute('href');
@@ -105,6 +127,28 @@ function renderRunPanel() {
   }
 }
 
+//! The one-line explanation of a run that failed to track (or none), with its docs link.
+function renderFailure(slot, run) {
+  const note = failureNote(run);
+  slot.hidden = !note;
+  slot.dataset.reason = note?.reason ?? '';
+  if (!note) { slot.replaceChildren(); return; }
+  const link = document.createElement('a');
+  link.href = note.href;
+  link.textContent = note.linkText;
+  link.target = '_blank';
+  slot.replaceChildren(document.createTextNode(`${note.text} `), link);
+}
+
+//! The shown runs that Stop acts on: those this page owns and, with the current run, the rest of
+//! its compare group (a group stops as a group); else the current run alone.
+function shownActive() {
+  const run = current();
+  const live = state.shown.filter((r) => !r.finished);
+  const mine = live.filter((r) => state.started.has(r) || (run?.group != null && r.group === run.group));
+  return mine.length ? mine : live.filter((r) => r === run);
+}
+
 //! The key of the shown runs: colour, id, controller, status and MSE; a way to remove overlays.
 function renderShown() {
   const multi = state.shown.length > 1;
@@ -120,7 +164,7 @@ function renderShown() {
     li.innerHTML = `<span class="swatch" aria-hidden="true"></span><span class="who">run <code></code> · <span class="kind"></span></span>
       <span class="st"></span><span class="val"></span>
       <button type="button" class="link" data-action="remove-shown" title="stop showing this run">remove</button>`;
-    li.querySelector('.swatch').style.background = RUN_COLORS[i];
+    li.querySelector('.swatch').style.background = runColor(run, i);
     li.querySelector('code').textContent = run.id;
     li.querySelector('.kind').textContent = run.kind;
     li.querySelector('.st').textContent = run.finished ? run.status : `${run.status} ${Math.round(run.displayProgress() * 100)} %`;
@@ -165,7 +209,18 @@ async function loadRun(id) {
 
 //! Shows `run` as the current run, with `overlays` after it (at most MAX_RUNS in all).
 function show(run, overlays = []) {
-  state.shown = [run, ...overlays.filter((r) => r && r !== run)].slice(0, MAX_RUNS);
+  const next = [run, ...overlays.filter((r) => r && r !== run)].slice(0, MAX_RUNS);
+  // A run keeps its colour slot while it stays shown; a newly shown one takes the first free slot.
+  for (const r of state.shown) if (!next.includes(r)) delete r.colorSlot;
+  const taken = new Set(next.map((r) => r.colorSlot).filter((c) => c != null));
+  for (const r of next) {
+    if (r.colorSlot != null) continue;
+    let slot = 0;
+    while (taken.has(slot)) slot++;
+    r.colorSlot = slot;
+    taken.add(slot);
+  }
+  state.shown = next;
   const ids = state.shown.map((r) => r.id).join(',');
   history.replaceState(null, '', state.shown.length > 1 ? `#runs=${encodeURIComponent(ids)}` : `#run=${encodeURIComponent(run.id)}`);
   requestDraw();
@@ -173,32 +228,42 @@ function show(run, overlays = []) {
 
 function removeShown(run) {
   const rest = state.shown.filter((r) => r !== run);
+  delete run.colorSlot;
   if (rest.length) show(rest[0], rest.slice(1));
   else { state.shown = []; requestDraw(); }
 }
 
+//! Every error of a refused request next to its field (the server names them all at once).
 function reportError(err, what) {
-  if (err instanceof api.ApiError) settings.showError(err.field, err.message);
+  if (err instanceof api.ApiError) settings.showErrors(err.errors);
   else settings.showError('', `${what}: ${err.message}`);
   requestDraw();
+}
+
+//! A button about to be disabled loses the focus to the page: hand it to Stop once that is enabled.
+function keepFocusOnStop(button) {
+  if (document.activeElement !== button) return () => {};
+  return () => { if (!el.stop.disabled && (document.activeElement === document.body || document.activeElement === button)) el.stop.focus(); };
 }
 
 async function start(e) {
   e.preventDefault();
   const body = settings.body();
   if (!body) return;
+  const refocus = keepFocusOnStop(el.start);
   el.start.disabled = true;
   try {
     const created = await api.startRun(body);
     const previous = current();
     const run = await loadRun(created.id);
     state.started.add(run);
-    show(run, previous && previous.length && el.overlayPrevious.checked ? [previous] : []);
+    show(run, previous && el.overlayPrevious.checked ? [previous] : []);
     refreshRuns();
   } catch (err) {
     reportError(err, 'could not reach the server');
   } finally {
     renderRunPanel();
+    refocus();
   }
 }
 
@@ -206,6 +271,7 @@ async function start(e) {
 async function compare() {
   const body = settings.compareBody();
   if (!body) return;
+  const refocus = keepFocusOnStop(el.compare);
   el.compare.disabled = true;
   el.start.disabled = true;
   try {
@@ -218,12 +284,12 @@ async function compare() {
     reportError(err, 'could not start the comparison');
   } finally {
     renderRunPanel();
+    refocus();
   }
 }
 
 async function stop() {
-  const mine = state.shown.filter((r) => state.started.has(r) && !r.finished);
-  const targets = mine.length ? mine : [current()].filter((r) => r && !r.finished);
+  const targets = shownActive();
   if (!targets.length) return;
   el.stop.disabled = true;
   await Promise.all(targets.map(async (run) => {
@@ -244,8 +310,7 @@ async function open(id, asOverlay) {
       if (!state.shown.length) show(run);
       else if (!state.shown.includes(run) && state.shown.length < MAX_RUNS) show(state.shown[0], [...state.shown.slice(1), run]);
     } else {
-      const previous = current();
-      show(run, previous && previous !== run && el.overlayPrevious.checked && previous.length ? [previous] : []);
+      show(run);    // "overlay" beside it adds a run; "overlay the previous run" is for Start
     }
   } catch (err) {
     settings.showError('', `run ${id}: ${err.message}`);
@@ -264,19 +329,49 @@ async function openGroup(group) {
   }
 }
 
+//! After a load or a reload: the shown runs (from the URL) that the server says are still running
+//! are this page's again, so that Start, Stop and Compare are set from the server, not from clicks.
+async function adoptRunning() {
+  if (!state.shown.length) return;
+  let running = [];
+  try {
+    running = ((await api.listRuns(null, { status: 'running' })).runs ?? [])
+      .filter((r) => r.status === 'running' || r.status === 'queued').map((r) => String(r.id));
+  } catch { /* unreachable: the streams tell */ }
+  for (const run of state.shown) {
+    if (running.includes(run.id) || !run.finished) state.started.add(run);   // queued or running
+  }
+  requestDraw();
+}
+
 // ---- past runs ------------------------------------------------------------------------------------
+
+// A run's tuning mode never changes: read once from its detail when the summary lacks it.
+const modes = new Map();
+async function modeOf(r) {
+  if (r.mode) return r.mode;
+  const id = String(r.id);
+  if (!modes.has(id)) {
+    const known = state.runs.get(id);
+    modes.set(id, known ? Promise.resolve(known.mode) : api.getRun(id).then((d) => d.config?.tuning?.mode ?? null, () => null));
+  }
+  return modes.get(id);
+}
 
 async function refreshRuns() {
   let list;
-  try { list = (await api.listRuns()).runs ?? []; } catch { return; }
-  el.runs.replaceChildren(...(list.length ? list.map(runItem) : [emptyItem()]));
+  const label = el.runsFilter.value.trim();
+  try { list = (await api.listRuns(null, label ? { label } : {})).runs ?? []; } catch { return; }
+  // A server without label filtering answers every run: the filter also holds here.
+  if (label) list = list.filter((r) => r.label == null || String(r.label).includes(label));
+  el.runs.replaceChildren(...(list.length ? list.map(runItem) : [emptyItem(label)]));
   renderRunPanel();
 }
 
-function emptyItem() {
+function emptyItem(label) {
   const li = document.createElement('li');
   li.className = 'empty';
-  li.textContent = 'none yet';
+  li.textContent = label ? `no run labelled "${label}"` : 'none yet';
   return li;
 }
 
@@ -287,14 +382,17 @@ function runItem(r) {
   const when = created && !Number.isNaN(created.getTime()) ? created.toLocaleTimeString() : '';
   const mse = Number.isFinite(r.mse) ? `MSE ${r.mse.toPrecision(4)}` : '';
   const rms = Number.isFinite(r.metrics?.rms_position) ? `RMS ${(r.metrics.rms_position * 100).toPrecision(3)} cm` : '';
-  li.innerHTML = `<span><code></code> <span class="kind"></span> <b class="st"></b></span><span class="btns">
+  li.innerHTML = `<span><code></code> <span class="kind"></span> <span class="mode"></span> <b class="st"></b></span><span class="btns">
     <button type="button" data-action="open">open</button>
     <button type="button" data-action="overlay" title="overlay on the shown runs (at most ${MAX_RUNS} in all)">overlay</button></span>
     <span class="meta"></span>`;
   li.querySelector('code').textContent = r.id;
   li.querySelector('.kind').textContent = r.kind ?? '';
   li.querySelector('.st').textContent = r.status;
-  li.querySelector('.meta').textContent = [when, mse, rms].filter(Boolean).join(' · ');
+  li.querySelector('.meta').textContent = [r.label ? `“${r.label}”` : '', when, mse, rms].filter(Boolean).join(' · ');
+  if (r.label) li.dataset.label = r.label;
+  const mode = li.querySelector('.mode');
+  modeOf(r).then((m) => { mode.textContent = m ?? ''; li.dataset.mode = m ?? ''; });
   li.querySelector('[data-action="open"]').onclick = () => open(String(r.id), false);
   li.querySelector('[data-action="overlay"]').onclick = () => open(String(r.id), true);
   if (r.group != null) {
@@ -324,10 +422,9 @@ function download(href, name) {
 for (const button of document.querySelectorAll('[data-figure] [data-action="png"]')) {
   button.addEventListener('click', () => {
     const id = button.closest('[data-figure]').dataset.figure;
-    const runs = state.shown;
-    const title = runs.length > 1 ? `runs ${runs.map((r) => `${r.id} (${r.kind})`).join(', ')}`
-      : runs.length ? `run ${runs[0].id} (${runs[0].kind})` : '';
-    download(figures.png(id, title), `cdnc-fig${id}${runs.map((r) => `-${r.id}`).join('')}.png`);
+    // Named after the runs the figure draws (figure 8, swarm and weights may draw fewer).
+    const ids = figures.drawnIds(id);
+    download(figures.png(id), `cdnc-run-${ids.join('-') || 'preview'}-fig${id}.png`);
   });
 }
 
@@ -363,6 +460,7 @@ el.reset.addEventListener('click', async () => {
   updatePreview();
 });
 $('[data-action="refresh-runs"]').addEventListener('click', refreshRuns);
+el.runsFilter.addEventListener('change', refreshRuns);
 const study = new StudyView($('[data-study]'), { settings, defaults: () => state.defaults });
 $('[data-action="open-study"]').addEventListener('click', () => study.open());
 $('[data-action="clear-compare"]').addEventListener('click', () => { if (current()) show(current()); });
@@ -413,5 +511,6 @@ window.cdnc.ready = (async () => {
       settings.showError('', `runs ${ids.join(', ')}: ${err.message}`);
     }
   } else if (one) await open(decodeURIComponent(one[1]), false);
+  await adoptRunning();
   document.body.dataset.ready = 'true';
 })();

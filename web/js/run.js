@@ -8,6 +8,25 @@ export const COLUMNS = ['t', 'x', 'y', 'theta', 'v', 'omega', 'wheel_right', 'wh
   'tau_left', 'x_ref', 'y_ref', 'theta_ref', 'e_x', 'e_y', 'e_theta', 'cost'];
 export const DERIVED = ['v_r', 'omega_r', 'wheel_right_ref', 'wheel_left_ref'];
 export const TERMINAL = new Set(['done', 'failed', 'cancelled', 'interrupted']);
+//! A finished run whose settled RMS position error passes this has not tracked the path [m].
+export const TRACKING_FAILED_RMS = 1.0;
+
+//! Why a finished run failed to track, in one line with a docs link, or null when it tracked:
+//! {reason: 'diverged' | 'off-path', text, href, linkText}.
+export function failureNote(run) {
+  if (!run || run.status !== 'done') return null;
+  const rms = run.metrics?.rms_position;
+  const diverged = run.outcome === 'diverged';
+  if (!diverged && !(Number.isFinite(rms) && rms > TRACKING_FAILED_RMS)) return null;
+  const what = diverged ? 'The robot\'s state stopped being finite (the run diverged)'
+    : `The robot left the path (settled RMS position error ${(rms * 100).toPrecision(3)} cm, over ${TRACKING_FAILED_RMS} m)`;
+  if (run.kind === 'cdnc' && run.mode === 'offline') {
+    return { reason: diverged ? 'diverged' : 'off-path', href: '/docs/tuning.md', linkText: 'tuning guide',
+      text: `${what}: the paper tunes the CDNC online, as the robot moves; one set of weights tuned offline on the nominal robot often does not hold. Try mode "online".` };
+  }
+  return { reason: diverged ? 'diverged' : 'off-path', href: '/docs/controllers.md', linkText: 'controllers guide',
+    text: `${what}: the controller's weights or gains do not stabilise this configuration.` };
+}
 
 export class Run {
   constructor(id, config) {
@@ -26,10 +45,11 @@ export class Run {
     this.status = 'queued';
     this.progress = 0;
     this.mse = null;
-    this.metrics = null;       // the scorecard (BASELINES.md), from `done` or GET /api/runs/{id}
+    this.metrics = null;       // the scorecard, from `done` or GET /api/runs/{id}
     this.kind = config?.controller?.kind ?? 'cdnc';
     this.group = null;         // compare group id, or null
     this.error = null;
+    this.outcome = null;       // 'completed' | 'cancelled' | 'diverged', from GET /api/runs/{id}
     this.version = 0;          // bumped on every change; figures redraw when it moves
   }
 
@@ -49,6 +69,7 @@ export class Run {
     if (info.kind) this.kind = info.kind;
     if (info.group !== undefined) this.group = info.group;
     if (info.error) this.error = info.error;
+    if (info.outcome) this.outcome = info.outcome;
     this.version++;
   }
 

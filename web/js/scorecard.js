@@ -1,12 +1,13 @@
-// The scorecard table: one column per shown run, one row per metric of BASELINES.md, the best
+// The scorecard table: one column per shown run, one row per metric of the scorecard, the best
 // value of each row marked, and the same table as CSV. It only displays the `metrics` the server
 // computed (a run's scorecard is null until it is done); nothing is recomputed here.
 
-import { RUN_COLORS, runName } from './figures.js';
+import { runColor, runName } from './figures.js';
+import { failureNote } from './run.js';
 
-//! The metrics, in the order of BASELINES.md; lower is better for every one of them.
+//! The metrics, in the server's order (spec: BASELINES.md); lower is better for every one of them.
 export const METRICS = [
-  { key: 'mse', label: 'MSE (eq. 21)', unit: '', title: 'mean of c(k), eq. 21' },
+  { key: 'mse', label: 'MSE of the cost c(k)', unit: '', title: 'mean over the run of the per-sample cost c(k): squared pose errors and wheel-speed errors (the paper\'s performance index)' },
   { key: 'rms_position', label: 'RMS position error', unit: 'm', settled: true, title: 'sqrt(mean of e_p²) over the settled samples' },
   { key: 'max_position', label: 'max position error', unit: 'm', settled: true, title: 'max of e_p over the settled samples' },
   { key: 'rms_heading', label: 'RMS heading error', unit: 'rad', settled: true, title: 'sqrt(mean of e_θ²) over the settled samples' },
@@ -33,17 +34,19 @@ export class Scorecard {
     this.root = root;                         // the [data-scorecard] section
     this.table = root.querySelector('table');
     this.note = root.querySelector('[data-scorecard-note]');
-    this.signature = '';
+    this.failures = root.querySelector('[data-scorecard-failures]');
+    this.signature = null;
     this.runs = [];
   }
 
   //! Rebuilds the table when the shown runs, their status or their metrics changed.
   update(runs) {
-    const signature = runs.map((r) => `${r.id}:${r.kind}:${r.status}:${r.metrics ? 'm' : '-'}`).join('|');
+    const signature = runs.map((r) => `${r.id}:${r.kind}:${r.status}:${r.metrics ? 'm' : '-'}:${r.outcome}:${r.colorSlot}`).join('|');
     if (signature === this.signature) return;
     this.signature = signature;
     this.runs = runs;
-    this.root.hidden = runs.length === 0;
+    // Always laid out, empty before the first run, so that nothing below it moves when one starts.
+    this.root.dataset.empty = String(runs.length === 0);
     this.root.dataset.runs = String(runs.length);
     this.root.querySelector('[data-action="scorecard-csv"]').disabled = !runs.some((r) => r.metrics);
     const multi = runs.length > 1;
@@ -60,7 +63,7 @@ export class Scorecard {
       th.dataset.runId = run.id;
       th.dataset.kind = run.kind;
       th.innerHTML = '<span class="swatch" aria-hidden="true"></span><span class="run-id"></span><span class="kind"></span><span class="state"></span>';
-      th.querySelector('.swatch').style.background = multi ? RUN_COLORS[i] : 'transparent';
+      th.querySelector('.swatch').style.background = multi ? runColor(run, i) : 'transparent';
       th.querySelector('.run-id').textContent = `run ${run.id}`;
       th.querySelector('.kind').textContent = run.kind;
       th.querySelector('.state').textContent = run.status === 'done' ? '' : run.status;
@@ -107,8 +110,21 @@ export class Scorecard {
     }
     this.table.replaceChildren(head, body);
     const settle = runs.find((r) => r.config?.scorecard?.settle_time != null)?.config.scorecard.settle_time ?? 10;
-    this.note.textContent = `${multi ? '★ best in the row; ' : ''}lower is better in every row. `
-      + `RMS and max errors count samples from t = ${settle} s on (scorecard.settle_time).`;
+    this.note.textContent = !runs.length ? 'The scorecard of a run appears here when it is done; lower is better in every row.'
+      : `${multi ? '★ best in the row; ' : ''}lower is better in every row. `
+        + `RMS and max errors count the samples from t = ${settle} s on (the settle time, under More).`;
+    this.failures.replaceChildren(...runs.map((run) => [run, failureNote(run)]).filter(([, n]) => n).map(([run, n]) => {
+      const li = document.createElement('li');
+      li.dataset.runId = run.id;
+      li.dataset.reason = n.reason;
+      const link = document.createElement('a');
+      link.href = n.href;
+      link.target = '_blank';
+      link.textContent = n.linkText;
+      li.append(document.createTextNode(`${runName(run)}: ${n.text} `), link);
+      return li;
+    }));
+    this.failures.hidden = !this.failures.children.length;
   }
 
   //! The table as CSV: the raw numbers the server sent (full precision), a `best` column.

@@ -1,8 +1,14 @@
 // The study view: a robustness study (Monte Carlo over the robot, the start and the disturbance)
-// of the form's configuration and the last finished run's weights, drawn live as the trials
+// of the form's configuration and the last finished run of its kind, drawn live as the trials
 // arrive over /api/studies/{id}/events: a histogram of a metric with its failure limit, the
 // metric against a varied field, and the x–y paths of the first 100 trials over the reference.
 // Events only fill arrays; drawing happens on the next animation frame.
+//
+// What a trial runs follows the run it is prefilled from. An online-tuned run's weights change at
+// every sample (the swarm re-tunes as the robot moves): no one sample's weights are its
+// controller, so every trial tunes afresh online (`tune: true`), fewer trials to keep it short.
+// An offline-tuned run (or none: a baseline's textbook gains) has one set of weights: every trial
+// simulates those.
 
 import uPlot from '../vendor/uPlot.esm.js';
 import * as api from './api.js';
@@ -18,22 +24,38 @@ const REF = '#e8710a';
 
 const round = (v, digits = 4) => Number(v.toPrecision(digits));
 
+//! Trials of a study that re-tunes online in every trial: about 30 s on this 2-core machine
+//! (40 default trials took 11 s with another build running: a default online tuning is about 0.1 s
+//! of CPU per 120 s of robot time, and trials run side by side).
+export const TUNED_TRIALS = 100;
+//! Trials of a study of fixed weights (one simulation each: milliseconds).
+export const FIXED_TRIALS = 200;
+
+//! Units of the metrics and of the fields a default study varies, for the axes.
+const UNITS = { rms_position: 'm', max_position: 'm', mse: '1', rms_heading: 'rad', iae_position: 'm·s',
+  effort: 'N²·m²', saturated: 'fraction', wheel_limited: 'fraction', 'robot.mass': 'kg', 'robot.inertia': 'kg·m²',
+  'initial_pose.x': 'm', 'initial_pose.y': 'm', 'initial_pose.theta': 'rad', 'disturbance.amplitude': 'm/s, rad/s',
+  'disturbance.frequency': 'rad/s', 'robot.wheel_radius': 'm', 'robot.track_width': 'm' };
+const withUnit = (name) => (UNITS[name] ? `${name} [${UNITS[name]}]` : name);
+
 //! The default study of a configuration: mass and inertia ±30 %, start ±0.3 m and ±0.5 rad,
-//! disturbance amplitude 0–0.05, 200 trials; `weights` if known (a baseline without them takes
-//! its textbook gains on the server).
-export function defaultStudy(config, weights) {
+//! disturbance amplitude 0–0.05. With `tune`, every trial tunes afresh (TUNED_TRIALS, no weights);
+//! else FIXED_TRIALS simulate `weights` if known (a baseline without them takes its textbook
+//! gains on the server).
+export function defaultStudy(config, weights, { tune = false } = {}) {
   const base = structuredClone(config);
   delete base.realtime_factor;
   // The PSO box is per kind and the draft may hold another kind's: the server fills in the
   // study kind's own (it matters only with "tune": true).
   if (base.pso) { delete base.pso.lower; delete base.pso.upper; }
-  if (weights) base.weights = weights;
+  if (weights && !tune) base.weights = weights;
   const { mass, inertia } = config.robot;
   const { x, y, theta } = config.initial_pose;
   return {
     base,
-    trials: 200,
+    trials: tune ? TUNED_TRIALS : FIXED_TRIALS,
     seed: 1,
+    ...(tune ? { tune: true } : {}),
     variations: [
       { field: 'robot.mass', uniform: [round(mass * 0.7), round(mass * 1.3)] },
       { field: 'robot.inertia', uniform: [round(inertia * 0.7), round(inertia * 1.3)] },
@@ -46,16 +68,22 @@ export function defaultStudy(config, weights) {
   };
 }
 
-//! Counts of `values` in BINS equal bins over [lo, hi] (hi widened to hold `limit`).
-export function histogram(values, limit) {
-  if (!values.length) return { centers: [], counts: [], width: 1 };
+//! Counts of `values` in BINS equal bins over [lo, hi] (widened to hold `limit`), and of those
+//! whose `failed[i]` is true: the failed part of each bar.
+export function histogram(values, limit, failed = []) {
+  if (!values.length) return { centers: [], counts: [], failedCounts: [], width: 1 };
   let lo = Math.min(...values), hi = Math.max(...values);
   if (Number.isFinite(limit)) { lo = Math.min(lo, limit); hi = Math.max(hi, limit); }
   if (hi === lo) { lo -= 0.5; hi += 0.5; }
   const width = (hi - lo) / BINS;
   const counts = new Array(BINS).fill(0);
-  for (const v of values) counts[Math.min(BINS - 1, Math.floor((v - lo) / width))]++;
-  return { centers: counts.map((_, i) => lo + (i + 0.5) * width), counts, width };
+  const failedCounts = new Array(BINS).fill(0);
+  values.forEach((v, i) => {
+    const bin = Math.min(BINS - 1, Math.floor((v - lo) / width));
+    counts[bin]++;
+    if (failed[i]) failedCounts[bin]++;
+  });
+  return { centers: counts.map((_, i) => lo + (i + 0.5) * width), counts, failedCounts, width, lo, hi };
 }
 
 function limitHook(view) {
@@ -72,9 +100,18 @@ function limitHook(view) {
     ctx.moveTo(x, u.bbox.top);
     ctx.lineTo(x, u.bbox.top + u.bbox.height);
     ctx.stroke();
+    // The label stays inside the plot, on the side of the line with room for it (never over an axis).
+    const dpr = uPlot.pxRatio;
+    ctx.font = `${11 * dpr}px sans-serif`;
+    const text = 'failure limit';
+    const w = ctx.measureText(text).width;
+    const right = u.bbox.left + u.bbox.width;
+    const tx = x + 4 * dpr + w <= right ? x + 4 * dpr : Math.max(u.bbox.left + 2 * dpr, x - 4 * dpr - w);
+    ctx.setLineDash([]);
+    ctx.fillStyle = 'rgba(255,255,255,0.85)';
+    ctx.fillRect(tx - 2 * dpr, u.bbox.top + 2 * dpr, w + 4 * dpr, 14 * dpr);
     ctx.fillStyle = FAIL;
-    ctx.font = `${11 * uPlot.pxRatio}px sans-serif`;
-    ctx.fillText('failure limit', x + 4 * uPlot.pxRatio, u.bbox.top + 12 * uPlot.pxRatio);
+    ctx.fillText(text, tx, u.bbox.top + 13 * dpr);
     ctx.restore();
   };
 }
@@ -93,7 +130,9 @@ export class StudyView {
       metric: root.querySelector('[data-study-metric]'),
       field: root.querySelector('[data-study-field]'),
       summary: root.querySelector('[data-study-summary]'),
+      mode: root.querySelector('[data-study-mode]'),
     };
+    this.ready = false;           // the document is prefilled: Start may be pressed
     for (const m of STUDY_METRICS) this.el.metric.add(new Option(m, m));
     this.trials = [];
     this.paths = [];
@@ -111,24 +150,51 @@ export class StudyView {
   //! Reveals the view, prefilled from the form and the last finished run of the same kind.
   async open() {
     this.root.hidden = false;
-    if (!this.id) await this.prefill();
-    this.requestDraw();
     this.root.scrollIntoView({ block: 'start' });
+    if (!this.id) {
+      this.ready = false;
+      this.requestDraw();
+      this.el.status.textContent = 'preparing the study document…';
+      await this.prefill();
+      this.ready = true;
+    }
+    this.requestDraw();
   }
 
+  //! Fills the document from the form and the last finished run of the form's kind, and says in
+  //! one line what every trial will run.
   async prefill() {
     const config = this.settings.draft(this.defaults());
     const kind = config.controller?.kind ?? 'cdnc';
-    let weights = null;
+    let source = null;
     try {
       const runs = (await api.listRuns()).runs ?? [];
       const last = runs.find((r) => r.status === 'done' && (r.kind ?? 'cdnc') === kind);
-      if (last) weights = (await api.getRun(last.id)).weights ?? null;
+      if (last) source = await api.getRun(last.id);
     } catch { /* no runs: a baseline takes its textbook gains */ }
-    this.el.doc.value = JSON.stringify(defaultStudy(config, weights), null, 1);
-    this.setFields(defaultStudy(config, weights));
-    this.el.error.textContent = !weights && kind === 'cdnc'
-      ? 'no finished cdnc run yet: add "weights" to base (17 numbers), finish a run first, or set "tune": true' : '';
+    const mode = source?.config?.tuning?.mode;
+    const tune = mode === 'online' || (!source && kind === 'cdnc');
+    if (tune) {
+      // Tuned as the run was: its tuning settings, on the form's robot and path.
+      config.tuning = { ...config.tuning, ...(source?.config?.tuning ?? {}) };
+      config.pso = { ...config.pso, ...(source?.config?.pso ?? {}) };
+    }
+    const study = defaultStudy(config, source?.weights ?? null, { tune });
+    this.el.doc.value = JSON.stringify(study, null, 1);
+    this.setFields(study);
+    this.describe(study, source);
+    this.el.error.textContent = '';
+  }
+
+  //! The one line that says what every trial runs.
+  describe(study, source) {
+    const from = source ? `run ${source.id}` : 'the form';
+    this.el.mode.textContent = study.tune
+      ? `Every trial re-tunes the ${study.base?.controller?.kind ?? 'cdnc'} online, as ${from} was tuned ("tune": true): ${study.trials} trials.`
+      : study.base?.weights
+        ? `Every trial runs the fixed weights of ${from}${source?.config?.tuning?.mode === 'offline' ? ' (tuned offline)' : ''}: ${study.trials} trials.`
+        : `Every trial runs the controller's textbook gains: ${study.trials} trials.`;
+    this.el.mode.dataset.mode = study.tune ? 'tune' : 'fixed';
   }
 
   setFields(study) {
@@ -144,6 +210,9 @@ export class StudyView {
   }
 
   async start() {
+    // The button is disabled while preparing; a click that gets here anyway is answered.
+    if (!this.ready) { this.el.error.textContent = 'the study document is still being prepared: a moment'; return; }
+    if (this.starting) { this.el.error.textContent = 'the study is being started'; return; }
     let study;
     try {
       study = JSON.parse(this.el.doc.value);
@@ -153,6 +222,8 @@ export class StudyView {
     }
     this.el.error.textContent = '';
     this.el.start.disabled = true;
+    this.starting = true;
+    this.el.status.textContent = 'starting the study…';
     try {
       const created = await api.startStudy(study);
       this.source?.close();
@@ -176,8 +247,16 @@ export class StudyView {
       } catch { /* keep the form's path */ }
       this.follow();
     } catch (err) {
-      this.el.error.textContent = err.field ? `${err.field}: ${err.message}` : err.message;
+      // Every invalid field, one a line.
+      const errors = err.errors ?? [{ field: err.field, message: err.message }];
+      this.el.error.replaceChildren(...errors.map((e) => {
+        const line = document.createElement('div');
+        line.textContent = e.field && !e.message.includes(e.field) ? `${e.field}: ${e.message}` : e.message;
+        return line;
+      }));
       this.el.start.disabled = false;
+    } finally {
+      this.starting = false;
     }
     this.requestDraw();
   }
@@ -237,11 +316,15 @@ export class StudyView {
 
   draw() {
     const running = this.id && !['done', 'cancelled', 'failed', 'interrupted'].includes(this.status);
-    this.el.start.disabled = !!running;
+    this.el.start.disabled = !!running || !this.ready || !!this.starting;
     this.el.stop.disabled = !running;
-    this.el.status.textContent = this.id
-      ? `study ${this.id}: ${this.status} · ${this.trials.length}/${this.total} trials · ${this.failed} failed`
-      : 'no study yet';
+    const percent = this.total ? Math.round((100 * this.trials.length) / this.total) : 0;
+    if (this.id) {
+      this.el.status.textContent = `study ${this.id}: ${this.status} · ${this.trials.length}/${this.total} trials (${percent} %) · ${this.failed} failed`;
+    } else if (!this.starting) {
+      this.el.status.textContent = this.ready ? 'no study yet' : 'preparing the study document…';
+    }
+    this.root.dataset.ready = String(this.ready);
     this.el.status.dataset.state = this.status ?? 'idle';
     this.root.dataset.trials = String(this.trials.length);
     this.drawSummary();
@@ -279,19 +362,25 @@ export class StudyView {
 
   drawHistogram() {
     const metric = this.el.metric.value;
-    const h = histogram(this.values(metric), this.limit());
+    const scored = this.trials.filter((t) => typeof t.metrics[metric] === 'number');
+    const h = histogram(scored.map((t) => t.metrics[metric]), this.limit(), scored.map((t) => !!t.failed));
+    // Each bar in two parts: its failed trials in red at the bottom, the passed ones in blue above.
+    // Half a bin of margin on each side keeps a limit at the edge off the y axis.
     const u = this.chart('study-hist', () => ({
-      data: [[], []],
+      data: [[], [], []],
       opts: {
-        series: [{}, { label: 'trials', stroke: PASS, fill: 'rgba(31,111,180,0.35)', paths: uPlot.paths.bars({ size: [0.95, Infinity] }), points: { show: false } }],
-        scales: { x: { time: false } },
+        series: [{},
+          { label: 'passed', stroke: PASS, fill: 'rgba(31,111,180,0.45)', paths: uPlot.paths.bars({ size: [0.95, Infinity] }), points: { show: false } },
+          { label: 'failed', stroke: FAIL, fill: 'rgba(192,57,43,0.75)', paths: uPlot.paths.bars({ size: [0.95, Infinity] }), points: { show: false } }],
+        scales: { x: { time: false, range: (uu, min, max) => (this.histRange ?? [min, max]) } },
         axes: [{ label: 'metric' }, { label: 'trials', size: 45 }],
         legend: { show: false },
         hooks: { draw: [limitHook(this)] },
       },
     }));
-    u.axes[0].label = metric;
-    u.setData([h.centers, h.counts]);
+    this.histRange = h.centers.length ? [h.lo - h.width / 2, h.hi + h.width / 2] : null;
+    u.axes[0].label = withUnit(metric);
+    u.setData([h.centers, h.counts, h.failedCounts]);
     this.root.querySelector('[data-figure="study-hist"]').dataset.points = String(h.counts.reduce((a, b) => a + b, 0));
   }
 
@@ -327,8 +416,8 @@ export class StudyView {
         }] },
       },
     }));
-    u.axes[0].label = field;
-    u.axes[1].label = metric;
+    u.axes[0].label = withUnit(field);
+    u.axes[1].label = withUnit(metric);
     u.setData([rows.map((r) => r[0]), rows.map((r) => (r[2] ? null : r[1])), rows.map((r) => (r[2] ? r[1] : null))]);
     this.root.querySelector('[data-figure="study-scatter"]').dataset.points = String(rows.length);
   }
