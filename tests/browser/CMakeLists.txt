@@ -52,3 +52,17 @@ set_tests_properties(browser.study PROPERTIES
   LABELS browser
   TIMEOUT 240
   RUN_SERIAL TRUE)
+
+# The dashboard's first hour (issue 24) and the first study (issue 17, item 2): reload mid-run,
+# stable colours, every error at once, failures explained, a phone tap, axe-core in four states.
+# About 70 s, half of it the prefilled study of 100 re-tuned trials.
+add_test(NAME browser.firsthour
+  COMMAND ${NODE_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/firsthour.test.mjs
+          --server $<TARGET_FILE:cdnc-server>
+          --web-root ${PROJECT_SOURCE_DIR}/web
+          --artifacts ${PROJECT_SOURCE_DIR}/test-artifacts/browser
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(browser.firsthour PROPERTIES
+  LABELS browser
+  TIMEOUT 300
+  RUN_SERIAL TRUE)

@@ -57,8 +57,17 @@ export class Scorecard {
     corner.scope = 'col';
     corner.textContent = 'metric [unit]';
     hr.append(corner);
-    runs.forEach((run, i) => {
+    // Before the first run, a placeholder column of the same shape keeps the table's height.
+    const columns = runs.length ? runs : [null];
+    columns.forEach((run, i) => {
       const th = document.createElement('th');
+      if (!run) {
+        th.scope = 'col';
+        th.className = 'placeholder';
+        th.innerHTML = '<span class="run-id">no run yet</span><span class="kind">&nbsp;</span><span class="state"></span>';
+        hr.append(th);
+        return;
+      }
       th.scope = 'col';
       th.dataset.runId = run.id;
       th.dataset.kind = run.kind;
@@ -81,6 +90,7 @@ export class Scorecard {
       tr.append(th);
       const values = runs.map((r) => (r.metrics ? r.metrics[m.key] : undefined));
       const best = bestOf(values);
+      if (!runs.length) tr.insertCell().className = 'pending';
       values.forEach((v, i) => {
         const td = tr.insertCell();
         if (typeof v === 'number' && Number.isFinite(v)) {
