@@ -146,7 +146,8 @@ test('a box bound that is not a number is refused beside the box, before any req
   await page.waitForTimeout(200);
   page.off('request', watch);
   assert.equal(posted, false, 'no request with a broken box');
-  assert.match(await page.textContent('[data-error-for="pso.box"]'), /pso\.lower\[1\].*k_y/);
+  // Named as its row, as the server names a bound (issue 24).
+  assert.match(await page.textContent('[data-error-for="pso.box"]'), /^k_y's lower bound \(pso\.lower\[1\]\): a number is required/);
   assert.equal(await page.getAttribute('[data-field="pso.lower[1]"]', 'aria-invalid'), 'true');
   await page.click('[data-action="reset"]');
   await page.waitForFunction(() => document.querySelector('[data-error-for="pso.box"]').textContent === '');
@@ -257,7 +258,7 @@ test('every figure draws the three runs, each in its own colour, the legend nami
   for (const f of ['4a', '5', '7', '8']) await page.locator(`[data-figure="${f}"]`).screenshot({ path: path.join(ARTIFACTS, `compare-fig${f}.png`) });
   // A figure's PNG of a comparison is named after the three runs.
   const [download] = await Promise.all([page.waitForEvent('download'), page.click('[data-figure="7"] [data-action="png"]')]);
-  assert.equal(download.suggestedFilename(), `cdnc-fig7-${ids.join('-')}.png`);
+  assert.equal(download.suggestedFilename(), `cdnc-run-${ids.join('-')}-fig7.png`);
   const file = path.join(ARTIFACTS, `download-${download.suggestedFilename()}`);
   await download.saveAs(file);
   const png = fs.readFileSync(file);
@@ -325,7 +326,7 @@ test('the scorecard has one column per run and the metrics of GET /api/runs/{id}
 
 test('the scorecard downloads as CSV with the server\'s numbers', async () => {
   const [download] = await Promise.all([page.waitForEvent('download'), page.click('[data-action="scorecard-csv"]')]);
-  assert.equal(download.suggestedFilename(), `cdnc-scorecard-${ids.join('-')}.csv`);
+  assert.equal(download.suggestedFilename(), `cdnc-run-${ids.join('-')}-scorecard.csv`);
   const file = path.join(ARTIFACTS, `download-${download.suggestedFilename()}`);
   await download.saveAs(file);
   const lines = fs.readFileSync(file, 'utf8').trim().split('\n');
@@ -424,7 +425,7 @@ test('a comparison the queue cannot take is refused whole, and the page says why
     assert.equal(await other.evaluate(() => window.cdnc.shown.length), 0, 'nothing shown');
     assert.deepEqual((await (await fetch(`${small.base}/api/runs`)).json()).runs, [], 'no run started');
     assert.ok(await other.isEnabled('[data-action="compare"]'), 'the button can be pressed again');
-    assert.ok(await other.isHidden('[data-scorecard]'), 'no scorecard without runs');
+    assert.equal(await other.getAttribute('[data-scorecard]', 'data-empty'), 'true', 'an empty scorecard without runs');
     await other.screenshot({ path: path.join(ARTIFACTS, 'compare-503.png') });
   } finally {
     await other.close();

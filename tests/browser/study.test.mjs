@@ -66,6 +66,9 @@ test('the study view: prefilled, started, drawn live, done', async () => {
   const doc = JSON.parse(await page.inputValue('[data-study-doc]'));
   assert.equal(doc.trials, 200);
   assert.deepEqual(doc.base.weights, run.weights, 'the last finished run\'s weights');
+  // An offline-tuned run has one set of weights: every trial runs them, and the panel says so.
+  assert.equal(doc.tune, undefined);
+  assert.equal(await page.textContent('[data-study-mode]'), `Every trial runs the fixed weights of run ${created.id} (tuned offline): 200 trials.`);
   assert.equal(doc.base.controller.kind, 'kanayama');
   assert.equal(doc.base.trajectory.duration, 40, 'the form\'s configuration');
   const byField = Object.fromEntries(doc.variations.map((v) => [v.field, v.uniform]));
@@ -100,7 +103,7 @@ test('the study view: prefilled, started, drawn live, done', async () => {
   const lines = (await (await fetch(`${base}/api/studies/${id}/trials`)).text()).trim().split('\n').map((l) => JSON.parse(l));
   assert.equal(lines.length, 200);
   const failed = lines.filter((l) => l.failed).length;
-  assert.match(status, new RegExp(`200/200 trials · ${failed} failed`));
+  assert.match(status, new RegExp(`200/200 trials \\(100 %\\) · ${failed} failed`));
   assert.ok(failed > 50 && failed < 150, `about half the trials fail the median limit (${failed})`);
 
   const points = (fig) => page.$eval(`[data-figure="${fig}"]`, (e) => Number(e.dataset.points));

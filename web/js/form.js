@@ -280,7 +280,7 @@ export class SettingsForm {
       for (const bound of ['lower', 'upper']) {
         const values = this.boxInputs[bound].map((input, i) => {
           const n = parseNumber(input.value);
-          if (n.error) errors.push({ field: `pso.${bound}[${i}]`, message: `${names[i] ?? `#${i + 1}`}'s ${bound} bound: ${n.error}` });
+          if (n.error) errors.push({ field: `pso.${bound}[${i}]`, message: `${names[i] ?? `#${i + 1}`}'s ${bound} bound (pso.${bound}[${i}]): ${n.error}` });
           return n.value ?? null;
         });
         set(body, `pso.${bound}`, values);

@@ -151,6 +151,6 @@ export class Scorecard {
   }
 
   fileName() {
-    return `cdnc-scorecard-${this.runs.map((r) => r.id).join('-') || 'empty'}.csv`;
+    return `cdnc-run-${this.runs.map((r) => r.id).join('-') || 'none'}-scorecard.csv`;
   }
 }
