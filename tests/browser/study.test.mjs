@@ -111,7 +111,11 @@ test('the study view: prefilled, started, drawn live, done', async () => {
   assert.equal(await points('study-scatter'), 200);
   assert.equal(await points('study-paths'), 100);
   assert.ok(await pixelsNear('study-hist', '#1f6fb4') > 100, 'histogram bars');
-  assert.ok(await pixelsNear('study-hist', '#c0392b') > 20, 'the failure limit line');
+  // Red: the failure limit line (a few hundred pixels) and, stacked under the blue, the failed
+  // part of each bar (issue 24: bars were all blue when every trial failed).
+  const red = await pixelsNear('study-hist', '#c0392b');
+  console.log(`# histogram: ${red} red pixels`);
+  assert.ok(red > 1500, `failed trials in red in the histogram (${red} red pixels)`);
   assert.ok(await pixelsNear('study-scatter', '#c0392b') > 20, 'failed trials in red');
   assert.ok(await pixelsNear('study-scatter', '#1f6fb4') > 20, 'passed trials in blue');
   assert.ok(await pixelsNear('study-paths', '#e8710a') > 50, 'the reference path');
