@@ -119,9 +119,14 @@ test('reload mid-run: Start, Stop and Compare come from the server, and Stop rea
   await page.waitForFunction(() => window.cdnc.current?.status === 'running' && window.cdnc.current.length > 3, null, { timeout: 20000 });
   const id = await page.evaluate(() => window.cdnc.current.id);
   await axe('running');
+  const keyColours = () => page.$$eval('[data-shown] li', (lis) => Object.fromEntries(lis.map((li) => [li.dataset.runId, getComputedStyle(li.querySelector('.swatch')).backgroundColor])));
+  await page.waitForFunction(() => document.querySelectorAll('[data-shown] li').length === 2);
+  const coloursBefore = await keyColours();
   await page.reload();
   await page.waitForSelector('body[data-ready="true"]', { timeout: 10000 });
   await page.waitForFunction((i) => window.cdnc.current?.id === i, id);
+  await page.waitForFunction(() => document.querySelectorAll('[data-shown] li').length === 2);
+  assert.deepEqual(await keyColours(), coloursBefore, 'the reload keeps each run\'s colour (the address carries them)');
   assert.equal((await getJson(`/api/runs/${id}`)).status, 'running', 'still running on the server');
   assert.ok(await page.isDisabled('[data-action="start"]'), 'Start is disabled: a run of this page is running');
   assert.ok(await page.isDisabled('[data-action="compare"]'), 'Compare is disabled too');

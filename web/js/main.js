@@ -222,7 +222,9 @@ function show(run, overlays = []) {
   }
   state.shown = next;
   const ids = state.shown.map((r) => r.id).join(',');
-  history.replaceState(null, '', state.shown.length > 1 ? `#runs=${encodeURIComponent(ids)}` : `#run=${encodeURIComponent(run.id)}`);
+  // The colour slots go into the address too, so that a reload keeps every run's colour.
+  const slots = state.shown.map((r) => r.colorSlot).join(',');
+  history.replaceState(null, '', state.shown.length > 1 ? `#runs=${encodeURIComponent(ids)}&colours=${slots}` : `#run=${encodeURIComponent(run.id)}`);
   requestDraw();
 }
 
@@ -335,11 +337,12 @@ async function adoptRunning() {
   if (!state.shown.length) return;
   let running = [];
   try {
+    // The filter is a hint: the status of each entry decides (a server may list every run).
     running = ((await api.listRuns(null, { status: 'running' })).runs ?? [])
       .filter((r) => r.status === 'running' || r.status === 'queued').map((r) => String(r.id));
-  } catch { /* unreachable: the streams tell */ }
+  } catch { /* unreachable: the streams will say so */ }
   for (const run of state.shown) {
-    if (running.includes(run.id) || !run.finished) state.started.add(run);   // queued or running
+    if (running.includes(run.id)) state.started.add(run);
   }
   requestDraw();
 }
@@ -506,6 +509,11 @@ window.cdnc.ready = (async () => {
     const ids = decodeURIComponent(many[1]).split(',').filter(Boolean).slice(0, MAX_RUNS);
     try {
       const runs = await Promise.all(ids.map(loadRun));
+      const slots = (location.hash.match(/colours=([\d,]+)/)?.[1] ?? '').split(',').map(Number);
+      // Slots from the address when they are a set of distinct valid slots, one a run.
+      if (slots.length === runs.length && new Set(slots).size === slots.length && slots.every((c) => c >= 0 && c < MAX_RUNS)) {
+        runs.forEach((r, i) => { r.colorSlot = slots[i]; });
+      }
       show(runs[0], runs.slice(1));
     } catch (err) {
       settings.showError('', `runs ${ids.join(', ')}: ${err.message}`);
