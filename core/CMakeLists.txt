@@ -1,6 +1,9 @@
 add_library(cdnc_core
   src/config.cpp
   src/reference.cpp
+  src/reference_steps.cpp
+  src/waypoints.cpp
+  src/feasibility.cpp
   src/robot.cpp
   src/prediction.cpp
   src/horizon_batch.cpp
@@ -16,6 +19,7 @@ add_library(cdnc_core
   src/task_pool.cpp
   src/tuning.cpp
   src/study.cpp
+  src/mpc.cpp
 )
 add_library(cdnc::core ALIAS cdnc_core)
 target_include_directories(cdnc_core PUBLIC include PRIVATE src)

@@ -74,18 +74,27 @@ void read_base(const json& base, Study& study, bool weights_optional) {
     if (base.contains("torques")) {
       throw ConfigError("torques", "torques cannot be given to a study: it needs a controller with weights");
     }
-    if (weights_optional && !base.contains("weights")) {
+    if (!base.contains("weights")) {
       study.base = config_from_json(base, {"weights"});
-      if (const auto& defaults = controller_info(study.base.controller.kind).defaults) study.weights = *defaults;
+      const ControllerKind kind = study.base.controller.kind;
+      if (const auto& defaults = controller_info(kind).defaults) {
+        study.weights = *defaults;
+      } else if (!weights_optional) {
+        throw ConfigError("weights", "weights is missing: a study of controller.kind " + std::string(to_string(kind)) +
+                                         " needs its " + std::to_string(parameter_count(kind)) +
+                                         " weights (or \"tune\": true)");
+      }
       return;
     }
     const SimulateRequest request = simulate_request_from_json(base);
     study.base = request.config;
     study.weights = *request.weights;
   } catch (const ConfigError& e) {
+    // Messages start with their field ("weights is missing"): prefix it, else the field apart.
     std::vector<FieldError> errors;
     for (const FieldError& f : e.errors()) {
-      errors.push_back({f.field.empty() ? "base" : "base." + f.field, "base." + f.message});
+      const bool leads = !f.field.empty() && f.message.rfind(f.field, 0) == 0;
+      errors.push_back({f.field.empty() ? "base" : "base." + f.field, leads ? "base." + f.message : "base: " + f.message});
     }
     throw ConfigError(std::move(errors));
   }
@@ -98,7 +107,9 @@ Study study_from_json(const json& doc, const std::vector<std::string>& extra_key
   for (const auto& [key, value] : doc.items()) {
     if (std::find(known.begin(), known.end(), key) == known.end() &&
         std::find(extra_keys.begin(), extra_keys.end(), key) == extra_keys.end()) {
-      throw ConfigError(key, key + " is not a field of a study (base, trials, seed, variations, failure, tune)");
+      std::string fields = "base, trials, seed, variations, failure, tune";
+      for (const auto& extra : extra_keys) fields += ", " + extra;
+      throw ConfigError(key, key + " is not a field of a study (" + fields + ")");
     }
   }
   Study study;

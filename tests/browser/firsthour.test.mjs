@@ -7,11 +7,12 @@
 
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
+import fs from 'node:fs';
 import path from 'node:path';
 import * as harness from './harness.mjs';
 
 const chromium = await harness.prerequisites();
-const AXE = path.join(harness.repo, 'node_modules', 'axe-core', 'axe.min.js');
+const AXE_SOURCE = fs.readFileSync(path.join(harness.repo, 'node_modules', 'axe-core', 'axe.min.js'), 'utf8');
 let dash, page, base;
 let provoked400 = 0;
 
@@ -41,7 +42,9 @@ const errorsShown = () => page.$$eval('[data-error-for]', (slots) => slots
 
 //! axe-core on the page as it is: no serious or critical violation (the others are printed).
 async function axe(state) {
-  if (!(await page.evaluate(() => typeof window.axe === 'object'))) await page.addScriptTag({ path: AXE });
+  // Evaluated through the DevTools protocol: the server's Content-Security-Policy forbids an
+  // inline script tag, and rightly.
+  if (!(await page.evaluate(() => typeof window.axe === 'object'))) await page.evaluate(AXE_SOURCE);
   const result = await page.evaluate(async () => {
     const r = await window.axe.run(document, { resultTypes: ['violations'] });
     return r.violations.map((v) => ({ id: v.id, impact: v.impact, nodes: v.nodes.slice(0, 3).map((n) => n.target.join(' ')) }));
@@ -119,7 +122,8 @@ test('reload mid-run: Start, Stop and Compare come from the server, and Stop rea
   await page.waitForFunction(() => window.cdnc.current?.status === 'running' && window.cdnc.current.length > 3, null, { timeout: 20000 });
   const id = await page.evaluate(() => window.cdnc.current.id);
   await axe('running');
-  const keyColours = () => page.$$eval('[data-shown] li', (lis) => Object.fromEntries(lis.map((li) => [li.dataset.runId, getComputedStyle(li.querySelector('.swatch')).backgroundColor])));
+  // The swatch's own style: the key is rebuilt as the run's percentage moves.
+  const keyColours = () => page.$$eval('[data-shown] li', (lis) => Object.fromEntries(lis.map((li) => [li.dataset.runId, li.querySelector('.swatch').style.backgroundColor])));
   await page.waitForFunction(() => document.querySelectorAll('[data-shown] li').length === 2);
   const coloursBefore = await keyColours();
   await page.reload();

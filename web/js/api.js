@@ -1,6 +1,8 @@
 // Thin client for cdnc-server's REST API (issue 3). Every error answer is JSON {error, field}; a
 // 400 for invalid input also lists every invalid field in `errors: [{field, message}]`.
 
+import { showSignIn } from './signin.js';
+
 export class ApiError extends Error {
   constructor(status, body) {
     super(body?.error ?? `HTTP ${status}`);
@@ -23,6 +25,7 @@ async function request(method, path, body) {
   const text = await res.text();
   let json = null;
   try { json = text ? JSON.parse(text) : null; } catch { json = { error: text.slice(0, 200) }; }
+  if (res.status === 401) showSignIn(json?.error);
   if (!res.ok) throw new ApiError(res.status, json);
   return json;
 }
@@ -32,8 +35,8 @@ export const defaultConfig = (kind) => request('GET', kind ? `/api/config?kind=$
 export const controllers = () => request('GET', '/api/controllers');
 //! GET /api/runs, optionally of one compare group, with more filters (`label`, `status`) as given.
 export const listRuns = (group, filters = {}) => {
-  const query = new URLSearchParams(Object.entries({ ...(group != null ? { group } : {}), ...filters }).map(([k, v]) => [k, String(v)]));
-  return request('GET', query.size || [...query].length ? `/api/runs?${query}` : '/api/runs');
+  const query = new URLSearchParams(Object.entries({ ...(group != null ? { group } : {}), ...filters }).map(([k, v]) => [k, String(v)])).toString();
+  return request('GET', query ? `/api/runs?${query}` : '/api/runs');
 };
 export const getRun = (id) => request('GET', `/api/runs/${encodeURIComponent(id)}`);
 export const startRun = (body) => request('POST', '/api/runs', body);

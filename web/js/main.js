@@ -331,14 +331,14 @@ async function openGroup(group) {
   }
 }
 
-//! After a load or a reload: the shown runs (from the URL) that the server says are still running
-//! are this page's again, so that Start, Stop and Compare are set from the server, not from clicks.
+//! After a load or a reload: the shown runs (from the URL) that the server lists as running or
+//! queued are this page's again, so that Start, Stop and Compare are set from the server, not from clicks.
 async function adoptRunning() {
   if (!state.shown.length) return;
   let running = [];
   try {
-    // The filter is a hint: the status of each entry decides (a server may list every run).
-    running = ((await api.listRuns(null, { status: 'running' })).runs ?? [])
+    // The newest page holds every run still running or queued (runs are listed newest first).
+    running = ((await api.listRuns()).runs ?? [])
       .filter((r) => r.status === 'running' || r.status === 'queued').map((r) => String(r.id));
   } catch { /* unreachable: the streams will say so */ }
   for (const run of state.shown) {
