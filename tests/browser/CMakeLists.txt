@@ -55,7 +55,7 @@ set_tests_properties(browser.study PROPERTIES
 
 # The dashboard's first hour (issue 24) and the first study (issue 17, item 2): reload mid-run,
 # stable colours, every error at once, failures explained, a phone tap, axe-core in four states.
-# About 70 s, half of it the prefilled study of 100 re-tuned trials.
+# About 40–90 s with the load, much of it the prefilled study of 200 re-tuned trials.
 add_test(NAME browser.firsthour
   COMMAND ${NODE_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/firsthour.test.mjs
           --server $<TARGET_FILE:cdnc-server>

@@ -247,6 +247,22 @@ test('a phone: tapping a figure shows the "At …" panel in view; controls are n
   await page.setViewportSize({ width: 1400, height: 1000 });
 });
 
+test('past runs show their tuning mode and label, and filter by label', async () => {
+  const labelled = await postJson('/api/runs', { label: 'demo-label', trajectory: { duration: 4 }, tuning: { mode: 'offline' }, realtime_factor: 0 });
+  await waitDone(labelled.id);
+  await openAt();
+  await page.fill('[data-runs-filter]', 'demo-label');
+  await page.press('[data-runs-filter]', 'Enter');
+  await page.waitForFunction(() => [...document.querySelectorAll('[data-runs] li[data-run-id]')].length === 1);
+  const li = `[data-runs] li[data-run-id="${labelled.id}"]`;
+  await page.waitForFunction((sel) => document.querySelector(sel)?.dataset.mode === 'offline', li);
+  assert.match(await page.textContent(li), /offline/);
+  assert.match(await page.textContent(li), /demo-label/);
+  await page.fill('[data-runs-filter]', '');
+  await page.press('[data-runs-filter]', 'Enter');
+  await page.waitForFunction(() => document.querySelectorAll('[data-runs] li[data-run-id]').length > 1);
+});
+
 test('no console errors but the 400s provoked; the favicon is served', async () => {
   const icon = await fetch(`${base}/favicon.ico`);
   assert.equal(icon.status, 200);

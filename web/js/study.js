@@ -6,7 +6,7 @@
 //
 // What a trial runs follows the run it is prefilled from. An online-tuned run's weights change at
 // every sample (the swarm re-tunes as the robot moves): no one sample's weights are its
-// controller, so every trial tunes afresh online (`tune: true`), fewer trials to keep it short.
+// controller, so every trial tunes afresh online (`tune: true`).
 // An offline-tuned run (or none: a baseline's textbook gains) has one set of weights: every trial
 // simulates those.
 
@@ -25,9 +25,10 @@ const REF = '#e8710a';
 const round = (v, digits = 4) => Number(v.toPrecision(digits));
 
 //! Trials of a study that re-tunes online in every trial: about 30 s on this 2-core machine
-//! (40 default trials took 11 s with another build running: a default online tuning is about 0.1 s
-//! of CPU per 120 s of robot time, and trials run side by side).
-export const TUNED_TRIALS = 100;
+//! (measured on the merged build through the API: 200 trials in 23 s with other builds running,
+//! load 3.7; 100 in 5–11 s, or 33 s under a heavier load). A default online tuning is about
+//! 0.1 s of CPU per 120 s of robot time, and the trials run side by side.
+export const TUNED_TRIALS = 200;
 //! Trials of a study of fixed weights (one simulation each: milliseconds).
 export const FIXED_TRIALS = 200;
 
