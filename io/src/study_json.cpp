@@ -91,10 +91,12 @@ void read_base(const json& base, Study& study, bool weights_optional) {
     study.weights = *request.weights;
   } catch (const ConfigError& e) {
     // Messages start with their field ("weights is missing"): prefix it, else the field apart.
-    const std::string what = e.what();
-    const bool leads = !e.field().empty() && what.rfind(e.field(), 0) == 0;
-    throw ConfigError(e.field().empty() ? "base" : "base." + e.field(),
-                      leads ? "base." + what : "base: " + what);
+    std::vector<FieldError> errors;
+    for (const FieldError& f : e.errors()) {
+      const bool leads = !f.field.empty() && f.message.rfind(f.field, 0) == 0;
+      errors.push_back({f.field.empty() ? "base" : "base." + f.field, leads ? "base." + f.message : "base: " + f.message});
+    }
+    throw ConfigError(std::move(errors));
   }
 }
 

@@ -56,7 +56,8 @@ test('a run streams and finishes on the session cookie alone', async () => {
   await page.click('[data-action="start"]');
   await page.waitForFunction(() => /done/.test(document.querySelector('[data-status]').textContent),
     null, { timeout: 60000 });
-  const samples = await page.evaluate(() => document.querySelector('[data-run-detail]').textContent);
+  // The sample count is in the progress line (issue 24: progress in its own words).
+  const samples = await page.evaluate(() => document.querySelector('[data-progress-label]').textContent);
   assert.match(samples, /20\/20|20 samples/, samples);
   await harness.shot(page, 'auth-run');
 });
@@ -70,7 +71,7 @@ test('no Content-Security-Policy violation, no unexpected console error', async 
   console.log(`# console errors: ${JSON.stringify(browser.errors)}`);
   assert.deepEqual(violations(), []);
   // The page before signing in asked for its defaults and got 401s; the wrong token a 401 page;
-  // a server without a favicon answers the browser's request for one with a 404.
+  // (the favicon is served now, so no 404 is expected; one is still tolerated).
   const unexpected = browser.errors.filter((e) => !/status of (401|404)/.test(e));
   assert.deepEqual(unexpected, []);
 });
