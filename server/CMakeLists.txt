@@ -38,5 +38,7 @@ install(TARGETS cdnc-server RUNTIME DESTINATION bin)
 # way cdnc-server finds it: installed, and in the build tree through a link to the source's web/.
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/web/ DESTINATION share/cdnc/web
         PATTERN "README.md" EXCLUDE)
+# The user guide beside it: the dashboard links its explanations to /docs/*.md.
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/docs/ DESTINATION share/cdnc/docs)
 file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/share/cdnc)
 file(CREATE_LINK ${PROJECT_SOURCE_DIR}/web ${CMAKE_BINARY_DIR}/share/cdnc/web SYMBOLIC)

@@ -301,14 +301,14 @@ HttpServer::HttpServer(const ServerConfig& config)
     http.set_file_extension_and_mimetype_mapping("js", "text/javascript");
     http.set_file_extension_and_mimetype_mapping("map", "application/json");
     http.set_file_extension_and_mimetype_mapping("svg", "image/svg+xml");
-    // The user guide (docs/ beside the web root, as in the repository), which the dashboard's
-    // explanations link to; shown as text.
     // Clients that ask for /favicon.ico whatever the page links get the SVG icon, not a 404.
     if (auto icon = read_file(fs::path(config_.web_root) / "favicon.svg")) {
       http.Get("/favicon.ico", [icon = std::move(*icon)](const httplib::Request&, httplib::Response& res) {
         res.set_content(icon, "image/svg+xml");
       });
     }
+    // The user guide, which the dashboard's explanations link to, shown as text: docs/ beside
+    // the web root, as in the repository and in the installed layout (share/cdnc/docs).
     const fs::path docs = fs::canonical(config_.web_root, ec).parent_path() / "docs";
     if (fs::is_directory(docs, ec)) {
       http.set_mount_point("/docs", docs.string(), {{"Cache-Control", "no-cache"}});
