@@ -195,8 +195,9 @@ int main(int argc, char** argv) {
   const auto table = cdnc::disturbance_table(config.disturbance, config.sample_time, substeps, 300);
   double sink = 0;
   cdnc::RobotState plant_state = cdnc::initial_state(cdnc::Pose{});
+  cdnc::Heading plant_heading = cdnc::Heading::of(0.0);
   const double plant = ns_per_substep(runs, substeps, 1, [&](cdnc::Torques tau, int k) {
-    cdnc::advance_sample(config.robot, plant_state, tau, config.sample_time, substeps, table, k);
+    cdnc::advance_sample(config.robot, plant_state, plant_heading, tau, config.sample_time, substeps, table, k);
     return plant_state.x;
   }, sink);
   const cdnc::PredictionModel model(config.robot, config.sample_time, substeps);

@@ -8,15 +8,15 @@
 //   net1 = o_x w11 + o_y w12 + o_θ w13,  net2 = o_x w21 + o_y w22 + o_θ w23  eqs. 17–18
 //   τ_r  = net1 + M1 τ_r(k−1),           τ_l  = net2 + M2 τ_l(k−1)           eqs. 19–20
 
-#include <cmath>
-
 #include "cdnc/laws.hpp"
+#include "lanes.hpp"
 
 namespace cdnc {
 namespace {
 
-//! Bipolar sigmoid 2/(1+e^(−x)) − 1 (eqs. 14–16), written as tanh(x/2) so it cannot overflow.
-double bipolar_sigmoid(double x) { return std::tanh(x / 2); }
+//! Bipolar sigmoid 2/(1+e^(−x)) − 1 (eqs. 14–16): the batch kernels' (lanes.hpp, within ~2e-16
+//! of tanh(x/2)), so a lone run and a kernel lane with the same weights give the same bits.
+double bipolar_sigmoid(double x) { return lanes::bipolar_sigmoid<1>(lanes::Real<1>{x})[0]; }
 
 //! One input neuron (eqs. 11–13): the error, its sum and its difference with the last one.
 double neuron_input(double e, double e_prev, double w_error, double w_sum, double w_diff) {

@@ -56,7 +56,11 @@ CDNC_LANES_INLINE void episode_stream(const EpisodeProblem& pb, const HorizonBat
     const Real off_left = at.wheel_left - (s.v - s.omega * plant.half_track) / plant.radius;
     const Real terms[kCostTerms] = {e.x * e.x, e.y * e.y, e.theta * e.theta, off_right * off_right,
                                     off_left * off_left};
-    for (int i = 0; i < kCostTerms; ++i) a.total += cost_weights[i] * terms[i];
+    // The sample's cost first, then the running total: with cost_weights all 1 these are
+    // sample_cost and run_real_plant's sum, so the fitness is the run's MSE bit for bit.
+    Real cost = cost_weights[0] * terms[0];
+    for (int i = 1; i < kCostTerms; ++i) cost += cost_weights[i] * terms[i];
+    a.total += cost;
     Mask last;
     for (int l = 0; l < L; ++l) last[l] = a.sample[l] + 1 == samples ? -1 : 0;
     const Mask over = a.total >= a.total_bound;
@@ -68,18 +72,7 @@ CDNC_LANES_INLINE void episode_stream(const EpisodeProblem& pb, const HorizonBat
     } else {
       baseline_torques<L>(config, ref, a.w.data(), a.sample, s, e, right, left);
     }
-    const Real accel = (right + left) / plant.accel_per_torque_sum;
-    const Real angular_accel = plant.alpha_numerator * (right - left) / plant.alpha_denominator;
-    for (int j = 0; j < substeps; ++j) {
-      Real d0, d_mid, d_end;
-      for (int l = 0; l < L; ++l) {
-        const double* d = table + 3 * (static_cast<std::size_t>(a.sample[l]) * substeps + j);
-        d0[l] = d[0];
-        d_mid[l] = d[1];
-        d_end[l] = d[2];
-      }
-      plant_substep<L>(plant, s, accel, angular_accel, h, d0, d_mid, d_end);
-    }
+    plant_sample<L>(plant, s, right, left, h, substeps, table, a.sample);
     const Mask advanced = a.live & ~scored;
     a.predicted -= advanced;
     for (int l = 0; l < L; ++l) a.sample[l] += advanced[l] != 0;

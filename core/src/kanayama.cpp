@@ -6,17 +6,19 @@
 //
 // followed by the dynamic inversion with k_v, k_ω (controller.cpp).
 
-#include <cmath>
-
 #include "cdnc/laws.hpp"
+#include "lanes.hpp"
 
 namespace cdnc {
 
 VelocityCommand kanayama_command(const Weights& gains, const ControlInput& in) {
   const double k_x = gains[0], k_y = gains[1], k_theta = gains[2];
   const TrackingError& e = in.error;
-  return {in.v_ref * std::cos(e.theta) + k_x * e.x,
-          in.omega_ref + in.v_ref * (k_y * e.y + k_theta * std::sin(e.theta))};
+  // The batch kernels' sin/cos of the wrapped heading error, so that a lone run and a kernel
+  // lane give the same bits.
+  lanes::Real<1> sin, cos;
+  lanes::sincos_wrapped<1>(lanes::Real<1>{e.theta}, sin, cos);
+  return {in.v_ref * cos[0] + k_x * e.x, in.omega_ref + in.v_ref * (k_y * e.y + k_theta * sin[0])};
 }
 
 }  // namespace cdnc

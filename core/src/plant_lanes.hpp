@@ -1,10 +1,13 @@
 #pragma once
-// The real plant (robot.cpp's advance_sample: RK4 with the disturbance on v and ω) for L robots
-// at once, for offline episodes. The same stages and clamp, with one difference: cos θ and
-// sin θ are carried along and turned by each stage's small angle (prediction_lanes.hpp's
-// polynomial rotation) instead of calling the library four times a substep. That agrees with
-// advance_sample to ~1e-11 over a run (tested), not bit for bit, so offline fitness is this
-// model's and simulate() stays the reference.
+// The real plant (RK4 with the disturbance on v and ω, the wheel clamp after each substep) for
+// L robots at once. cos θ and sin θ are carried along and turned by each stage's small angle
+// (prediction_lanes.hpp's polynomial rotation) instead of calling the library four times a
+// substep; that is within ~1e-11 of the textbook stages (robot.cpp's rk4_substep) over a run.
+// This is the only implementation of the real plant's arithmetic: robot.cpp's advance_sample
+// is plant_sample with one lane, so a run of simulate() and an offline episode lane give the
+// same bits, and the MSE reported for weights is the fitness the swarm ranked them by.
+
+#include <cstddef>
 
 #include "cdnc/config.hpp"
 #include "prediction_lanes.hpp"
@@ -41,7 +44,7 @@ CDNC_LANES_INLINE void clamp_plant_wheels(const PlantConstants& c, LaneState<L>&
   s.omega = c.radius * (right - left) / c.track;
 }
 
-//! One RK4 substep of rk4_substep (robot.cpp) with disturbances d0, d_mid, d_end per lane.
+//! One RK4 substep (rk4_substep's stages, robot.cpp) with disturbances d0, d_mid, d_end per lane.
 template <int L>
 CDNC_LANES_INLINE void plant_substep(const PlantConstants& c, LaneState<L>& s, lanes::Real<L> accel,
                                      lanes::Real<L> angular_accel, double h, lanes::Real<L> d0,
@@ -67,6 +70,27 @@ CDNC_LANES_INLINE void plant_substep(const PlantConstants& c, LaneState<L>& s, l
   s.cos = turned.cos;
   s.sin = turned.sin;
   clamp_plant_wheels<L>(c, s);
+}
+
+//! Sample k of each lane (samples[l]) with the torques held: its substeps, each with its three
+//! disturbances from `table` (disturbance_table's layout).
+template <int L>
+CDNC_LANES_INLINE void plant_sample(const PlantConstants& c, LaneState<L>& s, lanes::Real<L> right,
+                                    lanes::Real<L> left, double h, int substeps, const double* table,
+                                    const int* samples) {
+  using Real = lanes::Real<L>;
+  const Real accel = (right + left) / c.accel_per_torque_sum;
+  const Real angular_accel = c.alpha_numerator * (right - left) / c.alpha_denominator;
+  for (int j = 0; j < substeps; ++j) {
+    Real d0, d_mid, d_end;
+    for (int l = 0; l < L; ++l) {
+      const double* d = table + 3 * (static_cast<std::size_t>(samples[l]) * substeps + j);
+      d0[l] = d[0];
+      d_mid[l] = d[1];
+      d_end[l] = d[2];
+    }
+    plant_substep<L>(c, s, accel, angular_accel, h, d0, d_mid, d_end);
+  }
 }
 
 }  // namespace cdnc::detail

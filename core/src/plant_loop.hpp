@@ -19,9 +19,10 @@ SimulationResult run_real_plant(const Config& config, const RobotParams& plant, 
   result.samples.reserve(samples);
   const Reference& ref = grid.reference;
   RobotState state = initial_state(config.initial_pose);
+  Heading heading = Heading::of(state.theta);  // carried, as the batch kernels do
   double total_cost = 0;
   for (int k = 0; k < samples; ++k) {
-    const TrackingError error = tracking_error(ref, k, state);
+    const TrackingError error = tracking_error(ref, k, state, heading.cos, heading.sin);
     const WheelSpeeds wheels = wheel_speeds(plant, state);
     const std::optional<Torques> requested = policy(k, state, error);
     if (!requested) {
@@ -38,7 +39,7 @@ SimulationResult run_real_plant(const Config& config, const RobotParams& plant, 
     total_cost += row.cost;
     on_sample(row);
     if (k + 1 == samples) break;
-    advance_sample(plant, state, torques, config.sample_time, config.substeps,
+    advance_sample(plant, state, heading, torques, config.sample_time, config.substeps,
                    grid.disturbance, k);
     if (!is_finite(state)) {
       result.outcome = Outcome::diverged;

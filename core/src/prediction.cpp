@@ -6,8 +6,6 @@
 
 namespace cdnc {
 
-Heading Heading::of(double theta) { return {std::cos(theta), std::sin(theta)}; }
-
 PredictionModel::PredictionModel(const RobotParams& robot, double sample_time, int substeps_per_sample)
     : substeps(substeps_per_sample),
       h(sample_time / substeps_per_sample),

@@ -9,20 +9,19 @@
 #include <cmath>
 
 #include "cdnc/laws.hpp"
+#include "lanes.hpp"
 
 namespace cdnc {
-namespace {
-
-double sinc(double x) { return x == 0 ? 1.0 : std::sin(x) / x; }
-
-}  // namespace
-
 VelocityCommand ramsete_command(const Weights& gains, const ControlInput& in) {
   const double b = gains[0], zeta = gains[1];
   const TrackingError& e = in.error;
   const double k = 2 * zeta * std::sqrt(in.omega_ref * in.omega_ref + b * in.v_ref * in.v_ref);
-  return {in.v_ref * std::cos(e.theta) + k * e.x,
-          in.omega_ref + k * e.theta + b * in.v_ref * sinc(e.theta) * e.y};
+  // The batch kernels' sin/cos of the wrapped heading error, so that a lone run and a kernel
+  // lane give the same bits.
+  lanes::Real<1> sin, cos;
+  lanes::sincos_wrapped<1>(lanes::Real<1>{e.theta}, sin, cos);
+  const double sinc = e.theta == 0 ? 1.0 : sin[0] / e.theta;
+  return {in.v_ref * cos[0] + k * e.x, in.omega_ref + k * e.theta + b * in.v_ref * sinc * e.y};
 }
 
 }  // namespace cdnc

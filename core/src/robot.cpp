@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "plant_lanes.hpp"
+
 namespace cdnc {
 namespace {
 
@@ -25,6 +27,8 @@ Derivative derivative_at(const RobotState& s, double accel, double angular_accel
 }
 
 }  // namespace
+
+Heading Heading::of(double theta) { return {std::cos(theta), std::sin(theta)}; }
 
 RobotState initial_state(const Pose& pose) { return {pose.x, pose.y, pose.theta, 0.0, 0.0}; }
 
@@ -79,11 +83,15 @@ std::vector<double> disturbance_table(const Disturbance& disturbance, double sam
   return table;
 }
 
-void advance_sample(const RobotParams& robot, RobotState& state, Torques torques,
+void advance_sample(const RobotParams& robot, RobotState& s, Heading& heading, Torques torques,
                     double sample_time, int substeps, std::span<const double> disturbance, int k) {
-  const double h = sample_time / substeps;
-  const double* d = disturbance.data() + 3 * static_cast<std::size_t>(k) * substeps;
-  for (int j = 0; j < substeps; ++j, d += 3) rk4_substep(robot, state, torques, h, d[0], d[1], d[2]);
+  using Real = lanes::Real<1>;
+  detail::LaneState<1> lane{Real{s.x}, Real{s.y}, Real{s.theta}, Real{s.v}, Real{s.omega},
+                            Real{heading.cos}, Real{heading.sin}};
+  detail::plant_sample<1>(detail::PlantConstants(robot), lane, Real{torques.right}, Real{torques.left},
+                          sample_time / substeps, substeps, disturbance.data(), &k);
+  s = {lane.x[0], lane.y[0], lane.theta[0], lane.v[0], lane.omega[0]};
+  heading = {lane.cos[0], lane.sin[0]};
 }
 
 }  // namespace cdnc

@@ -69,16 +69,19 @@ double episode_cost(const Config& config, const RunGrid& grid, const Weights& we
   const auto& cost_weights = config.tuning.cost_weights;
   const double total_bound = bound * grid.samples;
   RobotState state = initial_state(config.initial_pose);
+  Heading heading = Heading::of(state.theta);
   ControllerMemory memory;
   double total = 0;
   for (int k = 0; k < grid.samples; ++k) {
-    const TrackingError error = tracking_error(ref, k, state);
+    const TrackingError error = tracking_error(ref, k, state, heading.cos, heading.sin);
     const auto terms = cost_terms(ref, k, error, wheel_speeds(config.robot, state));
-    for (int i = 0; i < kCostTerms; ++i) total += cost_weights[i] * terms[i];
+    double cost = cost_weights[0] * terms[0];  // the sample's, then the total (as the kernel)
+    for (int i = 1; i < kCostTerms; ++i) cost += cost_weights[i] * terms[i];
+    total += cost;
     if (total >= total_bound) return kInf;
     if (k + 1 == grid.samples) break;
     const Torques tau = control(config, weights, control_input(ref, k, state, error), memory);
-    advance_sample(config.robot, state, tau, config.sample_time, config.substeps, grid.disturbance, k);
+    advance_sample(config.robot, state, heading, tau, config.sample_time, config.substeps, grid.disturbance, k);
     if (advances != nullptr) ++*advances;
     if (!is_finite(state)) return kInf;
   }

@@ -117,7 +117,9 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
   std::vector<std::uint64_t> advances(static_cast<std::size_t>(pool.threads()), 0);
   score(pool, simd, swarm.position, nullptr, fitness, advances, run_episodes);
   update_bests(swarm, fitness);
-  // The reported best MSE is eq. 21 unweighted, whatever cost_weights shape the fitness.
+  // The reported best MSE is eq. 21 unweighted, whatever cost_weights shape the fitness. The
+  // plant and laws are the kernel's arithmetic (plant_lanes.hpp), so with cost_weights all 1
+  // it is the swarm's best fitness bit for bit, and never rises.
   std::optional<Weights> scored;  // the weights best_mse belongs to
   double best_mse = kInf;
   for (int iteration = 1; iteration <= pso.iterations; ++iteration) {

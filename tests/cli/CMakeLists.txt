@@ -3,3 +3,5 @@ add_test(NAME cli.end_to_end
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_cli.py $<TARGET_FILE:cdnc>)
 add_test(NAME cli.study
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_study.py $<TARGET_FILE:cdnc>)
+add_test(NAME cli.tuned_numbers
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_tuned_numbers.py $<TARGET_FILE:cdnc>)

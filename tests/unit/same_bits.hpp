@@ -8,6 +8,9 @@
 
 namespace cdnc::testing {
 
+//! The same double bit for bit (so NaN equals itself and 0 differs from −0).
+inline bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
 inline bool same_bits(const TuningResult& a, const TuningResult& b) {
   if (a.samples.size() != b.samples.size() || a.iterations.size() != b.iterations.size()) return false;
   if (std::memcmp(a.samples.data(), b.samples.data(), a.samples.size() * sizeof(Sample)) != 0) return false;

@@ -170,41 +170,38 @@ TEST_CASE("a sample judged calm skips its checks without changing a bit, near th
   CHECK(calm_near_limit > 10);
 }
 
-TEST_CASE("the lanes' real plant stays within 1e-11 of advance_sample over a run, disturbance and clamp included") {
+TEST_CASE("the real plant stays within 1e-11 of the textbook RK4 stages over a run, disturbance and clamp included") {
+  // advance_sample carries cos/sin and turns them by polynomials (plant_lanes.hpp);
+  // rk4_substep calls the library at every stage.
   Config config;
   config.disturbance.amplitude = 0.05;
   const RunGrid grid = make_run_grid(config);
-  const detail::PlantConstants plant(config.robot);
   const double h = config.sample_time / config.substeps;
-  RobotState reference = initial_state(config.initial_pose);
-  using One = lanes::Real<1>;
-  const Heading heading = Heading::of(reference.theta);
-  detail::LaneState<1> lane{One{reference.x}, One{reference.y}, One{reference.theta}, One{reference.v},
-                            One{reference.omega}, One{heading.cos}, One{heading.sin}};
+  RobotState textbook = initial_state(config.initial_pose);
+  RobotState plant = textbook;
+  Heading heading = Heading::of(plant.theta);
   double worst = 0;
   for (int k = 0; k + 1 < grid.samples; ++k) {
     // Torques that swing past the wheel limit now and then.
     const Torques tau{3 * std::sin(0.05 * k), 3 * std::cos(0.07 * k)};
-    advance_sample(config.robot, reference, tau, config.sample_time, config.substeps, grid.disturbance, k);
-    const lanes::Real<1> accel{(tau.right + tau.left) / plant.accel_per_torque_sum};
-    const lanes::Real<1> alpha{plant.alpha_numerator * (tau.right - tau.left) / plant.alpha_denominator};
+    advance_sample(config.robot, plant, heading, tau, config.sample_time, config.substeps, grid.disturbance, k);
     for (int j = 0; j < config.substeps; ++j) {
       const double* d = grid.disturbance.data() + 3 * (static_cast<std::size_t>(k) * config.substeps + j);
-      detail::plant_substep<1>(plant, lane, accel, alpha, h, One{d[0]}, One{d[1]}, One{d[2]});
+      rk4_substep(config.robot, textbook, tau, h, d[0], d[1], d[2]);
     }
-    const double errors[] = {lane.x[0] - reference.x, lane.y[0] - reference.y, lane.theta[0] - reference.theta,
-                             lane.v[0] - reference.v, lane.omega[0] - reference.omega,
-                             lane.cos[0] - std::cos(reference.theta), lane.sin[0] - std::sin(reference.theta)};
+    const double errors[] = {plant.x - textbook.x, plant.y - textbook.y, plant.theta - textbook.theta,
+                             plant.v - textbook.v, plant.omega - textbook.omega,
+                             heading.cos - std::cos(textbook.theta), heading.sin - std::sin(textbook.theta)};
     for (double e : errors) worst = std::max(worst, std::abs(e));
   }
   CHECK(worst < 1e-11);
   CHECK(worst > 0);  // carried cos/sin are not the library's: not bit for bit, and not claimed to be
 }
 
-TEST_CASE("an episode lane scores what episode_cost scores, to 1e-9 relative, bound and all") {
-  // Weights that track (textbook gains; tuned CDNC weights), each scaled a little: with weights
-  // that make the loop chaotic, any rounding difference grows to O(1) over a run, so neither
-  // model is "the" answer there.
+TEST_CASE("an episode lane scores what episode_cost and simulate score, bit for bit, bound and all") {
+  // Weights that track (textbook gains; tuned CDNC weights), each scaled a little, and chaotic
+  // ones (scaled a lot): one plant arithmetic, so the same bits even where a rounding
+  // difference would grow to O(1) over a run.
   for (ControllerKind kind : kControllerKinds) {
     Config config = default_config(kind);
     const RunGrid grid = make_run_grid(config);
@@ -217,9 +214,9 @@ TEST_CASE("an episode lane scores what episode_cost scores, to 1e-9 relative, bo
       base = tune(offline).weights;
     }
     std::vector<Weights> weights;
-    for (int p = 0; p < 9; ++p) {
+    for (int p = 0; p < 12; ++p) {
       Weights w = base;
-      for (int d = 0; d < w.size(); ++d) w[d] *= 1 + 0.01 * (p - 4);
+      for (int d = 0; d < w.size(); ++d) w[d] *= p < 9 ? 1 + 0.01 * (p - 4) : 1 + 0.7 * (p - 8) * std::sin(d + 1.0);
       weights.push_back(w);
     }
     std::vector<double> bounds(weights.size());
@@ -243,11 +240,11 @@ TEST_CASE("an episode lane scores what episode_cost scores, to 1e-9 relative, bo
         CAPTURE(to_string(kind));
         CAPTURE(to_string(path));
         CAPTURE(p);
-        if (std::isinf(expected)) {
-          CHECK(std::isinf(fitness[p]));
-        } else {
-          CHECK(std::abs(fitness[p] - expected) <= 1e-9 * expected);
-        }
+        CHECK(same_bits(fitness[p], expected));
+        if (!std::isinf(bounds[p])) continue;
+        const SimulationResult run = simulate(config, grid, weights[p]);
+        CHECK(same_bits(fitness[p], run.outcome == Outcome::completed ? run.mse
+                                                                     : std::numeric_limits<double>::infinity()));
       }
       CHECK(advances > 0);
     }

@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cstring>
 #include <thread>
+#include <vector>
 
 #include "cdnc/tuning.hpp"
 #include "same_bits.hpp"
@@ -119,6 +120,57 @@ TEST_CASE("offline tuning: one never-increasing best MSE per iteration, then the
     CHECK(result.weights[d] >= config.pso.lower[d]);
     CHECK(result.weights[d] <= config.pso.upper[d]);
   }
+}
+
+TEST_CASE("offline on chaotic runs: best_mse is the swarm's best fitness bit for bit, never rises, and re-simulates exactly") {
+  // The default offline runs, seeds 1-20, every kind: chaotic loops that amplified the former
+  // scalar/kernel plant difference (~1e-11) into whole units of best_mse. Issue 17's two
+  // reported cases are among them (seed 7 with 10 particles, 8 iterations; seed 1 default).
+  std::vector<Config> configs;
+  for (ControllerKind kind : kControllerKinds) {
+    for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+      Config config = default_config(kind);
+      config.tuning.mode = TuningMode::offline;
+      config.pso.seed = seed;
+      configs.push_back(config);
+    }
+  }
+  Config issue = default_config(ControllerKind::cdnc);
+  issue.tuning.mode = TuningMode::offline;
+  issue.pso.particles = 10;
+  issue.pso.iterations = 8;
+  issue.pso.seed = 7;
+  configs.push_back(issue);
+  for (const Config& config : configs) {
+    CAPTURE(to_string(config.controller.kind));
+    CAPTURE(config.pso.seed);
+    const TuningResult result = tune(config, {}, {.threads = 1});
+    REQUIRE(result.iterations.size() == static_cast<std::size_t>(config.pso.iterations));
+    REQUIRE(result.swarm.size() == result.iterations.size());
+    for (std::size_t i = 0; i < result.iterations.size(); ++i) {
+      CAPTURE(i);
+      CHECK(same_bits(result.iterations[i].best_mse, result.swarm[i].best_fitness));
+      if (i > 0) CHECK(result.iterations[i].best_mse <= result.iterations[i - 1].best_mse);
+    }
+    CHECK(same_bits(result.iterations.back().best_mse, result.mse));
+    const SimulationResult again = simulate(config, result.weights);
+    CHECK(same_bits(again.mse, result.mse));
+    CHECK(again.samples.size() == result.samples.size());
+  }
+}
+
+TEST_CASE("offline with shaped cost_weights: best_mse is the plain MSE of the swarm's best weights") {
+  Config config = default_config(ControllerKind::cdnc);
+  config.tuning.mode = TuningMode::offline;
+  config.tuning.cost_weights = {2, 2, 1, 0.5, 0.5};
+  config.pso.iterations = 10;
+  const TuningResult result = tune(config, {}, {.threads = 1});
+  REQUIRE(result.swarm.size() == result.iterations.size());
+  for (std::size_t i = 0; i < result.iterations.size(); ++i) {
+    const SimulationResult run = simulate(config, result.swarm[i].best_weights);
+    CHECK(same_bits(result.iterations[i].best_mse, run.mse));
+  }
+  CHECK(same_bits(result.iterations.back().best_mse, result.mse));
 }
 
 TEST_CASE("online tuning: one callback and one record per sample") {

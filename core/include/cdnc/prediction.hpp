@@ -8,13 +8,6 @@
 
 namespace cdnc {
 
-//! cos θ and sin θ, carried along with the state so the model never calls sin/cos.
-struct Heading {
-  double cos = 1;
-  double sin = 0;
-  static Heading of(double theta);
-};
-
 //! The model's constants, derived once from the robot; public because the batch kernels
 //! (core/src/prediction_lanes.hpp) integrate the same equations over many particles at once.
 struct PredictionModel {
