@@ -86,6 +86,28 @@ TuningTime median_tuning_seconds(const cdnc::Config& config, int runs, const cdn
   return time;
 }
 
+//! A run's 1 -> 2 thread scaling: one- and two-thread runs alternated (so a change in the
+//! machine's load hits both alike), medians of each.
+struct Scaling {
+  TuningTime one, two;
+};
+
+Scaling thread_scaling(const cdnc::Config& config, int runs, cdnc::TuningOptions options) {
+  std::vector<double> walls[2], cpus[2];
+  Scaling scaling;
+  for (int r = 0; r < runs; ++r) {
+    for (int t = 0; t < 2; ++t) {
+      options.threads = t + 1;
+      const TuningTime time = median_tuning_seconds(config, 1, options);
+      walls[t].push_back(time.wall);
+      cpus[t].push_back(time.cpu);
+    }
+  }
+  scaling.one = {median(walls[0]), median(cpus[0])};
+  scaling.two = {median(walls[1]), median(cpus[1])};
+  return scaling;
+}
+
 //! Microseconds of thread CPU time per sample of a closed-loop simulate (rows recorded and
 //! scored), for each kind, median over 8 × `runs` trials with the kinds interleaved, so that a
 //! change in the machine's load hits every kind alike.
@@ -268,6 +290,27 @@ int main(int argc, char** argv) {
     report.number(name + "_online_mse", on.mse);
     report.number(name + "_online_substeps", static_cast<double>(on.substeps));
     report.number(name + "_online_ns_per_substep", ns);
+  }
+  // 1 -> 2 threads for each kind's default runs: whether the second thread pays (a wall
+  // speed-up) and what it costs (the CPU ratio; 1 is free).
+  for (const cdnc::Config& kind_config : configs) {
+    const std::string name = cdnc::to_string(kind_config.controller.kind);
+    for (cdnc::TuningMode mode : {cdnc::TuningMode::offline, cdnc::TuningMode::online}) {
+      cdnc::Config config = kind_config;
+      config.tuning.mode = mode;
+      const Scaling s = thread_scaling(config, runs, options);
+      const std::string key = name + "_" + cdnc::to_string(mode) + "_scaling";
+      report.line("%-8s %-7s 1 -> 2 threads: wall %.4f -> %.4f s (%.2fx faster), CPU %.4f -> %.4f s "
+                  "(%.2fx the CPU)\n",
+                  name.c_str(), cdnc::to_string(mode), s.one.wall, s.two.wall, s.one.wall / s.two.wall,
+                  s.one.cpu, s.two.cpu, s.two.cpu / s.one.cpu);
+      report.number(key + "_wall_1_s", s.one.wall);
+      report.number(key + "_wall_2_s", s.two.wall);
+      report.number(key + "_cpu_1_s", s.one.cpu);
+      report.number(key + "_cpu_2_s", s.two.cpu);
+      report.number(key + "_speedup", s.one.wall / s.two.wall);
+      report.number(key + "_cpu_ratio", s.two.cpu / s.one.cpu);
+    }
   }
   if (report.json) report.print_json();
   return sink == 12345.678 ? 1 : 0;

@@ -66,13 +66,6 @@ CDNC_LANES_INLINE bool all(Mask<L> m) {
   return !any<L>(~m);
 }
 
-//! A spin-wait's hint to the core (another thread is about to publish work).
-CDNC_LANES_INLINE void pause() {
-#if defined(__x86_64__) || defined(__i386__)
-  __builtin_ia32_pause();
-#endif
-}
-
 //! Reinterprets the bits (no conversion).
 template <int L>
 CDNC_LANES_INLINE Mask<L> bits_of(Real<L> x) {

@@ -2,18 +2,11 @@
 
 #include <algorithm>
 #include <limits>
-#include <thread>
 
 #include "horizon_batch.hpp"
+#include "spin_wait.hpp"
 
 namespace cdnc::detail {
-namespace {
-
-//! Pauses a waiting thread spins before it sleeps (or yields): a few tens of microseconds,
-//! longer than an iteration's tail on an idle machine.
-constexpr int kSpins = 2000;
-
-}  // namespace
 
 SampleSearch::SampleSearch(Swarm& swarm, const PsoParams& pso, Random& random)
     : swarm_(swarm), pso_(pso), random_(random) {
@@ -97,10 +90,7 @@ void SampleSearch::idle(std::uint32_t seen) {
   // numbers meanwhile, if nobody has (not while a lane scores: it may hold the last one).
   const std::uint64_t word = shares_[0].word.load(std::memory_order_acquire);
   if (!finished(word)) draw_after(phase_of(word));
-  for (int spin = 0; spin < kSpins; ++spin) {
-    if (opened.load(std::memory_order_acquire) != seen) return;
-    lanes::pause();
-  }
+  if (spin_briefly([&] { return opened.load(std::memory_order_acquire) != seen; })) return;
   opened.wait(seen, std::memory_order_acquire);
 }
 
@@ -139,6 +129,7 @@ void SampleSearch::draw_after(int phase) {
   if (fresh_round(iteration)) draw_scatter(swarm_.size(), swarm_.dimensions(), random_, scatter_draws_[iteration % 2]);
   draw_move(swarm_.size(), swarm_.dimensions(), random_, move_draws_[iteration % 2]);
   drawn_.store(iteration, std::memory_order_release);
+  drawn_.notify_all();  // finish_phase may sleep on it (no system call while nobody sleeps)
 }
 
 void SampleSearch::finish_phase() {
@@ -154,11 +145,10 @@ void SampleSearch::finish_phase() {
     return;
   }
   draw_after(phase_);  // unless a waiting thread already has
-  for (int spin = 0; drawn_.load(std::memory_order_acquire) != iteration; ++spin) {
-    if (spin < kSpins) {
-      lanes::pause();
-    } else {
-      std::this_thread::yield();  // the drawing thread was preempted
+  // Else the drawing thread is at it (or was preempted): a short spin, then sleep.
+  if (!spin_briefly([&] { return drawn_.load(std::memory_order_acquire) == iteration; })) {
+    for (int drawn; (drawn = drawn_.load(std::memory_order_acquire)) != iteration;) {
+      drawn_.wait(drawn, std::memory_order_acquire);
     }
   }
   if (fresh_round(iteration)) scatter_swarm(swarm_, pso_, scatter_draws_[iteration % 2], swarm_.best);

@@ -2,23 +2,19 @@
 
 #include <algorithm>
 #include <atomic>
+#include <condition_variable>
 #include <cstdint>
 #include <mutex>
 #include <thread>
 #include <vector>
 
+#include "spin_wait.hpp"
+
 namespace cdnc {
 
 namespace {
 
-void pause() {
-#if defined(__x86_64__) || defined(__i386__)
-  __builtin_ia32_pause();
-#endif
-}
-
-//! Online tuning forks thousands of times a second: a waiter spins this long before it sleeps.
-constexpr int kSpins = 20000;
+using detail::spin_briefly;
 
 //! One call of run(): its indices cut into blocks that any participant may claim.
 struct Job {
@@ -87,19 +83,18 @@ struct TaskPool::Impl {
         // turn, so with several callers every job gets a worker's help.
         job->work();
         {
+          // Under the lock, so that the caller waiting in run() cannot miss the last release,
+          // and nothing touches the job (on the caller's stack) after the unlock.
           std::lock_guard lock(mutex);
           --helping;
+          if (job->helpers.fetch_sub(1, std::memory_order_release) == 1) released.notify_all();
         }
-        job->helpers.fetch_sub(1, std::memory_order_release);
         continue;
       }
-      // Nothing open: wait for the next run() (spin, then sleep on the generation counter).
-      bool changed = false;
-      for (int spin = 0; spin < kSpins && !changed; ++spin) {
-        changed = generation.load(std::memory_order_acquire) != seen;
-        if (!changed) pause();
+      // Nothing open: wait for the next run() (a short spin, then sleep on the counter).
+      if (!spin_briefly([&] { return generation.load(std::memory_order_acquire) != seen; })) {
+        generation.wait(seen, std::memory_order_acquire);
       }
-      if (!changed) generation.wait(seen, std::memory_order_acquire);
       seen = generation.load(std::memory_order_acquire);
     }
   }
@@ -122,26 +117,23 @@ struct TaskPool::Impl {
     generation.fetch_add(1, std::memory_order_acq_rel);
     generation.notify_all();
     job.work();
-    for (int spin = 0;; ++spin) {
-      const int finished = job.done.load(std::memory_order_acquire);
-      if (finished == job.blocks) break;
-      if (spin < kSpins) {
-        pause();
-      } else {
+    auto all_done = [&] { return job.done.load(std::memory_order_acquire) == job.blocks; };
+    if (!spin_briefly(all_done)) {
+      for (int finished; (finished = job.done.load(std::memory_order_acquire)) != job.blocks;) {
         job.done.wait(finished, std::memory_order_acquire);
       }
     }
-    {
-      std::lock_guard lock(mutex);
-      jobs.erase(std::find(jobs.begin(), jobs.end(), &job));
-    }
-    // A worker that took the job just before it was closed lets go of it at once.
-    while (job.helpers.load(std::memory_order_acquire) != 0) pause();
+    // A worker that took the job just before it was closed lets go of it at once (it holds no
+    // block); one still inside work() is woken by the release.
+    std::unique_lock lock(mutex);
+    jobs.erase(std::find(jobs.begin(), jobs.end(), &job));
+    released.wait(lock, [&] { return job.helpers.load(std::memory_order_acquire) == 0; });
   }
 
   const int threads;
   std::vector<std::thread> workers;
   std::mutex mutex;
+  std::condition_variable released;  ///< a job's last helper has let go of it
   std::vector<Job*> jobs;  ///< open calls of run()
   std::size_t turn = 0;
   int helping = 0;                ///< workers inside a job (guarded by mutex)

@@ -32,17 +32,35 @@ bool cancelled(const TuningOptions& options) {
   return options.cancel != nullptr && options.cancel->load(std::memory_order_relaxed);
 }
 
-int thread_count(const TuningOptions& options, int particles) {
+//! Threads asked for (0: one a hardware thread), at most `useful`.
+int thread_count(const TuningOptions& options, int useful) {
   int threads = options.threads > 0 ? options.threads
                                     : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  return std::clamp(threads, 1, particles);
+  return std::clamp(threads, 1, std::max(1, useful));
+}
+
+//! Substeps an online PSO iteration must integrate (particles × horizon × substeps) for each
+//! thread beyond the first. The threads meet at the end of every iteration, and a hand-off
+//! costs tens of microseconds when the two cores are not both running this process (a busy
+//! machine, a VM's vCPUs): the default search (20 × 20 × 10 = 4,000 substeps, a few µs an
+//! iteration) ran 1.04× faster on two threads for 1.9× the CPU, an offline iteration (1.2
+//! million substeps) 1.5× faster. From 250,000 (a quarter of a millisecond) the hand-offs
+//! cost a few per cent. docs/benchmarks.md has the figures.
+constexpr double kOnlineSubstepsPerExtraThread = 250000;
+
+//! Threads an online sample's search uses, at most `available`: one, and another for each
+//! kOnlineSubstepsPerExtraThread an iteration integrates. A result never depends on it.
+int online_threads(const Config& config, int available) {
+  const double per_iteration = static_cast<double>(config.pso.particles) * config.tuning.horizon * config.substeps;
+  const double pays = 1 + std::floor(per_iteration / kOnlineSubstepsPerExtraThread);
+  return static_cast<int>(std::clamp(pays, 1.0, static_cast<double>(std::max(1, available))));
 }
 
 //! The shared pool of the options (leased for the run), or one of this run's own.
 struct PoolChoice {
-  PoolChoice(const TuningOptions& options, int particles) {
+  PoolChoice(const TuningOptions& options, int useful) {
     if (options.pool == nullptr) {
-      own.emplace(thread_count(options, particles));
+      own.emplace(thread_count(options, useful));
     } else {
       lease.emplace(*options.pool);
     }
@@ -175,14 +193,17 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
   const PsoParams& pso = config.pso;
   const int samples = grid.samples;
   const PredictionModel model(config.robot, config.sample_time, config.substeps);
-  PoolChoice choice(options, pso.particles);
+  // No more threads than the iterations' work pays for (a pool of its own has no idle ones).
+  const int useful = online_threads(config, pso.particles);
+  PoolChoice choice(options, useful);
   TaskPool& pool = choice.get(options);
   Random random(pso.seed);
   Swarm swarm = make_swarm(pso, random);
   detail::SampleSearch search(swarm, pso, random);
   const detail::HorizonShaping shaped = detail::HorizonShaping::of(config.tuning);
   const SimdPath simd = supported_simd(options.simd);
-  std::vector<std::uint64_t> advances(static_cast<std::size_t>(pool.threads()), 0);  // a slot a thread
+  // A slot a thread of the search (their count caps it).
+  std::vector<std::uint64_t> advances(static_cast<std::size_t>(std::min(useful, pool.threads())), 0);
 
   TuningResult result;
   result.iterations.reserve(static_cast<std::size_t>(samples));

@@ -72,6 +72,20 @@ TEST_CASE("every kind tunes bit for bit the same for any thread count, in both m
   }
 }
 
+TEST_CASE("an online search big enough for a second thread is bit for bit the same on 1, 2 and 3 threads") {
+  // 130 particles × 200 samples × 10 substeps = 260,000 substeps an iteration: past the
+  // 250,000 from which a second thread pays (tuning.cpp), so 2 and 3 threads share the search.
+  Config config = small(TuningMode::online);
+  config.trajectory.duration = 2.4;  // 6 samples
+  config.pso.particles = 130;
+  config.pso.iterations = 3;
+  config.tuning.horizon = 200;
+  config.tuning.warmup_iterations = 3;
+  const TuningResult one = tune(config, {}, {.threads = 1});
+  CHECK(same_bits(one, tune(config, {}, {.threads = 2})));
+  CHECK(same_bits(one, tune(config, {}, {.threads = 3})));
+}
+
 TEST_CASE("offline tuning of a baseline beats its textbook gains on the default path") {
   Config config = default_config(ControllerKind::kanayama);
   config.tuning.mode = TuningMode::offline;
