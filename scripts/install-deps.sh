@@ -7,7 +7,8 @@ set -euo pipefail
 build_packages=(cmake g++ make pkg-config libcpp-httplib-dev nlohmann-json3-dev libspdlog-dev libeigen3-dev
                 libsqlite3-dev doctest-dev nodejs npm python3)
 test_packages=(chromium podman buildah runc debootstrap curl python3-jsonschema
-               python3-prometheus-client clang-14 libclang-rt-14-dev slurm-wlm munge python3-yaml)
+               python3-prometheus-client clang-14 libclang-rt-14-dev slurm-wlm munge python3-yaml
+               stress-ng)  # stress-ng: a second CPU-bound job while the suite runs (issue 17)
 
 case "${1:-build}" in
   build) wanted=("${build_packages[@]}") ;;

@@ -24,10 +24,17 @@ add_executable(endpoint_tests
 )
 target_compile_features(endpoint_tests PRIVATE cxx_std_20)
 target_compile_definitions(endpoint_tests PRIVATE CDNC_SERVER_BIN="$<TARGET_FILE:cdnc-server>")
+# Under a sanitizer the tests check behaviour, not time (server_process.hpp, timing_asserted),
+# and a test may take several times as long.
+set(endpoint_timeout 60)
+if(CDNC_SANITIZE)
+  target_compile_definitions(endpoint_tests PRIVATE CDNC_SANITIZED=1)
+  set(endpoint_timeout 300)
+endif()
 target_link_libraries(endpoint_tests PRIVATE
   doctest::doctest PkgConfig::HTTPLIB SQLite::SQLite3 nlohmann_json::nlohmann_json Threads::Threads cdnc_warnings)
 add_dependencies(endpoint_tests cdnc-server)
 
 doctest_discover_tests(endpoint_tests
   TEST_PREFIX "endpoint: "
-  PROPERTIES LABELS endpoint TIMEOUT 60)
+  PROPERTIES LABELS endpoint TIMEOUT ${endpoint_timeout})

@@ -158,7 +158,7 @@ std::string find_sanitizer_report(const std::string& log) {
 }
 
 bool sanitized_build() {
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#if defined(CDNC_SANITIZED) || defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
   return true;
 #elif defined(__has_feature)
 #if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
@@ -171,7 +171,9 @@ bool sanitized_build() {
 #endif
 }
 
-double latency_budget_ms() { return sanitized_build() ? 1000.0 : 250.0; }
+bool timing_asserted() { return !sanitized_build(); }
+
+double latency_budget_ms() { return 250.0; }
 
 long raise_open_file_limit() {
   rlimit limit{};

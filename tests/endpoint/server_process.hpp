@@ -1,6 +1,7 @@
 #pragma once
 // Starts the real cdnc-server binary on a free loopback port and talks HTTP and SSE to it.
 
+#include <doctest/doctest.h>
 #include <httplib.h>
 #include <sys/types.h>
 
@@ -90,12 +91,29 @@ SseStream read_events(int port, const std::string& run_id, const httplib::Header
 //! report's first lines, or empty.
 std::string find_sanitizer_report(const std::string& log);
 
-//! True when this build runs under a sanitizer (test sizes are scaled down there).
+//! True when this build runs under a sanitizer (CDNC_SANITIZE set in CMake, or the compiler's
+//! own macros): test sizes are scaled down there.
 bool sanitized_build();
 
-//! The latency a timing check allows [ms]: 250 (the service's promise), 1000 under a
-//! sanitizer, whose builds check correctness and run several times slower.
+//! Whether promises of time and rate (latencies, paces, probes a second) are asserted: in the
+//! normal build, with margins that hold while another job uses the second core; not under a
+//! sanitizer, whose builds run several times slower and check behaviour only (every event
+//! arrives, the stream beyond the cap gets 503, no request fails).
+bool timing_asserted();
+
+//! The latency a timing check allows [ms]: the service's promise, 250.
 double latency_budget_ms();
+
+//! CHECK_MESSAGE(condition, message) where timing_asserted(); elsewhere the figure is only
+//! reported, so that a sanitizer's log still shows it.
+#define CHECK_TIMING(condition, message)                                                \
+  do {                                                                                  \
+    if (timing_asserted()) {                                                            \
+      CHECK_MESSAGE(condition, message);                                                \
+    } else {                                                                            \
+      MESSAGE("not asserted under a sanitizer: " #condition "; " << message);           \
+    }                                                                                   \
+  } while (false)
 
 //! Raises this process's soft RLIMIT_NOFILE to the hard limit; returns the new soft limit.
 long raise_open_file_limit();

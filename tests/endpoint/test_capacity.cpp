@@ -141,7 +141,8 @@ TEST_CASE("with 1000 live event streams open, short requests answer within 250 m
   }
   Drainer drainer(sockets.fds);
   // Every stream answered and live: a sample event arrived on each.
-  CHECK(eventually([&] { return drainer.containing("event: sample") == static_cast<std::size_t>(streams); }, 30s));
+  CHECK(eventually([&] { return drainer.containing("event: sample") == static_cast<std::size_t>(streams); },
+                   timing_asserted() ? 30s : 120s));
   CHECK(drainer.containing("HTTP/1.1 200") == static_cast<std::size_t>(streams));
   const long rss_held = server.rss_kib();
 
@@ -149,17 +150,17 @@ TEST_CASE("with 1000 live event streams open, short requests answer within 250 m
   CHECK(latencies.size() == 100);
   const double p99 = percentile(latencies, 99);
   const double p50 = percentile(latencies, 50);
-  CHECK_MESSAGE(p99 < latency_budget_ms(), "p99 " << p99 << " ms");
+  CHECK_TIMING(p99 < latency_budget_ms(), "p99 " << p99 << " ms");
 
   // One stream more than the cap: 503 with Retry-After, at once.
   const auto start = Clock::now();
-  auto refused = server.client(2s)->Get("/api/runs/" + id + "/events");
+  auto refused = server.client(timing_asserted() ? 2s : 30s)->Get("/api/runs/" + id + "/events");
   const double refused_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
   REQUIRE(refused);
   CHECK(refused->status == 503);
   CHECK(refused->has_header("Retry-After"));
   CHECK(body_json(refused)["error"].get<std::string>().find("event streams") != std::string::npos);
-  CHECK(refused_ms < latency_budget_ms());
+  CHECK_TIMING(refused_ms < latency_budget_ms(), "refused in " << refused_ms << " ms");
   CHECK(drainer.closed() == 0);  // the streams held are unaffected
 
   std::printf("[capacity] %d live event streams held: short requests p50 %.1f ms, p99 %.1f ms; "
@@ -204,11 +205,12 @@ TEST_CASE("with 1000 idle and half-sent connections held, health answers within 
   const double held_for = std::chrono::duration<double>(Clock::now() - opened).count();
   CHECK(latencies.size() == 100);
   const double p99 = percentile(latencies, 99);
-  CHECK_MESSAGE(p99 < latency_budget_ms(), "p99 " << p99 << " ms");
-  CHECK(held_for < 2.5);  // measured while every connection was still held
+  CHECK_TIMING(p99 < latency_budget_ms(), "p99 " << p99 << " ms");
+  // Measured while every connection was still held (the read timeout is 3 s).
+  CHECK_TIMING(held_for < 2.5, "measured " << held_for << " s after opening");
 
   Drainer drainer(sockets.fds);
-  CHECK(eventually([&] { return drainer.closed() == static_cast<std::size_t>(count); }, 8s));
+  CHECK(eventually([&] { return drainer.closed() == static_cast<std::size_t>(count); }, timing_asserted() ? 8s : 60s));
   const double dropped_after = std::chrono::duration<double>(Clock::now() - opened).count();
   CHECK(dropped_after >= 2.5);
   CHECK(drainer.containing("HTTP/1.1 408") == static_cast<std::size_t>(count / 2));
@@ -259,8 +261,8 @@ TEST_CASE("a subscriber that stops reading is dropped after the write timeout wi
   // noise), and never waiting out the stalled socket's write timeout.
   const double stalled_run_seconds = run_seconds(id);
   CHECK(stalled_run_seconds >= 3.9);
-  CHECK_MESSAGE(stalled_run_seconds < control_seconds * 1.3 + 0.8,  // waiting out 2 s would not
-                "with a stalled subscriber " << stalled_run_seconds << " s, without " << control_seconds << " s");
+  CHECK_TIMING(stalled_run_seconds < control_seconds * 1.3 + 0.8,  // waiting out 2 s would not
+               "with a stalled subscriber " << stalled_run_seconds << " s, without " << control_seconds << " s");
 
   // By now the stalled subscriber has been dropped: what it can still read ends in EOF, and
   // the final event never reached it.

@@ -142,7 +142,7 @@ TEST_CASE("a half-sent request is answered 408 and closed after the read timeout
   CHECK(closed);
   CHECK(response.rfind("HTTP/1.1 408 ", 0) == 0);
   CHECK(seconds >= 0.9);
-  CHECK(seconds < 3.0);
+  CHECK_TIMING(seconds < 3.0, "closed after " << seconds << " s (read timeout 1 s)");
 
   // An idle connection (nothing sent) is closed without an answer.
   const int idle = connect_raw(server.port());

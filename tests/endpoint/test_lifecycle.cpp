@@ -38,13 +38,14 @@ TEST_CASE("DELETE cancels a running run within 100 ms and its stream ends with d
   reader.join();
   CAPTURE(delete_ms);
   CAPTURE(status_ms);
-  CHECK(status_ms < 100.0);
+  CHECK_TIMING(status_ms < 100.0, "cancelled in " << status_ms << " ms");
 
   REQUIRE_FALSE(stream.events.empty());
   const SseEvent& done = stream.events.back();
   CHECK(done.event == "done");
   CHECK(done.data["status"] == "cancelled");
-  CHECK(std::chrono::duration<double, std::milli>(done.received - start).count() < 100.0);
+  const double done_ms = std::chrono::duration<double, std::milli>(done.received - start).count();
+  CHECK_TIMING(done_ms < 100.0, "done arrived after " << done_ms << " ms");
   CHECK(stream.events.size() > 3);  // it was live before
   CHECK(server.stop(SIGTERM, 2s));
 }
