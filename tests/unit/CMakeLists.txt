@@ -5,6 +5,8 @@ add_executable(cdnc_unit_tests
   main.cpp
   test_config.cpp
   test_reference.cpp
+  test_waypoints.cpp
+  test_feasibility.cpp
   test_robot.cpp
   test_controller_kind.cpp
   test_controller.cpp
@@ -22,6 +24,7 @@ add_executable(cdnc_unit_tests
   test_study.cpp
   test_study_json.cpp
   test_text.cpp
+  test_mpc.cpp
 )
 target_link_libraries(cdnc_unit_tests PRIVATE cdnc::io doctest::doctest cdnc_warnings)
 # test_simd.cpp tests the batch kernels' internals.
