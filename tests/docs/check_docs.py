@@ -27,7 +27,7 @@ SBATCH_FLAGS = ("--array", "--dependency", "--wait", "--partition", "--cpus-per-
 # A code line that starts with one of these runs another program: its flags are not ours.
 EXTERNAL_TOOLS = ("curl", "docker", "podman", "sbatch", "kubectl", "npm", "node", "cmake", "ctest", "git",
                   "apt-get", "pip", "openssl", "hyperfine", "wrk", "srun", "squeue", "scancel",
-                  "python3 -m venv", "python -m ipykernel")
+                  "python3 -m venv", "python -m ipykernel", "stress-ng")
 
 
 def slug(heading):
