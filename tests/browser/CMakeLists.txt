@@ -53,6 +53,20 @@ set_tests_properties(browser.study PROPERTIES
   TIMEOUT 240
   RUN_SERIAL TRUE)
 
+# The dashboard's first hour (issue 24) and the first study (issue 17, item 2): reload mid-run,
+# stable colours, every error at once, failures explained, a phone tap, axe-core in four states.
+# About 40–90 s with the load, much of it the prefilled study of 200 re-tuned trials.
+add_test(NAME browser.firsthour
+  COMMAND ${NODE_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/firsthour.test.mjs
+          --server $<TARGET_FILE:cdnc-server>
+          --web-root ${PROJECT_SOURCE_DIR}/web
+          --artifacts ${PROJECT_SOURCE_DIR}/test-artifacts/browser
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(browser.firsthour PROPERTIES
+  LABELS browser
+  TIMEOUT 300
+  RUN_SERIAL TRUE)
+
 # Access control (issue 21): sign-in through /?token=, a run on the session cookie, no CSP violation.
 add_test(NAME browser.auth
   COMMAND ${NODE_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/auth.test.mjs

@@ -27,7 +27,7 @@ SBATCH_FLAGS = ("--array", "--dependency", "--wait", "--partition", "--cpus-per-
 # A code line that starts with one of these runs another program: its flags are not ours.
 EXTERNAL_TOOLS = ("curl", "docker", "podman", "sbatch", "kubectl", "npm", "node", "cmake", "ctest", "git",
                   "apt-get", "pip", "openssl", "hyperfine", "wrk", "srun", "squeue", "scancel",
-                  "python3 -m venv", "python -m ipykernel")
+                  "python3 -m venv", "python -m ipykernel", "stress-ng")
 
 
 def slug(heading):
@@ -136,8 +136,8 @@ def main():
 
         for code in code_texts(text):
             owner = None
-            if re.match(r"\s*(\$ )?(%s)\b" % "|".join(EXTERNAL_TOOLS), code):
-                pass  # another program's flags
+            if re.match(r"\s*(\$ )?(%s)\b" % "|".join(EXTERNAL_TOOLS), code) or "build/tests/" in code:
+                pass  # another program's flags, or a test program's (doctest's, a golden driver's)
             elif re.search(r"\bcdnc_bench\b", code):
                 owner = "bench"
             elif re.search(r"\bcdnc-server\b|scripts/run\.sh", code):
