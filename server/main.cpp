@@ -57,6 +57,7 @@ void print_help(const ServerConfig& d) {
       "  --tuning-threads N     threads of the tuning pool every run shares (default: cores)\n"
       "  --http-threads N       worker threads for requests other than event streams\n"
       "                         (default %d; made on demand, retired when idle)\n"
+      "  --max-body-bytes N     request bodies of at most N bytes; beyond, 413 (default %zu)\n"
       "  --max-streams N        open event streams at most; beyond, 503 with Retry-After\n"
       "                         (default %d; each holds a thread of its own)\n"
       "  --read-timeout SECONDS a request head must arrive within this, an idle connection\n"
@@ -91,7 +92,7 @@ void print_help(const ServerConfig& d) {
       "  -h, --help             print this help and exit\n",
       d.host.c_str(), d.port, cdnc::server::default_web_root().c_str(), cdnc::server::hardware_cores(),
       d.max_queued_runs, d.max_finished_runs, d.max_data_mb, d.data_dir.c_str(), d.http_threads,
-      d.max_streams, std::chrono::duration<double>(d.read_timeout).count(),
+      d.max_body_bytes, d.max_streams, std::chrono::duration<double>(d.read_timeout).count(),
       std::chrono::duration<double>(d.write_timeout).count(),
       std::chrono::duration<double>(d.keep_alive_interval).count(),
       static_cast<int>(d.event_interval.count()),
@@ -162,6 +163,8 @@ ServerConfig parse_flags(int argc, char** argv) {
       config.tuning_threads = parse_int(flag, value(), 1, 256);
     } else if (flag == "--http-threads") {
       config.http_threads = parse_int(flag, value(), 8, 4096);
+    } else if (flag == "--max-body-bytes") {
+      config.max_body_bytes = static_cast<std::size_t>(parse_int(flag, value(), 1024, 1 << 30));
     } else if (flag == "--max-streams") {
       config.max_streams = parse_int(flag, value(), 1, 100000);
     } else if (flag == "--read-timeout") {

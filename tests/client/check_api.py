@@ -352,8 +352,8 @@ def busy():
               time.monotonic() - began < 3, (e, count))
         queued = c.start_run(TINY)  # waits behind the live run: the queue is now full
         e = raises(lambda: Client(c.base_url, retries=0).start_run(TINY), Busy)
-        check("a full queue raises Busy (a 503 without Retry-After)", isinstance(e, Busy) and
-              e.retry_after is None and "queue" in e.message, e)
+        check("a full queue raises Busy, with the server's Retry-After", isinstance(e, Busy) and
+              e.retry_after == 5 and "queue" in e.message, e)
         c.cancel(queued)
         c.cancel(live)
         holder.close()
