@@ -48,7 +48,8 @@ try {
   await page.waitForSelector('[data-study]:not([hidden])');
   await page.waitForSelector('[data-action="start-study"]:not([disabled])');
   await page.click('[data-action="start-study"]');
-  await page.waitForFunction(() => /done|failed|cancelled/.test(document.querySelector('[data-study-status]').textContent),
+  // "study 1: done · 200/200 trials …" (a count of failed trials is no end).
+  await page.waitForFunction(() => /^study \d+: (done|failed|cancelled)/.test(document.querySelector('[data-study-status]').textContent.trim()),
     null, { timeout: 300000 });
   await page.locator('[data-study]').screenshot({ path: path.join(out, 'dashboard-study.png') });
   console.log(`docs/img/dashboard-study.png: ${fs.statSync(path.join(out, 'dashboard-study.png')).size} bytes`);
