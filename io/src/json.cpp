@@ -151,7 +151,9 @@ std::vector<double> read_number_list(const json& value, const std::string& field
   std::vector<double> numbers;
   numbers.reserve(value.size());
   for (std::size_t i = 0; i < value.size(); ++i) {
-    numbers.push_back(read_double(value[i], field + "[" + std::to_string(i) + "]"));
+    const json& v = value[i];
+    const bool plain = v.is_number() && std::isfinite(v.get<double>());  // no field name unless needed
+    numbers.push_back(plain ? v.get<double>() : read_double(v, field + "[" + std::to_string(i) + "]"));
   }
   return numbers;
 }
@@ -166,7 +168,17 @@ std::vector<std::array<double, 2>> read_points(const json& value, const std::str
   std::vector<std::array<double, 2>> points;
   points.reserve(value.size());
   for (std::size_t i = 0; i < value.size(); ++i) {
-    points.push_back(read_numbers<2>(value[i], field + "[" + std::to_string(i) + "]"));
+    const json& p = value[i];
+    // The field's name is built only for an error: 10 000 points would otherwise cost 30 000
+    // strings, several times the spline's own solve.
+    if (p.is_array() && p.size() == 2 && p[0].is_number() && p[1].is_number()) {
+      const std::array<double, 2> point{p[0].get<double>(), p[1].get<double>()};
+      if (std::isfinite(point[0]) && std::isfinite(point[1])) {
+        points.push_back(point);
+        continue;
+      }
+    }
+    points.push_back(read_numbers<2>(p, field + "[" + std::to_string(i) + "]"));
   }
   return points;
 }
