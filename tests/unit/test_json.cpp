@@ -372,3 +372,25 @@ TEST_CASE("a waypoint run: the spline's reference, its warnings in the result") 
         std::string::npos);
   CHECK(io::result_to_json(simulate(Config{}, Weights(17)))["warnings"] == json::array());
 }
+
+TEST_CASE("a waypoint document's invalid fields are all named at once") {
+  try {
+    io::config_from_json(json::parse(
+        R"({"trajectory": {"kind": "waypoints", "radius": 2, "points": [[0, 0], [0, 0]]}, "pso": {"particles": 0}})"));
+    FAIL("accepted");
+  } catch (const ConfigError& e) {
+    std::vector<std::string> fields;
+    for (const FieldError& f : e.errors()) fields.push_back(f.field);
+    CAPTURE(fields);
+    // No trajectory.duration: the invalid path's default duration is no number of the user's.
+    CHECK(fields == std::vector<std::string>{"trajectory.radius", "trajectory.points[1]", "pso.particles"});
+  }
+  try {
+    io::config_from_json(json::parse(R"({"trajectory": {"kind": "waypoints", "points": [[0, 0], [1, "x"]]}})"));
+    FAIL("accepted");
+  } catch (const ConfigError& e) {
+    // The value that could not be read stands for its array: no "must have 2 to 10000 points".
+    REQUIRE(e.errors().size() == 1);
+    CHECK(e.errors()[0].field == "trajectory.points[1][1]");
+  }
+}
