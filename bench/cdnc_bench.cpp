@@ -296,9 +296,9 @@ int main(int argc, char** argv) {
   for (const cdnc::Config& kind_config : configs) {
     const std::string name = cdnc::to_string(kind_config.controller.kind);
     for (cdnc::TuningMode mode : {cdnc::TuningMode::offline, cdnc::TuningMode::online}) {
-      cdnc::Config config = kind_config;
-      config.tuning.mode = mode;
-      const Scaling s = thread_scaling(config, runs, options);
+      cdnc::Config mode_config = kind_config;
+      mode_config.tuning.mode = mode;
+      const Scaling s = thread_scaling(mode_config, runs, options);
       const std::string key = name + "_" + cdnc::to_string(mode) + "_scaling";
       report.line("%-8s %-7s 1 -> 2 threads: wall %.4f -> %.4f s (%.2fx faster), CPU %.4f -> %.4f s "
                   "(%.2fx the CPU)\n",
