@@ -44,10 +44,12 @@ const char* kUsage = R"(usage:
   cdnc --help | --version
 
 FILE holds a JSON configuration (partial: it merges over the defaults); - reads stdin.
-controller.kind is cdnc (default), kanayama or ramsete; weights, pso.lower and pso.upper have
-its length (17, 5, 4). simulate needs "weights" or "torques" ([[tau_right, tau_left], ...]),
-except that kanayama and ramsete default to their textbook gains.
-compare takes no weights, pso.lower, pso.upper or controller.kind: each kind has its own.
+controller.kind is cdnc (default), kanayama, ramsete or mpc; weights, pso.lower and pso.upper
+have its length (17, 5, 4, 5). simulate needs "weights" or "torques" ([[tau_right, tau_left], ...]),
+except that kanayama and ramsete default to their textbook gains and mpc to its weights
+(q_x, q_y, q_theta, q_w, q_T). mpc is tuned offline only (tuning.mode online is refused).
+compare takes no weights, pso.lower, pso.upper or controller.kind: each kind has its own
+(online, mpc runs with its default weights; offline, it is tuned like the others).
 Output on stdout: {"samples": {column: [...]}, "mse": ..., "metrics": {...}, ...};
 compare prints {"controllers": [{"kind", "weights", "mse", "metrics", "outcome"}, ...]}.
 study prints {"trial", "values", "outcome", "failed", "metrics"} per trial, in trial order;
@@ -251,7 +253,7 @@ int run(int argc, char** argv) {
   }
   if (command == "simulate" && argc == 3) {
     const auto request = io::simulate_request_from_json(io::parse_document(read_input(argv[2])));
-    std::cout << io::result_to_json(io::run(request)).dump() << "\n";
+    std::cout << io::result_to_json(request, io::run(request)).dump() << "\n";
     return 0;
   }
   if (command == "study") return run_study_command(argc, argv);
@@ -279,7 +281,7 @@ int run(int argc, char** argv) {
     }
     io::json controllers = io::json::array();
     for (const Config& config : io::compare_configs_from_json(doc)) {
-      controllers.push_back(io::compare_entry_to_json(tune(config, {}, options)));
+      controllers.push_back(io::compare_entry_to_json(run_comparison_entry(config, {}, options)));
     }
     std::cout << io::json{{"controllers", std::move(controllers)}}.dump() << "\n";
     return 0;

@@ -57,6 +57,12 @@ double tuning_work(const Config& config) {
                           std::max(0, config.tuning.warmup_iterations - config.pso.iterations);
     return (samples * evaluations + warmup) * config.tuning.horizon * config.substeps;
   }
+  if (config.controller.kind == ControllerKind::mpc) {
+    // An MPC episode solves at every sample: each solver iteration predicts the horizon once
+    // (the worst case: max_iterations of them, and the solution's own pass).
+    const double per_sample = (config.controller.mpc.max_iterations + 1.0) * config.tuning.horizon;
+    return (evaluations + 1.0) * samples * per_sample * config.substeps;
+  }
   return (evaluations + 1.0) * samples * config.substeps;
 }
 
@@ -94,6 +100,7 @@ void validate(const Config& c) {
   require_between("disturbance.amplitude", c.disturbance.amplitude, -100.0, 100.0);
   require_between("disturbance.frequency", c.disturbance.frequency, -1e4, 1e4);
   require_positive_at_most("controller.torque_limit", c.controller.torque_limit, 1e6);
+  validate(c.controller.mpc);
 
   const PsoParams& s = c.pso;
   require_int_between("pso.particles", s.particles, 1, 1000);
@@ -104,9 +111,10 @@ void validate(const Config& c) {
   require_positive_at_most("pso.velocity_clamp", s.velocity_clamp, 10.0);
   require_parameter_count("pso.lower", c.controller.kind, s.lower.size());
   require_parameter_count("pso.upper", c.controller.kind, s.upper.size());
+  // ±1e4: the widest default box is mpc's q_T [0, 10000] (BASELINES.md).
   for (int i = 0; i < s.lower.size(); ++i) {
-    require_between(indexed("pso.lower", i), s.lower[i], -1e3, 1e3);
-    require_between(indexed("pso.upper", i), s.upper[i], -1e3, 1e3);
+    require_between(indexed("pso.lower", i), s.lower[i], -1e4, 1e4);
+    require_between(indexed("pso.upper", i), s.upper[i], -1e4, 1e4);
     if (s.lower[i] > s.upper[i]) {
       throw ConfigError(indexed("pso.upper", i),
                         indexed("pso.upper", i) + " must be at least pso.lower[" + std::to_string(i) +
@@ -150,11 +158,28 @@ void use_kind(Config& config, ControllerKind kind) {
 Config default_config(ControllerKind kind) {
   Config config;
   use_kind(config, kind);
+  // MPC is tuned offline only (validate_for_tuning): its default configuration can be tuned.
+  if (kind == ControllerKind::mpc) config.tuning.mode = TuningMode::offline;
   return config;
 }
 
-void validate_for_tuning(const Config& config) {
-  validate(config);
+void validate(const MpcSettings& m) {
+  if (!(m.discount > 0 && m.discount <= 1)) {
+    throw ConfigError("controller.mpc.discount",
+                      "controller.mpc.discount must be greater than 0 and at most 1, got " +
+                          format(m.discount));
+  }
+  require_int_between("controller.mpc.max_iterations", m.max_iterations, 1, 1000);
+  if (!(m.tolerance >= 0 && m.tolerance < 1)) {
+    throw ConfigError("controller.mpc.tolerance",
+                      "controller.mpc.tolerance must be at least 0 and below 1, got " +
+                          format(m.tolerance));
+  }
+}
+
+namespace {
+
+void require_tuning_work(const Config& config) {
   const double work = tuning_work(config);
   if (work > kMaxTuningSubsteps) {
     throw ConfigError("pso.iterations",
@@ -164,6 +189,25 @@ void validate_for_tuning(const Config& config) {
                           format(kMaxTuningSubsteps) + ": lower pso.iterations, pso.particles, "
                           "tuning.horizon, substeps or trajectory.duration");
   }
+}
+
+}  // namespace
+
+void validate_for_comparison(const Config& config) {
+  validate(config);
+  // An online comparison runs MPC untuned: there is no tuning work to cap.
+  if (config.controller.kind == ControllerKind::mpc && config.tuning.mode == TuningMode::online) return;
+  require_tuning_work(config);
+}
+
+void validate_for_tuning(const Config& config) {
+  validate(config);
+  if (config.controller.kind == ControllerKind::mpc && config.tuning.mode == TuningMode::online) {
+    throw ConfigError("tuning.mode",
+                      "tuning.mode must be offline for controller.kind mpc, got online: MPC already "
+                      "optimises at every sample (tune its weights offline, or simulate it)");
+  }
+  require_tuning_work(config);
 }
 
 const char* to_string(TrajectoryKind kind) {

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 namespace cdnc {
 
@@ -32,6 +33,9 @@ Torques requested_torques(const Config& config, const Weights& w, const ControlI
       return dynamic_inversion(config.robot, w[3], w[4], kanayama_command(w, in), in.v, in.omega);
     case ControllerKind::ramsete:
       return dynamic_inversion(config.robot, w[2], w[3], ramsete_command(w, in), in.v, in.omega);
+    case ControllerKind::mpc:
+      // MPC is no law of the state: simulate() and tune() run it through cdnc/mpc.hpp.
+      throw std::logic_error("controller.kind mpc has no per-sample law (run it with simulate_mpc)");
     case ControllerKind::cdnc:
       break;
   }

@@ -28,8 +28,17 @@ const ControllerInfo& controller_info(ControllerKind kind) {
                                        Weights{2, 0.7, 2.5, 2.5},
                                        {0, 0, 0, 0},
                                        {10, 1, 5, 5}};
+  // BASELINES.md's box; the defaults are MpcParams' (docs/controllers.md, "MPC"), not eq. 21's
+  // (1, 1, 1, 1, 0): mpc.hpp's MpcParams{} and this row must agree (test_controller_kind).
+  static const ControllerInfo kMpc{ControllerKind::mpc,
+                                   {"q_x", "q_y", "q_theta", "q_w", "q_T"},
+                                   {"1/m²", "1/m²", "1/rad²", "s²/rad²", "1/m²"},
+                                   Weights{40, 20, 0, 1, 0},
+                                   {0, 0, 0, 0, 0},
+                                   {1000, 1000, 1000, 100, 10000}};
   switch (kind) {
     case ControllerKind::kanayama: return kKanayama;
+    case ControllerKind::mpc: return kMpc;
     case ControllerKind::ramsete: return kRamsete;
     case ControllerKind::cdnc: break;
   }
@@ -41,6 +50,7 @@ const char* to_string(ControllerKind kind) {
     case ControllerKind::cdnc: return "cdnc";
     case ControllerKind::kanayama: return "kanayama";
     case ControllerKind::ramsete: return "ramsete";
+    case ControllerKind::mpc: return "mpc";
   }
   return "?";
 }

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <stdexcept>
 
 #include "cdnc/simulation.hpp"
 #include "horizon_kernel.hpp"
@@ -37,6 +38,10 @@ CDNC_LANES_INLINE void episode_stream(const EpisodeProblem& pb, const HorizonBat
   const auto& cost_weights = config.tuning.cost_weights;
   const bool network = config.controller.kind == ControllerKind::cdnc;
   const double limit = config.controller.torque_limit;
+  // The lanes know the CDNC and the two baselines only; anything else would run as RAMSETE.
+  if (config.controller.kind == ControllerKind::mpc) {
+    throw std::logic_error("the batch kernels cannot run controller.kind mpc");
+  }
 
   const RobotState start = initial_state(config.initial_pose);
   const Heading heading = Heading::of(start.theta);

@@ -11,6 +11,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <stdexcept>
 
 #include "cdnc/config.hpp"
 #include "cdnc/controller.hpp"
@@ -299,6 +300,10 @@ CDNC_LANES_INLINE void horizon_lanes(const HorizonProblem& pb, Source& source, T
   const bool network = config.controller.kind == ControllerKind::cdnc;
   const double limit = config.controller.torque_limit;
   const HorizonShaping& shaping = pb.shaping;
+  // The lanes know the CDNC and the two baselines only; anything else would run as RAMSETE.
+  if (config.controller.kind == ControllerKind::mpc) {
+    throw std::logic_error("the batch kernels cannot run controller.kind mpc");
+  }
 
   Lanes<L> a;
   bool any_live = false;

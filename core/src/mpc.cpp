@@ -37,25 +37,19 @@ void validate(const MpcParams& p) {
   require_weight(2, "q_theta", p.q_theta, 1000);
   require_weight(3, "q_w", p.q_w, 100);
   require_weight(4, "q_T", p.q_terminal, 10000);
-  if (!(p.discount > 0 && p.discount <= 1)) {
-    throw ConfigError("controller.mpc.discount",
-                      "controller.mpc.discount must be greater than 0 and at most 1, got " +
-                          format(p.discount));
-  }
-  if (p.max_iterations < 1 || p.max_iterations > 1000) {
-    throw ConfigError("controller.mpc.max_iterations",
-                      "controller.mpc.max_iterations must be between 1 and 1000, got " +
-                          std::to_string(p.max_iterations));
-  }
-  if (!(p.tolerance >= 0 && p.tolerance < 1)) {
-    throw ConfigError("controller.mpc.tolerance",
-                      "controller.mpc.tolerance must be at least 0 and below 1, got " +
-                          format(p.tolerance));
-  }
+  validate(MpcSettings{p.discount, p.max_iterations, p.tolerance});
 }
 
 Weights mpc_weights(const MpcParams& p) {
   return {p.q_x, p.q_y, p.q_theta, p.q_w, p.q_terminal};
+}
+
+MpcParams mpc_params(const Weights& w, const MpcSettings& settings) {
+  MpcParams p;
+  p.discount = settings.discount;
+  p.max_iterations = settings.max_iterations;
+  p.tolerance = settings.tolerance;
+  return mpc_params(w, p);
 }
 
 MpcParams mpc_params(const Weights& w, const MpcParams& settings) {
@@ -191,6 +185,7 @@ double MpcSolver::pass(const Reference& ref, int k, const RobotState& start, con
   const double sx = std::sqrt(params_.q_x), sy = std::sqrt(params_.q_y);
   const double st = std::sqrt(params_.q_theta), sw = std::sqrt(params_.q_w);
   const double sT = std::sqrt(params_.q_terminal);
+  predicted_samples_ += static_cast<std::uint64_t>(horizon_);
   RobotState s = start;
   Heading heading = Heading::of(s.theta);
   if constexpr (kJacobian) sensitivity_.setZero();
@@ -352,6 +347,11 @@ void MpcSolver::solve(const Reference& ref, int k, const RobotState& state, MpcP
 }
 
 MpcRunResult simulate_mpc(const Config& config, const MpcParams& params, const MpcRunHooks& hooks) {
+  return simulate_mpc(config, params, config.robot, hooks);
+}
+
+MpcRunResult simulate_mpc(const Config& config, const MpcParams& params, const RobotParams& plant,
+                          const MpcRunHooks& hooks) {
   validate(config);
   validate(params);
   const int horizon = config.tuning.horizon;
@@ -363,7 +363,7 @@ MpcRunResult simulate_mpc(const Config& config, const MpcParams& params, const M
   MpcPlan plan;
   plan.torques.assign(horizon, Torques{});  // the first solve starts from zero torques
   out.run = detail::run_real_plant(
-      config, config.robot, grid, grid.samples,
+      config, plant, grid, grid.samples,
       [&](int k, const RobotState& state, const TrackingError&) -> std::optional<Torques> {
         if (hooks.cancel != nullptr && hooks.cancel->load(std::memory_order_relaxed)) return std::nullopt;
         const auto start = std::chrono::steady_clock::now();
@@ -378,6 +378,7 @@ MpcRunResult simulate_mpc(const Config& config, const MpcParams& params, const M
       [&](const Sample& row) {
         if (hooks.on_sample) hooks.on_sample(row, out.plans.back(), out.solve_seconds.back());
       });
+  out.predicted_samples = solver.predicted_samples();
   return out;
 }
 

@@ -1,8 +1,10 @@
 #include "cdnc/simulation.hpp"
 
 #include <limits>
+#include <stdexcept>
 #include <string>
 
+#include "cdnc/mpc.hpp"
 #include "plant_loop.hpp"
 
 namespace cdnc {
@@ -32,6 +34,13 @@ SimulationResult simulate(const Config& config, const RunGrid& grid, const Weigh
 
 SimulationResult simulate(const Config& config, const RunGrid& grid, const Weights& weights,
                           const RobotParams& plant) {
+  if (config.controller.kind == ControllerKind::mpc) {
+    // No per-sample law: MPC solves at every sample (its reference runs H samples past N, so
+    // it builds its own grid; the disturbance is the same table).
+    MpcRunResult mpc = simulate_mpc(config, mpc_params(weights, config.controller.mpc), plant);
+    mpc.run.plans = std::move(mpc.plans);
+    return std::move(mpc.run);
+  }
   ControllerMemory memory;
   return detail::run_real_plant(
       config, plant, grid, grid.samples,
@@ -65,6 +74,9 @@ SimulationResult simulate_open_loop(const Config& config, const std::vector<Torq
 double episode_cost(const Config& config, const RunGrid& grid, const Weights& weights,
                     double bound, std::uint64_t* advances) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
+  if (config.controller.kind == ControllerKind::mpc) {
+    throw std::logic_error("episode_cost cannot run controller.kind mpc: tune() runs its episodes");
+  }
   const Reference& ref = grid.reference;
   const auto& cost_weights = config.tuning.cost_weights;
   const double total_bound = bound * grid.samples;

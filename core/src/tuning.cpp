@@ -8,6 +8,7 @@
 #include <optional>
 #include <thread>
 
+#include "cdnc/mpc.hpp"
 #include "cdnc/prediction.hpp"
 #include "cdnc/simd.hpp"
 #include "cdnc/swarm.hpp"
@@ -165,6 +166,148 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
   return result;
 }
 
+//! What the global best expects at sample k: the positions at k+1 … k+H of the horizon its
+//! fitness was scored on (the disturbance-free model, the controller's memory carried along),
+//! predicted once more by the scalar model for the record. The search's kernels score every
+//! particle but keep no paths; this one prediction a sample costs 1/(particles · iterations)
+//! of the search.
+//! Appends the H positions to `path` (reserved by the caller: no allocation).
+void predict_path(const Config& config, const PredictionModel& model, const Reference& ref, int k,
+                  const RobotState& start, const Weights& weights, ControllerMemory memory,
+                  std::vector<PlanPoint>& path) {
+  const int horizon = config.tuning.horizon;
+  RobotState state = start;
+  Heading heading = Heading::of(state.theta);
+  for (int j = 0; j < horizon; ++j) {
+    const TrackingError error = tracking_error(ref, k + j, state, heading.cos, heading.sin);
+    const Torques tau = control(config, weights, control_input(ref, k + j, state, error), memory);
+    model.advance(state, heading, tau);
+    path.push_back({state.x, state.y});
+  }
+}
+
+//! The closed-loop MPC run of `weights` as a TuningResult: rows, plans (each reported to
+//! on_plan, then its row to on_sample with progress from `progress_start` to 1) and scorecard.
+//! Cancelling keeps the rows so far.
+TuningResult run_mpc(const Config& config, const Weights& weights, const TuningObserver& observer,
+                     const TuningOptions& options, double progress_start) {
+  const int samples = sample_count(config);
+  MpcRunHooks hooks;
+  hooks.cancel = options.cancel;
+  int taken = 0;
+  hooks.on_sample = [&](const Sample& row, const MpcPlan& plan, double seconds) {
+    ++taken;
+    if (observer.on_plan) observer.on_plan(plan, seconds);
+    if (observer.on_sample) {
+      observer.on_sample(row, progress_start + (1 - progress_start) * taken / samples);
+    }
+  };
+  MpcRunResult mpc = simulate_mpc(config, mpc_params(weights, config.controller.mpc),
+                                  options.plant_robot ? *options.plant_robot : config.robot, hooks);
+  TuningResult result;
+  result.weights = weights;
+  result.substeps = real_plant_substeps(config, mpc.run) +
+                    mpc.predicted_samples * static_cast<std::uint64_t>(config.substeps);
+  result.samples = std::move(mpc.run.samples);
+  result.mse = mpc.run.mse;
+  result.outcome = mpc.run.outcome;
+  result.metrics = mpc.run.metrics;
+  result.plans = std::move(mpc.plans);
+  return result;
+}
+
+//! Offline tuning for the kinds the batch kernels cannot run (mpc): PSO as tune_offline does
+//! it, each particle's fitness one scalar MPC episode (the cost_weights-weighted mean of the
+//! cost terms, +∞ once past the particle's personal best or diverged), the particles spread
+//! over the pool. A fitness depends only on its particle's weights and bound, so the result is
+//! the same for any thread count.
+TuningResult tune_offline_scalar(const Config& config, const TuningObserver& observer,
+                                 const TuningOptions& options) {
+  const RunGrid grid = make_run_grid(config);  // the reference of the cost terms
+  const PsoParams& pso = config.pso;
+  PoolChoice choice(options, pso.particles);
+  TaskPool& pool = choice.get(options);
+  Random random(pso.seed);
+  Swarm swarm = make_swarm(pso, random);
+  std::vector<double> fitness, draws;
+  const double episodes = pso.iterations + 1.0;
+  std::vector<std::uint64_t> work(static_cast<std::size_t>(pool.threads()), 0);  // one slot per thread
+
+  // One episode: MPC with these weights on the real plant; the run stops once its weighted
+  // cost reaches the bound (a particle's personal best, so it cannot improve on it).
+  auto episode = [&](const Weights& weights, double bound, std::uint64_t& substeps) {
+    const auto& cost_weights = config.tuning.cost_weights;
+    const double total_bound = bound * grid.samples;
+    double total = 0;
+    std::atomic<bool> stop{false};
+    MpcRunHooks hooks;
+    hooks.cancel = &stop;
+    int k = 0;
+    hooks.on_sample = [&](const Sample& row, const MpcPlan&, double) {
+      const TrackingError error{row.e_x, row.e_y, row.e_theta};
+      const auto terms = cost_terms(grid.reference, k++, error, {row.wheel_right, row.wheel_left});
+      for (int i = 0; i < kCostTerms; ++i) total += cost_weights[i] * terms[i];
+      if (total >= total_bound || cancelled(options)) stop.store(true, std::memory_order_relaxed);
+    };
+    const MpcRunResult run = simulate_mpc(config, mpc_params(weights, config.controller.mpc),
+                                          config.robot, hooks);
+    substeps += real_plant_substeps(config, run.run) +
+                run.predicted_samples * static_cast<std::uint64_t>(config.substeps);
+    if (run.run.outcome != Outcome::completed || total >= total_bound) return kInf;
+    return total / grid.samples;
+  };
+  auto score_all = [&](const double* bounds) {
+    const int particles = swarm.size();
+    fitness.resize(static_cast<std::size_t>(particles));
+    std::atomic<int> next{0};
+    const int streams = std::min(pool.threads(), particles);
+    pool.run(streams, [&](int stream) {
+      for (int p = next++; p < particles; p = next++) {
+        const double bound = bounds != nullptr ? bounds[p] : kInf;
+        fitness[p] = detail::comparable(episode(Swarm::weights_of(swarm.position, p), bound, work[stream]));
+      }
+    });
+  };
+
+  TuningResult result;
+  result.iterations.reserve(static_cast<std::size_t>(pso.iterations));
+  result.swarm.reserve(static_cast<std::size_t>(pso.iterations));
+  score_all(nullptr);
+  update_bests(swarm, fitness);
+  std::optional<Weights> scored;  // the weights best_mse belongs to
+  double best_mse = kInf;
+  std::uint64_t substeps = 0;
+  for (int iteration = 1; iteration <= pso.iterations; ++iteration) {
+    if (cancelled(options)) {
+      result.outcome = Outcome::cancelled;
+      break;
+    }
+    iterate(swarm, pso, random, draws, fitness, [&] { score_all(swarm.best_fitness.data()); });
+    if (scored != swarm.global_best()) {
+      scored = swarm.global_best();
+      // The reported best MSE is eq. 21 unweighted, whatever cost_weights shape the fitness.
+      const SimulationResult run = simulate(config, grid, *scored);
+      substeps += real_plant_substeps(config, run);
+      best_mse = run.outcome == Outcome::completed ? run.mse : kInf;
+    }
+    const IterationRecord record{iteration, best_mse};
+    result.iterations.push_back(record);
+    if (observer.on_iteration) observer.on_iteration(record, iteration / episodes);
+    record_swarm(result, observer, swarm, pso, iteration, 0.0);
+  }
+  for (std::uint64_t w : work) substeps += w;
+  if (result.outcome == Outcome::cancelled) {
+    result.weights = swarm.global_best();
+    result.substeps = substeps;
+    return result;
+  }
+  TuningResult run = run_mpc(config, swarm.global_best(), observer, options, pso.iterations / episodes);
+  run.iterations = std::move(result.iterations);
+  run.swarm = std::move(result.swarm);
+  run.substeps += substeps;
+  return run;
+}
+
 TuningResult tune_online(const Config& config, const TuningObserver& observer,
                          const TuningOptions& options) {
   const int horizon = config.tuning.horizon;
@@ -185,6 +328,8 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
   TuningResult result;
   result.iterations.reserve(static_cast<std::size_t>(samples));
   result.swarm.reserve(static_cast<std::size_t>(samples));
+  result.prediction_horizon = horizon;
+  result.predictions.reserve(static_cast<std::size_t>(samples) * horizon);
   ControllerMemory memory;  // of the real run
   SimulationResult run = detail::run_real_plant(
       config, options.plant_robot ? *options.plant_robot : config.robot, grid, samples,
@@ -206,6 +351,11 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
         result.iterations.push_back({k + 1, best_mse});
         record_swarm(result, observer, swarm, pso, k + 1, k * config.sample_time);
         result.weights = best;
+        const std::size_t first = result.predictions.size();
+        predict_path(config, model, ref, k, state, best, memory, result.predictions);
+        if (observer.on_prediction) {
+          observer.on_prediction(k * config.sample_time, result.predictions.data() + first, horizon);
+        }
         return requested_torques(config, best, control_input(ref, k, state, error), memory);
       },
       [&](const Sample& row) {
@@ -215,6 +365,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
       });
   for (std::uint64_t a : advances) result.substeps += a * static_cast<std::uint64_t>(config.substeps);
   result.substeps += real_plant_substeps(config, run);
+  result.substeps += static_cast<std::uint64_t>(result.predictions.size()) * config.substeps;
   result.samples = std::move(run.samples);
   result.mse = run.mse;
   result.outcome = run.outcome;
@@ -226,9 +377,22 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
 
 TuningResult tune(const Config& config, const TuningObserver& observer, const TuningOptions& options) {
   validate_for_tuning(config);
-  TuningResult result = config.tuning.mode == TuningMode::offline
-                            ? tune_offline(config, observer, options)
-                            : tune_online(config, observer, options);
+  TuningResult result = config.tuning.mode == TuningMode::online ? tune_online(config, observer, options)
+                        : config.controller.kind == ControllerKind::mpc
+                            ? tune_offline_scalar(config, observer, options)
+                            : tune_offline(config, observer, options);
+  result.kind = config.controller.kind;
+  result.mode = config.tuning.mode;
+  return result;
+}
+
+TuningResult run_comparison_entry(const Config& config, const TuningObserver& observer,
+                                  const TuningOptions& options) {
+  if (config.controller.kind != ControllerKind::mpc || config.tuning.mode != TuningMode::online) {
+    return tune(config, observer, options);
+  }
+  validate_for_comparison(config);
+  TuningResult result = run_mpc(config, *controller_info(ControllerKind::mpc).defaults, observer, options, 0);
   result.kind = config.controller.kind;
   result.mode = config.tuning.mode;
   return result;

@@ -128,7 +128,8 @@ Enum read_choice(const json& value, const std::string& field, std::initializer_l
 }
 
 ControllerKind read_kind(const json& value, const std::string& field) {
-  return read_choice(value, field, {ControllerKind::cdnc, ControllerKind::kanayama, ControllerKind::ramsete});
+  return read_choice(value, field,
+                     {ControllerKind::cdnc, ControllerKind::kanayama, ControllerKind::ramsete, ControllerKind::mpc});
 }
 
 void read_config(const json& doc, Config& c, const std::vector<std::string>& extra_keys) {
@@ -170,6 +171,9 @@ void read_config(const json& doc, Config& c, const std::vector<std::string>& ext
   FieldTable controller = {
       {"kind", [](const json&, const std::string&) {}},  // read above
       {"torque_limit", number_into(c.controller.torque_limit)},
+      {"mpc", object_into({{"discount", number_into(c.controller.mpc.discount)},
+                           {"max_iterations", int_into(c.controller.mpc.max_iterations)},
+                           {"tolerance", number_into(c.controller.mpc.tolerance)}})},
   };
   FieldTable pso = {
       {"particles", int_into(c.pso.particles)},
@@ -379,7 +383,13 @@ json config_to_json(const Config& c) {
       {"substeps", c.substeps},
       {"initial_pose", {{"x", c.initial_pose.x}, {"y", c.initial_pose.y}, {"theta", c.initial_pose.theta}}},
       {"disturbance", {{"amplitude", c.disturbance.amplitude}, {"frequency", c.disturbance.frequency}}},
-      {"controller", {{"kind", to_string(c.controller.kind)}, {"torque_limit", c.controller.torque_limit}}},
+      {"controller",
+       {{"kind", to_string(c.controller.kind)},
+        {"torque_limit", c.controller.torque_limit},
+        {"mpc",
+         {{"discount", c.controller.mpc.discount},
+          {"max_iterations", c.controller.mpc.max_iterations},
+          {"tolerance", c.controller.mpc.tolerance}}}}},
       {"pso",
        {{"particles", c.pso.particles},
         {"iterations", c.pso.iterations},
@@ -416,7 +426,7 @@ SimulateRequest simulate_request_from_json(const json& doc, const std::vector<st
   }
   const ControllerKind kind = request.config.controller.kind;
   if (!has_weights && !has_torques) {
-    // The baselines have textbook gains; the CDNC has no default weights.
+    // The baselines have textbook gains, mpc its measured weights; the CDNC has no defaults.
     if (const auto& defaults = controller_info(kind).defaults) {
       request.weights = *defaults;
       return request;
@@ -516,22 +526,66 @@ json metrics_to_json(const Metrics& m) {
           {"wheel_limited", number_or_null(m.wheel_limited)}};
 }
 
+json path_to_json(const std::vector<PlanPoint>& path) {
+  json points = json::array();
+  for (const PlanPoint& p : path) points.push_back({number_or_null(p.x), number_or_null(p.y)});
+  return points;
+}
+
+json plan_to_json(const MpcPlan& plan) {
+  json torques = json::array();
+  for (const Torques& u : plan.torques) torques.push_back({number_or_null(u.right), number_or_null(u.left)});
+  return {{"t", plan.t},
+          {"objective", number_or_null(plan.objective)},
+          {"iterations", plan.iterations},
+          {"torques", std::move(torques)},
+          {"path", path_to_json(plan.path)}};
+}
+
+namespace {
+
+json plans_to_json(const std::vector<MpcPlan>& plans) {
+  json list = json::array();
+  for (const MpcPlan& plan : plans) list.push_back(plan_to_json(plan));
+  return list;
+}
+
+}  // namespace
+
 json result_to_json(const SimulationResult& result) {
-  return {{"samples", samples_to_json(result.samples)},
-          {"mse", number_or_null(result.mse)},
-          {"metrics", metrics_to_json(result.metrics)},
-          {"outcome", to_string(result.outcome)}};
+  json doc = {{"samples", samples_to_json(result.samples)},
+              {"mse", number_or_null(result.mse)},
+              {"metrics", metrics_to_json(result.metrics)},
+              {"outcome", to_string(result.outcome)}};
+  if (!result.plans.empty()) doc["plans"] = plans_to_json(result.plans);
+  return doc;
+}
+
+json result_to_json(const SimulateRequest& request, const SimulationResult& result) {
+  json doc = result_to_json(result);
+  doc["weights"] = request.weights ? weights_to_json(*request.weights) : json(nullptr);
+  return doc;
 }
 
 json result_to_json(const TuningResult& result) {
-  return {{"kind", to_string(result.kind)},
-          {"samples", samples_to_json(result.samples)},
-          {"iterations", iterations_to_json(result.iterations)},
-          {"swarm", swarm_to_json(result.swarm, result.mode)},
-          {"weights", weights_to_json(result.weights)},
-          {"mse", number_or_null(result.mse)},
-          {"metrics", metrics_to_json(result.metrics)},
-          {"outcome", to_string(result.outcome)}};
+  json doc = {{"kind", to_string(result.kind)},
+              {"samples", samples_to_json(result.samples)},
+              {"iterations", iterations_to_json(result.iterations)},
+              {"swarm", swarm_to_json(result.swarm, result.mode)},
+              {"weights", weights_to_json(result.weights)},
+              {"mse", number_or_null(result.mse)},
+              {"metrics", metrics_to_json(result.metrics)},
+              {"outcome", to_string(result.outcome)}};
+  if (!result.plans.empty()) doc["plans"] = plans_to_json(result.plans);
+  if (!result.predictions.empty() && result.prediction_horizon > 0) {
+    json list = json::array();
+    const std::size_t h = static_cast<std::size_t>(result.prediction_horizon);
+    for (std::size_t first = 0; first + h <= result.predictions.size(); first += h) {
+      list.push_back(path_to_json({result.predictions.begin() + first, result.predictions.begin() + first + h}));
+    }
+    doc["predictions"] = std::move(list);
+  }
+  return doc;
 }
 
 std::vector<Config> compare_configs_from_json(const json& doc, const std::vector<std::string>& extra_keys) {
@@ -551,7 +605,7 @@ std::vector<Config> compare_configs_from_json(const json& doc, const std::vector
   for (ControllerKind kind : kControllerKinds) {
     Config config = base;
     use_kind(config, kind);
-    validate_for_tuning(config);
+    validate_for_comparison(config);  // an online comparison runs mpc untuned
     configs.push_back(config);
   }
   return configs;

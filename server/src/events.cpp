@@ -10,6 +10,8 @@ const char* to_string(EventType type) {
     case EventType::status: return "status";
     case EventType::done: return "done";
     case EventType::trial: return "trial";
+    case EventType::plan: return "plan";
+    case EventType::prediction: return "prediction";
   }
   return "unknown";
 }

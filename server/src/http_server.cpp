@@ -145,7 +145,7 @@ void add_service_routes(ApiRoutes& api, httplib::Server& http, RunManager& runs,
   api.add(http, "GET", "/metrics",
           [&runs, &metrics, &open_streams](const httplib::Request&, httplib::Response& res) {
             res.set_content(metrics.render(runs.counts(), open_streams.load(), runs.substeps(),
-                                           version()),
+                                           runs.solve_times(), version()),
                             MetricsRegistry::kContentType);
           });
   const auto file_route = [&](const char* path, const char* file, const char* type) {

@@ -29,6 +29,24 @@ std::string number(double value) {
   return text;
 }
 
+//! One histogram's _bucket, _sum and _count lines (`counts` per bucket, not cumulative).
+template <std::size_t N>
+void append_histogram(std::string& out, const std::string& name, const std::string& labels,
+                      const std::array<double, N>& buckets, const std::array<std::uint64_t, N>& counts,
+                      std::uint64_t count, double sum) {
+  const std::string prefix = labels.empty() ? "" : labels + ",";
+  const std::string braces = labels.empty() ? "" : "{" + labels + "}";
+  std::uint64_t cumulative = 0;
+  for (std::size_t i = 0; i < N; ++i) {
+    cumulative += counts[i];
+    out += name + "_bucket{" + prefix + "le=\"" + number(buckets[i]) + "\"} " +
+           std::to_string(cumulative) + "\n";
+  }
+  out += name + "_bucket{" + prefix + "le=\"+Inf\"} " + std::to_string(count) + "\n";
+  out += name + "_sum" + braces + " " + number(sum) + "\n";
+  out += name + "_count" + braces + " " + std::to_string(count) + "\n";
+}
+
 }  // namespace
 
 void MetricsRegistry::observe(const std::string& method, const std::string& route, int status,
@@ -43,7 +61,7 @@ void MetricsRegistry::observe(const std::string& method, const std::string& rout
 }
 
 std::string MetricsRegistry::render(const RunCounts& runs, int open_streams, std::uint64_t substeps,
-                            const std::string& version) const {
+                                   const SolveTimes& mpc_solves, const std::string& version) const {
   std::string out;
   out += "# HELP cdnc_runs Tuning runs kept, by status.\n# TYPE cdnc_runs gauge\n";
   for (const auto& [status, count] : runs.by_status) {
@@ -59,6 +77,10 @@ std::string MetricsRegistry::render(const RunCounts& runs, int open_streams, std
          "by tuning runs and simulations since the server started.\n"
          "# TYPE cdnc_plant_substeps_total counter\n"
          "cdnc_plant_substeps_total " + std::to_string(substeps) + "\n";
+  out += "# HELP cdnc_mpc_solve_seconds Wall time of each MPC solve (one a sample of a "
+         "controller.kind mpc run).\n# TYPE cdnc_mpc_solve_seconds histogram\n";
+  append_histogram(out, "cdnc_mpc_solve_seconds", "", SolveTimes::kBuckets, mpc_solves.counts,
+                   mpc_solves.count, mpc_solves.sum);
   out += "# HELP cdnc_build_info The server's version.\n# TYPE cdnc_build_info gauge\n"
          "cdnc_build_info{version=\"" + escaped(version) + "\"} 1\n";
 
@@ -77,17 +99,7 @@ std::string MetricsRegistry::render(const RunCounts& runs, int open_streams, std
   for (const auto& [key, h] : durations_) {
     const std::string labels =
         "method=\"" + escaped(key.first) + "\",route=\"" + escaped(key.second) + "\"";
-    std::uint64_t cumulative = 0;
-    for (std::size_t i = 0; i < kBuckets.size(); ++i) {
-      cumulative += h.counts[i];
-      out += "cdnc_http_request_duration_seconds_bucket{" + labels + ",le=\"" +
-             number(kBuckets[i]) + "\"} " + std::to_string(cumulative) + "\n";
-    }
-    out += "cdnc_http_request_duration_seconds_bucket{" + labels + ",le=\"+Inf\"} " +
-           std::to_string(h.count) + "\n";
-    out += "cdnc_http_request_duration_seconds_sum{" + labels + "} " + number(h.sum) + "\n";
-    out += "cdnc_http_request_duration_seconds_count{" + labels + "} " +
-           std::to_string(h.count) + "\n";
+    append_histogram(out, "cdnc_http_request_duration_seconds", labels, kBuckets, h.counts, h.count, h.sum);
   }
   return out;
 }

@@ -25,7 +25,7 @@ class MetricsRegistry {
 
   //! The exposition text.
   std::string render(const RunCounts& runs, int open_streams, std::uint64_t substeps,
-                     const std::string& version) const;
+                     const SolveTimes& mpc_solves, const std::string& version) const;
 
   //! The Content-Type of render()'s text.
   static constexpr const char* kContentType = "text/plain; version=0.0.4; charset=utf-8";

@@ -491,7 +491,7 @@ std::shared_ptr<const ApiRoutes> install_routes(httplib::Server& http, RunManage
     const auto result = io::run(request);
     if (result.samples.size() > 1) runs.add_substeps((result.samples.size() - 1) *
                                                  static_cast<std::uint64_t>(request.config.substeps));
-    send_json(res, 200, io::result_to_json(result));
+    send_json(res, 200, io::result_to_json(request, result));
   });
 
   add("POST", "/api/runs", [&runs](const httplib::Request& req, httplib::Response& res) {

@@ -295,6 +295,18 @@ std::vector<std::shared_ptr<Run>> RunManager::submit_group_impl(const std::vecto
   return runs;
 }
 
+void SolveTimes::observe(double seconds) {
+  const auto bucket = std::lower_bound(kBuckets.begin(), kBuckets.end(), seconds);
+  if (bucket != kBuckets.end()) ++counts[static_cast<std::size_t>(bucket - kBuckets.begin())];
+  ++count;
+  sum += seconds;
+}
+
+SolveTimes RunManager::solve_times() const {
+  std::lock_guard lock(solve_times_mutex_);
+  return solve_times_;
+}
+
 std::shared_ptr<Run> RunManager::find(const std::string& id) const {
   const std::uint64_t number = parse_id(id);
   if (number == 0) return nullptr;
@@ -654,6 +666,25 @@ void RunManager::execute(const std::shared_ptr<Run>& run) {
     run->publish_locked(EventType::swarm, data);
   };
 
+  // kind mpc: each sample's plan, with its solve time (not in the stored result: it is the
+  // one figure of a run that is not deterministic).
+  observer.on_plan = [&](const MpcPlan& plan, double seconds) {
+    json doc = io::plan_to_json(plan);
+    doc["solve_seconds"] = seconds;
+    data = doc.dump();
+    {
+      std::lock_guard lock(solve_times_mutex_);
+      solve_times_.observe(seconds);
+    }
+    std::lock_guard lock(run->mutex_);
+    run->publish_locked(EventType::plan, data);
+  };
+  observer.on_prediction = [&](double t, const PlanPoint* path, int count) {
+    data = json{{"t", t}, {"path", io::path_to_json({path, path + count})}}.dump();
+    std::lock_guard lock(run->mutex_);
+    run->publish_locked(EventType::prediction, data);
+  };
+
   TuningOptions options;
   options.pool = &pool_;
   options.cancel = &run->cancel_;
@@ -661,7 +692,9 @@ void RunManager::execute(const std::shared_ptr<Run>& run) {
   std::shared_ptr<TuningResult> result;
   std::string error;
   try {
-    result = std::make_shared<TuningResult>(tune(run->config(), observer, options));
+    // A group is a comparison: its mpc entry runs untuned when the comparison is online.
+    result = std::make_shared<TuningResult>(run->group() ? run_comparison_entry(run->config(), observer, options)
+                                                         : tune(run->config(), observer, options));
     substeps_ += result->substeps;
   } catch (const std::exception& e) {
     error = e.what();

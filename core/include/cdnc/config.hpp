@@ -49,9 +49,18 @@ struct Disturbance {
   double frequency = 2.0;  ///< [rad/s]
 };
 
+//! The MPC solver's settings (BASELINES.md, `mpc`), used by controller.kind mpc only; its
+//! weights are the run's `weights` (cdnc/mpc.hpp, MpcParams, holds both for the solver).
+struct MpcSettings {
+  double discount = 1;     ///< γ: predicted sample j counts γ^(j−1), (0, 1] [1]
+  int max_iterations = 50; ///< solver iterations per sample, 1 … 1000
+  double tolerance = 1e-8; ///< stop when an iteration lowers J by less than tolerance·max(1, J), [0, 1)
+};
+
 struct ControllerParams {
   ControllerKind kind = ControllerKind::cdnc; ///< the law (BASELINES.md); fixes the weights' length
   double torque_limit = 3.0; ///< actuator saturation, |τ| ≤ limit [N·m]
+  MpcSettings mpc;           ///< kind mpc's solver
 };
 
 struct PsoParams {
@@ -118,7 +127,7 @@ struct Config {
 //! Sets controller.kind and the PSO box to that kind's default box.
 void use_kind(Config& config, ControllerKind kind);
 
-//! The default configuration for a kind (its box filled in).
+//! The default configuration for a kind (its box filled in; for mpc, tuning.mode offline).
 Config default_config(ControllerKind kind);
 
 //! Bad input: `field` is the dotted JSON path (`pso.particles`), `what()` names value and rule.
@@ -149,8 +158,17 @@ void require_parameter_count(const std::string& field, ControllerKind kind, int 
 
 //! Throws ConfigError for the first field out of its range; the message names value and rule.
 void validate(const Config& config);
-//! validate() plus the tuning-work cap.
+//! Throws ConfigError (`controller.mpc.discount`, `.max_iterations`, `.tolerance`) for a field
+//! out of range. validate(Config) calls it; so does validate(MpcParams).
+void validate(const MpcSettings& settings);
+
+//! validate() plus what only tuning refuses: kind mpc with tuning.mode online (MPC is an online
+//! optimiser itself; field `tuning.mode`), and the tuning-work cap.
 void validate_for_tuning(const Config& config);
+
+//! What one entry of a comparison needs: validate_for_tuning(), except that kind mpc with
+//! tuning.mode online is accepted (the comparison runs MPC with its default weights then).
+void validate_for_comparison(const Config& config);
 
 const char* to_string(TrajectoryKind kind);
 const char* to_string(TuningMode mode);

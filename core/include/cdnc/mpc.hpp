@@ -11,6 +11,7 @@
 // the wheel clamp. No finite differences, no randomness: the same inputs give the same bits.
 
 #include <atomic>
+#include <cstdint>
 #include <functional>
 #include <vector>
 
@@ -52,21 +53,7 @@ void validate(const MpcParams& params);
 //! discount, max_iterations and tolerance. Throws ConfigError(`weights`) unless there are five.
 Weights mpc_weights(const MpcParams& params);
 MpcParams mpc_params(const Weights& weights, const MpcParams& settings = {});
-
-//! A predicted position [m].
-struct PlanPoint {
-  double x = 0;
-  double y = 0;
-};
-
-//! One sample's solution: what BASELINES.md's `plan` reports.
-struct MpcPlan {
-  double t = 0;                  ///< t_k of the sample it was solved at [s]
-  double objective = 0;          ///< J at the solution
-  int iterations = 0;            ///< solver iterations taken (0: the start was already optimal)
-  std::vector<Torques> torques;  ///< u_0 … u_{H−1} [N·m], inside the box
-  std::vector<PlanPoint> path;   ///< predicted positions at k+1 … k+H [m]
-};
+MpcParams mpc_params(const Weights& weights, const MpcSettings& settings);
 
 //! The warm start for the next sample: u_1 … u_{H−1}, then u_{H−1} repeated (in place).
 //! An empty plan stays empty.
@@ -89,6 +76,10 @@ class MpcSolver {
   MpcSolver(const Config& config, const MpcParams& params);
 
   int horizon() const { return horizon_; }
+
+  //! Samples the prediction model has advanced in all solves and objective() calls so far
+  //! (H per pass over the horizon): the solver's share of a run's work.
+  std::uint64_t predicted_samples() const { return predicted_samples_; }
 
   //! Solves at sample k from `state`; `reference` must hold samples k … k+H. `plan.torques`
   //! holds the warm start on entry (H pairs; projected onto the box, or zeros if empty) and
@@ -118,6 +109,7 @@ class MpcSolver {
   std::vector<char> free_;            ///< per variable: not held at a bound
   std::vector<double> stage_weight_;  ///< γ^(j−1)
   std::vector<PlanPoint> path_;       ///< of the last evaluate()
+  std::uint64_t predicted_samples_ = 0;
 };
 
 //! A whole MPC run: the closed loop's rows, mse and scorecard as simulate() gives them, and the
@@ -127,6 +119,7 @@ struct MpcRunResult {
   SimulationResult run;
   std::vector<MpcPlan> plans;
   std::vector<double> solve_seconds;
+  std::uint64_t predicted_samples = 0;  ///< MpcSolver::predicted_samples() of the run
 };
 
 //! Hooks of a run, both optional: `on_sample` sees each row with its plan and solve time as it
@@ -140,6 +133,10 @@ struct MpcRunHooks {
 //! disturbance) for N samples; the first solve starts from zero torques, each later one from the
 //! last plan shifted. Validates config and params (ConfigError).
 MpcRunResult simulate_mpc(const Config& config, const MpcParams& params,
+                          const MpcRunHooks& hooks = {});
+//! The same with a real plant whose robot differs from config.robot (which the prediction
+//! model keeps): a study's model mismatch, or a tuned run's TuningOptions::plant_robot.
+MpcRunResult simulate_mpc(const Config& config, const MpcParams& params, const RobotParams& plant,
                           const MpcRunHooks& hooks = {});
 
 }  // namespace cdnc

@@ -49,6 +49,21 @@ inline constexpr std::array<SampleColumn, 17> kSampleColumns = {{
     {"cost", &Sample::cost},
 }};
 
+//! A predicted position [m].
+struct PlanPoint {
+  double x = 0;
+  double y = 0;
+};
+
+//! One sample's solution of controller.kind mpc (cdnc/mpc.hpp): what BASELINES.md's `plan` reports.
+struct MpcPlan {
+  double t = 0;                  ///< t_k of the sample it was solved at [s]
+  double objective = 0;          ///< J at the solution
+  int iterations = 0;            ///< solver iterations taken (0: the start was already optimal)
+  std::vector<Torques> torques;  ///< u_0 … u_{H−1} [N·m], inside the box
+  std::vector<PlanPoint> path;   ///< predicted positions at k+1 … k+H [m]
+};
+
 //! How a run ended. Not an error: bad input is a ConfigError before anything runs.
 enum class Outcome {
   completed, ///< every sample was taken
@@ -64,6 +79,7 @@ struct SimulationResult {
   Outcome outcome = Outcome::completed;
   int saturated_samples = 0; ///< rows at which the requested torque exceeded the limit
   Metrics metrics;           ///< the scorecard of `samples`
+  std::vector<MpcPlan> plans; ///< kind mpc: each sample's plan, one per row; empty otherwise
 };
 
 //! Work every run of one configuration shares: the reference (with `extra` samples past the
@@ -77,7 +93,8 @@ struct RunGrid {
 RunGrid make_run_grid(const Config& config, int extra_reference_samples = 0);
 
 //! Closed loop: the configured controller with these weights (the kind's length, else a
-//! ConfigError for `weights`) drives the real plant for N samples.
+//! ConfigError for `weights`) drives the real plant for N samples. Kind mpc runs simulate_mpc
+//! (cdnc/mpc.hpp) with these weights and config.controller.mpc, and keeps its plans.
 SimulationResult simulate(const Config& config, const Weights& weights);
 SimulationResult simulate(const Config& config, const RunGrid& grid, const Weights& weights);
 //! The same with a real plant whose robot differs from config.robot (which the controller

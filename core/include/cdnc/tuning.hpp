@@ -47,6 +47,12 @@ struct TuningObserver {
   //! Once per offline PSO iteration (after on_iteration) and once per online sample (before
   //! that sample's on_sample); never for the samples of the offline run with the best weights.
   std::function<void(const SwarmRecord&)> on_swarm;
+  //! Kind mpc: once per real sample, before its on_sample, with the plan solved at it and the
+  //! solve's wall time [s] (the one figure of a run that is not deterministic).
+  std::function<void(const MpcPlan&, double solve_seconds)> on_plan;
+  //! Online tuning of the other kinds: once per sample, before its on_sample, the H positions
+  //! the global best predicts at k+1 … k+H (the shape of MpcPlan::path); t = t_k [s].
+  std::function<void(double t, const PlanPoint* path, int count)> on_prediction;
 };
 
 class TaskPool;
@@ -74,11 +80,23 @@ struct TuningResult {
   Outcome outcome = Outcome::completed;
   Metrics metrics;                         ///< the scorecard of `samples`
   std::uint64_t substeps = 0; ///< RK4 substeps integrated, plant and prediction model together
+  std::vector<MpcPlan> plans; ///< kind mpc: the tuned run's plan at each sample; else empty
+  //! Online tuning (kinds but mpc): at each sample k, the global best's predicted positions at
+  //! k+1 … k+H (what it expected to happen), flat: sample k's are [k·H, (k+1)·H). Else empty.
+  std::vector<PlanPoint> predictions;
+  int prediction_horizon = 0; ///< H of `predictions`
 };
 
 //! Runs the configured tuning. The result is bit for bit the same for any `threads`.
 //! Throws ConfigError for a configuration validate_for_tuning() rejects.
 TuningResult tune(const Config& config, const TuningObserver& observer = {},
                   const TuningOptions& options = {});
+
+//! One entry of a comparison (`cdnc compare`, POST /api/compare): tune(), except for kind mpc
+//! with tuning.mode online, which runs MPC with the kind's default weights (MPC optimises
+//! online by itself; there is nothing to tune online). Throws ConfigError for a configuration
+//! validate_for_comparison() rejects.
+TuningResult run_comparison_entry(const Config& config, const TuningObserver& observer = {},
+                                  const TuningOptions& options = {});
 
 }  // namespace cdnc

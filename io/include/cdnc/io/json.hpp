@@ -59,13 +59,21 @@ json weights_to_json(const Weights& weights);
 //! The scorecard: {"mse", "rms_position", …, "wheel_limited"} (settled figures null if none).
 json metrics_to_json(const Metrics& metrics);
 
-//! `cdnc simulate` output: {"samples", "mse", "metrics", "outcome"}.
+//! [[x, y], …] of predicted positions.
+json path_to_json(const std::vector<PlanPoint>& path);
+//! One sample's MPC plan: {"t", "objective", "iterations", "torques": [[τ_r, τ_l] × H],
+//! "path": [[x, y] × H]} (BASELINES.md, `mpc`).
+json plan_to_json(const MpcPlan& plan);
+//! {"samples", "mse", "metrics", "outcome"}, and "plans" (one per sample) for kind mpc.
 json result_to_json(const SimulationResult& result);
-//! `cdnc tune` output: {"kind", "samples", "iterations", "weights", "mse", "metrics", "outcome"}.
+//! `cdnc simulate` output: the above and "weights", those it ran with (null for torques).
+json result_to_json(const SimulateRequest& request, const SimulationResult& result);
+//! `cdnc tune` output: {"kind", "samples", "iterations", "weights", "mse", "metrics", "outcome"},
+//! and "plans" for kind mpc, "predictions" (per sample, [[x, y] × H]) for online tuning.
 json result_to_json(const TuningResult& result);
 
 //! The configurations of a comparison, one per kind in kControllerKinds order, each with its
-//! kind's default box, each validated for tuning. `weights`, `pso.lower`, `pso.upper` and
+//! kind's default box, each validated for a comparison (validate_for_comparison). `weights`, `pso.lower`, `pso.upper` and
 //! `controller.kind` belong to one kind: any of them is a ConfigError naming it.
 std::vector<Config> compare_configs_from_json(const json& doc, const std::vector<std::string>& extra_keys = {});
 //! One entry of `cdnc compare`: {"kind", "weights", "mse", "metrics", "outcome"}.

@@ -13,7 +13,9 @@
 
 namespace cdnc::server {
 
-enum class EventType { sample, iteration, swarm, status, done, trial };  ///< trial: studies
+//! trial: studies; plan: an mpc run's plan of a sample (before its sample event); prediction:
+//! an online-tuned run's predicted horizon of a sample (before its sample event).
+enum class EventType { sample, iteration, swarm, status, done, trial, plan, prediction };
 
 const char* to_string(EventType type);
 

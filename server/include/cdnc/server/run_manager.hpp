@@ -5,6 +5,7 @@
 // run's changes, so the tuning threads never wait for a disk; finished runs are served from the
 // store, and the oldest are dropped beyond --max-finished or --max-data-mb.
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -141,6 +142,18 @@ struct RunCounts {
   std::size_t queued = 0;
 };
 
+//! Wall times of the MPC solves of this process's runs (controller.kind mpc, one a sample):
+//! /metrics' `cdnc_mpc_solve_seconds` histogram.
+struct SolveTimes {
+  //! Upper bounds [s] (+Inf is implied); a default solve takes about a millisecond.
+  static constexpr std::array<double, 11> kBuckets = {0.0001, 0.00025, 0.0005, 0.001, 0.0025, 0.005,
+                                                      0.01,   0.025,   0.05,   0.1,   1};
+  std::array<std::uint64_t, kBuckets.size()> counts{};  ///< per bucket, not cumulative
+  std::uint64_t count = 0;
+  double sum = 0;
+  void observe(double seconds);
+};
+
 //! Work other than a run (a robustness study, study_manager.cpp) that waits in the runs' queue,
 //! counts against --max-queued and takes one of the --max-runs worker slots while it runs, so
 //! that studies and runs share the workers and the caps.
@@ -187,6 +200,8 @@ class RunManager {
   std::uint64_t substeps() const { return substeps_.load(); }
   //! Adds substeps integrated elsewhere (POST /api/simulate).
   void add_substeps(std::uint64_t n) { substeps_ += n; }
+  //! The MPC solve times of the runs of this process so far.
+  SolveTimes solve_times() const;
   //! Where the runs are kept ("memory" or the database file).
   std::string store_location() const;
 
@@ -242,6 +257,8 @@ class RunManager {
   const RunViews views_;
   TaskPool pool_;
   std::atomic<std::uint64_t> substeps_{0};
+  mutable std::mutex solve_times_mutex_;
+  SolveTimes solve_times_;
 
   mutable std::mutex mutex_;
   std::condition_variable queued_;
