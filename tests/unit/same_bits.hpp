@@ -1,6 +1,6 @@
 #pragma once
 // Whether two tuning results are the same bit for bit: samples, best-MSE series, swarm records,
-// weights and MSE (the claims of determinism across threads and SIMD paths).
+// weights, MSE, plans and predictions (the claims of determinism across threads and SIMD paths).
 
 #include <cstring>
 
@@ -21,6 +21,23 @@ inline bool same_bits(const TuningResult& a, const TuningResult& b) {
     const double xs[] = {x.t, x.best_fitness, x.mean_fitness, x.worst_fitness, x.diversity};
     const double ys[] = {y.t, y.best_fitness, y.mean_fitness, y.worst_fitness, y.diversity};
     if (x.iteration != y.iteration || std::memcmp(xs, ys, sizeof xs) != 0 || !(x.best_weights == y.best_weights)) {
+      return false;
+    }
+  }
+  // Kind mpc's plans and online tuning's predictions are part of the deterministic result too.
+  if (a.plans.size() != b.plans.size() || a.predictions.size() != b.predictions.size()) return false;
+  if (std::memcmp(a.predictions.data(), b.predictions.data(), a.predictions.size() * sizeof(PlanPoint)) != 0) {
+    return false;
+  }
+  for (std::size_t i = 0; i < a.plans.size(); ++i) {
+    const MpcPlan& x = a.plans[i];
+    const MpcPlan& y = b.plans[i];
+    const double xs[] = {x.t, x.objective};
+    const double ys[] = {y.t, y.objective};
+    if (x.iterations != y.iterations || std::memcmp(xs, ys, sizeof xs) != 0 ||
+        x.torques.size() != y.torques.size() || x.path.size() != y.path.size() ||
+        std::memcmp(x.torques.data(), y.torques.data(), x.torques.size() * sizeof(Torques)) != 0 ||
+        std::memcmp(x.path.data(), y.path.data(), x.path.size() * sizeof(PlanPoint)) != 0) {
       return false;
     }
   }

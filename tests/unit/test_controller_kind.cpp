@@ -8,6 +8,7 @@ TEST_CASE("each kind has its parameter count, default box and textbook gains (BA
   CHECK(parameter_count(ControllerKind::cdnc) == 17);
   CHECK(parameter_count(ControllerKind::kanayama) == 5);
   CHECK(parameter_count(ControllerKind::ramsete) == 4);
+  CHECK(parameter_count(ControllerKind::mpc) == 5);
   const Config k = default_config(ControllerKind::kanayama);
   CHECK(k.controller.kind == ControllerKind::kanayama);
   CHECK(k.pso.lower == Weights{0, 0, 0, 0, 0});

@@ -122,7 +122,7 @@ TEST_CASE("controller.kind is read first and fixes the length and default box") 
 
   auto error = [](const char* text) { return field_of([text] { io::config_from_json(io::parse_document(text)); }); };
   CHECK(error(R"({"controller": {"kind": "pid"}})") ==
-        "controller.kind: controller.kind must be one of \"cdnc\", \"kanayama\", \"ramsete\", got \"pid\"");
+        "controller.kind: controller.kind must be one of \"cdnc\", \"kanayama\", \"ramsete\", \"mpc\", got \"pid\"");
   CHECK(error(R"({"controller": {"kind": 3}})").rfind("controller.kind: controller.kind must be one of", 0) == 0);
   CHECK(error(R"({"controller": {"kind": "kanayama"}, "pso": {"upper": [1, 2, 3, 4]}})") ==
         "pso.upper: pso.upper must have 5 values for controller.kind kanayama, got 4");
@@ -180,7 +180,7 @@ TEST_CASE("the settled figures are null when no sample is settled") {
 
 TEST_CASE("compare configurations: one per kind, with the kind's box; per-kind fields refused") {
   const auto configs = io::compare_configs_from_json(io::parse_document(R"({"pso": {"seed": 4}, "tuning": {"mode": "offline"}})"));
-  REQUIRE(configs.size() == 3);
+  REQUIRE(configs.size() == 4);
   for (std::size_t i = 0; i < configs.size(); ++i) {
     CHECK(configs[i].controller.kind == kControllerKinds[i]);
     CHECK(configs[i].pso.seed == 4);
@@ -197,7 +197,7 @@ TEST_CASE("compare configurations: one per kind, with the kind's box; per-kind f
 
 TEST_CASE("the controller catalogue lists every kind with names, units, defaults and box") {
   const json doc = io::controllers_to_json()["controllers"];
-  REQUIRE(doc.size() == 3);
+  REQUIRE(doc.size() == 4);
   CHECK(doc[0]["kind"] == "cdnc");
   CHECK(doc[0]["defaults"].is_null());
   CHECK(doc[0]["parameters"].size() == 17);
@@ -211,6 +211,12 @@ TEST_CASE("the controller catalogue lists every kind with names, units, defaults
   CHECK(doc[2]["defaults"] == json{2, 0.7, 2.5, 2.5});
   CHECK(doc[2]["lower"] == json{0, 0, 0, 0});
   CHECK(doc[2]["upper"] == json{10, 1, 5, 5});
+  CHECK(doc[3]["kind"] == "mpc");
+  CHECK(doc[3]["parameters"] == json{"q_x", "q_y", "q_theta", "q_w", "q_T"});
+  CHECK(doc[3]["units"] == json{"1/m²", "1/m²", "1/rad²", "s²/rad²", "1/m²"});
+  CHECK(doc[3]["defaults"] == json{40, 20, 0, 1, 0});
+  CHECK(doc[3]["lower"] == json{0, 0, 0, 0, 0});
+  CHECK(doc[3]["upper"] == json{1000, 1000, 1000, 100, 10000});
 }
 
 namespace {

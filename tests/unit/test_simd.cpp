@@ -2,6 +2,8 @@
 // and whole tuning runs byte for byte the same on every path this CPU has.
 #include <doctest/doctest.h>
 
+#include <array>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -21,6 +23,10 @@
 #include "same_bits.hpp"
 
 using namespace cdnc;
+
+//! The kinds the batch kernels run (every kind but mpc, which tune() runs by scalar episodes).
+constexpr std::array<ControllerKind, 3> kBatchKinds = {ControllerKind::cdnc, ControllerKind::kanayama,
+                                                      ControllerKind::ramsete};
 using cdnc::testing::same_bits;
 
 namespace {
@@ -204,8 +210,8 @@ TEST_CASE("the lanes' real plant stays within 1e-11 of advance_sample over a run
 TEST_CASE("an episode lane scores what episode_cost scores, to 1e-9 relative, bound and all") {
   // Weights that track (textbook gains; tuned CDNC weights), each scaled a little: with weights
   // that make the loop chaotic, any rounding difference grows to O(1) over a run, so neither
-  // model is "the" answer there.
-  for (ControllerKind kind : kControllerKinds) {
+  // model is "the" answer there. Not mpc: the kernels refuse it (test_mpc_kind.cpp).
+  for (ControllerKind kind : kBatchKinds) {
     Config config = default_config(kind);
     const RunGrid grid = make_run_grid(config);
     Weights base;
@@ -329,7 +335,7 @@ TEST_CASE("a horizon lane scores the shaped fitness written out by hand, first w
 }
 
 TEST_CASE("tuning is byte-identical on every SIMD path, for every kind, both modes and any thread count") {
-  for (ControllerKind kind : kControllerKinds) {
+  for (ControllerKind kind : kBatchKinds) {  // mpc: no SIMD path (test_mpc_kind.cpp, threads)
    for (TuningMode mode : {TuningMode::online, TuningMode::offline}) {
     Config config = default_config(kind);
     config.trajectory.duration = 8;  // 20 samples
