@@ -1,5 +1,6 @@
 // Controller kinds on the API: the catalogue, per-kind configuration, the scorecard in every
-// view of a run, wrong-length parameter vectors, and POST /api/compare with its groups.
+// view of a run, wrong-length parameter vectors, and POST /api/compare with its groups (the mpc
+// kind's own routes: test_mpc.cpp).
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -52,7 +53,7 @@ TEST_CASE("GET /api/controllers lists the kinds with names, units, defaults and 
   REQUIRE(result);
   CHECK(result->status == 200);
   const json list = body_json(result)["controllers"];
-  REQUIRE(list.size() == 3);
+  REQUIRE(list.size() == 4);
   CHECK(list[0]["kind"] == "cdnc");
   CHECK(list[0]["parameters"].size() == 17);
   CHECK(list[0]["units"].size() == 17);
@@ -70,6 +71,12 @@ TEST_CASE("GET /api/controllers lists the kinds with names, units, defaults and 
                         {"defaults", {2, 0.7, 2.5, 2.5}},
                         {"lower", {0, 0, 0, 0}},
                         {"upper", {10, 1, 5, 5}}});
+  CHECK(list[3] == json{{"kind", "mpc"},
+                        {"parameters", {"q_x", "q_y", "q_theta", "q_w", "q_T"}},
+                        {"units", {"1/m²", "1/m²", "1/rad²", "s²/rad²", "1/m²"}},
+                        {"defaults", {40, 20, 0, 1, 0}},
+                        {"lower", {0, 0, 0, 0, 0}},
+                        {"upper", {1000, 1000, 1000, 100, 10000}}});
   CHECK(server.stop(SIGTERM, 2s));
 }
 
@@ -86,7 +93,7 @@ TEST_CASE("GET /api/config?kind=K gives that kind's default configuration") {
   const json ramsete = body_json(client->Get("/api/config?kind=ramsete"));
   CHECK(ramsete["pso"]["upper"] == json{10, 1, 5, 5});
   CHECK(ramsete["robot"] == cdnc["robot"]);
-  check_400(client->Get("/api/config?kind=pid"), "kind", "kind must be one of \"cdnc\", \"kanayama\", \"ramsete\"");
+  check_400(client->Get("/api/config?kind=pid"), "kind", "kind must be one of \"cdnc\", \"kanayama\", \"ramsete\", \"mpc\"");
   CHECK(server.stop(SIGTERM, 2s));
 }
 
@@ -135,7 +142,7 @@ TEST_CASE("wrong-length weights, pso.lower and pso.upper are 400s naming the fie
                          "application/json"),
             "pso.upper", "pso.upper must have 5 values for controller.kind kanayama, got 17");
   check_400(client->Post("/api/runs", json{{"controller", {{"kind", "lqr"}}}}.dump(), "application/json"),
-            "controller.kind", "controller.kind must be one of \"cdnc\", \"kanayama\", \"ramsete\", got \"lqr\"");
+            "controller.kind", "controller.kind must be one of \"cdnc\", \"kanayama\", \"ramsete\", \"mpc\", got \"lqr\"");
   check_400(client->Post("/api/runs", json{{"scorecard", {{"settle_time", -2}}}}.dump(), "application/json"),
             "scorecard.settle_time", "scorecard.settle_time must be between 0 and 1000000, got -2");
   const json list = body_json(client->Get("/api/runs"));
@@ -187,10 +194,10 @@ TEST_CASE("POST /api/compare starts one run per kind as a group, listed by ?grou
   REQUIRE_MESSAGE(result->status == 201, result->body);
   const json doc = body_json(result);
   CHECK(doc["group"] == 1);
-  REQUIRE(doc["runs"].size() == 3);
-  const std::vector<std::string> kinds = {"cdnc", "kanayama", "ramsete"};
-  const std::vector<std::size_t> lengths = {17, 5, 4};
-  for (std::size_t i = 0; i < 3; ++i) {
+  REQUIRE(doc["runs"].size() == 4);
+  const std::vector<std::string> kinds = {"cdnc", "kanayama", "ramsete", "mpc"};
+  const std::vector<std::size_t> lengths = {17, 5, 4, 5};
+  for (std::size_t i = 0; i < 4; ++i) {
     const std::string id = doc["runs"][i];
     CAPTURE(id);
     REQUIRE(wait_for_status(*client, id, {"done", "failed", "cancelled"}) == "done");
@@ -203,16 +210,16 @@ TEST_CASE("POST /api/compare starts one run per kind as a group, listed by ?grou
     check_metrics(run["metrics"], false);
   }
   const json grouped = body_json(client->Get("/api/runs?group=1"));
-  REQUIRE(grouped["runs"].size() == 3);
+  REQUIRE(grouped["runs"].size() == 4);
   std::set<std::string> ids;
   for (const auto& entry : grouped["runs"]) {
     ids.insert(entry["id"].get<std::string>());
     CHECK(entry["group"] == 1);
     CHECK(entry["metrics"].is_object());
   }
-  CHECK(ids == std::set<std::string>{doc["runs"][0], doc["runs"][1], doc["runs"][2]});
+  CHECK(ids == std::set<std::string>{doc["runs"][0], doc["runs"][1], doc["runs"][2], doc["runs"][3]});
   CHECK(ids.count(lone) == 0);
-  CHECK(body_json(client->Get("/api/runs"))["runs"].size() == 4);
+  CHECK(body_json(client->Get("/api/runs"))["runs"].size() == 5);
   CHECK(body_json(client->Get("/api/runs?group=7"))["runs"].empty());
   check_400(client->Get("/api/runs?group=abc"), "group", "group must be a compare group id");
 
@@ -248,7 +255,7 @@ TEST_CASE("POST /api/compare refuses per-kind fields, and starts nothing") {
   CHECK(server.stop(SIGTERM, 2s));
 }
 
-TEST_CASE("POST /api/compare is 503 and starts none when the queue cannot take all three") {
+TEST_CASE("POST /api/compare is 503 and starts none when the queue cannot take all four") {
   ServerProcess server({"--max-runs", "1", "--max-queued", "2"});
   auto client = server.client();
   const std::string running = start_run(*client, long_paced());

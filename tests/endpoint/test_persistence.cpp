@@ -245,7 +245,7 @@ TEST_CASE("compare groups survive a restart: listed by ?group=, and never handed
       REQUIRE(wait_for_status(*client, id.get<std::string>(), {"done"}) == "done");
     }
     group_runs = body_json(client->Get("/api/runs?group=" + std::to_string(group)))["runs"];
-    REQUIRE(group_runs.size() == 3);
+    REQUIRE(group_runs.size() == 4);
     // The writer stores a batch every 100 ms: give it the last one before the kill.
     std::this_thread::sleep_for(500ms);
     CHECK(server.stop(SIGKILL, 2s));
@@ -258,7 +258,7 @@ TEST_CASE("compare groups survive a restart: listed by ?group=, and never handed
   REQUIRE(first["runs"].size() == 2);
   const json rest = body_json(client->Get("/api/runs?limit=2&group=" + std::to_string(group) +
                                           "&before=" + first["next_before"].get<std::string>()));
-  REQUIRE(rest["runs"].size() == 1);
+  REQUIRE(rest["runs"].size() == 2);
   CHECK(rest["next_before"].is_null());
   auto res = client->Post("/api/compare", online_small().dump(), "application/json");
   REQUIRE(res);
