@@ -54,7 +54,12 @@ BAD = [
      "weights must have 5 values for controller.kind kanayama, got 17"),
     (["tune", "-"], {"pso": {"lower": [0] * 5}, "controller": {"kind": "ramsete"}},
      "pso.lower must have 4 values for controller.kind ramsete, got 5"),
-    (["tune", "-"], {"controller": {"kind": "pid"}}, 'controller.kind must be one of "cdnc", "kanayama", "ramsete"'),
+    (["tune", "-"], {"controller": {"kind": "pid"}}, 'controller.kind must be one of "cdnc", "kanayama", "ramsete", "mpc"'),
+    (["tune", "-"], {"controller": {"kind": "mpc"}, "tuning": {"mode": "online"}},
+     "tuning.mode must be offline for controller.kind mpc"),
+    (["simulate", "-"], {"controller": {"kind": "mpc", "mpc": {"discount": 0}}}, "controller.mpc.discount must be"),
+    (["simulate", "-"], {"controller": {"kind": "mpc"}, "weights": [1, 1, 1, 1, 20000]},
+     "weights[4] (q_T) must be between 0 and 10000"),
     (["tune", "-"], {"scorecard": {"settle_time": -1}}, "scorecard.settle_time must be between 0 and 1000000"),
     (["tune", "-"], {"tuning": {"terminal_weight": -1}}, "tuning.terminal_weight must be between 0 and 1000000, got -1"),
     (["compare", "-"], {"weights": [1, 4, 2, 2.5, 2.5]}, "weights cannot be given to compare"),
@@ -88,7 +93,7 @@ for kind, mse in (("kanayama", 0.4010), ("ramsete", 0.3177)):
           out.returncode == 0 and abs(doc["mse"] - mse) < 1e-4 and set(doc["metrics"]) == METRICS
           and doc["metrics"]["mse"] == doc["mse"], out.stderr + str(doc.get("mse")))
 
-for kind, count in (("cdnc", 17), ("kanayama", 5), ("ramsete", 4)):
+for kind, count in (("cdnc", 17), ("kanayama", 5), ("ramsete", 4), ("mpc", 5)):
     out = run(["config", "--kind", kind])
     doc = json.loads(out.stdout) if out.returncode == 0 else {}
     check(f"config --kind {kind} has the kind and a box of {count}",
@@ -132,9 +137,9 @@ check("compare exits 0 and is byte-identical for default, 1 and 2 threads",
       all(o.returncode == 0 for o in outputs) and len({o.stdout for o in outputs}) == 1, outputs[0].stderr)
 doc = json.loads(outputs[0].stdout) if outputs[0].returncode == 0 else {"controllers": []}
 entries = doc["controllers"]
-check("compare lists cdnc, kanayama, ramsete with weights of their lengths and metrics",
-      [e["kind"] for e in entries] == ["cdnc", "kanayama", "ramsete"]
-      and [len(e["weights"]) for e in entries] == [17, 5, 4]
+check("compare lists cdnc, kanayama, ramsete, mpc with weights of their lengths and metrics",
+      [e["kind"] for e in entries] == ["cdnc", "kanayama", "ramsete", "mpc"]
+      and [len(e["weights"]) for e in entries] == [17, 5, 4, 5]
       and all(set(e["metrics"]) == METRICS and e["metrics"]["mse"] == e["mse"] for e in entries), str(doc)[:300])
 # Each entry is what `tune` gives for that kind on the same configuration.
 for entry in entries:
@@ -143,5 +148,30 @@ for entry in entries:
     check(f"compare's {entry['kind']} entry equals tune with controller.kind {entry['kind']}",
           one.returncode == 0 and tuned["weights"] == entry["weights"] and tuned["mse"] == entry["mse"]
           and tuned["metrics"] == entry["metrics"], one.stderr)
+
+# controller.kind mpc (issue 20): simulate with its default weights and plans, tuned offline
+# byte-identically for any thread count, and untuned in an online comparison.
+out = run(["simulate", "-"], json.dumps({**small, "controller": {"kind": "mpc"}}))
+doc = json.loads(out.stdout) if out.returncode == 0 else {}
+n = len(doc.get("samples", {}).get("t", []))
+check("simulate mpc: its default weights, one plan of H pairs and positions per sample",
+      out.returncode == 0 and doc["weights"] == [40, 20, 0, 1, 0] and n > 0 and len(doc["plans"]) == n
+      and all(len(p["torques"]) == small["tuning"].get("horizon", 20) == len(p["path"]) for p in doc["plans"])
+      and doc["samples"]["tau_left"][0] == doc["plans"][0]["torques"][0][1], out.stderr[:300])
+mpc_config = json.dumps({**small, "controller": {"kind": "mpc"}, "tuning": {**small["tuning"], "mode": "offline"}})
+outs = [run(["tune", *threads, "-"], mpc_config) for threads in (["--threads", "1"], ["--threads", "2"])]
+doc = json.loads(outs[0].stdout) if outs[0].returncode == 0 else {}
+check("tune mpc offline: 5 weights in the box, plans, byte-identical for 1 and 2 threads",
+      all(o.returncode == 0 for o in outs) and outs[0].stdout == outs[1].stdout and doc["kind"] == "mpc"
+      and len(doc["weights"]) == 5 and all(0 <= w for w in doc["weights"])
+      and len(doc["plans"]) == len(doc["samples"]["t"]), outs[0].stderr[:300])
+online = json.dumps({**small, "tuning": {**small["tuning"], "mode": "online"}})
+out = run(["compare", "-"], online)
+doc = json.loads(out.stdout) if out.returncode == 0 else {"controllers": [{}]}
+sim = run(["simulate", "-"], json.dumps({**json.loads(online), "controller": {"kind": "mpc"}}))
+check("compare online: the mpc entry is MPC with its default weights (simulate's run)",
+      out.returncode == 0 and doc["controllers"][-1]["kind"] == "mpc"
+      and doc["controllers"][-1]["weights"] == [40, 20, 0, 1, 0]
+      and sim.returncode == 0 and json.loads(sim.stdout)["mse"] == doc["controllers"][-1]["mse"], out.stderr[:300])
 
 finish()
