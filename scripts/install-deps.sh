@@ -10,7 +10,9 @@ test_packages=(chromium podman buildah runc debootstrap curl python3-jsonschema
                python3-prometheus-client openssl clang-14 libclang-rt-14-dev slurm-wlm munge python3-yaml
                # the Python client's tests: a venv, an offline pip install, the notebook example
                python3-venv python3-pip python3-setuptools python3-wheel python3-nbconvert
-               python3-ipykernel python3-pandas python3-matplotlib)
+               python3-ipykernel python3-pandas python3-matplotlib
+               # tests/golden: SciPy's L-BFGS-B checks the MPC plans (check_mpc.py)
+               python3-scipy)
 
 case "${1:-build}" in
   build) wanted=("${build_packages[@]}") ;;

@@ -186,10 +186,11 @@ TEST_CASE("a server killed mid-run comes back with its runs, the unfinished ones
 
 TEST_CASE("the oldest finished runs are dropped beyond --max-data-mb") {
   TempDir data;
-  ServerProcess server({"--data-dir", data.path, "--max-data-mb", "2"});
+  ServerProcess server({"--data-dir", data.path, "--max-data-mb", "4"});
   auto client = server.client();
-  // A default online run stores about 0.5 MiB (events, result and CSV; the swarm series, its
-  // events and its result column, doubled it from 0.25 MiB).
+  // A default online run stores about 1 MiB (events, result and CSV; the swarm series, its
+  // events and its result column, doubled it from 0.25 MiB; the predicted horizons, issue 20,
+  // their events and their result column, doubled it again).
   std::vector<std::string> ids;
   for (int i = 0; i < 6; ++i) {
     ids.push_back(start_run(*client, json::object()));

@@ -12,3 +12,8 @@ target_link_libraries(cdnc_waypoint_reference PRIVATE cdnc::core nlohmann_json::
 add_test(NAME golden.waypoints
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_waypoints.py $<TARGET_FILE:cdnc_waypoint_reference>)
 set_tests_properties(golden.waypoints PROPERTIES LABELS golden TIMEOUT 120)
+
+# controller.kind mpc: plans recomputed from spec/BASELINES.md, and SciPy's L-BFGS-B started at them
+add_test(NAME golden.mpc
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_mpc.py $<TARGET_FILE:cdnc>)
+set_tests_properties(golden.mpc PROPERTIES LABELS golden TIMEOUT 120)

@@ -267,7 +267,7 @@ TUNE_CASES = [
 ]
 
 
-# `cdnc compare` documents: the kinds in order cdnc, kanayama, ramsete, each
+# `cdnc compare` documents: the kinds in order cdnc, kanayama, ramsete, mpc, each
 # tuned with its own kind's box; each entry must equal `cdnc tune` of that kind
 # on the same document, and (offline) the model re-derives its mse and metrics
 # from its weights.
@@ -285,7 +285,12 @@ COMPARE_CASES = [
       "pso": {"particles": 3, "iterations": 2}, "tuning": {"mode": "online", "horizon": 3}}),
 ]
 
-KIND_ORDER = ["cdnc", "kanayama", "ramsete"]
+KIND_ORDER = ["cdnc", "kanayama", "ramsete", "mpc"]
+# controller.kind mpc (issue 20): the model has no MPC solver (check_mpc.py checks its plans);
+# its compare entry must be `cdnc tune` of mpc (offline) or `cdnc simulate` of mpc with its
+# default weights (online), and its scorecard is recomputed from that run's samples.
+MPC_BOX = ([0, 0, 0, 0, 0], [1000, 1000, 1000, 100, 10000])
+MPC_DEFAULTS = [40, 20, 0, 1, 0]
 
 
 def metric_diff(a, b):
@@ -438,6 +443,28 @@ def check_compare(exe, name, config):
     for e in entries:
         k, weights = e["kind"], e.get("weights") or []
         cfg_k = rm.deep_merge(config, {"controller": {"kind": k}})
+        if k == "mpc":
+            lo, hi = MPC_BOX
+            online = cfg["tuning"]["mode"] == "online"
+            if len(weights) != 5 or not all(a <= w <= b for w, a, b in zip(weights, lo, hi)):
+                problems.append("mpc: weights %r not 5 inside its box" % (weights,))
+                continue
+            if online and weights != MPC_DEFAULTS:
+                problems.append("mpc: online compare ran weights %r, not its defaults" % (weights,))
+            same = run_binary(exe, cfg_k, "simulate" if online else "tune")
+            for key in ("weights", "mse", "metrics"):
+                if same.get(key) != e.get(key):
+                    problems.append("mpc: compare %s %r differs from %s's %r" % (
+                        key, e.get(key), "simulate" if online else "tune", same.get(key)))
+            samples = same.get("samples", {})
+            ref = {"samples": samples, "outcome": same.get("outcome"),
+                   "mse": sum(samples["cost"]) / len(samples["cost"]),
+                   "metrics": rm.scorecard(cfg, samples)}
+            w, wh, mw, mwh, pr = compare(e, ref, columns=False)
+            problems += ["mpc: %s" % p for p in pr]
+            if mw > mworst:
+                mworst, mwhere = mw, "mpc %s" % mwh
+            continue
         lo, hi = rm.BOXES[k]
         if len(weights) != rm.PARAMETER_COUNT[k]:
             problems.append("%s: %d weights, expected %d" % (k, len(weights),
