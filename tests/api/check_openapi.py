@@ -131,6 +131,8 @@ def main(binary, web_root):
         sample = schema_of("Sample")
         run_status = schema_of("RunStatus")
         swarm_record = schema_of("SwarmRecord")
+        plan = schema_of("Plan")
+        prediction = schema_of("Prediction")
         iteration = validator({"type": "object", "required": ["iteration", "best_mse"],
                                "properties": {"iteration": {"type": "integer"},
                                               "best_mse": {"type": ["number", "null"]}},
@@ -146,8 +148,32 @@ def main(binary, web_root):
                 swarm_record.validate(data)
             elif lines["event"] == "iteration":
                 iteration.validate(data)
+            elif lines["event"] == "plan":
+                plan.validate(data)
+            elif lines["event"] == "prediction":
+                prediction.validate(data)
             else:
                 run_status.validate(data["status"])
+
+        # controller.kind mpc (issue 20): a simulation and a run's result carry plans, its stream
+        # one `plan` event per sample.
+        check("POST", "/api/simulate", "/api/simulate",
+              {"controller": {"kind": "mpc"}, "trajectory": {"duration": 2.0}}, expect=200)
+        status, _, body = server.request("POST", "/api/runs", {
+            "controller": {"kind": "mpc"}, "tuning": {"mode": "offline", "horizon": 5},
+            "trajectory": {"duration": 2.0}, "pso": {"particles": 2, "iterations": 1}})
+        mpc_run = json.loads(body)["id"]
+        server.wait_for(mpc_run, {"done"})
+        check("GET", "/api/runs/{id}/result", f"/api/runs/{mpc_run}/result", expect=200)
+        status, headers, payload = server.request("GET", f"/api/runs/{mpc_run}/events")
+        plans = 0
+        for block in payload.decode().strip().split("\n\n"):
+            lines = dict(line.split(": ", 1) for line in block.split("\n"))
+            if lines["event"] == "plan":
+                plan.validate(json.loads(lines["data"]))
+                plans += 1
+        if plans != 5:
+            fail(f"mpc run events: {plans} plan events, expected 5")
 
         # The study's event stream: documented types; trial data are TrialLines.
         status, headers, payload = server.request("GET", f"/api/studies/{study}/events")

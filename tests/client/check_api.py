@@ -78,9 +78,9 @@ def service(c):
     check("config(kind)", kanayama["controller"]["kind"] == "kanayama" and len(kanayama["pso"]["lower"]) == 5,
           kanayama)
     kinds = {k.kind: k for k in c.controllers()}
-    check("controllers", set(kinds) == {"cdnc", "kanayama", "ramsete"} and
+    check("controllers", set(kinds) == {"cdnc", "kanayama", "ramsete", "mpc"} and
           len(kinds["cdnc"].parameters) == 17 and kinds["cdnc"].defaults is None and
-          len(kinds["ramsete"].defaults) == 4, kinds)
+          len(kinds["ramsete"].defaults) == 4 and kinds["mpc"].defaults == [40, 20, 0, 1, 0], kinds)
 
 
 def cli_simulate(request):
@@ -183,9 +183,9 @@ def paging(c):
 
 def compare(c):
     comparison = c.compare(TINY)
-    check("compare starts one run per kind", len(comparison.runs) == 3 and comparison.group >= 1, comparison)
+    check("compare starts one run per kind", len(comparison.runs) == 4 and comparison.group >= 1, comparison)
     kinds = {c.wait(i, timeout=120).kind for i in comparison.runs}
-    check("compare's runs are the three kinds", kinds == {"cdnc", "kanayama", "ramsete"}, kinds)
+    check("compare's runs are the four kinds", kinds == {"cdnc", "kanayama", "ramsete", "mpc"}, kinds)
     grouped = [r.id for r in c.runs(group=comparison.group)]
     check("runs(group=)", sorted(grouped) == sorted(comparison.runs), grouped)
 

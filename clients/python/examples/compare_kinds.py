@@ -1,8 +1,9 @@
-"""Compare the controller kinds (cdnc, kanayama, ramsete) on one configuration.
+"""Compare the controller kinds (cdnc, kanayama, ramsete, mpc) on one configuration.
 
     CDNC_URL=http://127.0.0.1:8080 python3 compare_kinds.py
 
-POST /api/compare tunes one run per kind, each in its own PSO box; the table is their scorecards.
+POST /api/compare tunes one run per kind, each in its own PSO box (online, mpc runs its default
+weights: it optimises online itself); the table is their scorecards.
 """
 import os
 

@@ -171,7 +171,7 @@ class Client:
 
     def config(self, kind=None):
         """The default configuration (a dict), or that of controller `kind` (cdnc, kanayama,
-        ramsete) with its PSO box filled in."""
+        ramsete, mpc) with its PSO box filled in."""
         return self._json("GET", "/api/config", query={"kind": kind})
 
     def controllers(self):
