@@ -20,6 +20,7 @@
 #include "cdnc/robot.hpp"
 #include "cdnc/simulation.hpp"
 #include "cdnc/simd.hpp"
+#include "cdnc/mpc.hpp"
 #include "cdnc/tuning.hpp"
 #include "horizon_batch.hpp"  // white-box: the batch kernel alone
 
@@ -115,6 +116,39 @@ cdnc::Weights bench_weights(cdnc::ControllerKind kind) {
   return {0.5, 0.1, 0.2, 0.3, 0.1, 0.2, 1.0, 0.2, 0.3, 1.5, 0.5, 1.0, 1.5, -0.5, -1.0, 0.3, 0.3};
 }
 
+//! MPC's solver on a closed-loop run (controller.kind mpc, default weights): the wall time of
+//! every solve and its iterations, over `runs` runs of `config`.
+struct MpcTime {
+  double median_solve = 0, p90_solve = 0, max_solve = 0;  ///< [s]
+  double iterations_per_solve = 0;
+  double run_wall = 0;  ///< median wall time of a whole run [s]
+  double mse = 0, rms_position = 0;
+};
+
+MpcTime mpc_solve_times(const cdnc::Config& config, int runs) {
+  std::vector<double> solves, walls;
+  double iterations = 0;
+  MpcTime time;
+  const cdnc::MpcParams params =
+      cdnc::mpc_params(*cdnc::controller_info(cdnc::ControllerKind::mpc).defaults, config.controller.mpc);
+  for (int r = 0; r < runs; ++r) {
+    const auto start = Clock::now();
+    const cdnc::MpcRunResult result = cdnc::simulate_mpc(config, params);
+    walls.push_back(seconds_since(start));
+    solves.insert(solves.end(), result.solve_seconds.begin(), result.solve_seconds.end());
+    for (const cdnc::MpcPlan& plan : result.plans) iterations += plan.iterations;
+    time.mse = result.run.mse;
+    time.rms_position = result.run.metrics.rms_position.value_or(NAN);
+  }
+  std::sort(solves.begin(), solves.end());
+  time.median_solve = median(solves);
+  time.p90_solve = solves[solves.size() * 9 / 10];
+  time.max_solve = solves.back();
+  time.iterations_per_solve = iterations / static_cast<double>(solves.size());
+  time.run_wall = median(walls);
+  return time;
+}
+
 //! The figures, printed as text or as one JSON object.
 struct Report {
   bool json = false;
@@ -140,7 +174,7 @@ struct Report {
 };
 
 int usage() {
-  std::fprintf(stderr, "usage: cdnc_bench [--runs N] [--threads N] [--kind cdnc|kanayama|ramsete] "
+  std::fprintf(stderr, "usage: cdnc_bench [--runs N] [--threads N] [--kind cdnc|kanayama|ramsete|mpc] "
                        "[--simd auto|scalar|sse2|avx2|avx512] [--json]\n");
   return 2;
 }
@@ -233,6 +267,10 @@ int main(int argc, char** argv) {
   // default box). "episodes/s" counts offline fitness evaluations (whole runs).
   std::vector<cdnc::Config> configs;
   std::vector<cdnc::Weights> weights;
+  // mpc solves at every sample (its own figures below): a default offline tuning would take
+  // minutes, so it is not among these.
+  const bool with_mpc = std::find(kinds.begin(), kinds.end(), cdnc::ControllerKind::mpc) != kinds.end();
+  kinds.erase(std::remove(kinds.begin(), kinds.end(), cdnc::ControllerKind::mpc), kinds.end());
   for (cdnc::ControllerKind kind : kinds) {
     configs.push_back(cdnc::default_config(kind));
     weights.push_back(bench_weights(kind));
@@ -267,6 +305,32 @@ int main(int argc, char** argv) {
     report.number(name + "_online_mse", on.mse);
     report.number(name + "_online_substeps", static_cast<double>(on.substeps));
     report.number(name + "_online_ns_per_substep", ns);
+  }
+  if (with_mpc) {
+    // The default run (300 samples, H = 20), then a 10 000-sample one: the time per sample must
+    // not grow beyond the solve's.
+    const cdnc::Config config = cdnc::default_config(cdnc::ControllerKind::mpc);
+    const MpcTime t = mpc_solve_times(config, runs);
+    report.line("mpc      default run: %.0f solves/s (median solve %.3f ms, p90 %.3f ms, max %.3f ms), "
+                "%.2f iterations/solve, %.3f s wall a run (MSE %.4f, RMS position after settle %.2f cm)\n",
+                1 / t.median_solve, t.median_solve * 1e3, t.p90_solve * 1e3, t.max_solve * 1e3,
+                t.iterations_per_solve, t.run_wall, t.mse, t.rms_position * 100);
+    cdnc::Config long_run = config;
+    long_run.trajectory.duration = 10000 * config.sample_time;
+    const MpcTime l = mpc_solve_times(long_run, 1);
+    report.line("mpc      10000-sample run: %.0f solves/s (median solve %.3f ms), %.2f iterations/solve, "
+                "%.3f s wall (%.3f ms a sample)\n",
+                1 / l.median_solve, l.median_solve * 1e3, l.iterations_per_solve, l.run_wall,
+                l.run_wall * 1e3 / 10000);
+    report.number("mpc_solves_per_second", 1 / t.median_solve);
+    report.number("mpc_median_solve_ms", t.median_solve * 1e3);
+    report.number("mpc_p90_solve_ms", t.p90_solve * 1e3);
+    report.number("mpc_iterations_per_solve", t.iterations_per_solve);
+    report.number("mpc_run_wall_s", t.run_wall);
+    report.number("mpc_mse", t.mse);
+    report.number("mpc_rms_position", t.rms_position);
+    report.number("mpc_long_ms_per_sample", l.run_wall * 1e3 / 10000);
+    report.number("mpc_long_iterations_per_solve", l.iterations_per_solve);
   }
   if (report.json) report.print_json();
   return sink == 12345.678 ? 1 : 0;
