@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """The controllers side by side on the default configuration, measured with the cdnc CLI.
 
-For each kind: its textbook gains (seed-free; the CDNC has none), then `cdnc compare` tuned
-offline and online for pso.seed 1..5. Each figure is the median over the seeds, taken per
+For each kind: its textbook gains (seed-free; the CDNC has none; mpc: its default weights), then
+`cdnc compare` tuned offline and online for pso.seed 1..5 (online, compare runs mpc with its
+default weights, the row above, so it has no online row). Each figure is the median over the seeds, taken per
 figure. Prints a Markdown table (docs/controllers.md's) and, with --json FILE, the raw documents.
 
     scripts/controller_table.py [--cdnc build/cli/cdnc] [--seeds 1-5] [--threads N] [--json FILE]
@@ -13,7 +14,8 @@ import statistics
 import subprocess
 import sys
 
-KINDS = ("cdnc", "kanayama", "ramsete")
+KINDS = ("cdnc", "kanayama", "ramsete", "mpc")
+UNTUNED = {"kanayama": "textbook gains", "ramsete": "textbook gains", "mpc": "default weights"}
 FIGURES = (("mse", "MSE", "{:.3f}"), ("rms_position", "RMS position [cm]", "{:.1f}"),
            ("max_position", "max position [cm]", "{:.1f}"), ("effort", "effort [N²·m²]", "{:.4f}"))
 CENTIMETRES = {"rms_position", "max_position"}
@@ -53,13 +55,15 @@ def main():
     raw = {"textbook": {}, "offline": {}, "online": {}}
     for kind in KINDS[1:]:
         doc = cdnc(args.cdnc, ["simulate"], {"controller": {"kind": kind}})
-        rows[(kind, "textbook gains")] = [doc["metrics"]]
+        rows[(kind, UNTUNED[kind])] = [doc["metrics"]]
         raw["textbook"][kind] = doc["metrics"]
     for mode in ("offline", "online"):
         for seed in args.seeds:
             doc = cdnc(args.cdnc, ["compare", *threads], {"tuning": {"mode": mode}, "pso": {"seed": seed}})
             raw[mode][seed] = doc["controllers"]
             for entry in doc["controllers"]:
+                if entry["kind"] == "mpc" and mode == "online":
+                    continue  # MPC with its default weights: the untuned row
                 rows.setdefault((entry["kind"], f"tuned {mode}"), []).append(entry["metrics"])
             print(f"{mode} seed {seed}: " + ", ".join(f"{e['kind']} {e['mse']:.4f}" for e in doc["controllers"]),
                   file=sys.stderr)
@@ -68,11 +72,11 @@ def main():
     print("| controller | setting | " + " | ".join(name for _, name, _ in FIGURES) + " |")
     print("|---|---|" + "---:|" * len(FIGURES))
     for kind in KINDS:
-        for setting in ("textbook gains", "tuned offline", "tuned online"):
+        for setting in ("textbook gains", "default weights", "tuned offline", "tuned online"):
             metrics = rows.get((kind, setting))
             if metrics is None:
                 continue
-            shown = setting if setting == "textbook gains" else f"{setting}, median of {label}"
+            shown = setting if setting in UNTUNED.values() else f"{setting}, median of {label}"
             print(f"| {kind} | {shown} | " +
                   " | ".join(cell([m[key] for m in metrics], key, fmt) for key, _, fmt in FIGURES) + " |")
     if args.json:

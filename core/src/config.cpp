@@ -121,6 +121,14 @@ void validate(const Config& c) {
                             "] = " + format(s.lower[i]) + ", got " + format(s.upper[i]));
     }
   }
+  if (c.controller.kind == ControllerKind::mpc) {
+    // MPC's weights have a box of their own (BASELINES.md): PSO must not search outside it.
+    const ControllerInfo& mpc = controller_info(ControllerKind::mpc);
+    for (int i = 0; i < s.lower.size(); ++i) {
+      require_between(indexed("pso.lower", i), s.lower[i], mpc.lower[i], mpc.upper[i]);
+      require_between(indexed("pso.upper", i), s.upper[i], mpc.lower[i], mpc.upper[i]);
+    }
+  }
 
   const TuningParams& t = c.tuning;
   require_int_between("tuning.horizon", t.horizon, 1, 1000);
