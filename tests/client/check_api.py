@@ -186,6 +186,11 @@ def compare(c):
     check("compare starts one run per kind", len(comparison.runs) == 4 and comparison.group >= 1, comparison)
     kinds = {c.wait(i, timeout=120).kind for i in comparison.runs}
     check("compare's runs are the four kinds", kinds == {"cdnc", "kanayama", "ramsete", "mpc"}, kinds)
+    mpc = [i for i in comparison.runs if c.wait(i, timeout=120).kind == "mpc"]
+    result = c.result(mpc[0]) if mpc else None
+    check("compare's mpc result carries one plan per sample",
+          result is not None and result.plans is not None and len(result.plans) == len(result.samples["t"]),
+          result and result.plans and result.plans[0])
     grouped = [r.id for r in c.runs(group=comparison.group)]
     check("runs(group=)", sorted(grouped) == sorted(comparison.runs), grouped)
 

@@ -78,8 +78,10 @@ class Metrics:
 class Result:
     """A simulation (POST /api/simulate) or a tuning result (GET /api/runs/{id}/result).
 
-    `samples` holds one list per column (COLUMNS); `weights`, `iterations`, `swarm` and `kind`
-    are there for a tuning result only (None for a simulation).
+    `samples` holds one list per column (COLUMNS); `iterations`, `swarm` and `kind` are there
+    for a tuning result only (None for a simulation); `weights` are those the run used.
+    `plans` (controller.kind mpc): one dict per sample, {t, objective, iterations, torques, path};
+    `predictions` (an online-tuned run): per sample the [x, y] positions its best predicted.
     """
     samples: Columns
     mse: Optional[float]
@@ -89,6 +91,8 @@ class Result:
     iterations: Optional[Columns] = None   # iteration, best_mse
     swarm: Optional[Columns] = None        # best/mean/worst_fitness, diversity, best_weights
     kind: Optional[str] = None
+    plans: Optional[List[Dict[str, Any]]] = field(default=None, repr=False)
+    predictions: Optional[List[List[List[float]]]] = field(default=None, repr=False)
     raw: Dict[str, Any] = field(default_factory=dict, repr=False)
 
     @classmethod
@@ -102,7 +106,8 @@ class Result:
         return cls(samples=ordered, mse=doc.get("mse"),
                    metrics=Metrics.parse(doc.get("metrics")), outcome=doc.get("outcome"),
                    weights=doc.get("weights"), iterations=cols("iterations"), swarm=cols("swarm"),
-                   kind=doc.get("kind"), raw=doc)
+                   kind=doc.get("kind"), plans=doc.get("plans"), predictions=doc.get("predictions"),
+                   raw=doc)
 
     def to_frame(self):
         """The samples as a pandas DataFrame, a column per name of COLUMNS (pandas is optional)."""
