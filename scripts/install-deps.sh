@@ -12,7 +12,10 @@ test_packages=(chromium podman buildah runc debootstrap curl python3-jsonschema
                python3-venv python3-pip python3-setuptools python3-wheel python3-nbconvert
                python3-ipykernel python3-pandas python3-matplotlib
                # tests/golden: SciPy's L-BFGS-B checks the MPC plans (check_mpc.py)
-               python3-scipy)
+               python3-scipy
+
+               # a second CPU-bound job beside the suite (issue 17)
+               stress-ng)
 
 case "${1:-build}" in
   build) wanted=("${build_packages[@]}") ;;

@@ -130,6 +130,9 @@ void serve_event_log(httplib::Response& res, std::shared_ptr<const void> owner, 
                      std::string name, std::uint64_t cursor, const ServerConfig& config,
                      std::atomic<int>& open_streams, bool only_status = false);
 
+//! What a 503 asks the client to wait (a full queue, a stopping server, too many streams) [s].
+inline constexpr int kRetryAfterSeconds = 5;
+
 //! The whole message of a 500: what went wrong goes to the log, not to the client.
 inline constexpr const char* kInternalErrorMessage = "internal error (the server log has the details)";
 
@@ -137,5 +140,9 @@ inline constexpr const char* kInternalErrorMessage = "internal error (the server
 //! that are not UTF-8 are replaced by U+FFFD, so the document is always valid JSON.
 void send_error(httplib::Response& res, int status, const std::string& message,
                 const std::string& field = {});
+
+//! A 400 naming every invalid field: {"error", "field"} of the first (for clients that read one)
+//! and "errors": [{"field", "message"}] with all of them.
+void send_config_error(httplib::Response& res, const ConfigError& e);
 
 }  // namespace cdnc::server

@@ -66,6 +66,9 @@ test('the study view: prefilled, started, drawn live, done', async () => {
   const doc = JSON.parse(await page.inputValue('[data-study-doc]'));
   assert.equal(doc.trials, 200);
   assert.deepEqual(doc.base.weights, run.weights, 'the last finished run\'s weights');
+  // An offline-tuned run has one set of weights: every trial runs them, and the panel says so.
+  assert.equal(doc.tune, undefined);
+  assert.equal(await page.textContent('[data-study-mode]'), `Every trial runs the fixed weights of run ${created.id} (tuned offline): 200 trials.`);
   assert.equal(doc.base.controller.kind, 'kanayama');
   assert.equal(doc.base.trajectory.duration, 40, 'the form\'s configuration');
   const byField = Object.fromEntries(doc.variations.map((v) => [v.field, v.uniform]));
@@ -100,7 +103,7 @@ test('the study view: prefilled, started, drawn live, done', async () => {
   const lines = (await (await fetch(`${base}/api/studies/${id}/trials`)).text()).trim().split('\n').map((l) => JSON.parse(l));
   assert.equal(lines.length, 200);
   const failed = lines.filter((l) => l.failed).length;
-  assert.match(status, new RegExp(`200/200 trials · ${failed} failed`));
+  assert.match(status, new RegExp(`200/200 trials \\(100 %\\) · ${failed} failed`));
   assert.ok(failed > 50 && failed < 150, `about half the trials fail the median limit (${failed})`);
 
   const points = (fig) => page.$eval(`[data-figure="${fig}"]`, (e) => Number(e.dataset.points));
@@ -108,7 +111,11 @@ test('the study view: prefilled, started, drawn live, done', async () => {
   assert.equal(await points('study-scatter'), 200);
   assert.equal(await points('study-paths'), 100);
   assert.ok(await pixelsNear('study-hist', '#1f6fb4') > 100, 'histogram bars');
-  assert.ok(await pixelsNear('study-hist', '#c0392b') > 20, 'the failure limit line');
+  // Red: the failure limit line (a few hundred pixels) and, stacked under the blue, the failed
+  // part of each bar (issue 24: bars were all blue when every trial failed).
+  const red = await pixelsNear('study-hist', '#c0392b');
+  console.log(`# histogram: ${red} red pixels`);
+  assert.ok(red > 1500, `failed trials in red in the histogram (${red} red pixels)`);
   assert.ok(await pixelsNear('study-scatter', '#c0392b') > 20, 'failed trials in red');
   assert.ok(await pixelsNear('study-scatter', '#1f6fb4') > 20, 'passed trials in blue');
   assert.ok(await pixelsNear('study-paths', '#e8710a') > 50, 'the reference path');
