@@ -353,14 +353,14 @@ int main(int argc, char** argv) {
   if (with_mpc) {
     // The default run (300 samples, H = 20), then a 10 000-sample one: the time per sample must
     // not grow beyond the solve's.
-    const cdnc::Config config = cdnc::default_config(cdnc::ControllerKind::mpc);
-    const MpcTime t = mpc_solve_times(config, runs);
+    const cdnc::Config mpc_config = cdnc::default_config(cdnc::ControllerKind::mpc);
+    const MpcTime t = mpc_solve_times(mpc_config, runs);
     report.line("mpc      default run: %.0f solves/s (median solve %.3f ms, p90 %.3f ms, max %.3f ms), "
                 "%.2f iterations/solve, %.3f s wall a run (MSE %.4f, RMS position after settle %.2f cm)\n",
                 1 / t.median_solve, t.median_solve * 1e3, t.p90_solve * 1e3, t.max_solve * 1e3,
                 t.iterations_per_solve, t.run_wall, t.mse, t.rms_position * 100);
-    cdnc::Config long_run = config;
-    long_run.trajectory.duration = 10000 * config.sample_time;
+    cdnc::Config long_run = mpc_config;
+    long_run.trajectory.duration = 10000 * mpc_config.sample_time;
     const MpcTime l = mpc_solve_times(long_run, 1);
     report.line("mpc      10000-sample run: %.0f solves/s (median solve %.3f ms), %.2f iterations/solve, "
                 "%.3f s wall (%.3f ms a sample)\n",

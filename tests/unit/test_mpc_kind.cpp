@@ -83,7 +83,7 @@ TEST_CASE("mpc kind: controller.mpc is validated with the configuration, online 
   // PSO searches inside the weights' boxes only (q_w at most 100).
   c = default_config(ControllerKind::mpc);
   c.pso.upper[3] = 200;
-  CHECK(field_of_error(c, validate) == "pso.upper[3]: pso.upper[3] must be between 0 and 100, got 200");
+  CHECK(field_of_error(c, validate) == "pso.upper[3]: q_w's upper bound (pso.upper[3]) must be between 0 and 100, got 200");
 }
 
 TEST_CASE("mpc kind: the law dispatch and the kernels refuse it rather than run another law") {
