@@ -1,5 +1,5 @@
 // Browser test of the controller comparison (issue 8): the kind selector and its PSO box, a run of
-// a baseline kind, "Compare controllers" (three runs drawn together in every figure, one colour per
+// a baseline kind, "Compare controllers" (four runs drawn together in every figure, one colour per
 // run, live), the scorecard against GET /api/runs/{id}, its CSV download, a fourth run overlaid
 // from the past-runs list, and both layouts.
 //
@@ -15,7 +15,7 @@ import * as harness from './harness.mjs';
 
 const { ARTIFACTS, FIGURES } = harness;
 const METRICS = ['mse', 'rms_position', 'max_position', 'rms_heading', 'iae_position', 'effort', 'saturated', 'wheel_limited'];
-const KINDS = ['cdnc', 'kanayama', 'ramsete'];
+const KINDS = ['cdnc', 'kanayama', 'ramsete', 'mpc'];  // mpc: issue 20
 const chromium = await harness.prerequisites();
 
 let dashboard, browser, page, base, catalogue;
@@ -197,7 +197,7 @@ test('Compare controllers starts one run per kind with the form\'s settings and 
   assert.equal(sent.pso.seed, 7);
   ({ group, runs: ids } = await response.json());
   ids = ids.map(String);
-  assert.equal(ids.length, 3);
+  assert.equal(ids.length, 4);
   for (const [i, id] of ids.entries()) {
     const info = await getJson(`/api/runs/${id}`);
     assert.equal(info.kind, KINDS[i], `run ${id} kind`);
@@ -212,23 +212,23 @@ test('Compare controllers starts one run per kind with the form\'s settings and 
   const mid = await page.evaluate(() => window.cdnc.shown.map((r) => ({ n: r.length, status: r.status })));
   assert.ok(mid.some((r) => r.status !== 'done'), `still streaming: ${JSON.stringify(mid)}`);
   const midFig = (await seriesByFigure())['6a'];
-  assert.equal(midFig.runs, 3, 'three runs in figure 6a while streaming');
+  assert.equal(midFig.runs, 4, 'four runs in figure 6a while streaming');
   assert.ok(midFig.runPoints.split(',').map(Number).some((n) => n > 5 && n < SAMPLES), `6a part-way: ${midFig.runPoints}`);
   await page.evaluate(() => window.scrollTo(0, 0));
   await shot('compare-streaming-1400');
 
-  await page.waitForFunction(() => window.cdnc.shown.length === 3 && window.cdnc.shown.every((r) => r.status === 'done' && r.metrics),
+  await page.waitForFunction(() => window.cdnc.shown.length === 4 && window.cdnc.shown.every((r) => r.status === 'done' && r.metrics),
     null, { timeout: 120000 });
-  await page.waitForFunction((n) => document.querySelector('[data-figure="8"]').dataset.runPoints === [n, n, n].join(), SAMPLES);
+  await page.waitForFunction((n) => document.querySelector('[data-figure="8"]').dataset.runPoints === [n, n, n, n].join(), SAMPLES);
 });
 
-test('every figure draws the three runs, each in its own colour, the legend naming run and kind', async () => {
+test('every figure draws the four runs, each in its own colour, the legend naming run and kind', async () => {
   const figs = await seriesByFigure();
   const colourOf = {};
   for (const f of FIGURES) {
     const { series, legend, runPoints, runs } = figs[f];
-    assert.equal(runs, 3, `figure ${f}: three runs`);
-    assert.equal(runPoints, [SAMPLES, SAMPLES, SAMPLES].join(), `figure ${f}: every sample of every run`);
+    assert.equal(runs, 4, `figure ${f}: four runs`);
+    assert.equal(runPoints, [SAMPLES, SAMPLES, SAMPLES, SAMPLES].join(), `figure ${f}: every sample of every run`);
     const strokes = ids.map((id, i) => {
       const name = `run ${id} (${KINDS[i]})`;
       const own = series.filter((s) => s.label.includes(name));
@@ -238,7 +238,7 @@ test('every figure draws the three runs, each in its own colour, the legend nami
       assert.equal(set.size, 1, `figure ${f}: ${name} has one colour`);
       return [...set][0];
     });
-    assert.equal(new Set(strokes).size, 3, `figure ${f}: three different colours ${strokes}`);
+    assert.equal(new Set(strokes).size, 4, `figure ${f}: four different colours ${strokes}`);
     // The same run has the same colour in every figure.
     strokes.forEach((c, i) => { colourOf[i] ??= c; assert.equal(c, colourOf[i], `figure ${f}: colour of run ${ids[i]}`); });
     // And the colours are really painted (the line of each run is visible somewhere).
@@ -251,12 +251,12 @@ test('every figure draws the three runs, each in its own colour, the legend nami
   assert.deepEqual(key.map((k) => k.id), ids);
   assert.deepEqual(key.map((k) => k.kind), KINDS);
   const hex = (rgb) => `#${rgb.match(/\d+/g).slice(0, 3).map((v) => Number(v).toString(16).padStart(2, '0')).join('')}`;
-  assert.deepEqual(key.map((k) => hex(k.colour)), [0, 1, 2].map((i) => colourOf[i]));
+  assert.deepEqual(key.map((k) => hex(k.colour)), [0, 1, 2, 3].map((i) => colourOf[i]));
   await page.evaluate(() => window.scrollTo(0, 0));
   await shot('compare-done-1400');
   await shot('compare-done-1400-full', true);
   for (const f of ['4a', '5', '7', '8']) await page.locator(`[data-figure="${f}"]`).screenshot({ path: path.join(ARTIFACTS, `compare-fig${f}.png`) });
-  // A figure's PNG of a comparison is named after the three runs.
+  // A figure's PNG of a comparison is named after the four runs.
   const [download] = await Promise.all([page.waitForEvent('download'), page.click('[data-figure="7"] [data-action="png"]')]);
   assert.equal(download.suggestedFilename(), `cdnc-run-${ids.join('-')}-fig7.png`);
   const file = path.join(ARTIFACTS, `download-${download.suggestedFilename()}`);
@@ -282,7 +282,7 @@ const scorecardShown = () => page.evaluate(() => {
 
 test('the scorecard has one column per run and the metrics of GET /api/runs/{id}, the best marked', async () => {
   const card = await scorecardShown();
-  assert.equal(card.heads.length, 3);
+  assert.equal(card.heads.length, 4);
   card.heads.forEach((h, i) => {
     assert.equal(h.id, ids[i]);
     assert.equal(h.kind, KINDS[i]);
@@ -340,30 +340,23 @@ test('the scorecard downloads as CSV with the server\'s numbers', async () => {
     want.forEach((v, i) => assert.equal(cells[2 + i], v === null ? '' : String(v), `${METRICS[r]} of run ${ids[i]} in the CSV`));
     const nums = want.filter((v) => v !== null);
     const best = nums.length >= 2 ? ids.filter((id, i) => want[i] === Math.min(...nums)).join(' ') : '';
-    assert.equal(cells[5], best, `${METRICS[r]}: best column`);
+    assert.equal(cells[2 + ids.length], best, `${METRICS[r]}: best column`);
   });
 });
 
-test('a fourth run from the past-runs list joins the comparison; the group reopens together', async () => {
+test('a comparison of four fills the overlays: no fifth run joins; the group reopens together', async () => {
+  // Four kinds (issue 20) are the most the figures overlay: every overlay button is disabled.
   await page.click('[data-action="refresh-runs"]');
   const single = await page.$$eval('[data-runs] li[data-run-id]', (lis) => lis.filter((li) => !li.dataset.group).map((li) => li.dataset.runId));
   assert.ok(single.length >= 1, 'the kanayama run is in the list');
-  await page.click(`[data-runs] li[data-run-id="${single[0]}"] [data-action="overlay"]`);
-  await page.waitForFunction(() => window.cdnc.shown.length === 4);
-  await page.waitForFunction(() => document.querySelector('[data-figure="6a"]').dataset.runs === '4');
-  const figs = await seriesByFigure();
-  for (const f of FIGURES) {
-    assert.equal(figs[f].runs, 4, `figure ${f}: four runs`);
-    const strokes = new Set(figs[f].series.filter((s) => s.label.includes(`run ${single[0]} (kanayama)`)).map((s) => s.stroke));
-    assert.equal(strokes.size, 1, `figure ${f}: the fourth run has one colour`);
-  }
   assert.equal(await page.$$eval('[data-scorecard] thead th[data-run-id]', (t) => t.length), 4);
-  // Four is the most: every other overlay button is disabled now.
   const enabled = await page.$$eval('[data-runs] [data-action="overlay"]', (bs) => bs.filter((b) => !b.disabled).length);
   assert.equal(enabled, 0, 'no fifth overlay');
   await shot('compare-four-runs-1400');
 
-  // The group button of any member shows the three runs of the comparison again.
+  // Showing the single run alone, then the group button of any member shows the four runs again.
+  await page.click(`[data-runs] li[data-run-id="${single[0]}"] [data-action="open"]`);
+  await page.waitForFunction((id) => window.cdnc.shown.length === 1 && window.cdnc.shown[0].id === id, single[0]);
   await page.click(`[data-runs] li[data-run-id="${ids[1]}"] [data-action="open-group"]`);
   await page.waitForFunction((want) => window.cdnc.shown.map((r) => r.id).join() === want.join(), ids);
   const list = await getJson(`/api/runs?group=${group}`);
@@ -390,7 +383,7 @@ test('layouts: 1400x1000 without horizontal scrolling, 390x844 with the scorecar
   }), FIGURES);
   assert.ok(m.scroll <= 390, `no horizontal scrolling (page ${m.scroll} px wide)`);
   assert.ok(m.card.left >= 0 && m.card.right <= 390, 'scorecard inside the screen');
-  assert.ok(m.table.right <= m.card.right + 0.5, `the three-run table fits the phone (${m.table.width} px)`);
+  assert.ok(m.table.right <= m.card.right + 0.5, `the four-run table fits the phone (${m.table.width} px)`);
   for (const [i, p] of m.panels.entries()) assert.ok(p.left >= 0 && p.right <= 390, `figure ${FIGURES[i]} inside the screen`);
   await page.locator('[data-scorecard]').scrollIntoViewIfNeeded();
   await shot('compare-phone-390-scorecard');
@@ -404,7 +397,7 @@ test('layouts: 1400x1000 without horizontal scrolling, 390x844 with the scorecar
 const ownServer = !harness.EXTERNAL || fs.existsSync(harness.SERVER);
 test('a comparison the queue cannot take is refused whole, and the page says why',
   { skip: ownServer ? false : 'needs a cdnc-server binary to start with --max-queued 1' }, async () => {
-  // A server that holds one running and one queued run cannot take a group of three: 503, no run.
+  // A server that holds one running and one queued run cannot take a group of four: 503, no run.
   const small = await harness.startServer('server-compare-503.log', ['--max-runs', '1', '--max-queued', '1']);
   const other = await browser.context.newPage();
   try {
