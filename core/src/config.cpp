@@ -66,6 +66,18 @@ class Checks {
   std::vector<FieldError> errors_;
 };
 
+void check_mpc(Checks& check, const MpcSettings& m) {
+  if (!(m.discount > 0 && m.discount <= 1)) {
+    check.fail("controller.mpc.discount",
+               "controller.mpc.discount must be greater than 0 and at most 1, got " + format(m.discount));
+  }
+  check.int_between("controller.mpc.max_iterations", m.max_iterations, 1, 1000);
+  if (!(m.tolerance >= 0 && m.tolerance < 1)) {
+    check.fail("controller.mpc.tolerance",
+               "controller.mpc.tolerance must be at least 0 and below 1, got " + format(m.tolerance));
+  }
+}
+
 }  // namespace
 
 int sample_count(const Config& config) {
@@ -79,6 +91,12 @@ double tuning_work(const Config& config) {
     const double warmup = static_cast<double>(config.pso.particles) *
                           std::max(0, config.tuning.warmup_iterations - config.pso.iterations);
     return (samples * evaluations + warmup) * config.tuning.horizon * config.substeps;
+  }
+  if (config.controller.kind == ControllerKind::mpc) {
+    // An MPC episode solves at every sample: each solver iteration predicts the horizon once
+    // (the worst case: max_iterations of them, and the solution's own pass).
+    const double per_sample = (config.controller.mpc.max_iterations + 1.0) * config.tuning.horizon;
+    return (evaluations + 1.0) * samples * per_sample * config.substeps;
   }
   return (evaluations + 1.0) * samples * config.substeps;
 }
@@ -137,6 +155,7 @@ std::vector<FieldError> validation_errors(const Config& c) {
   check.between("disturbance.amplitude", c.disturbance.amplitude, -100.0, 100.0);
   check.between("disturbance.frequency", c.disturbance.frequency, -1e4, 1e4);
   check.positive_at_most("controller.torque_limit", c.controller.torque_limit, 1e6);
+  check_mpc(check, c.controller.mpc);
 
   const PsoParams& s = c.pso;
   check.int_between("pso.particles", s.particles, 1, 1000);
@@ -160,8 +179,11 @@ std::vector<FieldError> validation_errors(const Config& c) {
     // The form shows the box as one row per parameter: its name is what the user looks for.
     const std::string name(info.parameters[i]);
     const std::string lower = indexed("pso.lower", i), upper = indexed("pso.upper", i);
-    const bool lower_ok = check.between(lower, s.lower[i], -1e3, 1e3, name + "'s lower bound (" + lower + ")");
-    const bool upper_ok = check.between(upper, s.upper[i], -1e3, 1e3, name + "'s upper bound (" + upper + ")");
+    // MPC's weights have a box of their own (BASELINES.md): PSO must not search outside it.
+    const bool own_box = c.controller.kind == ControllerKind::mpc;
+    const double lo = own_box ? info.lower[i] : -1e3, hi = own_box ? info.upper[i] : 1e3;
+    const bool lower_ok = check.between(lower, s.lower[i], lo, hi, name + "'s lower bound (" + lower + ")");
+    const bool upper_ok = check.between(upper, s.upper[i], lo, hi, name + "'s upper bound (" + upper + ")");
     if (lower_ok && upper_ok && s.lower[i] > s.upper[i]) {
       check.fail(upper, name + "'s upper bound (" + upper + ") must be at least its lower bound " +
                             format(s.lower[i]) + ", got " + format(s.upper[i]));
@@ -193,6 +215,13 @@ bool is_waypoint_field(const std::string& name) {
   return name == "points" || name == "times" || name == "speed" || name == "interpolation" || name == "closed";
 }
 
+void validate(const MpcSettings& settings) {
+  Checks check;
+  check_mpc(check, settings);
+  auto errors = check.take();
+  if (!errors.empty()) throw ConfigError(std::move(errors));
+}
+
 void require_parameter_count(const std::string& field, ControllerKind kind, int count) {
   const int expected = parameter_count(kind);
   if (count != expected) {
@@ -218,11 +247,14 @@ void use_trajectory_kind(Config& config, TrajectoryKind kind) {
 Config default_config(ControllerKind kind) {
   Config config;
   use_kind(config, kind);
+  // MPC is tuned offline only (validate_for_tuning): its default configuration can be tuned.
+  if (kind == ControllerKind::mpc) config.tuning.mode = TuningMode::offline;
   return config;
 }
 
-void validate_for_tuning(const Config& config) {
-  validate(config);
+namespace {
+
+void require_tuning_work(const Config& config) {
   const double work = tuning_work(config);
   if (work > kMaxTuningSubsteps) {
     throw ConfigError("pso.iterations",
@@ -232,6 +264,25 @@ void validate_for_tuning(const Config& config) {
                           format(kMaxTuningSubsteps) + ": lower pso.iterations, pso.particles, "
                           "tuning.horizon, substeps or trajectory.duration");
   }
+}
+
+}  // namespace
+
+void validate_for_comparison(const Config& config) {
+  validate(config);
+  // An online comparison runs MPC untuned: there is no tuning work to cap.
+  if (config.controller.kind == ControllerKind::mpc && config.tuning.mode == TuningMode::online) return;
+  require_tuning_work(config);
+}
+
+void validate_for_tuning(const Config& config) {
+  validate(config);
+  if (config.controller.kind == ControllerKind::mpc && config.tuning.mode == TuningMode::online) {
+    throw ConfigError("tuning.mode",
+                      "tuning.mode must be offline for controller.kind mpc, got online: MPC already "
+                      "optimises at every sample (tune its weights offline, or simulate it)");
+  }
+  require_tuning_work(config);
 }
 
 const char* to_string(TrajectoryKind kind) {

@@ -84,9 +84,9 @@ def service(c):
     e = raises(lambda: c.preview_path({"kind": "waypoints", "points": [[0, 0], [0, 0]]}), cdnc_client.ConfigError)
     check("preview_path: a bad point raises ConfigError naming it", e.field == "trajectory.points[1]", e)
     kinds = {k.kind: k for k in c.controllers()}
-    check("controllers", set(kinds) == {"cdnc", "kanayama", "ramsete"} and
+    check("controllers", set(kinds) == {"cdnc", "kanayama", "ramsete", "mpc"} and
           len(kinds["cdnc"].parameters) == 17 and kinds["cdnc"].defaults is None and
-          len(kinds["ramsete"].defaults) == 4, kinds)
+          len(kinds["ramsete"].defaults) == 4 and kinds["mpc"].defaults == [40, 20, 0, 1, 0], kinds)
 
 
 def cli_simulate(request):
@@ -189,9 +189,14 @@ def paging(c):
 
 def compare(c):
     comparison = c.compare(TINY)
-    check("compare starts one run per kind", len(comparison.runs) == 3 and comparison.group >= 1, comparison)
+    check("compare starts one run per kind", len(comparison.runs) == 4 and comparison.group >= 1, comparison)
     kinds = {c.wait(i, timeout=120).kind for i in comparison.runs}
-    check("compare's runs are the three kinds", kinds == {"cdnc", "kanayama", "ramsete"}, kinds)
+    check("compare's runs are the four kinds", kinds == {"cdnc", "kanayama", "ramsete", "mpc"}, kinds)
+    mpc = [i for i in comparison.runs if c.wait(i, timeout=120).kind == "mpc"]
+    result = c.result(mpc[0]) if mpc else None
+    check("compare's mpc result carries one plan per sample",
+          result is not None and result.plans is not None and len(result.plans) == len(result.samples["t"]),
+          result and result.plans and result.plans[0])
     grouped = [r.id for r in c.runs(group=comparison.group)]
     check("runs(group=)", sorted(grouped) == sorted(comparison.runs), grouped)
 

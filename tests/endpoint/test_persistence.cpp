@@ -186,10 +186,11 @@ TEST_CASE("a server killed mid-run comes back with its runs, the unfinished ones
 
 TEST_CASE("the oldest finished runs are dropped beyond --max-data-mb") {
   TempDir data;
-  ServerProcess server({"--data-dir", data.path, "--max-data-mb", "2"});
+  ServerProcess server({"--data-dir", data.path, "--max-data-mb", "4"});
   auto client = server.client();
-  // A default online run stores about 0.5 MiB (events, result and CSV; the swarm series, its
-  // events and its result column, doubled it from 0.25 MiB).
+  // A default online run stores about 1 MiB (events, result and CSV; the swarm series, its
+  // events and its result column, doubled it from 0.25 MiB; the predicted horizons, issue 20,
+  // their events and their result column, doubled it again).
   std::vector<std::string> ids;
   for (int i = 0; i < 6; ++i) {
     ids.push_back(start_run(*client, json::object()));
@@ -245,7 +246,7 @@ TEST_CASE("compare groups survive a restart: listed by ?group=, and never handed
       REQUIRE(wait_for_status(*client, id.get<std::string>(), {"done"}) == "done");
     }
     group_runs = body_json(client->Get("/api/runs?group=" + std::to_string(group)))["runs"];
-    REQUIRE(group_runs.size() == 3);
+    REQUIRE(group_runs.size() == 4);
     // The writer stores a batch every 100 ms: give it the last one before the kill.
     std::this_thread::sleep_for(500ms);
     CHECK(server.stop(SIGKILL, 2s));
@@ -258,7 +259,7 @@ TEST_CASE("compare groups survive a restart: listed by ?group=, and never handed
   REQUIRE(first["runs"].size() == 2);
   const json rest = body_json(client->Get("/api/runs?limit=2&group=" + std::to_string(group) +
                                           "&before=" + first["next_before"].get<std::string>()));
-  REQUIRE(rest["runs"].size() == 1);
+  REQUIRE(rest["runs"].size() == 2);
   CHECK(rest["next_before"].is_null());
   auto res = client->Post("/api/compare", online_small().dump(), "application/json");
   REQUIRE(res);

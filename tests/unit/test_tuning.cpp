@@ -140,8 +140,9 @@ TEST_CASE("offline on chaotic runs: best_mse is the swarm's best fitness bit for
   // The default offline runs, seeds 1-20, every kind: chaotic loops that amplified the former
   // scalar/kernel plant difference (~1e-11) into whole units of best_mse. Issue 17's two
   // reported cases are among them (seed 7 with 10 particles, 8 iterations; seed 1 default).
+  // Not mpc: its episodes are scalar MPC runs, not the kernels (test_mpc_kind.cpp).
   std::vector<Config> configs;
-  for (ControllerKind kind : kControllerKinds) {
+  for (ControllerKind kind : {ControllerKind::cdnc, ControllerKind::kanayama, ControllerKind::ramsete}) {
     for (std::uint64_t seed = 1; seed <= 20; ++seed) {
       Config config = default_config(kind);
       config.tuning.mode = TuningMode::offline;

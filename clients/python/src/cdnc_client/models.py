@@ -78,8 +78,10 @@ class Metrics:
 class Result:
     """A simulation (POST /api/simulate) or a tuning result (GET /api/runs/{id}/result).
 
-    `samples` holds one list per column (COLUMNS); `weights`, `iterations`, `swarm` and `kind`
-    are there for a tuning result only (None for a simulation).
+    `samples` holds one list per column (COLUMNS); `iterations`, `swarm` and `kind` are there
+    for a tuning result only (None for a simulation); `weights` are those the run used.
+    `plans` (controller.kind mpc): one dict per sample, {t, objective, iterations, torques, path};
+    `predictions` (an online-tuned run): per sample the [x, y] positions its best predicted.
     """
     samples: Columns
     mse: Optional[float]
@@ -91,6 +93,8 @@ class Result:
     kind: Optional[str] = None
     # what the reference asks beyond the robot: [{"field", "message"}], [] when none applies
     warnings: List[Dict[str, str]] = field(default_factory=list)
+    plans: Optional[List[Dict[str, Any]]] = field(default=None, repr=False)
+    predictions: Optional[List[List[List[float]]]] = field(default=None, repr=False)
     raw: Dict[str, Any] = field(default_factory=dict, repr=False)
 
     @classmethod
@@ -104,7 +108,8 @@ class Result:
         return cls(samples=ordered, mse=doc.get("mse"),
                    metrics=Metrics.parse(doc.get("metrics")), outcome=doc.get("outcome"),
                    weights=doc.get("weights"), iterations=cols("iterations"), swarm=cols("swarm"),
-                   kind=doc.get("kind"), warnings=doc.get("warnings") or [], raw=doc)
+                   kind=doc.get("kind"), warnings=doc.get("warnings") or [], plans=doc.get("plans"),
+                   predictions=doc.get("predictions"), raw=doc)
 
     def to_frame(self):
         """The samples as a pandas DataFrame, a column per name of COLUMNS (pandas is optional)."""
