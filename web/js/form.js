@@ -11,7 +11,7 @@
 // what was typed for it.
 
 //! How the controller selector names each kind (a kind the server adds later shows its bare name).
-export const KIND_LABEL = { cdnc: 'CDNC (neural)', kanayama: 'Kanayama', ramsete: 'Ramsete' };
+export const KIND_LABEL = { cdnc: 'CDNC (neural)', kanayama: 'Kanayama', ramsete: 'Ramsete', mpc: 'MPC (torques)' };
 
 const TRAJECTORY_KINDS = [['paper', 'paper'], ['circle', 'circle'], ['figure_eight', 'figure eight']];
 

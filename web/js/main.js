@@ -3,7 +3,7 @@
 // frame).
 //
 // Up to MAX_RUNS runs are shown at once (`state.shown`): the first is the current run (the run
-// panel, Stop, the downloads), the others are overlays. "Compare controllers" shows the three runs
+// panel, Stop, the downloads), the others are overlays. "Compare controllers" shows the four runs
 // of one compare group; "overlay" in the past-runs list adds any run.
 
 import * as api from './api.js';

@@ -10,7 +10,8 @@
 
 import { eventsUrl } from './api.js';
 
-const TYPES = ['sample', 'iteration', 'swarm', 'status', 'done'];
+// plan (kind mpc) and prediction (online tuning): each sample's predicted horizon (issue 20).
+const TYPES = ['sample', 'iteration', 'swarm', 'plan', 'prediction', 'status', 'done'];
 
 export class RunStream {
   constructor(run, onChange) {
