@@ -103,7 +103,7 @@ for mode in ("online", "offline"):
 out = run(["compare", "-"], json.dumps({**small, "trajectory": {**lane, "speed": 2.0}}))
 doc = json.loads(out.stdout) if out.returncode == 0 else {}
 check("compare on a too fast waypoint path: every kind ran, with the wheel warning",
-      out.returncode == 0 and len(doc["controllers"]) == 3
+      out.returncode == 0 and len(doc["controllers"]) == 4
       and any("on the right wheel" in w["message"] or "on the left wheel" in w["message"] for w in doc["warnings"]),
       out.stdout[:300] + out.stderr)
 

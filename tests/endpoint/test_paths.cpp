@@ -213,7 +213,7 @@ TEST_CASE("compare runs every kind on a waypoint path, each run with its warning
   REQUIRE(res);
   REQUIRE(res->status == 201);
   const json group = body_json(res);
-  REQUIRE(group["runs"].size() == 3);
+  REQUIRE(group["runs"].size() == 4);  // cdnc, kanayama, ramsete, mpc
   for (const json& id : group["runs"]) {
     REQUIRE(wait_for_status(*client, id.get<std::string>(), {"done", "failed", "cancelled"}) == "done");
     const json detail = body_json(client->Get("/api/runs/" + id.get<std::string>()));
