@@ -135,6 +135,9 @@ test('a server 400 on a box bound is shown under the box, the input marked', asy
   await page.locator('[data-box]').screenshot({ path: path.join(ARTIFACTS, 'compare-box-400.png') });
   await page.click('[data-action="reset"]');
   await page.waitForFunction(() => document.querySelector('[data-error-for="pso.box"]').textContent === '');
+  // "Defaults" refills the form once GET /api/config answers: wait for it, or the refill lands on
+  // the next test's edits (seen on a busy machine).
+  await page.waitForFunction(() => document.querySelector('[data-field="pso.upper[0]"]').value !== '-1');
 });
 
 test('a box bound that is not a number is refused beside the box, before any request', async () => {
@@ -151,6 +154,7 @@ test('a box bound that is not a number is refused beside the box, before any req
   assert.equal(await page.getAttribute('[data-field="pso.lower[1]"]', 'aria-invalid'), 'true');
   await page.click('[data-action="reset"]');
   await page.waitForFunction(() => document.querySelector('[data-error-for="pso.box"]').textContent === '');
+  await page.waitForFunction(() => document.querySelector('[data-field="pso.lower[1]"]').value !== '');
 });
 
 test('a kanayama run is a kanayama run on the server and draws every figure', async () => {
