@@ -78,3 +78,16 @@ set_tests_properties(browser.auth PROPERTIES
   LABELS browser
   TIMEOUT 240
   RUN_SERIAL TRUE)
+
+# The plan overlay (issue 20, item 5): a hovered or pinned time's predicted path on figure 4a, for
+# an mpc run (its plan), a reopened one, and an online cdnc run (its prediction).
+add_test(NAME browser.plan
+  COMMAND ${NODE_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/plan.test.mjs
+          --server $<TARGET_FILE:cdnc-server>
+          --web-root ${PROJECT_SOURCE_DIR}/web
+          --artifacts ${PROJECT_SOURCE_DIR}/test-artifacts/browser
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(browser.plan PROPERTIES
+  LABELS browser
+  TIMEOUT 240
+  RUN_SERIAL TRUE)

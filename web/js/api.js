@@ -38,6 +38,8 @@ export const listRuns = (group, filters = {}) => {
   const query = new URLSearchParams(Object.entries({ ...(group != null ? { group } : {}), ...filters }).map(([k, v]) => [k, String(v)])).toString();
   return request('GET', query ? `/api/runs?${query}` : '/api/runs');
 };
+//! A finished run's result document (samples, and kind mpc's `plans` or an online run's `predictions`).
+export const getResult = (id) => request('GET', `/api/runs/${encodeURIComponent(id)}/result`);
 export const getRun = (id) => request('GET', `/api/runs/${encodeURIComponent(id)}`);
 export const startRun = (body) => request('POST', '/api/runs', body);
 //! One run per controller kind on the same settings: 201 {group, runs: [ids]}.

@@ -25,6 +25,10 @@ export const MAX_RUNS = RUN_COLORS.length;
 //! A shown run's colour: its slot (set by the page when the run is first shown), else its position.
 export const runColor = (run, index) => RUN_COLORS[run?.colorSlot ?? index] ?? RUN_COLORS[0];
 const REF_DASH = [7, 4];
+//! The predicted path drawn on 4a for a hovered or pinned time (kind mpc's plan, or an online
+//! run's prediction): magenta, dashed, clear of every run and reference colour.
+export const PREDICTION_COLOR = '#e0218a';
+const PREDICTION_DASH = [6, 4];
 const MULTI_REF_DASH = [2, 3];
 const MULTI_REF_GREYS = ['#4b5563', '#9ca3af'];    // first / second reference of a figure
 const OWN_DASH = [undefined, [9, 4]];               // first / second quantity of a run (right, left wheel)
@@ -394,9 +398,37 @@ function drawPose(u, x, y, theta, color, size) {
   ctx.restore();
 }
 
+//! The predicted path `p` ({path, index}) of `run`, dashed from the robot's pose at that sample.
+function drawPrediction(u, run, p) {
+  const k = p.index;
+  const start = k >= 0 ? [run.cols.x[k], run.cols.y[k]] : null;
+  const points = [...(start && start.every(Number.isFinite) ? [start] : []), ...p.path]
+    .filter((q) => Array.isArray(q) && Number.isFinite(q[0]) && Number.isFinite(q[1]));
+  if (points.length < 2) return;
+  const dpr = uPlot.pxRatio;
+  const ctx = u.ctx;
+  ctx.save();
+  ctx.beginPath();
+  ctx.rect(u.bbox.left, u.bbox.top, u.bbox.width, u.bbox.height);
+  ctx.clip();
+  ctx.beginPath();
+  points.forEach(([x, y], i) => {
+    const px = u.valToPos(x, 'x', true), py = u.valToPos(y, 'y', true);
+    if (i === 0) ctx.moveTo(px, py); else ctx.lineTo(px, py);
+  });
+  ctx.setLineDash(PREDICTION_DASH.map((d) => d * dpr));
+  ctx.strokeStyle = PREDICTION_COLOR;
+  ctx.lineWidth = 2.5 * dpr;
+  ctx.stroke();
+  ctx.restore();
+  if (k >= 0) drawPose(u, run.cols.x[k], run.cols.y[k], run.cols.theta[k], PREDICTION_COLOR, 9);
+}
+
 function pathFigure() {
   let shown = [];
+  let predicted = null;     // {run, p} to draw, or null
   const poseHook = (u) => {
+    if (predicted) drawPrediction(u, predicted.run, predicted.p);
     // The current run's triangle last, on top.
     for (let i = shown.length - 1; i >= 0; i--) {
       const run = shown[i];
@@ -405,7 +437,7 @@ function pathFigure() {
       drawPose(u, run.cols.x[k], run.cols.y[k], run.cols.theta[k], shown.length > 1 ? runColor(run, i) : COLOR.actual, i === 0 ? 11 : 9);
     }
   };
-  return (runs) => {
+  const describe = (runs) => {
     shown = runs;
     // x–y pairs per series; the desired path is drawn last, dashed on top of the actual ones.
     const facets = () => [{ scale: 'x', auto: false }, { scale: 'y', auto: false }];
@@ -452,6 +484,8 @@ function pathFigure() {
       },
     };
   };
+  describe.setPrediction = (value) => { predicted = value; };
+  return describe;
 }
 
 //! One colour per parameter (up to 17), spread around the hue circle by the golden angle so that
@@ -572,6 +606,21 @@ export class Figures {
   update(runs) {
     const list = runs.filter(Boolean).slice(0, MAX_RUNS);
     for (const f of Object.values(this.items)) f.update(list);
+  }
+
+  //! Draws on 4a the predicted path of `run`'s sample at `at` ({x, axis} from a figure's cursor,
+  //! or null); the panel's data-prediction-at is that sample's time, absent when none is drawn.
+  showPrediction(run, at) {
+    const f = this.items['4a'];
+    if (!f) return;
+    const p = at?.axis === 'time' && run ? run.planAt(at.x) : null;
+    const key = p ? `${run.id}|${p.t}|${p.index}` : '';
+    if (key === this.predictionKey) return;
+    this.predictionKey = key;
+    f.describe.setPrediction?.(p ? { run, p } : null);
+    if (p) f.panel.dataset.predictionAt = String(p.t);
+    else delete f.panel.dataset.predictionAt;
+    f.u?.redraw(false, false);
   }
 
   png(id) { return this.items[id].png(); }

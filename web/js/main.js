@@ -45,7 +45,10 @@ const settings = new SettingsForm(el.form);
 const figures = new Figures(document.querySelector('main.figures'));   // the study view has its own
 const scorecard = new Scorecard($('[data-scorecard]'));
 const inspector = new Inspector($('[data-inspect]'), figures.names);
-figures.onInspect = (x, axis, pinned) => inspector.pick(current(), x, axis, pinned);
+figures.onInspect = (x, axis, pinned) => {
+  inspector.pick(current(), x, axis, pinned);
+  figures.showPrediction(current(), inspector.at);   // the pinned time while pinned
+};
 // `preview` is an empty run of the form's settings, shown before any run so that 4a draws the path.
 // `started` holds the runs this page owns: those it started, and after a load or a reload those of
 // the URL that the server says are still running. Stop cancels those, and Start waits for them.
@@ -63,6 +66,7 @@ function requestDraw() {
     figures.update(state.shown.length ? state.shown : [state.preview]);
     scorecard.update(state.shown);
     inspector.render(current());
+    figures.showPrediction(current(), inspector.at);
     renderRunPanel();
   });
 }
@@ -192,6 +196,11 @@ async function finished(run) {
   try {
     run.absorb(await api.getRun(run.id));
   } catch { /* the run may have been dropped from the server's history */ }
+  // A stream without plan or prediction events (a run stored before they were recorded as
+  // events): the result document holds them.
+  if (!run.plans.t.length && run.status === 'done' && (run.kind === 'mpc' || run.mode === 'online')) {
+    try { run.absorbResult(await api.getResult(run.id)); } catch { /* none */ }
+  }
   requestDraw();
   refreshRuns();
 }

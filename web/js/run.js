@@ -28,6 +28,16 @@ export function failureNote(run) {
     text: `${what}: the controller's weights or gains do not stabilise this configuration.` };
 }
 
+//! Index of the value of the ascending `xs` within `tol` of x, or -1.
+function nearestIndex(xs, x, tol) {
+  let lo = 0, hi = xs.length - 1;
+  while (lo < hi) {
+    const mid = (lo + hi) >> 1;
+    if (xs[mid] < x - tol) lo = mid + 1; else hi = mid;
+  }
+  return xs.length && Math.abs(xs[lo] - x) <= tol ? lo : -1;
+}
+
 export class Run {
   constructor(id, config) {
     this.id = id;
@@ -36,6 +46,9 @@ export class Run {
     this.iter = { iteration: [], best_mse: [] };
     // The swarm series (SSE `swarm`): x is t [s] online, the PSO iteration offline.
     this.swarm = { x: [], best: [], mean: [], worst: [], diversity: [], weights: [] };
+    // Each sample's predicted path (issue 20): kind mpc's plan, or an online run's prediction —
+    // t [s] ascending, path [[x, y] [m] × horizon].
+    this.plans = { t: [], path: [], objective: [] };
     this.desired = desiredPath(config);
     this.expected = sampleCount(config);
     this.lastEventId = 0;      // highest event id applied; events at or below it are replays
@@ -92,6 +105,8 @@ export class Run {
       w.worst.push(data.worst_fitness);
       w.diversity.push(data.diversity);
       w.weights.push(Array.isArray(data.best_weights) ? data.best_weights : []);
+    } else if (type === 'plan' || type === 'prediction') {
+      this.addPlan(data.t, data.path, data.objective);
     } else if (type === 'status') {
       if (data.status) this.status = data.status;
       if (Number.isFinite(data.progress)) this.progress = data.progress;
@@ -119,6 +134,43 @@ export class Run {
       const late = referenceAt(this.config, prev, row);
       if (late) for (const name of DERIVED) c[name][k - 1] = late[name];
     }
+  }
+
+  addPlan(t, path, objective = null) {
+    if (!Number.isFinite(t) || !Array.isArray(path)) return;
+    const p = this.plans;
+    if (p.t.length && t <= p.t[p.t.length - 1]) return;   // out of order or repeated: keep the first
+    p.t.push(t);
+    p.path.push(path);
+    p.objective.push(Number.isFinite(objective) ? objective : null);
+  }
+
+  //! Fills the plans from a result document (GET /api/runs/{id}/result) when the event stream
+  //! had none: `plans` (kind mpc) carry their t, `predictions` are one a sample, in order.
+  absorbResult(doc) {
+    if (!doc || this.plans.t.length) return;
+    if (Array.isArray(doc.plans)) for (const p of doc.plans) this.addPlan(p.t, p.path, p.objective);
+    else if (Array.isArray(doc.predictions)) {
+      const t = doc.samples?.t ?? this.cols.t;
+      doc.predictions.forEach((path, k) => this.addPlan(t[k], path));
+    }
+    this.version++;
+  }
+
+  //! The predicted path of the sample at time t: {t, path, index} (the sample's index in cols),
+  //! or null when the run has none within half a sample of t.
+  planAt(t) {
+    const p = this.plans;
+    if (!p.t.length || !Number.isFinite(t)) return null;
+    const half = 0.5 * (this.config?.sample_time ?? 0.01);
+    let lo = 0, hi = p.t.length - 1;
+    while (lo < hi) {
+      const mid = (lo + hi) >> 1;
+      if (p.t[mid] < t - half) lo = mid + 1; else hi = mid;
+    }
+    if (Math.abs(p.t[lo] - t) > half) return null;
+    const index = nearestIndex(this.cols.t, p.t[lo], half);
+    return { t: p.t[lo], path: p.path[lo], index };
   }
 
   //! Index of the swarm record for time t (online) or iteration t (offline): the last at or
