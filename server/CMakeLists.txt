@@ -40,5 +40,7 @@ install(DIRECTORY ${PROJECT_SOURCE_DIR}/web/ DESTINATION share/cdnc/web
         PATTERN "README.md" EXCLUDE)
 # The user guide beside it: the dashboard links its explanations to /docs/*.md.
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/docs/ DESTINATION share/cdnc/docs)
+# The example routes beside it: the dashboard's path editor offers /examples/paths/*.csv.
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/examples/ DESTINATION share/cdnc/examples)
 file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/share/cdnc)
 file(CREATE_LINK ${PROJECT_SOURCE_DIR}/web ${CMAKE_BINARY_DIR}/share/cdnc/web SYMBOLIC)

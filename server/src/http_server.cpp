@@ -11,6 +11,7 @@
 #include <httplib.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -313,6 +314,31 @@ HttpServer::HttpServer(const ServerConfig& config)
     if (fs::is_directory(docs, ec)) {
       http.set_mount_point("/docs", docs.string(), {{"Cache-Control", "no-cache"}});
       http.set_file_extension_and_mimetype_mapping("md", "text/plain; charset=utf-8");
+    }
+    // The example routes (examples/paths/*.csv), which the dashboard's path editor offers:
+    // examples/ beside the web root too (share/cdnc/examples installed). index.json lists the
+    // CSV files of examples/paths with the first comment line of each, so the list is the directory's.
+    const fs::path examples = fs::canonical(config_.web_root, ec).parent_path() / "examples";
+    if (fs::is_directory(examples / "paths", ec)) {
+      http.Get("/examples/paths/index.json", [dir = examples / "paths"](const httplib::Request&, httplib::Response& res) {
+        std::vector<std::pair<std::string, std::string>> found;
+        std::error_code list_ec;
+        for (const auto& entry : fs::directory_iterator(dir, list_ec)) {
+          if (entry.path().extension() != ".csv" || !entry.is_regular_file(list_ec)) continue;
+          std::string title;
+          std::ifstream in(entry.path());
+          if (!std::getline(in, title) || title.rfind('#', 0) != 0) title.clear();
+          title.erase(0, std::min(title.size(), title.find_first_not_of("# ")));
+          found.emplace_back(entry.path().filename().string(), title);
+        }
+        std::sort(found.begin(), found.end());
+        nlohmann::json list = nlohmann::json::array();
+        for (const auto& [name, title] : found) list.push_back({{"name", name}, {"url", "/examples/paths/" + name}, {"title", title}});
+        res.set_header("Cache-Control", "no-cache");
+        res.set_content(nlohmann::json{{"paths", std::move(list)}}.dump(), "application/json");
+      });
+      http.set_mount_point("/examples", examples.string(), {{"Cache-Control", "no-cache"}});
+      http.set_file_extension_and_mimetype_mapping("csv", "text/csv; charset=utf-8");
     }
   } else {
     spdlog::warn("web root {} is not a directory; serving a placeholder page at /",

@@ -91,3 +91,16 @@ set_tests_properties(browser.plan PROPERTIES
   LABELS browser
   TIMEOUT 240
   RUN_SERIAL TRUE)
+
+# The path editor (issue 19, item 5): waypoints, CSV upload, examples, preview and warnings, clicks
+# and drags on 4a, a run that keeps its route and its reopening; writes docs/img/path-editor.png.
+add_test(NAME browser.paths
+  COMMAND ${NODE_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/paths.test.mjs
+          --server $<TARGET_FILE:cdnc-server>
+          --web-root ${PROJECT_SOURCE_DIR}/web
+          --artifacts ${PROJECT_SOURCE_DIR}/test-artifacts/browser
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(browser.paths PROPERTIES
+  LABELS browser
+  TIMEOUT 240
+  RUN_SERIAL TRUE)

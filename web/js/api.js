@@ -31,7 +31,11 @@ async function request(method, path, body) {
 }
 
 export const health = () => request('GET', '/api/health');
-export const defaultConfig = (kind) => request('GET', kind ? `/api/config?kind=${encodeURIComponent(kind)}` : '/api/config');
+//! GET /api/config, of a controller kind and (`trajectory: 'waypoints'`) a trajectory kind as given.
+export const defaultConfig = (kind, { trajectory } = {}) => {
+  const query = new URLSearchParams({ ...(kind ? { kind } : {}), ...(trajectory ? { trajectory } : {}) }).toString();
+  return request('GET', query ? `/api/config?${query}` : '/api/config');
+};
 export const controllers = () => request('GET', '/api/controllers');
 //! GET /api/runs, optionally of one compare group, with more filters (`label`, `status`) as given.
 export const listRuns = (group, filters = {}) => {
@@ -40,6 +44,8 @@ export const listRuns = (group, filters = {}) => {
 };
 //! A finished run's result document (samples, and kind mpc's `plans` or an online run's `predictions`).
 export const getResult = (id) => request('GET', `/api/runs/${encodeURIComponent(id)}/result`);
+//! POST /api/paths/preview: a trajectory's reference samples and its warnings, without a run.
+export const previewPath = (body) => request('POST', '/api/paths/preview', body);
 export const getRun = (id) => request('GET', `/api/runs/${encodeURIComponent(id)}`);
 export const startRun = (body) => request('POST', '/api/runs', body);
 //! One run per controller kind on the same settings: 201 {group, runs: [ids]}.

@@ -427,7 +427,10 @@ function drawPrediction(u, run, p) {
 function pathFigure() {
   let shown = [];
   let predicted = null;     // {run, p} to draw, or null
+  let editor = null;        // the path editor, whose points are drawn while it is open
+  let editBounds = null;    // the view while a route is edited: [x0, x1, y0, y1]
   const poseHook = (u) => {
+    editor?.draw(u);
     if (predicted) drawPrediction(u, predicted.run, predicted.p);
     // The current run's triangle last, on top.
     for (let i = shown.length - 1; i >= 0; i--) {
@@ -463,7 +466,19 @@ function pathFigure() {
       }
     }
     for (const s of series.slice(1)) s.paths = uPlot.paths.linear();
-    const bounds = bboxOf(data.slice(1));
+    let bounds = bboxOf(data.slice(1));
+    // While a route is edited on the preview, the view only grows (a click must not move the
+    // plot under the pointer); clearing the route starts it afresh.
+    if (editor?.active && !runs[0]?.id) {
+      if (editor.points.length) {
+        const b = bboxOf([[editor.points.map((p) => p[0]), editor.points.map((p) => p[1])]]);
+        const grown = [Math.min(bounds[0], b[0]), Math.max(bounds[1], b[1]), Math.min(bounds[2], b[2]), Math.max(bounds[3], b[3])];
+        // A route begun by clicks grows from the empty plot's [-1, 1]².
+        const from = editBounds ?? (editor.points.length <= 1 ? [-1, 1, -1, 1] : grown);
+        bounds = [Math.min(from[0], grown[0]), Math.max(from[1], grown[1]), Math.min(from[2], grown[2]), Math.max(from[3], grown[3])];
+      }
+      editBounds = editor.points.length ? bounds : null;
+    } else editBounds = null;
     return {
       signature: `4a|${series.map((s) => s.label).join('|')}`,
       points: runs[0]?.length ?? 0,
@@ -485,6 +500,7 @@ function pathFigure() {
     };
   };
   describe.setPrediction = (value) => { predicted = value; };
+  describe.setEditor = (value) => { editor = value; };
   return describe;
 }
 
@@ -607,6 +623,9 @@ export class Figures {
     const list = runs.filter(Boolean).slice(0, MAX_RUNS);
     for (const f of Object.values(this.items)) f.update(list);
   }
+
+  //! Draws the path editor's points on 4a (paths.js) while it is open.
+  setPathEditor(editor) { this.items['4a']?.describe.setEditor?.(editor); }
 
   //! Draws on 4a the predicted path of `run`'s sample at `at` ({x, axis} from a figure's cursor,
   //! or null); the panel's data-prediction-at is that sample's time, absent when none is drawn.

@@ -13,7 +13,13 @@
 //! How the controller selector names each kind (a kind the server adds later shows its bare name).
 export const KIND_LABEL = { cdnc: 'CDNC (neural)', kanayama: 'Kanayama', ramsete: 'Ramsete', mpc: 'MPC (torques)' };
 
-const TRAJECTORY_KINDS = [['paper', 'paper'], ['circle', 'circle'], ['figure_eight', 'figure eight']];
+const TRAJECTORY_KINDS = [['paper', 'paper'], ['circle', 'circle'], ['figure_eight', 'figure eight'],
+  ['waypoints', 'waypoints (your route)']];
+const waypoints = (v) => v['trajectory.kind'] === 'waypoints';
+//! The fields that belong to one trajectory kind (the server refuses them for the others).
+const KIND_FIELDS = { radius: 'circle', amplitude: 'figure_eight', period: ['circle', 'figure_eight'],
+  points: 'waypoints', times: 'waypoints', speed: 'waypoints', interpolation: 'waypoints', closed: 'waypoints' };
+const ownField = (name, kind) => !(name in KIND_FIELDS) || [KIND_FIELDS[name]].flat().includes(kind);
 
 // key: dotted JSON path (or `realtime_factor`, sent beside the config); int: sent as an integer;
 // when: shown only while the predicate on the form's current values holds.
@@ -23,7 +29,11 @@ const GROUPS = [
     { key: 'trajectory.duration', label: 'Duration', unit: 's', min: 0 },
     { key: 'trajectory.radius', label: 'Radius', unit: 'm', when: (v) => v['trajectory.kind'] === 'circle' },
     { key: 'trajectory.amplitude', label: 'Amplitude', unit: 'm', when: (v) => v['trajectory.kind'] === 'figure_eight' },
-    { key: 'trajectory.period', label: 'Period', unit: 's', when: (v) => v['trajectory.kind'] !== 'paper' },
+    { key: 'trajectory.period', label: 'Period', unit: 's', when: (v) => !['paper', 'waypoints'].includes(v['trajectory.kind']) },
+    // A waypoint route's own fields; its points are the path editor's (paths.js).
+    { key: 'trajectory.speed', label: 'Speed along the route', unit: 'm/s', when: waypoints },
+    { key: 'trajectory.interpolation', label: 'Interpolation', options: [['cubic', 'cubic spline'], ['linear', 'linear']], when: waypoints },
+    { key: 'trajectory.closed', label: 'Closed (laps)', options: [['false', 'no'], ['true', 'yes']], bool: true, when: waypoints },
   ] },
   { legend: 'Controller and tuning (PSO)', fields: [
     { key: 'controller.kind', label: 'Controller', options: [['cdnc', KIND_LABEL.cdnc]] },
@@ -112,6 +122,23 @@ export class SettingsForm {
       this.applyVisibility();
     });
     this.inputs['controller.kind'].addEventListener('change', () => this.showBox(this.kind));
+    // The path editor's place: under the trajectory kind (main.js gives it a PathEditor).
+    this.pathRoot = document.createElement('div');
+    this.pathRoot.className = 'path-editor';
+    this.pathRoot.dataset.pathEditor = '';
+    this.pathRoot.hidden = true;
+    this.inputs['trajectory.kind'].closest('.field').after(this.pathRoot);
+    this.pathEditor = null;
+  }
+
+  //! Fills a waypoint route's fields (its duration too) from a configuration, leaving the rest.
+  fillTrajectory(trajectory) {
+    for (const f of FIELDS) {
+      if (!f.key.startsWith('trajectory.') || f.key === 'trajectory.kind') continue;
+      const v = get({ trajectory }, f.key);
+      if (v !== undefined && v !== null) this.inputs[f.key].value = String(v);
+    }
+    this.applyVisibility();
   }
 
   get kind() { return this.inputs['controller.kind'].value; }
@@ -256,6 +283,7 @@ export class SettingsForm {
     for (const f of FIELDS) {
       if (f.when) this.inputs[f.key].closest('.field').hidden = !f.when(v);
     }
+    if (this.pathRoot) this.pathRoot.hidden = !waypoints(v);
   }
 
   //! The POST /api/runs body, or null after marking every field that is not a number (all of
@@ -270,7 +298,7 @@ export class SettingsForm {
       if (f.when && !f.when(v)) continue;          // hidden parameters keep the server's value
       if (f.key === 'controller.kind' && !(perKind && this.kindsKnown)) continue;   // compare, or a server without kinds
       const raw = this.inputs[f.key].value.trim();
-      if (f.options) { set(body, f.key, raw); continue; }
+      if (f.options) { set(body, f.key, f.bool ? raw === 'true' : raw); continue; }
       const n = parseNumber(raw, { integer: f.int });
       if (n.error) errors.push({ field: f.key, message: n.error });
       else set(body, f.key, n.value);
@@ -286,6 +314,7 @@ export class SettingsForm {
         set(body, `pso.${bound}`, values);
       }
     }
+    if (waypoints(v) && this.pathEditor) Object.assign(body.trajectory, this.pathEditor.fields());
     if (errors.length) { this.showErrors(errors); return null; }
     return body;
   }
@@ -301,13 +330,20 @@ export class SettingsForm {
     const config = structuredClone(defaults);
     const v = this.values();
     for (const f of FIELDS) {
-      if (f.key === 'realtime_factor') continue;
+      if (f.key === 'realtime_factor' || (f.when && !f.when(v))) continue;
       const raw = v[f.key].trim();
-      if (f.options) set(config, f.key, raw);
+      if (f.options) set(config, f.key, f.bool ? raw === 'true' : raw);
       else {
         const n = parseNumber(raw);
         if (!n.error) set(config, f.key, n.value);
       }
+    }
+    // Only the kind's own trajectory fields (the defaults are another kind's).
+    const t = config.trajectory;
+    for (const name of Object.keys(t)) if (!ownField(name, t.kind)) delete t[name];
+    if (waypoints(v) && this.pathEditor) {
+      Object.assign(t, this.pathEditor.fields());
+      if (!this.pathEditor.times) delete t.times;
     }
     return config;
   }
@@ -333,6 +369,12 @@ export class SettingsForm {
         slot.textContent = text;
       }
     };
+    const pathMatch = /^trajectory\.(points|times)\b/.test(field ?? '') && this.pathEditor?.active;
+    if (pathMatch) {
+      put(this.pathEditor.error, `${field}: ${message}`);
+      if (focus) this.pathEditor.root.scrollIntoView?.({ block: 'nearest' });
+      return 'trajectory.points';
+    }
     const boxMatch = /^(pso\.(lower|upper)|weights)(\[(\d+)\])?$/.exec(field ?? '');
     if (boxMatch && this.boxEl && !this.boxEl.hidden) {
       put(this.form.querySelector('[data-error-for="pso.box"]'), message);

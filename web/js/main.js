@@ -11,6 +11,7 @@ import { Figures, MAX_RUNS, runColor } from './figures.js';
 import { SettingsForm } from './form.js';
 import { Run, failureNote } from './run.js';
 import { Inspector } from './inspect.js';
+import { PathEditor } from './paths.js';
 import { Scorecard } from './scorecard.js';
 import { RunStream } from './stream.js';
 import { StudyView } from './study.js';
@@ -52,6 +53,19 @@ figures.onInspect = (x, axis, pinned) => {
 // `preview` is an empty run of the form's settings, shown before any run so that 4a draws the path.
 // `started` holds the runs this page owns: those it started, and after a load or a reload those of
 // the URL that the server says are still running. Stop cancels those, and Start waits for them.
+const pathEditor = new PathEditor(settings.pathRoot, {
+  onChange: () => { updatePreview(); figures.items['4a'].u?.redraw(false, false); },
+  onReference: () => updatePreview(),
+});
+settings.pathEditor = pathEditor;
+// A preview is of the form's route, robot and sample time (they shape the warnings).
+pathEditor.shape = () => {
+  if (!state.defaults) return {};
+  const config = settings.draft(state.defaults);
+  return { trajectory: config.trajectory, sample_time: config.sample_time, robot: config.robot };
+};
+pathEditor.attach(document.querySelector('[data-figure="4a"] .plot'), () => figures.items['4a'].u);
+figures.setPathEditor(pathEditor);
 const state = { defaults: null, preview: null, shown: [], streams: new Map(), runs: new Map(), started: new Set() };
 const current = () => state.shown[0] ?? null;
 
@@ -212,8 +226,22 @@ async function loadRun(id) {
   const run = new Run(id, info.config ?? state.defaults);
   run.absorb(info, { finalStatus: false });  // follow() streams it to its end
   state.runs.set(id, run);
+  drawRoute(run);
   follow(run);
   return run;
+}
+
+//! A waypoint run's desired path has no formula in the browser: the server's reference of the
+//! run's own route (its config keeps the points) fills it, the whole of it before the robot goes.
+async function drawRoute(run) {
+  const c = run.config;
+  if (c?.trajectory?.kind !== 'waypoints') return;
+  try {
+    const answer = await api.previewPath({ trajectory: c.trajectory, sample_time: c.sample_time, robot: c.robot });
+    run.desired = { x: answer.samples.x_ref, y: answer.samples.y_ref };
+    run.version++;
+    requestDraw();
+  } catch { /* the samples' x_ref, y_ref still come with the run */ }
 }
 
 //! Shows `run` as the current run, with `overlays` after it (at most MAX_RUNS in all).
@@ -450,6 +478,11 @@ function updatePreview() {
   if (!state.defaults) return;
   try {
     state.preview = new Run('', settings.draft(state.defaults));
+    // A route: the server's reference once it has answered, the points themselves until then.
+    if (state.preview.config.trajectory.kind === 'waypoints') {
+      const ref = pathEditor.reference;
+      state.preview.desired = ref ?? { x: pathEditor.points.map((p) => p[0]), y: pathEditor.points.map((p) => p[1]) };
+    }
   } catch {
     state.preview = null;
   }
@@ -458,6 +491,21 @@ function updatePreview() {
 
 // ---- start-up ---------------------------------------------------------------------------------
 
+//! Choosing "waypoints" with no route yet starts from the server's example route and fields.
+settings.inputs['trajectory.kind'].addEventListener('change', async () => {
+  if (settings.values()['trajectory.kind'] !== 'waypoints') return;
+  if (!pathEditor.points.length) {
+    try {
+      const config = await api.defaultConfig(null, { trajectory: 'waypoints' });
+      settings.fillTrajectory(config.trajectory);
+      pathEditor.setPoints(config.trajectory.points ?? [], config.trajectory.times ?? null);
+    } catch { pathEditor.changed(); }
+  } else pathEditor.schedulePreview();
+});
+// Speed, interpolation, closed, duration, robot or sample time change the route's reference too.
+el.form.addEventListener('change', (e) => {
+  if (pathEditor.active && e.target?.dataset?.field) pathEditor.schedulePreview();
+});
 el.form.addEventListener('submit', start);
 el.form.addEventListener('change', updatePreview);
 el.form.addEventListener('input', updatePreview);
@@ -483,6 +531,7 @@ window.cdnc = {
   get compare() { return state.shown[1] ?? null; },
   get shown() { return [...state.shown]; },
   figures,
+  pathEditor,
   scorecard,
   study,
   streams: state.streams,
@@ -507,6 +556,7 @@ window.cdnc.ready = (async () => {
     }
     settings.fill(state.defaults);
     updatePreview();
+    pathEditor.loadExamples();
   } catch (err) {
     settings.showError('', `could not load the default configuration: ${err.message}`);
   }
