@@ -7,12 +7,9 @@
 
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import fs from 'node:fs';
-import path from 'node:path';
 import * as harness from './harness.mjs';
 
 const chromium = await harness.prerequisites();
-const AXE_SOURCE = fs.readFileSync(path.join(harness.repo, 'node_modules', 'axe-core', 'axe.min.js'), 'utf8');
 let dash, page, base;
 let provoked400 = 0;
 
@@ -42,13 +39,7 @@ const errorsShown = () => page.$$eval('[data-error-for]', (slots) => slots
 
 //! axe-core on the page as it is: no serious or critical violation (the others are printed).
 async function axe(state) {
-  // Evaluated through the DevTools protocol: the server's Content-Security-Policy forbids an
-  // inline script tag, and rightly.
-  if (!(await page.evaluate(() => typeof window.axe === 'object'))) await page.evaluate(AXE_SOURCE);
-  const result = await page.evaluate(async () => {
-    const r = await window.axe.run(document, { resultTypes: ['violations'] });
-    return r.violations.map((v) => ({ id: v.id, impact: v.impact, nodes: v.nodes.slice(0, 3).map((n) => n.target.join(' ')) }));
-  });
+  const result = await harness.axeViolations(page);
   const bad = result.filter((v) => v.impact === 'serious' || v.impact === 'critical');
   console.log(`# axe ${state}: ${result.length} violation(s)${result.length ? ` ${JSON.stringify(result)}` : ''}`);
   assert.deepEqual(bad, [], `no serious or critical axe violation (${state})`);

@@ -91,6 +91,9 @@ test('choosing waypoints shows the editor with the example route and its referen
     assert.ok(await page.isVisible(`[data-field="${key}"]`), `${key} shown`);
   }
   assert.equal(await page.isVisible('[data-field="trajectory.period"]'), false, 'no period for a route');
+  await page.evaluate(() => { document.querySelector('[data-path-editor] details').open = true; });
+  const bad = (await harness.axeViolations(page)).filter((v) => v.impact === 'serious' || v.impact === 'critical');
+  assert.deepEqual(bad, [], 'no serious or critical axe violation with the editor open');
 });
 
 test('a CSV upload replaces the points; a bad one says why; an example is picked from the list', async () => {

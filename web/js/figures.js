@@ -430,7 +430,8 @@ function pathFigure() {
   let editor = null;        // the path editor, whose points are drawn while it is open
   let editBounds = null;    // the view while a route is edited: [x0, x1, y0, y1]
   const poseHook = (u) => {
-    editor?.draw(u);
+    // Over a shown run the route being edited brings its own reference (the preview draws it as the desired path).
+    editor?.draw(u, { reference: Boolean(shown[0]?.id) });
     if (predicted) drawPrediction(u, predicted.run, predicted.p);
     // The current run's triangle last, on top.
     for (let i = shown.length - 1; i >= 0; i--) {

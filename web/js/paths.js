@@ -213,8 +213,9 @@ export class PathEditor {
     });
   }
 
-  //! Draws the points on 4a (called from its draw hook): numbered dots, the first one ringed.
-  draw(u) {
+  //! Draws the points on 4a (called from its draw hook): dots, the first one ringed; with
+  //! `reference`, the route's reference too, thin and grey (when 4a shows a run, not the preview).
+  draw(u, { reference = false } = {}) {
     if (!this.active || !this.points.length) return;
     const dpr = devicePixelRatio || 1;
     const ctx = u.ctx;
@@ -222,6 +223,19 @@ export class PathEditor {
     ctx.beginPath();
     ctx.rect(u.bbox.left, u.bbox.top, u.bbox.width, u.bbox.height);
     ctx.clip();
+    const ref = reference ? this.reference : null;
+    if (ref?.x.length > 1) {
+      ctx.beginPath();
+      ref.x.forEach((x, i) => {
+        const px = u.valToPos(x, 'x', true), py = u.valToPos(ref.y[i], 'y', true);
+        if (i === 0) ctx.moveTo(px, py); else ctx.lineTo(px, py);
+      });
+      ctx.setLineDash([3 * dpr, 3 * dpr]);
+      ctx.strokeStyle = '#6b7280';
+      ctx.lineWidth = 1.5 * dpr;
+      ctx.stroke();
+      ctx.setLineDash([]);
+    }
     this.points.forEach(([x, y], i) => {
       const px = u.valToPos(x, 'x', true), py = u.valToPos(y, 'y', true);
       ctx.beginPath();
