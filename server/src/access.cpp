@@ -219,11 +219,6 @@ std::string AccessControl::new_session(Role role, Clock::time_point now) {
   return id;
 }
 
-std::size_t AccessControl::sessions() const {
-  std::lock_guard lock(mutex_);
-  return sessions_.size();
-}
-
 std::vector<std::pair<std::string, std::string>> AccessControl::cors_headers(const std::string& origin) const {
   if (origin.empty()) return {};
   if (std::find(access_.cors_origins.begin(), access_.cors_origins.end(), origin) == access_.cors_origins.end()) {

@@ -73,9 +73,6 @@ class AccessControl {
   //! CORS headers for a response to a request with this Origin (none unless it is listed).
   std::vector<std::pair<std::string, std::string>> cors_headers(const std::string& origin) const;
 
-  //! Sessions held (for tests and /metrics-free introspection).
-  std::size_t sessions() const;
-
   static constexpr const char* kCookieName = "cdnc_session";
 
  private:
