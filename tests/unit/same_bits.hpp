@@ -3,6 +3,7 @@
 // weights, MSE, plans and predictions (the claims of determinism across threads and SIMD paths).
 
 #include <cstring>
+#include <vector>
 
 #include "cdnc/tuning.hpp"
 
@@ -11,9 +12,16 @@ namespace cdnc::testing {
 //! The same double bit for bit (so NaN equals itself and 0 differs from −0).
 inline bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
+//! The same elements, byte for byte; two empty vectors are the same (memcmp must not see their
+//! null data pointers).
+template <class T>
+bool same_bytes(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+}
+
 inline bool same_bits(const TuningResult& a, const TuningResult& b) {
   if (a.samples.size() != b.samples.size() || a.iterations.size() != b.iterations.size()) return false;
-  if (std::memcmp(a.samples.data(), b.samples.data(), a.samples.size() * sizeof(Sample)) != 0) return false;
+  if (!same_bytes(a.samples, b.samples)) return false;
   for (std::size_t i = 0; i < a.iterations.size(); ++i) {
     if (std::memcmp(&a.iterations[i].best_mse, &b.iterations[i].best_mse, sizeof(double)) != 0) return false;
   }
@@ -29,23 +37,18 @@ inline bool same_bits(const TuningResult& a, const TuningResult& b) {
   }
   // Kind mpc's plans and online tuning's predictions are part of the deterministic result too.
   if (a.plans.size() != b.plans.size() || a.predictions.size() != b.predictions.size()) return false;
-  if (std::memcmp(a.predictions.data(), b.predictions.data(), a.predictions.size() * sizeof(PlanPoint)) != 0) {
-    return false;
-  }
+  if (!same_bytes(a.predictions, b.predictions)) return false;
   for (std::size_t i = 0; i < a.plans.size(); ++i) {
     const MpcPlan& x = a.plans[i];
     const MpcPlan& y = b.plans[i];
     const double xs[] = {x.t, x.objective};
     const double ys[] = {y.t, y.objective};
     if (x.iterations != y.iterations || std::memcmp(xs, ys, sizeof xs) != 0 ||
-        x.torques.size() != y.torques.size() || x.path.size() != y.path.size() ||
-        std::memcmp(x.torques.data(), y.torques.data(), x.torques.size() * sizeof(Torques)) != 0 ||
-        std::memcmp(x.path.data(), y.path.data(), x.path.size() * sizeof(PlanPoint)) != 0) {
+        !same_bytes(x.torques, y.torques) || !same_bytes(x.path, y.path)) {
       return false;
     }
   }
-  return a.weights.size() == b.weights.size() &&
-         std::memcmp(a.weights.data(), b.weights.data(), a.weights.size() * sizeof(double)) == 0 &&
+  return same_bytes(a.weights, b.weights) &&
          std::memcmp(&a.mse, &b.mse, sizeof(double)) == 0 && a.substeps == b.substeps;
 }
 
