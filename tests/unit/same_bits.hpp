@@ -3,7 +3,6 @@
 // weights, MSE, plans and predictions (the claims of determinism across threads and SIMD paths).
 
 #include <cstring>
-#include <vector>
 
 #include "cdnc/tuning.hpp"
 
@@ -12,11 +11,12 @@ namespace cdnc::testing {
 //! The same double bit for bit (so NaN equals itself and 0 differs from −0).
 inline bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
-//! The same elements, byte for byte; two empty vectors are the same (memcmp must not see their
+//! The same elements, byte for byte (any container with data() and size()); two empty ones are the same (memcmp must not see their
 //! null data pointers).
-template <class T>
-bool same_bytes(const std::vector<T>& a, const std::vector<T>& b) {
-  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+template <class Container>
+bool same_bytes(const Container& a, const Container& b) {
+  return a.size() == b.size() &&
+         (a.size() == 0 || std::memcmp(a.data(), b.data(), a.size() * sizeof(*a.data())) == 0);
 }
 
 inline bool same_bits(const TuningResult& a, const TuningResult& b) {
