@@ -46,34 +46,14 @@ Reference make_reference(const TrajectoryParams& trajectory, const RobotParams& 
     WaypointSpline(trajectory.waypoints).sample(sample_time, points, x, y);
     return reference_from_positions(x, y, robot, sample_time, samples);
   }
-  std::vector<ReferencePoint> p(points);
-  for (int k = 0; k < points; ++k) p[k] = reference_position(trajectory, k * sample_time);
-
+  std::vector<double> x(points), y(points);
+  for (int k = 0; k < points; ++k) {
+    const ReferencePoint p = reference_position(trajectory, k * sample_time);
+    x[k] = p.x;
+    y[k] = p.y;
+  }
   // Eq. 26 read as atan2 of the forward difference, unwrapped so each step is at most π.
-  std::vector<double> heading(samples + 1);
-  for (int k = 0; k <= samples; ++k) {
-    const double raw = std::atan2(p[k + 1].y - p[k].y, p[k + 1].x - p[k].x);
-    heading[k] = k == 0 ? raw : raw + 2 * pi * std::round((heading[k - 1] - raw) / (2 * pi));
-  }
-
-  Reference ref;
-  ref.x.resize(samples);
-  ref.y.resize(samples);
-  ref.theta.assign(heading.begin(), heading.begin() + samples);
-  ref.v.resize(samples);
-  ref.omega.resize(samples);
-  ref.wheel_right.resize(samples);
-  ref.wheel_left.resize(samples);
-  const double half_track = robot.track_width / 2;
-  for (int k = 0; k < samples; ++k) {
-    ref.x[k] = p[k].x;
-    ref.y[k] = p[k].y;
-    ref.v[k] = std::hypot(p[k + 1].x - p[k].x, p[k + 1].y - p[k].y) / sample_time;
-    ref.omega[k] = (heading[k + 1] - heading[k]) / sample_time;
-    ref.wheel_right[k] = (ref.v[k] + ref.omega[k] * half_track) / robot.wheel_radius;
-    ref.wheel_left[k] = (ref.v[k] - ref.omega[k] * half_track) / robot.wheel_radius;
-  }
-  return ref;
+  return reference_from_headings(x, y, unwrapped_headings(x, y), robot, sample_time, samples);
 }
 
 }  // namespace cdnc

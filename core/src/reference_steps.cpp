@@ -30,13 +30,28 @@ std::vector<double> step_headings(const std::vector<double>& x, const std::vecto
   return heading;
 }
 
+std::vector<double> unwrapped_headings(const std::vector<double>& x, const std::vector<double>& y) {
+  const int steps = static_cast<int>(x.size()) - 1;
+  std::vector<double> heading(steps > 0 ? steps : 0);
+  for (int k = 0; k < steps; ++k) {
+    const double raw = std::atan2(y[k + 1] - y[k], x[k + 1] - x[k]);
+    heading[k] = k == 0 ? raw : raw + 2 * pi * std::round((heading[k - 1] - raw) / (2 * pi));
+  }
+  return heading;
+}
+
 Reference reference_from_positions(const std::vector<double>& x, const std::vector<double>& y,
                                    const RobotParams& robot, double sample_time, int samples) {
-  if (samples < 0 || static_cast<int>(x.size()) < samples + 2 || y.size() != x.size()) {
-    throw std::invalid_argument("reference_from_positions needs samples + 2 positions");
-  }
-  const std::vector<double> heading = step_headings(x, y);  // θ_r(0) … θ_r(samples) and more
+  return reference_from_headings(x, y, step_headings(x, y), robot, sample_time, samples);
+}
 
+Reference reference_from_headings(const std::vector<double>& x, const std::vector<double>& y,
+                                  const std::vector<double>& heading, const RobotParams& robot,
+                                  double sample_time, int samples) {
+  if (samples < 0 || static_cast<int>(x.size()) < samples + 2 || y.size() != x.size() ||
+      static_cast<int>(heading.size()) < samples + 1) {
+    throw std::invalid_argument("a reference of N samples needs N + 2 positions and N + 1 headings");
+  }
   Reference ref;
   ref.x.assign(x.begin(), x.begin() + samples);
   ref.y.assign(y.begin(), y.begin() + samples);
