@@ -8,6 +8,7 @@ find_package(SQLite3 REQUIRED)
 
 add_library(cdnc_server
   src/access.cpp
+  src/event_stream.cpp
   src/events.cpp
   src/connection_server.cpp
   src/http_server.cpp

@@ -132,28 +132,6 @@ std::string label_from(const json& doc) {
   return label;
 }
 
-std::uint64_t resume_cursor(const httplib::Request& req) {
-  std::string text;
-  std::string field;
-  if (req.has_header("Last-Event-ID")) {
-    text = req.get_header_value("Last-Event-ID");
-    field = "Last-Event-ID";
-  } else if (req.has_param("last_event_id")) {
-    text = req.get_param_value("last_event_id");
-    field = "last_event_id";
-  } else {
-    return 0;
-  }
-  std::uint64_t cursor = 0;
-  const char* end = text.data() + text.size();
-  auto [ptr, ec] = std::from_chars(text.data(), end, cursor);
-  if (text.empty() || ec != std::errc() || ptr != end) {
-    throw ConfigError(field, field + " must be an event id (a non-negative integer), got \"" +
-                                 text + "\"");
-  }
-  return cursor;
-}
-
 namespace {
 
 //! GET /api/runs pages: this many runs unless ?limit= says otherwise, and at most kMaxPageSize.
@@ -232,26 +210,6 @@ Handler guarded(Handler handler, std::vector<std::string> query) {
   };
 }
 
-//! One subscriber: the log it reads (kept alive through `owner`) and its cursor. Counted while
-//! it lives (httplib keeps it until the response is destroyed).
-struct StreamState {
-  //! Takes over a slot already counted in `open` (see serve_event_log).
-  StreamState(std::shared_ptr<const void> o, const EventLog& l, std::string n, std::uint64_t c,
-              std::atomic<int>& open)
-      : owner(std::move(o)), log(l), name(std::move(n)), cursor(c), open_streams(open) {}
-  ~StreamState() { --open_streams; }
-  StreamState(const StreamState&) = delete;
-  StreamState& operator=(const StreamState&) = delete;
-
-  std::shared_ptr<const void> owner;
-  const EventLog& log;
-  std::string name;
-  std::uint64_t cursor = 0;
-  std::chrono::steady_clock::time_point last_write;  ///< of anything, keep-alive comments too
-  std::chrono::steady_clock::time_point last_events; ///< of the last batch of events
-  std::atomic<int>& open_streams;
-};
-
 void stream_events(const httplib::Request& req, httplib::Response& res, const RunManager& runs,
                    const ServerConfig& config, std::atomic<int>& open_streams) {
   auto run = find_run(runs, req, res);
@@ -262,71 +220,6 @@ void stream_events(const httplib::Request& req, httplib::Response& res, const Ru
 }
 
 }  // namespace
-
-bool take_stream_slot(httplib::Response& res, const ServerConfig& config,
-                      std::atomic<int>& open_streams) {
-  // Each open stream or long poll holds a worker thread; past the cap a client is told to come
-  // back rather than left waiting.
-  if (open_streams.fetch_add(1) < config.max_streams) return true;
-  --open_streams;
-  res.set_header("Retry-After", std::to_string(kRetryAfterSeconds));
-  send_error(res, 503, "too many open event streams and long polls (the limit is " +
-                           std::to_string(config.max_streams) + "); retry later");
-  return false;
-}
-
-bool status_only(const httplib::Request& req) {
-  if (!req.has_param("only")) return false;
-  const std::string value = req.get_param_value("only");
-  if (value != "status") {
-    throw ConfigError("only", "only must be \"status\" (the status and done events alone), got \"" +
-                                  value + "\"");
-  }
-  return true;
-}
-
-void serve_event_log(httplib::Response& res, std::shared_ptr<const void> owner, const EventLog& log,
-                     std::string name, std::uint64_t cursor, const ServerConfig& config,
-                     std::atomic<int>& open_streams, bool only_status) {
-  if (!take_stream_slot(res, config, open_streams)) return;
-  auto state = std::make_shared<StreamState>(std::move(owner), log, std::move(name), cursor,
-                                             open_streams);
-  state->last_write = std::chrono::steady_clock::now();
-  res.set_header("Cache-Control", "no-cache");
-  res.set_header("X-Accel-Buffering", "no");
-  const auto poll = config.stream_poll;
-  const auto keep_alive = config.keep_alive_interval;
-  const auto interval = config.event_interval;
-  // The provider returns at least every `poll` so that httplib can notice stop(); it writes
-  // whatever the log holds past this subscriber's cursor, at most once an `interval` (the
-  // `done` event at once): a write per event would wake this thread and the client hundreds
-  // of times a second, on the cores the run computes with.
-  res.set_chunked_content_provider(
-      "text/event-stream",
-      [state, poll, keep_alive, interval, only_status](std::size_t, httplib::DataSink& sink) {
-        auto batch = state->log.read_after(state->cursor, poll, state->last_events + interval);
-        const auto now = std::chrono::steady_clock::now();
-        // Filtered, a batch may hold nothing to send: the cursor moves past it all the same.
-        if (only_status) batch.text = status_events(batch.text);
-        if (batch.last_id > state->cursor) {
-          state->cursor = batch.last_id;
-          state->last_events = now;
-        }
-        if (!batch.text.empty()) {
-          if (!sink.write(batch.text.data(), batch.text.size())) return false;
-          state->last_write = now;
-        } else if (now - state->last_write >= keep_alive) {
-          if (!sink.write(kKeepAliveComment.data(), kKeepAliveComment.size())) return false;
-          state->last_write = now;
-        }
-        if (batch.finished) sink.done();
-        return true;
-      },
-      [state](bool success) {
-        spdlog::debug("{}: subscriber left at event {} ({})", state->name, state->cursor,
-                      success ? "stream complete" : "disconnected");
-      });
-}
 
 void send_json(httplib::Response& res, int status, const json& body) {
   res.status = status;
