@@ -17,6 +17,7 @@ add_library(cdnc_server
   src/routes_controllers.cpp
   src/routes_studies.cpp
   src/study_manager.cpp
+  src/run.cpp
   src/run_manager.cpp
   src/run_store_memory.cpp
   src/run_store_sqlite.cpp
