@@ -16,13 +16,13 @@
 #include <vector>
 
 #include "cdnc/config.hpp"
-#include "cdnc/prediction.hpp"
-#include "cdnc/robot.hpp"
-#include "cdnc/simulation.hpp"
-#include "cdnc/simd.hpp"
-#include "cdnc/mpc.hpp"
-#include "cdnc/tuning.hpp"
-#include "horizon_batch.hpp"  // white-box: the batch kernel alone
+#include "cdnc/plant/prediction.hpp"
+#include "cdnc/plant/robot.hpp"
+#include "cdnc/plant/simulation.hpp"
+#include "cdnc/kernels/simd.hpp"
+#include "cdnc/controllers/mpc.hpp"
+#include "cdnc/tuning/tuning.hpp"
+#include "kernels/horizon_batch.hpp"  // white-box: the batch kernel alone
 
 namespace {
 

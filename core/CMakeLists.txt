@@ -1,25 +1,25 @@
 add_library(cdnc_core
   src/config.cpp
-  src/reference.cpp
-  src/reference_steps.cpp
-  src/waypoints.cpp
-  src/feasibility.cpp
-  src/robot.cpp
-  src/prediction.cpp
-  src/horizon_batch.cpp
-  src/controller_kind.cpp
-  src/controller.cpp
-  src/cdnc_network.cpp
-  src/kanayama.cpp
-  src/ramsete.cpp
-  src/scorecard.cpp
-  src/simulation.cpp
-  src/sample_search.cpp
-  src/swarm.cpp
-  src/task_pool.cpp
-  src/tuning.cpp
-  src/study.cpp
-  src/mpc.cpp
+  src/reference/reference.cpp
+  src/reference/reference_steps.cpp
+  src/reference/waypoints.cpp
+  src/reference/feasibility.cpp
+  src/plant/robot.cpp
+  src/plant/prediction.cpp
+  src/kernels/horizon_batch.cpp
+  src/controllers/controller_kind.cpp
+  src/controllers/controller.cpp
+  src/controllers/cdnc_network.cpp
+  src/controllers/kanayama.cpp
+  src/controllers/ramsete.cpp
+  src/controllers/scorecard.cpp
+  src/plant/simulation.cpp
+  src/tuning/sample_search.cpp
+  src/tuning/swarm.cpp
+  src/tuning/task_pool.cpp
+  src/tuning/tuning.cpp
+  src/study/study.cpp
+  src/controllers/mpc.cpp
 )
 add_library(cdnc::core ALIAS cdnc_core)
 target_include_directories(cdnc_core PUBLIC include PRIVATE src)

@@ -27,7 +27,7 @@
 #include "cdnc/server/events.hpp"
 #include "cdnc/server/run_manager.hpp"
 #include "cdnc/server/server_config.hpp"
-#include "cdnc/study.hpp"
+#include "cdnc/study/study.hpp"
 #include "run_store.hpp"
 
 namespace cdnc::server {

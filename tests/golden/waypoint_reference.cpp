@@ -20,11 +20,11 @@
 #include <vector>
 
 #include "cdnc/config.hpp"
-#include "cdnc/feasibility.hpp"
-#include "cdnc/reference.hpp"
-#include "cdnc/reference_steps.hpp"
-#include "cdnc/simulation.hpp"
-#include "cdnc/waypoints.hpp"
+#include "cdnc/reference/feasibility.hpp"
+#include "cdnc/reference/reference.hpp"
+#include "cdnc/reference/reference_steps.hpp"
+#include "cdnc/plant/simulation.hpp"
+#include "cdnc/reference/waypoints.hpp"
 
 using nlohmann::json;
 using namespace cdnc;

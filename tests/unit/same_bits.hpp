@@ -4,7 +4,7 @@
 
 #include <cstring>
 
-#include "cdnc/tuning.hpp"
+#include "cdnc/tuning/tuning.hpp"
 
 namespace cdnc::testing {
 

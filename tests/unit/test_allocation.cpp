@@ -7,7 +7,7 @@
 #include <new>
 #include <vector>
 
-#include "cdnc/tuning.hpp"
+#include "cdnc/tuning/tuning.hpp"
 
 namespace {
 std::atomic<long> allocations{0};

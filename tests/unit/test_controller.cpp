@@ -2,8 +2,8 @@
 
 #include <cmath>
 
-#include "cdnc/controller.hpp"
-#include "cdnc/laws.hpp"
+#include "cdnc/controllers/controller.hpp"
+#include "cdnc/controllers/laws.hpp"
 
 using namespace cdnc;
 

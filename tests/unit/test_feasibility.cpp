@@ -4,10 +4,10 @@
 #include <string>
 #include <vector>
 
-#include "cdnc/feasibility.hpp"
-#include "cdnc/reference.hpp"
-#include "cdnc/reference_steps.hpp"
-#include "cdnc/waypoints.hpp"
+#include "cdnc/reference/feasibility.hpp"
+#include "cdnc/reference/reference.hpp"
+#include "cdnc/reference/reference_steps.hpp"
+#include "cdnc/reference/waypoints.hpp"
 
 using namespace cdnc;
 

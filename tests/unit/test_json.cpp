@@ -5,7 +5,7 @@
 #include <limits>
 
 #include "cdnc/io/json.hpp"
-#include "cdnc/reference_steps.hpp"
+#include "cdnc/reference/reference_steps.hpp"
 
 using namespace cdnc;
 using io::json;

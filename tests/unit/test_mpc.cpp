@@ -10,8 +10,8 @@
 #include <thread>
 #include <vector>
 
-#include "cdnc/controller.hpp"
-#include "cdnc/mpc.hpp"
+#include "cdnc/controllers/controller.hpp"
+#include "cdnc/controllers/mpc.hpp"
 
 using namespace cdnc;
 

@@ -7,10 +7,10 @@
 #include <stdexcept>
 #include <string>
 
-#include "cdnc/controller.hpp"
+#include "cdnc/controllers/controller.hpp"
 #include "cdnc/io/json.hpp"
-#include "cdnc/mpc.hpp"
-#include "cdnc/tuning.hpp"
+#include "cdnc/controllers/mpc.hpp"
+#include "cdnc/tuning/tuning.hpp"
 #include "same_bits.hpp"
 
 using namespace cdnc;

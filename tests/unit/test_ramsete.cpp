@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "cdnc/laws.hpp"
+#include "cdnc/controllers/laws.hpp"
 
 using namespace cdnc;
 

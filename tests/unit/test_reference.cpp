@@ -3,7 +3,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "cdnc/reference.hpp"
+#include "cdnc/reference/reference.hpp"
 
 using namespace cdnc;
 using std::numbers::pi;

@@ -2,8 +2,8 @@
 
 #include <cmath>
 
-#include "cdnc/prediction.hpp"
-#include "cdnc/robot.hpp"
+#include "cdnc/plant/prediction.hpp"
+#include "cdnc/plant/robot.hpp"
 
 using namespace cdnc;
 

@@ -3,8 +3,8 @@
 #include <cmath>
 #include <vector>
 
-#include "cdnc/scorecard.hpp"
-#include "cdnc/simulation.hpp"
+#include "cdnc/controllers/scorecard.hpp"
+#include "cdnc/plant/simulation.hpp"
 
 using namespace cdnc;
 

@@ -11,15 +11,15 @@
 #include <limits>
 #include <vector>
 
-#include "cdnc/prediction.hpp"
+#include "cdnc/plant/prediction.hpp"
 #include "cdnc/random.hpp"
-#include "cdnc/robot.hpp"
-#include "cdnc/simulation.hpp"
-#include "cdnc/swarm.hpp"
-#include "cdnc/simd.hpp"
-#include "cdnc/tuning.hpp"
-#include "horizon_batch.hpp"
-#include "lanes.hpp"
+#include "cdnc/plant/robot.hpp"
+#include "cdnc/plant/simulation.hpp"
+#include "cdnc/tuning/swarm.hpp"
+#include "cdnc/kernels/simd.hpp"
+#include "cdnc/tuning/tuning.hpp"
+#include "kernels/horizon_batch.hpp"
+#include "kernels/lanes.hpp"
 #include "same_bits.hpp"
 
 using namespace cdnc;

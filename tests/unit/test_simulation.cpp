@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "cdnc/simulation.hpp"
+#include "cdnc/plant/simulation.hpp"
 
 using namespace cdnc;
 

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <set>
 
-#include "cdnc/study.hpp"
+#include "cdnc/study/study.hpp"
 
 using namespace cdnc;
 

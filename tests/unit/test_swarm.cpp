@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-#include "cdnc/swarm.hpp"
+#include "cdnc/tuning/swarm.hpp"
 
 using namespace cdnc;
 

@@ -7,8 +7,8 @@
 #include <thread>
 #include <vector>
 
-#include "cdnc/task_pool.hpp"
-#include "cdnc/tuning.hpp"
+#include "cdnc/tuning/task_pool.hpp"
+#include "cdnc/tuning/tuning.hpp"
 
 using namespace cdnc;
 

@@ -6,7 +6,7 @@
 #include <thread>
 #include <vector>
 
-#include "cdnc/tuning.hpp"
+#include "cdnc/tuning/tuning.hpp"
 #include "same_bits.hpp"
 
 using namespace cdnc;

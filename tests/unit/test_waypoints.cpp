@@ -7,9 +7,9 @@
 #include <vector>
 
 #include "cdnc/config.hpp"
-#include "cdnc/reference.hpp"
-#include "cdnc/reference_steps.hpp"
-#include "cdnc/waypoints.hpp"
+#include "cdnc/reference/reference.hpp"
+#include "cdnc/reference/reference_steps.hpp"
+#include "cdnc/reference/waypoints.hpp"
 
 using namespace cdnc;
 using doctest::Approx;

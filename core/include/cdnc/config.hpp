@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "cdnc/controller_kind.hpp"
-#include "cdnc/waypoints.hpp"
-#include "cdnc/weights.hpp"
+#include "cdnc/controllers/controller_kind.hpp"
+#include "cdnc/reference/waypoints.hpp"
+#include "cdnc/controllers/weights.hpp"
 
 namespace cdnc {
 

@@ -10,8 +10,8 @@
 #include <vector>
 
 #include "cdnc/config.hpp"
-#include "cdnc/simulation.hpp"
-#include "cdnc/tuning.hpp"
+#include "cdnc/plant/simulation.hpp"
+#include "cdnc/tuning/tuning.hpp"
 
 namespace cdnc::io {
 

@@ -7,7 +7,7 @@
 #include <string_view>
 #include <vector>
 
-#include "cdnc/study.hpp"
+#include "cdnc/study/study.hpp"
 
 namespace cdnc::io {
 

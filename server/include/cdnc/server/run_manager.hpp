@@ -26,8 +26,8 @@
 #include "cdnc/server/batched_writer.hpp"
 #include "cdnc/server/events.hpp"
 #include "cdnc/server/server_config.hpp"
-#include "cdnc/task_pool.hpp"
-#include "cdnc/tuning.hpp"
+#include "cdnc/tuning/task_pool.hpp"
+#include "cdnc/tuning/tuning.hpp"
 
 namespace cdnc::server {
 
