@@ -1,10 +1,11 @@
 #include "cdnc/controllers/controller.hpp"
 
 #include "cdnc/controllers/laws.hpp"
+#include "controllers/law_lanes.hpp"
 
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
+#include <type_traits>
 
 namespace cdnc {
 
@@ -25,21 +26,18 @@ Torques saturate(Torques tau, double limit) {
   return {std::clamp(tau.right, -limit, limit), std::clamp(tau.left, -limit, limit)};
 }
 
-// The one place that picks the law. The baselines' gains end with k_v, k_ω of the inversion.
+// The law of controller.kind, through the one switch over the kind (laws::with_law).
 Torques requested_torques(const Config& config, const Weights& w, const ControlInput& in,
                           ControllerMemory& memory) {
-  switch (config.controller.kind) {
-    case ControllerKind::kanayama:
-      return dynamic_inversion(config.robot, w[3], w[4], kanayama_command(w, in), in.v, in.omega);
-    case ControllerKind::ramsete:
-      return dynamic_inversion(config.robot, w[2], w[3], ramsete_command(w, in), in.v, in.omega);
-    case ControllerKind::mpc:
-      // MPC is no law of the state: simulate() and tune() run it through cdnc/mpc.hpp.
-      throw std::logic_error("controller.kind mpc has no per-sample law (run it with simulate_mpc)");
-    case ControllerKind::cdnc:
-      break;
-  }
-  return cdnc_network(w, in.error, memory, config.controller.torque_limit);
+  return laws::with_law(config.controller.kind, [&](auto law) -> Torques {
+    using Law = decltype(law);
+    if constexpr (std::is_same_v<Law, laws::CdncLaw>) {
+      return cdnc_network(w, in.error, memory, config.controller.torque_limit);
+    } else {
+      const laws::LaneTorques<1> tau = laws::baseline_torques<Law, 1>(config.robot, w, laws::scalar_input(in));
+      return {tau.right[0], tau.left[0]};
+    }
+  });
 }
 
 Torques control(const Config& config, const Weights& w, const ControlInput& in,
@@ -47,16 +45,12 @@ Torques control(const Config& config, const Weights& w, const ControlInput& in,
   return saturate(requested_torques(config, w, in, memory), config.controller.torque_limit);
 }
 
-// BASELINES.md: the velocity loop's accelerations, then v̇ = (τ_r + τ_l)/(m r) and
-// ω̇ = L (τ_r − τ_l)/(2 r I) (MODEL.md) solved for the torques.
 Torques dynamic_inversion(const RobotParams& robot, double k_v, double k_omega,
                           VelocityCommand command, double v, double omega) {
-  const double a = k_v * (command.v - v);
-  const double alpha = k_omega * (command.omega - omega);
-  const double r = robot.wheel_radius;
-  const double linear = robot.mass * r * a;
-  const double angular = 2 * r * robot.inertia * alpha / robot.track_width;
-  return {(linear + angular) / 2, (linear - angular) / 2};
+  const laws::LaneTorques<1> tau = laws::dynamic_inversion<1>(
+      robot, k_v, k_omega, laws::Command<1>{laws::Real<1>{command.v}, laws::Real<1>{command.omega}},
+      laws::Real<1>{v}, laws::Real<1>{omega});
+  return {tau.right[0], tau.left[0]};
 }
 
 std::array<double, kCostTerms> cost_terms(const Reference& ref, int k, const TrackingError& e,

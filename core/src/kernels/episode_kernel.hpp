@@ -6,7 +6,6 @@
 
 #include <cstdint>
 #include <limits>
-#include <stdexcept>
 
 #include "cdnc/plant/simulation.hpp"
 #include "kernels/horizon_kernel.hpp"
@@ -36,12 +35,6 @@ CDNC_LANES_INLINE void episode_stream(const EpisodeProblem& pb, const HorizonBat
   const double h = config.sample_time / substeps;
   const PlantConstants plant(config.robot);
   const auto& cost_weights = config.tuning.cost_weights;
-  const bool network = config.controller.kind == ControllerKind::cdnc;
-  const double limit = config.controller.torque_limit;
-  // The lanes know the CDNC and the two baselines only; anything else would run as RAMSETE.
-  if (config.controller.kind == ControllerKind::mpc) {
-    throw std::logic_error("the batch kernels cannot run controller.kind mpc");
-  }
 
   const RobotState start = initial_state(config.initial_pose);
   const Heading heading = Heading::of(start.theta);
@@ -72,11 +65,9 @@ CDNC_LANES_INLINE void episode_stream(const EpisodeProblem& pb, const HorizonBat
     const Mask scored = a.live & (over | last);
     // The others go on to k + 1.
     Real right, left;
-    if (network) {
-      cdnc_torques<L>(a.w.data(), e, a.memory, limit, right, left);
-    } else {
-      baseline_torques<L>(config, ref, a.w.data(), a.sample, s, e, right, left);
-    }
+    laws::with_law(config.controller.kind, [&](auto law) {
+      lane_torques<L>(law, config, ref, a.w.data(), a.sample, s, e, a.memory, right, left);
+    });
     plant_sample<L>(plant, s, right, left, h, substeps, table, a.sample);
     const Mask advanced = a.live & ~scored;
     a.predicted -= advanced;

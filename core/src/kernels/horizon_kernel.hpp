@@ -11,12 +11,13 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
-#include <stdexcept>
+#include <type_traits>
 
 #include "cdnc/config.hpp"
 #include "cdnc/controllers/controller.hpp"
 #include "cdnc/plant/prediction.hpp"
 #include "cdnc/reference/reference.hpp"
+#include "controllers/law_lanes.hpp"
 #include "kernels/prediction_lanes.hpp"
 
 namespace cdnc::detail {
@@ -145,61 +146,31 @@ struct LaneMemory {
   lanes::Real<L> right, left;
 };
 
-//! cdnc_network (cdnc_network.cpp), eqs. 11–20, then the actuator limit; `w` holds weight d of
-//! every lane in w[d].
-template <int L>
-CDNC_LANES_INLINE void cdnc_torques(const lanes::Real<L>* w, const LaneError<L>& e, LaneMemory<L>& m,
-                                    double limit, lanes::Real<L>& right, lanes::Real<L>& left) {
-  using lanes::bipolar_sigmoid;
-  const LaneError<L>& p = m.error;
-  const auto o_x = bipolar_sigmoid<L>(e.x * w[0] + (e.x + p.x) * w[1] + (e.x - p.x) * w[2]);
-  const auto o_y = bipolar_sigmoid<L>(e.y * w[3] + (e.y + p.y) * w[4] + (e.y - p.y) * w[5]);
-  const auto o_theta =
-      bipolar_sigmoid<L>(e.theta * w[6] + (e.theta + p.theta) * w[7] + (e.theta - p.theta) * w[8]);
-  const auto net1 = o_x * w[9] + o_y * w[10] + o_theta * w[11];
-  const auto net2 = o_x * w[12] + o_y * w[13] + o_theta * w[14];
-  right = lanes::clamp<L>(net1 + w[15] * m.right, -limit, limit);
-  left = lanes::clamp<L>(net2 + w[16] * m.left, -limit, limit);
-  m = {e, right, left};
-}
-
-//! A baseline law (kanayama.cpp, ramsete.cpp) and the dynamic inversion (controller.cpp) in
-//! lanes, then the actuator limit, each lane at its own sample; `w` holds gain d of every lane
-//! in w[d]. The heading error's sin/cos are sincos_wrapped's, the rest the scalar arithmetic.
-template <int L>
-CDNC_LANES_INLINE void baseline_torques(const Config& config, const Reference& ref, const lanes::Real<L>* w,
-                                        const int* samples, const LaneState<L>& s, const LaneError<L>& e,
-                                        lanes::Real<L>& right, lanes::Real<L>& left) {
-  using Real = lanes::Real<L>;
-  Real v_ref, omega_ref;
-  for (int l = 0; l < L; ++l) {
-    v_ref[l] = ref.v[samples[l]];
-    omega_ref[l] = ref.omega[samples[l]];
-  }
-  Real sin, cos;
-  lanes::sincos_wrapped<L>(e.theta, sin, cos);
-  Real v_c, omega_c, k_v, k_omega;
-  if (config.controller.kind == ControllerKind::kanayama) {  // gains k_x k_y k_θ k_v k_ω
-    v_c = v_ref * cos + w[0] * e.x;
-    omega_c = omega_ref + v_ref * (w[1] * e.y + w[2] * sin);
-    k_v = w[3];
-    k_omega = w[4];
-  } else {  // ramsete: b ζ k_v k_ω
-    const Real& b = w[0];
-    const Real k = 2 * w[1] * lanes::sqrt<L>(omega_ref * omega_ref + b * v_ref * v_ref);
-    const Real sinc = e.theta == 0 ? lanes::broadcast<L>(1.0) : sin / e.theta;
-    v_c = v_ref * cos + k * e.x;
-    omega_c = omega_ref + k * e.theta + b * v_ref * sinc * e.y;
-    k_v = w[2];
-    k_omega = w[3];
-  }
-  const RobotParams& robot = config.robot;
-  const double r = robot.wheel_radius;
-  const Real linear = robot.mass * r * (k_v * (v_c - s.v));
-  const Real angular = 2 * r * robot.inertia * (k_omega * (omega_c - s.omega)) / robot.track_width;
+//! The law's torques for every lane (law_lanes.hpp), then the actuator limit, each lane at its
+//! own sample; `w` holds parameter d of every lane in w[d]. The CDNC also updates its memory.
+template <int L, class Law>
+CDNC_LANES_INLINE void lane_torques(Law, const Config& config, const Reference& ref, const lanes::Real<L>* w,
+                                    const int* samples, const LaneState<L>& s, const LaneError<L>& e,
+                                    LaneMemory<L>& m, lanes::Real<L>& right, lanes::Real<L>& left) {
   const double limit = config.controller.torque_limit;
-  right = lanes::clamp<L>((linear + angular) / 2, -limit, limit);
-  left = lanes::clamp<L>((linear - angular) / 2, -limit, limit);
+  const laws::Error<L> error{e.x, e.y, e.theta};
+  if constexpr (std::is_same_v<Law, laws::CdncLaw>) {
+    const laws::Error<L> previous{m.error.x, m.error.y, m.error.theta};
+    const laws::LaneTorques<L> tau = laws::CdncLaw::torques<L>(w, error, previous, m.right, m.left);
+    right = lanes::clamp<L>(tau.right, -limit, limit);
+    left = lanes::clamp<L>(tau.left, -limit, limit);
+    m = {e, right, left};  // the network remembers what the actuator applied
+  } else {
+    lanes::Real<L> v_ref, omega_ref;
+    for (int l = 0; l < L; ++l) {
+      v_ref[l] = ref.v[samples[l]];
+      omega_ref[l] = ref.omega[samples[l]];
+    }
+    const laws::Input<L> in{error, v_ref, omega_ref, s.v, s.omega};
+    const laws::LaneTorques<L> tau = laws::baseline_torques<Law, L>(config.robot, w, in);
+    right = lanes::clamp<L>(tau.right, -limit, limit);
+    left = lanes::clamp<L>(tau.left, -limit, limit);
+  }
 }
 
 //! Everything a lane carries for its particle.
@@ -297,13 +268,7 @@ CDNC_LANES_INLINE void horizon_lanes(const HorizonProblem& pb, Source& source, T
   const PredictionModel& model = *pb.model;
   const Reference& ref = *pb.reference;
   const int horizon = config.tuning.horizon;
-  const bool network = config.controller.kind == ControllerKind::cdnc;
-  const double limit = config.controller.torque_limit;
   const HorizonShaping& shaping = pb.shaping;
-  // The lanes know the CDNC and the two baselines only; anything else would run as RAMSETE.
-  if (config.controller.kind == ControllerKind::mpc) {
-    throw std::logic_error("the batch kernels cannot run controller.kind mpc");
-  }
 
   Lanes<L> a;
   bool any_live = false;
@@ -316,11 +281,9 @@ CDNC_LANES_INLINE void horizon_lanes(const HorizonProblem& pb, Source& source, T
       continue;
     }
     Real right, left;
-    if (network) {
-      cdnc_torques<L>(a.w.data(), a.error, a.memory, limit, right, left);
-    } else {
-      baseline_torques<L>(config, ref, a.w.data(), a.sample, a.state, a.error, right, left);
-    }
+    laws::with_law(config.controller.kind, [&](auto law) {
+      lane_torques<L>(law, config, ref, a.w.data(), a.sample, a.state, a.error, a.memory, right, left);
+    });
     advance<L>(model, a.state, right, left);
     a.predicted -= a.live;  // live lanes are all ones: −1
     for (int l = 0; l < L; ++l) a.sample[l] += a.live[l] != 0;  // idle lanes stay in range
