@@ -81,7 +81,7 @@ function referenceGroups(runs) {
     const key = JSON.stringify([c.trajectory, c.sample_time, c.robot?.wheel_radius, c.robot?.track_width, c.initial_pose]);
     const g = groups.get(key);
     if (!g) groups.set(key, { run, index, owner: run });   // owner: whose colour the reference takes
-    else if (run.length > g.run.length) g.run = run;
+    else if (run.sampleCount > g.run.sampleCount) g.run = run;
   });
   return [...groups.values()];
 }
@@ -103,7 +103,7 @@ function joinTables(tables) {
   return out;
 }
 
-const lengths = (runs) => runs.map((r) => r.length).join(',');
+const sampleCounts = (runs) => runs.map((r) => r.sampleCount).join(',');
 
 function logRange(u, min, max) {
   if (min == null || !Number.isFinite(min) || min <= 0) return [1e-3, 1];
@@ -288,9 +288,9 @@ function timeFigure(id) {
     return {
       axis: 'time',
       signature: `${id}|${series.map((s) => s.label).join('|')}`,
-      points: runs[0]?.length ?? 0,
-      comparePoints: runs[1]?.length ?? 0,
-      runPoints: lengths(runs),
+      points: runs[0]?.sampleCount ?? 0,
+      comparePoints: runs[1]?.sampleCount ?? 0,
+      runPoints: sampleCounts(runs),
       runs: runs.length,
       data: joinTables(tables),
       opts: {
@@ -313,7 +313,7 @@ function performanceFigure(modeLabel) {
     const drawn = runs.filter((r) => r.mode === mode);
     const xOf = (r) => (offline ? r.iter.iteration : r.cols.t);
     const yOf = (r) => positive(offline ? r.iter.best_mse : r.cols.cost);
-    const count = (r) => (offline ? r.iter.iteration.length : r.length);
+    const count = (r) => (offline ? r.iter.iteration.length : r.sampleCount);
     const label = offline ? 'best MSE' : 'cost c(k)';
     const series = [{ label: offline ? 'iteration' : 't [s]', value: (u, v) => fmt(v) }];
     if (runs.length <= 1) series.push(seriesOpts(label, COLOR.cost, { points: offline }));
@@ -436,8 +436,8 @@ function pathFigure() {
     // The current run's triangle last, on top.
     for (let i = shown.length - 1; i >= 0; i--) {
       const run = shown[i];
-      if (!run.length) continue;
-      const k = run.length - 1;
+      if (!run.sampleCount) continue;
+      const k = run.sampleCount - 1;
       drawPose(u, run.cols.x[k], run.cols.y[k], run.cols.theta[k], shown.length > 1 ? runColor(run, i) : COLOR.actual, i === 0 ? 11 : 9);
     }
   };
@@ -482,9 +482,9 @@ function pathFigure() {
     } else editBounds = null;
     return {
       signature: `4a|${series.map((s) => s.label).join('|')}`,
-      points: runs[0]?.length ?? 0,
-      comparePoints: runs[1]?.length ?? 0,
-      runPoints: lengths(runs),
+      points: runs[0]?.sampleCount ?? 0,
+      comparePoints: runs[1]?.sampleCount ?? 0,
+      runPoints: sampleCounts(runs),
       runs: runs.length,
       data,
       resetScales: false,

@@ -98,15 +98,15 @@ function renderRunPanel() {
   const offline = run?.mode === 'offline';
   const iterations = run?.config?.pso?.iterations ?? 0;
   const tuned = offline ? Math.min(1, run.status === 'done' ? 1 : run.iter.iteration.length / Math.max(1, iterations)) : 0;
-  const played = run ? (run.status === 'done' ? 1 : Math.min(1, run.length / Math.max(1, run.expected))) : 0;
+  const played = run ? (run.status === 'done' ? 1 : Math.min(1, run.sampleCount / Math.max(1, run.expected))) : 0;
   el.progress.value = !run ? 0 : offline ? tuned : run.displayProgress();
   el.progressLabel.textContent = !run ? 'progress' : offline
     ? `tuning ${Math.round(tuned * 100)} % · ${run.iter.iteration.length}/${iterations} PSO iterations`
-    : `tuning and playback ${Math.round(run.displayProgress() * 100)} % · ${run.length}/${run.expected} samples`;
+    : `tuning and playback ${Math.round(run.displayProgress() * 100)} % · ${run.sampleCount}/${run.expected} samples`;
   el.playback.hidden = !offline;
   el.playbackLabel.hidden = !offline;
   el.playback.value = played;
-  el.playbackLabel.textContent = offline ? `playback ${Math.round(played * 100)} % · ${run.length}/${run.expected} samples` : '';
+  el.playbackLabel.textContent = offline ? `playback ${Math.round(played * 100)} % · ${run.sampleCount}/${run.expected} samples` : '';
   el.mse.textContent = run && Number.isFinite(run.mse) ? run.mse.toPrecision(4) : '–';
   if (run) {
     const parts = [run.mode === 'offline' ? 'tuned offline' : 'tuned online'];

@@ -38,7 +38,7 @@ export function wrap(a) {
 }
 
 //! Number of samples of a run: N = round(duration / Ts).
-export function sampleCount(config) {
+export function plannedSampleCount(config) {
   return Math.round(config.trajectory.duration / config.sample_time);
 }
 
@@ -47,7 +47,7 @@ export function desiredPath(config) {
   const p = pathFunction(config.trajectory);
   const xs = [], ys = [];
   if (!p) return { x: xs, y: ys };
-  const n = Math.min(sampleCount(config), 1_000_000), Ts = config.sample_time;   // a typo must not hang the page
+  const n = Math.min(plannedSampleCount(config), 1_000_000), Ts = config.sample_time;   // a typo must not hang the page
   for (let k = 0; k < n; k++) {
     const [x, y] = p(k * Ts);
     xs.push(x); ys.push(y);

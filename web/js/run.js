@@ -2,7 +2,7 @@
 // column, as uPlot wants them), the derived reference columns, the offline iterations, and the
 // event cursor that makes a resumed stream neither duplicate nor lose events.
 
-import { desiredPath, referenceAt, sampleCount } from './reference.js';
+import { desiredPath, plannedSampleCount, referenceAt } from './reference.js';
 
 export const COLUMNS = ['t', 'x', 'y', 'theta', 'v', 'omega', 'wheel_right', 'wheel_left', 'tau_right',
   'tau_left', 'x_ref', 'y_ref', 'theta_ref', 'e_x', 'e_y', 'e_theta', 'cost'];
@@ -50,7 +50,7 @@ export class Run {
     // t [s] ascending, path [[x, y] [m] × horizon].
     this.plans = { t: [], path: [], objective: [] };
     this.desired = desiredPath(config);
-    this.expected = sampleCount(config);
+    this.expected = plannedSampleCount(config);   // samples the run will have: N = round(duration / Ts)
     this.lastEventId = 0;      // highest event id applied; events at or below it are replays
     this.gaps = 0;             // ids skipped by the server (should stay 0)
     this.duplicates = 0;       // events dropped because already applied
@@ -67,7 +67,11 @@ export class Run {
   }
 
   get mode() { return this.config?.tuning?.mode ?? 'online'; }
-  get length() { return this.cols.t.length; }
+  //! Samples received so far.
+  get sampleCount() { return this.cols.t.length; }
+  //! The same number under its old name: the browser tests and the console read
+  //! `window.cdnc.current.length`; the page's own code says `sampleCount`.
+  get length() { return this.sampleCount; }
   get finished() { return TERMINAL.has(this.status); }
 
   //! Takes what GET /api/runs/{id} (or a runs-list entry) says about the run. With
@@ -188,7 +192,7 @@ export class Run {
   //! Fraction done for the progress bar: the server's figure, or samples received when larger.
   displayProgress() {
     if (this.status === 'done') return 1;
-    const bySamples = this.mode === 'online' && this.expected > 0 ? this.length / this.expected : 0;
+    const bySamples = this.mode === 'online' && this.expected > 0 ? this.sampleCount / this.expected : 0;
     return Math.max(this.progress || 0, Math.min(1, bySamples));
   }
 }
