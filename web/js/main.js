@@ -7,7 +7,8 @@
 // of one compare group; "overlay" in the past-runs list adds any run.
 
 import * as api from './api.js';
-import { Figures, MAX_RUNS, runColor } from './figures.js';
+import { Figures } from './figures/figures.js';
+import { MAX_RUNS, runColor } from './figures/colors.js';
 import { SettingsForm } from './form.js';
 import { Run, failureNote } from './run.js';
 import { Inspector } from './inspect.js';

@@ -2,7 +2,7 @@
 // value of each row marked, and the same table as CSV. It only displays the `metrics` the server
 // computed (a run's scorecard is null until it is done); nothing is recomputed here.
 
-import { runColor, runName } from './figures.js';
+import { runColor, runName } from './figures/colors.js';
 import { failureNote } from './run.js';
 
 //! The metrics, in the server's order (spec: BASELINES.md); lower is better for every one of them.
