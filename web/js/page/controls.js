@@ -1,0 +1,80 @@
+// The run panel's buttons: Start (POST /api/runs with the form's settings), Compare controllers
+// (POST /api/compare: one run per controller kind) and Stop (DELETE the shown runs this page owns).
+
+import * as api from '../api.js';
+import { el } from './dom.js';
+import { reportError } from './errors.js';
+import { refreshRuns } from './past-runs.js';
+import { loadRun, show } from './runs.js';
+import { requestDraw } from './scheduler.js';
+import { current, shownActive, state } from './state.js';
+
+//! A button about to be disabled loses the focus to the page: hand it to Stop once that is enabled.
+function keepFocusOnStop(button) {
+  if (document.activeElement !== button) return () => {};
+  return () => { if (!el.stop.disabled && (document.activeElement === document.body || document.activeElement === button)) el.stop.focus(); };
+}
+
+//! Wires the buttons to the settings form `settings`; `render` redraws the run panel at once.
+export function mountControls(settings, render) {
+  async function start(e) {
+    e.preventDefault();
+    const body = settings.body();
+    if (!body) return;
+    const refocus = keepFocusOnStop(el.start);
+    el.start.disabled = true;
+    try {
+      const created = await api.startRun(body);
+      const previous = current();
+      const run = await loadRun(created.id);
+      state.started.add(run);
+      show(run, previous && el.overlayPrevious.checked ? [previous] : []);
+      refreshRuns();
+    } catch (err) {
+      reportError('could not reach the server', err);
+    } finally {
+      render();
+      refocus();
+    }
+  }
+
+  // The form's settings but no kind or box: each kind tunes in its own default box.
+  async function compare() {
+    const body = settings.compareBody();
+    if (!body) return;
+    const refocus = keepFocusOnStop(el.compare);
+    el.compare.disabled = true;
+    el.start.disabled = true;
+    try {
+      const created = await api.startCompare(body);
+      const runs = await Promise.all(created.runs.map((id) => loadRun(String(id))));
+      for (const run of runs) state.started.add(run);
+      show(runs[0], runs.slice(1));
+      refreshRuns();
+    } catch (err) {
+      reportError('could not start the comparison', err);
+    } finally {
+      render();
+      refocus();
+    }
+  }
+
+  async function stop() {
+    const targets = shownActive();
+    if (!targets.length) return;
+    el.stop.disabled = true;
+    await Promise.all(targets.map(async (run) => {
+      try {
+        const res = await api.cancelRun(run.id);
+        if (res?.status && !run.finished) run.status = res.status;
+      } catch (err) {
+        reportError(`stop of run ${run.id} failed`, err);
+      }
+    }));
+    requestDraw();
+  }
+
+  el.form.addEventListener('submit', start);
+  el.compare.addEventListener('click', compare);
+  el.stop.addEventListener('click', stop);
+}
