@@ -24,7 +24,7 @@ async function request(method, path, body) {
   const res = await fetch(path, init);
   const text = await res.text();
   let json = null;
-  try { json = text ? JSON.parse(text) : null; } catch { json = { error: text.slice(0, 200) }; }
+  try { json = text ? JSON.parse(text) : null; } catch { json = { error: text.slice(0, 200) }; }   // not JSON (a proxy's page): its text is the error
   if (res.status === 401) showSignIn(json?.error);
   if (!res.ok) throw new ApiError(res.status, json);
   return json;

@@ -9,6 +9,7 @@
 // knots), since a moved point's time is no longer the one written.
 
 import * as api from './api.js';
+import { downloadBlob } from './page/downloads.js';
 
 //! How near (CSS px) a press must be to a point to pick it rather than append a new one.
 const PICK_PX = 9;
@@ -93,7 +94,7 @@ export class PathEditor {
   //! The list of example routes (GET /examples/paths/index.json; none from a server without them).
   async loadExamples() {
     let list = [];
-    try { list = (await (await fetch('/examples/paths/index.json')).json()).paths ?? []; } catch { /* none */ }
+    try { list = (await (await fetch('/examples/paths/index.json')).json()).paths ?? []; } catch { /* A server without examples/ offers none: the list stays empty. */ }
     this.examples.replaceChildren(new Option('choose…', ''), ...list.map((p) => {
       const o = new Option(p.name.replace(/\.csv$/, ''), p.url);
       o.title = p.title ?? '';
@@ -127,14 +128,7 @@ export class PathEditor {
   }
 
   download() {
-    const url = URL.createObjectURL(new Blob([toCsv(this.points, this.times)], { type: 'text/csv' }));
-    const a = document.createElement('a');
-    a.href = url;
-    a.download = 'cdnc-path.csv';
-    document.body.append(a);
-    a.click();
-    a.remove();
-    setTimeout(() => URL.revokeObjectURL(url), 10000);
+    downloadBlob(new Blob([toCsv(this.points, this.times)], { type: 'text/csv' }), 'cdnc-path.csv');
   }
 
   showError(message) { this.error.textContent = message; }

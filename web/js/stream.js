@@ -43,7 +43,11 @@ export class RunStream {
 
   handle(type, e) {
     let data;
-    try { data = JSON.parse(e.data); } catch { return; }
+    try {
+      data = JSON.parse(e.data);
+    } catch {
+      return;   // The server sends JSON only: an event that is not has nothing to apply.
+    }
     const id = Number.parseInt(e.lastEventId, 10);
     if (!this.run.apply(id, type, data)) return;
     if (type === 'done') this.close();

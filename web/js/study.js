@@ -172,7 +172,7 @@ export class StudyView {
       const runs = (await api.listRuns()).runs ?? [];
       const last = runs.find((r) => r.status === 'done' && (r.kind ?? 'cdnc') === kind);
       if (last) source = await api.getRun(last.id);
-    } catch { /* no runs: a baseline takes its textbook gains */ }
+    } catch { /* Without the runs list there is no run to start from: a baseline takes its textbook gains. */ }
     const mode = source?.config?.tuning?.mode;
     const tune = mode === 'online' || (!source && kind === 'cdnc');
     if (tune) {
@@ -245,7 +245,7 @@ export class StudyView {
         // The configuration the server uses (a partial base merged over the defaults).
         const detail = await api.getStudy(this.id);
         this.reference = desiredPath(detail.base);
-      } catch { /* keep the form's path */ }
+      } catch { /* Without the server's merged configuration the form's path stands in as the reference. */ }
       this.follow();
     } catch (err) {
       // Every invalid field, one a line.
@@ -297,7 +297,7 @@ export class StudyView {
   }
 
   async finish() {
-    try { this.summary = (await api.getStudy(this.id)).summary; } catch { /* dropped */ }
+    try { this.summary = (await api.getStudy(this.id)).summary; } catch { /* A study dropped from the server's history has no summary to show. */ }
     this.requestDraw();
   }
 
