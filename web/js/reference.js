@@ -9,6 +9,14 @@
 // the path formula, which MODEL.md says also holds past the end of the run. Every sample's reference
 // is then known the moment it arrives, the last one included. The browser test checks the result
 // against the server: with these references eq. 21 reproduces each row's `cost`.
+//
+// The server's reference (POST /api/paths/preview, v_ref, omega_ref and the wheel columns) is not
+// used for these kinds: the preview before a run is drawn as the form is typed in, and each
+// sample's reference as the sample arrives, neither waiting for an answer; a form with an invalid
+// field would also log a refused request at every key. The sample events do not carry the
+// columns. So the rules here are core's (core/src/reference.cpp, reference_steps.cpp), and the
+// browser test holds the two together. Waypoint routes have no formula here: their path is the
+// server's (page/runs.js, paths.js).
 
 const PI = Math.PI;
 
@@ -30,11 +38,15 @@ export function pathFunction(trajectory) {
   return null;
 }
 
-//! Wraps an angle into (−π, π].
-export function wrap(a) {
-  let w = a - 2 * PI * Math.floor((a + PI) / (2 * PI));
-  if (w <= -PI) w += 2 * PI;
-  return w;
+//! std::round's rule, halves away from zero (Math.round takes halves up), so that a heading
+//! exactly half a turn away unwraps the way core's does.
+const roundHalfAway = (x) => Math.sign(x) * Math.round(Math.abs(x));
+
+//! The heading `raw` moved by whole turns to within half a turn of `previous`: core's rule for
+//! θ_r along k (unwrapped_headings in core/src/reference_steps.cpp), so that θ_r(k+1) here is the
+//! value the server would stream for sample k+1.
+export function unwrapNear(raw, previous) {
+  return raw + 2 * PI * roundHalfAway((previous - raw) / (2 * PI));
 }
 
 //! Number of samples of a run: N = round(duration / Ts).
@@ -64,7 +76,7 @@ export function referenceAt(config, row, next) {
   if (p) {
     [x1, y1] = p(row.t + Ts);
     const [x2, y2] = p(row.t + 2 * Ts);
-    th1 = row.theta_ref + wrap(Math.atan2(y2 - y1, x2 - x1) - row.theta_ref);  // unwrapped along k
+    th1 = unwrapNear(Math.atan2(y2 - y1, x2 - x1), row.theta_ref);   // eq. 26, unwrapped along k
   } else if (next) {
     x1 = next.x_ref; y1 = next.y_ref; th1 = next.theta_ref;
   } else {
