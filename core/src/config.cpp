@@ -15,6 +15,28 @@ std::string indexed(const std::string& field, int index) {
   return field + "[" + std::to_string(index) + "]";
 }
 
+// The bounds validation sets on each field. They keep a run finite and its numbers meaningful
+// (a robot of 10⁷ kg is a typo, not a robot); none is a limit of the model itself. The caps on
+// a whole run's work (kMaxSamples, kMaxSimulationSubsteps, kMaxTuningSubsteps) are public, in
+// config.hpp.
+constexpr double kMaxQuantity = 1e6;      ///< any positive quantity without a bound of its own
+constexpr double kMaxExtent = 1e4;        ///< path radius and amplitude [m], wheel speed [rad/s], disturbance frequency [rad/s]
+constexpr double kMaxInitialHeading = 1e3;  ///< |initial_pose.theta| [rad]
+constexpr double kMaxWheelRadius = 10.0;  ///< [m]
+constexpr double kMaxTrackWidth = 100.0;  ///< [m]
+constexpr double kMaxSampleTime = 60.0;   ///< [s]
+constexpr double kMaxDisturbanceAmplitude = 100.0;
+constexpr int kMaxSubsteps = 1000;        ///< RK4 substeps a sample
+constexpr int kMaxParticles = 1000;
+constexpr int kMaxIterations = 10000;     ///< PSO iterations
+constexpr int kMaxWarmupIterations = 100000;
+constexpr int kMaxHorizon = 1000;         ///< samples predicted online, and MPC's horizon
+constexpr int kMaxSolverIterations = 1000;  ///< MPC's iterations a sample
+constexpr double kMaxPsoInertia = 2.0;
+constexpr double kMaxPsoAcceleration = 10.0;  ///< c1 and c2
+constexpr double kMaxVelocityClamp = 10.0;    ///< a fraction of the box's width
+constexpr double kParameterBox = 1e3;         ///< |pso.lower|, |pso.upper| of the kinds without a box of their own
+
 //! Collects every rule a configuration breaks, so that one answer names them all. A field is
 //! reported once: its first broken rule.
 class Checks {
@@ -71,7 +93,7 @@ void check_mpc(Checks& check, const MpcSettings& m) {
     check.fail("controller.mpc.discount",
                "controller.mpc.discount must be greater than 0 and at most 1, got " + format(m.discount));
   }
-  check.int_between("controller.mpc.max_iterations", m.max_iterations, 1, 1000);
+  check.int_between("controller.mpc.max_iterations", m.max_iterations, 1, kMaxSolverIterations);
   if (!(m.tolerance >= 0 && m.tolerance < 1)) {
     check.fail("controller.mpc.tolerance",
                "controller.mpc.tolerance must be at least 0 and below 1, got " + format(m.tolerance));
@@ -104,11 +126,11 @@ double tuning_work(const Config& config) {
 std::vector<FieldError> validation_errors(const Config& c) {
   Checks check;
   const RobotParams& r = c.robot;
-  check.positive_at_most("robot.wheel_radius", r.wheel_radius, 10.0);
-  check.positive_at_most("robot.track_width", r.track_width, 100.0);
-  check.positive_at_most("robot.mass", r.mass, 1e6);
-  check.positive_at_most("robot.inertia", r.inertia, 1e6);
-  check.positive_at_most("robot.max_wheel_speed", r.max_wheel_speed, 1e4);
+  check.positive_at_most("robot.wheel_radius", r.wheel_radius, kMaxWheelRadius);
+  check.positive_at_most("robot.track_width", r.track_width, kMaxTrackWidth);
+  check.positive_at_most("robot.mass", r.mass, kMaxQuantity);
+  check.positive_at_most("robot.inertia", r.inertia, kMaxQuantity);
+  check.positive_at_most("robot.max_wheel_speed", r.max_wheel_speed, kMaxExtent);
 
   const TrajectoryParams& p = c.trajectory;
   const bool waypoints = p.kind == TrajectoryKind::waypoints;
@@ -129,15 +151,15 @@ std::vector<FieldError> validation_errors(const Config& c) {
       path_ok = false;
     }
   }
-  check.positive_at_most("trajectory.radius", p.radius, 1e4);
-  check.positive_at_most("trajectory.amplitude", p.amplitude, 1e4);
-  check.positive_at_most("trajectory.period", p.period, 1e6);
+  check.positive_at_most("trajectory.radius", p.radius, kMaxExtent);
+  check.positive_at_most("trajectory.amplitude", p.amplitude, kMaxExtent);
+  check.positive_at_most("trajectory.period", p.period, kMaxQuantity);
   // An invalid path's default duration (its last knot) is no number of the user's: not reported.
   const bool duration_ok = (!path_ok && !(p.duration > 0)) ? false
-                                                           : check.positive_at_most("trajectory.duration", p.duration, 1e6);
+                                                           : check.positive_at_most("trajectory.duration", p.duration, kMaxQuantity);
 
-  const bool sample_time_ok = check.positive_at_most("sample_time", c.sample_time, 60.0);
-  check.int_between("substeps", c.substeps, 1, 1000);
+  const bool sample_time_ok = check.positive_at_most("sample_time", c.sample_time, kMaxSampleTime);
+  check.int_between("substeps", c.substeps, 1, kMaxSubsteps);
   const double samples = std::round(p.duration / c.sample_time);
   if (!duration_ok || !sample_time_ok) {
     // The sample count follows from two numbers already reported.
@@ -149,21 +171,21 @@ std::vector<FieldError> validation_errors(const Config& c) {
                                ", got " + format(samples * c.substeps));
   }
 
-  check.between("initial_pose.x", c.initial_pose.x, -1e6, 1e6);
-  check.between("initial_pose.y", c.initial_pose.y, -1e6, 1e6);
-  check.between("initial_pose.theta", c.initial_pose.theta, -1e3, 1e3);
-  check.between("disturbance.amplitude", c.disturbance.amplitude, -100.0, 100.0);
-  check.between("disturbance.frequency", c.disturbance.frequency, -1e4, 1e4);
-  check.positive_at_most("controller.torque_limit", c.controller.torque_limit, 1e6);
+  check.between("initial_pose.x", c.initial_pose.x, -kMaxQuantity, kMaxQuantity);
+  check.between("initial_pose.y", c.initial_pose.y, -kMaxQuantity, kMaxQuantity);
+  check.between("initial_pose.theta", c.initial_pose.theta, -kMaxInitialHeading, kMaxInitialHeading);
+  check.between("disturbance.amplitude", c.disturbance.amplitude, -kMaxDisturbanceAmplitude, kMaxDisturbanceAmplitude);
+  check.between("disturbance.frequency", c.disturbance.frequency, -kMaxExtent, kMaxExtent);
+  check.positive_at_most("controller.torque_limit", c.controller.torque_limit, kMaxQuantity);
   check_mpc(check, c.controller.mpc);
 
   const PsoParams& s = c.pso;
-  check.int_between("pso.particles", s.particles, 1, 1000);
-  check.int_between("pso.iterations", s.iterations, 1, 10000);
-  check.between("pso.inertia", s.inertia, 0.0, 2.0);
-  check.between("pso.c1", s.c1, 0.0, 10.0);
-  check.between("pso.c2", s.c2, 0.0, 10.0);
-  check.positive_at_most("pso.velocity_clamp", s.velocity_clamp, 10.0);
+  check.int_between("pso.particles", s.particles, 1, kMaxParticles);
+  check.int_between("pso.iterations", s.iterations, 1, kMaxIterations);
+  check.between("pso.inertia", s.inertia, 0.0, kMaxPsoInertia);
+  check.between("pso.c1", s.c1, 0.0, kMaxPsoAcceleration);
+  check.between("pso.c2", s.c2, 0.0, kMaxPsoAcceleration);
+  check.positive_at_most("pso.velocity_clamp", s.velocity_clamp, kMaxVelocityClamp);
   const ControllerInfo& info = controller_info(c.controller.kind);
   const int count = parameter_count(c.controller.kind);
   for (const auto* bound : {"pso.lower", "pso.upper"}) {
@@ -181,7 +203,7 @@ std::vector<FieldError> validation_errors(const Config& c) {
     const std::string lower = indexed("pso.lower", i), upper = indexed("pso.upper", i);
     // MPC's weights have a box of their own (BASELINES.md): PSO must not search outside it.
     const bool own_box = c.controller.kind == ControllerKind::mpc;
-    const double lo = own_box ? info.lower[i] : -1e3, hi = own_box ? info.upper[i] : 1e3;
+    const double lo = own_box ? info.lower[i] : -kParameterBox, hi = own_box ? info.upper[i] : kParameterBox;
     const bool lower_ok = check.between(lower, s.lower[i], lo, hi, name + "'s lower bound (" + lower + ")");
     const bool upper_ok = check.between(upper, s.upper[i], lo, hi, name + "'s upper bound (" + upper + ")");
     if (lower_ok && upper_ok && s.lower[i] > s.upper[i]) {
@@ -191,18 +213,18 @@ std::vector<FieldError> validation_errors(const Config& c) {
   }
 
   const TuningParams& t = c.tuning;
-  check.int_between("tuning.horizon", t.horizon, 1, 1000);
-  check.int_between("tuning.warmup_iterations", t.warmup_iterations, 1, 100000);
-  check.between("tuning.terminal_weight", t.terminal_weight, 0.0, 1e6);
+  check.int_between("tuning.horizon", t.horizon, 1, kMaxHorizon);
+  check.int_between("tuning.warmup_iterations", t.warmup_iterations, 1, kMaxWarmupIterations);
+  check.between("tuning.terminal_weight", t.terminal_weight, 0.0, kMaxQuantity);
   check.positive_at_most("tuning.discount", t.discount, 1.0);
-  check.positive_at_most("tuning.first_weight", t.first_weight, 1e6);
+  check.positive_at_most("tuning.first_weight", t.first_weight, kMaxQuantity);
   for (int i = 0; i < kCostTerms; ++i) {
-    check.between(indexed("tuning.horizon_cost_weights", i), t.horizon_cost_weights[i], 0.0, 1e6);
+    check.between(indexed("tuning.horizon_cost_weights", i), t.horizon_cost_weights[i], 0.0, kMaxQuantity);
   }
   for (int i = 0; i < kCostTerms; ++i) {
-    check.between(indexed("tuning.cost_weights", i), t.cost_weights[i], 0.0, 1e6);
+    check.between(indexed("tuning.cost_weights", i), t.cost_weights[i], 0.0, kMaxQuantity);
   }
-  check.between("scorecard.settle_time", c.scorecard.settle_time, 0.0, 1e6);
+  check.between("scorecard.settle_time", c.scorecard.settle_time, 0.0, kMaxQuantity);
   return check.take();
 }
 

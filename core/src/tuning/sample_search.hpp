@@ -1,15 +1,19 @@
 #pragma once
-// One sample of online tuning's search (README, "Tuning"): every personal best scored afresh,
-// then a number of PSO iterations (eqs. 22–23), each preceded by a rescatter where a fresh
-// round starts. It runs as one fork of the pool for the whole sample instead of one an
-// iteration: the threads' lanes claim particles from it, each thread from its own share first.
-// A particle moves on the thread that claims it, and its personal best is updated when it
-// reports; whichever report completes an iteration updates the global best, rescatters where a
-// round starts, and opens the next iteration. A thread whose lanes all wait for an iteration's
-// last particles draws the next iteration's random numbers meanwhile. The result is the same
-// as moving, scoring and updating the whole swarm iteration after iteration: the draws come
-// from the one generator in the same order, every move sees the bests of the iteration before,
-// and a particle's best is nobody else's business until the iteration is complete.
+// One sample of online tuning's search (docs/tuning.md):
+// - Every personal best is scored afresh, then come the PSO iterations (eqs. 22–23), each
+//   preceded by a rescatter where a fresh round starts.
+// - The whole sample is one fork of the pool, not one fork an iteration. The threads' lanes
+//   claim particles from the search, each thread from its own share first.
+// - A particle moves on the thread that claims it, and its personal best is updated when it
+//   reports. Whichever report completes an iteration updates the global best, rescatters where
+//   a round starts, and opens the next iteration.
+// - A thread whose lanes all wait for an iteration's last particles draws the next iteration's
+//   random numbers meanwhile.
+// - The result is the same as moving, scoring and updating the whole swarm one iteration after
+//   another: the draws come from the one generator in the same order, every move sees the
+//   bests of the iteration before, and no other particle reads a particle's best before the
+//   iteration is complete.
+#include "cdnc/tuning/tuning.hpp"
 
 #include <atomic>
 #include <cstdint>
@@ -61,7 +65,7 @@ class SampleSearch final : public ParticleQueue {
   //! columns mostly stay in one core's cache from one iteration to the next; then it takes
   //! what is left of the others'. A share's phase and its next particle are one word, so
   //! that a claim can never pair a particle with a stale phase.
-  static constexpr int kMaxStreams = 16;
+  static constexpr int kMaxStreams = kMaxSearchThreads;
   struct alignas(64) Share {
     std::atomic<std::uint64_t> word{0};
     int begin = 0, end = 0;

@@ -33,7 +33,7 @@ bool cancelled(const TuningOptions& options) {
   return options.cancel != nullptr && options.cancel->load(std::memory_order_relaxed);
 }
 
-//! Threads asked for (0: one a hardware thread), at most `useful`.
+//! The threads asked for (0 means one per hardware thread), at most `useful`.
 int thread_count(const TuningOptions& options, int useful) {
   int threads = options.threads > 0 ? options.threads
                                     : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
@@ -71,9 +71,9 @@ struct PoolChoice {
   std::optional<TaskPool::Lease> lease;
 };
 
-//! One offline PSO iteration: the draws and the moves on this thread (a few hundred
-//! operations), then score() fills fitness[p] for every particle's new position, its personal
-//! best the bound, and each particle is offered its score in order.
+//! One offline PSO iteration. The draws and the moves run on this thread (a few hundred
+//! operations). Then score() fills fitness[p] for every particle's new position, with the
+//! particle's personal best as its bound, and each particle is offered its score in order.
 template <class Score>
 void iterate(Swarm& swarm, const PsoParams& pso, Random& random, std::vector<double>& draws,
              std::vector<double>& fitness, Score&& score) {
@@ -84,9 +84,9 @@ void iterate(Swarm& swarm, const PsoParams& pso, Random& random, std::vector<dou
   update_bests(swarm, fitness);  // score() made NaN comparable
 }
 
-//! Fitness of the particles in the columns of `weights` (bounds: null or one a particle) by a batch kernel,
-//! evaluate(batch, advances): one stream of lanes a thread, each claiming the next particle
-//! as a lane frees up. A particle's fitness depends only on its weights and bound, never on
+//! The fitness of the particles in the columns of `weights` by a batch kernel,
+//! evaluate(batch, advances). `bounds` is null or holds one bound per particle. Each thread
+//! runs one stream of lanes, and a lane claims the next particle as soon as it frees up. A particle's fitness depends only on its weights and bound, never on
 //! which lane or thread scored it. `advances` needs a slot for each of the pool's threads.
 template <class Evaluate>
 void score(TaskPool& pool, SimdPath simd, const Swarm::Matrix& weights, const double* bounds,
@@ -134,7 +134,7 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
   auto run_episodes = [&](const detail::HorizonBatch& batch, std::uint64_t& advanced) {
     detail::evaluate_episodes(simd, problem, batch, advanced);
   };
-  // Samples advanced by the episodes, a slot a thread (no data race).
+  // The samples the episodes advanced, in one slot per thread so that no two threads share one.
   std::vector<std::uint64_t> advances(static_cast<std::size_t>(pool.threads()), 0);
   score(pool, simd, swarm.position, nullptr, fitness, advances, run_episodes);
   update_bests(swarm, fitness);
@@ -351,7 +351,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
   detail::SampleSearch search(swarm, pso, random);
   const detail::HorizonShaping shaped = detail::HorizonShaping::of(config.tuning);
   const SimdPath simd = supported_simd(options.simd);
-  // A slot a thread of the search (their count caps it).
+  // One slot per thread of the search (their count caps the threads).
   std::vector<std::uint64_t> advances(static_cast<std::size_t>(std::min(useful, pool.threads())), 0);
 
   TuningResult result;

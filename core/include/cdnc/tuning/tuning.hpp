@@ -59,8 +59,14 @@ struct TuningObserver {
 
 class TaskPool;
 
+//! The threads one online search scores its swarm on at most, whatever `threads` or the pool
+//! offer: each needs a share of the particles, and 16 shares of a 20-particle swarm already
+//! hold one or two particles each. A larger pool still serves several runs at once.
+inline constexpr int kMaxSearchThreads = 16;
+
 struct TuningOptions {
-  int threads = 0; ///< particle-evaluation threads; 0 = one per hardware core (without `pool`)
+  int threads = 0; ///< particle-evaluation threads; 0 = one per hardware core (without `pool`);
+                  ///< an online search uses at most kMaxSearchThreads of them
   TaskPool* pool = nullptr; ///< shared evaluation threads (e.g. of a server); null = a pool of
                             ///< `threads` for this run alone
   const std::atomic<bool>* cancel = nullptr; ///< checked between iterations and samples
