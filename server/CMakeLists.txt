@@ -7,24 +7,34 @@ find_package(spdlog REQUIRED)
 find_package(SQLite3 REQUIRED)
 
 add_library(cdnc_server
-  src/access.cpp
-  src/event_stream.cpp
-  src/events.cpp
-  src/connection_server.cpp
-  src/http_server.cpp
-  src/metrics.cpp
-  src/routes.cpp
-  src/routes_controllers.cpp
-  src/routes_studies.cpp
-  src/study_manager.cpp
-  src/run.cpp
-  src/run_manager.cpp
-  src/run_store_memory.cpp
-  src/run_store_sqlite.cpp
+  src/api/api.cpp
+  src/api/compare.cpp
+  src/api/config.cpp
+  src/api/controllers.cpp
+  src/api/docs.cpp
+  src/api/metrics.cpp
+  src/api/paths.cpp
+  src/api/runs.cpp
+  src/api/simulate.cpp
+  src/api/studies.cpp
+  src/api/views.cpp
+  src/http/access.cpp
+  src/http/connection_server.cpp
+  src/http/event_stream.cpp
+  src/http/http_server.cpp
+  src/http/routing.cpp
+  src/jobs/events.cpp
+  src/jobs/run.cpp
+  src/jobs/run_manager.cpp
+  src/jobs/study_manager.cpp
+  src/store/memory_store.cpp
+  src/store/sqlite_store.cpp
   src/server_config.cpp
   src/timestamp.cpp
 )
 add_library(cdnc::server ALIAS cdnc_server)
+# Public: what main.cpp needs (include/cdnc/server/). Private: the rooms of src/, included from
+# src ("jobs/run_manager.hpp"); docs/development.md, "The server's rooms".
 target_include_directories(cdnc_server PUBLIC include PRIVATE src)
 target_compile_features(cdnc_server PUBLIC cxx_std_20)
 target_compile_definitions(cdnc_server PRIVATE CDNC_VERSION="${PROJECT_VERSION}")

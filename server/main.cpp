@@ -290,7 +290,7 @@ int main(int argc, char** argv) {
                "once)",
                cdnc::server::version(), used.tls_cert.empty() ? "http" : "https", used.host, port,
                used.web_root,
-               server.runs().store_location(), used.max_concurrent_runs, used.tuning_threads,
+               server.store_location(), used.max_concurrent_runs, used.tuning_threads,
                used.max_streams, used.http_threads);
   if (const auto url = server.sign_in_url()) {
     // The one line that holds a token: the operator needs it to open the dashboard.
@@ -328,7 +328,7 @@ int main(int argc, char** argv) {
   });
 
   server.stop();         // cancels the runs, lets the streams finish, stops listening
-  server.runs().stop();  // joins the run workers
+  server.join_runs();    // joins the run workers
   listener.join();       // joins the HTTP threads
   {
     std::lock_guard lock(mutex);

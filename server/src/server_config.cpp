@@ -1,3 +1,4 @@
+// ServerConfig's "0 = automatic" fields filled in (server_config.hpp).
 #include "cdnc/server/server_config.hpp"
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// The documents' times, ISO 8601 UTC with milliseconds (timestamp.hpp).
 #include "timestamp.hpp"
 
 #include <cstdio>

@@ -1,13 +1,16 @@
 #pragma once
-// cdnc-server's HTTP side: the REST API and event streams of routes.cpp, the static files of
-// the web root at `/`, one log line per request, around one RunManager.
+// cdnc-server's HTTP side, all that main.cpp needs of it:
+//
+//  - The REST API and its event streams (server/src/api/), the static files of the web root at
+//    `/`, access control and one log line per request (server/src/http/).
+//  - Around one RunManager (server/src/jobs/), held through a pointer so that this header needs
+//    no private one; the few calls main.cpp makes on it are forwarded.
 
 #include <atomic>
 #include <memory>
 #include <optional>
 #include <string>
 
-#include "cdnc/server/run_manager.hpp"
 #include "cdnc/server/server_config.hpp"
 
 namespace httplib {
@@ -18,6 +21,7 @@ namespace cdnc::server {
 
 class MetricsRegistry;
 class AccessControl;
+class RunManager;
 
 //! The web root used when ServerConfig::web_root is empty: ../share/cdnc/web from the
 //! executable (the installed layout, mirrored in the build tree).
@@ -48,14 +52,17 @@ class HttpServer {
 
   bool is_running() const;
   const ServerConfig& config() const { return config_; }
-  RunManager& runs() { return runs_; }
+  //! Where the runs and studies are kept ("memory" or the database file).
+  std::string store_location() const;
+  //! After stop(): waits for the run workers and writes what the store does not have yet.
+  void join_runs();
   //! The dashboard's sign-in URL when the server made its own token (a non-loopback bind with
   //! none configured), to be logged once; nothing otherwise.
   std::optional<std::string> sign_in_url() const;
 
  private:
   ServerConfig config_;
-  RunManager runs_;
+  std::unique_ptr<RunManager> runs_;
   std::shared_ptr<MetricsRegistry> metrics_;
   std::atomic<int> open_streams_{0};
   std::shared_ptr<AccessControl> access_;

@@ -1,4 +1,5 @@
-#include "cdnc/server/events.hpp"
+// The event logs of runs and studies (events.hpp): SSE formatting, cursors and the closing events.
+#include "jobs/events.hpp"
 
 namespace cdnc::server {
 

@@ -1,4 +1,6 @@
-#include "connection_server.hpp"
+// The connection front (connection_server.hpp): the HeadWaiter's epoll loop, the on-demand
+// worker pool and the bounded socket stream around httplib's request parser.
+#include "http/connection_server.hpp"
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
@@ -362,16 +364,16 @@ void HeadWaiter::close_locked(int socket) {
 }
 
 void HeadWaiter::loop() {
-  std::vector<epoll_event> events(256);
+  std::vector<epoll_event> events(kEpollBatch);
   for (;;) {
-    int timeout_ms = 1000;
+    int timeout_ms = static_cast<int>(kWaiterTick.count());
     {
       std::lock_guard lock(mutex_);
       if (stopped_) return;
       if (!deadlines_.empty()) {
         const auto left = std::chrono::duration_cast<milliseconds>(deadlines_.begin()->first -
                                                                    SteadyClock::now());
-        timeout_ms = static_cast<int>(std::clamp<long long>(left.count() + 1, 0, 1000));
+        timeout_ms = static_cast<int>(std::clamp<long long>(left.count() + 1, 0, kWaiterTick.count()));
       }
     }
     const int n = ::epoll_wait(epoll_, events.data(), static_cast<int>(events.size()), timeout_ms);
@@ -485,7 +487,7 @@ void HeadWaiter::reply_and_linger_locked(int socket, Entry& entry, int status,
   ::shutdown(socket, SHUT_WR);
   spdlog::info("- (connection) {} {}", status, message);
   entry.lingering = true;
-  set_deadline_locked(socket, entry, SteadyClock::now() + std::chrono::seconds(2));
+  set_deadline_locked(socket, entry, SteadyClock::now() + kLinger);
   // Discard what is already there; the rest arrives as new edges.
   char discard[4096];
   while (::recv(socket, discard, sizeof discard, MSG_DONTWAIT) > 0) {

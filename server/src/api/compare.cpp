@@ -1,18 +1,16 @@
-// The controller kinds on the API: their catalogue, and a comparison of all of them on one
-// configuration (one ordinary run per kind, linked as a group).
-#include "routes.hpp"
+// POST /api/compare: every controller kind on one configuration, as one ordinary run per kind
+// linked as a compare group (GET /api/runs?group= lists them).
+#include "api/api.hpp"
 
+// cdnc headers before <httplib.h>: httplib pulls in <resolv.h>, whose macros break Eigen.
 #include "cdnc/io/json.hpp"
+#include "jobs/run_manager.hpp"
 
 #include <httplib.h>
 
 namespace cdnc::server {
 
-void install_controller_routes(const AddRoute& add, RunManager& runs) {
-  add("GET", "/api/controllers", [](const httplib::Request&, httplib::Response& res) {
-    send_json(res, 200, io::controllers_to_json());
-  });
-
+void install_compare_route(const AddRoute& add, RunManager& runs) {
   // Same body as POST /api/runs, minus the fields that belong to one kind.
   add("POST", "/api/compare", [&runs](const httplib::Request& req, httplib::Response& res) {
     const nlohmann::json doc = parse_body(req);

@@ -1,4 +1,4 @@
-// The SQLite RunStore: the only file with SQL. A thin RAII wrapper of our own over the C API
+// The SQLite JobStore: the only file with SQL. A thin RAII wrapper of our own over the C API
 // (one handle type, one statement type) rather than SQLiteCpp: it runs a dozen fixed statements, and the
 // C API through Debian's libsqlite3-dev is one dependency fewer for the image and the build.
 //
@@ -14,7 +14,7 @@
 #include <mutex>
 #include <utility>
 
-#include "run_store.hpp"
+#include "store/job_store.hpp"
 
 namespace cdnc::server {
 
@@ -150,7 +150,7 @@ CREATE TABLE IF NOT EXISTS study_parts (
 INSERT OR IGNORE INTO meta (key, value) VALUES ('next_study_id', 1);
 )";
 
-class SqliteStore final : public RunStore {
+class SqliteStore final : public JobStore {
  public:
   explicit SqliteStore(const std::string& path)
       : writer_(path, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX) {
@@ -399,7 +399,7 @@ class SqliteStore final : public RunStore {
 
 }  // namespace
 
-std::unique_ptr<RunStore> open_sqlite_store(const std::string& data_dir) {
+std::unique_ptr<JobStore> open_sqlite_store(const std::string& data_dir) {
   namespace fs = std::filesystem;
   std::error_code ec;
   fs::create_directories(data_dir, ec);

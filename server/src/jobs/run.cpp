@@ -1,11 +1,11 @@
 // One run: its status, configuration, result and event log (run_manager.hpp's Run), and the
 // status names. The manager that queues and executes runs is run_manager.cpp.
-#include "cdnc/server/run_manager.hpp"
+#include "jobs/run_manager.hpp"
 
 #include <cmath>
 
 #include "cdnc/io/json.hpp"
-#include "run_store.hpp"
+#include "store/job_store.hpp"
 
 namespace cdnc::server {
 

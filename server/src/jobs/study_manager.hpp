@@ -3,7 +3,7 @@
 // run workers (RunManager::submit_work), so studies and runs share the --max-runs slots, the
 // --max-queued cap and the tuning pool. Its trial lines, the decimated paths of the first
 // trials, its event log and, once done, its summary are kept in the runs' store beside them
-// (run_store.hpp) by a writer thread that batches each study's changes, as runs are: a restart
+// (store/job_store.hpp) by a writer thread that batches each study's changes, as runs are: a restart
 // serves the same bytes, and a study the previous process did not finish is `interrupted`.
 
 #include <atomic>
@@ -23,12 +23,12 @@
 
 #include <nlohmann/json.hpp>
 
-#include "cdnc/server/batched_writer.hpp"
-#include "cdnc/server/events.hpp"
-#include "cdnc/server/run_manager.hpp"
+#include "jobs/batched_writer.hpp"
+#include "jobs/events.hpp"
+#include "jobs/run_manager.hpp"
 #include "cdnc/server/server_config.hpp"
 #include "cdnc/study/study.hpp"
-#include "run_store.hpp"
+#include "store/job_store.hpp"
 
 namespace cdnc::server {
 
@@ -103,7 +103,7 @@ class StudyJob final : public QueuedWork, public std::enable_shared_from_this<St
   std::uint64_t stored_events_ = 0, stored_lines_ = 0, stored_paths_ = 0;
 };
 
-//! How the API renders a study (routes_studies.cpp) from a consistent snapshot; the store
+//! How the API renders a study (api/views.cpp) from a consistent snapshot; the store
 //! keeps these documents.
 struct StudyViews {
   std::function<std::string(const StudyJob&, const StudySnapshot&)> entry;
@@ -149,7 +149,7 @@ class StudyManager : public std::enable_shared_from_this<StudyManager> {
 
   const ServerConfig config_;
   RunManager& runs_;
-  RunStore& store_;
+  JobStore& store_;
   const StudyViews views_;
 
   mutable std::mutex mutex_;

@@ -9,7 +9,7 @@
 #include <string>
 #include <tuple>
 
-#include "cdnc/server/run_manager.hpp"
+#include "jobs/run_manager.hpp"
 
 namespace cdnc::server {
 

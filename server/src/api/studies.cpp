@@ -1,16 +1,16 @@
-// /api/studies: robustness studies (README, "Robustness studies"). JSON through cdnc::io; the
-// work in StudyManager.
-#include "routes.hpp"
-#include "timestamp.hpp"
-#include "study_manager.hpp"
+// /api/studies: queue a robustness study (docs/studies.md), list the studies, read one, cancel
+// it, fetch its trial lines and paths, follow its event stream. The work is StudyManager's.
+#include "api/api.hpp"
+#include "api/views.hpp"
 
 // cdnc headers before <httplib.h>: httplib pulls in <resolv.h>, whose macros break Eigen.
 #include "cdnc/io/json.hpp"
 #include "cdnc/io/study_json.hpp"
+#include "http/event_stream.hpp"
+#include "jobs/study_manager.hpp"
 
 #include <httplib.h>
 
-#include <charconv>
 #include <tuple>
 
 namespace cdnc::server {
@@ -19,52 +19,10 @@ namespace {
 using nlohmann::json;
 using SystemClock = std::chrono::system_clock;
 
-json study_entry(const StudyJob& job, const StudySnapshot& s) {
-  const int trials = job.study().trials;
-  return {{"id", s.id},
-          {"status", to_string(s.status)},
-          {"progress", static_cast<double>(s.completed) / trials},
-          {"trials", trials},
-          {"completed", s.completed},
-          {"failed", s.failed},
-          {"run", job.source_run() ? json(*job.source_run()) : json(nullptr)},
-          {"created", timestamp_or_null(s.created)}};
-}
-
-json study_detail(const StudyJob& job, const StudySnapshot& s) {
-  json doc = study_entry(job, s);
-  const Study& study = job.study();
-  json fields = json::array();
-  for (const Variation& v : study.variations) fields.push_back(to_string(v.field));
-  json failure = json::object();
-  for (const FailureLimit& f : study.failure) failure[std::string(kMetricNames[f.metric])] = f.limit;
-  doc["kind"] = to_string(study.base.controller.kind);
-  doc["seed"] = study.seed;
-  doc["tune"] = study.tune;
-  doc["fields"] = std::move(fields);
-  doc["failure"] = std::move(failure);
-  doc["base"] = io::config_to_json(study.base);
-  doc["warnings"] = io::warnings_to_json(job.base_warnings());
-  doc["weights"] = io::weights_to_json(study.weights);
-  doc["started"] = timestamp_or_null(s.started);
-  doc["finished"] = timestamp_or_null(s.finished);
-  doc["error"] = s.error.empty() ? json(nullptr) : json(s.error);
-  doc["summary"] = s.summary ? json::parse(s.summary->dump()) : json(nullptr);
-  return doc;
-}
-
-//! A document as served (send_json's bytes): what the store keeps.
-std::string served_text(const json& doc) { return doc.dump(-1, ' ', false, json::error_handler_t::replace); }
-
 //! The detail as served: as stored for a study from the store.
 std::string detail_text(const StudyJob& job) {
   if (const StudyRecord* stored = job.stored()) return stored->detail;
   return served_text(study_detail(job, job.snapshot()));
-}
-
-void send_text(httplib::Response& res, int status, std::string text, const char* type = "application/json") {
-  res.status = status;
-  res.set_content(std::move(text), type);
 }
 
 std::shared_ptr<StudyJob> find_study(const StudyManager& studies, const httplib::Request& req,
@@ -128,14 +86,14 @@ Study study_from_request(const json& doc, const RunManager& runs, std::optional<
 
 }  // namespace
 
-void install_study_routes(const AddRoute& add, RunManager& runs, const ServerConfig& config,
-                          std::atomic<int>& open_streams) {
+void install_study_routes(const AddRoute& add, const ApiContext& api) {
+  RunManager& runs = api.runs;
   // Owned by the handlers: it lives as long as the routes (and while a run worker executes
   // one of its studies). Its studies are queued with the runs and kept in their store.
   StudyViews views{
       [](const StudyJob& job, const StudySnapshot& s) { return served_text(study_entry(job, s)); },
       [](const StudyJob& job, const StudySnapshot& s) { return served_text(study_detail(job, s)); }};
-  auto studies = std::make_shared<StudyManager>(config, runs, std::move(views));
+  auto studies = std::make_shared<StudyManager>(api.config, runs, std::move(views));
 
   add("POST", "/api/studies", [studies, &runs](const httplib::Request& req, httplib::Response& res) {
     std::optional<std::string> source;
@@ -161,7 +119,7 @@ void install_study_routes(const AddRoute& add, RunManager& runs, const ServerCon
     auto job = find_study(*studies, req, res);
     if (!job) return;
     if (!studies->cancel(job)) {
-      send_status_conflict(res, "study", job->id(), job->snapshot().status,
+      send_status_conflict(res, "study", job->id(), to_string(job->snapshot().status),
                            "only a queued or running study can be cancelled");
       return;
     }
@@ -169,10 +127,7 @@ void install_study_routes(const AddRoute& add, RunManager& runs, const ServerCon
   });
 
   add("GET", R"(/api/studies/([^/]+)/trials)", [studies](const httplib::Request& req, httplib::Response& res) {
-    if (auto job = find_study(*studies, req, res)) {
-      res.status = 200;
-      res.set_content(job->trial_lines(), "application/x-ndjson");
-    }
+    if (auto job = find_study(*studies, req, res)) send_text(res, 200, job->trial_lines(), "application/x-ndjson");
   });
 
   add("GET", R"(/api/studies/([^/]+)/paths)", [studies](const httplib::Request& req, httplib::Response& res) {
@@ -180,7 +135,7 @@ void install_study_routes(const AddRoute& add, RunManager& runs, const ServerCon
   });
 
   add("GET", R"(/api/studies/([^/]+)/events)", {"last_event_id", "only"},
-      [studies, &config, &open_streams](const httplib::Request& req, httplib::Response& res) {
+      [studies, &config = api.config, &open_streams = api.open_streams](const httplib::Request& req, httplib::Response& res) {
         auto job = find_study(*studies, req, res);
         if (!job) return;
         const EventLog& log = job->events();

@@ -1,14 +1,14 @@
-// Server-sent event streams of runs and studies: a subscriber's cursor into an event log, resumed
-// by Last-Event-ID, batched writes, keep-alive comments, and the cap on open streams.
-#include "routes.hpp"
+// Server-sent event streams of runs and studies (event_stream.hpp): a subscriber's cursor into an
+// event log, resumed by Last-Event-ID, batched writes, keep-alive comments, the cap on streams.
+#include "http/event_stream.hpp"
+#include "http/routing.hpp"
+#include "integers.hpp"
 
 // cdnc headers before <httplib.h>: httplib pulls in <resolv.h>, whose macros break Eigen.
 #include "cdnc/io/json.hpp"
 
 #include <httplib.h>
 #include <spdlog/spdlog.h>
-
-#include <charconv>
 
 namespace cdnc::server {
 
@@ -48,14 +48,12 @@ std::uint64_t resume_cursor(const httplib::Request& req) {
   } else {
     return 0;
   }
-  std::uint64_t cursor = 0;
-  const char* end = text.data() + text.size();
-  auto [ptr, ec] = std::from_chars(text.data(), end, cursor);
-  if (text.empty() || ec != std::errc() || ptr != end) {
+  const std::optional<std::uint64_t> cursor = parse_unsigned(text);
+  if (!cursor) {
     throw ConfigError(field, field + " must be an event id (a non-negative integer), got \"" +
                                  text + "\"");
   }
-  return cursor;
+  return *cursor;
 }
 
 bool take_stream_slot(httplib::Response& res, const ServerConfig& config,

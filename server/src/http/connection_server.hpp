@@ -38,6 +38,17 @@ namespace cdnc::server {
 using std::chrono::milliseconds;
 using SteadyTime = std::chrono::steady_clock::time_point;
 
+//! Worker threads at most when nothing sets them: the default --max-streams (1000) plus the
+//! default --http-threads (128). HttpServer sets the cap from the configuration.
+inline constexpr std::size_t kDefaultMaxThreads = 1000 + 128;
+//! A connection answered with an error and shut down for writing is read and discarded for at
+//! most this long, so that the client reads the answer before its socket is reset.
+inline constexpr std::chrono::seconds kLinger{2};
+//! Readiness events the HeadWaiter takes from one epoll_wait (more wait for the next call).
+inline constexpr int kEpollBatch = 256;
+//! The HeadWaiter wakes at least this often (to see stop()) when no deadline is nearer.
+inline constexpr milliseconds kWaiterTick{1000};
+
 struct ConnectionLimits {
   milliseconds read_timeout{5000};       ///< a request head must be complete within this
   milliseconds body_timeout{30000};      ///< …and its body within this after the head
@@ -46,7 +57,7 @@ struct ConnectionLimits {
   int max_requests_per_connection = 100;
   std::size_t max_request_line = 8192;   ///< bytes, without CRLF; beyond: 414
   std::size_t max_header_bytes = 32768;  ///< the header lines after the request line; beyond: 431
-  std::size_t max_threads = 1128;        ///< worker threads at most
+  std::size_t max_threads = kDefaultMaxThreads; ///< worker threads at most
   std::size_t kept_threads = 4;          ///< idle workers kept instead of retired
   milliseconds retire_after{30000};      ///< an idle worker beyond kept_threads exits after this
 };

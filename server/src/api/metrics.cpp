@@ -1,4 +1,12 @@
-#include "metrics.hpp"
+// GET /metrics (metrics.hpp): the request counters and histograms, the run gauges, and the route
+// that renders them when scraped.
+#include "api/metrics.hpp"
+
+#include "api/api.hpp"
+#include "cdnc/server/http_server.hpp"
+#include "jobs/run_manager.hpp"
+
+#include <httplib.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -102,6 +110,16 @@ std::string MetricsRegistry::render(const RunCounts& runs, int open_streams, std
     append_histogram(out, "cdnc_http_request_duration_seconds", labels, kBuckets, h.counts, h.count, h.sum);
   }
   return out;
+}
+
+void install_metrics_route(ApiRoutes& routes, httplib::Server& http, const ApiContext& api) {
+  routes.add(http, "GET", "/metrics",
+             [&runs = api.runs, &metrics = api.metrics, &open_streams = api.open_streams](
+                 const httplib::Request&, httplib::Response& res) {
+               res.set_content(metrics.render(runs.counts(), open_streams.load(), runs.substeps(),
+                                              runs.solve_times(), version()),
+                               MetricsRegistry::kContentType);
+             });
 }
 
 }  // namespace cdnc::server

@@ -3,7 +3,7 @@
 // documents the API serves (summary, detail, result, CSV) and its formatted event stream, so
 // that whatever a document holds (controller kind, compare group, scorecard) is kept without a
 // column per field, and a restart serves the same bytes. Two implementations: SQLite in a data
-// directory (run_store_sqlite.cpp, the only file with SQL) and memory (`--data-dir ""`).
+// directory (sqlite_store.cpp, the only file with SQL) and memory (`--data-dir ""`).
 // Robustness studies are kept the same way, beside the runs (ids of their own): their documents
 // as text, and their event stream, trial lines and paths appended batch by batch.
 
@@ -80,9 +80,9 @@ class StoreError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-class RunStore {
+class JobStore {
  public:
-  virtual ~RunStore() = default;
+  virtual ~JobStore() = default;
 
   //! Applies the batch atomically. Throws StoreError.
   virtual void write(const WriteBatch& batch) = 0;
@@ -119,12 +119,12 @@ class RunStore {
 };
 
 //! Everything in this process's memory, lost at exit.
-std::unique_ptr<RunStore> make_memory_store();
+std::unique_ptr<JobStore> make_memory_store();
 
 //! The SQLite database `runs.sqlite3` in `data_dir` (created with the directory if missing), in
 //! WAL mode. Throws StoreError naming the path if the directory cannot be created or written,
 //! or the file is not a sound database.
-std::unique_ptr<RunStore> open_sqlite_store(const std::string& data_dir);
+std::unique_ptr<JobStore> open_sqlite_store(const std::string& data_dir);
 
 //! Splits concatenated lines (each ending in "\n") back into lines, "\n" kept.
 std::vector<std::string> split_lines(const std::string& text);

@@ -1,4 +1,6 @@
-#include "cdnc/server/run_manager.hpp"
+// The run manager (run_manager.hpp): submission, the workers' queue shared with studies, and the
+// execution of one run (its pacing, its observers and how its end is recorded).
+#include "jobs/run_manager.hpp"
 
 #include <spdlog/spdlog.h>
 
@@ -9,7 +11,7 @@
 #include <set>
 
 #include "cdnc/io/json.hpp"
-#include "run_store.hpp"
+#include "store/job_store.hpp"
 #include "timestamp.hpp"
 
 namespace cdnc::server {
@@ -47,7 +49,7 @@ std::uint64_t parse_id(const std::string& id) {
 
 }  // namespace
 
-RunManager::RunManager(const ServerConfig& config, std::unique_ptr<RunStore> store, RunViews views)
+RunManager::RunManager(const ServerConfig& config, std::unique_ptr<JobStore> store, RunViews views)
     : config_(resolved(config)),
       store_(store ? std::move(store) : make_memory_store()),
       views_(std::move(views)),

@@ -1,4 +1,6 @@
-#include "study_manager.hpp"
+// The study manager (study_manager.hpp): a study's submission, its execution on a run worker and
+// the trial lines, paths and events it records.
+#include "jobs/study_manager.hpp"
 
 #include <spdlog/spdlog.h>
 

@@ -1,4 +1,5 @@
-#include "access.hpp"
+// Access control (access.hpp): tokens, sessions, the CSRF guard, the throttles and CORS.
+#include "http/access.hpp"
 
 #include <algorithm>
 #include <cstdint>

@@ -1,7 +1,7 @@
 #pragma once
 // Tuning runs on a fixed set of worker threads that share one TaskPool: a queue, a status per
 // run, an event log per run, cancellation through the core's atomic flag. Every run is kept in
-// a RunStore (SQLite in the data directory, or memory) by a writer thread that batches each
+// a JobStore (SQLite in the data directory, or memory) by a writer thread that batches each
 // run's changes, so the tuning threads never wait for a disk; finished runs are served from the
 // store, and the oldest are dropped beyond --max-finished or --max-data-mb.
 
@@ -23,8 +23,8 @@
 #include <vector>
 
 #include "cdnc/config.hpp"
-#include "cdnc/server/batched_writer.hpp"
-#include "cdnc/server/events.hpp"
+#include "jobs/batched_writer.hpp"
+#include "jobs/events.hpp"
 #include "cdnc/server/server_config.hpp"
 #include "cdnc/tuning/task_pool.hpp"
 #include "cdnc/tuning/tuning.hpp"
@@ -41,7 +41,7 @@ std::optional<RunStatus> run_status_from(const std::string& name);
 //! done, failed, cancelled and interrupted are final.
 bool is_final(RunStatus status);
 
-class RunStore;
+class JobStore;
 struct RunRecord;
 
 //! realtime_factor: 0 (as fast as possible) or a finite factor ≤ kMaxRealtimeFactor, and the
@@ -125,7 +125,7 @@ class Run {
   bool stored_result_ = false;      ///< result and CSV already in the store
 };
 
-//! How the API renders a run (routes.cpp); the store keeps these documents.
+//! How the API renders a run (api/views.cpp); the store keeps these documents.
 struct RunViews {
   std::function<std::string(const Run&)> summary;
   std::function<std::string(const Run&)> detail;
@@ -184,7 +184,7 @@ class RunManager {
  public:
   //! Takes the runs of `store` over: queued or running ones (the previous process did not
   //! finish them) become interrupted. Throws StoreError if the store fails meanwhile.
-  RunManager(const ServerConfig& config, std::unique_ptr<RunStore> store, RunViews views);
+  RunManager(const ServerConfig& config, std::unique_ptr<JobStore> store, RunViews views);
   ~RunManager();
   RunManager(const RunManager&) = delete;
   RunManager& operator=(const RunManager&) = delete;
@@ -230,7 +230,7 @@ class RunManager {
   bool withdraw(const std::shared_ptr<QueuedWork>& work);
 
   //! The store the runs are kept in; studies are kept beside them (study_manager.cpp).
-  RunStore& store() { return *store_; }
+  JobStore& store() { return *store_; }
   //! Called while the store is over --max-data-mb, before a run is dropped: drops something
   //! else (the oldest finished study) and returns true, or returns false if it has nothing.
   //! An empty function removes it; set_data_trimmer waits for a call in progress.
@@ -261,7 +261,7 @@ class RunManager {
   void recover();
 
   const ServerConfig config_;
-  const std::unique_ptr<RunStore> store_;
+  const std::unique_ptr<JobStore> store_;
   const RunViews views_;
   TaskPool pool_;
   std::atomic<std::uint64_t> substeps_{0};

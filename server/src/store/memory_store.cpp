@@ -1,14 +1,14 @@
-// The in-memory RunStore (`--data-dir ""`): the same contract as SQLite, kept in maps.
+// The in-memory JobStore (`--data-dir ""`): the same contract as SQLite, kept in maps.
 #include <map>
 #include <mutex>
 
-#include "run_store.hpp"
+#include "store/job_store.hpp"
 
 namespace cdnc::server {
 
 namespace {
 
-class MemoryStore final : public RunStore {
+class MemoryStore final : public JobStore {
  public:
   void write(const WriteBatch& batch) override {
     std::lock_guard lock(mutex_);
@@ -179,7 +179,7 @@ class MemoryStore final : public RunStore {
 
 }  // namespace
 
-std::unique_ptr<RunStore> make_memory_store() { return std::make_unique<MemoryStore>(); }
+std::unique_ptr<JobStore> make_memory_store() { return std::make_unique<MemoryStore>(); }
 
 std::vector<std::string> split_lines(const std::string& text) {
   std::vector<std::string> lines;

@@ -1,20 +1,24 @@
+// cdnc-server's assembly (http_server.hpp): the one file that includes every room. It opens the
+// store, starts the job managers, installs the API and the static files, and puts access control,
+// the security headers, the request log and the metrics around every request.
 #include "cdnc/server/http_server.hpp"
 
 // cdnc headers before <httplib.h> (see NOTES.md: <resolv.h> macros).
 #include "cdnc/io/json.hpp"
-#include "access.hpp"
-#include "connection_server.hpp"
-#include "metrics.hpp"
-#include "routes.hpp"
-#include "run_store.hpp"
+#include "api/api.hpp"
+#include "api/metrics.hpp"
+#include "api/views.hpp"
+#include "http/access.hpp"
+#include "http/connection_server.hpp"
+#include "http/routing.hpp"
+#include "jobs/run_manager.hpp"
+#include "store/job_store.hpp"
 
 #include <httplib.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <optional>
 #include <stdexcept>
 #include <thread>
@@ -31,6 +35,14 @@ ConnectionLimits limits_from(const ServerConfig& config);
 bool is_api(const std::string& path);
 
 using SteadyClock = std::chrono::steady_clock;
+
+//! stop() lets the open event streams send their last events for at most this long, looking
+//! every kDrainPoll whether they are done.
+constexpr std::chrono::milliseconds kStreamDrain{300};
+constexpr std::chrono::milliseconds kDrainPoll{5};
+//! Under TLS (httplib's own pool, a thread a connection) at most this many threads beyond
+//! --http-threads go to event streams, whatever --max-streams says.
+constexpr int kMaxTlsStreamThreads = 256;
 
 //! When the request being served on this thread arrived (httplib serves a request, its
 //! handlers and its logger on one thread).
@@ -95,21 +107,13 @@ std::unique_ptr<httplib::Server> make_transport(const ServerConfig& config) {
   }
   // The library's own pool: a thread a connection, an event stream included.
   const auto threads = static_cast<std::size_t>(config.http_threads) +
-                       static_cast<std::size_t>(std::min(config.max_streams, 256));
+                       static_cast<std::size_t>(std::min(config.max_streams, kMaxTlsStreamThreads));
   https->new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
   https->set_read_timeout(std::chrono::duration_cast<std::chrono::seconds>(config.read_timeout).count(), 0);
   https->set_write_timeout(std::chrono::duration_cast<std::chrono::seconds>(config.write_timeout).count(), 0);
   https->set_keep_alive_timeout(std::chrono::duration_cast<std::chrono::seconds>(config.keep_alive_timeout).count());
   return https;
 }
-
-constexpr const char* kPlaceholderPage = R"(<!doctype html>
-<html lang="en"><head><meta charset="utf-8"><title>cdnc-server</title></head>
-<body><h1>cdnc-server</h1>
-<p>The dashboard is not installed in this web root. The API is at
-<a href="/api/health">/api/health</a>, <a href="/api/config">/api/config</a> and
-<a href="/api/runs">/api/runs</a>.</p></body></html>
-)";
 
 ConnectionLimits limits_from(const ServerConfig& config) {
   ConnectionLimits limits;
@@ -125,49 +129,16 @@ ConnectionLimits limits_from(const ServerConfig& config) {
 
 bool is_api(const std::string& path) { return path == "/api" || path.rfind("/api/", 0) == 0; }
 
-std::unique_ptr<RunStore> open_store(const ServerConfig& config) {
+std::unique_ptr<JobStore> open_store(const ServerConfig& config) {
   if (config.data_dir.empty()) return make_memory_store();
   return open_sqlite_store(config.data_dir);
 }
 
-//! A file of the web root, or nothing.
-std::optional<std::string> read_file(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return std::nullopt;
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
 
-//! /metrics, /api/openapi.json (web/openapi.json) and /api/docs (web/api-docs.html).
-void add_service_routes(ApiRoutes& api, httplib::Server& http, RunManager& runs,
-                        const MetricsRegistry& metrics, const std::atomic<int>& open_streams,
-                        const std::string& web_root) {
-  api.add(http, "GET", "/metrics",
-          [&runs, &metrics, &open_streams](const httplib::Request&, httplib::Response& res) {
-            res.set_content(metrics.render(runs.counts(), open_streams.load(), runs.substeps(),
-                                           runs.solve_times(), version()),
-                            MetricsRegistry::kContentType);
-          });
-  const auto file_route = [&](const char* path, const char* file, const char* type) {
-    const auto full = std::filesystem::path(web_root) / file;
-    auto text = std::make_shared<const std::optional<std::string>>(read_file(full));
-    if (!*text) spdlog::warn("{} is missing: {} answers 404", full.string(), path);
-    api.add(http, "GET", path, [text, type, full](const httplib::Request&, httplib::Response& res) {
-      if (*text) {
-        res.set_content(**text, type);
-      } else {
-        send_error(res, 404, full.string() + " is not installed");
-      }
-    });
-  };
-  file_route("/api/openapi.json", "openapi.json", "application/json");
-  file_route("/api/docs", "api-docs.html", "text/html");
-}
-
+//! The documents the store keeps are the ones the API serves, written the same way.
 RunViews api_views() {
-  return {[](const Run& run) { return run_summary(run).dump(); },
-          [](const Run& run) { return run_detail(run).dump(); }};
+  return {[](const Run& run) { return served_text(run_summary(run)); },
+          [](const Run& run) { return served_text(run_detail(run)); }};
 }
 
 }  // namespace
@@ -186,7 +157,7 @@ const char* version() { return CDNC_VERSION; }
 
 HttpServer::HttpServer(const ServerConfig& config)
     : config_(resolved(config)),
-      runs_(config_, open_store(config_), api_views()),
+      runs_(std::make_unique<RunManager>(config_, open_store(config_), api_views())),
       metrics_(std::make_shared<MetricsRegistry>()),
       http_(make_transport(config_)) {
   if (config_.web_root.empty()) config_.web_root = default_web_root();
@@ -264,9 +235,7 @@ HttpServer::HttpServer(const ServerConfig& config)
         send_error(res, 500, kInternalErrorMessage);
       });
 
-  const auto api = install_routes(http, runs_, config_, open_streams_, [&](ApiRoutes& routes) {
-    add_service_routes(routes, http, runs_, *metrics_, open_streams_, config_.web_root);
-  });
+  const auto api = install_api(http, ApiContext{*runs_, config_, open_streams_, *metrics_});
   *api_table = api;
   http.set_pre_routing_handler([api, access = access_](const httplib::Request& req, httplib::Response& res) {
     request_start = SteadyClock::now();
@@ -291,70 +260,12 @@ HttpServer::HttpServer(const ServerConfig& config)
     return httplib::Server::HandlerResponse::Unhandled;
   });
 
-  // Static files: httplib's mount point refuses paths with `..` segments, so nothing outside
-  // the web root can be read.
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  const bool has_root = fs::is_directory(config_.web_root, ec);
-  if (has_root) {
-    http.set_mount_point("/", config_.web_root, {{"Cache-Control", "no-cache"}});
-    http.set_file_extension_and_mimetype_mapping("mjs", "text/javascript");
-    http.set_file_extension_and_mimetype_mapping("js", "text/javascript");
-    http.set_file_extension_and_mimetype_mapping("map", "application/json");
-    http.set_file_extension_and_mimetype_mapping("svg", "image/svg+xml");
-    // Clients that ask for /favicon.ico whatever the page links get the SVG icon, not a 404.
-    if (auto icon = read_file(fs::path(config_.web_root) / "favicon.svg")) {
-      http.Get("/favicon.ico", [icon = std::move(*icon)](const httplib::Request&, httplib::Response& res) {
-        res.set_content(icon, "image/svg+xml");
-      });
-    }
-    // The user guide, which the dashboard's explanations link to, shown as text: docs/ beside
-    // the web root, as in the repository and in the installed layout (share/cdnc/docs).
-    const fs::path docs = fs::canonical(config_.web_root, ec).parent_path() / "docs";
-    if (fs::is_directory(docs, ec)) {
-      http.set_mount_point("/docs", docs.string(), {{"Cache-Control", "no-cache"}});
-      http.set_file_extension_and_mimetype_mapping("md", "text/plain; charset=utf-8");
-    }
-    // The example routes (examples/paths/*.csv), which the dashboard's path editor offers:
-    // examples/ beside the web root too (share/cdnc/examples installed). index.json lists the
-    // CSV files of examples/paths with the first comment line of each, so the list is the directory's.
-    const fs::path examples = fs::canonical(config_.web_root, ec).parent_path() / "examples";
-    if (fs::is_directory(examples / "paths", ec)) {
-      http.Get("/examples/paths/index.json", [dir = examples / "paths"](const httplib::Request&, httplib::Response& res) {
-        std::vector<std::pair<std::string, std::string>> found;
-        std::error_code list_ec;
-        for (const auto& entry : fs::directory_iterator(dir, list_ec)) {
-          if (entry.path().extension() != ".csv" || !entry.is_regular_file(list_ec)) continue;
-          std::string title;
-          std::ifstream in(entry.path());
-          if (!std::getline(in, title) || title.rfind('#', 0) != 0) title.clear();
-          title.erase(0, std::min(title.size(), title.find_first_not_of("# ")));
-          found.emplace_back(entry.path().filename().string(), title);
-        }
-        std::sort(found.begin(), found.end());
-        nlohmann::json list = nlohmann::json::array();
-        for (const auto& [name, title] : found) list.push_back({{"name", name}, {"url", "/examples/paths/" + name}, {"title", title}});
-        res.set_header("Cache-Control", "no-cache");
-        res.set_content(nlohmann::json{{"paths", std::move(list)}}.dump(), "application/json");
-      });
-      http.set_mount_point("/examples", examples.string(), {{"Cache-Control", "no-cache"}});
-      http.set_file_extension_and_mimetype_mapping("csv", "text/csv; charset=utf-8");
-    }
-  } else {
-    spdlog::warn("web root {} is not a directory; serving a placeholder page at /",
-                 config_.web_root);
-  }
-  if (!has_root || !fs::is_regular_file(fs::path(config_.web_root) / "index.html", ec)) {
-    // The mount point answers `/` first when index.html exists; otherwise this does.
-    http.Get("/", [](const httplib::Request&, httplib::Response& res) {
-      res.set_content(kPlaceholderPage, "text/html");
-    });
-  }
+  install_static_files(http, config_.web_root);
 }
 
 HttpServer::~HttpServer() {
   stop();
-  runs_.stop();
+  runs_->stop();
 }
 
 int HttpServer::bind() {
@@ -383,13 +294,17 @@ bool HttpServer::listen() {
 void HttpServer::stop() {
   // Cancelling closes every run's log, so each stream writes its last events and ends by
   // itself; httplib's stop() would otherwise cut them at their next poll.
-  runs_.begin_stop();
-  const auto deadline = SteadyClock::now() + std::chrono::milliseconds(300);
+  runs_->begin_stop();
+  const auto deadline = SteadyClock::now() + kStreamDrain;
   while (open_streams_.load() > 0 && SteadyClock::now() < deadline) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    std::this_thread::sleep_for(kDrainPoll);
   }
   http_->stop();
 }
+
+std::string HttpServer::store_location() const { return runs_->store_location(); }
+
+void HttpServer::join_runs() { runs_->stop(); }
 
 bool HttpServer::is_running() const { return http_->is_running(); }
 
