@@ -6,6 +6,7 @@
 
 #include "cdnc/io/json.hpp"
 #include "store/job_store.hpp"
+#include "timestamp.hpp"
 
 namespace cdnc::server {
 
@@ -34,6 +35,18 @@ std::optional<RunStatus> run_status_from(const std::string& name) {
 bool is_final(RunStatus status) {
   return status == RunStatus::done || status == RunStatus::failed ||
          status == RunStatus::cancelled || status == RunStatus::interrupted;
+}
+
+json interrupt_documents(std::string& entry, std::string& detail, const char* error) {
+  json list_entry = json::parse(entry);
+  json was = json::parse(detail);
+  json now = was;
+  list_entry["status"] = now["status"] = to_string(RunStatus::interrupted);
+  now["finished"] = iso8601_utc(std::chrono::system_clock::now());
+  now["error"] = error;
+  entry = list_entry.dump();
+  detail = now.dump();
+  return was;
 }
 
 void validate_realtime_factor(double factor, const Config& config) {

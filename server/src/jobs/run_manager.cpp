@@ -5,14 +5,12 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <limits>
 #include <set>
 
 #include "cdnc/io/json.hpp"
 #include "store/job_store.hpp"
-#include "timestamp.hpp"
 
 namespace cdnc::server {
 
@@ -36,16 +34,9 @@ namespace {
 //! Finished runs kept in memory after the store has them, so that a client that just watched a
 //! run finish reads its result without a trip to the store.
 constexpr std::size_t kRecentRuns = 16;
+constexpr const char* kCapMessage = "finished runs are capped by --max-finished";
 constexpr const char* kInterruptedError =
     "the server stopped before the run finished (it was killed or crashed)";
-
-std::uint64_t parse_id(const std::string& id) {
-  std::uint64_t number = 0;
-  const auto* end = id.data() + id.size();
-  auto [ptr, ec] = std::from_chars(id.data(), end, number);
-  if (id.empty() || ec != std::errc() || ptr != end || id[0] == '0') return 0;
-  return number;
-}
 
 }  // namespace
 
@@ -54,12 +45,9 @@ RunManager::RunManager(const ServerConfig& config, std::unique_ptr<JobStore> sto
       store_(store ? std::move(store) : make_memory_store()),
       views_(std::move(views)),
       pool_(config_.tuning_threads),
-      writer_([this](BatchedWriter<Run>::Changes changed) { write_changes(std::move(changed)); },
-              [this](const std::exception& e) {
-                spdlog::error("cannot write runs to {}: {}", store_->location(), e.what());
-              }) {
+      table_(*store_, config_.max_finished_runs, table_hooks()) {
   recover();
-  writer_.start();
+  table_.start();
   workers_.reserve(static_cast<std::size_t>(config_.max_concurrent_runs));
   for (int i = 0; i < config_.max_concurrent_runs; ++i) workers_.emplace_back([this] { work(); });
 }
@@ -69,25 +57,18 @@ RunManager::~RunManager() { stop(); }
 std::string RunManager::store_location() const { return store_->location(); }
 
 void RunManager::recover() {
-  next_id_ = std::max<std::uint64_t>(store_->next_id(), 1);
+  std::uint64_t next_id = std::max<std::uint64_t>(store_->next_id(), 1);
   WriteBatch batch;
   for (std::uint64_t id : store_->unfinished()) {
     auto record = store_->load(id);
     if (!record) continue;
     const std::uint64_t events = store_->events(id).size();
-    next_id_ = std::max(next_id_, id + 1);
-    // The stored documents say what was last known; only the status and the error change.
-    json summary = json::parse(record->summary);
-    json detail = json::parse(record->detail);
+    next_id = std::max(next_id, id + 1);
     const std::string was = record->status;
-    const json progress = detail.value("progress", json(0.0));
-    summary["status"] = detail["status"] = to_string(RunStatus::interrupted);
-    detail["finished"] = iso8601_utc(std::chrono::system_clock::now());
-    detail["error"] = kInterruptedError;
+    const json progress =
+        interrupt_documents(record->summary, record->detail, kInterruptedError).value("progress", json(0.0));
     record->status = to_string(RunStatus::interrupted);
     record->final = true;
-    record->summary = summary.dump();
-    record->detail = detail.dump();
     RunWrite write{*record, events + 1, {}};
     write.events.push_back(format_event(
         events + 1, EventType::status,
@@ -100,7 +81,7 @@ void RunManager::recover() {
     batch.runs.push_back(std::move(write));
     spdlog::warn("run {} was {} when the server stopped: now interrupted", id, was);
   }
-  batch.next_id = next_id_;
+  batch.next_id = next_id;
   store_->write(batch);
   // Compare groups are not reused either: the next one follows the largest stored.
   for (const RunRecord& record : store_->list(0, std::numeric_limits<std::int64_t>::max())) {
@@ -109,10 +90,10 @@ void RunManager::recover() {
       next_group_ = std::max(next_group_, group.get<std::uint64_t>() + 1);
     }
   }
-  for (std::uint64_t id : store_->finished()) finished_.insert(id);
+  table_.recovered(next_id, store_->finished());
   enforce_retention();
   spdlog::info("runs kept in {}: {} finished, next id {}", store_->location(),
-               store_->finished().size(), next_id_);
+               store_->finished().size(), next_id);
 }
 
 std::shared_ptr<Run> RunManager::submit(const Config& config, double realtime_factor,
@@ -143,19 +124,17 @@ std::vector<std::shared_ptr<Run>> RunManager::submit_group_impl(const std::vecto
     const std::optional<std::uint64_t> group =
         grouped ? std::optional<std::uint64_t>(next_group_++) : std::nullopt;
     for (const Config& config : configs) {
-      const std::uint64_t number = next_id_++;
-      auto run = std::make_shared<Run>(std::to_string(number), config, realtime_factor, group, label);
-      {
+      runs.push_back(table_.add([&](std::uint64_t number) {
+        auto run = std::make_shared<Run>(std::to_string(number), config, realtime_factor, group, label);
         std::lock_guard run_lock(run->mutex_);
         run->publish_status_locked();
-      }
-      active_.emplace(number, run);
-      runs.push_back(run);
+        return run;
+      }));
     }
   }
-  for (const auto& run : runs) touch(run);
+  for (const auto& run : runs) table_.touch(run);
   // The runs are in the store (and their ids taken for good) before anyone hears of them.
-  if (!writer_.flush_and_wait()) {
+  if (!table_.flush()) {
     for (const auto& run : runs) cancel(run);
     throw StoreError("cannot store the run in " + store_->location() + " (see the server log)");
   }
@@ -186,39 +165,20 @@ SolveTimes RunManager::solve_times() const {
   return solve_times_;
 }
 
-std::shared_ptr<Run> RunManager::find(const std::string& id) const {
-  const std::uint64_t number = parse_id(id);
-  if (number == 0) return nullptr;
-  {
-    std::lock_guard lock(mutex_);
-    const auto over = over_cap_locked();
-    if (std::find(over.begin(), over.end(), number) != over.end()) return nullptr;
-    if (auto it = active_.find(number); it != active_.end()) return it->second;
-    for (const auto& run : recent_) {
-      if (run->id() == id) return run;
-    }
-  }
-  auto record = store_->load(number);
-  if (!record) return nullptr;
-  auto run = std::make_shared<Run>(*record, store_->events(number));
-  std::lock_guard lock(mutex_);
-  recent_.push_back(run);
-  if (recent_.size() > kRecentRuns) recent_.pop_front();
-  return run;
-}
+std::shared_ptr<Run> RunManager::find(const std::string& id) const { return table_.find(id); }
 
 std::vector<RunListing> RunManager::page(std::uint64_t before, std::size_t limit) const {
   std::vector<RunListing> listing;
   auto records = store_->list(before, limit);
-  std::lock_guard lock(mutex_);
-  const auto over = over_cap_locked();
-  for (auto& record : records) {
-    if (std::find(over.begin(), over.end(), record.id) != over.end()) continue;
-    RunListing entry;
-    if (auto it = active_.find(record.id); it != active_.end()) entry.live = it->second;
-    if (!entry.live) entry.summary = std::move(record.summary);
-    listing.push_back(std::move(entry));
-  }
+  table_.read([&](const JobTable<Run>::Changes& active, const std::vector<std::uint64_t>& over) {
+    for (auto& record : records) {
+      if (std::find(over.begin(), over.end(), record.id) != over.end()) continue;
+      RunListing entry;
+      if (auto it = active.find(record.id); it != active.end()) entry.live = it->second;
+      if (!entry.live) entry.summary = std::move(record.summary);
+      listing.push_back(std::move(entry));
+    }
+  });
   return listing;
 }
 
@@ -233,11 +193,13 @@ RunCounts RunManager::counts() const {
     std::lock_guard lock(mutex_);
     counts.queued = static_cast<std::size_t>(
         std::count_if(queue_.begin(), queue_.end(), [](const QueueEntry& e) { return e.run != nullptr; }));
-    for (const auto& [id, run] : active_) {
+  }
+  table_.read([&](const JobTable<Run>::Changes& active, const std::vector<std::uint64_t>&) {
+    for (const auto& [id, run] : active) {
       ++counts.by_status[to_string(run->snapshot().status)];
       live.insert(id);
     }
-  }
+  });
   for (const auto& [id, status] : store_->statuses()) {
     if (!live.count(id)) ++counts.by_status[status];
   }
@@ -260,7 +222,7 @@ bool RunManager::cancel(const std::shared_ptr<Run>& run) {
                                 [&](const QueueEntry& e) { return e.run == run; }),
                  queue_.end());
   }
-  touch(run);
+  table_.touch(run);
   spdlog::info("run {} cancelled (was {})", run->id(), to_string(previous));
   return true;
 }
@@ -272,7 +234,7 @@ void RunManager::begin_stop() {
     std::lock_guard lock(mutex_);
     if (stopping_) return;
     stopping_ = true;
-    for (auto& [number, run] : active_) runs.push_back(run);
+    runs = table_.active();
     for (auto& entry : queue_) {
       if (entry.work) work.push_back(std::move(entry.work));
     }
@@ -319,7 +281,7 @@ void RunManager::stop() {
   for (auto& worker : workers_) {
     if (worker.joinable()) worker.join();
   }
-  writer_.stop();
+  table_.stop();
 }
 
 void RunManager::work() {
@@ -343,145 +305,109 @@ void RunManager::work() {
   }
 }
 
-void RunManager::touch(const std::shared_ptr<Run>& run) {
-  if (run->dirty_.exchange(true)) return;
-  writer_.mark(parse_id(run->id()), run);
-}
-
-void RunManager::write_changes(std::map<std::uint64_t, std::shared_ptr<Run>> changed) {
-  if (changed.empty()) return;
-  WriteBatch batch;
-  std::vector<std::pair<std::shared_ptr<Run>, RunWrite*>> written;
-  std::vector<bool> finals;
-  batch.runs.reserve(changed.size());
-  for (auto& [id, run] : changed) {
-    run->dirty_ = false;  // before reading: a change from now on marks it again
+JobTable<Run>::Hooks RunManager::table_hooks() {
+  JobTable<Run>::Hooks hooks;
+  hooks.noun = "run";
+  hooks.plural = "runs";
+  hooks.ids = kRunIds;
+  hooks.recent = kRecentRuns;
+  hooks.add_changes = [this](WriteBatch& batch, std::uint64_t id, Run& run) {
     RunWrite w;
-    const RunSnapshot state = run->snapshot();
+    const RunSnapshot state = run.snapshot();
     w.record.id = id;
     w.record.status = to_string(state.status);
     w.record.final = is_final(state.status);
-    w.record.summary = views_.summary(*run);
-    w.record.detail = views_.detail(*run);
+    w.record.summary = views_.summary(run);
+    w.record.detail = views_.detail(run);
     // A final status is set and the log closed under one lock: the events read now are all.
-    w.first_event = run->stored_events_ + 1;
-    w.events = run->events_.events_after(run->stored_events_);
-    if (state.status == RunStatus::done && !run->stored_result_) {
-      w.record.result = run->result_document();
-      w.record.csv = run->result_csv();
+    w.first_event = run.stored_events_ + 1;
+    w.events = run.events_.events_after(run.stored_events_);
+    if (state.status == RunStatus::done && !run.stored_result_) {
+      w.record.result = run.result_document();
+      w.record.csv = run.result_csv();
     }
     batch.runs.push_back(std::move(w));
-    finals.push_back(is_final(state.status));
-  }
-  {
-    std::lock_guard lock(mutex_);
-    batch.next_id = next_id_;
-  }
-  try {
-    store_->write(batch);
-  } catch (...) {
-    // Nothing was written: every run is written whole on the next try.
-    for (auto& [id, run] : changed) touch(run);
-    throw;
-  }
-  bool any_final = false;
-  std::size_t i = 0;
-  for (auto& [id, run] : changed) {
-    const RunWrite& w = batch.runs[i];
-    run->stored_events_ += w.events.size();
-    if (w.record.result) run->stored_result_ = true;
-    if (finals[i]) {
-      any_final = true;
-      std::lock_guard lock(mutex_);
-      finished_.insert(id);
-      if (active_.erase(id) > 0) {
-        recent_.push_back(run);
-        if (recent_.size() > kRecentRuns) recent_.pop_front();
-      }
-    }
-    ++i;
-  }
-  if (any_final) enforce_retention();
-}
-
-std::vector<std::uint64_t> RunManager::over_cap_locked() const {
-  // The finished runs are those in the store and those of this process that reached a final
-  // status the writer has not stored yet: a client that saw a run finish sees the cap applied.
-  std::vector<std::uint64_t> finished(finished_.begin(), finished_.end());
-  for (const auto& [id, run] : active_) {
-    if (!finished_.count(id) && is_final(run->snapshot().status)) finished.push_back(id);
-  }
-  const auto cap = static_cast<std::size_t>(std::max(config_.max_finished_runs, 0));
-  if (finished.size() <= cap) return {};
-  std::sort(finished.begin(), finished.end());
-  finished.resize(finished.size() - cap);
-  return finished;
+    return is_final(state.status);
+  };
+  hooks.stored = [](const WriteBatch& batch, std::size_t index, Run& run) {
+    const RunWrite& w = batch.runs[index];
+    run.stored_events_ += w.events.size();
+    if (w.record.result) run.stored_result_ = true;
+  };
+  hooks.load = [this](std::uint64_t id) -> std::shared_ptr<Run> {
+    auto record = store_->load(id);
+    if (!record) return nullptr;
+    return std::make_shared<Run>(*record, store_->events(id));
+  };
+  hooks.is_final = [](const Run& run) { return is_final(run.snapshot().status); };
+  hooks.after_final = [this] { enforce_retention(); };
+  return hooks;
 }
 
 void RunManager::enforce_retention() {
+  table_.enforce_cap(kCapMessage);
   const std::size_t max_bytes = static_cast<std::size_t>(config_.max_data_mb) << 20;
-  auto drop = [&](std::vector<std::uint64_t> ids, const char* why) {
-    if (ids.empty()) return;
-    WriteBatch batch;
-    {
-      std::lock_guard lock(mutex_);
-      batch.next_id = next_id_;
-    }
-    batch.removed = std::move(ids);
-    store_->write(batch);
-    std::lock_guard lock(mutex_);
-    for (std::uint64_t id : batch.removed) {
-      finished_.erase(id);
-      active_.erase(id);
-      spdlog::info("run {} dropped ({})", id, why);
-    }
-    recent_.erase(std::remove_if(recent_.begin(), recent_.end(),
-                                 [&](const std::shared_ptr<Run>& run) {
-                                   return std::find(batch.removed.begin(), batch.removed.end(),
-                                                    parse_id(run->id())) != batch.removed.end();
-                                 }),
-                  recent_.end());
-  };
-  std::vector<std::uint64_t> over;
-  {
-    std::lock_guard lock(mutex_);
-    over = over_cap_locked();
-    // Only runs whose final state is stored: the others are dropped once it is.
-    over.erase(std::remove_if(over.begin(), over.end(),
-                              [&](std::uint64_t id) { return !finished_.count(id); }),
-               over.end());
-  }
-  drop(std::move(over), "finished runs are capped by --max-finished");
   while (max_bytes > 0 && store_->data_bytes() > max_bytes) {
     {
       // Finished studies go first (README, "Robustness studies").
       std::lock_guard lock(trimmer_mutex_);
       if (trimmer_ && trimmer_()) continue;
     }
-    std::uint64_t oldest = 0;
-    {
-      std::lock_guard lock(mutex_);
-      if (finished_.empty()) break;
-      oldest = *finished_.begin();
-    }
-    drop({oldest}, "stored runs are capped by --max-data-mb");
+    if (!table_.drop_oldest("stored runs are capped by --max-data-mb")) break;
   }
 }
 
-void RunManager::execute(const std::shared_ptr<Run>& run) {
+// ---------------------------------------------------------------------------------------------
+// Executing one run: its state (start, finish), its observers (the events and the progress they
+// publish), its pacing and how the core's outcome or error becomes its final status.
+
+namespace {
+
+//! realtime_factor: sample k goes out no earlier than (t_k − t_first) / factor after the first.
+//! The pacing happens in the run's worker, so it holds the worker slot meanwhile.
+class Pacer {
+ public:
+  explicit Pacer(double factor) : factor_(factor) {}
+  //! When the sample at time t is due; nullopt if it goes out at once.
+  std::optional<Clock::time_point> due(double t) {
+    if (factor_ <= 0) return std::nullopt;
+    if (first_) {
+      first_ = false;
+      wall_start_ = Clock::now();
+      t_first_ = t;
+      return std::nullopt;
+    }
+    return wall_start_ + std::chrono::duration_cast<Clock::duration>(
+                             std::chrono::duration<double>((t - t_first_) / factor_));
+  }
+
+ private:
+  const double factor_;
+  bool first_ = true;
+  Clock::time_point wall_start_;
+  double t_first_ = 0;
+};
+
+}  // namespace
+
+bool RunManager::start(const std::shared_ptr<Run>& run) {
   {
     std::lock_guard lock(run->mutex_);
-    if (run->state_.status != RunStatus::queued) return;  // cancelled meanwhile
+    if (run->state_.status != RunStatus::queued) return false;  // cancelled meanwhile
     run->state_.status = RunStatus::running;
     run->state_.started = std::chrono::system_clock::now();
     run->publish_status_locked();
   }
-  touch(run);
+  table_.touch(run);
   spdlog::info("run {} running (waited {:.3f} s)", run->id(),
                seconds_between(run->state_.created, run->state_.started));
+  return true;
+}
 
-  // Progress goes out as a status event at every whole percent, not at every sample.
-  auto report_progress = [&run](double progress) {
+TuningObserver RunManager::observer_of(const std::shared_ptr<Run>& run) {
+  // Progress goes out as a status event at every whole percent, not at every sample (the
+  // caller holds the run's mutex).
+  auto report_progress = [run](double progress) {
     progress = std::clamp(progress, 0.0, 1.0);
     run->state_.progress = progress;
     const int percent = static_cast<int>(std::floor(progress * 100.0));
@@ -490,105 +416,78 @@ void RunManager::execute(const std::shared_ptr<Run>& run) {
       if (!is_final(run->state_.status)) run->publish_status_locked();
     }
   };
-
-  // realtime_factor: sample k goes out no earlier than (t_k − t_first) / factor after the first.
-  // The pacing happens here, in the run's worker, so it holds the worker slot meanwhile.
-  const double factor = run->realtime_factor();
-  bool first_sample = true;
-  Clock::time_point wall_start;
-  double t_first = 0;
-
+  auto pacer = std::make_shared<Pacer>(run->realtime_factor());
   // The events' data are written into one buffer, formatted as the JSON views would write
-  // them but without building a JSON tree (see io::append_sample_json).
-  std::string data;
+  // them but without building a JSON tree (see io::append_sample_json). The observer's calls
+  // come from the run's worker, one at a time.
+  auto data = std::make_shared<std::string>();
+
   TuningObserver observer;
-  observer.on_sample = [&](const Sample& sample, double progress) {
-    if (factor > 0) {
-      if (first_sample) {
-        first_sample = false;
-        wall_start = Clock::now();
-        t_first = sample.t;
-      } else {
-        const auto due = wall_start + std::chrono::duration_cast<Clock::duration>(
-                                          std::chrono::duration<double>((sample.t - t_first) /
-                                                                        factor));
-        std::unique_lock lock(run->mutex_);
-        run->cancelled_.wait_until(lock, due, [&] { return run->cancel_.load(); });
-      }
+  observer.on_sample = [this, run, report_progress, pacer, data](const Sample& sample, double progress) {
+    if (const auto due = pacer->due(sample.t)) {
+      std::unique_lock lock(run->mutex_);
+      run->cancelled_.wait_until(lock, *due, [&] { return run->cancel_.load(); });
     }
-    data.clear();
-    io::append_sample_json(data, sample);
+    data->clear();
+    io::append_sample_json(*data, sample);
     {
       std::lock_guard lock(run->mutex_);
-      run->publish_locked(EventType::sample, data);
+      run->publish_locked(EventType::sample, *data);
       report_progress(progress);
     }
-    touch(run);
+    table_.touch(run);
   };
-  observer.on_iteration = [&](const IterationRecord& record, double progress) {
-    data =
+  observer.on_iteration = [this, run, report_progress, data](const IterationRecord& record, double progress) {
+    *data =
         json{{"iteration", record.iteration}, {"best_mse", io::number_or_null(record.best_mse)}}
             .dump();
     {
       std::lock_guard lock(run->mutex_);
-      run->publish_locked(EventType::iteration, data);
+      run->publish_locked(EventType::iteration, *data);
       report_progress(progress);
     }
-    touch(run);
+    table_.touch(run);
   };
-
-  observer.on_warnings = [&](const std::vector<Warning>& warnings) {
+  observer.on_warnings = [run](const std::vector<Warning>& warnings) {
     std::lock_guard lock(run->mutex_);
     run->state_.warnings = warnings;
   };
-
-  const TuningMode mode = run->config().tuning.mode;
-  observer.on_swarm = [&](const SwarmRecord& record) {
-    data.clear();
-    io::append_swarm_record_json(data, record, mode);
+  observer.on_swarm = [run, data, mode = run->config().tuning.mode](const SwarmRecord& record) {
+    data->clear();
+    io::append_swarm_record_json(*data, record, mode);
     std::lock_guard lock(run->mutex_);
-    run->publish_locked(EventType::swarm, data);
+    run->publish_locked(EventType::swarm, *data);
   };
-
   // kind mpc: each sample's plan, with its solve time (not in the stored result: it is the
   // one figure of a run that is not deterministic).
-  observer.on_plan = [&](const MpcPlan& plan, double seconds) {
+  observer.on_plan = [this, run, data](const MpcPlan& plan, double seconds) {
     json doc = io::plan_to_json(plan);
     doc["solve_seconds"] = seconds;
-    data = doc.dump();
+    *data = doc.dump();
     {
       std::lock_guard lock(solve_times_mutex_);
       solve_times_.observe(seconds);
     }
     std::lock_guard lock(run->mutex_);
-    run->publish_locked(EventType::plan, data);
+    run->publish_locked(EventType::plan, *data);
   };
-  observer.on_prediction = [&](double t, const PlanPoint* path, int count) {
-    data = json{{"t", t}, {"path", io::path_to_json({path, path + count})}}.dump();
+  observer.on_prediction = [run, data](double t, const PlanPoint* path, int count) {
+    *data = json{{"t", t}, {"path", io::path_to_json({path, path + count})}}.dump();
     std::lock_guard lock(run->mutex_);
-    run->publish_locked(EventType::prediction, data);
+    run->publish_locked(EventType::prediction, *data);
   };
+  return observer;
+}
 
-  TuningOptions options;
-  options.pool = &pool_;
-  options.cancel = &run->cancel_;
-
-  std::shared_ptr<TuningResult> result;
-  std::string error;
-  try {
-    // A group is a comparison: its mpc entry runs untuned when the comparison is online.
-    result = std::make_shared<TuningResult>(run->group() ? run_comparison_entry(run->config(), observer, options)
-                                                         : tune(run->config(), observer, options));
-    substeps_ += result->substeps;
-  } catch (const std::exception& e) {
-    error = e.what();
-  }
-
+void RunManager::finish(const std::shared_ptr<Run>& run, std::shared_ptr<TuningResult> result,
+                        const std::string& error) {
   RunSnapshot final_state;
   {
     std::lock_guard lock(run->mutex_);
     if (is_final(run->state_.status)) return;  // cancelled by a request; already published
     if (!result) {
+      // Could not run: the core threw (bad input it found late, or a bug). What happened to a
+      // run that ran (cancelled by the core, diverged) is in its outcome instead.
       run->state_.error = error.empty() ? "unknown error" : error;
       run->finish_locked(RunStatus::failed);
     } else {
@@ -605,7 +504,7 @@ void RunManager::execute(const std::shared_ptr<Run>& run) {
     }
     final_state = run->state_;
   }
-  touch(run);
+  table_.touch(run);
   spdlog::info("run {} {} in {:.3f} s{}", run->id(), to_string(final_state.status),
                seconds_between(final_state.started, final_state.finished),
                final_state.status == RunStatus::failed
@@ -613,6 +512,25 @@ void RunManager::execute(const std::shared_ptr<Run>& run) {
                    : (final_state.mse ? fmt::format(", mse {:.6g} ({})", *final_state.mse,
                                                     to_string(*final_state.outcome))
                                       : std::string()));
+}
+
+void RunManager::execute(const std::shared_ptr<Run>& run) {
+  if (!start(run)) return;
+  const TuningObserver observer = observer_of(run);
+  TuningOptions options;
+  options.pool = &pool_;
+  options.cancel = &run->cancel_;
+  std::shared_ptr<TuningResult> result;
+  std::string error;
+  try {
+    // A group is a comparison: its mpc entry runs untuned when the comparison is online.
+    result = std::make_shared<TuningResult>(run->group() ? run_comparison_entry(run->config(), observer, options)
+                                                         : tune(run->config(), observer, options));
+    substeps_ += result->substeps;
+  } catch (const std::exception& e) {
+    error = e.what();
+  }
+  finish(run, std::move(result), error);
 }
 
 }  // namespace cdnc::server

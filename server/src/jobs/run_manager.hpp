@@ -22,9 +22,11 @@
 #include <thread>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "cdnc/config.hpp"
-#include "jobs/batched_writer.hpp"
 #include "jobs/events.hpp"
+#include "jobs/job_table.hpp"
 #include "cdnc/server/server_config.hpp"
 #include "cdnc/tuning/task_pool.hpp"
 #include "cdnc/tuning/tuning.hpp"
@@ -40,6 +42,11 @@ const char* to_string(RunStatus status);
 std::optional<RunStatus> run_status_from(const std::string& name);
 //! done, failed, cancelled and interrupted are final.
 bool is_final(RunStatus status);
+
+//! Recovery, for runs and studies alike: the stored documents of a job the previous process did
+//! not finish, rewritten as interrupted (`status` in both, `finished` now and `error` in the
+//! detail; the rest says what was last known). Returns the detail as it was stored.
+nlohmann::json interrupt_documents(std::string& entry, std::string& detail, const char* error);
 
 class JobStore;
 struct RunRecord;
@@ -67,7 +74,7 @@ struct RunSnapshot {
 
 class RunManager;
 
-class Run {
+class Run : public TableEntry {
  public:
   Run(std::string id, Config config, double realtime_factor,
       std::optional<std::uint64_t> group = std::nullopt, std::string label = {});
@@ -119,8 +126,7 @@ class Run {
   EventLog events_;
   std::shared_ptr<const RunRecord> stored_;
 
-  // The store writer's side (its thread only, but for `dirty_`).
-  std::atomic<bool> dirty_{false};  ///< changed since the writer last looked
+  // The store writer's side (its thread only).
   std::uint64_t stored_events_ = 0; ///< events already in the store
   bool stored_result_ = false;      ///< result and CSV already in the store
 };
@@ -247,17 +253,18 @@ class RunManager {
                                                       double realtime_factor, bool grouped,
                                                       const std::string& label);
   void work();
+  //! A worker's run, in three steps: start() (false if it was cancelled meanwhile), the core
+  //! with observer_of()'s callbacks, finish() (the outcome or the error as its final status).
   void execute(const std::shared_ptr<Run>& run);
-  //! Marks a run changed for the writer (cheap when it is already marked).
-  void touch(const std::shared_ptr<Run>& run);
-  //! Writes the changed runs now and waits until the store has them; false if it failed.
-  //! One batch: every changed run's record and new events. Runs whose final state it stored
-  //! leave the active set.
-  void write_changes(std::map<std::uint64_t, std::shared_ptr<Run>> changed);
+  bool start(const std::shared_ptr<Run>& run);
+  //! The callbacks that publish the run's events and progress, paced by its realtime_factor.
+  TuningObserver observer_of(const std::shared_ptr<Run>& run);
+  void finish(const std::shared_ptr<Run>& run, std::shared_ptr<TuningResult> result,
+              const std::string& error);
+  //! The table's hooks: how a run is written to the store and read back.
+  JobTable<Run>::Hooks table_hooks();
   //! Drops the oldest finished runs beyond the limits.
   void enforce_retention();
-  //! Finished runs beyond --max-finished, oldest first: hidden at once, deleted by the writer.
-  std::vector<std::uint64_t> over_cap_locked() const;
   void recover();
 
   const ServerConfig config_;
@@ -279,17 +286,11 @@ class RunManager {
   std::vector<std::shared_ptr<QueuedWork>> running_work_; ///< work a worker has taken
   std::mutex trimmer_mutex_;
   std::function<bool()> trimmer_;
-  //! Runs of this process the store does not have in their final state yet, by id.
-  std::map<std::uint64_t, std::shared_ptr<Run>> active_;
-  //! Finished runs recently read from (or written to) the store, newest use last.
-  mutable std::deque<std::shared_ptr<Run>> recent_;
-  std::set<std::uint64_t> finished_; ///< ids of the finished runs in the store
-  std::uint64_t next_id_ = 1;
   std::uint64_t next_group_ = 1;
   bool stopping_ = false;
   std::vector<std::thread> workers_;
 
-  BatchedWriter<Run> writer_;  ///< last: it stops (writing what is left) before the rest goes
+  JobTable<Run> table_;  ///< last: its writer stops (writing what is left) before the rest goes
 };
 
 }  // namespace cdnc::server

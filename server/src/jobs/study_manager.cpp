@@ -5,11 +5,9 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <charconv>
 
 #include "cdnc/io/json.hpp"
 #include "cdnc/io/study_json.hpp"
-#include "timestamp.hpp"
 
 namespace cdnc::server {
 namespace {
@@ -19,10 +17,10 @@ using nlohmann::ordered_json;
 
 //! Finished studies kept in memory after the store has them (a study's lines can be megabytes).
 constexpr std::size_t kRecentStudies = 4;
-//! As for runs: a study's changes are gathered this long and written in one transaction.
-
 constexpr const char* kInterruptedError =
     "the server stopped before the study finished (it was killed or crashed)";
+constexpr const char* kCapMessage = "finished studies are capped by --max-finished";
+constexpr const char* kDataCapMessage = "stored runs and studies are capped by --max-data-mb";
 
 std::string status_data(RunStatus status, double progress, int completed, int failed) {
   return json{{"status", to_string(status)},
@@ -41,14 +39,6 @@ std::string done_data(RunStatus status, int completed, int failed, const std::st
   json done{{"status", to_string(status)}, {"completed", completed}, {"failed", failed}};
   if (!error.empty()) done["error"] = error;
   return done.dump();
-}
-
-std::uint64_t parse_id(const std::string& id) {
-  std::uint64_t number = 0;
-  const auto* end = id.data() + id.size();
-  auto [ptr, ec] = std::from_chars(id.data(), end, number);
-  if (id.empty() || ec != std::errc() || ptr != end || id[0] == '0') return 0;
-  return number;
 }
 
 }  // namespace
@@ -137,63 +127,49 @@ StudyManager::StudyManager(const ServerConfig& config, RunManager& runs, StudyVi
       runs_(runs),
       store_(runs.store()),
       views_(std::move(views)),
-      writer_([this](BatchedWriter<StudyJob>::Changes changed) { write_changes(std::move(changed)); },
-              [this](const std::exception& e) {
-                spdlog::error("cannot write studies to {}: {}", store_.location(), e.what());
-              }) {
+      table_(store_, config_.max_finished_runs, table_hooks()) {
   recover();
-  writer_.start();
+  table_.start();
   // Under --max-data-mb the oldest finished study goes before any run.
-  runs_.set_data_trimmer([this] { return drop_oldest(); });
+  runs_.set_data_trimmer([this] { return table_.drop_oldest(kDataCapMessage); });
 }
 
 StudyManager::~StudyManager() {
   runs_.set_data_trimmer({});
   // A study still queued (the runs were not stopped) ends cancelled; a running one cannot be
   // here, its worker holds the manager.
-  std::vector<std::shared_ptr<StudyJob>> jobs;
-  {
-    std::lock_guard lock(mutex_);
-    for (const auto& [id, job] : active_) jobs.push_back(job);
-  }
-  for (const auto& job : jobs) {
+  for (const auto& job : table_.active()) {
     runs_.withdraw(job);
     job->cancel_ = true;
     {
       std::lock_guard lock(job->mutex_);
       if (!is_final(job->state_.status)) job->finish_locked(RunStatus::cancelled);
     }
-    touch(job);
+    table_.touch(job);
   }
-  writer_.stop();
+  table_.stop();
 }
 
 void StudyManager::recover() {
-  next_id_ = std::max<std::uint64_t>(store_.next_study_id(), 1);
+  std::uint64_t next_id = std::max<std::uint64_t>(store_.next_study_id(), 1);
+  std::vector<std::uint64_t> finished;
   WriteBatch batch;
   for (const StudyRecord& listed : store_.studies()) {
-    next_id_ = std::max(next_id_, listed.id + 1);
+    next_id = std::max(next_id, listed.id + 1);
     if (listed.final) {
-      finished_.insert(listed.id);
+      finished.push_back(listed.id);
       continue;
     }
     auto record = store_.load_study(listed.id);
     if (!record) continue;
     const std::uint64_t events = split_events(store_.study_part(listed.id, StudyPart::events)).size();
-    // The stored documents say what was last known; only the status and the error change.
-    json entry = json::parse(record->entry);
-    json detail = json::parse(record->detail);
     const std::string was = record->status;
-    const int completed = detail.value("completed", 0);
-    const int failed = detail.value("failed", 0);
-    const double progress = detail.value("progress", 0.0);
-    entry["status"] = detail["status"] = to_string(RunStatus::interrupted);
-    detail["finished"] = iso8601_utc(std::chrono::system_clock::now());
-    detail["error"] = kInterruptedError;
+    const json stored = interrupt_documents(record->entry, record->detail, kInterruptedError);
+    const int completed = stored.value("completed", 0);
+    const int failed = stored.value("failed", 0);
+    const double progress = stored.value("progress", 0.0);
     record->status = to_string(RunStatus::interrupted);
     record->final = true;
-    record->entry = entry.dump();
-    record->detail = detail.dump();
     StudyWrite write;
     write.record = *record;
     write.events.first = events + 1;
@@ -202,38 +178,34 @@ void StudyManager::recover() {
     write.events.items.push_back(format_event(
         events + 2, EventType::done, done_data(RunStatus::interrupted, completed, failed, kInterruptedError)));
     batch.studies.push_back(std::move(write));
-    finished_.insert(listed.id);
+    finished.push_back(listed.id);
     spdlog::warn("study {} was {} when the server stopped: now interrupted", listed.id, was);
   }
-  batch.next_study_id = next_id_;
+  batch.next_study_id = next_id;
   store_.write(batch);
-  enforce_cap();
+  table_.recovered(next_id, finished);
+  table_.enforce_cap(kCapMessage);
 }
 
 std::shared_ptr<StudyJob> StudyManager::submit(const Study& study, std::optional<std::string> source_run) {
-  std::shared_ptr<StudyJob> job;
   std::uint64_t number = 0;
-  {
-    std::lock_guard lock(mutex_);
-    number = next_id_++;
-    job = std::make_shared<StudyJob>(std::to_string(number), study, std::move(source_run),
-                                     weak_from_this());
-    {
-      std::lock_guard job_lock(job->mutex_);
-      job->events_.append(EventType::status, status_data(job->state_, study.trials));
-    }
-    active_.emplace(number, job);
-  }
+  auto job = table_.add([&](std::uint64_t id) {
+    number = id;
+    auto made = std::make_shared<StudyJob>(std::to_string(id), study, std::move(source_run),
+                                           weak_from_this());
+    std::lock_guard job_lock(made->mutex_);
+    made->events_.append(EventType::status, status_data(made->state_, study.trials));
+    return made;
+  });
   try {
     runs_.submit_work(job);  // QueueFull, or the server is stopping
   } catch (...) {
-    std::lock_guard lock(mutex_);
-    active_.erase(number);
+    table_.forget(number);
     throw;
   }
   // The study is in the store (and its id taken for good) before anyone hears of it.
-  touch(job);
-  if (!writer_.flush_and_wait()) {
+  table_.touch(job);
+  if (!table_.flush()) {
     cancel(job);
     throw StoreError("cannot store the study in " + store_.location() + " (see the server log)");
   }
@@ -242,33 +214,15 @@ std::shared_ptr<StudyJob> StudyManager::submit(const Study& study, std::optional
   return job;
 }
 
-std::shared_ptr<StudyJob> StudyManager::find(const std::string& id) const {
-  const std::uint64_t number = parse_id(id);
-  if (number == 0) return nullptr;
-  {
-    std::lock_guard lock(mutex_);
-    if (auto it = active_.find(number); it != active_.end()) return it->second;
-    for (const auto& job : recent_) {
-      if (job->id() == id) return job;
-    }
-  }
-  auto record = store_.load_study(number);
-  if (!record) return nullptr;
-  auto job = std::make_shared<StudyJob>(*record, split_events(store_.study_part(number, StudyPart::events)),
-                                        store_.study_part(number, StudyPart::trials),
-                                        store_.study_part(number, StudyPart::paths));
-  std::lock_guard lock(mutex_);
-  recent_.push_back(job);
-  if (recent_.size() > kRecentStudies) recent_.pop_front();
-  return job;
-}
+std::shared_ptr<StudyJob> StudyManager::find(const std::string& id) const { return table_.find(id); }
 
 std::vector<StudyListing> StudyManager::list() const {
   auto records = store_.studies();
-  std::lock_guard lock(mutex_);
   std::map<std::uint64_t, StudyListing> all;
   for (auto& record : records) all[record.id].entry = std::move(record.entry);
-  for (const auto& [id, job] : active_) all[id].live = job;
+  table_.read([&](const JobTable<StudyJob>::Changes& active, const std::vector<std::uint64_t>&) {
+    for (const auto& [id, job] : active) all[id].live = job;
+  });
   std::vector<StudyListing> out;
   out.reserve(all.size());
   for (auto it = all.rbegin(); it != all.rend(); ++it) out.push_back(std::move(it->second));
@@ -283,7 +237,7 @@ bool StudyManager::cancel(const std::shared_ptr<StudyJob>& job) {
     if (is_final(job->state_.status)) return false;
     job->finish_locked(RunStatus::cancelled);
   }
-  touch(job);
+  table_.touch(job);
   spdlog::info("study {} cancelled", job->id());
   return true;
 }
@@ -296,7 +250,7 @@ void StudyManager::execute(const std::shared_ptr<StudyJob>& job) {
     job->state_.started = std::chrono::system_clock::now();
     job->events_.append(EventType::status, status_data(job->state_, job->study_.trials));
   }
-  touch(job);
+  table_.touch(job);
   spdlog::info("study {} running: {} trials", job->id(), job->study_.trials);
   StudyOptions options;
   options.pool = &runs_.pool();  // the runs' pool: a study and the runs share the cores
@@ -337,7 +291,7 @@ void StudyManager::execute(const std::shared_ptr<StudyJob>& job) {
           job->events_.append(EventType::status, status_data(job->state_, job->study_.trials));
         }
       }
-      touch(job);
+      table_.touch(job);
     });
     std::lock_guard lock(job->mutex_);
     if (!is_final(job->state_.status)) job->finish_locked(complete ? RunStatus::done : RunStatus::cancelled);
@@ -346,128 +300,67 @@ void StudyManager::execute(const std::shared_ptr<StudyJob>& job) {
     job->state_.error = e.what();
     if (!is_final(job->state_.status)) job->finish_locked(RunStatus::failed);
   }
-  touch(job);
+  table_.touch(job);
   const StudySnapshot s = job->snapshot();
   spdlog::info("study {} {}: {} of {} trials, {} failed", job->id(), to_string(s.status), s.completed,
                job->study_.trials, s.failed);
 }
 
 // ---------------------------------------------------------------------------------------------
-// The store writer's batches (BatchedWriter calls write_changes).
+// How a study is written to the store and read back (the job table's hooks).
 
-void StudyManager::touch(const std::shared_ptr<StudyJob>& job) {
-  if (job->dirty_.exchange(true)) return;
-  writer_.mark(parse_id(job->id()), job);
-}
-
-void StudyManager::write_changes(std::map<std::uint64_t, std::shared_ptr<StudyJob>> changed) {
-  if (changed.empty()) return;
-  WriteBatch batch;
-  std::vector<bool> finals;
-  batch.studies.reserve(changed.size());
-  for (auto& [id, job] : changed) {
-    job->dirty_ = false;  // before reading: a change from now on marks it again
+JobTable<StudyJob>::Hooks StudyManager::table_hooks() {
+  JobTable<StudyJob>::Hooks hooks;
+  hooks.noun = "study";
+  hooks.plural = "studies";
+  hooks.ids = kStudyIds;
+  hooks.recent = kRecentStudies;
+  hooks.add_changes = [this](WriteBatch& batch, std::uint64_t id, StudyJob& job) {
     StudyWrite w;
     StudySnapshot state;
     {
       // One lock: the documents, events, lines and paths agree (every change is made under it).
-      std::lock_guard lock(job->mutex_);
-      state = job->state_;
-      w.events.first = job->stored_events_ + 1;
-      w.events.items = job->events_.events_after(job->stored_events_);
-      w.trials.first = job->stored_lines_ + 1;
-      w.trials.items.assign(job->lines_.begin() + static_cast<std::ptrdiff_t>(job->stored_lines_),
-                            job->lines_.end());
-      w.paths.first = job->stored_paths_ + 1;
-      for (std::size_t i = job->stored_paths_; i < job->path_entries_.size(); ++i) {
-        w.paths.items.push_back(job->path_entries_[i] + "\n");
+      std::lock_guard lock(job.mutex_);
+      state = job.state_;
+      w.events.first = job.stored_events_ + 1;
+      w.events.items = job.events_.events_after(job.stored_events_);
+      w.trials.first = job.stored_lines_ + 1;
+      w.trials.items.assign(job.lines_.begin() + static_cast<std::ptrdiff_t>(job.stored_lines_),
+                            job.lines_.end());
+      w.paths.first = job.stored_paths_ + 1;
+      for (std::size_t i = job.stored_paths_; i < job.path_entries_.size(); ++i) {
+        w.paths.items.push_back(job.path_entries_[i] + "\n");
       }
     }
     w.record.id = id;
     w.record.status = to_string(state.status);
     w.record.final = is_final(state.status);
-    w.record.entry = views_.entry(*job, state);
-    w.record.detail = views_.detail(*job, state);
-    finals.push_back(w.record.final);
+    w.record.entry = views_.entry(job, state);
+    w.record.detail = views_.detail(job, state);
+    const bool final = w.record.final;
     batch.studies.push_back(std::move(w));
-  }
-  {
-    std::lock_guard lock(mutex_);
-    batch.next_study_id = next_id_;
-  }
-  batch.next_id = 0;  // max() with the stored value: unchanged
-  try {
-    store_.write(batch);
-  } catch (...) {
-    for (auto& [id, job] : changed) touch(job);
-    throw;
-  }
-  bool any_final = false;
-  std::size_t i = 0;
-  for (auto& [id, job] : changed) {
-    const StudyWrite& w = batch.studies[i];
-    job->stored_events_ += w.events.items.size();
-    job->stored_lines_ += w.trials.items.size();
-    job->stored_paths_ += w.paths.items.size();
-    if (finals[i]) {
-      any_final = true;
-      std::lock_guard lock(mutex_);
-      finished_.insert(id);
-      if (active_.erase(id) > 0) {
-        recent_.push_back(job);
-        if (recent_.size() > kRecentStudies) recent_.pop_front();
-      }
-    }
-    ++i;
-  }
-  if (any_final) {
-    enforce_cap();
+    return final;
+  };
+  hooks.stored = [](const WriteBatch& batch, std::size_t index, StudyJob& job) {
+    const StudyWrite& w = batch.studies[index];
+    job.stored_events_ += w.events.items.size();
+    job.stored_lines_ += w.trials.items.size();
+    job.stored_paths_ += w.paths.items.size();
+  };
+  hooks.load = [this](std::uint64_t id) -> std::shared_ptr<StudyJob> {
+    auto record = store_.load_study(id);
+    if (!record) return nullptr;
+    return std::make_shared<StudyJob>(*record, split_events(store_.study_part(id, StudyPart::events)),
+                                      store_.study_part(id, StudyPart::trials),
+                                      store_.study_part(id, StudyPart::paths));
+  };
+  hooks.is_final = [](const StudyJob& job) { return is_final(job.snapshot().status); };
+  hooks.hide_at_once = false;
+  hooks.after_final = [this] {
+    table_.enforce_cap(kCapMessage);
     runs_.trim_store();  // --max-data-mb over runs and studies together
-  }
-}
-
-void StudyManager::drop(std::vector<std::uint64_t> ids, const char* why) {
-  if (ids.empty()) return;
-  WriteBatch batch;
-  batch.removed_studies = ids;
-  {
-    std::lock_guard lock(mutex_);
-    batch.next_study_id = next_id_;
-  }
-  store_.write(batch);
-  std::lock_guard lock(mutex_);
-  for (std::uint64_t id : ids) {
-    finished_.erase(id);
-    spdlog::info("study {} dropped ({})", id, why);
-  }
-  recent_.erase(std::remove_if(recent_.begin(), recent_.end(),
-                               [&](const std::shared_ptr<StudyJob>& job) {
-                                 return std::find(ids.begin(), ids.end(), parse_id(job->id())) != ids.end();
-                               }),
-                recent_.end());
-}
-
-void StudyManager::enforce_cap() {
-  std::vector<std::uint64_t> over;
-  {
-    std::lock_guard lock(mutex_);
-    const auto cap = static_cast<std::size_t>(std::max(config_.max_finished_runs, 0));
-    for (auto it = finished_.begin(); it != finished_.end() && finished_.size() - over.size() > cap; ++it) {
-      over.push_back(*it);
-    }
-  }
-  drop(std::move(over), "finished studies are capped by --max-finished");
-}
-
-bool StudyManager::drop_oldest() {
-  std::uint64_t oldest = 0;
-  {
-    std::lock_guard lock(mutex_);
-    if (finished_.empty()) return false;
-    oldest = *finished_.begin();
-  }
-  drop({oldest}, "stored runs and studies are capped by --max-data-mb");
-  return true;
+  };
+  return hooks;
 }
 
 }  // namespace cdnc::server

@@ -23,8 +23,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "jobs/batched_writer.hpp"
 #include "jobs/events.hpp"
+#include "jobs/job_table.hpp"
 #include "jobs/run_manager.hpp"
 #include "cdnc/server/server_config.hpp"
 #include "cdnc/study/study.hpp"
@@ -49,7 +49,9 @@ struct StudySnapshot {
 
 class StudyManager;
 
-class StudyJob final : public QueuedWork, public std::enable_shared_from_this<StudyJob> {
+class StudyJob final : public QueuedWork,
+                       public TableEntry,
+                       public std::enable_shared_from_this<StudyJob> {
  public:
   StudyJob(std::string id, Study study, std::optional<std::string> source_run,
            std::weak_ptr<StudyManager> manager);
@@ -98,8 +100,7 @@ class StudyJob final : public QueuedWork, public std::enable_shared_from_this<St
   EventLog events_;
   std::shared_ptr<const StudyRecord> stored_;
 
-  // The store writer's side (its thread only, but for `dirty_`).
-  std::atomic<bool> dirty_{false};
+  // The store writer's side (its thread only).
   std::uint64_t stored_events_ = 0, stored_lines_ = 0, stored_paths_ = 0;
 };
 
@@ -139,28 +140,15 @@ class StudyManager : public std::enable_shared_from_this<StudyManager> {
   friend class StudyJob;
   void execute(const std::shared_ptr<StudyJob>& job);
   void recover();
-  void touch(const std::shared_ptr<StudyJob>& job);
-  void write_changes(std::map<std::uint64_t, std::shared_ptr<StudyJob>> changed);
-  //! Drops the oldest finished studies beyond --max-finished.
-  void enforce_cap();
-  //! Drops the oldest finished study (for --max-data-mb); false if there is none.
-  bool drop_oldest();
-  void drop(std::vector<std::uint64_t> ids, const char* why);
+  //! The table's hooks: how a study is written to the store and read back.
+  JobTable<StudyJob>::Hooks table_hooks();
 
   const ServerConfig config_;
   RunManager& runs_;
   JobStore& store_;
   const StudyViews views_;
 
-  mutable std::mutex mutex_;
-  //! Studies of this process the store does not have in their final state yet, by id.
-  std::map<std::uint64_t, std::shared_ptr<StudyJob>> active_;
-  //! Finished studies recently read from (or written to) the store, newest use last.
-  mutable std::deque<std::shared_ptr<StudyJob>> recent_;
-  std::set<std::uint64_t> finished_;  ///< ids of the finished studies in the store
-  std::uint64_t next_id_ = 1;
-
-  BatchedWriter<StudyJob> writer_;  ///< last: it stops (writing what is left) before the rest goes
+  JobTable<StudyJob> table_;  ///< last: its writer stops (writing what is left) before the rest goes
 };
 
 }  // namespace cdnc::server
