@@ -28,10 +28,12 @@ namespace cdnc::server {
 
 class RunManager;
 class MetricsRegistry;
+class JobStore;
 
 //! What the routes work with; every reference outlives the routes.
 struct ApiContext {
   RunManager& runs;
+  JobStore& store;  ///< where runs and studies are kept
   const ServerConfig& config;
   std::atomic<int>& open_streams;  ///< event streams and long polls being served
   const MetricsRegistry& metrics;

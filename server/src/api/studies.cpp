@@ -93,7 +93,7 @@ void install_study_routes(const AddRoute& add, const ApiContext& api) {
   StudyViews views{
       [](const StudyJob& job, const StudySnapshot& s) { return served_text(study_entry(job, s)); },
       [](const StudyJob& job, const StudySnapshot& s) { return served_text(study_detail(job, s)); }};
-  auto studies = std::make_shared<StudyManager>(api.config, runs, std::move(views));
+  auto studies = std::make_shared<StudyManager>(api.config, runs, api.store, std::move(views));
 
   add("POST", "/api/studies", [studies, &runs](const httplib::Request& req, httplib::Response& res) {
     std::optional<std::string> source;

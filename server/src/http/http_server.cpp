@@ -157,7 +157,8 @@ const char* version() { return CDNC_VERSION; }
 
 HttpServer::HttpServer(const ServerConfig& config)
     : config_(resolved(config)),
-      runs_(std::make_unique<RunManager>(config_, open_store(config_), api_views())),
+      store_(open_store(config_)),
+      runs_(std::make_unique<RunManager>(config_, *store_, api_views())),
       metrics_(std::make_shared<MetricsRegistry>()),
       http_(make_transport(config_)) {
   if (config_.web_root.empty()) config_.web_root = default_web_root();
@@ -235,7 +236,7 @@ HttpServer::HttpServer(const ServerConfig& config)
         send_error(res, 500, kInternalErrorMessage);
       });
 
-  const auto api = install_api(http, ApiContext{*runs_, config_, open_streams_, *metrics_});
+  const auto api = install_api(http, ApiContext{*runs_, *store_, config_, open_streams_, *metrics_});
   *api_table = api;
   http.set_pre_routing_handler([api, access = access_](const httplib::Request& req, httplib::Response& res) {
     request_start = SteadyClock::now();

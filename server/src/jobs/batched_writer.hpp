@@ -1,8 +1,10 @@
 #pragma once
-// The store writer the run and study managers share: one thread writes the jobs marked changed
-// in batches, gathering for up to 100 ms unless someone waits for the write; a failed batch is
-// retried after a second; stop() writes what is left. A job marked again while its batch is
-// being written goes into the next batch.
+// The store writer of a job table (private to cdnc_server):
+//
+//  - One thread writes the jobs marked changed, in batches, gathering for up to 100 ms unless
+//    someone waits for the write.
+//  - A failed batch is retried after a second; stop() writes what is left.
+//  - A job marked again while its batch is being written goes into the next batch.
 
 #include <chrono>
 #include <condition_variable>

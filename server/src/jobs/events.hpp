@@ -1,6 +1,9 @@
 #pragma once
-// A run's server-sent events: an append-only log that every subscriber reads from its own
-// cursor, so a slow or late subscriber loses nothing and never holds up the run or the others.
+// The server-sent events of a run or a study (private to cdnc_server):
+//
+//  - An append-only log that every subscriber reads from its own cursor, so a slow or late
+//    subscriber loses nothing and never holds up the job or the others.
+//  - Events are kept formatted as sent ("id: …\nevent: …\ndata: …\n\n"), as the store keeps them.
 
 #include <chrono>
 #include <condition_variable>

@@ -40,12 +40,12 @@ constexpr const char* kInterruptedError =
 
 }  // namespace
 
-RunManager::RunManager(const ServerConfig& config, std::unique_ptr<JobStore> store, RunViews views)
+RunManager::RunManager(const ServerConfig& config, JobStore& store, RunViews views)
     : config_(resolved(config)),
-      store_(store ? std::move(store) : make_memory_store()),
+      store_(store),
       views_(std::move(views)),
       pool_(config_.tuning_threads),
-      table_(*store_, config_.max_finished_runs, table_hooks()) {
+      table_(store_, config_.max_finished_runs, table_hooks()) {
   recover();
   table_.start();
   workers_.reserve(static_cast<std::size_t>(config_.max_concurrent_runs));
@@ -54,15 +54,15 @@ RunManager::RunManager(const ServerConfig& config, std::unique_ptr<JobStore> sto
 
 RunManager::~RunManager() { stop(); }
 
-std::string RunManager::store_location() const { return store_->location(); }
+std::string RunManager::store_location() const { return store_.location(); }
 
 void RunManager::recover() {
-  std::uint64_t next_id = std::max<std::uint64_t>(store_->next_id(), 1);
+  std::uint64_t next_id = std::max<std::uint64_t>(store_.next_id(), 1);
   WriteBatch batch;
-  for (std::uint64_t id : store_->unfinished()) {
-    auto record = store_->load(id);
+  for (std::uint64_t id : store_.unfinished()) {
+    auto record = store_.load(id);
     if (!record) continue;
-    const std::uint64_t events = store_->events(id).size();
+    const std::uint64_t events = store_.events(id).size();
     next_id = std::max(next_id, id + 1);
     const std::string was = record->status;
     const json progress =
@@ -82,18 +82,18 @@ void RunManager::recover() {
     spdlog::warn("run {} was {} when the server stopped: now interrupted", id, was);
   }
   batch.next_id = next_id;
-  store_->write(batch);
+  store_.write(batch);
   // Compare groups are not reused either: the next one follows the largest stored.
-  for (const RunRecord& record : store_->list(0, std::numeric_limits<std::int64_t>::max())) {
+  for (const RunRecord& record : store_.list(0, std::numeric_limits<std::int64_t>::max())) {
     const json group = json::parse(record.summary).value("group", json(nullptr));
     if (group.is_number_unsigned()) {
       next_group_ = std::max(next_group_, group.get<std::uint64_t>() + 1);
     }
   }
-  table_.recovered(next_id, store_->finished());
+  table_.recovered(next_id, store_.finished());
   enforce_retention();
-  spdlog::info("runs kept in {}: {} finished, next id {}", store_->location(),
-               store_->finished().size(), next_id);
+  spdlog::info("runs kept in {}: {} finished, next id {}", store_.location(),
+               store_.finished().size(), next_id);
 }
 
 std::shared_ptr<Run> RunManager::submit(const Config& config, double realtime_factor,
@@ -136,7 +136,7 @@ std::vector<std::shared_ptr<Run>> RunManager::submit_group_impl(const std::vecto
   // The runs are in the store (and their ids taken for good) before anyone hears of them.
   if (!table_.flush()) {
     for (const auto& run : runs) cancel(run);
-    throw StoreError("cannot store the run in " + store_->location() + " (see the server log)");
+    throw StoreError("cannot store the run in " + store_.location() + " (see the server log)");
   }
   {
     std::lock_guard lock(mutex_);
@@ -169,7 +169,7 @@ std::shared_ptr<Run> RunManager::find(const std::string& id) const { return tabl
 
 std::vector<RunListing> RunManager::page(std::uint64_t before, std::size_t limit) const {
   std::vector<RunListing> listing;
-  auto records = store_->list(before, limit);
+  auto records = store_.list(before, limit);
   table_.read([&](const JobTable<Run>::Changes& active, const std::vector<std::uint64_t>& over) {
     for (auto& record : records) {
       if (std::find(over.begin(), over.end(), record.id) != over.end()) continue;
@@ -200,7 +200,7 @@ RunCounts RunManager::counts() const {
       live.insert(id);
     }
   });
-  for (const auto& [id, status] : store_->statuses()) {
+  for (const auto& [id, status] : store_.statuses()) {
     if (!live.count(id)) ++counts.by_status[status];
   }
   return counts;
@@ -299,7 +299,7 @@ void RunManager::work() {
       execute(next.run);
       continue;
     }
-    next.work->execute();
+    next.work->execute(pool_);
     std::lock_guard lock(mutex_);
     running_work_.erase(std::find(running_work_.begin(), running_work_.end(), next.work));
   }
@@ -335,9 +335,9 @@ JobTable<Run>::Hooks RunManager::table_hooks() {
     if (w.record.result) run.stored_result_ = true;
   };
   hooks.load = [this](std::uint64_t id) -> std::shared_ptr<Run> {
-    auto record = store_->load(id);
+    auto record = store_.load(id);
     if (!record) return nullptr;
-    return std::make_shared<Run>(*record, store_->events(id));
+    return std::make_shared<Run>(*record, store_.events(id));
   };
   hooks.is_final = [](const Run& run) { return is_final(run.snapshot().status); };
   hooks.after_final = [this] { enforce_retention(); };
@@ -347,7 +347,7 @@ JobTable<Run>::Hooks RunManager::table_hooks() {
 void RunManager::enforce_retention() {
   table_.enforce_cap(kCapMessage);
   const std::size_t max_bytes = static_cast<std::size_t>(config_.max_data_mb) << 20;
-  while (max_bytes > 0 && store_->data_bytes() > max_bytes) {
+  while (max_bytes > 0 && store_.data_bytes() > max_bytes) {
     {
       // Finished studies go first (README, "Robustness studies").
       std::lock_guard lock(trimmer_mutex_);

@@ -1,9 +1,12 @@
 #pragma once
-// Tuning runs on a fixed set of worker threads that share one TaskPool: a queue, a status per
-// run, an event log per run, cancellation through the core's atomic flag. Every run is kept in
-// a JobStore (SQLite in the data directory, or memory) by a writer thread that batches each
-// run's changes, so the tuning threads never wait for a disk; finished runs are served from the
-// store, and the oldest are dropped beyond --max-finished or --max-data-mb.
+// Tuning runs (private to cdnc_server):
+//
+//  - A fixed set of worker threads takes runs (and studies, QueuedWork) from one queue, first
+//    come first served, and every run shares one TaskPool.
+//  - A run has a status, an event log that its streams read, and a cancel flag the core checks.
+//  - Every run is kept in the JobStore through the job table (job_table.hpp), whose writer
+//    batches the changes, so the tuning threads never wait for a disk. Finished runs are served
+//    from the store, and the oldest are dropped beyond --max-finished or --max-data-mb.
 
 #include <array>
 #include <atomic>
@@ -167,8 +170,9 @@ struct SolveTimes {
 class QueuedWork {
  public:
   virtual ~QueuedWork() = default;
-  //! Does the work on a run worker; returns once it is done or cancelled.
-  virtual void execute() = 0;
+  //! Does the work on a run worker, with the tuning pool the runs share; returns once it is
+  //! done or cancelled.
+  virtual void execute(TaskPool& pool) = 0;
   //! Cancels it; begin_stop() calls it for queued and running work alike. Any thread.
   virtual void cancel() = 0;
 };
@@ -190,7 +194,7 @@ class RunManager {
  public:
   //! Takes the runs of `store` over: queued or running ones (the previous process did not
   //! finish them) become interrupted. Throws StoreError if the store fails meanwhile.
-  RunManager(const ServerConfig& config, std::unique_ptr<JobStore> store, RunViews views);
+  RunManager(const ServerConfig& config, JobStore& store, RunViews views);
   ~RunManager();
   RunManager(const RunManager&) = delete;
   RunManager& operator=(const RunManager&) = delete;
@@ -235,8 +239,6 @@ class RunManager {
   //! Takes work out of the queue; false if a worker has it already (or it was not queued).
   bool withdraw(const std::shared_ptr<QueuedWork>& work);
 
-  //! The store the runs are kept in; studies are kept beside them (study_manager.cpp).
-  JobStore& store() { return *store_; }
   //! Called while the store is over --max-data-mb, before a run is dropped: drops something
   //! else (the oldest finished study) and returns true, or returns false if it has nothing.
   //! An empty function removes it; set_data_trimmer waits for a call in progress.
@@ -245,8 +247,6 @@ class RunManager {
   void trim_store() { enforce_retention(); }
 
   const ServerConfig& config() const { return config_; }
-  //! The tuning pool every run shares; studies lease it too (study_manager.cpp).
-  TaskPool& pool() { return pool_; }
 
  private:
   std::vector<std::shared_ptr<Run>> submit_group_impl(const std::vector<Config>& configs,
@@ -268,7 +268,7 @@ class RunManager {
   void recover();
 
   const ServerConfig config_;
-  const std::unique_ptr<JobStore> store_;
+  JobStore& store_;
   const RunViews views_;
   TaskPool pool_;
   std::atomic<std::uint64_t> substeps_{0};

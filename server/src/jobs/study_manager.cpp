@@ -96,8 +96,8 @@ std::string StudyJob::paths_document() const {
   return text + "]}";
 }
 
-void StudyJob::execute() {
-  if (auto manager = manager_.lock()) manager->execute(shared_from_this());
+void StudyJob::execute(TaskPool& pool) {
+  if (auto manager = manager_.lock()) manager->execute(shared_from_this(), pool);
 }
 
 void StudyJob::cancel() {
@@ -122,10 +122,10 @@ void StudyJob::finish_locked(RunStatus status) {
 // ---------------------------------------------------------------------------------------------
 // StudyManager
 
-StudyManager::StudyManager(const ServerConfig& config, RunManager& runs, StudyViews views)
+StudyManager::StudyManager(const ServerConfig& config, RunManager& runs, JobStore& store, StudyViews views)
     : config_(resolved(config)),
       runs_(runs),
-      store_(runs.store()),
+      store_(store),
       views_(std::move(views)),
       table_(store_, config_.max_finished_runs, table_hooks()) {
   recover();
@@ -242,7 +242,7 @@ bool StudyManager::cancel(const std::shared_ptr<StudyJob>& job) {
   return true;
 }
 
-void StudyManager::execute(const std::shared_ptr<StudyJob>& job) {
+void StudyManager::execute(const std::shared_ptr<StudyJob>& job, TaskPool& pool) {
   {
     std::lock_guard lock(job->mutex_);
     if (is_final(job->state_.status)) return;
@@ -253,7 +253,7 @@ void StudyManager::execute(const std::shared_ptr<StudyJob>& job) {
   table_.touch(job);
   spdlog::info("study {} running: {} trials", job->id(), job->study_.trials);
   StudyOptions options;
-  options.pool = &runs_.pool();  // the runs' pool: a study and the runs share the cores
+  options.pool = &pool;  // the runs' pool: a study and the runs share the cores
   options.cancel = &job->cancel_;
   options.path_trials = kStudyPathTrials;
   options.path_points = kStudyPathPoints;

@@ -1,10 +1,13 @@
 #pragma once
-// Robustness studies on the server. A study is queued with the runs and executed by one of the
-// run workers (RunManager::submit_work), so studies and runs share the --max-runs slots, the
-// --max-queued cap and the tuning pool. Its trial lines, the decimated paths of the first
-// trials, its event log and, once done, its summary are kept in the runs' store beside them
-// (store/job_store.hpp) by a writer thread that batches each study's changes, as runs are: a restart
-// serves the same bytes, and a study the previous process did not finish is `interrupted`.
+// Robustness studies on the server (private to cdnc_server):
+//
+//  - A study is queued with the runs and executed by one of the run workers
+//    (RunManager::submit_work), so studies and runs share the --max-runs slots, the --max-queued
+//    cap and the tuning pool.
+//  - Its trial lines, the decimated paths of the first trials, its event log and, once done, its
+//    summary are kept in the store beside the runs, through a job table of its own
+//    (job_table.hpp): a restart serves the same bytes, and a study the previous process did not
+//    finish is `interrupted`.
 
 #include <atomic>
 #include <chrono>
@@ -77,7 +80,7 @@ class StudyJob final : public QueuedWork,
   std::string paths_document() const;
 
   // QueuedWork: a run worker runs the study; begin_stop() cancels it.
-  void execute() override;
+  void execute(TaskPool& pool) override;
   void cancel() override;
 
  private:
@@ -121,7 +124,7 @@ class StudyManager : public std::enable_shared_from_this<StudyManager> {
  public:
   //! Takes the studies of the runs' store over: queued or running ones become interrupted.
   //! Throws StoreError if the store fails meanwhile.
-  StudyManager(const ServerConfig& config, RunManager& runs, StudyViews views);
+  StudyManager(const ServerConfig& config, RunManager& runs, JobStore& store, StudyViews views);
   ~StudyManager();
   StudyManager(const StudyManager&) = delete;
   StudyManager& operator=(const StudyManager&) = delete;
@@ -138,7 +141,7 @@ class StudyManager : public std::enable_shared_from_this<StudyManager> {
 
  private:
   friend class StudyJob;
-  void execute(const std::shared_ptr<StudyJob>& job);
+  void execute(const std::shared_ptr<StudyJob>& job, TaskPool& pool);
   void recover();
   //! The table's hooks: how a study is written to the store and read back.
   JobTable<StudyJob>::Hooks table_hooks();

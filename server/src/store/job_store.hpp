@@ -1,11 +1,14 @@
 #pragma once
-// Where runs are kept: the one interface between RunManager and storage. A run is stored as the
-// documents the API serves (summary, detail, result, CSV) and its formatted event stream, so
-// that whatever a document holds (controller kind, compare group, scorecard) is kept without a
-// column per field, and a restart serves the same bytes. Two implementations: SQLite in a data
-// directory (sqlite_store.cpp, the only file with SQL) and memory (`--data-dir ""`).
-// Robustness studies are kept the same way, beside the runs (ids of their own): their documents
-// as text, and their event stream, trial lines and paths appended batch by batch.
+// Where runs and studies are kept (private to cdnc_server): the one interface between the job
+// managers and storage.
+//
+//  - A run is stored as the documents the API serves (summary, detail, result, CSV) and its
+//    formatted event stream, so whatever a document holds (controller kind, compare group,
+//    scorecard) is kept without a column per field, and a restart serves the same bytes.
+//  - A study is kept the same way, beside the runs (ids of their own): its documents as text, and
+//    its event stream, trial lines and paths appended batch by batch.
+//  - Two implementations: SQLite in a data directory (sqlite_store.cpp, the only file with SQL)
+//    and memory (`--data-dir ""`).
 
 #include <cstddef>
 #include <cstdint>

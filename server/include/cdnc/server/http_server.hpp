@@ -21,6 +21,7 @@ namespace cdnc::server {
 
 class MetricsRegistry;
 class AccessControl;
+class JobStore;
 class RunManager;
 
 //! The web root used when ServerConfig::web_root is empty: ../share/cdnc/web from the
@@ -62,6 +63,7 @@ class HttpServer {
 
  private:
   ServerConfig config_;
+  std::unique_ptr<JobStore> store_;  ///< runs and studies; outlives both managers
   std::unique_ptr<RunManager> runs_;
   std::shared_ptr<MetricsRegistry> metrics_;
   std::atomic<int> open_streams_{0};
