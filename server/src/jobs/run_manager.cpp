@@ -69,11 +69,11 @@ void RunManager::recover() {
         interrupt_documents(record->summary, record->detail, kInterruptedError).value("progress", json(0.0));
     record->status = to_string(RunStatus::interrupted);
     record->final = true;
-    RunWrite write{*record, events + 1, {}};
-    write.events.push_back(format_event(
+    RunWrite write{*record, {events + 1, {}}};
+    write.events.items.push_back(format_event(
         events + 1, EventType::status,
         json{{"status", to_string(RunStatus::interrupted)}, {"progress", progress}}.dump()));
-    write.events.push_back(format_event(events + 2, EventType::done,
+    write.events.items.push_back(format_event(events + 2, EventType::done,
                                         json{{"status", to_string(RunStatus::interrupted)},
                                              {"mse", nullptr},
                                              {"error", kInterruptedError}}
@@ -320,8 +320,8 @@ JobTable<Run>::Hooks RunManager::table_hooks() {
     w.record.summary = views_.summary(run);
     w.record.detail = views_.detail(run);
     // A final status is set and the log closed under one lock: the events read now are all.
-    w.first_event = run.stored_events_ + 1;
-    w.events = run.events_.events_after(run.stored_events_);
+    w.events.first = run.stored_events_ + 1;
+    w.events.items = run.events_.events_after(run.stored_events_);
     if (state.status == RunStatus::done && !run.stored_result_) {
       w.record.result = run.result_document();
       w.record.csv = run.result_csv();
@@ -331,7 +331,7 @@ JobTable<Run>::Hooks RunManager::table_hooks() {
   };
   hooks.stored = [](const WriteBatch& batch, std::size_t index, Run& run) {
     const RunWrite& w = batch.runs[index];
-    run.stored_events_ += w.events.size();
+    run.stored_events_ += w.events.items.size();
     if (w.record.result) run.stored_result_ = true;
   };
   hooks.load = [this](std::uint64_t id) -> std::shared_ptr<Run> {

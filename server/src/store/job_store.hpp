@@ -32,12 +32,18 @@ struct RunRecord {
   std::optional<std::string> csv;    ///< GET /api/runs/{id}/result.csv, once done
 };
 
+//! What a job appends to one of its growing parts (a run's or a study's events, a study's trial
+//! lines or paths) in one batch: the items that follow those stored.
+struct Appended {
+  std::uint64_t first = 0;         ///< 1-based index (event id) of items.front(); 0 if none
+  std::vector<std::string> items;  ///< formatted as stored (with their terminators)
+};
+
 //! What a run adds to the store in one batch: its record (written whole) and the events that
 //! follow those stored, formatted as sent.
 struct RunWrite {
   RunRecord record;
-  std::uint64_t first_event = 0;    ///< id of events.front() (1-based); 0 if none
-  std::vector<std::string> events;  ///< consecutive ids from first_event
+  Appended events;
 };
 
 //! One study as stored. Documents are JSON text as served.
@@ -60,11 +66,7 @@ enum class StudyPart {
 //! items that follow those stored.
 struct StudyWrite {
   StudyRecord record;
-  struct Items {
-    std::uint64_t first = 0;         ///< 1-based index of items.front(); 0 if none
-    std::vector<std::string> items;  ///< formatted as stored (with their terminators)
-  };
-  Items events, trials, paths;
+  Appended events, trials, paths;
 };
 
 //! One transaction.

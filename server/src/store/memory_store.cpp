@@ -20,8 +20,8 @@ class MemoryStore final : public JobStore {
       entry.record = w.record;
       if (!entry.record.result) entry.record.result = result;
       if (!entry.record.csv) entry.record.csv = csv;
-      if (!w.events.empty() && w.first_event == entry.events.size() + 1) {
-        entry.events.insert(entry.events.end(), w.events.begin(), w.events.end());
+      if (!w.events.items.empty() && w.events.first == entry.events.size() + 1) {
+        entry.events.insert(entry.events.end(), w.events.items.begin(), w.events.items.end());
       }
       bytes_ += entry.bytes();
     }
@@ -36,7 +36,7 @@ class MemoryStore final : public JobStore {
       StudyEntry& entry = studies_[w.record.id];
       bytes_ -= entry.bytes();
       entry.record = w.record;
-      const std::pair<StudyPart, const StudyWrite::Items*> parts[] = {
+      const std::pair<StudyPart, const Appended*> parts[] = {
           {StudyPart::events, &w.events}, {StudyPart::trials, &w.trials}, {StudyPart::paths, &w.paths}};
       for (const auto& [part, items] : parts) {
         auto& stored = entry.parts[static_cast<int>(part)];

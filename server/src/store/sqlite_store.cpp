@@ -198,12 +198,12 @@ class SqliteStore final : public JobStore {
             .bind(3, std::int64_t{r.final ? 1 : 0}).bind(4, r.summary).bind(5, r.detail)
             .bind(6, r.result).bind(7, r.csv);
         put.run();
-        if (!w.events.empty()) {
+        if (!w.events.items.empty()) {
           std::string text;
-          for (const auto& e : w.events) text += e;
+          for (const auto& e : w.events.items) text += e;
           add_events.bind(1, static_cast<std::int64_t>(r.id))
-              .bind(2, static_cast<std::int64_t>(w.first_event))
-              .bind(3, static_cast<std::int64_t>(w.first_event + w.events.size() - 1))
+              .bind(2, static_cast<std::int64_t>(w.events.first))
+              .bind(3, static_cast<std::int64_t>(w.events.first + w.events.items.size() - 1))
               .bind(4, text);
           add_events.run();
         }
@@ -358,7 +358,7 @@ class SqliteStore final : public JobStore {
       put.bind(1, static_cast<std::int64_t>(r.id)).bind(2, r.status)
           .bind(3, std::int64_t{r.final ? 1 : 0}).bind(4, r.entry).bind(5, r.detail);
       put.run();
-      const std::pair<StudyPart, const StudyWrite::Items*> parts[] = {
+      const std::pair<StudyPart, const Appended*> parts[] = {
           {StudyPart::events, &w.events}, {StudyPart::trials, &w.trials}, {StudyPart::paths, &w.paths}};
       for (const auto& [part, items] : parts) {
         if (items->items.empty()) continue;
