@@ -121,20 +121,13 @@ void Run::publish_locked(EventType type, const std::string& data) {
   events_.append(type, data);
 }
 
-namespace {
-//! {"progress": …, "status": …}, as json{…}.dump() writes it (a status event goes out at
-//! every whole percent, from the tuning thread).
-std::string status_data(const RunSnapshot& state) {
-  std::string text = "{\"progress\":";
-  io::append_number(text, state.progress);
-  text += ",\"status\":\"";
-  text += to_string(state.status);
-  text += "\"}";
-  return text;
+std::string run_status_data(RunStatus status, double progress) {
+  return json{{"status", to_string(status)}, {"progress", io::number_or_null(progress)}}.dump();
 }
-}  // namespace
 
-void Run::publish_status_locked() { events_.append(EventType::status, status_data(state_)); }
+void Run::publish_status_locked() {
+  events_.append(EventType::status, run_status_data(state_.status, state_.progress));
+}
 
 void Run::finish_locked(RunStatus status) {
   state_.status = status;
@@ -145,7 +138,7 @@ void Run::finish_locked(RunStatus status) {
             {"metrics", state_.metrics ? io::metrics_to_json(*state_.metrics) : json(nullptr)},
             {"warnings", io::warnings_to_json(state_.warnings)}};
   if (!state_.error.empty()) done["error"] = state_.error;
-  events_.close(status_data(state_), done.dump());
+  events_.close(run_status_data(state_.status, state_.progress), done.dump());
 }
 
 }  // namespace cdnc::server

@@ -65,14 +65,14 @@ void RunManager::recover() {
     const std::uint64_t events = store_.events(id).size();
     next_id = std::max(next_id, id + 1);
     const std::string was = record->status;
-    const json progress =
+    const json stored =
         interrupt_documents(record->summary, record->detail, kInterruptedError).value("progress", json(0.0));
+    const double progress = stored.is_number() ? stored.get<double>() : std::nan("");
     record->status = to_string(RunStatus::interrupted);
     record->final = true;
     RunWrite write{*record, {events + 1, {}}};
-    write.events.items.push_back(format_event(
-        events + 1, EventType::status,
-        json{{"status", to_string(RunStatus::interrupted)}, {"progress", progress}}.dump()));
+    write.events.items.push_back(format_event(events + 1, EventType::status,
+                                              run_status_data(RunStatus::interrupted, progress)));
     write.events.items.push_back(format_event(events + 2, EventType::done,
                                         json{{"status", to_string(RunStatus::interrupted)},
                                              {"mse", nullptr},

@@ -46,6 +46,9 @@ std::optional<RunStatus> run_status_from(const std::string& name);
 //! done, failed, cancelled and interrupted are final.
 bool is_final(RunStatus status);
 
+//! A run's status event: {"progress", "status"}.
+std::string run_status_data(RunStatus status, double progress);
+
 //! Recovery, for runs and studies alike: the stored documents of a job the previous process did
 //! not finish, rewritten as interrupted (`status` in both, `finished` now and `error` in the
 //! detail; the rest says what was last known). Returns the detail as it was stored.
