@@ -21,10 +21,12 @@ add_library(cdnc_server
   src/http/access.cpp
   src/http/connection_server.cpp
   src/http/event_stream.cpp
+  src/http/head_waiter.cpp
   src/http/http_server.cpp
   src/http/routing.cpp
   src/jobs/events.cpp
   src/jobs/run.cpp
+  src/jobs/run_execution.cpp
   src/jobs/run_manager.cpp
   src/jobs/study_manager.cpp
   src/store/memory_store.cpp

@@ -62,6 +62,9 @@ struct ConnectionLimits {
   milliseconds retire_after{30000};      ///< an idle worker beyond kept_threads exits after this
 };
 
+//! Shuts a socket down both ways and closes it.
+void close_socket(int socket);
+
 //! Threads made on demand up to a cap; jobs wait in order when all are busy.
 class WorkerPool {
  public:

@@ -1,5 +1,6 @@
-// The run manager (run_manager.hpp): submission, the workers' queue shared with studies, and the
-// execution of one run (its pacing, its observers and how its end is recorded).
+// The run manager (run_manager.hpp): recovery, submission, the workers' queue shared with studies,
+// cancellation, and how runs are written to the job table and kept. A run's execution is
+// run_execution.cpp.
 #include "jobs/run_manager.hpp"
 
 #include <spdlog/spdlog.h>
@@ -16,13 +17,7 @@ namespace cdnc::server {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
 using io::json;
-
-double seconds_between(std::chrono::system_clock::time_point from,
-                       std::chrono::system_clock::time_point to) {
-  return std::chrono::duration<double>(to - from).count();
-}
 
 }  // namespace
 
@@ -355,182 +350,6 @@ void RunManager::enforce_retention() {
     }
     if (!table_.drop_oldest("stored runs are capped by --max-data-mb")) break;
   }
-}
-
-// ---------------------------------------------------------------------------------------------
-// Executing one run: its state (start, finish), its observers (the events and the progress they
-// publish), its pacing and how the core's outcome or error becomes its final status.
-
-namespace {
-
-//! realtime_factor: sample k goes out no earlier than (t_k − t_first) / factor after the first.
-//! The pacing happens in the run's worker, so it holds the worker slot meanwhile.
-class Pacer {
- public:
-  explicit Pacer(double factor) : factor_(factor) {}
-  //! When the sample at time t is due; nullopt if it goes out at once.
-  std::optional<Clock::time_point> due(double t) {
-    if (factor_ <= 0) return std::nullopt;
-    if (first_) {
-      first_ = false;
-      wall_start_ = Clock::now();
-      t_first_ = t;
-      return std::nullopt;
-    }
-    return wall_start_ + std::chrono::duration_cast<Clock::duration>(
-                             std::chrono::duration<double>((t - t_first_) / factor_));
-  }
-
- private:
-  const double factor_;
-  bool first_ = true;
-  Clock::time_point wall_start_;
-  double t_first_ = 0;
-};
-
-}  // namespace
-
-bool RunManager::start(const std::shared_ptr<Run>& run) {
-  {
-    std::lock_guard lock(run->mutex_);
-    if (run->state_.status != RunStatus::queued) return false;  // cancelled meanwhile
-    run->state_.status = RunStatus::running;
-    run->state_.started = std::chrono::system_clock::now();
-    run->publish_status_locked();
-  }
-  table_.touch(run);
-  spdlog::info("run {} running (waited {:.3f} s)", run->id(),
-               seconds_between(run->state_.created, run->state_.started));
-  return true;
-}
-
-TuningObserver RunManager::observer_of(const std::shared_ptr<Run>& run) {
-  // Progress goes out as a status event at every whole percent, not at every sample (the
-  // caller holds the run's mutex).
-  auto report_progress = [run](double progress) {
-    progress = std::clamp(progress, 0.0, 1.0);
-    run->state_.progress = progress;
-    const int percent = static_cast<int>(std::floor(progress * 100.0));
-    if (percent > run->reported_percent_) {
-      run->reported_percent_ = percent;
-      if (!is_final(run->state_.status)) run->publish_status_locked();
-    }
-  };
-  auto pacer = std::make_shared<Pacer>(run->realtime_factor());
-  // The events' data are written into one buffer, formatted as the JSON views would write
-  // them but without building a JSON tree (see io::append_sample_json). The observer's calls
-  // come from the run's worker, one at a time.
-  auto data = std::make_shared<std::string>();
-
-  TuningObserver observer;
-  observer.on_sample = [this, run, report_progress, pacer, data](const Sample& sample, double progress) {
-    if (const auto due = pacer->due(sample.t)) {
-      std::unique_lock lock(run->mutex_);
-      run->cancelled_.wait_until(lock, *due, [&] { return run->cancel_.load(); });
-    }
-    data->clear();
-    io::append_sample_json(*data, sample);
-    {
-      std::lock_guard lock(run->mutex_);
-      run->publish_locked(EventType::sample, *data);
-      report_progress(progress);
-    }
-    table_.touch(run);
-  };
-  observer.on_iteration = [this, run, report_progress, data](const IterationRecord& record, double progress) {
-    *data =
-        json{{"iteration", record.iteration}, {"best_mse", io::number_or_null(record.best_mse)}}
-            .dump();
-    {
-      std::lock_guard lock(run->mutex_);
-      run->publish_locked(EventType::iteration, *data);
-      report_progress(progress);
-    }
-    table_.touch(run);
-  };
-  observer.on_warnings = [run](const std::vector<Warning>& warnings) {
-    std::lock_guard lock(run->mutex_);
-    run->state_.warnings = warnings;
-  };
-  observer.on_swarm = [run, data, mode = run->config().tuning.mode](const SwarmRecord& record) {
-    data->clear();
-    io::append_swarm_record_json(*data, record, mode);
-    std::lock_guard lock(run->mutex_);
-    run->publish_locked(EventType::swarm, *data);
-  };
-  // kind mpc: each sample's plan, with its solve time (not in the stored result: it is the
-  // one figure of a run that is not deterministic).
-  observer.on_plan = [this, run, data](const MpcPlan& plan, double seconds) {
-    json doc = io::plan_to_json(plan);
-    doc["solve_seconds"] = seconds;
-    *data = doc.dump();
-    {
-      std::lock_guard lock(solve_times_mutex_);
-      solve_times_.observe(seconds);
-    }
-    std::lock_guard lock(run->mutex_);
-    run->publish_locked(EventType::plan, *data);
-  };
-  observer.on_prediction = [run, data](double t, const PlanPoint* path, int count) {
-    *data = json{{"t", t}, {"path", io::path_to_json({path, path + count})}}.dump();
-    std::lock_guard lock(run->mutex_);
-    run->publish_locked(EventType::prediction, *data);
-  };
-  return observer;
-}
-
-void RunManager::finish(const std::shared_ptr<Run>& run, std::shared_ptr<TuningResult> result,
-                        const std::string& error) {
-  RunSnapshot final_state;
-  {
-    std::lock_guard lock(run->mutex_);
-    if (is_final(run->state_.status)) return;  // cancelled by a request; already published
-    if (!result) {
-      // Could not run: the core threw (bad input it found late, or a bug). What happened to a
-      // run that ran (cancelled by the core, diverged) is in its outcome instead.
-      run->state_.error = error.empty() ? "unknown error" : error;
-      run->finish_locked(RunStatus::failed);
-    } else {
-      run->state_.outcome = result->outcome;
-      if (result->outcome == Outcome::cancelled) {
-        run->finish_locked(RunStatus::cancelled);
-      } else {
-        run->state_.mse = result->mse;
-        run->state_.weights = result->weights;
-        run->state_.metrics = result->metrics;
-        run->result_ = result;
-        run->finish_locked(RunStatus::done);
-      }
-    }
-    final_state = run->state_;
-  }
-  table_.touch(run);
-  spdlog::info("run {} {} in {:.3f} s{}", run->id(), to_string(final_state.status),
-               seconds_between(final_state.started, final_state.finished),
-               final_state.status == RunStatus::failed
-                   ? ": " + final_state.error
-                   : (final_state.mse ? fmt::format(", mse {:.6g} ({})", *final_state.mse,
-                                                    to_string(*final_state.outcome))
-                                      : std::string()));
-}
-
-void RunManager::execute(const std::shared_ptr<Run>& run) {
-  if (!start(run)) return;
-  const TuningObserver observer = observer_of(run);
-  TuningOptions options;
-  options.pool = &pool_;
-  options.cancel = &run->cancel_;
-  std::shared_ptr<TuningResult> result;
-  std::string error;
-  try {
-    // A group is a comparison: its mpc entry runs untuned when the comparison is online.
-    result = std::make_shared<TuningResult>(run->group() ? run_comparison_entry(run->config(), observer, options)
-                                                         : tune(run->config(), observer, options));
-    substeps_ += result->substeps;
-  } catch (const std::exception& e) {
-    error = e.what();
-  }
-  finish(run, std::move(result), error);
 }
 
 }  // namespace cdnc::server
