@@ -17,7 +17,6 @@ namespace cdnc::server {
 namespace {
 
 using nlohmann::json;
-using SystemClock = std::chrono::system_clock;
 
 //! The detail as served: as stored for a study from the store.
 std::string detail_text(const StudyJob& job) {

@@ -202,7 +202,7 @@ class RunManager {
   RunManager(const RunManager&) = delete;
   RunManager& operator=(const RunManager&) = delete;
 
-  //! Queues a validated configuration. Throws QueueFull, or std::runtime_error once stopping.
+  //! Queues a validated configuration. Throws QueueFull, or ShuttingDown once stopping.
   std::shared_ptr<Run> submit(const Config& config, double realtime_factor,
                               const std::string& label = {});
   //! Queues one run per configuration as a new group (ids 1, 2, …), all or none: QueueFull if
@@ -236,8 +236,8 @@ class RunManager {
   //! begin_stop(), then waits for the workers and writes what the store does not have yet.
   void stop();
 
-  //! Queues work beside the runs (first come, first served). Throws QueueFull, or
-  //! std::runtime_error once stopping.
+  //! Queues work beside the runs (first come, first served). Throws QueueFull, or ShuttingDown
+  //! once stopping.
   void submit_work(std::shared_ptr<QueuedWork> work);
   //! Takes work out of the queue; false if a worker has it already (or it was not queued).
   bool withdraw(const std::shared_ptr<QueuedWork>& work);
