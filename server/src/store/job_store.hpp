@@ -1,11 +1,14 @@
 #pragma once
-// Where runs are kept: the one interface between RunManager and storage. A run is stored as the
-// documents the API serves (summary, detail, result, CSV) and its formatted event stream, so
-// that whatever a document holds (controller kind, compare group, scorecard) is kept without a
-// column per field, and a restart serves the same bytes. Two implementations: SQLite in a data
-// directory (run_store_sqlite.cpp, the only file with SQL) and memory (`--data-dir ""`).
-// Robustness studies are kept the same way, beside the runs (ids of their own): their documents
-// as text, and their event stream, trial lines and paths appended batch by batch.
+// Where runs and studies are kept (private to cdnc_server): the one interface between the job
+// managers and storage.
+//
+//  - A run is stored as the documents the API serves (summary, detail, result, CSV) and its
+//    formatted event stream, so whatever a document holds (controller kind, compare group,
+//    scorecard) is kept without a column per field, and a restart serves the same bytes.
+//  - A study is kept the same way, beside the runs (ids of their own): its documents as text, and
+//    its event stream, trial lines and paths appended batch by batch.
+//  - Two implementations: SQLite in a data directory (sqlite_store.cpp, the only file with SQL)
+//    and memory (`--data-dir ""`).
 
 #include <cstddef>
 #include <cstdint>
@@ -29,12 +32,18 @@ struct RunRecord {
   std::optional<std::string> csv;    ///< GET /api/runs/{id}/result.csv, once done
 };
 
+//! What a job appends to one of its growing parts (a run's or a study's events, a study's trial
+//! lines or paths) in one batch: the items that follow those stored.
+struct Appended {
+  std::uint64_t first = 0;         ///< 1-based index (event id) of items.front(); 0 if none
+  std::vector<std::string> items;  ///< formatted as stored (with their terminators)
+};
+
 //! What a run adds to the store in one batch: its record (written whole) and the events that
 //! follow those stored, formatted as sent.
 struct RunWrite {
   RunRecord record;
-  std::uint64_t first_event = 0;    ///< id of events.front() (1-based); 0 if none
-  std::vector<std::string> events;  ///< consecutive ids from first_event
+  Appended events;
 };
 
 //! One study as stored. Documents are JSON text as served.
@@ -57,11 +66,7 @@ enum class StudyPart {
 //! items that follow those stored.
 struct StudyWrite {
   StudyRecord record;
-  struct Items {
-    std::uint64_t first = 0;         ///< 1-based index of items.front(); 0 if none
-    std::vector<std::string> items;  ///< formatted as stored (with their terminators)
-  };
-  Items events, trials, paths;
+  Appended events, trials, paths;
 };
 
 //! One transaction.
@@ -80,9 +85,9 @@ class StoreError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-class RunStore {
+class JobStore {
  public:
-  virtual ~RunStore() = default;
+  virtual ~JobStore() = default;
 
   //! Applies the batch atomically. Throws StoreError.
   virtual void write(const WriteBatch& batch) = 0;
@@ -119,12 +124,12 @@ class RunStore {
 };
 
 //! Everything in this process's memory, lost at exit.
-std::unique_ptr<RunStore> make_memory_store();
+std::unique_ptr<JobStore> make_memory_store();
 
 //! The SQLite database `runs.sqlite3` in `data_dir` (created with the directory if missing), in
 //! WAL mode. Throws StoreError naming the path if the directory cannot be created or written,
 //! or the file is not a sound database.
-std::unique_ptr<RunStore> open_sqlite_store(const std::string& data_dir);
+std::unique_ptr<JobStore> open_sqlite_store(const std::string& data_dir);
 
 //! Splits concatenated lines (each ending in "\n") back into lines, "\n" kept.
 std::vector<std::string> split_lines(const std::string& text);

@@ -1,4 +1,4 @@
-// The SQLite RunStore: the only file with SQL. A thin RAII wrapper of our own over the C API
+// The SQLite JobStore: the only file with SQL. A thin RAII wrapper of our own over the C API
 // (one handle type, one statement type) rather than SQLiteCpp: it runs a dozen fixed statements, and the
 // C API through Debian's libsqlite3-dev is one dependency fewer for the image and the build.
 //
@@ -14,7 +14,7 @@
 #include <mutex>
 #include <utility>
 
-#include "run_store.hpp"
+#include "store/job_store.hpp"
 
 namespace cdnc::server {
 
@@ -150,7 +150,7 @@ CREATE TABLE IF NOT EXISTS study_parts (
 INSERT OR IGNORE INTO meta (key, value) VALUES ('next_study_id', 1);
 )";
 
-class SqliteStore final : public RunStore {
+class SqliteStore final : public JobStore {
  public:
   explicit SqliteStore(const std::string& path)
       : writer_(path, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX) {
@@ -198,12 +198,12 @@ class SqliteStore final : public RunStore {
             .bind(3, std::int64_t{r.final ? 1 : 0}).bind(4, r.summary).bind(5, r.detail)
             .bind(6, r.result).bind(7, r.csv);
         put.run();
-        if (!w.events.empty()) {
+        if (!w.events.items.empty()) {
           std::string text;
-          for (const auto& e : w.events) text += e;
+          for (const auto& e : w.events.items) text += e;
           add_events.bind(1, static_cast<std::int64_t>(r.id))
-              .bind(2, static_cast<std::int64_t>(w.first_event))
-              .bind(3, static_cast<std::int64_t>(w.first_event + w.events.size() - 1))
+              .bind(2, static_cast<std::int64_t>(w.events.first))
+              .bind(3, static_cast<std::int64_t>(w.events.first + w.events.items.size() - 1))
               .bind(4, text);
           add_events.run();
         }
@@ -358,7 +358,7 @@ class SqliteStore final : public RunStore {
       put.bind(1, static_cast<std::int64_t>(r.id)).bind(2, r.status)
           .bind(3, std::int64_t{r.final ? 1 : 0}).bind(4, r.entry).bind(5, r.detail);
       put.run();
-      const std::pair<StudyPart, const StudyWrite::Items*> parts[] = {
+      const std::pair<StudyPart, const Appended*> parts[] = {
           {StudyPart::events, &w.events}, {StudyPart::trials, &w.trials}, {StudyPart::paths, &w.paths}};
       for (const auto& [part, items] : parts) {
         if (items->items.empty()) continue;
@@ -399,7 +399,7 @@ class SqliteStore final : public RunStore {
 
 }  // namespace
 
-std::unique_ptr<RunStore> open_sqlite_store(const std::string& data_dir) {
+std::unique_ptr<JobStore> open_sqlite_store(const std::string& data_dir) {
   namespace fs = std::filesystem;
   std::error_code ec;
   fs::create_directories(data_dir, ec);

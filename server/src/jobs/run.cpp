@@ -1,11 +1,12 @@
 // One run: its status, configuration, result and event log (run_manager.hpp's Run), and the
 // status names. The manager that queues and executes runs is run_manager.cpp.
-#include "cdnc/server/run_manager.hpp"
+#include "jobs/run_manager.hpp"
 
 #include <cmath>
 
 #include "cdnc/io/json.hpp"
-#include "run_store.hpp"
+#include "store/job_store.hpp"
+#include "timestamp.hpp"
 
 namespace cdnc::server {
 
@@ -34,6 +35,18 @@ std::optional<RunStatus> run_status_from(const std::string& name) {
 bool is_final(RunStatus status) {
   return status == RunStatus::done || status == RunStatus::failed ||
          status == RunStatus::cancelled || status == RunStatus::interrupted;
+}
+
+json interrupt_documents(std::string& entry, std::string& detail, const char* error) {
+  json list_entry = json::parse(entry);
+  json was = json::parse(detail);
+  json now = was;
+  list_entry["status"] = now["status"] = to_string(RunStatus::interrupted);
+  now["finished"] = iso8601_utc(std::chrono::system_clock::now());
+  now["error"] = error;
+  entry = list_entry.dump();
+  detail = now.dump();
+  return was;
 }
 
 void validate_realtime_factor(double factor, const Config& config) {
@@ -108,20 +121,13 @@ void Run::publish_locked(EventType type, const std::string& data) {
   events_.append(type, data);
 }
 
-namespace {
-//! {"progress": …, "status": …}, as json{…}.dump() writes it (a status event goes out at
-//! every whole percent, from the tuning thread).
-std::string status_data(const RunSnapshot& state) {
-  std::string text = "{\"progress\":";
-  io::append_number(text, state.progress);
-  text += ",\"status\":\"";
-  text += to_string(state.status);
-  text += "\"}";
-  return text;
+std::string run_status_data(RunStatus status, double progress) {
+  return json{{"status", to_string(status)}, {"progress", io::number_or_null(progress)}}.dump();
 }
-}  // namespace
 
-void Run::publish_status_locked() { events_.append(EventType::status, status_data(state_)); }
+void Run::publish_status_locked() {
+  events_.append(EventType::status, run_status_data(state_.status, state_.progress));
+}
 
 void Run::finish_locked(RunStatus status) {
   state_.status = status;
@@ -132,7 +138,7 @@ void Run::finish_locked(RunStatus status) {
             {"metrics", state_.metrics ? io::metrics_to_json(*state_.metrics) : json(nullptr)},
             {"warnings", io::warnings_to_json(state_.warnings)}};
   if (!state_.error.empty()) done["error"] = state_.error;
-  events_.close(status_data(state_), done.dump());
+  events_.close(run_status_data(state_.status, state_.progress), done.dump());
 }
 
 }  // namespace cdnc::server

@@ -1,9 +1,12 @@
 #pragma once
-// Tuning runs on a fixed set of worker threads that share one TaskPool: a queue, a status per
-// run, an event log per run, cancellation through the core's atomic flag. Every run is kept in
-// a RunStore (SQLite in the data directory, or memory) by a writer thread that batches each
-// run's changes, so the tuning threads never wait for a disk; finished runs are served from the
-// store, and the oldest are dropped beyond --max-finished or --max-data-mb.
+// Tuning runs (private to cdnc_server):
+//
+//  - A fixed set of worker threads takes runs (and studies, QueuedWork) from one queue, first
+//    come first served, and every run shares one TaskPool.
+//  - A run has a status, an event log that its streams read, and a cancel flag the core checks.
+//  - Every run is kept in the JobStore through the job table (job_table.hpp), whose writer
+//    batches the changes, so the tuning threads never wait for a disk. Finished runs are served
+//    from the store, and the oldest are dropped beyond --max-finished or --max-data-mb.
 
 #include <array>
 #include <atomic>
@@ -22,9 +25,11 @@
 #include <thread>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "cdnc/config.hpp"
-#include "cdnc/server/batched_writer.hpp"
-#include "cdnc/server/events.hpp"
+#include "jobs/events.hpp"
+#include "jobs/job_table.hpp"
 #include "cdnc/server/server_config.hpp"
 #include "cdnc/tuning/task_pool.hpp"
 #include "cdnc/tuning/tuning.hpp"
@@ -41,7 +46,15 @@ std::optional<RunStatus> run_status_from(const std::string& name);
 //! done, failed, cancelled and interrupted are final.
 bool is_final(RunStatus status);
 
-class RunStore;
+//! A run's status event: {"progress", "status"}.
+std::string run_status_data(RunStatus status, double progress);
+
+//! Recovery, for runs and studies alike: the stored documents of a job the previous process did
+//! not finish, rewritten as interrupted (`status` in both, `finished` now and `error` in the
+//! detail; the rest says what was last known). Returns the detail as it was stored.
+nlohmann::json interrupt_documents(std::string& entry, std::string& detail, const char* error);
+
+class JobStore;
 struct RunRecord;
 
 //! realtime_factor: 0 (as fast as possible) or a finite factor ≤ kMaxRealtimeFactor, and the
@@ -67,7 +80,7 @@ struct RunSnapshot {
 
 class RunManager;
 
-class Run {
+class Run : public TableEntry {
  public:
   Run(std::string id, Config config, double realtime_factor,
       std::optional<std::uint64_t> group = std::nullopt, std::string label = {});
@@ -119,13 +132,12 @@ class Run {
   EventLog events_;
   std::shared_ptr<const RunRecord> stored_;
 
-  // The store writer's side (its thread only, but for `dirty_`).
-  std::atomic<bool> dirty_{false};  ///< changed since the writer last looked
+  // The store writer's side (its thread only).
   std::uint64_t stored_events_ = 0; ///< events already in the store
   bool stored_result_ = false;      ///< result and CSV already in the store
 };
 
-//! How the API renders a run (routes.cpp); the store keeps these documents.
+//! How the API renders a run (api/views.cpp); the store keeps these documents.
 struct RunViews {
   std::function<std::string(const Run&)> summary;
   std::function<std::string(const Run&)> detail;
@@ -161,8 +173,9 @@ struct SolveTimes {
 class QueuedWork {
  public:
   virtual ~QueuedWork() = default;
-  //! Does the work on a run worker; returns once it is done or cancelled.
-  virtual void execute() = 0;
+  //! Does the work on a run worker, with the tuning pool the runs share; returns once it is
+  //! done or cancelled.
+  virtual void execute(TaskPool& pool) = 0;
   //! Cancels it; begin_stop() calls it for queued and running work alike. Any thread.
   virtual void cancel() = 0;
 };
@@ -184,12 +197,12 @@ class RunManager {
  public:
   //! Takes the runs of `store` over: queued or running ones (the previous process did not
   //! finish them) become interrupted. Throws StoreError if the store fails meanwhile.
-  RunManager(const ServerConfig& config, std::unique_ptr<RunStore> store, RunViews views);
+  RunManager(const ServerConfig& config, JobStore& store, RunViews views);
   ~RunManager();
   RunManager(const RunManager&) = delete;
   RunManager& operator=(const RunManager&) = delete;
 
-  //! Queues a validated configuration. Throws QueueFull, or std::runtime_error once stopping.
+  //! Queues a validated configuration. Throws QueueFull, or ShuttingDown once stopping.
   std::shared_ptr<Run> submit(const Config& config, double realtime_factor,
                               const std::string& label = {});
   //! Queues one run per configuration as a new group (ids 1, 2, …), all or none: QueueFull if
@@ -223,14 +236,12 @@ class RunManager {
   //! begin_stop(), then waits for the workers and writes what the store does not have yet.
   void stop();
 
-  //! Queues work beside the runs (first come, first served). Throws QueueFull, or
-  //! std::runtime_error once stopping.
+  //! Queues work beside the runs (first come, first served). Throws QueueFull, or ShuttingDown
+  //! once stopping.
   void submit_work(std::shared_ptr<QueuedWork> work);
   //! Takes work out of the queue; false if a worker has it already (or it was not queued).
   bool withdraw(const std::shared_ptr<QueuedWork>& work);
 
-  //! The store the runs are kept in; studies are kept beside them (study_manager.cpp).
-  RunStore& store() { return *store_; }
   //! Called while the store is over --max-data-mb, before a run is dropped: drops something
   //! else (the oldest finished study) and returns true, or returns false if it has nothing.
   //! An empty function removes it; set_data_trimmer waits for a call in progress.
@@ -239,29 +250,28 @@ class RunManager {
   void trim_store() { enforce_retention(); }
 
   const ServerConfig& config() const { return config_; }
-  //! The tuning pool every run shares; studies lease it too (study_manager.cpp).
-  TaskPool& pool() { return pool_; }
 
  private:
   std::vector<std::shared_ptr<Run>> submit_group_impl(const std::vector<Config>& configs,
                                                       double realtime_factor, bool grouped,
                                                       const std::string& label);
   void work();
+  //! A worker's run, in three steps: start() (false if it was cancelled meanwhile), the core
+  //! with observer_of()'s callbacks, finish() (the outcome or the error as its final status).
   void execute(const std::shared_ptr<Run>& run);
-  //! Marks a run changed for the writer (cheap when it is already marked).
-  void touch(const std::shared_ptr<Run>& run);
-  //! Writes the changed runs now and waits until the store has them; false if it failed.
-  //! One batch: every changed run's record and new events. Runs whose final state it stored
-  //! leave the active set.
-  void write_changes(std::map<std::uint64_t, std::shared_ptr<Run>> changed);
+  bool start(const std::shared_ptr<Run>& run);
+  //! The callbacks that publish the run's events and progress, paced by its realtime_factor.
+  TuningObserver observer_of(const std::shared_ptr<Run>& run);
+  void finish(const std::shared_ptr<Run>& run, std::shared_ptr<TuningResult> result,
+              const std::string& error);
+  //! The table's hooks: how a run is written to the store and read back.
+  JobTable<Run>::Hooks table_hooks();
   //! Drops the oldest finished runs beyond the limits.
   void enforce_retention();
-  //! Finished runs beyond --max-finished, oldest first: hidden at once, deleted by the writer.
-  std::vector<std::uint64_t> over_cap_locked() const;
   void recover();
 
   const ServerConfig config_;
-  const std::unique_ptr<RunStore> store_;
+  JobStore& store_;
   const RunViews views_;
   TaskPool pool_;
   std::atomic<std::uint64_t> substeps_{0};
@@ -279,17 +289,11 @@ class RunManager {
   std::vector<std::shared_ptr<QueuedWork>> running_work_; ///< work a worker has taken
   std::mutex trimmer_mutex_;
   std::function<bool()> trimmer_;
-  //! Runs of this process the store does not have in their final state yet, by id.
-  std::map<std::uint64_t, std::shared_ptr<Run>> active_;
-  //! Finished runs recently read from (or written to) the store, newest use last.
-  mutable std::deque<std::shared_ptr<Run>> recent_;
-  std::set<std::uint64_t> finished_; ///< ids of the finished runs in the store
-  std::uint64_t next_id_ = 1;
   std::uint64_t next_group_ = 1;
   bool stopping_ = false;
   std::vector<std::thread> workers_;
 
-  BatchedWriter<Run> writer_;  ///< last: it stops (writing what is left) before the rest goes
+  JobTable<Run> table_;  ///< last: its writer stops (writing what is left) before the rest goes
 };
 
 }  // namespace cdnc::server

@@ -1,10 +1,13 @@
 #pragma once
-// Robustness studies on the server. A study is queued with the runs and executed by one of the
-// run workers (RunManager::submit_work), so studies and runs share the --max-runs slots, the
-// --max-queued cap and the tuning pool. Its trial lines, the decimated paths of the first
-// trials, its event log and, once done, its summary are kept in the runs' store beside them
-// (run_store.hpp) by a writer thread that batches each study's changes, as runs are: a restart
-// serves the same bytes, and a study the previous process did not finish is `interrupted`.
+// Robustness studies on the server (private to cdnc_server):
+//
+//  - A study is queued with the runs and executed by one of the run workers
+//    (RunManager::submit_work), so studies and runs share the --max-runs slots, the --max-queued
+//    cap and the tuning pool.
+//  - Its trial lines, the decimated paths of the first trials, its event log and, once done, its
+//    summary are kept in the store beside the runs, through a job table of its own
+//    (job_table.hpp): a restart serves the same bytes, and a study the previous process did not
+//    finish is `interrupted`.
 
 #include <atomic>
 #include <chrono>
@@ -23,12 +26,12 @@
 
 #include <nlohmann/json.hpp>
 
-#include "cdnc/server/batched_writer.hpp"
-#include "cdnc/server/events.hpp"
-#include "cdnc/server/run_manager.hpp"
+#include "jobs/events.hpp"
+#include "jobs/job_table.hpp"
+#include "jobs/run_manager.hpp"
 #include "cdnc/server/server_config.hpp"
 #include "cdnc/study/study.hpp"
-#include "run_store.hpp"
+#include "store/job_store.hpp"
 
 namespace cdnc::server {
 
@@ -49,7 +52,9 @@ struct StudySnapshot {
 
 class StudyManager;
 
-class StudyJob final : public QueuedWork, public std::enable_shared_from_this<StudyJob> {
+class StudyJob final : public QueuedWork,
+                       public TableEntry,
+                       public std::enable_shared_from_this<StudyJob> {
  public:
   StudyJob(std::string id, Study study, std::optional<std::string> source_run,
            std::weak_ptr<StudyManager> manager);
@@ -75,7 +80,7 @@ class StudyJob final : public QueuedWork, public std::enable_shared_from_this<St
   std::string paths_document() const;
 
   // QueuedWork: a run worker runs the study; begin_stop() cancels it.
-  void execute() override;
+  void execute(TaskPool& pool) override;
   void cancel() override;
 
  private:
@@ -98,12 +103,11 @@ class StudyJob final : public QueuedWork, public std::enable_shared_from_this<St
   EventLog events_;
   std::shared_ptr<const StudyRecord> stored_;
 
-  // The store writer's side (its thread only, but for `dirty_`).
-  std::atomic<bool> dirty_{false};
+  // The store writer's side (its thread only).
   std::uint64_t stored_events_ = 0, stored_lines_ = 0, stored_paths_ = 0;
 };
 
-//! How the API renders a study (routes_studies.cpp) from a consistent snapshot; the store
+//! How the API renders a study (api/views.cpp) from a consistent snapshot; the store
 //! keeps these documents.
 struct StudyViews {
   std::function<std::string(const StudyJob&, const StudySnapshot&)> entry;
@@ -120,7 +124,7 @@ class StudyManager : public std::enable_shared_from_this<StudyManager> {
  public:
   //! Takes the studies of the runs' store over: queued or running ones become interrupted.
   //! Throws StoreError if the store fails meanwhile.
-  StudyManager(const ServerConfig& config, RunManager& runs, StudyViews views);
+  StudyManager(const ServerConfig& config, RunManager& runs, JobStore& store, StudyViews views);
   ~StudyManager();
   StudyManager(const StudyManager&) = delete;
   StudyManager& operator=(const StudyManager&) = delete;
@@ -137,30 +141,17 @@ class StudyManager : public std::enable_shared_from_this<StudyManager> {
 
  private:
   friend class StudyJob;
-  void execute(const std::shared_ptr<StudyJob>& job);
+  void execute(const std::shared_ptr<StudyJob>& job, TaskPool& pool);
   void recover();
-  void touch(const std::shared_ptr<StudyJob>& job);
-  void write_changes(std::map<std::uint64_t, std::shared_ptr<StudyJob>> changed);
-  //! Drops the oldest finished studies beyond --max-finished.
-  void enforce_cap();
-  //! Drops the oldest finished study (for --max-data-mb); false if there is none.
-  bool drop_oldest();
-  void drop(std::vector<std::uint64_t> ids, const char* why);
+  //! The table's hooks: how a study is written to the store and read back.
+  JobTable<StudyJob>::Hooks table_hooks();
 
   const ServerConfig config_;
   RunManager& runs_;
-  RunStore& store_;
+  JobStore& store_;
   const StudyViews views_;
 
-  mutable std::mutex mutex_;
-  //! Studies of this process the store does not have in their final state yet, by id.
-  std::map<std::uint64_t, std::shared_ptr<StudyJob>> active_;
-  //! Finished studies recently read from (or written to) the store, newest use last.
-  mutable std::deque<std::shared_ptr<StudyJob>> recent_;
-  std::set<std::uint64_t> finished_;  ///< ids of the finished studies in the store
-  std::uint64_t next_id_ = 1;
-
-  BatchedWriter<StudyJob> writer_;  ///< last: it stops (writing what is left) before the rest goes
+  JobTable<StudyJob> table_;  ///< last: its writer stops (writing what is left) before the rest goes
 };
 
 }  // namespace cdnc::server

@@ -1,14 +1,14 @@
-// The in-memory RunStore (`--data-dir ""`): the same contract as SQLite, kept in maps.
+// The in-memory JobStore (`--data-dir ""`): the same contract as SQLite, kept in maps.
 #include <map>
 #include <mutex>
 
-#include "run_store.hpp"
+#include "store/job_store.hpp"
 
 namespace cdnc::server {
 
 namespace {
 
-class MemoryStore final : public RunStore {
+class MemoryStore final : public JobStore {
  public:
   void write(const WriteBatch& batch) override {
     std::lock_guard lock(mutex_);
@@ -20,8 +20,8 @@ class MemoryStore final : public RunStore {
       entry.record = w.record;
       if (!entry.record.result) entry.record.result = result;
       if (!entry.record.csv) entry.record.csv = csv;
-      if (!w.events.empty() && w.first_event == entry.events.size() + 1) {
-        entry.events.insert(entry.events.end(), w.events.begin(), w.events.end());
+      if (!w.events.items.empty() && w.events.first == entry.events.size() + 1) {
+        entry.events.insert(entry.events.end(), w.events.items.begin(), w.events.items.end());
       }
       bytes_ += entry.bytes();
     }
@@ -36,7 +36,7 @@ class MemoryStore final : public RunStore {
       StudyEntry& entry = studies_[w.record.id];
       bytes_ -= entry.bytes();
       entry.record = w.record;
-      const std::pair<StudyPart, const StudyWrite::Items*> parts[] = {
+      const std::pair<StudyPart, const Appended*> parts[] = {
           {StudyPart::events, &w.events}, {StudyPart::trials, &w.trials}, {StudyPart::paths, &w.paths}};
       for (const auto& [part, items] : parts) {
         auto& stored = entry.parts[static_cast<int>(part)];
@@ -179,7 +179,7 @@ class MemoryStore final : public RunStore {
 
 }  // namespace
 
-std::unique_ptr<RunStore> make_memory_store() { return std::make_unique<MemoryStore>(); }
+std::unique_ptr<JobStore> make_memory_store() { return std::make_unique<MemoryStore>(); }
 
 std::vector<std::string> split_lines(const std::string& text) {
   std::vector<std::string> lines;
