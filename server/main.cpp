@@ -21,6 +21,7 @@
 #include <thread>
 
 #include "cdnc/server/http_server.hpp"
+#include "cdnc/tuning/tuning.hpp"
 
 namespace {
 
@@ -292,6 +293,13 @@ int main(int argc, char** argv) {
                used.web_root,
                server.store_location(), used.max_concurrent_runs, used.tuning_threads,
                used.max_streams, used.http_threads);
+  if (used.tuning_threads > cdnc::kMaxSearchThreads) {
+    // An online search has at most kMaxSearchThreads shares of its swarm; the rest of the pool
+    // serves the other runs.
+    spdlog::info("one online run scores its swarm on at most {} of the {} tuning threads; the others "
+                 "serve concurrent runs",
+                 cdnc::kMaxSearchThreads, used.tuning_threads);
+  }
   if (const auto url = server.sign_in_url()) {
     // The one line that holds a token: the operator needs it to open the dashboard.
     spdlog::warn("no token was configured for a bind beyond loopback, so this one was made; "

@@ -4,6 +4,7 @@ route labels that are patterns, a consistent histogram, and counters that count.
    check_metrics.py CDNC_SERVER WEB_ROOT"""
 import json
 import sys
+import time
 
 from prometheus_client.parser import text_string_to_metric_families
 
@@ -17,6 +18,24 @@ def scrape(server):
     assert ctype.startswith("text/plain") and "version=0.0.4" in ctype, ctype
     families = {f.name: f for f in text_string_to_metric_families(body.decode())}
     return families
+
+
+def request_counts(families):
+    return {(s.labels["method"], s.labels["route"], s.labels["status"]): s.value
+            for s in samples(families["cdnc_http_requests"], "cdnc_http_requests_total")} \
+        if "cdnc_http_requests" in families else {}
+
+
+def scrape_after(server, method, route, status, count, seconds=5.0):
+    """Scrapes until the request counter (method, route, status) reaches `count`: the server
+    counts a request once its response has been written, so the last response can reach us a
+    moment before its count does (seen on a busy machine)."""
+    deadline = time.monotonic() + seconds
+    while True:
+        families = scrape(server)
+        if request_counts(families).get((method, route, status), 0) >= count or time.monotonic() > deadline:
+            return families
+        time.sleep(0.02)
 
 
 def samples(family, name=None):
@@ -61,13 +80,12 @@ def main(binary, web_root):
             server.request("GET", f"/api/runs/{run_id}")
         server.request("GET", "/api/runs/424242")
         server.request("GET", "/api/nothing-here")
-        after = scrape(server)
+        after = scrape_after(server, "GET", "unmatched", "404", 1)
         statuses = {s.labels["status"]: s.value for s in samples(after["cdnc_runs"])}
         assert statuses["done"] == 1 and statuses["running"] == 0, statuses
         assert samples(after["cdnc_plant_substeps"], "cdnc_plant_substeps_total")[0].value > substeps1
 
-        requests = {(s.labels["method"], s.labels["route"], s.labels["status"]): s.value
-                    for s in samples(after["cdnc_http_requests"], "cdnc_http_requests_total")}
+        requests = request_counts(after)
         assert requests.get(("GET", "/api/runs/{id}", "200"), 0) >= 4, requests  # wait_for polls too
         assert requests.get(("GET", "/api/runs/{id}", "404")) == 1, requests
         assert requests.get(("POST", "/api/runs", "201")) == 1, requests
