@@ -4,6 +4,7 @@
 //   dashboard-run.png      a default online run, mid-run
 //   dashboard-compare.png  the controllers compared on the default settings, done
 //   dashboard-study.png    a robustness study of a finished run, done
+//   path-editor.png        the waypoint editor with the example route, beside figure 4a
 //
 //   node scripts/screenshots.mjs [--server build/server/cdnc-server] [--web-root web]
 //
@@ -66,6 +67,24 @@ try {
   }, null, { timeout: 180000 });
   await page.waitForSelector('[data-scorecard]:not([hidden])');
   await picture('dashboard-compare', 1100);
+
+  // The path editor on the example route, once the server's preview of it is drawn (in the browser
+  // tests' window size, where the form and figure 4a sit side by side).
+  await page.setViewportSize({ width: 1400, height: 1000 });
+  await page.goto('about:blank');   // a fresh page: no runs of the address shown
+  await page.goto(`${server.base}/`);
+  await page.waitForSelector('body[data-ready="true"]', { timeout: 10000 });
+  const preview = page.waitForResponse((r) => r.url().endsWith('/api/paths/preview'), { timeout: 10000 });
+  await page.selectOption('[data-field="trajectory.kind"]', 'waypoints');
+  await preview;
+  await page.evaluate(() => { document.querySelector('[data-path-editor] details').open = true; });
+  await page.waitForFunction(() => {
+    const root = document.querySelector('[data-path-editor]');
+    return root.dataset.preview && root.dataset.preview !== 'pending';
+  }, null, { timeout: 10000 });
+  await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+  const editorFile = path.join(out, 'path-editor.png');
+  console.log(`docs/img/path-editor.png: ${await harness.pathEditorPicture(page, editorFile)} bytes`);
 } finally {
   await browser.close();
   await server.stop();

@@ -162,6 +162,18 @@ export async function shot(page, name, fullPage = false) {
   await page.screenshot({ path: path.join(ARTIFACTS, `${name}.png`), fullPage });
 }
 
+//! A PNG of the path editor beside figure 4a (the docs' path-editor.png), written to `file`;
+//! returns its size in bytes. The waypoint editor must be open and its preview drawn.
+export async function pathEditorPicture(page, file) {
+  const form = await page.locator('[data-form]').boundingBox();
+  const fig = await page.locator('[data-figure="4a"]').boundingBox();
+  const x = Math.min(form.x, fig.x), y = Math.min(form.y, fig.y);
+  const clip = { x, y, width: Math.max(form.x + form.width, fig.x + fig.width) - x,
+    height: Math.min(Math.max(form.y + form.height, fig.y + fig.height), y + 900) - y };
+  await page.screenshot({ path: file, clip });
+  return fs.statSync(file).size;
+}
+
 //! axe-core's violations on the page as it is, [{id, impact, nodes}] (the first 3 nodes of each).
 //! Evaluated through the DevTools protocol: the server's Content-Security-Policy forbids an inline
 //! script tag, and rightly.

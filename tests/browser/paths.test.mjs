@@ -6,8 +6,8 @@
 //
 //   node tests/browser/paths.test.mjs --server build/server/cdnc-server --web-root web
 //
-// Options and the shared set-up: harness.mjs. Screenshots go to test-artifacts/browser/; the
-// editor's screenshot for the docs to docs/img/path-editor.png.
+// Options and the shared set-up: harness.mjs. Screenshots go to test-artifacts/browser/ (the docs'
+// docs/img/path-editor.png is made by scripts/screenshots.mjs).
 
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
@@ -213,13 +213,7 @@ test('a screenshot of the editor with the lane change for the docs', async () =>
   await edit(() => page.selectOption('[data-field="trajectory.kind"]', 'waypoints'));
   await page.evaluate(() => { document.querySelector('[data-path-editor] details').open = true; });
   await harness.shot(page, 'paths-lane-change-1400');
-  const form = await page.locator('[data-form]').boundingBox();
-  const fig = await page.locator('[data-figure="4a"]').boundingBox();
-  const x = Math.min(form.x, fig.x), y = Math.min(form.y, fig.y);
-  const clip = { x, y, width: Math.max(form.x + form.width, fig.x + fig.width) - x,
-    height: Math.min(Math.max(form.y + form.height, fig.y + fig.height), y + 900) - y };
-  const out = path.join(harness.repo, 'docs', 'img', 'path-editor.png');
-  await page.screenshot({ path: out, clip });
-  const size = fs.statSync(out).size;
-  assert.ok(size < 300 * 1024, `docs/img/path-editor.png is ${size} bytes`);
+  // The docs' copy is made by scripts/screenshots.mjs; a test writes only its artefacts.
+  const size = await harness.pathEditorPicture(page, path.join(harness.ARTIFACTS, 'path-editor.png'));
+  assert.ok(size < 300 * 1024, `path-editor.png is ${size} bytes`);
 });
