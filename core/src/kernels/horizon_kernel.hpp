@@ -152,25 +152,23 @@ template <int L, class Law>
 CDNC_LANES_INLINE void lane_torques(Law, const Config& config, const Reference& ref, const lanes::Real<L>* w,
                                     const int* samples, const LaneState<L>& s, const LaneError<L>& e,
                                     LaneMemory<L>& m, lanes::Real<L>& right, lanes::Real<L>& left) {
-  const double limit = config.controller.torque_limit;
   const laws::Error<L> error{e.x, e.y, e.theta};
+  laws::LaneTorques<L> tau;
   if constexpr (std::is_same_v<Law, laws::CdncLaw>) {
-    const laws::Error<L> previous{m.error.x, m.error.y, m.error.theta};
-    const laws::LaneTorques<L> tau = laws::CdncLaw::torques<L>(w, error, previous, m.right, m.left);
-    right = lanes::clamp<L>(tau.right, -limit, limit);
-    left = lanes::clamp<L>(tau.left, -limit, limit);
-    m = {e, right, left};  // the network remembers what the actuator applied
+    tau = laws::CdncLaw::torques<L>(w, error, {m.error.x, m.error.y, m.error.theta}, m.right, m.left);
   } else {
     lanes::Real<L> v_ref, omega_ref;
     for (int l = 0; l < L; ++l) {
       v_ref[l] = ref.v[samples[l]];
       omega_ref[l] = ref.omega[samples[l]];
     }
-    const laws::Input<L> in{error, v_ref, omega_ref, s.v, s.omega};
-    const laws::LaneTorques<L> tau = laws::baseline_torques<Law, L>(config.robot, w, in);
-    right = lanes::clamp<L>(tau.right, -limit, limit);
-    left = lanes::clamp<L>(tau.left, -limit, limit);
+    tau = laws::baseline_torques<Law, L>(config.robot, w, {error, v_ref, omega_ref, s.v, s.omega});
   }
+  const double limit = config.controller.torque_limit;
+  right = lanes::clamp<L>(tau.right, -limit, limit);
+  left = lanes::clamp<L>(tau.left, -limit, limit);
+  // The network remembers what the actuator applied; the baselines keep no memory.
+  if constexpr (std::is_same_v<Law, laws::CdncLaw>) m = {e, right, left};
 }
 
 //! Everything a lane carries for its particle.
