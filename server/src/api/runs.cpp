@@ -25,15 +25,6 @@ constexpr std::uint64_t kMaxWaitSeconds = 60;
 constexpr std::uint64_t kDefaultPageSize = 100;
 constexpr std::uint64_t kMaxPageSize = 1000;
 
-//! The id in the path, or a 404 already written.
-std::shared_ptr<Run> find_run(const RunManager& runs, const httplib::Request& req,
-                              httplib::Response& res) {
-  const std::string id = req.matches[1];
-  auto run = runs.find(id);
-  if (!run) send_not_found(res, "run", id);
-  return run;
-}
-
 //! Answers 409 unless the run is done; returns its result (document or CSV) otherwise.
 std::optional<std::string> finished_result(const Run& run, httplib::Response& res, bool csv) {
   auto result = csv ? run.result_csv() : run.result_document();
@@ -118,7 +109,7 @@ void install_run_routes(const AddRoute& add, const ApiContext& api) {
   add("GET", R"(/api/runs/([^/]+))", {"wait"},
       [&runs, &config = api.config, &open_streams = api.open_streams](const httplib::Request& req, httplib::Response& res) {
         const std::uint64_t wait = query_integer(req, "wait", 0, 0, kMaxWaitSeconds);
-        auto run = find_run(runs, req, res);
+        auto run = find_or_not_found(runs, "run", req, res);
         if (!run) return;
         if (wait > 0 && !is_final(run->snapshot().status)) {
           if (!take_stream_slot(res, config, open_streams)) return;
@@ -134,7 +125,7 @@ void install_run_routes(const AddRoute& add, const ApiContext& api) {
 
   add("DELETE", R"(/api/runs/([^/]+))",
       [&runs](const httplib::Request& req, httplib::Response& res) {
-        auto run = find_run(runs, req, res);
+        auto run = find_or_not_found(runs, "run", req, res);
         if (!run) return;
         if (!runs.cancel(run)) {
           send_status_conflict(res, "run", run->id(), to_string(run->snapshot().status),
@@ -146,7 +137,7 @@ void install_run_routes(const AddRoute& add, const ApiContext& api) {
 
   add("GET", R"(/api/runs/([^/]+)/result)",
       [&runs](const httplib::Request& req, httplib::Response& res) {
-        auto run = find_run(runs, req, res);
+        auto run = find_or_not_found(runs, "run", req, res);
         if (!run) return;
         if (auto result = finished_result(*run, res, false)) {
           res.set_content(*result, "application/json");
@@ -155,7 +146,7 @@ void install_run_routes(const AddRoute& add, const ApiContext& api) {
 
   add("GET", R"(/api/runs/([^/]+)/result\.csv)",
       [&runs](const httplib::Request& req, httplib::Response& res) {
-        auto run = find_run(runs, req, res);
+        auto run = find_or_not_found(runs, "run", req, res);
         if (!run) return;
         if (auto csv = finished_result(*run, res, true)) {
           res.set_header("Content-Disposition",
@@ -167,7 +158,7 @@ void install_run_routes(const AddRoute& add, const ApiContext& api) {
   add("GET", R"(/api/runs/([^/]+)/events)", {"last_event_id", "only"},
       [&runs, &config = api.config, &open_streams = api.open_streams](const httplib::Request& req,
                                                                       httplib::Response& res) {
-        auto run = find_run(runs, req, res);
+        auto run = find_or_not_found(runs, "run", req, res);
         if (!run) return;
         const EventLog& log = run->events();
         serve_event_log(res, std::move(run), log, "run " + req.matches[1].str(), resume_cursor(req),

@@ -24,14 +24,6 @@ std::string detail_text(const StudyJob& job) {
   return served_text(study_detail(job, job.snapshot()));
 }
 
-std::shared_ptr<StudyJob> find_study(const StudyManager& studies, const httplib::Request& req,
-                                     httplib::Response& res) {
-  const std::string id = req.matches[1];
-  auto job = studies.find(id);
-  if (!job) send_not_found(res, "study", id);
-  return job;
-}
-
 //! What a study takes from a done run: its configuration and weights. A run of this process
 //! has them in memory; one read back from the store has them in its stored detail document
 //! (the same fields GET /api/runs/{id} serves), read and validated as a request's would be.
@@ -111,11 +103,11 @@ void install_study_routes(const AddRoute& add, const ApiContext& api) {
   });
 
   add("GET", R"(/api/studies/([^/]+))", [studies](const httplib::Request& req, httplib::Response& res) {
-    if (auto job = find_study(*studies, req, res)) send_text(res, 200, detail_text(*job));
+    if (auto job = find_or_not_found(*studies, "study", req, res)) send_text(res, 200, detail_text(*job));
   });
 
   add("DELETE", R"(/api/studies/([^/]+))", [studies](const httplib::Request& req, httplib::Response& res) {
-    auto job = find_study(*studies, req, res);
+    auto job = find_or_not_found(*studies, "study", req, res);
     if (!job) return;
     if (!studies->cancel(job)) {
       send_status_conflict(res, "study", job->id(), to_string(job->snapshot().status),
@@ -126,16 +118,16 @@ void install_study_routes(const AddRoute& add, const ApiContext& api) {
   });
 
   add("GET", R"(/api/studies/([^/]+)/trials)", [studies](const httplib::Request& req, httplib::Response& res) {
-    if (auto job = find_study(*studies, req, res)) send_text(res, 200, job->trial_lines(), "application/x-ndjson");
+    if (auto job = find_or_not_found(*studies, "study", req, res)) send_text(res, 200, job->trial_lines(), "application/x-ndjson");
   });
 
   add("GET", R"(/api/studies/([^/]+)/paths)", [studies](const httplib::Request& req, httplib::Response& res) {
-    if (auto job = find_study(*studies, req, res)) send_text(res, 200, job->paths_document());
+    if (auto job = find_or_not_found(*studies, "study", req, res)) send_text(res, 200, job->paths_document());
   });
 
   add("GET", R"(/api/studies/([^/]+)/events)", {"last_event_id", "only"},
       [studies, &config = api.config, &open_streams = api.open_streams](const httplib::Request& req, httplib::Response& res) {
-        auto job = find_study(*studies, req, res);
+        auto job = find_or_not_found(*studies, "study", req, res);
         if (!job) return;
         const EventLog& log = job->events();
         serve_event_log(res, std::move(job), log, "study " + req.matches[1].str(),

@@ -51,6 +51,8 @@ std::string not_found_message(const std::string& what, const std::string& id) {
   return "no " + what + " with id \"" + id + "\" (unknown, or dropped)";
 }
 
+std::string path_id(const httplib::Request& req) { return req.matches[1]; }
+
 void send_not_found(httplib::Response& res, const std::string& what, const std::string& id) {
   send_error(res, 404, not_found_message(what, id));
 }

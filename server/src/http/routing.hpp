@@ -104,6 +104,18 @@ void send_config_error(httplib::Response& res, const ConfigError& e);
 std::string not_found_message(const std::string& what, const std::string& id);
 //! 404 for an unknown (or dropped) run or study.
 void send_not_found(httplib::Response& res, const std::string& what, const std::string& id);
+//! The path's id: the first group its route pattern matched.
+std::string path_id(const httplib::Request& req);
+//! The job the path's id names in `jobs` (the run or the study manager), or
+//! null with the 404 already written; `what` is "run" or "study".
+template <class Jobs>
+auto find_or_not_found(const Jobs& jobs, const std::string& what, const httplib::Request& req,
+                       httplib::Response& res) {
+  const std::string id = path_id(req);
+  auto job = jobs.find(id);
+  if (!job) send_not_found(res, what, id);
+  return job;
+}
 //! 409 {"error": "<what> <id> is <status>: <rule>", "field": null, "status": <status>}.
 void send_status_conflict(httplib::Response& res, const std::string& what, const std::string& id,
                           const std::string& status, const std::string& rule);
