@@ -78,11 +78,7 @@ try {
   await page.selectOption('[data-field="trajectory.kind"]', 'waypoints');
   await preview;
   await page.evaluate(() => { document.querySelector('[data-path-editor] details').open = true; });
-  await page.waitForFunction(() => {
-    const root = document.querySelector('[data-path-editor]');
-    return root.dataset.preview && root.dataset.preview !== 'pending';
-  }, null, { timeout: 10000 });
-  await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+  await harness.pathPreviewDrawn(page);
   const editorFile = path.join(out, 'path-editor.png');
   console.log(`docs/img/path-editor.png: ${await harness.pathEditorPicture(page, editorFile)} bytes`);
 } finally {

@@ -162,6 +162,16 @@ export async function shot(page, name, fullPage = false) {
   await page.screenshot({ path: path.join(ARTIFACTS, `${name}.png`), fullPage });
 }
 
+//! Waits until the path editor's reference of its current route has arrived, and is drawn (two
+//! animation frames later).
+export async function pathPreviewDrawn(page) {
+  await page.waitForFunction(() => {
+    const root = document.querySelector('[data-path-editor]');
+    return root.dataset.preview && root.dataset.preview !== 'pending';
+  }, null, { timeout: 10000 });
+  await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+}
+
 //! A PNG of the path editor beside figure 4a (the docs' path-editor.png), written to `file`;
 //! returns its size in bytes. The waypoint editor must be open and its preview drawn.
 export async function pathEditorPicture(page, file) {

@@ -53,10 +53,7 @@ const editor = () => page.evaluate(() => {
 });
 
 //! Waits for the reference of the editor's current route (after the debounce and the request).
-const settled = () => page.waitForFunction(() => {
-  const root = document.querySelector('[data-path-editor]');
-  return root.dataset.preview && root.dataset.preview !== 'pending';
-}, null, { timeout: 10000 }).then(() => page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r)))));
+const settled = () => harness.pathPreviewDrawn(page);
 
 //! Waits for the debounced preview of the next edit: `action` edits, then the answer arrives.
 async function edit(action) {
