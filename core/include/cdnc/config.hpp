@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -117,6 +118,44 @@ struct TuningParams {
   std::array<double, kCostTerms> horizon_cost_weights = {50, 50, 5, 1, 1};
 };
 
+//! The real plant's sensors (PLANT.md, `plant.sensing`): what the controller sees at t_k.
+struct SensingParams {
+  double latency = 0;        ///< the controller at t_k sees the state of t_k − latency [s], a multiple of the plant's step
+  double position_noise = 0; ///< σ of the noise added to x and y [m]
+  double heading_noise = 0;  ///< σ of the noise added to θ [rad]
+  double velocity_noise = 0; ///< σ of the noise added to v and ω [m/s and rad/s]
+  std::uint64_t seed = 1;    ///< seed of the noise, 0 … 2⁵³
+};
+
+//! The real plant's motors (PLANT.md, `plant.actuator`): when and how a command is applied.
+struct ActuatorParams {
+  double latency = 0;       ///< the torque computed at t_k reaches the motors at t_k + latency [s]
+  double time_constant = 0; ///< first-order lag T of the applied torque [s]; 0 = none
+};
+
+enum class PlantEngine { model, mujoco };
+enum class MujocoIntegrator { euler, rk4 };
+
+//! Engine mujoco's settings (PLANT.md, `plant.mujoco`).
+struct MujocoParams {
+  double timestep = 0.001;                                ///< MuJoCo's step, Ts/n [s]
+  MujocoIntegrator integrator = MujocoIntegrator::euler;  ///< its semi-implicit Euler, or its RK4
+  double friction = 1.0;                                  ///< tyre–floor sliding friction μ [1]
+  double wheel_mass = 0.05;                               ///< each wheel's mass, part of the robot's [kg]
+};
+
+//! The robot that is driven (PLANT.md): the controllers, the tuner's prediction and the MPC
+//! keep Config::robot and never read this. Every field at its default is MODEL.md's plant.
+struct PlantParams {
+  PlantEngine engine = PlantEngine::model;
+  //! The real robot's values; an unset one is the nominal robot's (Config::robot).
+  std::optional<double> mass, inertia, wheel_radius, track_width;
+  std::optional<int> substeps; ///< engine model's RK4 substeps a sample; unset = Config::substeps
+  SensingParams sensing;
+  ActuatorParams actuator;
+  MujocoParams mujoco;
+};
+
 //! The figures that judge a run (BASELINES.md, "Scorecard").
 struct ScorecardParams {
   double settle_time = 10.0; ///< samples with t_k ≥ settle_time count as settled [s]
@@ -133,6 +172,7 @@ struct Config {
   PsoParams pso;
   TuningParams tuning;
   ScorecardParams scorecard;
+  PlantParams plant; ///< the real robot (PLANT.md)
 };
 
 //! Sets controller.kind and the PSO box to that kind's default box.
