@@ -35,6 +35,20 @@ endif()
 find_package(Threads REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# MuJoCo 2.2.2 (Debian's libmujoco-dev): engine `mujoco` of the real plant (shared/spec/PLANT.md).
+find_package(mujoco REQUIRED)
+# Debian's package config names /usr/include/libqhull_r/ among the target's include directories,
+# a directory only libqhull-dev provides (libmujoco-dev does not depend on it) and that MuJoCo's
+# public headers never include; CMake refuses an imported target with a missing include
+# directory, so keep the ones that exist.
+get_target_property(_cdnc_mujoco_includes mujoco::mujoco INTERFACE_INCLUDE_DIRECTORIES)
+set(_cdnc_mujoco_existing)
+foreach(_dir IN LISTS _cdnc_mujoco_includes)
+  if(IS_DIRECTORY "${_dir}")
+    list(APPEND _cdnc_mujoco_existing "${_dir}")
+  endif()
+endforeach()
+set_target_properties(mujoco::mujoco PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_cdnc_mujoco_existing}")
 
 add_subdirectory(core)
 add_subdirectory(io)
