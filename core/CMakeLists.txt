@@ -15,6 +15,7 @@ add_library(cdnc_core
   src/controllers/scorecard.cpp
   src/plant/simulation.cpp
   src/plant/mujoco_engine.cpp
+  src/plant/real_plant.cpp
   src/tuning/sample_search.cpp
   src/tuning/swarm.cpp
   src/tuning/task_pool.cpp

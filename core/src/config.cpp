@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <sstream>
 
 #include "format_number.hpp"
@@ -36,6 +37,14 @@ constexpr double kMaxPsoInertia = 2.0;
 constexpr double kMaxPsoAcceleration = 10.0;  ///< c1 and c2
 constexpr double kMaxVelocityClamp = 10.0;    ///< a fraction of the box's width
 constexpr double kParameterBox = 1e3;         ///< |pso.lower|, |pso.upper| of the kinds without a box of their own
+// PLANT.md's ranges for the real plant.
+constexpr int kMaxPlantSubsteps = 10000;      ///< plant.substeps
+constexpr double kMaxPlantDelay = 10.0;       ///< sensing and actuator latency, the lag's T [s]
+constexpr double kMaxNoise = 1.0;             ///< each sensing σ [m, rad, m/s and rad/s]
+constexpr double kMinMujocoTimestep = 1e-4;   ///< [s]
+constexpr double kMinFriction = 0.01, kMaxFriction = 5.0;
+constexpr double kMinWheelMass = 0.001, kMaxWheelMass = 10.0;  ///< [kg]
+constexpr double kGridTolerance = 1e-9;       ///< "a multiple of the plant's step", relatively
 
 //! Collects every rule a configuration breaks, so that one answer names them all. A field is
 //! reported once: its first broken rule.
@@ -97,6 +106,87 @@ void check_mpc(Checks& check, const MpcSettings& m) {
   if (!(m.tolerance >= 0 && m.tolerance < 1)) {
     check.fail("controller.mpc.tolerance",
                "controller.mpc.tolerance must be at least 0 and below 1, got " + format(m.tolerance));
+  }
+}
+
+//! n with |n·step − value| ≤ 1e-9·max(value, step), if `value` is a whole number of steps.
+std::optional<long long> steps_in(double value, double step) {
+  const double n = std::round(value / step);
+  if (std::abs(n * step - value) <= kGridTolerance * std::max(value, step)) return static_cast<long long>(n);
+  return std::nullopt;
+}
+
+void check_plant(Checks& check, const Config& c, double samples, bool grid_ok) {
+  const PlantParams& p = c.plant;
+  const auto robot_value = [&](const char* name, const std::optional<double>& value, double hi) {
+    if (value) check.positive_at_most(std::string("plant.robot.") + name, *value, hi);
+  };
+  robot_value("wheel_radius", p.wheel_radius, kMaxWheelRadius);
+  robot_value("track_width", p.track_width, kMaxTrackWidth);
+  robot_value("mass", p.mass, kMaxQuantity);
+  robot_value("inertia", p.inertia, kMaxQuantity);
+  if (p.substeps) check.int_between("plant.substeps", *p.substeps, 1, kMaxPlantSubsteps);
+
+  const SensingParams& s = p.sensing;
+  const bool sensing_latency_ok = check.between("plant.sensing.latency", s.latency, 0.0, kMaxPlantDelay);
+  check.between("plant.sensing.position_noise", s.position_noise, 0.0, kMaxNoise);
+  check.between("plant.sensing.heading_noise", s.heading_noise, 0.0, kMaxNoise);
+  check.between("plant.sensing.velocity_noise", s.velocity_noise, 0.0, kMaxNoise);
+  if (s.seed > kMaxSeed) {
+    check.fail("plant.sensing.seed", "plant.sensing.seed must be between 0 and 9007199254740992 (2^53), got " +
+                                         std::to_string(s.seed));
+  }
+  const ActuatorParams& a = p.actuator;
+  const bool actuator_latency_ok = check.between("plant.actuator.latency", a.latency, 0.0, kMaxPlantDelay);
+  check.between("plant.actuator.time_constant", a.time_constant, 0.0, kMaxPlantDelay);
+
+  const MujocoParams& m = p.mujoco;
+  check.between("plant.mujoco.friction", m.friction, kMinFriction, kMaxFriction);
+  check.between("plant.mujoco.wheel_mass", m.wheel_mass, kMinWheelMass, kMaxWheelMass);
+  bool timestep_ok = true;
+  if (!std::isfinite(m.timestep) || m.timestep < kMinMujocoTimestep) {
+    check.fail("plant.mujoco.timestep", "plant.mujoco.timestep must be at least " + format(kMinMujocoTimestep) +
+                                            " s, got " + format(m.timestep));
+    timestep_ok = false;
+  } else if (grid_ok && (!steps_in(c.sample_time, m.timestep) || *steps_in(c.sample_time, m.timestep) < 1)) {
+    check.fail("plant.mujoco.timestep", "plant.mujoco.timestep must divide sample_time " + format(c.sample_time) +
+                                            " s into a whole number of steps, got " + format(m.timestep));
+    timestep_ok = false;
+  }
+  if (p.engine == PlantEngine::mujoco) {
+    const RobotParams real = real_robot(c);
+    // The chassis carries what the wheels do not: both must be left something.
+    if (2 * m.wheel_mass >= real.mass) {
+      check.fail("plant.mujoco.wheel_mass", "plant.mujoco.wheel_mass × 2 must be less than the real robot's mass " +
+                                                format(real.mass) + " kg, got " + format(m.wheel_mass));
+    } else if (mujoco_wheels_yaw_inertia(real, m.wheel_mass) >= real.inertia) {
+      check.fail("plant.mujoco.wheel_mass",
+                 "the two wheels' yaw inertia (" + format(mujoco_wheels_yaw_inertia(real, m.wheel_mass)) +
+                     " kg·m² with plant.mujoco.wheel_mass " + format(m.wheel_mass) +
+                     ") must be less than the real robot's inertia " + format(real.inertia) + " kg·m²");
+    }
+  }
+
+  // The plant's own step, and the latencies on its grid.
+  if (!grid_ok || (p.substeps && (*p.substeps < 1 || *p.substeps > kMaxPlantSubsteps))) return;
+  const bool mujoco = p.engine == PlantEngine::mujoco;
+  if (mujoco && !timestep_ok) return;
+  const double steps_per_sample =
+      mujoco ? static_cast<double>(*steps_in(c.sample_time, m.timestep)) : p.substeps.value_or(c.substeps);
+  const double step = mujoco ? m.timestep : c.sample_time / steps_per_sample;
+  const std::string step_name = mujoco ? "plant.mujoco.timestep" : "the plant's step sample_time / plant.substeps";
+  const auto on_grid = [&](const char* field, double latency, bool ok) {
+    if (ok && latency > 0 && !steps_in(latency, step)) {
+      check.fail(field, std::string(field) + " must be a multiple of " + step_name + " (" + format(step) +
+                            " s), got " + format(latency));
+    }
+  };
+  on_grid("plant.sensing.latency", s.latency, sensing_latency_ok);
+  on_grid("plant.actuator.latency", a.latency, actuator_latency_ok);
+  if (samples * steps_per_sample > kMaxSimulationSubsteps) {
+    check.fail(mujoco ? "plant.mujoco.timestep" : "plant.substeps",
+               "samples × the plant's steps a sample must be at most " + format(kMaxSimulationSubsteps) +
+                   ", got " + format(samples * steps_per_sample));
   }
 }
 
@@ -225,6 +315,7 @@ std::vector<FieldError> validation_errors(const Config& c) {
     check.between(indexed("tuning.cost_weights", i), t.cost_weights[i], 0.0, kMaxQuantity);
   }
   check.between("scorecard.settle_time", c.scorecard.settle_time, 0.0, kMaxQuantity);
+  check_plant(check, c, samples, duration_ok && sample_time_ok && samples >= 1 && samples <= kMaxSamples);
   return check.take();
 }
 
@@ -315,6 +406,36 @@ const char* to_string(TrajectoryKind kind) {
     case TrajectoryKind::waypoints: return "waypoints";
   }
   return "?";
+}
+
+RobotParams real_robot(const Config& config) {
+  RobotParams real = config.robot;
+  const PlantParams& p = config.plant;
+  if (p.wheel_radius) real.wheel_radius = *p.wheel_radius;
+  if (p.track_width) real.track_width = *p.track_width;
+  if (p.mass) real.mass = *p.mass;
+  if (p.inertia) real.inertia = *p.inertia;
+  return real;
+}
+
+Config with_model_plant(Config config) {
+  config.plant = PlantParams{};
+  return config;
+}
+
+int plant_substeps(const Config& config) { return config.plant.substeps.value_or(config.substeps); }
+
+double mujoco_wheels_yaw_inertia(const RobotParams& robot, double wheel_mass) {
+  // Each wheel a thin disc (m·r²/4 about a diameter, the yaw axis's direction) at L/2 from the
+  // yaw axis: the inertia core/models/differential_drive.xml gives it.
+  const double half_track = robot.track_width / 2;
+  return 2 * wheel_mass * (robot.wheel_radius * robot.wheel_radius / 4 + half_track * half_track);
+}
+
+const char* to_string(PlantEngine engine) { return engine == PlantEngine::model ? "model" : "mujoco"; }
+
+const char* to_string(MujocoIntegrator integrator) {
+  return integrator == MujocoIntegrator::euler ? "euler" : "rk4";
 }
 
 const char* to_string(TuningMode mode) {

@@ -293,6 +293,50 @@ void read_config(const json& doc, Config& c, const std::vector<std::string>& ext
          c.tuning.cost_weights = read_numbers<kCostTerms>(v, f);
        }},
   };
+  PlantParams& plant = c.plant;
+  // plant.robot.*: null is the nominal robot's value, as config_to_json writes it.
+  const auto optional_number = [](std::optional<double>& target) -> FieldReader {
+    return [&target](const json& v, const std::string& f) {
+      if (v.is_null()) {
+        target.reset();
+      } else {
+        target = read_double(v, f);
+      }
+    };
+  };
+  FieldTable plant_fields = {
+      {"engine", [&](const json& v, const std::string& f) {
+         plant.engine = read_choice(v, f, {PlantEngine::model, PlantEngine::mujoco});
+       }},
+      {"robot", object_into({{"mass", optional_number(plant.mass)},
+                             {"inertia", optional_number(plant.inertia)},
+                             {"wheel_radius", optional_number(plant.wheel_radius)},
+                             {"track_width", optional_number(plant.track_width)}})},
+      {"substeps", [&](const json& v, const std::string& f) {
+         if (v.is_null()) {
+           plant.substeps.reset();
+         } else {
+           plant.substeps = read_int(v, f);
+         }
+       }},
+      {"sensing", object_into({{"latency", number_into(plant.sensing.latency)},
+                               {"position_noise", number_into(plant.sensing.position_noise)},
+                               {"heading_noise", number_into(plant.sensing.heading_noise)},
+                               {"velocity_noise", number_into(plant.sensing.velocity_noise)},
+                               {"seed", [&](const json& v, const std::string& f) {
+                                  plant.sensing.seed = static_cast<std::uint64_t>(
+                                      read_integer(v, f, 0, static_cast<double>(kMaxSeed)));
+                                }}})},
+      {"actuator", object_into({{"latency", number_into(plant.actuator.latency)},
+                                {"time_constant", number_into(plant.actuator.time_constant)}})},
+      {"mujoco", object_into({{"timestep", number_into(plant.mujoco.timestep)},
+                              {"integrator", [&](const json& v, const std::string& f) {
+                                 plant.mujoco.integrator =
+                                     read_choice(v, f, {MujocoIntegrator::euler, MujocoIntegrator::rk4});
+                               }},
+                              {"friction", number_into(plant.mujoco.friction)},
+                              {"wheel_mass", number_into(plant.mujoco.wheel_mass)}})},
+  };
   const FieldTable top = {
       {"robot", object_into(std::move(robot))},
       {"trajectory", object_into(std::move(trajectory))},
@@ -304,6 +348,7 @@ void read_config(const json& doc, Config& c, const std::vector<std::string>& ext
       {"pso", object_into(std::move(pso))},
       {"tuning", object_into(std::move(tuning))},
       {"scorecard", object_into({{"settle_time", number_into(c.scorecard.settle_time)}})},
+      {"plant", object_into(std::move(plant_fields))},
   };
   // PATHS.md: a waypoint path runs to its last knot unless told otherwise (also when another
   // field could not be read: the rules are checked on what was read).
@@ -347,13 +392,20 @@ json number_or_null(double value) { return std::isfinite(value) ? json(value) : 
 
 namespace {
 
-//! The sample columns in the order a json object (a std::map) keeps its keys.
-constexpr auto kSortedSampleColumns = [] {
-  auto columns = kSampleColumns;
-  std::sort(columns.begin(), columns.end(),
-            [](const SampleColumn& a, const SampleColumn& b) { return a.name < b.name; });
-  return columns;
-}();
+//! The sample columns in the order a json object (a std::map) keeps its keys, for each choice
+//! of PLANT.md's extra columns.
+const std::vector<SampleColumn>& sorted_sample_columns(PlantColumns extra) {
+  static const auto sorted = [] {
+    std::array<std::vector<SampleColumn>, 4> all;
+    for (int i = 0; i < 4; ++i) {
+      all[i] = sample_columns({(i & 1) != 0, (i & 2) != 0});
+      std::sort(all[i].begin(), all[i].end(),
+                [](const SampleColumn& a, const SampleColumn& b) { return a.name < b.name; });
+    }
+    return all;
+  }();
+  return sorted[(extra.measured ? 1 : 0) + (extra.applied ? 2 : 0)];
+}
 
 //! `"key":`; the keys here are plain identifiers, which JSON writes unescaped.
 void append_key(std::string& out, std::string_view key) {
@@ -384,9 +436,9 @@ void append_number(std::string& out, double value) {
   out.append(buffer, end);
 }
 
-void append_sample_json(std::string& out, const Sample& sample) {
+void append_sample_json(std::string& out, const Sample& sample, PlantColumns extra) {
   char separator = '{';
-  for (const SampleColumn& column : kSortedSampleColumns) {
+  for (const SampleColumn& column : sorted_sample_columns(extra)) {
     out += separator;
     separator = ',';
     append_key(out, column.name);
@@ -491,6 +543,36 @@ TrajectoryKind trajectory_kind_from_string(const std::string& name, const std::s
   return read_trajectory_kind(json(name), field);
 }
 
+namespace {
+
+//! The whole plant section with the values in use (PLANT.md, "Outputs"): an omitted
+//! plant.substeps shows substeps; a plant.robot value left null stays null.
+json plant_to_json(const Config& c) {
+  const PlantParams& p = c.plant;
+  const auto optional = [](const std::optional<double>& v) { return v ? json(*v) : json(nullptr); };
+  return {{"engine", to_string(p.engine)},
+          {"robot",
+           {{"mass", optional(p.mass)},
+            {"inertia", optional(p.inertia)},
+            {"wheel_radius", optional(p.wheel_radius)},
+            {"track_width", optional(p.track_width)}}},
+          {"substeps", plant_substeps(c)},
+          {"sensing",
+           {{"latency", p.sensing.latency},
+            {"position_noise", p.sensing.position_noise},
+            {"heading_noise", p.sensing.heading_noise},
+            {"velocity_noise", p.sensing.velocity_noise},
+            {"seed", p.sensing.seed}}},
+          {"actuator", {{"latency", p.actuator.latency}, {"time_constant", p.actuator.time_constant}}},
+          {"mujoco",
+           {{"timestep", p.mujoco.timestep},
+            {"integrator", to_string(p.mujoco.integrator)},
+            {"friction", p.mujoco.friction},
+            {"wheel_mass", p.mujoco.wheel_mass}}}};
+}
+
+}  // namespace
+
 json config_to_json(const Config& c) {
   return {
       {"robot",
@@ -532,6 +614,7 @@ json config_to_json(const Config& c) {
         {"horizon_cost_weights", c.tuning.horizon_cost_weights},
         {"cost_weights", c.tuning.cost_weights}}},
       {"scorecard", {{"settle_time", c.scorecard.settle_time}}},
+      {"plant", plant_to_json(c)},
   };
 }
 

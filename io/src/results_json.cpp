@@ -23,17 +23,17 @@ std::string format_number(double value) {
 
 }  // namespace
 
-json sample_to_json(const Sample& sample) {
+json sample_to_json(const Sample& sample, PlantColumns extra) {
   json row = json::object();
-  for (const SampleColumn& column : kSampleColumns) {
+  for (const SampleColumn& column : sample_columns(extra)) {
     row[std::string(column.name)] = number_or_null(sample.*column.member);
   }
   return row;
 }
 
-json samples_to_json(const std::vector<Sample>& samples) {
+json samples_to_json(const std::vector<Sample>& samples, PlantColumns extra) {
   json columns = json::object();
-  for (const SampleColumn& column : kSampleColumns) {
+  for (const SampleColumn& column : sample_columns(extra)) {
     json values = json::array();
     for (const Sample& sample : samples) values.push_back(number_or_null(sample.*column.member));
     columns[std::string(column.name)] = std::move(values);
@@ -131,7 +131,7 @@ json plans_to_json(const std::vector<MpcPlan>& plans) {
 }  // namespace
 
 json result_to_json(const SimulationResult& result) {
-  json doc = {{"samples", samples_to_json(result.samples)},
+  json doc = {{"samples", samples_to_json(result.samples, result.columns)},
               {"mse", number_or_null(result.mse)},
               {"metrics", metrics_to_json(result.metrics)},
               {"outcome", to_string(result.outcome)},
@@ -148,7 +148,7 @@ json result_to_json(const SimulateRequest& request, const SimulationResult& resu
 
 json result_to_json(const TuningResult& result) {
   json doc = {{"kind", to_string(result.kind)},
-              {"samples", samples_to_json(result.samples)},
+              {"samples", samples_to_json(result.samples, result.columns)},
               {"iterations", iterations_to_json(result.iterations)},
               {"swarm", swarm_to_json(result.swarm, result.mode)},
               {"weights", weights_to_json(result.weights)},
@@ -168,17 +168,18 @@ json result_to_json(const TuningResult& result) {
   return doc;
 }
 
-std::string samples_to_csv(const std::vector<Sample>& samples) {
+std::string samples_to_csv(const std::vector<Sample>& samples, PlantColumns extra) {
+  const std::vector<SampleColumn> columns = sample_columns(extra);
   std::string csv;
-  for (std::size_t i = 0; i < kSampleColumns.size(); ++i) {
+  for (std::size_t i = 0; i < columns.size(); ++i) {
     csv += (i ? "," : "");
-    csv += kSampleColumns[i].name;
+    csv += columns[i].name;
   }
   csv += "\n";
   for (const Sample& sample : samples) {
-    for (std::size_t i = 0; i < kSampleColumns.size(); ++i) {
+    for (std::size_t i = 0; i < columns.size(); ++i) {
       csv += (i ? "," : "");
-      csv += format_number(sample.*kSampleColumns[i].member);
+      csv += format_number(sample.*columns[i].member);
     }
     csv += "\n";
   }

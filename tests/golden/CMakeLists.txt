@@ -18,3 +18,8 @@ set_tests_properties(golden.waypoints PROPERTIES LABELS golden TIMEOUT 120)
 add_test(NAME golden.mpc
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_mpc.py $<TARGET_FILE:cdnc>)
 set_tests_properties(golden.mpc PROPERTIES LABELS golden TIMEOUT 120)
+
+# the real plant of spec/PLANT.md (engine model) against plant_model.py
+add_test(NAME golden.plant
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_plant.py $<TARGET_FILE:cdnc>)
+set_tests_properties(golden.plant PROPERTIES LABELS golden TIMEOUT 120)

@@ -26,6 +26,7 @@ add_executable(cdnc_unit_tests
   test_text.cpp
   test_mpc.cpp
   test_mpc_kind.cpp
+  test_real_plant.cpp
 )
 target_link_libraries(cdnc_unit_tests PRIVATE cdnc::io doctest::doctest cdnc_warnings)
 # test_simd.cpp tests the batch kernels' internals.

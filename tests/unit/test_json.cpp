@@ -74,7 +74,7 @@ TEST_CASE("input errors name the dotted field") {
         "substeps: substeps must be an integer in [-2147483648, 2147483647], got 3000000000");
   // The caller's own fields are among those listed as known.
   CHECK(field_of([] { io::simulate_request_from_json(io::parse_document(R"({"colour": 1})")); })
-            .find("(known here: controller, disturbance, initial_pose, pso, robot, sample_time, "
+            .find("(known here: controller, disturbance, initial_pose, plant, pso, robot, sample_time, "
                   "scorecard, substeps, torques, trajectory, tuning, weights)") != std::string::npos);
   CHECK(field_of(config("{\"robot\": ")).rfind(": malformed JSON", 0) == 0);
   CHECK(field_of(config("[1, 2]")) == ": the document must be a JSON object, got an array");

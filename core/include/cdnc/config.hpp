@@ -240,7 +240,27 @@ void validate_for_tuning(const Config& config);
 //! tuning.mode online is accepted (the comparison runs MPC with its default weights then).
 void validate_for_comparison(const Config& config);
 
+//! The robot that is driven: config.robot with config.plant.robot's values where set.
+RobotParams real_robot(const Config& config);
+
+//! The same configuration with the plant at its defaults: the nominal robot driven as MODEL.md
+//! says. What the tuner's own episodes drive (offline fitness and its best-so-far record).
+Config with_model_plant(Config config);
+
+//! RK4 substeps a sample of engine model's real plant: plant.substeps, else substeps.
+int plant_substeps(const Config& config);
+
+//! Yaw inertia of engine mujoco's two wheels about the chassis's centre [kg·m²]: thin discs of
+//! `wheel_mass` and the robot's wheel radius at ±track_width/2. The chassis carries the rest
+//! of `robot.inertia`.
+double mujoco_wheels_yaw_inertia(const RobotParams& robot, double wheel_mass);
+
+//! Largest seed a JSON reader can hold exactly (2⁵³).
+inline constexpr std::uint64_t kMaxSeed = 9007199254740992ULL;
+
 const char* to_string(TrajectoryKind kind);
 const char* to_string(TuningMode mode);
+const char* to_string(PlantEngine engine);
+const char* to_string(MujocoIntegrator integrator);
 
 }  // namespace cdnc

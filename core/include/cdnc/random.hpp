@@ -2,7 +2,9 @@
 // A small, portable random generator (xoshiro256**, seeded through splitmix64), so that a seed
 // gives the same swarm on every compiler and standard library.
 
+#include <cmath>
 #include <cstdint>
+#include <numbers>
 
 namespace cdnc {
 
@@ -26,6 +28,14 @@ class Random {
 
   //! Uniform in [0, 1), 53 random bits.
   double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
+
+  //! Standard normal by Box–Muller, one value per pair of uniforms (the pair's second value is
+  //! not kept, so that each draw costs the same two uniforms).
+  double standard_normal() {
+    const double u1 = 1.0 - uniform();  // (0, 1]
+    const double u2 = uniform();
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
+  }
 
  private:
   static std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }

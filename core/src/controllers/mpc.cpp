@@ -347,7 +347,7 @@ void MpcSolver::solve(const Reference& ref, int k, const RobotState& state, MpcP
 }
 
 MpcRunResult simulate_mpc(const Config& config, const MpcParams& params, const MpcRunHooks& hooks) {
-  return simulate_mpc(config, params, config.robot, hooks);
+  return simulate_mpc(config, params, real_robot(config), hooks);
 }
 
 MpcRunResult simulate_mpc(const Config& config, const MpcParams& params, const RobotParams& plant,

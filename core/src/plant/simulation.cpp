@@ -6,6 +6,7 @@
 
 #include "cdnc/controllers/mpc.hpp"
 #include "plant/plant_loop.hpp"
+#include "plant/real_plant.hpp"
 
 namespace cdnc {
 
@@ -26,11 +27,26 @@ RunGrid make_run_grid(const Config& config, int extra_reference_samples) {
   grid.disturbance =
       disturbance_table(config.disturbance, config.sample_time, config.substeps, grid.samples);
   grid.warnings = feasibility_warnings(grid.reference, config.robot, config.sample_time, grid.samples);
+  detail::append_plant_warnings(config, grid.warnings);
   return grid;
 }
 
+PlantColumns plant_columns(const Config& config) {
+  const SensingParams& s = config.plant.sensing;
+  const ActuatorParams& a = config.plant.actuator;
+  return {s.latency > 0 || s.position_noise > 0 || s.heading_noise > 0 || s.velocity_noise > 0,
+          a.latency > 0 || a.time_constant > 0};
+}
+
+std::vector<SampleColumn> sample_columns(PlantColumns extra) {
+  std::vector<SampleColumn> columns(kSampleColumns.begin(), kSampleColumns.end());
+  if (extra.measured) columns.insert(columns.end(), kMeasuredColumns.begin(), kMeasuredColumns.end());
+  if (extra.applied) columns.insert(columns.end(), kAppliedColumns.begin(), kAppliedColumns.end());
+  return columns;
+}
+
 SimulationResult simulate(const Config& config, const RunGrid& grid, const Weights& weights) {
-  return simulate(config, grid, weights, config.robot);
+  return simulate(config, grid, weights, real_robot(config));
 }
 
 SimulationResult simulate(const Config& config, const RunGrid& grid, const Weights& weights,
@@ -65,7 +81,7 @@ SimulationResult simulate_open_loop(const Config& config, const std::vector<Torq
                                      " pairs (one a sample), got " + std::to_string(torques.size()));
   }
   return detail::run_real_plant(
-      config, config.robot, grid, static_cast<int>(torques.size()),
+      config, real_robot(config), grid, static_cast<int>(torques.size()),
       [&](int k, const RobotState&, const TrackingError&) -> std::optional<Torques> {
         return torques[k];  // run_real_plant applies the actuator limit
       },

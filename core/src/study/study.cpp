@@ -41,8 +41,27 @@ FieldRange range_of(StudyField field) {
     case StudyField::initial_pose_theta: return {-1e3, 1e3, false};
     case StudyField::disturbance_amplitude: return {-100, 100, false};
     case StudyField::disturbance_frequency: return {-1e4, 1e4, false};
+    case StudyField::plant_robot_mass:
+    case StudyField::plant_robot_inertia: return {0, 1e6, true};
+    case StudyField::plant_robot_wheel_radius: return {0, 10, true};
+    case StudyField::plant_robot_track_width: return {0, 100, true};
+    case StudyField::plant_sensing_latency:
+    case StudyField::plant_actuator_latency:
+    case StudyField::plant_actuator_time_constant: return {0, 10, false};
+    case StudyField::plant_sensing_position_noise:
+    case StudyField::plant_sensing_heading_noise:
+    case StudyField::plant_sensing_velocity_noise: return {0, 1, false};
+    case StudyField::plant_mujoco_timestep: return {1e-4, 60, false};
+    case StudyField::plant_mujoco_friction: return {0.01, 5, false};
+    case StudyField::plant_mujoco_wheel_mass: return {0.001, 10, false};
   }
   return {0, 0, false};
+}
+
+//! Fields whose values must sit on a grid that depends on the rest of the configuration.
+bool on_a_grid(StudyField field) {
+  return field == StudyField::plant_sensing_latency || field == StudyField::plant_actuator_latency ||
+         field == StudyField::plant_mujoco_timestep;
 }
 
 const char* to_string(Distribution d) {
@@ -79,12 +98,7 @@ double draw(const Variation& v, Random& random) {
     case Distribution::normal: {
       const FieldRange range = range_of(v.field);
       for (int attempt = 0; attempt < kMaxRedraws; ++attempt) {
-        // Box–Muller, one value per pair of uniforms (the second of the pair is not kept, so
-        // that each attempt consumes exactly two draws).
-        const double u1 = 1.0 - random.uniform();  // (0, 1]
-        const double u2 = random.uniform();
-        const double z = std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
-        const double value = p[0] + p[1] * z;
+        const double value = p[0] + p[1] * random.standard_normal();  // two uniforms an attempt
         if (range.contains(value)) return value;
       }
       // validate() keeps at least a third of the distribution inside the range.
@@ -104,6 +118,25 @@ void set(TrialSetup& setup, StudyField field, double value) {
     case StudyField::disturbance_amplitude: setup.config.disturbance.amplitude = value; break;
     case StudyField::disturbance_frequency: setup.config.disturbance.frequency = value; break;
     case StudyField::controller_torque_limit: setup.config.controller.torque_limit = value; break;
+    case StudyField::plant_robot_mass: setup.plant.mass = value; setup.config.plant.mass = value; break;
+    case StudyField::plant_robot_inertia: setup.plant.inertia = value; setup.config.plant.inertia = value; break;
+    case StudyField::plant_robot_wheel_radius:
+      setup.plant.wheel_radius = value;
+      setup.config.plant.wheel_radius = value;
+      break;
+    case StudyField::plant_robot_track_width:
+      setup.plant.track_width = value;
+      setup.config.plant.track_width = value;
+      break;
+    case StudyField::plant_sensing_latency: setup.config.plant.sensing.latency = value; break;
+    case StudyField::plant_sensing_position_noise: setup.config.plant.sensing.position_noise = value; break;
+    case StudyField::plant_sensing_heading_noise: setup.config.plant.sensing.heading_noise = value; break;
+    case StudyField::plant_sensing_velocity_noise: setup.config.plant.sensing.velocity_noise = value; break;
+    case StudyField::plant_actuator_latency: setup.config.plant.actuator.latency = value; break;
+    case StudyField::plant_actuator_time_constant: setup.config.plant.actuator.time_constant = value; break;
+    case StudyField::plant_mujoco_timestep: setup.config.plant.mujoco.timestep = value; break;
+    case StudyField::plant_mujoco_friction: setup.config.plant.mujoco.friction = value; break;
+    case StudyField::plant_mujoco_wheel_mass: setup.config.plant.mujoco.wheel_mass = value; break;
   }
 }
 
@@ -224,6 +257,19 @@ const char* to_string(StudyField field) {
     case StudyField::disturbance_amplitude: return "disturbance.amplitude";
     case StudyField::disturbance_frequency: return "disturbance.frequency";
     case StudyField::controller_torque_limit: return "controller.torque_limit";
+    case StudyField::plant_robot_mass: return "plant.robot.mass";
+    case StudyField::plant_robot_inertia: return "plant.robot.inertia";
+    case StudyField::plant_robot_wheel_radius: return "plant.robot.wheel_radius";
+    case StudyField::plant_robot_track_width: return "plant.robot.track_width";
+    case StudyField::plant_sensing_latency: return "plant.sensing.latency";
+    case StudyField::plant_sensing_position_noise: return "plant.sensing.position_noise";
+    case StudyField::plant_sensing_heading_noise: return "plant.sensing.heading_noise";
+    case StudyField::plant_sensing_velocity_noise: return "plant.sensing.velocity_noise";
+    case StudyField::plant_actuator_latency: return "plant.actuator.latency";
+    case StudyField::plant_actuator_time_constant: return "plant.actuator.time_constant";
+    case StudyField::plant_mujoco_timestep: return "plant.mujoco.timestep";
+    case StudyField::plant_mujoco_friction: return "plant.mujoco.friction";
+    case StudyField::plant_mujoco_wheel_mass: return "plant.mujoco.wheel_mass";
   }
   return "?";
 }
@@ -262,6 +308,28 @@ int metric_index(std::string_view name) {
 double trial_work(const Study& study) {
   if (study.tune) return tuning_work(study.base);
   return static_cast<double>(sample_count(study.base)) * study.base.substeps;
+}
+
+//! A grid field is varied by `choice`, and each value is checked as validate(Config) checks it
+//! on the base (a latency must be a multiple of the plant's step).
+void validate_on_grid(const Study& study, std::size_t i) {
+  const Variation& v = study.variations[i];
+  if (!on_a_grid(v.field)) return;
+  const std::string where = indexed("variations", i);
+  if (v.distribution != Distribution::choice) {
+    throw ConfigError(where + ".distribution", where + ": " + to_string(v.field) +
+                                                   " takes values on the plant's step grid: vary it by choice, not " +
+                                                   to_string(v.distribution));
+  }
+  for (double value : v.parameters) {
+    TrialSetup setup{study.base, real_robot(study.base)};
+    set(setup, v.field, value);
+    for (const FieldError& e : validation_errors(setup.config)) {
+      if (e.field == to_string(v.field)) {
+        throw ConfigError(where + ".choice", where + ".choice: " + e.message);
+      }
+    }
+  }
 }
 
 void validate(const Study& study) {
@@ -303,6 +371,7 @@ void validate(const Study& study) {
       }
     }
     validate_variation(study.variations[i], i);
+    validate_on_grid(study, i);
   }
   for (std::size_t i = 0; i < study.failure.size(); ++i) {
     const FailureLimit& f = study.failure[i];
@@ -328,7 +397,7 @@ std::vector<double> draw_trial(const Study& study, int index) {
 }
 
 TrialSetup apply_values(const Study& study, const std::vector<double>& values) {
-  TrialSetup setup{study.base, study.base.robot};
+  TrialSetup setup{study.base, real_robot(study.base)};
   for (std::size_t i = 0; i < study.variations.size() && i < values.size(); ++i) {
     set(setup, study.variations[i].field, values[i]);
   }

@@ -23,10 +23,8 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 //! RK4 substeps of a real-plant run: it advances after every row but a completed run's last.
-std::uint64_t real_plant_substeps(const Config& config, const SimulationResult& run) {
-  std::uint64_t advanced = run.samples.size();
-  if (run.outcome == Outcome::completed && advanced > 0) --advanced;
-  return advanced * static_cast<std::uint64_t>(config.substeps);
+std::uint64_t real_plant_substeps(const Config&, const SimulationResult& run) {
+  return static_cast<std::uint64_t>(run.plant_steps);
 }
 
 bool cancelled(const TuningOptions& options) {
@@ -116,6 +114,7 @@ void record_swarm(TuningResult& result, const TuningObserver& observer, const Sw
 TuningResult tune_offline(const Config& config, const TuningObserver& observer,
                           const TuningOptions& options) {
   const RunGrid grid = make_run_grid(config);
+  const Config model = with_model_plant(config);  // what the episodes drive (PLANT.md)
   const PsoParams& pso = config.pso;
   PoolChoice choice(options, pso.particles);
   TaskPool& pool = choice.get(options);
@@ -152,7 +151,7 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
             [&] { score(pool, simd, swarm.position, swarm.best_fitness.data(), fitness, advances, run_episodes); });
     if (scored != swarm.global_best()) {
       scored = swarm.global_best();
-      const SimulationResult run = simulate(config, grid, *scored);
+      const SimulationResult run = simulate(model, grid, *scored);  // the tuner's view: the model
       result.substeps += real_plant_substeps(config, run);
       best_mse = run.outcome == Outcome::completed ? run.mse : kInf;
     }
@@ -168,7 +167,7 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
   const int samples = grid.samples;
   ControllerMemory memory;
   SimulationResult run = detail::run_real_plant(
-      config, options.plant_robot ? *options.plant_robot : config.robot, grid, samples,
+      config, options.plant_robot ? *options.plant_robot : real_robot(config), grid, samples,
       [&](int k, const RobotState& state, const TrackingError& error) -> std::optional<Torques> {
         if (cancelled(options)) return std::nullopt;
         return requested_torques(config, result.weights, control_input(grid.reference, k, state, error),
@@ -182,6 +181,7 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
       });
   result.substeps += real_plant_substeps(config, run);
   result.samples = std::move(run.samples);
+  result.columns = run.columns;
   result.mse = run.mse;
   result.outcome = run.outcome;
   result.metrics = run.metrics;
@@ -228,12 +228,13 @@ TuningResult run_mpc(const Config& config, const Weights& weights, const TuningO
     }
   };
   MpcRunResult mpc = simulate_mpc(config, mpc_params(weights, config.controller.mpc),
-                                  options.plant_robot ? *options.plant_robot : config.robot, hooks);
+                                  options.plant_robot ? *options.plant_robot : real_robot(config), hooks);
   TuningResult result;
   result.weights = weights;
   result.substeps = real_plant_substeps(config, mpc.run) +
                     mpc.predicted_samples * static_cast<std::uint64_t>(config.substeps);
   result.samples = std::move(mpc.run.samples);
+  result.columns = mpc.run.columns;
   result.mse = mpc.run.mse;
   result.outcome = mpc.run.outcome;
   result.metrics = mpc.run.metrics;
@@ -250,6 +251,7 @@ TuningResult run_mpc(const Config& config, const Weights& weights, const TuningO
 TuningResult tune_offline_scalar(const Config& config, const TuningObserver& observer,
                                  const TuningOptions& options) {
   const RunGrid grid = make_run_grid(config);  // the reference of the cost terms
+  const Config model = with_model_plant(config);  // what the episodes drive (PLANT.md)
   const PsoParams& pso = config.pso;
   PoolChoice choice(options, pso.particles);
   TaskPool& pool = choice.get(options);
@@ -259,7 +261,8 @@ TuningResult tune_offline_scalar(const Config& config, const TuningObserver& obs
   const double episodes = pso.iterations + 1.0;
   std::vector<std::uint64_t> work(static_cast<std::size_t>(pool.threads()), 0);  // one slot per thread
 
-  // One episode: MPC with these weights on the real plant; the run stops once its weighted
+  // One episode: MPC with these weights on the model (the nominal robot, with the
+  // disturbance); the run stops once its weighted
   // cost reaches the bound (a particle's personal best, so it cannot improve on it).
   auto episode = [&](const Weights& weights, double bound, std::uint64_t& substeps) {
     const auto& cost_weights = config.tuning.cost_weights;
@@ -275,7 +278,7 @@ TuningResult tune_offline_scalar(const Config& config, const TuningObserver& obs
       for (int i = 0; i < kCostTerms; ++i) total += cost_weights[i] * terms[i];
       if (total >= total_bound || cancelled(options)) stop.store(true, std::memory_order_relaxed);
     };
-    const MpcRunResult run = simulate_mpc(config, mpc_params(weights, config.controller.mpc),
+    const MpcRunResult run = simulate_mpc(model, mpc_params(weights, config.controller.mpc),
                                           config.robot, hooks);
     substeps += real_plant_substeps(config, run.run) +
                 run.predicted_samples * static_cast<std::uint64_t>(config.substeps);
@@ -312,7 +315,7 @@ TuningResult tune_offline_scalar(const Config& config, const TuningObserver& obs
     if (scored != swarm.global_best()) {
       scored = swarm.global_best();
       // The reported best MSE is eq. 21 unweighted, whatever cost_weights shape the fitness.
-      const SimulationResult run = simulate(config, grid, *scored);
+      const SimulationResult run = simulate(model, grid, *scored);  // the tuner's view: the model
       substeps += real_plant_substeps(config, run);
       best_mse = run.outcome == Outcome::completed ? run.mse : kInf;
     }
@@ -363,7 +366,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
   result.predictions.reserve(static_cast<std::size_t>(samples) * horizon);
   ControllerMemory memory;  // of the real run
   SimulationResult run = detail::run_real_plant(
-      config, options.plant_robot ? *options.plant_robot : config.robot, grid, samples,
+      config, options.plant_robot ? *options.plant_robot : real_robot(config), grid, samples,
       [&](int k, const RobotState& state, const TrackingError& error) -> std::optional<Torques> {
         detail::HorizonProblem problem{&config, &model, &ref, k, state, Heading::of(state.theta),
                                        error, memory, shaped};
@@ -398,6 +401,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
   result.substeps += real_plant_substeps(config, run);
   result.substeps += static_cast<std::uint64_t>(result.predictions.size()) * config.substeps;
   result.samples = std::move(run.samples);
+  result.columns = run.columns;
   result.mse = run.mse;
   result.outcome = run.outcome;
   result.metrics = run.metrics;

@@ -103,7 +103,7 @@ std::optional<std::string> Run::result_csv() const {
   if (stored_) return stored_->csv;
   auto result = this->result();
   if (!result) return std::nullopt;
-  return io::samples_to_csv(result->samples);
+  return io::samples_to_csv(result->samples, result->columns);
 }
 
 RunSnapshot Run::snapshot() const {

@@ -83,13 +83,14 @@ TuningObserver RunManager::observer_of(const std::shared_ptr<Run>& run) {
   auto data = std::make_shared<std::string>();
 
   TuningObserver observer;
-  observer.on_sample = [this, run, report_progress, pacer, data](const Sample& sample, double progress) {
+  observer.on_sample = [this, run, report_progress, pacer, data,
+                        columns = plant_columns(run->config())](const Sample& sample, double progress) {
     if (const auto due = pacer->due(sample.t)) {
       std::unique_lock lock(run->mutex_);
       run->cancelled_.wait_until(lock, *due, [&] { return run->cancel_.load(); });
     }
     data->clear();
-    io::append_sample_json(*data, sample);
+    io::append_sample_json(*data, sample, columns);
     {
       std::lock_guard lock(run->mutex_);
       run->publish_locked(EventType::sample, *data);

@@ -17,11 +17,15 @@
 
 namespace cdnc {
 
-//! Row k: t_k, the state at t_k, the reference at k, the errors, c(k), and the torques computed
-//! at k (applied over [t_k, t_k + Ts)).
+//! Row k: t_k, the real state at t_k, the reference at k, the errors, c(k), and the torques
+//! computed at k (applied over [t_k, t_k + Ts) by an ideal actuator). PLANT.md adds what the
+//! controller saw, m(k), and the torque the motors applied at t_k; a result reports those
+//! columns only where the plant makes them differ (SimulationResult::measured_columns, …).
 struct Sample {
   double t, x, y, theta, v, omega, wheel_right, wheel_left, tau_right, tau_left, x_ref, y_ref,
       theta_ref, e_x, e_y, e_theta, cost;
+  double x_meas = 0, y_meas = 0, theta_meas = 0, v_meas = 0, omega_meas = 0;
+  double tau_right_applied = 0, tau_left_applied = 0;
 };
 
 struct SampleColumn {
@@ -49,6 +53,31 @@ inline constexpr std::array<SampleColumn, 17> kSampleColumns = {{
     {"e_theta", &Sample::e_theta},
     {"cost", &Sample::cost},
 }};
+
+//! PLANT.md's measured columns m(k), when a sensing σ or latency is non-zero.
+inline constexpr std::array<SampleColumn, 5> kMeasuredColumns = {{
+    {"x_meas", &Sample::x_meas},
+    {"y_meas", &Sample::y_meas},
+    {"theta_meas", &Sample::theta_meas},
+    {"v_meas", &Sample::v_meas},
+    {"omega_meas", &Sample::omega_meas},
+}};
+
+//! PLANT.md's applied torque q(t_k), when an actuator latency or lag is non-zero.
+inline constexpr std::array<SampleColumn, 2> kAppliedColumns = {{
+    {"tau_right_applied", &Sample::tau_right_applied},
+    {"tau_left_applied", &Sample::tau_left_applied},
+}};
+
+//! Which of PLANT.md's columns a run of this configuration reports.
+struct PlantColumns {
+  bool measured = false; ///< kMeasuredColumns
+  bool applied = false;  ///< kAppliedColumns
+};
+PlantColumns plant_columns(const Config& config);
+
+//! MODEL.md's columns, then those `extra` names, in their documented order.
+std::vector<SampleColumn> sample_columns(PlantColumns extra);
 
 //! A predicted position [m].
 struct PlanPoint {
@@ -82,6 +111,8 @@ struct SimulationResult {
   Metrics metrics;           ///< the scorecard of `samples`
   std::vector<Warning> warnings; ///< what the reference asks beyond the robot (RunGrid::warnings)
   std::vector<MpcPlan> plans; ///< kind mpc: each sample's plan, one per row; empty otherwise
+  PlantColumns columns;       ///< which of PLANT.md's columns the rows carry
+  long long plant_steps = 0;  ///< steps of the real plant taken (RK4 substeps, or MuJoCo steps)
 };
 
 //! Work every run of one configuration shares: the reference (with `extra` samples past the
@@ -90,7 +121,7 @@ struct RunGrid {
   Reference reference;
   std::vector<double> disturbance;
   int samples = 0; ///< N
-  std::vector<Warning> warnings; ///< feasibility_warnings of the reference's N samples
+  std::vector<Warning> warnings; ///< feasibility_warnings of the reference's N samples, and the plant's
 };
 
 RunGrid make_run_grid(const Config& config, int extra_reference_samples = 0);

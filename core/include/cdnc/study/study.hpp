@@ -21,8 +21,11 @@ namespace cdnc {
 
 class TaskPool;
 
-//! The fields a study may vary. robot.mass and robot.inertia change the real plant only: the
-//! controller's dynamic inversion and the on-line tuner's prediction model keep the base values.
+//! The fields a study may vary. robot.mass and robot.inertia change the real plant only (they
+//! are plant.robot.mass and .inertia): the controller's dynamic inversion and the on-line
+//! tuner's prediction model keep the base values. Every numeric field of PLANT.md's `plant`
+//! section may be varied; the latencies and MuJoCo's timestep live on a grid and are varied
+//! by `choice` only.
 enum class StudyField {
   robot_mass,
   robot_inertia,
@@ -32,13 +35,33 @@ enum class StudyField {
   disturbance_amplitude,
   disturbance_frequency,
   controller_torque_limit,
+  plant_robot_mass,
+  plant_robot_inertia,
+  plant_robot_wheel_radius,
+  plant_robot_track_width,
+  plant_sensing_latency,
+  plant_sensing_position_noise,
+  plant_sensing_heading_noise,
+  plant_sensing_velocity_noise,
+  plant_actuator_latency,
+  plant_actuator_time_constant,
+  plant_mujoco_timestep,
+  plant_mujoco_friction,
+  plant_mujoco_wheel_mass,
 };
 
-inline constexpr std::array<StudyField, 8> kStudyFields = {
+inline constexpr std::array<StudyField, 21> kStudyFields = {
     StudyField::robot_mass,           StudyField::robot_inertia,
     StudyField::initial_pose_x,       StudyField::initial_pose_y,
     StudyField::initial_pose_theta,   StudyField::disturbance_amplitude,
-    StudyField::disturbance_frequency, StudyField::controller_torque_limit};
+    StudyField::disturbance_frequency, StudyField::controller_torque_limit,
+    StudyField::plant_robot_mass,     StudyField::plant_robot_inertia,
+    StudyField::plant_robot_wheel_radius, StudyField::plant_robot_track_width,
+    StudyField::plant_sensing_latency, StudyField::plant_sensing_position_noise,
+    StudyField::plant_sensing_heading_noise, StudyField::plant_sensing_velocity_noise,
+    StudyField::plant_actuator_latency, StudyField::plant_actuator_time_constant,
+    StudyField::plant_mujoco_timestep, StudyField::plant_mujoco_friction,
+    StudyField::plant_mujoco_wheel_mass};
 
 //! The dotted name (`robot.mass`).
 const char* to_string(StudyField field);

@@ -94,6 +94,7 @@ struct TuningResult {
   //! k+1 … k+H (what it expected to happen), flat: sample k's are [k·H, (k+1)·H). Else empty.
   std::vector<PlanPoint> predictions;
   int prediction_horizon = 0; ///< H of `predictions`
+  PlantColumns columns;       ///< which of PLANT.md's columns `samples` carry
 };
 
 //! Runs the configured tuning. The result is bit for bit the same for any `threads`.

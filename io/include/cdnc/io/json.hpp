@@ -60,9 +60,9 @@ SimulateRequest simulate_request_from_json(const json& doc,
 SimulationResult run(const SimulateRequest& request);
 
 //! One sample as an object of the 17 columns.
-json sample_to_json(const Sample& sample);
+json sample_to_json(const Sample& sample, PlantColumns extra = {});
 //! Samples as columns: {"t": [...], "x": [...], ...}.
-json samples_to_json(const std::vector<Sample>& samples);
+json samples_to_json(const std::vector<Sample>& samples, PlantColumns extra = {});
 //! {"iteration": [...], "best_mse": [...]}.
 json iterations_to_json(const std::vector<IterationRecord>& iterations);
 //! One swarm record: {"t" (online) or "iteration" (offline), "best_fitness", "mean_fitness",
@@ -103,7 +103,7 @@ json controllers_to_json();
 ControllerKind kind_from_string(const std::string& name, const std::string& field);
 
 //! A header row of the 17 column names, then one row per sample.
-std::string samples_to_csv(const std::vector<Sample>& samples);
+std::string samples_to_csv(const std::vector<Sample>& samples, PlantColumns extra = {});
 
 //! A finite double as JSON; NaN or infinity as null.
 json number_or_null(double value);
@@ -115,8 +115,8 @@ json number_or_null(double value);
 
 //! number_or_null(value).dump()
 void append_number(std::string& out, double value);
-//! sample_to_json(sample).dump()
-void append_sample_json(std::string& out, const Sample& sample);
+//! sample_to_json(sample, extra).dump()
+void append_sample_json(std::string& out, const Sample& sample, PlantColumns extra = {});
 //! swarm_record_to_json(record, mode).dump()
 void append_swarm_record_json(std::string& out, const SwarmRecord& record, TuningMode mode);
 
