@@ -23,6 +23,7 @@ add_executable(endpoint_tests
   test_pool.cpp
   test_paths.cpp
   test_mpc.cpp
+  test_plant.cpp
 )
 target_compile_features(endpoint_tests PRIVATE cxx_std_20)
 target_compile_definitions(endpoint_tests PRIVATE CDNC_SERVER_BIN="$<TARGET_FILE:cdnc-server>")
