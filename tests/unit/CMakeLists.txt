@@ -8,6 +8,7 @@ add_executable(cdnc_unit_tests
   test_waypoints.cpp
   test_feasibility.cpp
   test_robot.cpp
+  test_mujoco_engine.cpp
   test_controller_kind.cpp
   test_controller.cpp
   test_cdnc_network.cpp

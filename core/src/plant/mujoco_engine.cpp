@@ -2,13 +2,12 @@
 
 #include <mujoco/mujoco.h>
 
+#include <charconv>
 #include <cmath>
 #include <cstring>
-#include <locale>
 #include <map>
 #include <mutex>
 #include <numbers>
-#include <sstream>
 #include <stdexcept>
 
 #include "plant/differential_drive_mjcf.hpp"  // generated: kDifferentialDriveMjcf
@@ -18,13 +17,11 @@ namespace {
 
 constexpr const char* kModelName = "differential_drive.xml";
 
-//! Every digit a double needs, with '.' whatever the process's locale.
+//! The shortest text that reads back as the same double, with '.' whatever the locale.
 std::string number(double value) {
-  std::ostringstream out;
-  out.imbue(std::locale::classic());
-  out.precision(17);
-  out << value;
-  return out.str();
+  char text[32];
+  const auto result = std::to_chars(text, text + sizeof text, value);
+  return std::string(text, result.ptr);
 }
 
 //! The template with each {name} replaced by values.at(name); an unknown name is a bug here.
@@ -107,10 +104,18 @@ std::string MujocoEngine::model_xml(const RobotParams& robot, const MujocoParams
   }
   if (!(chassis_inertia > 0)) {
     throw std::invalid_argument("plant.mujoco.wheel_mass: two wheels of " + number(m_w) + " kg at ±" +
-                                number(half_track) + " m have a yaw inertia of at least " +
-                                number(robot.inertia) + " kg·m², the whole robot's (must be less)");
+                                number(half_track) + " m have a yaw inertia of " +
+                                number(robot.inertia - chassis_inertia) +
+                                " kg·m², not less than the whole robot's " + number(robot.inertia) +
+                                " kg·m² (must be less)");
   }
-  const double caster_radius = r / 2;
+  if (!(settings.timestep > 0) || !std::isfinite(settings.timestep)) {
+    throw std::invalid_argument("plant.mujoco.timestep: " + number(settings.timestep) + " s (must be > 0)");
+  }
+  if (!(settings.friction >= 0) || !std::isfinite(settings.friction)) {
+    throw std::invalid_argument("plant.mujoco.friction: " + number(settings.friction) + " (must be ≥ 0)");
+  }
+  const double caster_radius = r / 2, caster_gap = r / 100;
   return fill(kDifferentialDriveMjcf,
               {{"timestep", number(settings.timestep)},
                {"integrator", settings.integrator == MujocoIntegrator::rk4 ? "RK4" : "Euler"},
@@ -128,7 +133,7 @@ std::string MujocoEngine::model_xml(const RobotParams& robot, const MujocoParams
                {"wheel_diametral", number(wheel_diametral)},
                {"half_track", number(half_track)},
                {"caster_x", number(half_track)},
-               {"caster_z", number(caster_radius - r)},
+               {"caster_z", number(caster_radius - r + caster_gap)},
                {"caster_radius", number(caster_radius)}});
 }
 
