@@ -49,7 +49,7 @@ FROM debian:bookworm-slim AS build
 RUN apt-get update \
     && apt-get install -y --no-install-recommends \
          cmake g++ make pkg-config \
-         libcpp-httplib-dev nlohmann-json3-dev libspdlog-dev libsqlite3-dev libeigen3-dev \
+         libcpp-httplib-dev nlohmann-json3-dev libspdlog-dev libsqlite3-dev libeigen3-dev libmujoco-dev \
     && apt-get clean && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY . .
@@ -63,9 +63,10 @@ RUN cmake -S /src -B /build -DCMAKE_BUILD_TYPE=Release -DCMAKE_INSTALL_PREFIX=/u
 # ---- runtime ---------------------------------------------------------------------------------
 FROM debian:bookworm-slim
 # Runtime libraries only (ldd on the binaries: httplib pulls libssl3, libbrotli1 and zlib1g,
-# spdlog libfmt9; libstdc++6 and libgcc-s1 are in the base image).
+# spdlog libfmt9, MuJoCo (engine mujoco) libccd2, liblodepng0, libqhull-r8.0 and libtinyxml2-9;
+# libstdc++6 and libgcc-s1 are in the base image).
 RUN apt-get update \
-    && apt-get install -y --no-install-recommends libcpp-httplib0.11 libspdlog1.10 libsqlite3-0 \
+    && apt-get install -y --no-install-recommends libcpp-httplib0.11 libspdlog1.10 libsqlite3-0 libmujoco2.2.2 \
     && apt-get clean && rm -rf /var/lib/apt/lists/* \
     && useradd --uid 10001 --user-group --home-dir /nonexistent --no-create-home \
          --shell /usr/sbin/nologin cdnc \

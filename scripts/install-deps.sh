@@ -5,7 +5,7 @@
 set -euo pipefail
 
 build_packages=(cmake g++ make pkg-config libcpp-httplib-dev nlohmann-json3-dev libspdlog-dev libeigen3-dev
-                libsqlite3-dev doctest-dev nodejs npm python3)
+                libsqlite3-dev libmujoco-dev doctest-dev nodejs npm python3)
 test_packages=(chromium podman buildah runc debootstrap curl python3-jsonschema
                python3-prometheus-client openssl clang-14 libclang-rt-14-dev slurm-wlm munge python3-yaml
                # the Python client's tests: a venv, an offline pip install, the notebook example
