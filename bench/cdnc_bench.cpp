@@ -1,8 +1,10 @@
 // Benchmark: nanoseconds per RK4 substep of the real plant, of the prediction model (one robot)
 // and of the batch kernel on every SIMD path this CPU has (per robot: a call advances a lane
 // each); then for each controller kind the time per simulated sample and the wall and CPU time
-// of the default offline and online tuning runs. Every figure is the median of several runs.
-//   cdnc_bench [--runs N] [--threads N] [--kind K] [--simd PATH] [--json]
+// of the default offline and online tuning runs; and MuJoCo's step (engine mujoco, PLANT.md) with
+// each integrator. Every figure is the median of several runs.
+//   cdnc_bench [--runs N] [--threads N] [--kind K] [--simd PATH] [--json] [--mujoco]
+// --mujoco: only the MuJoCo figures.
 
 #include <algorithm>
 #include <cmath>
@@ -23,6 +25,7 @@
 #include "cdnc/controllers/mpc.hpp"
 #include "cdnc/tuning/tuning.hpp"
 #include "kernels/horizon_batch.hpp"  // white-box: the batch kernel alone
+#include "plant/mujoco_engine.hpp"     // engine mujoco's integrator alone
 
 namespace {
 
@@ -60,6 +63,36 @@ double ns_per_substep(int runs, int substeps, int robots, Step&& step, double& s
     times.push_back((thread_cpu_seconds() - start) * 1e9 / (kSamples / robots * robots * substeps));
   }
   return median(times);
+}
+
+//! MuJoCo's step at the default 1 ms (engine mujoco's real robot): microseconds of thread CPU
+//! time and of wall time per step over 120 s of stepping (one model load included), medians over
+//! `runs`. The torques wander as a controller's would, within traction at μ = 1.
+struct MujocoTime {
+  double cpu_us = 0, wall_us = 0;
+  double run_wall = 0;  ///< [s] for the 120 s
+};
+
+MujocoTime mujoco_step_time(cdnc::MujocoIntegrator integrator, int runs, double& sink) {
+  constexpr double kDuration = 120.0;
+  cdnc::MujocoParams settings;
+  settings.integrator = integrator;
+  const long steps = std::lround(kDuration / settings.timestep);
+  std::vector<double> cpus, walls;
+  for (int r = 0; r < runs; ++r) {
+    const auto start = Clock::now();
+    const double cpu_start = thread_cpu_seconds();
+    cdnc::MujocoEngine engine(cdnc::RobotParams{}, settings, cdnc::Pose{});
+    for (long i = 0; i < steps; ++i) {
+      const double phase = 0.0005 * static_cast<double>(i);
+      engine.step({0.3 * std::sin(phase) + 0.05, 0.3 * std::cos(1.3 * phase)});
+    }
+    sink += engine.state().x;
+    cpus.push_back(thread_cpu_seconds() - cpu_start);
+    walls.push_back(seconds_since(start));
+  }
+  const double n = static_cast<double>(steps);
+  return {median(cpus) * 1e6 / n, median(walls) * 1e6 / n, median(walls)};
 }
 
 //! Wall time and process CPU time of one tuning run, medians over `runs`. With one thread the
@@ -197,7 +230,7 @@ struct Report {
 
 int usage() {
   std::fprintf(stderr, "usage: cdnc_bench [--runs N] [--threads N] [--kind cdnc|kanayama|ramsete|mpc] "
-                       "[--simd auto|scalar|sse2|avx2|avx512] [--json]\n");
+                       "[--simd auto|scalar|sse2|avx2|avx512] [--json] [--mujoco]\n");
   return 2;
 }
 
@@ -208,6 +241,7 @@ int main(int argc, char** argv) {
   cdnc::TuningOptions options;
   Report report;
   std::vector<cdnc::ControllerKind> kinds(cdnc::kControllerKinds.begin(), cdnc::kControllerKinds.end());
+  bool only_mujoco = false;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--runs") && i + 1 < argc) {
       runs = std::max(1, std::atoi(argv[++i]));
@@ -215,6 +249,8 @@ int main(int argc, char** argv) {
       options.threads = std::max(0, std::atoi(argv[++i]));
     } else if (!std::strcmp(argv[i], "--json")) {
       report.json = true;
+    } else if (!std::strcmp(argv[i], "--mujoco")) {
+      only_mujoco = true;
     } else if (!std::strcmp(argv[i], "--simd") && i + 1 < argc) {
       const auto path = cdnc::parse_simd_path(argv[++i]);
       if (!path || !cdnc::simd_supported(*path)) {
@@ -244,6 +280,23 @@ int main(int argc, char** argv) {
   report.string("simd_path", std::string(cdnc::to_string(path)));
   report.number("simd_lanes", cdnc::simd_lanes(path));
   report.number("runs", runs);
+
+  // Engine mujoco: MuJoCo's own step, each integrator, 120 s at 1 ms.
+  double mujoco_sink = 0;
+  for (const cdnc::MujocoIntegrator integrator : {cdnc::MujocoIntegrator::euler, cdnc::MujocoIntegrator::rk4}) {
+    const std::string name = integrator == cdnc::MujocoIntegrator::rk4 ? "rk4" : "euler";
+    const MujocoTime t = mujoco_step_time(integrator, runs, mujoco_sink);
+    report.line("mujoco %-5s 1 ms step:            %6.2f us CPU/step, %6.2f us wall (120 s: %.2f s wall)\n",
+                name.c_str(), t.cpu_us, t.wall_us, t.run_wall);
+    report.number("mujoco_" + name + "_us_per_step", t.cpu_us);
+    report.number("mujoco_" + name + "_wall_us_per_step", t.wall_us);
+    report.number("mujoco_" + name + "_120s_wall_s", t.run_wall);
+  }
+  if (!std::isfinite(mujoco_sink)) report.line("(the MuJoCo robot left the floor)\n");
+  if (only_mujoco) {
+    if (report.json) report.print_json();
+    return 0;
+  }
 
   // Plant models, ns of thread CPU time per RK4 substep (per robot).
   const cdnc::Config config;
