@@ -247,6 +247,20 @@ TEST_CASE("a robot the model cannot be built from is refused, naming the field")
                        std::runtime_error);
 }
 
+TEST_CASE("a diverging simulation throws instead of starting over from the pose") {
+  SUBCASE("a torque MuJoCo calls huge (> 1e10) and would zero") {
+    MujocoEngine engine(RobotParams{}, settings(1.0), Pose{});
+    CHECK_THROWS_WITH_AS(engine.step({1e30, 0}), doctest::Contains("diverged at t = 0 s"), std::runtime_error);
+  }
+  SUBCASE("an acceleration MuJoCo calls huge and would reset the robot") {
+    MujocoEngine engine(RobotParams{}, settings(1.0), Pose{});
+    CHECK_THROWS_WITH_AS(engine.step({1e9, -1e9}), doctest::Contains("MuJoCo: the simulation diverged"),
+                         std::runtime_error);
+  }
+  MujocoEngine engine(RobotParams{}, settings(1.0), Pose{});
+  CHECK_THROWS_AS(engine.step({NAN, 0}), std::invalid_argument);
+}
+
 TEST_CASE("an engine moves with its model and data") {
   MujocoEngine a(RobotParams{}, settings(1.0), Pose{});
   a.step({0.1, 0.1});

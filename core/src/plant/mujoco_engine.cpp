@@ -183,8 +183,9 @@ void MujocoEngine::step(Torques applied) {
   };
   e.data->ctrl[0] = delivered(applied.right, e.right_dof);
   e.data->ctrl[1] = delivered(applied.left, e.left_dof);
+  if (!last_warning.empty()) last_warning.clear();  // only this step's text in the message
   mj_step(e.model, e.data);
-  for (const int warning : {mjWARN_BADQPOS, mjWARN_BADQVEL, mjWARN_BADQACC}) {
+  for (const int warning : {mjWARN_BADQPOS, mjWARN_BADQVEL, mjWARN_BADQACC, mjWARN_BADCTRL}) {
     if (e.data->warning[warning].number > 0) {
       throw std::runtime_error("MuJoCo: the simulation diverged at t = " + number(time()) + " s" +
                                (last_warning.empty() ? std::string() : ": " + last_warning));

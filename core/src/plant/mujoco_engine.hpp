@@ -16,8 +16,9 @@ class MujocoEngine {
  public:
   //! `robot` holds the REAL robot's values (mass, inertia, wheel_radius, track_width, max_wheel_speed);
   //! the robot starts at rest at `pose`. Throws std::invalid_argument when the wheels leave the
-  //! chassis no mass or yaw inertia (2·wheel_mass ≥ mass, or the wheels' yaw inertia ≥ inertia),
-  //! std::runtime_error with MuJoCo's message when MuJoCo refuses the model.
+  //! chassis no mass or yaw inertia (2·wheel_mass ≥ mass, or the wheels' yaw inertia ≥ inertia)
+  //! or timestep ≤ 0 or friction < 0 (each naming its field), std::runtime_error with MuJoCo's
+  //! message when MuJoCo refuses the model.
   MujocoEngine(const RobotParams& robot, const MujocoParams& settings, const Pose& pose);
   ~MujocoEngine();
   MujocoEngine(MujocoEngine&&) noexcept;
@@ -27,8 +28,8 @@ class MujocoEngine {
 
   //! One step of settings.timestep with these motor torques held over it [N·m] (the motor at or
   //! beyond max_wheel_speed in the torque's direction delivers none: PLANT.md). Throws
-  //! std::runtime_error if MuJoCo finds a non-finite position, velocity or acceleration (it would
-  //! otherwise reset the robot to the model's origin).
+  //! std::runtime_error if MuJoCo finds a non-finite or huge (> 1e10) position, velocity,
+  //! acceleration or torque (it would otherwise zero the torque or reset the robot to its start).
   void step(Torques applied);
 
   //! The chassis's state: x, y, yaw θ unwrapped continuously across steps, v = forward speed in
