@@ -197,3 +197,36 @@ TEST_CASE("every plant field is validated, naming the field, the value and the r
   CHECK(first_error(config).rfind("plant.actuator.latency: plant.actuator.latency must be a multiple of "
                                   "plant.mujoco.timestep (0.001", 0) == 0);
 }
+
+TEST_CASE("every kind and both tuning modes run on engine mujoco, the tuner still predicting with the model") {
+  for (ControllerKind kind : {ControllerKind::cdnc, ControllerKind::kanayama, ControllerKind::ramsete,
+                              ControllerKind::mpc}) {
+    for (TuningMode mode : {TuningMode::online, TuningMode::offline}) {
+      if (kind == ControllerKind::mpc && mode == TuningMode::online) continue;
+      CAPTURE(to_string(kind));
+      CAPTURE(to_string(mode));
+      Config config = default_config(kind);
+      config.tuning.mode = mode;
+      config.trajectory.duration = 4;
+      config.pso.particles = 4;
+      config.pso.iterations = 2;
+      config.tuning.warmup_iterations = 4;
+      config.tuning.horizon = 5;
+      config.plant.engine = PlantEngine::mujoco;
+      config.plant.mujoco.timestep = 0.004;
+      const TuningResult mujoco = tune(config);
+      CHECK(mujoco.outcome == Outcome::completed);
+      CHECK(mujoco.samples.size() == 10);
+      REQUIRE(mujoco.warnings.size() == 1);  // the disturbance, not applied
+      CHECK(mujoco.warnings[0].field == "disturbance.amplitude");
+      // The real robot is MuJoCo's, not the model's: the same search drives it elsewhere.
+      config.plant.engine = PlantEngine::model;
+      const TuningResult model = tune(config);
+      CHECK(mujoco.samples.back().x != model.samples.back().x);
+      if (mode == TuningMode::offline) {
+        // Offline, the swarm scores its episodes on the model: the same weights either way.
+        CHECK(mujoco.weights == model.weights);
+      }
+    }
+  }
+}
