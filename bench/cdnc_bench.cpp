@@ -7,6 +7,7 @@
 // --mujoco: only the MuJoCo figures.
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <chrono>
 #include <cstdio>
@@ -293,6 +294,47 @@ int main(int argc, char** argv) {
     report.number("mujoco_" + name + "_120s_wall_s", t.run_wall);
   }
   if (!std::isfinite(mujoco_sink)) report.line("(the MuJoCo robot left the floor)\n");
+
+  // The engines end to end (PLANT.md's targets): a 120 s Kanayama simulate and the default
+  // on-line CDNC run, each on engine model and engine mujoco (1 ms Euler), medians of thread
+  // CPU time (one tuning thread, so CPU time is the work whatever else the machine runs).
+  {
+    cdnc::Config kanayama = cdnc::default_config(cdnc::ControllerKind::kanayama);
+    const cdnc::Weights gains = *cdnc::controller_info(cdnc::ControllerKind::kanayama).defaults;
+    cdnc::TuningOptions one;
+    one.threads = 1;
+    cdnc::Config online;  // the default run
+    double engine_sink = 0;
+    std::array<double, 2> simulate_cpu{}, simulate_wall{}, online_cpu{};
+    for (int e = 0; e < 2; ++e) {
+      const auto engine = e == 0 ? cdnc::PlantEngine::model : cdnc::PlantEngine::mujoco;
+      kanayama.plant.engine = engine;
+      online.plant.engine = engine;
+      std::vector<double> cpus, walls;
+      for (int r = 0; r < runs; ++r) {
+        const auto start = Clock::now();
+        const double cpu_start = thread_cpu_seconds();
+        engine_sink += cdnc::simulate(kanayama, gains).mse;
+        cpus.push_back(thread_cpu_seconds() - cpu_start);
+        walls.push_back(seconds_since(start));
+      }
+      simulate_cpu[e] = median(cpus);
+      simulate_wall[e] = median(walls);
+      online_cpu[e] = median_tuning_seconds(online, runs, one).cpu;
+    }
+    report.line("simulate kanayama 120 s, model:    %8.4f s CPU\n", simulate_cpu[0]);
+    report.line("simulate kanayama 120 s, mujoco:   %8.4f s CPU, %.3f s wall (%.0fx the model)\n",
+                simulate_cpu[1], simulate_wall[1], simulate_cpu[1] / simulate_cpu[0]);
+    report.line("default online cdnc, model:        %8.3f s CPU\n", online_cpu[0]);
+    report.line("default online cdnc, mujoco:       %8.3f s CPU (%.2fx the model)\n", online_cpu[1],
+                online_cpu[1] / online_cpu[0]);
+    report.number("engine_model_kanayama_simulate_cpu_s", simulate_cpu[0]);
+    report.number("engine_mujoco_kanayama_simulate_cpu_s", simulate_cpu[1]);
+    report.number("engine_mujoco_kanayama_simulate_wall_s", simulate_wall[1]);
+    report.number("engine_model_online_cdnc_cpu_s", online_cpu[0]);
+    report.number("engine_mujoco_online_cdnc_cpu_s", online_cpu[1]);
+    if (!std::isfinite(engine_sink)) report.line("(a run diverged)\n");
+  }
   if (only_mujoco) {
     if (report.json) report.print_json();
     return 0;

@@ -17,6 +17,7 @@ that they still are (--check FILE).
 import argparse
 import concurrent.futures
 import json
+import math
 import subprocess
 import sys
 
@@ -63,9 +64,12 @@ def table(cdnc, jobs):
 
 def latency_sweep(cdnc, sample_time, jobs):
     latencies = [round(0.04 * i, 2) for i in range(11)]
-    substeps = max(1, round(10 * sample_time / 0.4))  # the plant's step stays 0.04 s
-    configs = [{"sample_time": sample_time, "substeps": substeps, "plant": {"sensing": {"latency": lat}}}
-               for lat in latencies]
+    # The models' step stays near MODEL.md's 0.04 s; the plant's is 0.01 s at every control rate,
+    # so that each latency is on its grid.
+    substeps = math.ceil(round(sample_time / 0.04, 9))
+    plant_substeps = round(sample_time / 0.01)
+    configs = [{"sample_time": sample_time, "substeps": substeps,
+                "plant": {"substeps": plant_substeps, "sensing": {"latency": lat}}} for lat in latencies]
     with concurrent.futures.ThreadPoolExecutor(jobs) as pool:
         results = list(pool.map(lambda c: compare(cdnc, c), configs))
     return {"sample_time": sample_time, "latency": latencies,
