@@ -11,6 +11,8 @@
 // what was typed for it.
 
 //! How the controller selector names each kind (a kind the server adds later shows its bare name).
+import { lastKnot, routeCoverage } from './paths.js';
+
 export const KIND_LABEL = { cdnc: 'CDNC (neural)', kanayama: 'Kanayama', ramsete: 'Ramsete', mpc: 'MPC (torques)' };
 
 const TRAJECTORY_KINDS = [['paper', 'paper'], ['circle', 'circle'], ['figure_eight', 'figure eight'],
@@ -65,6 +67,8 @@ const GROUPS = [
   ] },
 ];
 const FIELDS = GROUPS.flatMap((g) => g.fields);
+//! The fields a kind brings its own defaults for when it is picked.
+const KIND_DEFAULT_FIELDS = ['tuning.mode', 'tuning.horizon', 'pso.particles', 'pso.iterations', 'pso.seed'];
 
 //! A playback speed at which the default 120 s run takes 12 s: visibly animated, well under 20 s.
 export const DEFAULT_REALTIME_FACTOR = 10;
@@ -76,6 +80,8 @@ function set(obj, path, value) {
   for (const k of keys.slice(0, -1)) o = o[k] ??= {};
   o[keys[keys.length - 1]] = value;
 }
+//! A duration within this of the route's last knot drives the whole route [s].
+const KNOT_TOLERANCE = 1e-6;
 const cssId = (key) => `f-${key.replace(/[^a-z0-9]+/gi, '-')}`;
 
 //! What a person types for a number: `-0.5`, `.5`, `1e-3`, `2E6`, `+3`, spaces around it.
@@ -121,7 +127,7 @@ export class SettingsForm {
       if (e.target?.dataset?.bound) this.clearError('pso.box');
       this.applyVisibility();
     });
-    this.inputs['controller.kind'].addEventListener('change', () => this.showBox(this.kind));
+    this.inputs['controller.kind'].addEventListener('change', () => { this.showBox(this.kind); this.applyVisibility(); });
     // The path editor's place: under the trajectory kind (main.js gives it a PathEditor).
     this.pathRoot = document.createElement('div');
     this.pathRoot.className = 'path-editor';
@@ -129,6 +135,60 @@ export class SettingsForm {
     this.pathRoot.hidden = true;
     this.inputs['trajectory.kind'].closest('.field').after(this.pathRoot);
     this.pathEditor = null;
+    // The duration follows the route's last knot (waypoints) or the kind's default until the user
+    // types one; then a route that goes on past it says how much of it is left out.
+    this.durationAuto = true;
+    this.kindDuration = null;         // the default duration of the built-in paths [s]
+    this.inputs['trajectory.duration'].addEventListener('input', () => { this.durationAuto = false; });
+  }
+
+  //! The route of the form (waypoints), as far as it parses, or null.
+  route() {
+    const v = this.values();
+    if (!waypoints(v) || !this.pathEditor) return null;
+    const speed = parseNumber(v['trajectory.speed']);
+    return { points: this.pathEditor.points, times: this.pathEditor.times, closed: v['trajectory.closed'] === 'true',
+      speed: speed.error ? null : speed.value };
+  }
+
+  //! Sets the duration the route (or the built-in path) asks for unless the user set one, and
+  //! warns, beside the route, when a duration the user set ends before the route does.
+  syncDuration() {
+    const input = this.inputs['trajectory.duration'];
+    const route = this.route();
+    const end = route ? lastKnot(route) : null;
+    if (this.durationAuto) {
+      const want = route ? end : this.kindDuration;
+      // Rounded up to the millisecond: never a hair short of the last knot.
+      if (Number.isFinite(want) && want > 0) input.value = String(Math.ceil(want * 1000 - 1e-6) / 1000);
+    }
+    if (!this.pathEditor) return;
+    const duration = parseNumber(input.value);
+    let text = null;
+    if (route && Number.isFinite(end) && !duration.error && duration.value < end - KNOT_TOLERANCE) {
+      const c = routeCoverage(route, duration.value);
+      const left = c.total - c.driven;
+      text = `Duration ${duration.value} s ends before the route: it drives about ${c.driven.toFixed(1)} m of ${c.total.toFixed(1)} m, `
+        + `leaving ${left.toFixed(1)} m (${Math.round((100 * left) / Math.max(1e-9, c.total))} %) out; the last knot is at ${end.toFixed(1)} s.`;
+    }
+    this.pathEditor.setDurationWarning(text);
+  }
+
+  //! "drive the whole route": the duration follows the route's last knot again.
+  followRoute() {
+    this.durationAuto = true;
+    this.syncDuration();
+  }
+
+  //! How a route from a CSV is driven (its comments' `--closed`, `--speed`, `--interpolation`):
+  //! an example sets all three (open and cubic unless it says otherwise), another file what it says.
+  setRouteOptions(options, { example = false } = {}) {
+    const set = (key, value) => { if (value !== undefined) this.inputs[key].value = String(value); };
+    set('trajectory.closed', options.closed ?? (example ? false : undefined));
+    set('trajectory.interpolation', options.interpolation ?? (example ? 'cubic' : undefined));
+    set('trajectory.speed', options.speed);
+    this.durationAuto = true;      // a new route is driven whole
+    this.applyVisibility();
   }
 
   //! Fills a waypoint route's fields (its duration too) from a configuration, leaving the rest.
@@ -138,6 +198,7 @@ export class SettingsForm {
       const v = get({ trajectory }, f.key);
       if (v !== undefined && v !== null) this.inputs[f.key].value = String(v);
     }
+    this.durationAuto = !(trajectory?.duration > 0) || Math.abs(trajectory.duration - (lastKnot(trajectory) ?? NaN)) <= 1e-3;
     this.applyVisibility();
   }
 
@@ -259,6 +320,12 @@ export class SettingsForm {
     }
     this.boxes.clear();
     this.boxKind = null;
+    if (config.trajectory?.kind !== 'waypoints') {
+      if (config.trajectory?.duration > 0) this.kindDuration = config.trajectory.duration;
+      this.durationAuto = true;
+    } else {
+      this.durationAuto = Math.abs(config.trajectory.duration - (lastKnot(config.trajectory) ?? NaN)) <= 1e-3;
+    }
     const kind = config.controller?.kind ?? 'cdnc';
     this.inputs['controller.kind'].value = kind;
     if (!this.catalogue.has(kind) && Array.isArray(config.pso?.lower)) {
@@ -278,7 +345,25 @@ export class SettingsForm {
     return Object.fromEntries(FIELDS.map((f) => [f.key, this.inputs[f.key].value]));
   }
 
+  //! A kind just picked: its own tuning mode and PSO settings from its defaults
+  //! (GET /api/config?kind=), the path, robot and playback kept. MPC is tuned offline only.
+  applyKind(config) {
+    for (const key of KIND_DEFAULT_FIELDS) {
+      const v = get(config, key);
+      if (v !== undefined && v !== null) this.inputs[key].value = String(v);
+    }
+    this.applyVisibility();
+  }
+
   applyVisibility() {
+    const mode = this.inputs['tuning.mode'];
+    // MPC already optimises at every sample: online tuning is refused, so it is not offered.
+    const online = [...mode.options].find((o) => o.value === 'online');
+    if (online) {
+      online.disabled = this.kind === 'mpc';
+      online.textContent = this.kind === 'mpc' ? 'online (not for MPC)' : 'online';
+      if (online.disabled && mode.value === 'online') mode.value = 'offline';
+    }
     const v = this.values();
     for (const f of FIELDS) {
       if (f.when) this.inputs[f.key].closest('.field').hidden = !f.when(v);
@@ -290,6 +375,14 @@ export class SettingsForm {
   //! them at once; the ranges are the server's to check, and it names every one it refuses).
   //! `perKind: false` leaves out the kind and its box (and does not check the box).
   body({ perKind = true } = {}) {
+    const { body, errors } = this.collect({ perKind });
+    if (errors.length) { this.showErrors(errors); return null; }
+    return body;
+  }
+
+  //! The body as far as it parses and every field that does not, without showing them:
+  //! {body, errors: [{field, message}]} (the fields in error are left out of the body).
+  collect({ perKind = true } = {}) {
     this.clearErrors();
     const body = {};
     const errors = [];
@@ -315,8 +408,7 @@ export class SettingsForm {
       }
     }
     if (waypoints(v) && this.pathEditor) Object.assign(body.trajectory, this.pathEditor.fields());
-    if (errors.length) { this.showErrors(errors); return null; }
-    return body;
+    return { body, errors };
   }
 
   //! The POST /api/compare body: the same settings without what is per kind (the kind itself,

@@ -15,7 +15,8 @@ export class Inspector {
     this.state = root.querySelector('[data-inspect-swarm]');
     this.table = root.querySelector('[data-inspect-weights]');
     this.unpin = root.querySelector('[data-action="unpin"]');
-    const release = () => { this.pinned = false; this.unpin.hidden = true; this.root.dataset.pinned = 'false'; };
+    this.onRelease = null;         // told when unpin or close releases the pinned time
+    const release = () => { this.release(); this.onRelease?.(); };
     this.unpin.addEventListener('click', release);
     root.querySelector('[data-action="close-inspect"]')?.addEventListener('click', release);
     // On a touch screen there is no hover: a tap picks and pins.
@@ -24,6 +25,9 @@ export class Inspector {
     }
     this.signature = '';
   }
+
+  //! Lets go of the pinned time (hovering shows times again).
+  release() { this.pinned = false; this.unpin.hidden = true; this.root.dataset.pinned = 'false'; }
 
   //! From a figure's cursor: x is t [s] (axis 'time') or a PSO iteration (axis 'iteration').
   pick(run, x, axis, pinned) {
@@ -37,10 +41,47 @@ export class Inspector {
     this.render(run);
   }
 
+  //! The time picked in a run without a swarm: the sample, and for MPC its plan's objective.
+  renderPlain(run, at) {
+    const ts = run.config?.sample_time ?? 0.01;
+    const k = Math.max(0, Math.min(run.sampleCount - 1, Math.round(at.x / ts)));
+    const plan = run.planAt(at.x);
+    const signature = `plain|${run.id}|${k}|${run.sampleCount}|${plan?.t}`;
+    if (signature === this.signature) return;
+    this.signature = signature;
+    this.root.dataset.index = String(k);
+    this.root.dataset.runId = run.id;
+    this.root.dataset.x = String(run.cols.t[k]);
+    this.hint.hidden = true;
+    this.heading.textContent = `t = ${fmt(run.cols.t[k])} s · sample ${k}`;
+    const rows = [['x [m]', run.cols.x[k]], ['y [m]', run.cols.y[k]], ['θ [rad]', run.cols.theta[k]],
+      ['position error [m]', Math.hypot(run.cols.e_x[k] ?? NaN, run.cols.e_y[k] ?? NaN)]];
+    if (run.kind === 'mpc') {
+      rows.push(['plan objective J', plan ? run.plans.objective[run.plans.t.indexOf(plan.t)] : null]);
+    }
+    this.state.replaceChildren(...rows.flatMap(([name, value]) => {
+      const dt = document.createElement('dt');
+      dt.textContent = name;
+      const dd = document.createElement('dd');
+      dd.textContent = fmt(value);
+      dd.dataset.key = name.split(' [')[0].replace(/ /g, '_');
+      dd.dataset.value = String(value);
+      return [dt, dd];
+    }));
+    const note = document.createElement('tr');
+    const td = document.createElement('td');
+    td.className = 'dim';
+    td.textContent = run.kind === 'mpc' ? `${run.mode === 'offline' ? 'weights tuned offline' : 'default weights'}: no swarm; the plan is drawn on 4a` : 'no swarm recorded';
+    note.append(td);
+    this.table.replaceChildren(note);
+  }
+
   //! Redraws for the current run (its swarm series may have grown, or another run is shown).
   render(run) {
     const at = this.at;
     const w = run?.swarm;
+    // A run without a swarm (MPC's default weights) still has its samples, and MPC its plans.
+    if (at && at.axis === 'time' && run?.sampleCount && w && !w.x.length) { this.renderPlain(run, at); return; }
     if (!at || !w || !w.x.length) {
       this.root.dataset.index = '-1';
       if (this.signature !== 'empty') {

@@ -11,15 +11,16 @@ import { PathEditor } from './paths.js';
 import { Run } from './run.js';
 import { Scorecard } from './scorecard.js';
 import { StudyView } from './study.js';
-import { mountControls } from './page/controls.js';
+import { checkedBody, mountControls } from './page/controls.js';
 import { exposeDebugHandle } from './page/debug.js';
 import { $, el } from './page/dom.js';
 import { markShown, refreshRuns, setPastRunActions } from './page/past-runs.js';
 import { mountDownloads, renderDownloads } from './page/downloads.js';
 import { reportError, setErrorForm } from './page/errors.js';
 import { renderRunPanel, renderShown } from './page/panel.js';
-import { readHash } from './page/routing.js';
-import { adoptRunning, open, openGroup, openMany, show } from './page/runs.js';
+import { idsOf, readHash, writeHash } from './page/routing.js';
+import { Timeline } from './timeline.js';
+import { adoptRunning, open, openGroup, openMany, setRunHooks, show, showNone } from './page/runs.js';
 import { requestDraw, setDraw } from './page/scheduler.js';
 import { current, state } from './page/state.js';
 
@@ -28,14 +29,45 @@ const figures = new Figures(document.querySelector('main.figures'));   // the st
 const scorecard = new Scorecard($('[data-scorecard]'));
 const inspector = new Inspector($('[data-inspect]'), figures.names);
 figures.onInspect = (x, axis, pinned) => {
+  // With the timeline shown, a click on a time moves the timeline there (everything follows).
+  if (pinned && axis === 'time' && !timeline.root.hidden) { timeline.pause(false); timeline.set(x, true); return; }
   inspector.pick(current(), x, axis, pinned);
-  figures.showPrediction(current(), inspector.at);   // the pinned time while pinned
+  if (pinned) figures.setTime(axis === 'time' ? x : null);   // the pinned time stays drawn
+  figures.showPrediction(state.shown, inspector.at);   // the pinned time while pinned
+};
+//! The time every view shows: the timeline's, else the pinned one, else none.
+function markedTime() {
+  if (state.time != null) return state.time;
+  return inspector.pinned && inspector.at?.axis === 'time' ? inspector.at.x : null;
+}
+const timeline = new Timeline($('[data-timeline]'), {
+  onTime: (t, { final }) => {
+    state.time = t;
+    if (t != null) inspector.pick(current(), t, 'time', true);
+    else inspector.release();
+    figures.setTime(markedTime());
+    scorecard.setTime(t);
+    figures.showPrediction(state.shown, inspector.at);
+    if (final) writeHash(state.shown, { t, push: false });
+  },
+});
+inspector.onRelease = () => {
+  if (state.time != null) { state.time = null; timeline.time = null; timeline.render(); scorecard.setTime(null); writeHash(state.shown, { push: false }); }
+  figures.setTime(null);
+  figures.showPrediction(state.shown, null);
 };
 const pathEditor = new PathEditor(settings.pathRoot, {
   onChange: () => { updatePreview(); figures.items['4a'].u?.redraw(false, false); },
   onReference: () => updatePreview(),
 });
 settings.pathEditor = pathEditor;
+// An example says how it is driven (Closed, speed, interpolation); a new route is driven whole.
+pathEditor.onOptions = (options, how) => settings.setRouteOptions(options, how);
+pathEditor.onWholeRoute = () => { settings.followRoute(); updatePreview(); pathEditor.schedulePreview(); };
+$('[data-figure="4a"] [data-action="fit"]').addEventListener('click', () => {
+  figures.items['4a'].describe.fit();
+  requestDraw();
+});
 // A preview is of the form's route, robot and sample time (they shape the warnings).
 pathEditor.shape = () => {
   if (!state.defaults) return {};
@@ -44,7 +76,8 @@ pathEditor.shape = () => {
 };
 pathEditor.attach(document.querySelector('[data-figure="4a"] .plot'), () => figures.items['4a'].u);
 figures.setPathEditor(pathEditor);
-const study = new StudyView($('[data-study]'), { settings, defaults: () => state.defaults });
+const study = new StudyView($('[data-study]'), { settings, defaults: () => state.defaults, current,
+  check: () => checkedBody(settings) });
 setErrorForm(settings);
 
 //! The run panel, the downloads, the key of the shown runs and the marks in the past-runs list.
@@ -58,8 +91,9 @@ function renderPage() {
 setDraw(() => {
   figures.update(state.shown.length ? state.shown : [state.preview]);
   scorecard.update(state.shown);
+  timeline.update(state.shown);
   inspector.render(current());
-  figures.showPrediction(current(), inspector.at);
+  figures.showPrediction(state.shown, inspector.at);
   renderPage();
 });
 setPastRunActions({ open, openGroup, render: renderPage });
@@ -69,6 +103,7 @@ mountDownloads(figures, scorecard);
 //! The empty run of the form's settings that the figures draw before any run.
 function updatePreview() {
   if (!state.defaults) return;
+  settings.syncDuration();
   try {
     state.preview = new Run('', settings.draft(state.defaults));
     // A route: the server's reference once it has answered, the points themselves until then.
@@ -97,6 +132,15 @@ settings.inputs['trajectory.kind'].addEventListener('change', async () => {
     }
   } else pathEditor.schedulePreview();
 });
+//! Picking a kind loads its mode and PSO defaults, so no valid pick leads to a refusal.
+settings.inputs['controller.kind'].addEventListener('change', async () => {
+  const kind = settings.kind;
+  try {
+    const config = await api.defaultConfig(kind);
+    if (settings.kind === kind) settings.applyKind(config);
+  } catch { /* An older server has no per-kind defaults: the form keeps its values (MPC's mode is set offline). */ }
+  updatePreview();
+});
 // Speed, interpolation, closed, duration, robot or sample time change the route's reference too.
 el.form.addEventListener('change', (e) => {
   if (pathEditor.active && e.target?.dataset?.field) pathEditor.schedulePreview();
@@ -114,13 +158,44 @@ el.reset.addEventListener('click', async () => {
   updatePreview();
 });
 el.refreshRuns.addEventListener('click', refreshRuns);
+
+// ---- the address is the page ----------------------------------------------------------------------
+
+//! A run opened alone (from the list or the address) puts its configuration in the form, its
+//! route included, so that Start runs what is shown (the playback speed stays the user's).
+function refill(run) {
+  const c = run.config;
+  if (!c?.trajectory) return;
+  settings.fill(c, settings.inputs.realtime_factor.value);
+  if (c.trajectory.kind === 'waypoints') pathEditor.setPoints(c.trajectory.points ?? [], c.trajectory.times ?? null);
+  updatePreview();
+}
+setRunHooks({
+  opened: refill,
+  // Other runs shown: the timeline's time starts afresh unless the address brings one.
+  shownChanged: () => { if (state.time != null) { state.time = null; timeline.time = null; scorecard.setTime(null); figures.setTime(null); } },
+});
+
+//! Shows what the address names: Back and Forward (history entries), a link, an edited address.
+async function followAddress() {
+  const view = readHash();
+  const want = idsOf();
+  if (want !== state.shown.map((r) => r.id).join(',')) {
+    if (!want) showNone({ push: false });
+    else if (view.ids) await openMany(view.ids, view.slots, { push: false });
+    else await open(view.id, false, { push: false });
+  }
+  timeline.follow(view?.t ?? null);
+}
+window.addEventListener('hashchange', followAddress);
+window.addEventListener('popstate', followAddress);
 el.runsFilter.addEventListener('change', refreshRuns);
 el.openStudy.addEventListener('click', () => study.open());
 el.clearCompare.addEventListener('click', () => { if (current()) show(current()); });
 
 // ---- start-up -----------------------------------------------------------------------------------
 
-const handle = exposeDebugHandle({ figures, pathEditor, scorecard, study });
+const handle = exposeDebugHandle({ figures, pathEditor, scorecard, study, timeline });
 
 handle.ready = (async () => {
   api.health().then((h) => {
@@ -142,13 +217,11 @@ handle.ready = (async () => {
     updatePreview();
     pathEditor.loadExamples();
   } catch (err) {
-    reportError('could not load the default configuration', err);
+    reportError('load the default configuration', err);
   }
   requestDraw();
   await refreshRuns();
-  const view = readHash();
-  if (view?.ids) await openMany(view.ids, view.slots);
-  else if (view?.id) await open(view.id, false);
+  await followAddress();
   await adoptRunning();
   document.body.dataset.ready = 'true';
 })();

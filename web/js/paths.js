@@ -46,6 +46,57 @@ export function parseCsv(text) {
   return { points: rows.map((r) => [r[ix], r[iy]]), times: it >= 0 ? rows.map((r) => r[it]) : null };
 }
 
+//! What a CSV's comments say about how to drive it, as `cdnc path` is told on their command line
+//! (`# cdnc path --closed --speed 0.2 file.csv`): {closed?, speed?, interpolation?}.
+export function csvOptions(text) {
+  const comments = String(text).split(/\r?\n/).filter((l) => l.trim().startsWith('#')).join(' ');
+  const options = {};
+  if (/--closed\b/.test(comments)) options.closed = true;
+  const speed = comments.match(/--speed[\s=]+([0-9.eE+-]+)/);
+  if (speed && Number.isFinite(Number(speed[1]))) options.speed = Number(speed[1]);
+  const interpolation = comments.match(/--interpolation[\s=]+(cubic|linear)\b/);
+  if (interpolation) options.interpolation = interpolation[1];
+  return options;
+}
+
+//! The knots of a route, as PATHS.md sets them: {times, lengths} (one more knot, the way back to
+//! P_0, when closed), lengths the chord length from P_0 [m]; null without two points or a speed.
+export function routeKnots(trajectory) {
+  const pts = trajectory?.points ?? [];
+  if (pts.length < 2) return null;
+  const closed = trajectory.closed === true;
+  const route = closed ? [...pts, pts[0]] : pts;
+  const lengths = [0];
+  for (let i = 1; i < route.length; i++) lengths.push(lengths[i - 1] + Math.hypot(route[i][0] - route[i - 1][0], route[i][1] - route[i - 1][1]));
+  let times;
+  if (Array.isArray(trajectory.times) && trajectory.times.length >= route.length) times = trajectory.times.slice(0, route.length);
+  else if (trajectory.speed > 0) times = lengths.map((l) => l / trajectory.speed);
+  else return null;
+  return { times, lengths };
+}
+
+//! The route's last knot t_end [s] (the duration that drives all of it), or null.
+export function lastKnot(trajectory) {
+  const k = routeKnots(trajectory);
+  return k ? k.times[k.times.length - 1] : null;
+}
+
+//! How much of the route a run of `duration` s drives: {driven, total} in metres of chord length.
+export function routeCoverage(trajectory, duration) {
+  const k = routeKnots(trajectory);
+  if (!k) return null;
+  const total = k.lengths[k.lengths.length - 1];
+  let driven = total;
+  for (let i = 1; i < k.times.length; i++) {
+    if (duration < k.times[i]) {
+      const f = (duration - k.times[i - 1]) / Math.max(1e-12, k.times[i] - k.times[i - 1]);
+      driven = k.lengths[i - 1] + Math.max(0, f) * (k.lengths[i] - k.lengths[i - 1]);
+      break;
+    }
+  }
+  return { driven, total };
+}
+
 //! CSV text of a route: `x,y` rows, or `t,x,y` with times.
 export function toCsv(points, times) {
   const head = times ? 't,x,y' : 'x,y';
@@ -75,6 +126,8 @@ export class PathEditor {
         <button type="button" data-action="download-path">download CSV</button>
         <button type="button" data-action="clear-path">clear</button>
       </div>
+      <p class="path-duration" data-duration-warning role="status" hidden><span data-duration-text></span>
+        <button type="button" class="link" data-action="whole-route">drive the whole route</button></p>
       <div class="field-error" data-error-for="trajectory.points" role="alert"></div>
       <ul class="path-warnings" data-path-warnings aria-live="polite"></ul>
       <details class="path-list"><summary>points</summary><ol data-waypoint-list></ol></details>`;
@@ -87,6 +140,18 @@ export class PathEditor {
     root.querySelector('[data-action="clear-path"]').addEventListener('click', () => this.setPoints([], null));
     root.querySelector('[data-action="download-path"]').addEventListener('click', () => this.download());
     this.examples.addEventListener('change', () => this.loadExample(this.examples.value));
+    this.durationWarning = root.querySelector('[data-duration-warning]');
+    this.onOptions = null;          // (options, {example}) from a CSV's comments: the form sets Closed, speed, interpolation
+    this.onWholeRoute = null;       // "drive the whole route": the form's duration follows the route again
+    this.viewEpoch = 0;             // bumped when the route is replaced: 4a fits the new one
+    root.querySelector('[data-action="whole-route"]').addEventListener('click', () => this.onWholeRoute?.());
+  }
+
+  //! Shows (text) or hides (null) the warning that the duration ends before the route does.
+  setDurationWarning(text) {
+    this.durationWarning.hidden = !text;
+    this.durationWarning.querySelector('[data-duration-text]').textContent = text ?? '';
+    this.root.dataset.durationShort = text ? 'true' : 'false';
   }
 
   get active() { return !this.root.hidden; }
@@ -107,7 +172,7 @@ export class PathEditor {
     try {
       const res = await fetch(url);
       if (!res.ok) throw new Error(`HTTP ${res.status}`);
-      this.fromCsv(await res.text(), url.split('/').pop());
+      this.fromCsv(await res.text(), url.split('/').pop(), { example: true });
     } catch (err) {
       this.showError(`example ${url}: ${err.message}`);
     }
@@ -120,9 +185,12 @@ export class PathEditor {
     input.value = '';            // the same file again is a change too
   }
 
-  fromCsv(text, name) {
+  //! Replaces the route with a CSV's; an example (`example`) also sets how it is driven, from its
+  //! comments (what is not said there takes the form's defaults: open, cubic).
+  fromCsv(text, name, { example = false } = {}) {
     const parsed = parseCsv(text);
     if (parsed.error) { this.showError(`${name}: ${parsed.error}`); return false; }
+    this.onOptions?.(csvOptions(text), { example });
     this.setPoints(parsed.points, parsed.times);
     return true;
   }
@@ -139,6 +207,7 @@ export class PathEditor {
     this.times = times && times.length >= points.length ? [...times] : null;
     this.reference = null;        // another route: the old reference must not show meanwhile
     this.requestSeq++;            // nor an answer still on its way for it
+    this.viewEpoch++;
     this.changed();
   }
 

@@ -28,6 +28,33 @@ export function failureNote(run) {
     text: `${what}: the controller's weights or gains do not stabilise this configuration.` };
 }
 
+//! How a run's weights came about, in words: MPC is "default weights" or "weights tuned offline"
+//! (it is never tuned online: a comparison online runs it with its default weights); the other
+//! kinds are "tuned online" (the swarm re-tunes as the robot moves) or "tuned offline".
+export function tuningLabel(kind, mode) {
+  if (kind === 'mpc') return mode === 'offline' ? 'weights tuned offline' : 'default weights';
+  return mode === 'offline' ? 'tuned offline' : 'tuned online';
+}
+
+//! Why the swarm and weights figures have nothing to draw for `run`, or null when they do (or may yet).
+export function noSwarmReason(run) {
+  if (!run?.id || run.swarm.x.length) return null;
+  if (run.kind === 'mpc' && run.mode !== 'offline') {
+    return `Run ${run.id} is MPC with its default weights: nothing was tuned, so there is no swarm and no changing weights to draw. `
+      + 'Its solver\'s plan at each sample is drawn on figure 4a when you pick a time.';
+  }
+  if (run.finished) return `Run ${run.id} recorded no swarm (${run.status === 'done' ? 'a run stored before swarms were recorded' : `it is ${run.status}`}).`;
+  return null;
+}
+
+//! The index of `run`'s sample at time t [s] (its last one past its end), or -1 without samples.
+export function sampleAt(run, t) {
+  const n = run?.sampleCount ?? 0;
+  if (!n) return -1;
+  const ts = run.config?.sample_time ?? (n > 1 ? run.cols.t[1] - run.cols.t[0] : 0.01);
+  return Math.max(0, Math.min(n - 1, Math.round((t - (run.cols.t[0] ?? 0)) / ts)));
+}
+
 //! Index of the value of the ascending `xs` within `tol` of x, or -1.
 function nearestIndex(xs, x, tol) {
   let lo = 0, hi = xs.length - 1;

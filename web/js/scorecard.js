@@ -3,7 +3,7 @@
 // computed (a run's scorecard is null until it is done); nothing is recomputed here.
 
 import { runColor, runName } from './figures/colors.js';
-import { failureNote } from './run.js';
+import { failureNote, sampleAt } from './run.js';
 
 //! The metrics, in the server's order (spec: BASELINES.md); lower is better for every one of them.
 export const METRICS = [
@@ -119,6 +119,7 @@ export class Scorecard {
       });
     }
     this.table.replaceChildren(head, body);
+    this.renderAt();
     const settle = runs.find((r) => r.config?.scorecard?.settle_time != null)?.config.scorecard.settle_time ?? 10;
     this.note.textContent = !runs.length ? 'The scorecard of a run appears here when it is done; lower is better in every row.'
       : `${multi ? '★ best in the row; ' : ''}lower is better in every row. `
@@ -135,6 +136,37 @@ export class Scorecard {
       return li;
     }));
     this.failures.hidden = !this.failures.children.length;
+  }
+
+  //! The timeline's time t [s] (null: none): two rows say each run's tracking error at that time.
+  setTime(t) {
+    this.time = t;
+    this.renderAt();
+  }
+
+  renderAt() {
+    this.table.querySelector('tfoot')?.remove();
+    const t = this.time;
+    if (t == null || !this.runs.length) return;
+    const foot = this.table.createTFoot();
+    foot.dataset.at = String(t);
+    const rows = [['position_error', `position error at t = ${t.toFixed(2)} s`, 'm', (r, k) => Math.hypot(r.cols.e_x[k], r.cols.e_y[k])],
+      ['heading_error', `heading error at t = ${t.toFixed(2)} s`, 'rad', (r, k) => Math.abs(r.cols.e_theta[k])]];
+    for (const [key, label, unit, value] of rows) {
+      const tr = foot.insertRow();
+      tr.dataset.at = key;
+      const th = document.createElement('th');
+      th.scope = 'row';
+      th.innerHTML = `${label} <span class="unit">[${unit}]</span>`;
+      tr.append(th);
+      for (const run of this.runs) {
+        const td = tr.insertCell();
+        const k = sampleAt(run, t);
+        const v = k >= 0 ? value(run, k) : NaN;
+        td.textContent = Number.isFinite(v) ? fmt(v) : '–';
+        if (Number.isFinite(v)) td.dataset.value = String(v);
+      }
+    }
   }
 
   //! The table as CSV: the raw numbers the server sent (full precision), a `best` column.

@@ -118,10 +118,12 @@ function limitHook(view) {
 }
 
 export class StudyView {
-  constructor(root, { settings, defaults }) {
+  constructor(root, { settings, defaults, current, check }) {
     this.root = root;
     this.settings = settings;
     this.defaults = defaults;     // () => the server's default configuration
+    this.current = current;       // () => the run on screen (the current run), or null
+    this.check = check;           // async () => the form's body once it passes Start's checks, else null
     this.el = {
       doc: root.querySelector('[data-study-doc]'),
       start: root.querySelector('[data-action="start-study"]'),
@@ -148,54 +150,76 @@ export class StudyView {
     this.el.field.addEventListener('change', () => this.requestDraw());
   }
 
-  //! Reveals the view, prefilled from the form and the last finished run of the same kind.
+  //! Reveals the view, prefilled from the run on screen (by its id) or, with no done run on
+  //! screen, from the form, checked as Start checks it. Returns false when the form is refused
+  //! (its errors are then beside its fields, and the view stays closed).
   async open() {
-    this.root.hidden = false;
-    this.root.scrollIntoView({ block: 'start' });
     if (!this.id) {
+      const plan = await this.plan();
+      if (!plan) return false;
+      this.root.hidden = false;
+      this.root.scrollIntoView({ block: 'start' });
       this.ready = false;
       this.requestDraw();
       this.el.status.textContent = 'preparing the study document…';
-      await this.prefill();
+      await this.prefill(plan);
       this.ready = true;
+    } else {
+      this.root.hidden = false;
+      this.root.scrollIntoView({ block: 'start' });
     }
     this.requestDraw();
+    return true;
   }
 
-  //! Fills the document from the form and the last finished run of the form's kind, and says in
-  //! one line what every trial will run.
-  async prefill() {
-    const config = this.settings.draft(this.defaults());
-    const kind = config.controller?.kind ?? 'cdnc';
-    let source = null;
-    try {
-      const runs = (await api.listRuns()).runs ?? [];
-      const last = runs.find((r) => r.status === 'done' && (r.kind ?? 'cdnc') === kind);
-      if (last) source = await api.getRun(last.id);
-    } catch { /* Without the runs list there is no run to start from: a baseline takes its textbook gains. */ }
-    const mode = source?.config?.tuning?.mode;
-    const tune = mode === 'online' || (!source && kind === 'cdnc');
-    if (tune) {
-      // Tuned as the run was: its tuning settings, on the form's robot and path.
-      config.tuning = { ...config.tuning, ...(source?.config?.tuning ?? {}) };
-      config.pso = { ...config.pso, ...(source?.config?.pso ?? {}) };
+  //! What the study is of: {run} (the done run on screen, its detail) or {config} (the form's,
+  //! once it passes Start's checks), or null when the form is refused.
+  async plan() {
+    const shown = this.current?.();
+    if (shown?.id && shown.status === 'done') {
+      try { return { run: await api.getRun(shown.id) }; } catch { /* Gone from the server: the form stands in. */ }
     }
-    const study = defaultStudy(config, source?.weights ?? null, { tune });
+    const body = await this.check();
+    if (!body) return null;
+    const config = this.settings.draft(this.defaults());
+    return { config, unfinished: shown?.id && !shown.finished ? shown : null };
+  }
+
+  //! Fills the document, and says in one line what every trial will run. A run on screen is
+  //! studied by its id (`"run": ID`: the server takes its configuration and weights); a run
+  //! tuned online is re-tuned in every trial (`tune: true`).
+  async prefill({ run, config, unfinished }) {
+    let study;
+    if (run) {
+      const kind = run.kind ?? run.config?.controller?.kind ?? 'cdnc';
+      const tune = kind !== 'mpc' && run.config?.tuning?.mode === 'online';
+      study = defaultStudy(run.config, null, { tune });
+      delete study.base;
+      study = { run: String(run.id), ...study };
+    } else {
+      const kind = config.controller?.kind ?? 'cdnc';
+      const tune = kind !== 'mpc' && (config.tuning?.mode === 'online' || kind === 'cdnc');
+      study = defaultStudy(config, null, { tune });
+    }
     this.el.doc.value = JSON.stringify(study, null, 1);
     this.setFields(study);
-    this.describe(study, source);
+    this.describe(study, run ?? null, unfinished);
     this.el.error.textContent = '';
   }
 
   //! The one line that says what every trial runs.
-  describe(study, source) {
-    const from = source ? `run ${source.id}` : 'the form';
-    this.el.mode.textContent = study.tune
-      ? `Every trial re-tunes the ${study.base?.controller?.kind ?? 'cdnc'} online, as ${from} was tuned ("tune": true): ${study.trials} trials.`
-      : study.base?.weights
-        ? `Every trial runs the fixed weights of ${from}${source?.config?.tuning?.mode === 'offline' ? ' (tuned offline)' : ''}: ${study.trials} trials.`
-        : `Every trial runs the controller's textbook gains: ${study.trials} trials.`;
+  describe(study, source, unfinished = null) {
+    const kind = source?.kind ?? study.base?.controller?.kind ?? 'cdnc';
+    const mode = (source?.config ?? study.base)?.tuning?.mode;
+    const of = source ? `Run ${source.id} on screen (${kind}), by its id: its configuration and weights.`
+      : `The form's settings (${kind}, no done run on screen${unfinished ? `: run ${unfinished.id} is still ${unfinished.status}` : ''}).`;
+    const what = study.tune
+      ? `Every trial re-tunes it ${mode === 'offline' ? 'offline' : 'online'}, as ${source ? 'the run was tuned' : 'the form says'} ("tune": true)`
+      : source ? `Every trial runs its fixed weights${kind === 'mpc' && mode !== 'offline' ? ' (MPC\'s default weights)' : mode === 'offline' ? ' (tuned offline)' : ''}`
+        : kind === 'mpc' ? 'Every trial runs MPC with its default weights' : 'Every trial runs the controller\'s textbook gains';
+    this.el.mode.textContent = `${of} ${what}: ${study.trials} trials.`;
     this.el.mode.dataset.mode = study.tune ? 'tune' : 'fixed';
+    this.el.mode.dataset.source = source ? String(source.id) : 'form';
   }
 
   setFields(study) {
@@ -240,7 +264,7 @@ export class StudyView {
       this.failed = 0;
       this.summary = null;
       this.setFields(study);
-      this.reference = study.base ? desiredPath(this.settings.draft(this.defaults())) : null;
+      this.reference = study.base ? desiredPath(this.settings.draft(this.defaults())) : this.current?.()?.desired ?? null;
       try {
         // The configuration the server uses (a partial base merged over the defaults).
         const detail = await api.getStudy(this.id);

@@ -13,6 +13,7 @@ export class Figure {
     this.describe = describe;
     this.u = null;
     this.signature = '';
+    this.marker = null;       // x [s] of the pinned time or the timeline, drawn as a line on time figures
     new ResizeObserver(() => this.resize()).observe(this.plotEl);
   }
 
@@ -46,7 +47,7 @@ export class Figure {
         const i = u.cursor.idx;
         if (this.axis && i != null && u.data[0][i] != null) this.onInspect?.(u.data[0][i], this.axis, pinned);
       };
-      opts.hooks = { ...(opts.hooks ?? {}), draw: [...(opts.hooks?.draw ?? []), () => countDraw(this.panel)],
+      opts.hooks = { ...(opts.hooks ?? {}), draw: [...(opts.hooks?.draw ?? []), (u) => this.drawMarker(u), () => countDraw(this.panel)],
         setCursor: [...(opts.hooks?.setCursor ?? []), (u) => inspect(u, false)],
         ready: [...(opts.hooks?.ready ?? []), (u) => u.over.addEventListener('click', () => inspect(u, true))] };
       this.afterData = d.afterData;
@@ -58,6 +59,30 @@ export class Figure {
     this.afterData?.(this.u);
     this.drawnRuns = (d.drawn ?? runs).filter((r) => r?.id);
     report(this.panel, d.counts);
+  }
+
+  //! Sets the marked time (null: none) and redraws: the line stays when the pointer leaves.
+  setMarker(x) {
+    if (x === this.marker) return;
+    this.marker = x;
+    if (x == null) delete this.panel.dataset.marker; else this.panel.dataset.marker = String(x);
+    this.u?.redraw(false, false);
+  }
+
+  //! The marked time as a solid grey line over a time figure's plot.
+  drawMarker(u) {
+    if (this.marker == null || this.axis !== 'time') return;
+    const x = u.valToPos(this.marker, 'x', true);
+    if (!(x >= u.bbox.left && x <= u.bbox.left + u.bbox.width)) return;
+    const ctx = u.ctx;
+    ctx.save();
+    ctx.strokeStyle = '#111827';
+    ctx.lineWidth = 1.5 * (devicePixelRatio || 1);
+    ctx.beginPath();
+    ctx.moveTo(x, u.bbox.top);
+    ctx.lineTo(x, u.bbox.top + u.bbox.height);
+    ctx.stroke();
+    ctx.restore();
   }
 
   //! The runs this figure draws now (the swarm and weights figures: the current run only).

@@ -6,6 +6,7 @@ import uPlot from '../../vendor/uPlot.esm.js';
 import { COLOR, MULTI_REF_DASH, MULTI_REF_GREYS, PREDICTION_COLOR, PREDICTION_DASH, REF_DASH, runColor, runName } from './colors.js';
 import { referenceGroups, seriesOpts } from './series.js';
 import { runCounts } from './telemetry.js';
+import { sampleAt } from '../run.js';
 
 //! Scales x and y so that one metre is as long on screen in both directions (fig. 4a).
 function equalAxes(u, bounds) {
@@ -59,7 +60,7 @@ function drawPose(u, x, y, theta, color, size) {
 }
 
 //! The predicted path `p` ({path, index}) of `run`, dashed from the robot's pose at that sample.
-function drawPrediction(u, run, p) {
+function drawPrediction(u, run, p, color = PREDICTION_COLOR) {
   const k = p.index;
   const start = k >= 0 ? [run.cols.x[k], run.cols.y[k]] : null;
   const points = [...(start && start.every(Number.isFinite) ? [start] : []), ...p.path]
@@ -76,29 +77,35 @@ function drawPrediction(u, run, p) {
     const px = u.valToPos(x, 'x', true), py = u.valToPos(y, 'y', true);
     if (i === 0) ctx.moveTo(px, py); else ctx.lineTo(px, py);
   });
+  // A white halo under the dashes sets the plan apart from a run's own line of the same colour.
+  ctx.strokeStyle = 'rgba(255, 255, 255, 0.85)';
+  ctx.lineWidth = 5 * dpr;
+  ctx.stroke();
   ctx.setLineDash(PREDICTION_DASH.map((d) => d * dpr));
-  ctx.strokeStyle = PREDICTION_COLOR;
+  ctx.strokeStyle = color;
   ctx.lineWidth = 2.5 * dpr;
   ctx.stroke();
   ctx.restore();
-  if (k >= 0) drawPose(u, run.cols.x[k], run.cols.y[k], run.cols.theta[k], PREDICTION_COLOR, 9);
+  if (k >= 0) drawPose(u, run.cols.x[k], run.cols.y[k], run.cols.theta[k], color, 9);
 }
 
 //! Figure 4a's describe(runs), with setPrediction() and setEditor() for what it draws over the runs.
 export function pathFigure() {
   let shown = [];
-  let predicted = null;     // {run, p} to draw, or null
+  let predicted = [];       // [{run, p, color}] to draw: one a shown run that has a plan or prediction there
   let editor = null;        // the path editor, whose points are drawn while it is open
   let editBounds = null;    // the view while a route is edited: [x0, x1, y0, y1]
+  let time = null;          // the marked time [s]: the poses are drawn there (null: at each run's last sample)
+  let epoch = -1;           // the editor's route the view was fitted to (a new route is fitted afresh)
   const poseHook = (u) => {
     // Over a shown run the route being edited brings its own reference (the preview draws it as the desired path).
     editor?.draw(u, { reference: Boolean(shown[0]?.id) });
-    if (predicted) drawPrediction(u, predicted.run, predicted.p);
+    for (const q of predicted) drawPrediction(u, q.run, q.p, q.color);
     // The current run's triangle last, on top.
     for (let i = shown.length - 1; i >= 0; i--) {
       const run = shown[i];
       if (!run.sampleCount) continue;
-      const k = run.sampleCount - 1;
+      const k = time == null ? run.sampleCount - 1 : sampleAt(run, time);
       drawPose(u, run.cols.x[k], run.cols.y[k], run.cols.theta[k], shown.length > 1 ? runColor(run, i) : COLOR.actual, i === 0 ? 11 : 9);
     }
   };
@@ -129,14 +136,16 @@ export function pathFigure() {
     }
     for (const s of series.slice(1)) s.paths = uPlot.paths.linear();
     let bounds = bboxOf(data.slice(1));
-    // While a route is edited on the preview, the view only grows (a click must not move the
-    // plot under the pointer); clearing the route starts it afresh.
+    // While a route is edited on the preview by clicks, the view only grows (a click must not
+    // move the plot under the pointer); a route replaced (example, CSV, clear, a reopened run) or
+    // the "fit" button fits the view to the route afresh.
+    if (editor && editor.viewEpoch !== epoch) { epoch = editor.viewEpoch; editBounds = null; }
     if (editor?.active && !runs[0]?.id) {
       if (editor.points.length) {
         const b = bboxOf([[editor.points.map((p) => p[0]), editor.points.map((p) => p[1])]]);
         const grown = [Math.min(bounds[0], b[0]), Math.max(bounds[1], b[1]), Math.min(bounds[2], b[2]), Math.max(bounds[3], b[3])];
         // A route begun by clicks grows from the empty plot's [-1, 1]².
-        const from = editBounds ?? (editor.points.length <= 1 ? [-1, 1, -1, 1] : grown);
+        const from = editBounds ?? (editor.points.length <= 1 ? [-1, 1, -1, 1] : b);
         bounds = [Math.min(from[0], grown[0]), Math.max(from[1], grown[1]), Math.min(from[2], grown[2]), Math.max(from[3], grown[3])];
       }
       editBounds = editor.points.length ? bounds : null;
@@ -158,7 +167,11 @@ export function pathFigure() {
       },
     };
   };
-  describe.setPrediction = (value) => { predicted = value; };
+  describe.setPrediction = (value) => { predicted = value ?? []; };
   describe.setEditor = (value) => { editor = value; };
+  //! Draws the poses at time t [s] (null: at the runs' last samples); true when that changed.
+  describe.setTime = (t) => { const changed = t !== time; time = t; return changed; };
+  //! The "fit" button: the next draw fits the view to what is drawn (the route, the runs).
+  describe.fit = () => { editBounds = null; if (editor) epoch = editor.viewEpoch; };
   return describe;
 }

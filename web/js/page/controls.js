@@ -15,11 +15,32 @@ function keepFocusOnStop(button) {
   return () => { if (!el.stop.disabled && (document.activeElement === document.body || document.activeElement === button)) el.stop.focus(); };
 }
 
+//! The body of Start (or, `perKind: false`, of Compare) once the form passes every check, else
+//! null with every error beside its field in one round: the form's own (not a number) and the
+//! server's ranges for the rest (a dry run, POST /api/paths/preview, validates the configuration
+//! without running anything), so a negative mass is named together with a mistyped seed.
+export async function checkedBody(settings, { perKind = true } = {}) {
+  const { body, errors } = settings.collect({ perKind });
+  if (!errors.length) return body;
+  const rest = structuredClone(body);
+  delete rest.realtime_factor;
+  if (errors.some((e) => e.field.startsWith('pso.'))) { delete rest.pso?.lower; delete rest.pso?.upper; }
+  try {
+    await api.previewPath(rest);
+  } catch (err) {
+    if (err instanceof api.ApiError && err.status === 400) {
+      for (const e of err.errors) if (!errors.some((x) => x.field === e.field)) errors.push(e);
+    }
+  }
+  settings.showErrors(errors);
+  return null;
+}
+
 //! Wires the buttons to the settings form `settings`; `render` redraws the run panel at once.
 export function mountControls(settings, render) {
   async function start(e) {
     e.preventDefault();
-    const body = settings.body();
+    const body = await checkedBody(settings);
     if (!body) return;
     const refocus = keepFocusOnStop(el.start);
     el.start.disabled = true;
@@ -31,7 +52,7 @@ export function mountControls(settings, render) {
       show(run, previous && el.overlayPrevious.checked ? [previous] : []);
       refreshRuns();
     } catch (err) {
-      reportError('could not reach the server', err);
+      reportError('start the run', err);
     } finally {
       render();
       refocus();
@@ -40,7 +61,7 @@ export function mountControls(settings, render) {
 
   // The form's settings but no kind or box: each kind tunes in its own default box.
   async function compare() {
-    const body = settings.compareBody();
+    const body = await checkedBody(settings, { perKind: false });
     if (!body) return;
     const refocus = keepFocusOnStop(el.compare);
     el.compare.disabled = true;
@@ -52,7 +73,7 @@ export function mountControls(settings, render) {
       show(runs[0], runs.slice(1));
       refreshRuns();
     } catch (err) {
-      reportError('could not start the comparison', err);
+      reportError('start the comparison', err);
     } finally {
       render();
       refocus();
@@ -68,7 +89,7 @@ export function mountControls(settings, render) {
         const res = await api.cancelRun(run.id);
         if (res?.status && !run.finished) run.status = res.status;
       } catch (err) {
-        reportError(`stop of run ${run.id} failed`, err);
+        reportError(`stop run ${run.id}`, err);
       }
     }));
     requestDraw();

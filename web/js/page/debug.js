@@ -5,7 +5,7 @@ import { current, state } from './state.js';
 import { requestDraw } from './scheduler.js';
 
 //! Puts the handle on window; `ready` is the start-up's promise, set by main.js.
-export function exposeDebugHandle({ figures, pathEditor, scorecard, study }) {
+export function exposeDebugHandle({ figures, pathEditor, scorecard, study, timeline }) {
   window.cdnc = {
     get current() { return current(); },
     get compare() { return state.shown[1] ?? null; },
@@ -14,6 +14,8 @@ export function exposeDebugHandle({ figures, pathEditor, scorecard, study }) {
     pathEditor,
     scorecard,
     study,
+    timeline,
+    get time() { return state.time ?? null; },
     streams: state.streams,
     redraw: () => requestDraw(),
     ready: null,

@@ -12,9 +12,18 @@ let form = null;
 //! The settings form whose error slots show the errors (main.js sets it).
 export function setErrorForm(settings) { form = settings; }
 
+//! `context` says what the page was doing ("start the run"); the console line names what went
+//! wrong: the server's refusal with its status and messages, or no answer at all.
 export function reportError(context, error) {
-  console.warn(`cdnc: ${context}:`, error);
-  if (error instanceof ApiError) form?.showErrors(error.errors);
-  else form?.showError('', `${context}: ${error?.message ?? error}`);
+  if (error instanceof ApiError) {
+    const what = error.status === 400 ? 'refused as invalid' : error.status === 401 ? 'needs a sign-in'
+      : error.status === 403 ? 'not allowed for this account' : error.status === 404 ? 'not found' : 'refused';
+    console.warn(`cdnc: ${context}: ${what} by the server (HTTP ${error.status}): ${error.errors.map((e) => e.message).join('; ')}`);
+    form?.showErrors(error.errors);
+  } else {
+    const reason = error instanceof TypeError ? `could not reach the server (${error.message})` : `${error?.message ?? error}`;
+    console.warn(`cdnc: ${context}: ${reason}`);
+    form?.showError('', `${context}: ${reason}`);
+  }
   requestDraw();
 }

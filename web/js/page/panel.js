@@ -3,7 +3,7 @@
 // controller, status, MSE, "remove").
 
 import { runColor } from '../figures/colors.js';
-import { failureNote } from '../run.js';
+import { failureNote, tuningLabel } from '../run.js';
 import { el } from './dom.js';
 import { removeShown } from './runs.js';
 import { busy, current, shownActive, state } from './state.js';
@@ -30,7 +30,7 @@ export function renderRunPanel() {
   el.playbackLabel.textContent = offline ? `playback ${Math.round(played * 100)} % · ${run.sampleCount}/${run.expected} samples` : '';
   el.mse.textContent = run && Number.isFinite(run.mse) ? run.mse.toPrecision(4) : '–';
   if (run) {
-    const parts = [run.mode === 'offline' ? 'tuned offline' : 'tuned online'];
+    const parts = [tuningLabel(run.kind, run.mode)];
     if (run.error) parts.push(`error: ${run.error}`);
     el.detail.textContent = parts.join(' · ');
   }

@@ -3,6 +3,7 @@
 
 import * as api from '../api.js';
 import { MAX_RUNS } from '../figures/colors.js';
+import { tuningLabel } from '../run.js';
 import { el } from './dom.js';
 import { state } from './state.js';
 
@@ -78,7 +79,7 @@ function runItem(r) {
   li.querySelector('.meta').textContent = [r.label ? `“${r.label}”` : '', when, mse, rms].filter(Boolean).join(' · ');
   if (r.label) li.dataset.label = r.label;
   const mode = li.querySelector('.mode');
-  modeOf(r).then((m) => { mode.textContent = m ?? ''; li.dataset.mode = m ?? ''; });
+  modeOf(r).then((m) => { mode.textContent = m ? tuningLabel(r.kind ?? 'cdnc', m) : ''; li.dataset.mode = m ?? ''; });
   li.querySelector('[data-action="open"]').onclick = () => actions.open(String(r.id), false);
   li.querySelector('[data-action="overlay"]').onclick = () => actions.open(String(r.id), true);
   if (r.group != null) {

@@ -65,11 +65,26 @@ async function drawRoute(run) {
   } catch { /* The path is still drawn, sample by sample, from the x_ref, y_ref that come with the run. */ }
 }
 
+// What opening a run alone does besides showing it: main.js refills the form with its configuration.
+let hooks = { opened: () => {}, shownChanged: () => {} };
+//! Sets `opened(run)` (a run opened alone, from the list or the address) and `shownChanged()`.
+export function setRunHooks(next) { hooks = { ...hooks, ...next }; }
+
 //! Shows `run` as the current run, with `overlays` after it (at most MAX_RUNS in all), and puts
-//! them in the address.
-export function show(run, overlays = []) {
+//! them in the address (a new history entry unless `push` is false: the address already says it).
+export function show(run, overlays = [], { push = true } = {}) {
   setShown(run, overlays);
-  writeHash(state.shown);
+  hooks.shownChanged();
+  writeHash(state.shown, { push, t: state.time ?? null });
+  requestDraw();
+}
+
+//! Shows no run (the form's preview), as an address without a run asks.
+export function showNone({ push = true } = {}) {
+  for (const r of state.shown) delete r.colorSlot;
+  state.shown = [];
+  hooks.shownChanged();
+  writeHash([], { push });
   requestDraw();
 }
 
@@ -78,18 +93,20 @@ export function removeShown(run) {
   const rest = state.shown.filter((r) => r !== run);
   delete run.colorSlot;
   if (rest.length) show(rest[0], rest.slice(1));
-  else { state.shown = []; requestDraw(); }
+  else showNone();
 }
 
-//! Shows run `id` alone, or as an overlay on the shown runs.
-export async function open(id, asOverlay) {
+//! Shows run `id` alone (and refills the form with its configuration), or as an overlay on the
+//! shown runs.
+export async function open(id, asOverlay, { push = true } = {}) {
   try {
     const run = await loadRun(id);
     if (asOverlay) {
-      if (!state.shown.length) show(run);
-      else if (!state.shown.includes(run) && state.shown.length < MAX_RUNS) show(state.shown[0], [...state.shown.slice(1), run]);
+      if (!state.shown.length) show(run, [], { push });
+      else if (!state.shown.includes(run) && state.shown.length < MAX_RUNS) show(state.shown[0], [...state.shown.slice(1), run], { push });
     } else {
-      show(run);    // "overlay" beside it adds a run; "overlay the previous run" is for Start
+      show(run, [], { push });    // "overlay" beside it adds a run; "overlay the previous run" is for Start
+      hooks.opened(run);
     }
   } catch (err) {
     reportError(`run ${id}`, err);
@@ -109,11 +126,14 @@ export async function openGroup(group) {
 }
 
 //! Shows the runs `ids` together, in colour slots `slots` when given (the address's view).
-export async function openMany(ids, slots) {
+export async function openMany(ids, slots, { push = true } = {}) {
   try {
     const runs = await Promise.all(ids.map(loadRun));
-    if (slots) runs.forEach((r, i) => { r.colorSlot = slots[i]; });
-    show(runs[0], runs.slice(1));
+    if (slots) {
+      for (const r of state.shown) if (!runs.includes(r)) delete r.colorSlot;
+      runs.forEach((r, i) => { r.colorSlot = slots[i]; });
+    }
+    show(runs[0], runs.slice(1), { push });
   } catch (err) {
     reportError(`runs ${ids.join(', ')}`, err);
   }
