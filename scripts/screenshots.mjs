@@ -4,6 +4,9 @@
 //   dashboard-run.png      a default online run, mid-run
 //   dashboard-compare.png  the controllers compared on the default settings, done
 //   dashboard-study.png    a robustness study of a finished run, done
+//   dashboard-timeline.png the comparison on its timeline at t = 40 s: every run's pose and plan on
+//                          4a, the cursor line in each figure, the scorecard's "at t" rows
+//   dashboard-phone.png    a 390×844 phone on a finished run's timeline, the pinned time's strip
 //   path-editor.png        the waypoint editor with the example route, beside figure 4a
 //
 //   node scripts/screenshots.mjs [--server build/server/cdnc-server] [--web-root web]
@@ -67,6 +70,27 @@ try {
   }, null, { timeout: 180000 });
   await page.waitForSelector('[data-scorecard]:not([hidden])');
   await picture('dashboard-compare', 1100);
+
+  // The same comparison on its timeline, at t = 40 s: everything moves together.
+  await page.waitForSelector('[data-timeline]:not([hidden])');
+  await page.$eval('[data-timeline-slider]', (s) => {
+    s.value = '40';
+    s.dispatchEvent(new Event('input'));
+    s.dispatchEvent(new Event('change'));
+  });
+  await picture('dashboard-timeline', 1100);
+  const firstRun = await page.evaluate(() => window.cdnc.current.id);
+
+  // A phone on that run's timeline (t= in the address), 4a and the compact strip of the time.
+  await page.setViewportSize({ width: 390, height: 844 });
+  await page.goto('about:blank');
+  await page.goto(`${server.base}/#run=${firstRun}&t=40`);
+  await page.waitForSelector('body[data-ready="true"]', { timeout: 10000 });
+  await page.waitForFunction(() => window.cdnc.time === 40, null, { timeout: 30000 });
+  await page.evaluate(() => document.querySelector('[data-timeline]').scrollIntoView({ block: 'start' }));
+  await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+  await page.screenshot({ path: path.join(out, 'dashboard-phone.png') });
+  console.log(`docs/img/dashboard-phone.png: ${fs.statSync(path.join(out, 'dashboard-phone.png')).size} bytes`);
 
   // The path editor on the example route, once the server's preview of it is drawn (in the browser
   // tests' window size, where the form and figure 4a sit side by side).

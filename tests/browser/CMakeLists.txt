@@ -104,3 +104,16 @@ set_tests_properties(browser.paths PROPERTIES
   LABELS browser
   TIMEOUT 240
   RUN_SERIAL TRUE)
+
+# Issue 32: the dashboard tells the truth about every run (routes, MPC, study, address, phone,
+# timeline, small lies), at 1400×900 and 390×844.
+add_test(NAME browser.truth
+  COMMAND ${NODE_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/truth.test.mjs
+          --server $<TARGET_FILE:cdnc-server>
+          --web-root ${PROJECT_SOURCE_DIR}/web
+          --artifacts ${PROJECT_SOURCE_DIR}/test-artifacts/browser
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(browser.truth PROPERTIES
+  LABELS browser
+  TIMEOUT 600
+  RUN_SERIAL TRUE)

@@ -201,7 +201,8 @@ test('the first study: prefilled from the default online run, it re-tunes in eve
   await page.waitForFunction(() => document.querySelector('[data-study]').dataset.ready === 'true');
   const doc = JSON.parse(await page.inputValue('[data-study-doc]'));
   assert.equal(doc.tune, true, 'an online run is re-tuned in every trial');
-  assert.equal(doc.base.weights, undefined, 'no one sample\'s weights');
+  assert.equal(doc.run, await page.evaluate(() => window.cdnc.current.id), 'a study of the run on screen, by its id');
+  assert.equal(doc.base?.weights, undefined, 'no one sample\'s weights');
   assert.match(await page.textContent('[data-study-mode]'), /re-tunes the cdnc online/);
   const t0 = Date.now();
   await page.click('[data-action="start-study"]');

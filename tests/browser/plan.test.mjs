@@ -66,8 +66,15 @@ async function hoverAt(fig, t, click = false) {
 
 const predictionAt = () => page.evaluate(() => document.querySelector('[data-figure="4a"]').dataset.predictionAt ?? null);
 
+//! The colour the current run's prediction is drawn in: magenta alone, the run's own colour
+//! among several (issue 32: every shown run's plan, each in its colour).
+const predictionColor = () => page.evaluate((magenta) => {
+  const shown = window.cdnc.shown;
+  return shown.length > 1 ? ['#1f6fb4', '#d55e00', '#1b9e57', '#8e44ad'][shown[0].colorSlot] : magenta;
+}, PREDICTION_COLOR);
+
 //! Pixels of 4a's plot area within `tol` of the prediction's colour.
-const predictionPixels = (tol = 60) => page.evaluate(({ hex, tol }) => {
+const predictionPixels = async (tol = 60) => page.evaluate(({ hex, tol }) => {
   const u = window.cdnc.figures.items['4a'].u;
   const { left, top, width, height } = u.bbox;
   const img = u.ctx.getImageData(left, top, width, height).data;
@@ -77,7 +84,7 @@ const predictionPixels = (tol = 60) => page.evaluate(({ hex, tol }) => {
     if (img[p + 3] >= 200 && Math.abs(img[p] - r) + Math.abs(img[p + 1] - g) + Math.abs(img[p + 2] - b) <= tol) n++;
   }
   return n;
-}, { hex: PREDICTION_COLOR, tol });
+}, { hex: await predictionColor(), tol });
 
 //! The path the page holds for the sample at t.
 const shownPath = (t) => page.evaluate((at) => window.cdnc.current.planAt(at)?.path ?? null, t);

@@ -60,19 +60,35 @@ test('the study view: prefilled, started, drawn live, done', async () => {
   assert.equal(await page.isVisible('[data-study]'), false, 'the study view starts hidden');
   await harness.setFields(page, { 'controller.kind': 'kanayama' });
   await harness.setFields(page, { 'trajectory.duration': 40, 'robot.mass': 12 });
+  // No run on screen: a study of the form's settings (issue 32: not the newest run on the server).
   await page.click('[data-action="open-study"]');
   await page.waitForSelector('[data-study]:not([hidden])');
-  await page.waitForFunction(() => document.querySelector('[data-study-doc]').value.length > 0);
+  await page.waitForFunction(() => document.querySelector('[data-study]').dataset.ready === 'true');
+  const formDoc = JSON.parse(await page.inputValue('[data-study-doc]'));
+  assert.equal(formDoc.run, undefined);
+  assert.equal(formDoc.base.controller.kind, 'kanayama');
+  assert.equal(formDoc.base.trajectory.duration, 40, 'the form\'s configuration');
+  assert.equal(formDoc.base.weights, undefined, 'no weights of another run');
+  const formVariations = Object.fromEntries(formDoc.variations.map((v) => [v.field, v.uniform]));
+  assert.deepEqual(formVariations['robot.mass'], [8.4, 15.6]);          // 12 ± 30 %
+  assert.equal(await page.textContent('[data-study-mode]'),
+    'The form\'s settings (kanayama, no done run on screen). Every trial runs the controller\'s textbook gains: 200 trials.');
+
+  // The run on screen: studied by its id, its configuration and weights.
+  await page.evaluate((id) => { location.hash = `#run=${id}`; }, String(created.id));
+  await page.waitForFunction((id) => window.cdnc.current?.id === id && window.cdnc.current.status === 'done', String(created.id));
+  await page.click('[data-action="open-study"]');
+  await page.waitForFunction((id) => document.querySelector('[data-study-mode]').dataset.source === id, String(created.id));
   const doc = JSON.parse(await page.inputValue('[data-study-doc]'));
   assert.equal(doc.trials, 200);
-  assert.deepEqual(doc.base.weights, run.weights, 'the last finished run\'s weights');
+  assert.equal(doc.run, String(created.id), 'the run on screen, by its id');
+  assert.equal(doc.base, undefined, 'the server takes the run\'s configuration and weights');
   // An offline-tuned run has one set of weights: every trial runs them, and the panel says so.
   assert.equal(doc.tune, undefined);
-  assert.equal(await page.textContent('[data-study-mode]'), `Every trial runs the fixed weights of run ${created.id} (tuned offline): 200 trials.`);
-  assert.equal(doc.base.controller.kind, 'kanayama');
-  assert.equal(doc.base.trajectory.duration, 40, 'the form\'s configuration');
+  assert.equal(await page.textContent('[data-study-mode]'),
+    `Run ${created.id} on screen (kanayama), by its id: its configuration and weights. Every trial runs its fixed weights (tuned offline): 200 trials.`);
   const byField = Object.fromEntries(doc.variations.map((v) => [v.field, v.uniform]));
-  assert.deepEqual(byField['robot.mass'], [8.4, 15.6]);          // 12 ± 30 %
+  assert.deepEqual(byField['robot.mass'], [7, 13]);              // the run's 10 ± 30 %
   assert.deepEqual(byField['robot.inertia'], [0.238, 0.442]);    // 0.34 ± 30 %
   assert.deepEqual(byField['initial_pose.x'], [-0.1, 0.5]);      // 0.2 ± 0.3
   assert.deepEqual(byField['initial_pose.y'], [-0.3, 0.3]);

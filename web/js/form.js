@@ -127,7 +127,10 @@ export class SettingsForm {
       if (e.target?.dataset?.bound) this.clearError('pso.box');
       this.applyVisibility();
     });
-    this.inputs['controller.kind'].addEventListener('change', () => { this.showBox(this.kind); this.applyVisibility(); });
+    this.inputs['controller.kind'].addEventListener('change', () => { this.kindEdits = new Set(); this.showBox(this.kind); this.applyVisibility(); });
+    // What is typed after a kind is picked wins over that kind's defaults, which arrive later.
+    this.kindEdits = new Set();
+    form.addEventListener('input', (e) => { const key = e.target?.dataset?.field; if (key && key !== 'controller.kind') this.kindEdits.add(key); });
     // The path editor's place: under the trajectory kind (main.js gives it a PathEditor).
     this.pathRoot = document.createElement('div');
     this.pathRoot.className = 'path-editor';
@@ -349,6 +352,7 @@ export class SettingsForm {
   //! (GET /api/config?kind=), the path, robot and playback kept. MPC is tuned offline only.
   applyKind(config) {
     for (const key of KIND_DEFAULT_FIELDS) {
+      if (this.kindEdits.has(key)) continue;
       const v = get(config, key);
       if (v !== undefined && v !== null) this.inputs[key].value = String(v);
     }

@@ -27,7 +27,7 @@ export class Inspector {
   }
 
   //! Lets go of the pinned time (hovering shows times again).
-  release() { this.pinned = false; this.unpin.hidden = true; this.root.dataset.pinned = 'false'; }
+  release() { this.pinned = false; this.unpin.hidden = true; this.root.dataset.pinned = 'false'; document.body.dataset.pinned = 'false'; }
 
   //! From a figure's cursor: x is t [s] (axis 'time') or a PSO iteration (axis 'iteration').
   pick(run, x, axis, pinned) {
@@ -37,6 +37,7 @@ export class Inspector {
       this.pinned = true;
       this.unpin.hidden = false;
       this.root.dataset.pinned = 'true';
+      document.body.dataset.pinned = 'true';
     }
     this.render(run);
   }

@@ -28,7 +28,20 @@ const settings = new SettingsForm(el.form);
 const figures = new Figures(document.querySelector('main.figures'));   // the study view has its own
 const scorecard = new Scorecard($('[data-scorecard]'));
 const inspector = new Inspector($('[data-inspect]'), figures.names);
-figures.onInspect = (x, axis, pinned) => {
+//! On a phone, the strip of a pinned time covers the bottom of the screen: the tapped figure is
+//! brought above it.
+const phone = () => window.matchMedia('(max-width: 900px)').matches;
+function keepAboveStrip(panel) {
+  if (!panel || !phone()) return;
+  requestAnimationFrame(() => {
+    const strip = document.querySelector('[data-inspect]').getBoundingClientRect();
+    const r = panel.getBoundingClientRect();
+    const room = Math.min(window.innerHeight, strip.top) - 4;
+    if (r.bottom > room) window.scrollBy({ top: Math.min(r.bottom - room, r.top), behavior: 'instant' });
+  });
+}
+figures.onInspect = (x, axis, pinned, panel) => {
+  if (pinned) keepAboveStrip(panel);
   // With the timeline shown, a click on a time moves the timeline there (everything follows).
   if (pinned && axis === 'time' && !timeline.root.hidden) { timeline.pause(false); timeline.set(x, true); return; }
   inspector.pick(current(), x, axis, pinned);
@@ -74,11 +87,13 @@ pathEditor.shape = () => {
   const config = settings.draft(state.defaults);
   return { trajectory: config.trajectory, sample_time: config.sample_time, robot: config.robot };
 };
+pathEditor.setStatusElement($('[data-figure="4a"] [data-route-status]'));
 pathEditor.attach(document.querySelector('[data-figure="4a"] .plot'), () => figures.items['4a'].u);
 figures.setPathEditor(pathEditor);
 const study = new StudyView($('[data-study]'), { settings, defaults: () => state.defaults, current,
   check: () => checkedBody(settings) });
 setErrorForm(settings);
+settings.inputs['trajectory.kind'].addEventListener('change', () => pathEditor.renderStatus());
 
 //! The run panel, the downloads, the key of the shown runs and the marks in the past-runs list.
 function renderPage() {

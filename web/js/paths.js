@@ -152,6 +152,25 @@ export class PathEditor {
     this.durationWarning.hidden = !text;
     this.durationWarning.querySelector('[data-duration-text]').textContent = text ?? '';
     this.root.dataset.durationShort = text ? 'true' : 'false';
+    this.renderStatus();
+  }
+
+  //! A copy of the count and the warnings next to figure 4a (`el`), where a phone taps.
+  setStatusElement(el) { this.statusEl = el; this.renderStatus(); }
+
+  renderStatus() {
+    const el = this.statusEl;
+    if (!el) return;
+    el.hidden = !this.active;
+    if (!this.active) return;
+    const lines = [this.count.textContent, ...(this.warnings ?? []).map((w) => w.message), this.durationWarning.hidden ? '' : this.durationWarning.querySelector('[data-duration-text]').textContent,
+      this.error.textContent].filter(Boolean);
+    el.replaceChildren(...lines.map((text, i) => {
+      const line = document.createElement('div');
+      line.textContent = text;
+      if (i > 0) line.className = 'warn';
+      return line;
+    }));
   }
 
   get active() { return !this.root.hidden; }
@@ -321,6 +340,7 @@ export class PathEditor {
     this.count.textContent = `${n} point${n === 1 ? '' : 's'}${this.times ? ' · with times' : ''}`;
     this.root.dataset.points = String(n);
     this.renderList();
+    this.renderStatus();
     this.onChange?.();
     if (!quiet) this.schedulePreview();
     else { clearTimeout(this.timer); this.timer = setTimeout(() => this.preview(), PREVIEW_DEBOUNCE_MS); }
@@ -381,6 +401,7 @@ export class PathEditor {
       return li;
     }));
     this.root.dataset.preview = error ? 'error' : reference ? 'ok' : 'none';
+    this.renderStatus();
     this.root.dataset.warnings = String(warnings.length);
     this.onReference?.(reference);
   }

@@ -214,7 +214,7 @@ export class StudyView {
     const of = source ? `Run ${source.id} on screen (${kind}), by its id: its configuration and weights.`
       : `The form's settings (${kind}, no done run on screen${unfinished ? `: run ${unfinished.id} is still ${unfinished.status}` : ''}).`;
     const what = study.tune
-      ? `Every trial re-tunes it ${mode === 'offline' ? 'offline' : 'online'}, as ${source ? 'the run was tuned' : 'the form says'} ("tune": true)`
+      ? `Every trial re-tunes the ${kind} ${mode === 'offline' ? 'offline' : 'online'}, as ${source ? 'the run was tuned' : 'the form says'} ("tune": true)`
       : source ? `Every trial runs its fixed weights${kind === 'mpc' && mode !== 'offline' ? ' (MPC\'s default weights)' : mode === 'offline' ? ' (tuned offline)' : ''}`
         : kind === 'mpc' ? 'Every trial runs MPC with its default weights' : 'Every trial runs the controller\'s textbook gains';
     this.el.mode.textContent = `${of} ${what}: ${study.trials} trials.`;

@@ -5,6 +5,13 @@ import uPlot from '../../vendor/uPlot.esm.js';
 import { figurePng } from './png.js';
 import { countDraw, report } from './telemetry.js';
 
+//! A series' legend swatch style: dotted for short dashes, dashed for long, else solid.
+export function legendDash(u, i) {
+  const dash = u.series[i]?.dash;
+  if (!Array.isArray(dash) || !dash.length) return 'solid';
+  return dash[0] <= 3 ? 'dotted' : 'dashed';
+}
+
 //! One chart in one panel; `describe(runs)` returns its series, data and axes.
 export class Figure {
   constructor(panel, describe) {
@@ -42,6 +49,8 @@ export class Figure {
       this.u?.destroy();
       this.signature = d.signature;
       const opts = { ...this.size(), ...d.opts };
+      // The legend's swatches show each line's dashes (τ_l dashed beside τ_r solid), as the PNG does.
+      opts.legend = { ...(opts.legend ?? {}), markers: { ...(opts.legend?.markers ?? {}), dash: legendDash } };
       // Hovering reports the x under the cursor, a click pins it (Figures.onInspect).
       const inspect = (u, pinned) => {
         const i = u.cursor.idx;

@@ -21,7 +21,7 @@ export class Figures {
       const describe = id === '4a' ? pathFigure() : id === '8' ? performanceFigure(root.querySelector('[data-fig8-mode]'))
         : id === 'swarm' ? swarmFigure(caption) : id === 'weights' ? weightsFigure(this.names, caption) : timeFigure(id);
       const figure = new Figure(panel, describe);
-      figure.onInspect = (x, axis, pinned) => this.onInspect?.(x, axis, pinned);
+      figure.onInspect = (x, axis, pinned) => this.onInspect?.(x, axis, pinned, panel);
       this.items[id] = figure;
     }
   }

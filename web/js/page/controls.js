@@ -36,6 +36,13 @@ export async function checkedBody(settings, { perKind = true } = {}) {
   return null;
 }
 
+//! On a phone (one column) the figures are far below the form: after Start the view goes to the
+//! run panel, the live figures right under it.
+function toLiveFigures() {
+  if (!window.matchMedia('(max-width: 900px)').matches) return;
+  document.querySelector('section.run')?.scrollIntoView({ block: 'start', behavior: 'instant' });
+}
+
 //! Wires the buttons to the settings form `settings`; `render` redraws the run panel at once.
 export function mountControls(settings, render) {
   async function start(e) {
@@ -50,6 +57,7 @@ export function mountControls(settings, render) {
       const run = await loadRun(created.id);
       state.started.add(run);
       show(run, previous && el.overlayPrevious.checked ? [previous] : []);
+      toLiveFigures();
       refreshRuns();
     } catch (err) {
       reportError('start the run', err);
@@ -71,6 +79,7 @@ export function mountControls(settings, render) {
       const runs = await Promise.all(created.runs.map((id) => loadRun(String(id))));
       for (const run of runs) state.started.add(run);
       show(runs[0], runs.slice(1));
+      toLiveFigures();
       refreshRuns();
     } catch (err) {
       reportError('start the comparison', err);
