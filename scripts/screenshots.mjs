@@ -72,7 +72,7 @@ try {
   await picture('dashboard-compare', 1100);
 
   // The same comparison on its timeline, at t = 40 s: everything moves together.
-  await page.waitForSelector('[data-timeline]:not([hidden])');
+  await page.waitForSelector('[data-timeline][data-active="true"]');
   await page.$eval('[data-timeline-slider]', (s) => {
     s.value = '40';
     s.dispatchEvent(new Event('input'));

@@ -17,6 +17,8 @@
 
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import path from 'node:path';
 import * as harness from './harness.mjs';
 
 const chromium = await harness.prerequisites();
@@ -46,11 +48,15 @@ async function openAt(viewport, hash = '') {
 //! The span of 4a's x axis [m].
 const xSpan = (page) => page.evaluate(() => { const s = window.cdnc.figures.items['4a'].u.scales.x; return s.max - s.min; });
 
+//! The number of points of example `name` (its rows of numbers).
+const examplePoints = (name) => fs.readFileSync(path.join(harness.repo, 'examples', 'paths', `${name}${name === 'warehouse' ? '-loop' : ''}.csv`), 'utf8')
+  .split('\n').filter((l) => /^\s*-?[\d.]/.test(l)).length;
+
 async function pickExample(page, name) {
   const url = await page.$eval('[data-path-example]', (s, n) => [...s.options].find((o) => o.value.includes(n)).value, name);
   await page.selectOption('[data-path-example]', url);
-  await page.waitForFunction((n) => document.querySelector('[data-waypoint-count]').textContent.startsWith(String(n)),
-    name === 'warehouse' ? 12 : 7, { timeout: 10000 }).catch(() => {});
+  await page.waitForFunction((n) => document.querySelector('[data-waypoint-count]').textContent.startsWith(`${n} points`),
+    examplePoints(name), { timeout: 10000 });
   await harness.pathPreviewDrawn(page);
 }
 
@@ -106,7 +112,7 @@ for (const [size, viewport] of SIZES) {
         // The count and the warnings next to 4a, where a phone taps.
         const status = await page.locator('[data-figure="4a"] [data-route-status]');
         assert.ok(await status.isVisible(), 'the route status sits under 4a on a phone');
-        assert.match(await status.textContent(), /12 points.*Duration 20 s/s);
+        assert.match(await status.textContent(), new RegExp(`^${examplePoints('warehouse')} points.*Duration 20 s`, 's'));
       }
       await page.click('[data-duration-warning] [data-action="whole-route"]');
       assert.ok(Math.abs(Number(await value(page, 'trajectory.duration')) - served.duration) < 1e-3);
@@ -253,6 +259,10 @@ for (const [size, viewport] of SIZES) {
       await page.fill('[data-field="pso.particles"]', '0');
       await page.evaluate(() => document.querySelector('[data-form]').requestSubmit());
       await page.waitForTimeout(500);
+      // The browser reports each refused request (400) itself; nothing else may be an error.
+      const others = errors.filter((e) => !/status of 400/.test(e));
+      errors.length = 0;
+      errors.push(...others);
       assert.ok(!warnings.some((w) => /could not reach/.test(w)), warnings.join('\n'));
       assert.ok(warnings.some((w) => /start the run: refused as invalid by the server \(HTTP 400\): pso\.particles/.test(w)), warnings.join('\n'));
       assert.deepEqual(errors, []);
@@ -267,25 +277,36 @@ for (const [size, viewport] of SIZES) {
         'pso.iterations': 3, realtime_factor: 0 });
       const id = await start(page);
       await waitDone(page, id);
-      await page.waitForSelector('[data-timeline]:not([hidden])');
-      // The legend's swatches show the dashes: τ_l dashed beside τ_r solid.
-      const styles = await page.$$eval('[data-figure="5"] .u-legend .u-marker', (m) => m.map((e) => getComputedStyle(e).borderTopStyle));
-      assert.ok(styles.includes('solid') && styles.some((s) => s === 'dashed' || s === 'dotted'), styles.join(','));
+      await page.waitForSelector('[data-timeline][data-active="true"]');
+      // The legend's swatches show the dashes: ω_rr dashed beside ω_R solid, in the same green.
+      const swatches = await page.$$eval('[data-figure="7"] .u-legend .u-series', (rows) => rows.slice(1).map((r) => {
+        const m = getComputedStyle(r.querySelector('.u-marker'));
+        return { label: r.querySelector('.u-label').textContent, style: m.borderTopStyle, color: m.borderTopColor };
+      }));
+      const styles = swatches.map((w) => w.style);
+      assert.ok(styles.includes('solid') && styles.includes('dashed'), JSON.stringify(swatches));
+      assert.ok(swatches.some((a) => swatches.some((b) => a.color === b.color && a.style !== b.style)),
+        `a wheel and its reference, in one colour, have different swatches: ${JSON.stringify(swatches)}`);
 
+      // Sample 5's time, moved to by the slider: every view shows sample 5.
+      const { t5, ts } = await page.evaluate(() => ({ t5: window.cdnc.current.cols.t[5], ts: window.cdnc.current.config.sample_time }));
       await page.locator('[data-timeline]').scrollIntoViewIfNeeded();
-      await page.$eval('[data-timeline-slider]', (s) => { s.value = '3'; s.dispatchEvent(new Event('input')); s.dispatchEvent(new Event('change')); });
+      await page.$eval('[data-timeline-slider]', (s, t) => { s.value = String(t + 0.3 * Number(s.step)); s.dispatchEvent(new Event('input')); s.dispatchEvent(new Event('change')); }, t5);
       await frames(page);
-      assert.equal(await page.evaluate(() => window.cdnc.time), 3);
-      for (const f of ['4b', '5', '6a', '6b', '7', '8']) assert.equal(await page.$eval(`[data-figure="${f}"]`, (e) => e.dataset.marker), '3', `fig ${f}'s line`);
-      assert.match(await page.textContent('[data-inspect-at]'), /^t = 3(\.00)? s/);
-      const ts = await page.evaluate(() => window.cdnc.current.config.sample_time);
-      assert.ok(Math.abs(Number(await page.$eval('[data-figure="4a"]', (e) => e.dataset.predictionAt)) - 3) <= ts / 2, 'the plan at t on 4a');
-      assert.equal(await page.$eval('[data-scorecard] tfoot', (e) => e.dataset.at), '3');
-      assert.match(await page.evaluate(() => location.hash), new RegExp(`^#run=${id}&t=3$`));
+      const t = await page.evaluate(() => window.cdnc.time);
+      assert.ok(Math.abs(t - t5) < 1e-9, `the timeline snaps to sample 5 (${t} vs ${t5})`);
+      for (const f of ['4b', '5', '6a', '6b', '7', '8']) assert.equal(await page.$eval(`[data-figure="${f}"]`, (e) => e.dataset.marker), String(t), `fig ${f}'s line`);
+      assert.match(await page.textContent('[data-inspect-at]'), / · sample 5$/);
+      assert.ok(Math.abs(Number(await page.$eval('[data-figure="4a"]', (e) => e.dataset.predictionAt)) - t5) < ts / 2, 'the plan of sample 5 on 4a');
+      assert.equal(await page.$eval('[data-scorecard] tfoot', (e) => e.dataset.at), String(t));
+      const e5 = await page.evaluate(() => { const c = window.cdnc.current.cols; return Math.hypot(c.e_x[5], c.e_y[5]); });
+      assert.ok(Math.abs(Number(await page.$eval('[data-scorecard] tfoot tr[data-at="position_error"] td', (e) => e.dataset.value)) - e5) < 1e-12,
+        'the scorecard\'s "at t" row is sample 5\'s error');
+      assert.equal(await page.evaluate(() => location.hash), `#run=${id}&t=${Number(t.toFixed(3))}`);
       // The pinned line stays when the pointer leaves.
       await page.mouse.move(1, 1);
       await frames(page);
-      assert.equal(await page.$eval('[data-figure="6a"]', (e) => e.dataset.marker), '3');
+      assert.equal(await page.$eval('[data-figure="6a"]', (e) => e.dataset.marker), String(t));
       await harness.shot(page, `truth-timeline-${size}`);
 
       // Play at 10×: time moves, and pause stops it.
@@ -294,16 +315,17 @@ for (const [size, viewport] of SIZES) {
       await page.waitForTimeout(300);
       await page.click('[data-action="timeline-play"]');
       const played = await page.evaluate(() => window.cdnc.time);
-      assert.ok(played > 3.5 && played <= 8, `played to ${played}`);
+      assert.ok(played > t + ts && played <= 8, `played from ${t} to ${played}`);
       await page.waitForTimeout(200);
       assert.equal(await page.evaluate(() => window.cdnc.time), played, 'pause holds the time');
 
       // The address's time is restored on a reload.
-      await page.goto(`${base}/#run=${id}&t=5`);
+      const t10 = await page.evaluate(() => window.cdnc.current.cols.t[10]);
+      await page.goto(`${base}/#run=${id}&t=${t10}`);
       await page.reload();
       await page.waitForSelector('body[data-ready="true"]');
-      await page.waitForFunction(() => window.cdnc.time === 5, null, { timeout: 20000 });
-      assert.equal(await page.$eval('[data-figure="7"]', (e) => e.dataset.marker), '5');
+      await page.waitForFunction((want) => Math.abs(window.cdnc.time - want) < 1e-9, t10, { timeout: 20000 });
+      assert.match(await page.textContent('[data-inspect-at]'), / · sample 10$/);
       assert.deepEqual(errors, []);
     } finally { await close(); }
   });

@@ -43,7 +43,7 @@ function keepAboveStrip(panel) {
 figures.onInspect = (x, axis, pinned, panel) => {
   if (pinned) keepAboveStrip(panel);
   // With the timeline shown, a click on a time moves the timeline there (everything follows).
-  if (pinned && axis === 'time' && !timeline.root.hidden) { timeline.pause(false); timeline.set(x, true); return; }
+  if (pinned && axis === 'time' && timeline.active) { timeline.pause(false); timeline.set(x, true); return; }
   inspector.pick(current(), x, axis, pinned);
   if (pinned) figures.setTime(axis === 'time' ? x : null);   // the pinned time stays drawn
   figures.showPrediction(state.shown, inspector.at);   // the pinned time while pinned
@@ -91,7 +91,7 @@ pathEditor.setStatusElement($('[data-figure="4a"] [data-route-status]'));
 pathEditor.attach(document.querySelector('[data-figure="4a"] .plot'), () => figures.items['4a'].u);
 figures.setPathEditor(pathEditor);
 const study = new StudyView($('[data-study]'), { settings, defaults: () => state.defaults, current,
-  check: () => checkedBody(settings) });
+  check: () => checkedBody(settings, { dryRun: true }) });
 setErrorForm(settings);
 settings.inputs['trajectory.kind'].addEventListener('change', () => pathEditor.renderStatus());
 

@@ -12,16 +12,18 @@ import { current, shownActive, state } from './state.js';
 //! A button about to be disabled loses the focus to the page: hand it to Stop once that is enabled.
 function keepFocusOnStop(button) {
   if (document.activeElement !== button) return () => {};
-  return () => { if (!el.stop.disabled && (document.activeElement === document.body || document.activeElement === button)) el.stop.focus(); };
+  return () => { if (!el.stop.disabled && (document.activeElement === document.body || document.activeElement === button)) el.stop.focus({ preventScroll: true }); };
 }
 
 //! The body of Start (or, `perKind: false`, of Compare) once the form passes every check, else
 //! null with every error beside its field in one round: the form's own (not a number) and the
 //! server's ranges for the rest (a dry run, POST /api/paths/preview, validates the configuration
 //! without running anything), so a negative mass is named together with a mistyped seed.
-export async function checkedBody(settings, { perKind = true } = {}) {
+//! `dryRun`: the ranges are checked even when the form parses (the study, which does not send the
+//! form to POST /api/runs, whose answer would name them).
+export async function checkedBody(settings, { perKind = true, dryRun = false } = {}) {
   const { body, errors } = settings.collect({ perKind });
-  if (!errors.length) return body;
+  if (!errors.length && !dryRun) return body;
   const rest = structuredClone(body);
   delete rest.realtime_factor;
   if (errors.some((e) => e.field.startsWith('pso.'))) { delete rest.pso?.lower; delete rest.pso?.upper; }
@@ -32,6 +34,7 @@ export async function checkedBody(settings, { perKind = true } = {}) {
       for (const e of err.errors) if (!errors.some((x) => x.field === e.field)) errors.push(e);
     }
   }
+  if (!errors.length) return body;
   settings.showErrors(errors);
   return null;
 }

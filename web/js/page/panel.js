@@ -40,8 +40,8 @@ export function renderRunPanel() {
   el.start.disabled = busy();
   el.compare.disabled = busy();
   // Focus that sat on a button now disabled would fall to the page: move it to the other one.
-  if (document.activeElement === el.start && el.start.disabled && !el.stop.disabled) el.stop.focus();
-  else if (document.activeElement === el.stop && el.stop.disabled && !el.start.disabled) el.start.focus();
+  if (document.activeElement === el.start && el.start.disabled && !el.stop.disabled) el.stop.focus({ preventScroll: true });
+  else if (document.activeElement === el.stop && el.stop.disabled && !el.start.disabled) el.start.focus({ preventScroll: true });
 }
 
 //! The one-line explanation of a run that failed to track (or none), with its docs link.
