@@ -58,7 +58,7 @@ test('idle: accessible, and the scorecard has its place before any run', async (
   assert.ok(Math.abs(afterTop - before) <= 2, `figure 4a stays put (${before} → ${afterTop} px)`);
 });
 
-test('every error at once: the form\'s own, then all of the server\'s; numbers as people type them', async () => {
+test('every error at once: the form\'s own with the server\'s ranges, then all of the server\'s; numbers as people type them', async () => {
   await page.click('[data-action="reset"]');
   await page.waitForTimeout(200);
   // The form refuses what is not a number, every field at once, and says why; nothing is sent.
@@ -72,6 +72,14 @@ test('every error at once: the form\'s own, then all of the server\'s; numbers a
   assert.match(shown['robot.inertia'] ?? '', /not a number/);
   assert.match(shown['disturbance.amplitude'] ?? '', /exponent has no digits/);
   assert.equal(posts, 0, 'nothing sent while a field is not a number');
+  // In the same round (issue 32), the server's ranges of the rest: its dry run (POST
+  // /api/paths/preview) names the negative mass and Particles = 0 beside the two above.
+  provoked400++;
+  await page.waitForFunction(() => document.querySelector('[data-error-for="robot.mass"]').textContent.length > 0);
+  shown = Object.fromEntries(await errorsShown());
+  assert.match(shown['robot.mass'] ?? '', /greater than 0/);
+  assert.match(shown['pso.particles'] ?? '', /between 1 and 1000/);
+  assert.match(shown['robot.inertia'] ?? '', /not a number/, 'the form\'s own errors stay');
   // Fixed as written: the server refuses both range errors in one answer, and both show.
   await harness.setFields(page, { 'robot.inertia': '3.4e-1', 'disturbance.amplitude': '-0.5e-2' });
   const [response] = await Promise.all([

@@ -71,8 +71,10 @@ test('the study view: prefilled, started, drawn live, done', async () => {
   assert.equal(formDoc.base.weights, undefined, 'no weights of another run');
   const formVariations = Object.fromEntries(formDoc.variations.map((v) => [v.field, v.uniform]));
   assert.deepEqual(formVariations['robot.mass'], [8.4, 15.6]);          // 12 ± 30 %
+  // The form tunes online (its default mode): so does every trial, as Start would run it.
+  assert.equal(formDoc.tune, true);
   assert.equal(await page.textContent('[data-study-mode]'),
-    'The form\'s settings (kanayama, no done run on screen). Every trial runs the controller\'s textbook gains: 200 trials.');
+    'The form\'s settings (kanayama, no done run on screen). Every trial re-tunes the kanayama online, as the form says ("tune": true): 200 trials.');
 
   // The run on screen: studied by its id, its configuration and weights.
   await page.evaluate((id) => { location.hash = `#run=${id}`; }, String(created.id));

@@ -127,7 +127,12 @@ export class SettingsForm {
       if (e.target?.dataset?.bound) this.clearError('pso.box');
       this.applyVisibility();
     });
-    this.inputs['controller.kind'].addEventListener('change', () => { this.kindEdits = new Set(); this.showBox(this.kind); this.applyVisibility(); });
+    this.inputs['controller.kind'].addEventListener('change', () => {
+      this.kindChanged = this.kind !== this.boxKind;   // picking the kind shown again changes nothing
+      if (this.kindChanged) this.kindEdits = new Set();
+      this.showBox(this.kind);
+      this.applyVisibility();
+    });
     // What is typed after a kind is picked wins over that kind's defaults, which arrive later.
     this.kindEdits = new Set();
     form.addEventListener('input', (e) => { const key = e.target?.dataset?.field; if (key && key !== 'controller.kind') this.kindEdits.add(key); });
@@ -323,6 +328,7 @@ export class SettingsForm {
     }
     this.boxes.clear();
     this.boxKind = null;
+    this.kindDefaults = config;
     if (config.trajectory?.kind !== 'waypoints') {
       if (config.trajectory?.duration > 0) this.kindDuration = config.trajectory.duration;
       this.durationAuto = true;
@@ -350,12 +356,18 @@ export class SettingsForm {
 
   //! A kind just picked: its own tuning mode and PSO settings from its defaults
   //! (GET /api/config?kind=), the path, robot and playback kept. MPC is tuned offline only.
+  //! A field the user changed from the previous kind's default keeps its value (unless the new kind
+  //! refuses it: MPC's mode).
   applyKind(config) {
+    const before = this.kindDefaults;
     for (const key of KIND_DEFAULT_FIELDS) {
       if (this.kindEdits.has(key)) continue;
       const v = get(config, key);
-      if (v !== undefined && v !== null) this.inputs[key].value = String(v);
+      const old = before ? get(before, key) : undefined;
+      const untouched = old === undefined || this.inputs[key].value.trim() === String(old);
+      if (v !== undefined && v !== null && untouched) this.inputs[key].value = String(v);
     }
+    this.kindDefaults = config;
     this.applyVisibility();
   }
 

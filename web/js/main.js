@@ -150,6 +150,7 @@ settings.inputs['trajectory.kind'].addEventListener('change', async () => {
 //! Picking a kind loads its mode and PSO defaults, so no valid pick leads to a refusal.
 settings.inputs['controller.kind'].addEventListener('change', async () => {
   const kind = settings.kind;
+  if (!settings.kindChanged) return;    // the same kind picked again: nothing to load
   try {
     const config = await api.defaultConfig(kind);
     if (settings.kind === kind) settings.applyKind(config);
