@@ -44,7 +44,7 @@ test('the study view: prefilled, started, drawn live, done', async () => {
   // A finished Kanayama run whose tuned gains the study must take.
   const created = await (await fetch(`${base}/api/runs`, {
     method: 'POST', headers: { 'Content-Type': 'application/json' },
-    body: JSON.stringify({ controller: { kind: 'kanayama' }, trajectory: { duration: 8 }, tuning: { mode: 'offline' },
+    body: JSON.stringify({ controller: { kind: 'kanayama' }, trajectory: { duration: 40 }, tuning: { mode: 'offline' },
       pso: { particles: 4, iterations: 2 } }),
   })).json();
   for (let i = 0; i < 200; i++) {
