@@ -87,7 +87,7 @@ try {
   await page.goto(`${server.base}/#run=${firstRun}&t=40`);
   await page.waitForSelector('body[data-ready="true"]', { timeout: 10000 });
   await page.waitForFunction(() => window.cdnc.time === 40, null, { timeout: 30000 });
-  await page.evaluate(() => document.querySelector('[data-timeline]').scrollIntoView({ block: 'start' }));
+  await page.evaluate(() => window.scrollTo(0, document.querySelector('[data-figure="4a"]').getBoundingClientRect().top + window.scrollY - 90));
   await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
   await page.screenshot({ path: path.join(out, 'dashboard-phone.png') });
   console.log(`docs/img/dashboard-phone.png: ${fs.statSync(path.join(out, 'dashboard-phone.png')).size} bytes`);

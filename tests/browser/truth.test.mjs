@@ -303,10 +303,24 @@ for (const [size, viewport] of SIZES) {
       assert.ok(Math.abs(Number(await page.$eval('[data-scorecard] tfoot tr[data-at="position_error"] td', (e) => e.dataset.value)) - e5) < 1e-12,
         'the scorecard\'s "at t" row is sample 5\'s error');
       assert.equal(await page.evaluate(() => location.hash), `#run=${id}&t=${Number(t.toFixed(3))}`);
-      // The pinned line stays when the pointer leaves.
+      // The pinned line stays when the pointer leaves: a solid dark line over the whole plot height.
       await page.mouse.move(1, 1);
       await frames(page);
       assert.equal(await page.$eval('[data-figure="6a"]', (e) => e.dataset.marker), String(t));
+      const line = await page.evaluate((at) => {
+        const u = window.cdnc.figures.items['6a'].u;
+        const x = Math.round(u.valToPos(at, 'x', true));
+        const img = u.ctx.getImageData(x - 1, u.bbox.top, 3, u.bbox.height).data;
+        let rows = 0;
+        for (let y = 0; y < u.bbox.height; y++) {
+          for (let c = 0; c < 3; c++) {
+            const p = (y * 3 + c) * 4;
+            if (img[p + 3] > 200 && img[p] < 70 && img[p + 1] < 70 && img[p + 2] < 90) { rows++; break; }
+          }
+        }
+        return rows / u.bbox.height;
+      }, t);
+      assert.ok(line > 0.9, `the time's line is drawn solid (${(line * 100).toFixed(0)} % of the plot height)`);
       await harness.shot(page, `truth-timeline-${size}`);
 
       // Play at 10×: time moves, and pause stops it.

@@ -85,6 +85,7 @@ export class Figure {
     if (!(x >= u.bbox.left && x <= u.bbox.left + u.bbox.width)) return;
     const ctx = u.ctx;
     ctx.save();
+    ctx.setLineDash([]);          // uPlot leaves the last series' dash set
     ctx.strokeStyle = '#111827';
     ctx.lineWidth = 1.5 * (devicePixelRatio || 1);
     ctx.beginPath();
