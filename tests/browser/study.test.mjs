@@ -131,6 +131,27 @@ test('the study view: prefilled, started, drawn live, done', async () => {
   assert.ok(await pixelsNear('study-hist', '#1f6fb4') > 100, 'histogram bars');
   // Red: the failure limit line (a few hundred pixels) and, stacked under the blue, the failed
   // part of each bar (issue 24: bars were all blue when every trial failed).
+  // The "failure limit" label stays clear of its own line: its box beside the line, its text in the box.
+  const label = await page.evaluate(() => {
+    const panel = document.querySelector('[data-figure="study-hist"]');
+    const canvas = panel.querySelector('canvas');
+    const x = Number(panel.dataset.limitX);
+    const [x0, x1, top] = panel.dataset.limitLabel.split(',').map(Number);
+    const band = Math.round(16 * devicePixelRatio);   // the label's row, under the plot's top
+    const { data, width } = canvas.getContext('2d').getImageData(0, Math.round(top), canvas.width, band);
+    // Red pixels (the text) inside the label's white box: a label drawn off its box (as uPlot's
+    // right alignment drew it, over its line) leaves the box empty.
+    let inside = 0;
+    for (let y = 0; y < band; y++) {
+      for (let c = Math.ceil(x0); c <= Math.floor(x1); c++) {
+        const p = (y * width + c) * 4;
+        if (data[p + 3] > 200 && data[p] > 150 && data[p + 1] < 110 && data[p + 2] < 110) inside++;
+      }
+    }
+    return { x, x0, x1, inside };
+  });
+  assert.ok(label.x1 < label.x || label.x0 > label.x, `the label's box is beside the line: ${JSON.stringify(label)}`);
+  assert.ok(label.inside > 30, `the label's text is inside its box, clear of the line: ${JSON.stringify(label)}`);
   const red = await pixelsNear('study-hist', '#c0392b');
   console.log(`# histogram: ${red} red pixels`);
   assert.ok(red > 1500, `failed trials in red in the histogram (${red} red pixels)`);

@@ -211,7 +211,10 @@ for (const [size, viewport] of SIZES) {
         const strip = await page.$eval('[data-inspect]', (e) => e.getBoundingClientRect().toJSON());
         const fig = await page.$eval('[data-figure="6a"]', (e) => e.getBoundingClientRect().toJSON());
         assert.ok(strip.height <= 140, `the pinned strip is compact (${strip.height} px)`);
-        assert.ok(fig.bottom <= strip.top + 1 && fig.top >= -1, `the tapped figure (${fig.top}–${fig.bottom}) is above the strip (${strip.top})`);
+        const bar = await page.$eval('[data-timeline]', (e) => e.getBoundingClientRect().toJSON());
+        const covered = bar.top <= 1 ? bar.bottom : 0;    // the timeline stuck at the top
+        assert.ok(fig.bottom <= strip.top + 1 && fig.top >= covered - 1,
+          `the tapped figure (${fig.top}–${fig.bottom}) is between the timeline (${covered}) and the strip (${strip.top})`);
         await harness.shot(page, 'truth-strip-phone');
         await page.click('[data-inspect] [data-action="close-inspect"]');
         assert.equal(await page.evaluate(() => document.querySelector('[data-figure="4a"]').dataset.predictionAt ?? null), null,

@@ -35,9 +35,12 @@ function keepAboveStrip(panel) {
   if (!panel || !phone()) return;
   requestAnimationFrame(() => {
     const strip = document.querySelector('[data-inspect]').getBoundingClientRect();
+    const bar = document.querySelector('[data-timeline]').getBoundingClientRect();
+    const top = bar.top <= 1 ? bar.bottom + 4 : 0;         // the timeline, stuck at the top
     const r = panel.getBoundingClientRect();
     const room = Math.min(window.innerHeight, strip.top) - 4;
-    if (r.bottom > room) window.scrollBy({ top: Math.min(r.bottom - room, r.top), behavior: 'instant' });
+    if (r.bottom > room) window.scrollBy({ top: Math.min(r.bottom - room, r.top - top), behavior: 'instant' });
+    else if (r.top < top) window.scrollBy({ top: r.top - top, behavior: 'instant' });
   });
 }
 figures.onInspect = (x, axis, pinned, panel) => {

@@ -104,6 +104,10 @@ function limitHook(view) {
     // The label stays inside the plot, on the side of the line with room for it (never over an axis).
     const dpr = uPlot.pxRatio;
     ctx.font = `${11 * dpr}px sans-serif`;
+    // uPlot leaves its axis labels' alignment set (often 'right' or 'center'): the label and its
+    // white box must start at tx, or the text slides over its own line.
+    ctx.textAlign = 'left';
+    ctx.textBaseline = 'alphabetic';
     const text = 'failure limit';
     const w = ctx.measureText(text).width;
     const right = u.bbox.left + u.bbox.width;
@@ -114,6 +118,9 @@ function limitHook(view) {
     ctx.fillStyle = FAIL;
     ctx.fillText(text, tx, u.bbox.top + 13 * dpr);
     ctx.restore();
+    // Where the line and the label are (canvas px), for the tests.
+    const panel = u.root.closest('[data-figure]');
+    if (panel) { panel.dataset.limitX = String(x); panel.dataset.limitLabel = `${tx},${tx + w},${u.bbox.top}`; }
   };
 }
 
