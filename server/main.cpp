@@ -63,6 +63,8 @@ void print_help(const ServerConfig& d) {
       "                         (default %d; each holds a thread of its own)\n"
       "  --read-timeout SECONDS a request head must arrive within this, an idle connection\n"
       "                         is closed after it (default %.0f)\n"
+      "  --body-timeout SECONDS a request's body must arrive within this after its head\n"
+      "                         (default %.0f)\n"
       "  --write-timeout SECONDS a client that takes nothing for this long is dropped, an\n"
       "                         event stream that stopped reading included (default %.0f)\n"
       "  --keep-alive SECONDS   comment sent on idle event streams (default %.0f)\n"
@@ -85,6 +87,9 @@ void print_help(const ServerConfig& d) {
       "                         start a minute; beyond, 429 (default 0: no limit)\n"
       "  --cors-origin ORIGIN   allow cross-origin requests from ORIGIN (repeatable);\n"
       "                         none by default\n"
+      "  --allowed-host NAME    without a token, also answer requests whose Host is NAME\n"
+      "                         (repeatable; loopback names, IP addresses and --host\n"
+      "                         always are): the guard against DNS rebinding\n"
       "  --tls-cert PEM         serve HTTPS only, with this certificate (and --tls-key)\n"
       "  --tls-key PEM          the certificate's private key\n"
       "\n"
@@ -94,6 +99,7 @@ void print_help(const ServerConfig& d) {
       d.host.c_str(), d.port, cdnc::server::default_web_root().c_str(), cdnc::server::hardware_cores(),
       d.max_queued_runs, d.max_finished_runs, d.max_data_mb, d.data_dir.c_str(), d.http_threads,
       d.max_body_bytes, d.max_streams, std::chrono::duration<double>(d.read_timeout).count(),
+      std::chrono::duration<double>(d.body_timeout).count(),
       std::chrono::duration<double>(d.write_timeout).count(),
       std::chrono::duration<double>(d.keep_alive_interval).count(),
       static_cast<int>(d.event_interval.count()),
@@ -171,6 +177,9 @@ ServerConfig parse_flags(int argc, char** argv) {
     } else if (flag == "--read-timeout") {
       config.read_timeout = std::chrono::milliseconds(
           static_cast<long long>(parse_seconds(flag, value()) * 1000.0));
+    } else if (flag == "--body-timeout") {
+      config.body_timeout = std::chrono::milliseconds(
+          static_cast<long long>(parse_seconds(flag, value()) * 1000.0));
     } else if (flag == "--write-timeout") {
       config.write_timeout = std::chrono::milliseconds(
           static_cast<long long>(parse_seconds(flag, value()) * 1000.0));
@@ -203,6 +212,8 @@ ServerConfig parse_flags(int argc, char** argv) {
       config.access.max_runs_per_minute = parse_int(flag, value(), 0, 1000000);
     } else if (flag == "--cors-origin") {
       config.access.cors_origins.push_back(value());
+    } else if (flag == "--allowed-host") {
+      config.access.allowed_hosts.push_back(value());
     } else if (flag == "--tls-cert") {
       config.tls_cert = value();
     } else if (flag == "--tls-key") {

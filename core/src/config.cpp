@@ -106,6 +106,30 @@ int sample_count(const Config& config) {
   return static_cast<int>(std::lround(config.trajectory.duration / config.sample_time));
 }
 
+namespace {
+
+//! Floating-point operations counted as one RK4 substep of the plant (four evaluations of its
+//! dynamics, each a few dozen operations and a sine and a cosine) when the MPC's dense linear
+//! algebra is added to the work model.
+constexpr double kFlopsPerSubstep = 200.0;
+
+//! The MPC's work at one sample, in RK4 substeps: each of (max_iterations + 1) iterations
+//! predicts the horizon once, and forms the dense Gauss-Newton system JᵀJ (rows × n², with
+//! n = 2H inputs and rows = 5H + 2 residuals) and factors it (n³ / 3): O(H³) an iteration.
+double mpc_work_per_sample(const Config& config) {
+  const double h = config.tuning.horizon;
+  const double n = 2.0 * h, rows = 5.0 * h + 2.0;
+  const double cubic = (rows * n * n + n * n * n / 3.0) / kFlopsPerSubstep;
+  return (config.controller.mpc.max_iterations + 1.0) * (h * config.substeps + cubic);
+}
+
+}  // namespace
+
+double mpc_work(const Config& config) {
+  if (config.controller.kind != ControllerKind::mpc) return 0;
+  return config.trajectory.duration / config.sample_time * mpc_work_per_sample(config);
+}
+
 double tuning_work(const Config& config) {
   const double samples = config.trajectory.duration / config.sample_time;
   const double evaluations = static_cast<double>(config.pso.particles) * (config.pso.iterations + 1.0);
@@ -115,10 +139,9 @@ double tuning_work(const Config& config) {
     return (samples * evaluations + warmup) * config.tuning.horizon * config.substeps;
   }
   if (config.controller.kind == ControllerKind::mpc) {
-    // An MPC episode solves at every sample: each solver iteration predicts the horizon once
-    // (the worst case: max_iterations of them, and the solution's own pass).
-    const double per_sample = (config.controller.mpc.max_iterations + 1.0) * config.tuning.horizon;
-    return (evaluations + 1.0) * samples * per_sample * config.substeps;
+    // An MPC episode solves at every sample (mpc_work: the horizon's predictions and the
+    // O(H³) step of each solver iteration, the worst case of max_iterations + 1).
+    return (evaluations + 1.0) * mpc_work(config);
   }
   return (evaluations + 1.0) * samples * config.substeps;
 }
@@ -178,6 +201,14 @@ std::vector<FieldError> validation_errors(const Config& c) {
   check.between("disturbance.frequency", c.disturbance.frequency, -kMaxExtent, kMaxExtent);
   check.positive_at_most("controller.torque_limit", c.controller.torque_limit, kMaxQuantity);
   check_mpc(check, c.controller.mpc);
+  if (c.controller.kind == ControllerKind::mpc && duration_ok && sample_time_ok && c.tuning.horizon >= 1 &&
+      c.tuning.horizon <= kMaxHorizon && c.controller.mpc.max_iterations >= 1 && mpc_work(c) > kMaxMpcWork) {
+    check.fail("tuning.horizon",
+               "the MPC would do the work of " + format(mpc_work(c)) + " RK4 substeps (samples × "
+               "(controller.mpc.max_iterations + 1) × (horizon × substeps + its O(horizon³) solve)); the cap "
+               "is " + format(kMaxMpcWork) + ": lower tuning.horizon, controller.mpc.max_iterations or "
+               "trajectory.duration");
+  }
 
   const PsoParams& s = c.pso;
   check.int_between("pso.particles", s.particles, 1, kMaxParticles);

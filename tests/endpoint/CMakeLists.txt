@@ -15,6 +15,7 @@ add_executable(endpoint_tests
   test_errors.cpp
   test_events.cpp
   test_hardening.cpp
+  test_doors.cpp
   test_capacity.cpp
   test_lifecycle.cpp
   test_controllers.cpp

@@ -9,6 +9,7 @@ import { SettingsForm } from './form.js';
 import { Inspector } from './inspect.js';
 import { PathEditor } from './paths.js';
 import { Run } from './run.js';
+import { showSession } from './signin.js';
 import { Scorecard } from './scorecard.js';
 import { StudyView } from './study.js';
 import { mountControls } from './page/controls.js';
@@ -123,6 +124,7 @@ el.clearCompare.addEventListener('click', () => { if (current()) show(current())
 const handle = exposeDebugHandle({ figures, pathEditor, scorecard, study });
 
 handle.ready = (async () => {
+  showSession();   // the role and sign-out (a server with a token); read role: writes disabled
   api.health().then((h) => {
     el.health.textContent = `server ${h.version ?? ''} · ${h.status}`;
     el.health.className = 'health ok';

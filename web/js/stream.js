@@ -9,6 +9,7 @@
 // not reconnect to a finished run.
 
 import { eventsUrl } from './api.js';
+import { showSignIn, signInShown } from './signin.js';
 
 // plan (kind mpc) and prediction (online tuning): each sample's predicted horizon (issue 20).
 const TYPES = ['sample', 'iteration', 'swarm', 'plan', 'prediction', 'status', 'done'];
@@ -35,10 +36,22 @@ export class RunStream {
       if (this.closed || es !== this.source) return;
       if (es.readyState === EventSource.CLOSED) {
         clearTimeout(this.retryTimer);
-        this.retryTimer = setTimeout(() => this.open(), 1500);
+        // EventSource hides the status: a 401 (a session the server no longer holds) shows the
+        // sign-in form instead of a retry every 1.5 s.
+        this.retryTimer = setTimeout(() => this.retryUnlessSignedOut(), 1500);
       }
       this.onChange(this.run, 'reconnecting');
     };
+  }
+
+  async retryUnlessSignedOut() {
+    if (this.closed || signInShown()) return;
+    const res = await fetch('/api/session', { headers: { Accept: 'application/json' } }).catch(() => null);
+    if (res?.status === 401) {
+      showSignIn((await res.json().catch(() => null))?.error);
+      return;
+    }
+    this.open();
   }
 
   handle(type, e) {

@@ -212,12 +212,18 @@ class ConfigError : public std::invalid_argument {
 inline constexpr int kMaxSamples = 100000;
 inline constexpr double kMaxSimulationSubsteps = 2e7;  ///< samples × substeps of one run
 inline constexpr double kMaxTuningSubsteps = 2e9;      ///< RK4 substeps of one tuning job
+//! The MPC's work in one simulation (mpc_work), in RK4 substeps, its worst case (every solve
+//! runs max_iterations): the cap of a tuning job.
+inline constexpr double kMaxMpcWork = 2e9;
 
 //! Number of samples N = round(duration / sample_time).
 int sample_count(const Config& config);
 
 //! RK4 substeps a tuning job of this configuration integrates (its cost, for the work cap).
 double tuning_work(const Config& config);
+//! The work of kind mpc's solver over one simulation, in RK4 substeps: the horizon's
+//! predictions and the dense O(H³) Gauss-Newton step of every iteration; 0 for other kinds.
+double mpc_work(const Config& config);
 
 //! Throws ConfigError(field) unless `count` is the kind's parameter count; the message reads
 //! "weights must have 5 values for controller.kind kanayama, got 17".

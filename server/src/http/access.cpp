@@ -2,6 +2,7 @@
 #include "http/access.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cstdint>
 #include <cstdlib>
 #include <fstream>
@@ -79,7 +80,8 @@ bool needs_credentials(const std::string& method, const std::string& path) {
 
 //! The routes that queue work, which --max-runs-per-minute counts.
 bool queues_work(const std::string& method, const std::string& path) {
-  return method == "POST" && (path == "/api/runs" || path == "/api/compare" || path == "/api/studies");
+  return method == "POST" && (path == "/api/runs" || path == "/api/compare" || path == "/api/studies" ||
+                              path == "/api/simulate");
 }
 
 std::string read_token_file(const std::string& path, const char* flag) {
@@ -116,8 +118,55 @@ const char* role_name(Role role) {
   return "none";
 }
 
+namespace {
+
+//! Four decimal octets 0…255 separated by dots, and nothing else.
+bool is_ipv4_literal(const std::string& text, int* first_octet = nullptr) {
+  int octets = 0;
+  std::size_t at = 0;
+  while (at <= text.size()) {
+    const std::size_t end = std::min(text.find('.', at), text.size());
+    const std::string part = text.substr(at, end - at);
+    if (part.empty() || part.size() > 3 || part.find_first_not_of("0123456789") != std::string::npos) return false;
+    const int value = std::stoi(part);
+    if (value > 255) return false;
+    if (octets == 0 && first_octet) *first_octet = value;
+    ++octets;
+    at = end + 1;
+    if (end == text.size()) break;
+  }
+  return octets == 4;
+}
+
+bool is_ip_literal(const std::string& name) {
+  if (is_ipv4_literal(name)) return true;
+  // "[v6]" as a Host header writes it; the inside only needs to be hex digits, colons and dots.
+  return name.size() > 2 && name.front() == '[' && name.back() == ']' &&
+         name.find_first_not_of("0123456789abcdefABCDEF:.", 1) == name.size() - 1;
+}
+
+std::string lower(std::string text) {
+  std::transform(text.begin(), text.end(), text.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return text;
+}
+
+}  // namespace
+
 bool is_loopback_host(const std::string& host) {
-  return host == "localhost" || host == "::1" || host == "[::1]" || host.rfind("127.", 0) == 0;
+  int first = -1;
+  return host == "localhost" || host == "::1" || host == "[::1]" || (is_ipv4_literal(host, &first) && first == 127);
+}
+
+std::string host_name(const std::string& host) {
+  std::string name = host;
+  if (!name.empty() && name.front() == '[') {
+    name = name.substr(0, name.find(']') == std::string::npos ? name.size() : name.find(']') + 1);
+  } else if (const auto colon = name.find(':'); colon != std::string::npos) {
+    name = name.substr(0, colon);
+  }
+  if (!name.empty() && name.back() == '.') name.pop_back();  // "localhost." is localhost
+  return lower(name);
 }
 
 std::string random_token() {
@@ -181,10 +230,22 @@ std::optional<Role> AccessControl::session_role(const std::string& cookie, Clock
 }
 
 bool AccessControl::same_origin(const AccessRequest& request) const {
-  const std::string own = std::string(tls_ ? "https://" : "http://") + request.host;
-  if (!request.origin.empty()) return request.origin == own;
-  if (!request.referer.empty()) return origin_of(request.referer) == own;
+  const std::string own = std::string(tls_ ? "https://" : "http://") + lower(request.host);
+  if (!request.origin.empty()) return lower(request.origin) == own;
+  if (!request.referer.empty()) return lower(origin_of(request.referer)) == own;
   return false;
+}
+
+bool AccessControl::listed_origin(const std::string& origin) const {
+  return std::find(access_.cors_origins.begin(), access_.cors_origins.end(), origin) != access_.cors_origins.end();
+}
+
+bool AccessControl::host_allowed(const std::string& host) const {
+  if (host.empty()) return true;  // HTTP/1.0 without Host: no browser sends that
+  const std::string name = host_name(host);
+  if (is_loopback_host(name) || is_ip_literal(name)) return true;  // an IP literal cannot be rebound
+  return std::any_of(access_.allowed_hosts.begin(), access_.allowed_hosts.end(),
+                     [&](const std::string& allowed) { return host_name(allowed) == name; });
 }
 
 long long AccessControl::throttled_for(const std::string& address, Clock::time_point now) {
@@ -195,9 +256,30 @@ long long AccessControl::throttled_for(const std::string& address, Clock::time_p
   return seconds_until_free(found->second, now);
 }
 
+namespace {
+
+//! The entry of `address` in a throttle map, made room for: past kMaxTrackedAddresses the
+//! entries with nothing in the window go, then (a flood of addresses) the one seen longest ago.
+std::deque<AccessControl::Clock::time_point>& tracked(std::map<std::string, std::deque<AccessControl::Clock::time_point>>& map,
+                                                      const std::string& address, AccessControl::Clock::time_point now) {
+  if (auto found = map.find(address); found != map.end()) return found->second;
+  if (map.size() >= kMaxTrackedAddresses) {
+    for (auto it = map.begin(); it != map.end();) it = prune(it->second, now) == 0 ? map.erase(it) : std::next(it);
+  }
+  if (map.size() >= kMaxTrackedAddresses) {
+    auto stalest = std::min_element(map.begin(), map.end(), [](const auto& a, const auto& b) {
+      return a.second.back() < b.second.back();
+    });
+    map.erase(stalest);
+  }
+  return map[address];
+}
+
+}  // namespace
+
 void AccessControl::record_failure(const std::string& address, Clock::time_point now) {
   std::lock_guard lock(mutex_);
-  auto& times = failures_[address];
+  auto& times = tracked(failures_, address, now);
   prune(times, now);
   times.push_back(now);
 }
@@ -205,7 +287,7 @@ void AccessControl::record_failure(const std::string& address, Clock::time_point
 long long AccessControl::run_rate_wait(Role role, const std::string& address, Clock::time_point now) {
   if (access_.max_runs_per_minute <= 0) return 0;
   std::lock_guard lock(mutex_);
-  auto& times = starts_[std::string(role_name(role)) + " " + address];
+  auto& times = tracked(starts_, std::string(role_name(role)) + " " + address, now);
   if (prune(times, now) >= static_cast<std::size_t>(access_.max_runs_per_minute)) {
     return seconds_until_free(times, now);
   }
@@ -216,8 +298,63 @@ long long AccessControl::run_rate_wait(Role role, const std::string& address, Cl
 std::string AccessControl::new_session(Role role, Clock::time_point now) {
   std::string id = random_token() + random_token();  // 256 bits
   std::lock_guard lock(mutex_);
-  sessions_[id] = {role, now + access_.session_ttl};
+  // At most max_sessions_per_token a token: the oldest of this token's goes first.
+  std::size_t held = 0;
+  auto oldest = sessions_.end();
+  for (auto it = sessions_.begin(); it != sessions_.end();) {
+    if (it->second.expires <= now) {
+      it = sessions_.erase(it);
+      continue;
+    }
+    if (it->second.role == role) {
+      ++held;
+      if (oldest == sessions_.end() || it->second.created < oldest->second.created) oldest = it;
+    }
+    ++it;
+  }
+  if (held >= static_cast<std::size_t>(std::max(1, access_.max_sessions_per_token)) && oldest != sessions_.end()) {
+    sessions_.erase(oldest);
+  }
+  sessions_[id] = {role, now + access_.session_ttl, now};
   return id;
+}
+
+std::size_t AccessControl::session_count() const {
+  std::lock_guard lock(mutex_);
+  return sessions_.size();
+}
+
+AccessDecision AccessControl::sign_in(const std::string& token, const std::string& address, const std::string& next,
+                                      Clock::time_point now) {
+  const Role role = enabled() ? role_of_token(token) : Role::full;
+  if (role == Role::none) {
+    if (const long long wait = throttled_for(address, now)) {
+      return retry_later("too many failed sign-ins from this address; try again later", wait);
+    }
+    record_failure(address, now);
+    return refuse(401, "the token was not accepted");
+  }
+  AccessDecision signed_in = refuse(303, "");
+  signed_in.role = role;
+  std::string cookie = std::string(kCookieName) + "=" + new_session(role, now) +
+                       "; HttpOnly; SameSite=Strict; Path=/; Max-Age=" + std::to_string(access_.session_ttl.count());
+  if (tls_) cookie += "; Secure";
+  // Only a path of this site: "/", "/#runs=…"; never "//elsewhere" nor a scheme.
+  const bool local = !next.empty() && next[0] == '/' && (next.size() == 1 || (next[1] != '/' && next[1] != '\\')) &&
+                     next.find_first_of("\r\n") == std::string::npos;
+  signed_in.headers = {{"Set-Cookie", cookie}, {"Location", local ? next : "/"}, {"Cache-Control", "no-store"}};
+  return signed_in;
+}
+
+std::string AccessControl::sign_out(const std::string& cookie) {
+  const std::string id = cookie_value(cookie, kCookieName);
+  if (!id.empty()) {
+    std::lock_guard lock(mutex_);
+    sessions_.erase(id);
+  }
+  std::string clear = std::string(kCookieName) + "=; HttpOnly; SameSite=Strict; Path=/; Max-Age=0";
+  if (tls_) clear += "; Secure";
+  return clear;
 }
 
 std::vector<std::pair<std::string, std::string>> AccessControl::cors_headers(const std::string& origin) const {
@@ -241,7 +378,17 @@ AccessDecision AccessControl::decide(const AccessRequest& request, Clock::time_p
     return decision;
   }
   AccessDecision decision = [&]() -> AccessDecision {
+    // A browser's write from another site, in every mode (curl and scripts send no Origin).
+    if (changes_something(request.method) && !request.origin.empty() && !same_origin(request) &&
+        !listed_origin(request.origin)) {
+      return refuse(403, "a cross-site " + request.method + " is refused: its Origin is neither this server's "
+                         "nor a --cors-origin");
+    }
     if (!enabled()) {
+      if (!host_allowed(request.host)) {
+        return refuse(403, "this server does not answer to that Host name: without a token it answers to its "
+                           "loopback names, IP addresses and --allowed-host");
+      }
       if (queues_work(request.method, request.path)) {
         if (const long long wait = run_rate_wait(Role::full, request.remote_addr, now)) {
           return retry_later("more than " + std::to_string(access_.max_runs_per_minute) +
@@ -251,45 +398,32 @@ AccessDecision AccessControl::decide(const AccessRequest& request, Clock::time_p
       return {true, Role::full, 0, {}, {}};
     }
 
-    // Sign-in: GET /?token=T trades a valid token for a session cookie.
-    if (request.has_query_token) {
-      if (const long long wait = throttled_for(request.remote_addr, now)) {
-        return retry_later("too many failed sign-ins from this address; try again later", wait);
-      }
-      const Role role = role_of_token(request.query_token);
-      if (role == Role::none) {
-        record_failure(request.remote_addr, now);
-        return refuse(401, "the token was not accepted");
-      }
-      AccessDecision signed_in = refuse(303, "");
-      signed_in.role = role;
-      std::string cookie = std::string(kCookieName) + "=" + new_session(role, now) +
-                           "; HttpOnly; SameSite=Strict; Path=/; Max-Age=" +
-                           std::to_string(access_.session_ttl.count());
-      if (tls_) cookie += "; Secure";
-      signed_in.headers = {{"Set-Cookie", cookie}, {"Location", "/"}, {"Cache-Control", "no-store"}};
-      return signed_in;
-    }
+    // Sign-in: GET /?token=T trades a valid token for a session cookie (a link an operator
+    // shares; the dashboard's form POSTs to /sign-in instead).
+    if (request.has_query_token) return sign_in(request.query_token, request.remote_addr, "/", now);
     if (!needs_credentials(request.method, request.path)) return {true, Role::none, 0, {}, {}};
 
-    const bool bearer = request.authorization.rfind("Bearer ", 0) == 0;
+    const std::string scheme = lower(request.authorization.substr(0, std::min<std::size_t>(7, request.authorization.size())));
+    const bool bearer = scheme == "bearer ";
     const std::optional<Role> session = bearer ? std::nullopt : session_role(request.cookie, now);
-    if (!bearer && !session) {
-      AccessDecision missing = refuse(401, "this route needs a token: send Authorization: Bearer TOKEN, "
-                                           "or sign in at /?token=TOKEN");
+    if (!bearer && (!session || *session == Role::none)) {
+      // No credential, or a session this server does not hold (expired, or from before a
+      // restart): not a guess, so not counted.
+      AccessDecision missing = refuse(401, session ? "the session has expired or is unknown: sign in again"
+                                                   : "this route needs a token: send Authorization: Bearer TOKEN, "
+                                                     "or sign in at /?token=TOKEN");
       missing.headers.emplace_back("WWW-Authenticate", "Bearer realm=\"cdnc\"");
       return missing;
     }
-    if (const long long wait = throttled_for(request.remote_addr, now)) {
-      return retry_later("too many failed authentications from this address; try again later", wait);
-    }
     const Role role = bearer ? role_of_token(trim(request.authorization.substr(7))) : *session;
     if (role == Role::none) {
+      // A wrong token: counted; a right one is never throttled.
+      if (const long long wait = throttled_for(request.remote_addr, now)) {
+        return retry_later("too many failed authentications from this address; try again later", wait);
+      }
       record_failure(request.remote_addr, now);
-      AccessDecision wrong = refuse(401, bearer ? "the token was not accepted"
-                                                : "the session has expired or is unknown: sign in again");
-      wrong.headers.emplace_back("WWW-Authenticate", bearer ? "Bearer realm=\"cdnc\", error=\"invalid_token\""
-                                                            : "Bearer realm=\"cdnc\"");
+      AccessDecision wrong = refuse(401, "the token was not accepted");
+      wrong.headers.emplace_back("WWW-Authenticate", "Bearer realm=\"cdnc\", error=\"invalid_token\"");
       return wrong;
     }
     if (changes_something(request.method)) {
@@ -299,7 +433,8 @@ AccessDecision AccessControl::decide(const AccessRequest& request, Clock::time_p
         forbidden.role = role;
         return forbidden;
       }
-      if (role == Role::read) {
+      const bool sign_out = request.method == "DELETE" && request.path == "/api/session";
+      if (role == Role::read && !sign_out) {
         AccessDecision forbidden = refuse(403, "the read token may read but not change: " + request.method +
                                                " needs the full token");
         forbidden.role = role;

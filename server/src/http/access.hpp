@@ -1,18 +1,25 @@
 #pragma once
 // Who may do what (private to cdnc_server). Every request passes decide() before any route:
 //
-//  - Credentials: `Authorization: Bearer TOKEN`, or the session cookie that `GET /?token=TOKEN`
-//    sets. The full token grants everything; the read token may read but not change (a POST or
-//    DELETE with it is a 403). Tokens are compared in constant time.
+//  - Credentials: `Authorization: Bearer TOKEN` (the scheme in any case), or the session cookie
+//    that `POST /sign-in` (form field `token`) or `GET /?token=TOKEN` sets. The full token grants
+//    everything; the read token may read but not change (a POST or DELETE with it is a 403).
+//    Tokens are compared in constant time. `GET /api/session` says the role, `DELETE
+//    /api/session` signs out.
 //  - What needs them: every /api/* route but GET /api/health, and /metrics. Static files stay
 //    public: they hold no data. With no token configured (a loopback bind) nothing is asked.
 //  - Sessions: a random id (never the token) that carries the token's role, held in memory,
-//    expiring after the configured time and gone on restart. A cookie-authorised POST or DELETE
-//    whose Origin (or, without one, Referer) is not the server's own origin is a 403: the CSRF
-//    guard. Bearer requests carry no ambient credential and are exempt.
-//  - Throttles: failed authentications per client address (a sliding minute; past the limit,
-//    every credentialed request from that address is a 429, so a guesser learns nothing), and
-//    optionally the runs a (role, address) may queue per minute.
+//    expiring after the configured time and gone on restart, at most max_sessions_per_token a
+//    token (a new sign-in drops that token's oldest). An unknown or expired cookie is a plain
+//    401, not a failure: a tab left open across a restart must not lock its owner out.
+//  - Writes: a POST or DELETE whose Origin is neither the server's own nor a --cors-origin is a
+//    403 in every mode; a cookie-authorised one needs an Origin (or Referer) that is the
+//    server's own (the CSRF guard). Requests without Origin (curl, scripts) are not browsers.
+//  - Host: with no token configured, a Host header that is not an IP literal, a loopback name,
+//    the bound address or an --allowed-host is a 403 (DNS rebinding).
+//  - Throttles: wrong tokens per client address (a sliding minute; past the limit, a wrong
+//    token from that address is a 429; a right one always passes), and optionally the runs a
+//    (role, address) may queue per minute. Both maps hold at most kMaxTrackedAddresses.
 //  - CORS: only for the origins named; a preflight from one of them is answered here.
 //
 // The class holds no HTTP types beyond plain strings, so its rules read as a table of cases.
@@ -49,6 +56,9 @@ struct AccessRequest {
   bool preflight = false;     ///< OPTIONS with Access-Control-Request-Method
 };
 
+//! Addresses each throttle map remembers at most; beyond, the stalest is forgotten.
+inline constexpr std::size_t kMaxTrackedAddresses = 10000;
+
 //! What to do with a request: let it through (with the role it has) or answer it here.
 struct AccessDecision {
   bool allowed = false;
@@ -70,6 +80,15 @@ class AccessControl {
 
   AccessDecision decide(const AccessRequest& request, Clock::time_point now = Clock::now());
 
+  //! Trades a token for a session: 303 to `next` (a same-site path) with the cookie, 401 for a
+  //! wrong token (counted), 429 while the address is throttled and the token is wrong.
+  AccessDecision sign_in(const std::string& token, const std::string& address, const std::string& next,
+                         Clock::time_point now = Clock::now());
+  //! Ends the session the Cookie header names (if any); the Set-Cookie header that clears it.
+  std::string sign_out(const std::string& cookie);
+  //! Sessions held (all tokens).
+  std::size_t session_count() const;
+
   //! CORS headers for a response to a request with this Origin (none unless it is listed).
   std::vector<std::pair<std::string, std::string>> cors_headers(const std::string& origin) const;
 
@@ -79,11 +98,14 @@ class AccessControl {
   struct Session {
     Role role;
     Clock::time_point expires;
+    Clock::time_point created;
   };
 
   Role role_of_token(const std::string& token) const;
   std::optional<Role> session_role(const std::string& cookie, Clock::time_point now);
   bool same_origin(const AccessRequest& request) const;
+  bool listed_origin(const std::string& origin) const;
+  bool host_allowed(const std::string& host) const;
   //! Seconds until the address may try again, or 0.
   long long throttled_for(const std::string& address, Clock::time_point now);
   void record_failure(const std::string& address, Clock::time_point now);
@@ -99,8 +121,12 @@ class AccessControl {
   std::map<std::string, std::deque<Clock::time_point>> starts_;
 };
 
-//! True for 127.0.0.0/8, ::1 and localhost.
+//! True for an IPv4 address in 127.0.0.0/8 (dotted quad, exactly), ::1 and localhost.
 bool is_loopback_host(const std::string& host);
+
+//! The name part of a Host header ("example.org:8080" → "example.org", "[::1]:80" → "[::1]"),
+//! lower case.
+std::string host_name(const std::string& host);
 
 //! A random token of 32 hex digits (128 bits) from the system's random device.
 std::string random_token();

@@ -23,6 +23,9 @@ namespace {
 
 using SteadyClock = std::chrono::steady_clock;
 
+//! Set by close_after_response() while a worker serves a request on this thread.
+thread_local bool close_requested = false;
+
 //! poll() for `events` up to `timeout` (0 = just look); true when ready.
 bool wait_for(int socket, short events, milliseconds timeout) {
   pollfd pfd{socket, events, 0};
@@ -44,6 +47,8 @@ class ConnectionStream : public httplib::Stream {
   ConnectionStream(int socket, const ConnectionLimits& limits)
       : socket_(socket), limits_(limits),
         body_deadline_(SteadyClock::now() + limits.body_timeout) {}
+
+  const std::string& head() const { return head_; }
 
   //! Reads exactly the head's bytes (already buffered); false if the connection broke.
   bool load_head(std::size_t head_bytes) {
@@ -175,6 +180,10 @@ class InlineTaskQueue : public httplib::TaskQueue {
 };
 
 }  // namespace
+
+void close_after_response() { close_requested = true; }
+bool close_after_response_requested() { return close_requested; }
+void reset_close_after_response() { close_requested = false; }
 
 void close_socket(int socket) {
   ::shutdown(socket, SHUT_RDWR);
@@ -337,21 +346,34 @@ bool ConnectionServer::process_and_close_socket(socket_t sock) {
 
 void ConnectionServer::serve(int socket, std::size_t head_bytes, int served) {
   bool keep = false;
+  bool linger = false;
+  close_requested = false;
   try {
     ConnectionStream stream(socket, limits_);
     if (stream.load_head(head_bytes)) {
-      const bool close_connection = served + 1 >= limits_.max_requests_per_connection || stopping();
-      bool connection_closed = false;
-      const bool ok = process_request(stream, close_connection, connection_closed, nullptr);
-      keep = ok && !connection_closed && !close_connection && !stopping();
+      if (const std::string problem = head_framing_problem(stream.head()); !problem.empty()) {
+        const std::string response = connection_error_response(400, problem, limits_.extra_headers);
+        stream.write(response.data(), response.size());
+        spdlog::info("- (connection) 400 {}", problem);
+        linger = true;
+      } else {
+        const bool close_connection = served + 1 >= limits_.max_requests_per_connection || stopping();
+        bool connection_closed = false;
+        const bool ok = process_request(stream, close_connection, connection_closed, nullptr);
+        linger = close_requested;
+        keep = ok && !connection_closed && !close_connection && !stopping() && !linger;
+      }
     }
   } catch (const std::exception& e) {
     spdlog::error("connection: {}", e.what());
   } catch (...) {
     spdlog::error("connection: unknown exception");
   }
+  close_requested = false;
   if (keep) {
     waiter_.add(socket, limits_.keep_alive_timeout, served + 1);  // closes it once stopped
+  } else if (linger) {
+    waiter_.linger(socket);  // the answer is out; what the client still sends is discarded
   } else {
     close_socket(socket);
   }

@@ -29,6 +29,7 @@
 #include <mutex>
 #include <set>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -60,7 +61,30 @@ struct ConnectionLimits {
   std::size_t max_threads = kDefaultMaxThreads; ///< worker threads at most
   std::size_t kept_threads = 4;          ///< idle workers kept instead of retired
   milliseconds retire_after{30000};      ///< an idle worker beyond kept_threads exits after this
+  //! Header lines ("Name: value\r\n" each) that the answers written here (400, 408, 414, 431)
+  //! carry besides their own: the security headers every other answer has.
+  std::string extra_headers;
 };
+
+//! Asks the connection front to close the connection once the response being written on this
+//! thread is out, and to discard (for at most kLinger) whatever the client still sends: a
+//! refused request's unread body must never be read as the next request. The response should
+//! say `Connection: close`. On the TLS transport (httplib's own loop) only the header is sent.
+void close_after_response();
+//! Whether close_after_response() was called for the request being served on this thread.
+bool close_after_response_requested();
+//! Forgets a request of an earlier request on this thread (httplib's own TLS loop reuses it).
+void reset_close_after_response();
+
+//! Why a request head as received is refused before httplib parses it, or empty when it is
+//! well formed: a bare CR or LF (not CRLF), a folded header line, a NUL or another control byte.
+//! httplib skips a header line that does not end in CRLF, where a proxy may honour it.
+std::string head_framing_problem(std::string_view head);
+
+//! A whole error answer written by the connection front itself: JSON {"error", "field": null},
+//! `Connection: close` and `extra_headers`. `message` must need no JSON escaping.
+std::string connection_error_response(int status, const std::string& message,
+                                      const std::string& extra_headers);
 
 //! Shuts a socket down both ways and closes it.
 void close_socket(int socket);
@@ -114,6 +138,10 @@ class HeadWaiter {
   bool add(int socket, milliseconds timeout, int served);
   //! Stops the thread and closes every socket held. Idempotent.
   void stop();
+  //! Holds `socket`, already answered, only to discard what the client still sends: its
+  //! writing side is shut down and it is closed when the peer closes or after kLinger. Any
+  //! thread.
+  void linger(int socket);
   //! Connections held.
   std::size_t size() const;
 

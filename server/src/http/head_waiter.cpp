@@ -26,6 +26,7 @@ using SteadyClock = std::chrono::steady_clock;
 
 const char* reason_phrase(int status) {
   switch (status) {
+    case 400: return "Bad Request";
     case 408: return "Request Timeout";
     case 414: return "URI Too Long";
     case 431: return "Request Header Fields Too Large";
@@ -34,6 +35,33 @@ const char* reason_phrase(int status) {
 }
 
 }  // namespace
+
+std::string connection_error_response(int status, const std::string& message,
+                                      const std::string& extra_headers) {
+  const std::string body = R"({"error":")" + message + R"(","field":null})";
+  return "HTTP/1.1 " + std::to_string(status) + " " + reason_phrase(status) +
+         "\r\nContent-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) +
+         "\r\nCache-Control: no-store\r\n" + extra_headers + "Connection: close\r\n\r\n" + body;
+}
+
+std::string head_framing_problem(std::string_view head) {
+  for (std::size_t i = 0; i < head.size(); ++i) {
+    const auto c = static_cast<unsigned char>(head[i]);
+    if (c == '\r') {
+      if (i + 1 >= head.size() || head[i + 1] != '\n') return "a CR not followed by LF in the request head";
+      ++i;
+      // A line that starts with a space or a tab continues the previous one (obs-fold).
+      if (i + 1 < head.size() && (head[i + 1] == ' ' || head[i + 1] == '\t')) {
+        return "a folded header line (obs-fold)";
+      }
+    } else if (c == '\n') {
+      return "a bare LF (not CRLF) in the request head";
+    } else if ((c < 0x20 && c != '\t') || c == 0x7f) {
+      return "a control character in the request head";
+    }
+  }
+  return {};
+}
 
 // ---- HeadWaiter ---------------------------------------------------------------------------
 
@@ -92,6 +120,24 @@ void HeadWaiter::stop() {
   if (thread_.joinable()) thread_.join();
   std::lock_guard lock(mutex_);
   while (!entries_.empty()) close_locked(entries_.begin()->first);
+}
+
+void HeadWaiter::linger(int socket) {
+  std::lock_guard lock(mutex_);
+  if (stopped_) {
+    close_socket(socket);
+    return;
+  }
+  ::shutdown(socket, SHUT_WR);
+  Entry& entry = entries_[socket];
+  entry = Entry{};
+  entry.lingering = true;
+  set_deadline_locked(socket, entry, SteadyClock::now() + kLinger);
+  epoll_event event{};
+  event.events = EPOLLIN | EPOLLRDHUP | EPOLLET;
+  event.data.fd = socket;
+  if (::epoll_ctl(epoll_, EPOLL_CTL_ADD, socket, &event) != 0) close_locked(socket);
+  // Bytes already waiting are reported by the add (edge-triggered: a first edge).
 }
 
 std::size_t HeadWaiter::size() const {
@@ -228,10 +274,7 @@ void HeadWaiter::on_deadline(int socket) {
 void HeadWaiter::reply_and_linger_locked(int socket, Entry& entry, int status,
                                          const std::string& message) {
   // The message is built here from numbers only: always valid JSON.
-  const std::string body = R"({"error":")" + message + R"(","field":null})";
-  const std::string response = "HTTP/1.1 " + std::to_string(status) + " " + reason_phrase(status) +
-                               "\r\nContent-Type: application/json\r\nContent-Length: " +
-                               std::to_string(body.size()) + "\r\nConnection: close\r\n\r\n" + body;
+  const std::string response = connection_error_response(status, message, limits_.extra_headers);
   // A short answer fits the empty send buffer of a connection that has had no response yet.
   [[maybe_unused]] const ssize_t sent =
       ::send(socket, response.data(), response.size(), MSG_NOSIGNAL | MSG_DONTWAIT);

@@ -18,6 +18,8 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cctype>
+#include <string_view>
 #include <filesystem>
 #include <optional>
 #include <stdexcept>
@@ -33,6 +35,7 @@ namespace {
 
 ConnectionLimits limits_from(const ServerConfig& config);
 bool is_api(const std::string& path);
+httplib::Headers security_headers(bool tls);
 
 using SteadyClock = std::chrono::steady_clock;
 
@@ -63,6 +66,90 @@ httplib::Headers security_headers(bool tls) {
   };
   if (tls) headers.emplace("Strict-Transport-Security", "max-age=31536000");
   return headers;
+}
+
+//! A path or field as the log writes it: control bytes and backslashes as \xNN, so that no
+//! request can start a line of its own (a forged `audit:` line) or hide one.
+std::string loggable(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  for (const char ch : text) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c < 0x20 || c == 0x7f || c == '\\') {
+      static constexpr char kHex[] = "0123456789abcdef";
+      out += "\\x";
+      out += kHex[c >> 4];
+      out += kHex[c & 0xf];
+    } else {
+      out += ch;
+    }
+  }
+  return out;
+}
+
+//! httplib reads a body for these methods only (a DELETE only with a Content-Length): any
+//! other request that carries one would leave it on the connection as the next request.
+bool library_reads_body(const httplib::Request& req) {
+  return req.method == "POST" || req.method == "PUT" || req.method == "PATCH" ||
+         (req.method == "DELETE" && req.has_header("Content-Length"));
+}
+
+//! The request announces a body (a non-zero Content-Length, or a Transfer-Encoding).
+bool carries_body(const httplib::Request& req) {
+  if (req.has_header("Transfer-Encoding")) return true;
+  const std::string length = req.get_header_value("Content-Length");
+  return !length.empty() && length.find_first_not_of('0') != std::string::npos;
+}
+
+bool equals_ignoring_case(const std::string& a, const std::string& b) {
+  return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](char x, char y) {
+           return std::tolower(static_cast<unsigned char>(x)) == std::tolower(static_cast<unsigned char>(y));
+         });
+}
+
+//! Why the request's framing is refused (a 400, and the connection closed), or empty: the
+//! ambiguities a proxy in front may resolve otherwise than httplib does (it takes the first of
+//! two lengths, a chunked body over a length, and reads `abc` as 0).
+std::string framing_problem(const httplib::Request& req) {
+  const auto lengths = req.get_header_value_count("Content-Length");
+  const auto encodings = req.get_header_value_count("Transfer-Encoding");
+  if (lengths > 1) return "more than one Content-Length header";
+  if (encodings > 1) return "more than one Transfer-Encoding header";
+  if (lengths == 1 && encodings == 1) return "both Content-Length and Transfer-Encoding";
+  if (lengths == 1) {
+    const std::string value = req.get_header_value("Content-Length");
+    if (value.empty() || value.size() > 18 || value.find_first_not_of("0123456789") != std::string::npos) {
+      return "Content-Length is not a number of bytes";
+    }
+  }
+  if (encodings == 1 && !equals_ignoring_case(req.get_header_value("Transfer-Encoding"), "chunked")) {
+    return "Transfer-Encoding other than chunked";
+  }
+  if (carries_body(req) && !library_reads_body(req)) return "a " + req.method + " request with a body";
+  if (req.path.find_first_of(std::string("\0\x01\x02\x03\x04\x05\x06\x07\x08\t\n\x0b\x0c\r\x0e\x0f"
+                                         "\x10\x11\x12\x13\x14\x15\x16\x17\x18\x19\x1a\x1b\x1c\x1d\x1e\x1f\x7f", 33)) !=
+      std::string::npos) {
+    return "a control character (such as %00 or %0A) in the path";
+  }
+  return {};
+}
+
+//! Plain error answer of the pre-routing checks: JSON under /api, text elsewhere.
+void answer_error(const httplib::Request& req, httplib::Response& res, int status, const std::string& message) {
+  if (is_api(req.path) || req.path == "/metrics") {
+    send_error(res, status, message);
+  } else {
+    res.status = status;
+    res.set_content(message + "\n", "text/plain");
+  }
+}
+
+//! The value of form field `name` in an application/x-www-form-urlencoded body, decoded.
+std::string form_field(const std::string& body, const std::string& name) {
+  httplib::Params params;
+  httplib::detail::parse_query_text(body, params);
+  const auto found = params.find(name);
+  return found == params.end() ? std::string() : found->second;
 }
 
 AccessRequest access_request(const httplib::Request& req) {
@@ -120,6 +207,10 @@ ConnectionLimits limits_from(const ServerConfig& config) {
   limits.read_timeout = config.read_timeout;
   limits.write_timeout = config.write_timeout;
   limits.keep_alive_timeout = config.keep_alive_timeout;
+  limits.body_timeout = config.body_timeout;
+  for (const auto& [name, value] : security_headers(!config.tls_cert.empty())) {
+    limits.extra_headers += name + ": " + value + "\r\n";
+  }
   // Streams are capped at max_streams by their route, so http_threads always remain for the
   // short requests.
   limits.max_threads = static_cast<std::size_t>(config.max_streams) +
@@ -163,6 +254,7 @@ HttpServer::HttpServer(const ServerConfig& config)
       http_(make_transport(config_)) {
   if (config_.web_root.empty()) config_.web_root = default_web_root();
   config_.access = resolve_access(config_, &token_generated_);
+  config_.access.allowed_hosts.push_back(config_.host);  // the bound address answers to itself
   if (config_.access.no_auth) {
     spdlog::warn("--no-auth: anyone who reaches {}:{} may start, read and delete runs", config_.host,
                  config_.port);
@@ -184,12 +276,13 @@ HttpServer::HttpServer(const ServerConfig& config)
       ms = std::chrono::duration<double, std::milli>(SteadyClock::now() - *request_start).count();
       request_start.reset();
     }
-    spdlog::info("{} {} {} {:.1f} ms", req.method, req.path, res.status, ms);
+    const std::string path = loggable(req.path);
+    spdlog::info("{} {} {} {:.1f} ms", loggable(req.method), path, res.status, ms);
     // The audit trail of every change: who (address and role), what and how it ended. It never
     // holds a credential: the path has no query, and no header is logged.
     if (req.method == "POST" || req.method == "DELETE") {
-      spdlog::info("audit: {} role={} {} {} -> {}", req.remote_addr, role_name(request_role), req.method,
-                   req.path, res.status);
+      spdlog::info("audit: {} role={} {} {} -> {}", loggable(req.remote_addr), role_name(request_role),
+                   loggable(req.method), path, res.status);
     }
     request_role = Role::none;
     // Metrics by route pattern; a path no route matches is "unmatched" (API) or "static".
@@ -232,33 +325,107 @@ HttpServer::HttpServer(const ServerConfig& config)
           what = e.what();
         } catch (...) {
         }
-        spdlog::error("{} {}: unexpected exception: {}", req.method, req.path, what);
+        spdlog::error("{} {}: unexpected exception: {}", loggable(req.method), loggable(req.path), loggable(what));
         send_error(res, 500, kInternalErrorMessage);
       });
 
   const auto api = install_api(http, ApiContext{*runs_, *store_, config_, open_streams_, *metrics_});
   *api_table = api;
-  http.set_pre_routing_handler([api, access = access_](const httplib::Request& req, httplib::Response& res) {
+  http.set_pre_routing_handler([api, access = access_, max_body = config_.max_body_bytes](
+                                   const httplib::Request& req, httplib::Response& res) {
     request_start = SteadyClock::now();
+    reset_close_after_response();
+    // Every answer given here, before any body is read, closes a connection that announced
+    // one: the unread body must never be parsed as the next request.
+    const auto refuse = [&](int status, const std::string& message) {
+      answer_error(req, res, status, message);
+      if (carries_body(req)) close_after_response();
+      return httplib::Server::HandlerResponse::Handled;
+    };
+    if (const std::string problem = framing_problem(req); !problem.empty()) {
+      close_after_response();
+      answer_error(req, res, 400, "bad request: " + problem);
+      return httplib::Server::HandlerResponse::Handled;
+    }
     const AccessDecision decision = access->decide(access_request(req));
     request_role = decision.role;
     if (!decision.allowed) {
       answer_refused(req, res, decision);
+      if (carries_body(req)) close_after_response();
       return httplib::Server::HandlerResponse::Handled;
     }
     for (const auto& [name, value] : decision.headers) res.set_header(name, value);
-    // For a POST, PUT or PATCH without Content-Length (curl -X PUT sends none) httplib waits
-    // for a body until its read timeout, then answers 400 before any route sees it. Under
-    // /api such a request is answered here at once: 405 for a wrong method, else 411.
-    const bool bodiless = !req.has_header("Content-Length") && !req.has_header("Transfer-Encoding");
-    const bool expects_body = req.method == "POST" || req.method == "PUT" || req.method == "PATCH";
-    if (bodiless && expects_body && is_api(req.path)) {
-      if (!api->answer_disallowed_method(req, res)) {
-        send_error(res, 411, "a " + req.method + " needs a Content-Length header (send {} for the defaults)");
+
+    // The session: its role for the page, and sign-out.
+    if (req.path == "/api/session") {
+      if (req.method == "GET" || req.method == "HEAD") {
+        send_json(res, 200, {{"role", role_name(decision.role)}, {"auth", access->enabled()}});
+        return httplib::Server::HandlerResponse::Handled;
       }
+      if (req.method == "DELETE") {
+        res.set_header("Set-Cookie", access->sign_out(req.get_header_value("Cookie")));
+        res.status = 204;
+        if (carries_body(req)) close_after_response();
+        return httplib::Server::HandlerResponse::Handled;
+      }
+    }
+
+    // A request with a body that no route takes is answered now, not after its body: else a
+    // client without a token could hold a worker for the whole body deadline.
+    const bool expects_body = req.method == "POST" || req.method == "PUT" || req.method == "PATCH";
+    const bool routed = api->takes(req.method, req.path) || (req.method == "POST" && req.path == "/sign-in");
+    if ((expects_body || carries_body(req)) && !routed) {
+      if (api->answer_disallowed_method(req, res)) {
+        if (carries_body(req)) close_after_response();
+        return httplib::Server::HandlerResponse::Handled;
+      }
+      if (!is_api(req.path)) res.set_header("Allow", "GET, HEAD");
+      return refuse(is_api(req.path) ? 404 : 405,
+                    is_api(req.path) ? "no API endpoint " + req.path
+                                     : req.method + " is not allowed on " + req.path + " (static files: GET, HEAD)");
+    }
+    // For a POST without Content-Length (curl -X POST sends none) httplib waits for a body
+    // until its read timeout, then answers 400 before any route sees it: 411 at once.
+    const bool bodiless = !req.has_header("Content-Length") && !req.has_header("Transfer-Encoding");
+    if (bodiless && expects_body) {
+      send_error(res, 411, "a " + req.method + " needs a Content-Length header (send {} for the defaults)");
       return httplib::Server::HandlerResponse::Handled;
     }
+    // A body over the limit is refused on its Content-Length, not after it has been read.
+    if (const std::string length = req.get_header_value("Content-Length");
+        !length.empty() && std::stoull(length) > max_body) {
+      return refuse(413, "request body too large (the limit is " + std::to_string(max_body) + " bytes)");
+    }
     return httplib::Server::HandlerResponse::Unhandled;
+  });
+  http.set_post_routing_handler([](const httplib::Request& req, httplib::Response& res) {
+    // An error answer to a request whose body a route may have left unread (a 415, a 400 of
+    // a chunked body cut short): close rather than guess where the next request starts.
+    if (res.status >= 400 && carries_body(req)) close_after_response();
+    if (close_after_response_requested()) {
+      res.headers.erase("Keep-Alive");
+      res.headers.erase("Connection");
+      res.set_header("Connection", "close");
+    }
+    // API answers are live data (and may name a session's role): never cached.
+    if ((is_api(req.path) || req.path == "/metrics") && !res.has_header("Cache-Control")) {
+      res.set_header("Cache-Control", "no-store");
+    }
+  });
+
+  // Sign-in by POST (the dashboard's form): the token goes in the body, never in a URL that a
+  // proxy's access log keeps. `next` is where to go back to (a shared #runs=… link).
+  http.Post("/sign-in", [access = access_](const httplib::Request& req, httplib::Response& res) {
+    const AccessDecision decision =
+        access->sign_in(form_field(req.body, "token"), req.remote_addr, form_field(req.body, "next"));
+    request_role = decision.role;
+    for (const auto& [name, value] : decision.headers) res.set_header(name, value);
+    res.status = decision.status;
+    if (decision.status != 303) {
+      res.set_content("<!doctype html><meta charset=\"utf-8\"><title>cdnc: sign in</title>"
+                      "<p>" + decision.message + ". <a href=\"/\">Sign in again</a>.</p>\n",
+                      "text/html");
+    }
   });
 
   install_static_files(http, config_.web_root);

@@ -98,9 +98,9 @@ json parse_body(const httplib::Request& req) {
 
 namespace {
 
-//! Whether a POST body of this Content-Type is read as JSON text: none, JSON (application/json
-//! or a +json type), or form-encoded, which is how `curl -d` and urllib send JSON text unless
-//! told otherwise (the text is not form fields, and is never decoded as such).
+//! Whether a POST body of this Content-Type is read as JSON text: none, or JSON (application/json
+//! or a +json type). Form-encoded, text/plain and multipart bodies are what a page on another
+//! site can send without a preflight (a no-cors fetch, a form): never read as JSON (a 415).
 bool accepted_content_type(const std::string& header) {
   std::string type = header.substr(0, header.find(';'));
   type.erase(0, type.find_first_not_of(" \t"));
@@ -108,7 +108,7 @@ bool accepted_content_type(const std::string& header) {
   std::transform(type.begin(), type.end(), type.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   const std::string suffix = "+json";
-  return type.empty() || type == "application/json" || type == "application/x-www-form-urlencoded" ||
+  return type.empty() || type == "application/json" ||
          (type.rfind("application/", 0) == 0 && type.size() > suffix.size() &&
           type.compare(type.size() - suffix.size(), suffix.size(), suffix) == 0);
 }
@@ -139,7 +139,8 @@ httplib::Server::HandlerWithContentReader with_body(ApiRoutes::Handler handler) 
     if (!accepted) {
       send_error(res, 415,
                  "Content-Type " + type +
-                     " is not accepted: send the JSON document as application/json",
+                     " is not accepted: send the JSON document as application/json (curl: -H "
+                     "'Content-Type: application/json')",
                  "Content-Type");
       return;
     }
@@ -196,6 +197,14 @@ bool ApiRoutes::answer_disallowed_method(const httplib::Request& req, httplib::R
       send_error(res, 405, req.method + " is not allowed on " + req.path + " (allowed: " + path.allow + ")");
     }
     return true;
+  }
+  return false;
+}
+
+bool ApiRoutes::takes(const std::string& method, const std::string& path) const {
+  for (const Path& p : paths_) {
+    if (!std::regex_match(path, p.pattern)) continue;
+    if (std::find(p.methods.begin(), p.methods.end(), method) != p.methods.end()) return true;
   }
   return false;
 }

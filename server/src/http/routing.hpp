@@ -42,6 +42,10 @@ class ApiRoutes {
   //! leaving `res` alone, when the path is unknown or the method is allowed.
   bool answer_disallowed_method(const httplib::Request& req, httplib::Response& res) const;
 
+  //! Whether a route takes `method` on `path` (the catch-all 404/405 of install_unmatched
+  //! aside).
+  bool takes(const std::string& method, const std::string& path) const;
+
   //! The route pattern a path matches, as OpenAPI writes it ("/api/runs/{id}"); empty if none.
   std::string route_of(const std::string& path) const;
 

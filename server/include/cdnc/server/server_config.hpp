@@ -20,6 +20,11 @@ struct AccessConfig {
   int failures_per_minute = 10; ///< failed authentications per client address; beyond, 429
   int max_runs_per_minute = 0;  ///< POSTs that queue work per role and address; 0 = no limit
   std::vector<std::string> cors_origins;  ///< origins allowed cross-origin requests
+  //! Host names (without port) a request may name in its Host header when no token is
+  //! configured, beside the loopback names, IP literals and the bound address: the guard
+  //! against DNS rebinding (--allowed-host). With a token the token is the guard.
+  std::vector<std::string> allowed_hosts;
+  int max_sessions_per_token = 64;  ///< sign-ins kept per token; a new one drops the oldest
 };
 
 //! Hardware threads, at least 1.
@@ -42,6 +47,7 @@ struct ServerConfig {
   std::chrono::milliseconds write_timeout{5000}; ///< a client that reads nothing for this is dropped
   std::chrono::milliseconds keep_alive_timeout{5000}; ///< idle time between requests on a connection
   std::size_t max_body_bytes = 1 << 20; ///< larger request bodies get 413
+  std::chrono::milliseconds body_timeout{10000}; ///< a request's body must arrive within this
   std::chrono::milliseconds keep_alive_interval{15000}; ///< SSE comment on idle streams
   std::chrono::milliseconds stream_poll{100}; ///< how often a stream checks for shutdown
   //! An event stream writes at most once per interval: the events of a busy run go out in
