@@ -218,7 +218,7 @@ def throttles(binary, web_root):
         status, headers, _ = call(server, "GET", "/api/runs", token="guess-11")
         check(status == 429 and int(headers.get("Retry-After", "0")) >= 1, f"the 11th wrong token: {status}")
         status, _, _ = call(server, "GET", "/api/runs", token=FULL)
-        check(status == 429, f"a valid token from the throttled address: {status}, want 429")
+        check(status == 200, f"a valid token from the throttled address: {status}, want 200 (only wrong tokens are throttled)")
         status, _, _ = call(server, "GET", "/api/runs", token=FULL, source="127.0.0.2")
         check(status == 200, f"a valid token from another address: {status}, want 200")
         run = {"trajectory": {"duration": 2}, "tuning": {"mode": "offline"}, "pso": {"particles": 2, "iterations": 1}}

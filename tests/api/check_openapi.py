@@ -247,7 +247,7 @@ def main(binary, web_root):
         check("POST", "/api/runs", "/api/runs", raw=b"{}", headers={"Content-Type": "text/plain"}, expect=415)
         check("POST", "/api/simulate", "/api/simulate", raw=json.dumps(
             {"trajectory": {"duration": 0.8}, "weights": [0.0] * 17}).encode(),
-            headers={"Content-Type": "application/x-www-form-urlencoded"}, expect=200)
+            headers={"Content-Type": "application/x-www-form-urlencoded"}, expect=415)
         status, headers, payload = server.request("PUT", "/api/runs", raw=b"{}")
         if status != 405 or "405" not in spec["paths"]["/api/runs"]["post"]["responses"]:
             fail(f"PUT /api/runs → {status}: 405 must be documented")

@@ -132,7 +132,7 @@ TEST_CASE("with 1000 live event streams open, short requests answer within 250 m
   const long rss_before = server.rss_kib();
 
   Sockets sockets;
-  const std::string request = "GET /api/runs/" + id + "/events HTTP/1.1\r\nHost: x\r\n\r\n";
+  const std::string request = "GET /api/runs/" + id + "/events HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n";
   for (int i = 0; i < streams; ++i) {
     const int fd = connect_raw(server.port());
     REQUIRE(fd >= 0);
@@ -197,7 +197,7 @@ TEST_CASE("with 1000 idle and half-sent connections held, health answers within 
     REQUIRE(fd >= 0);
     sockets.fds.push_back(fd);
     // Half of them send part of a request and wait; the others send nothing.
-    if (i % 2) REQUIRE(send_all(fd, "POST /api/runs HTTP/1.1\r\nHost: x\r\nContent-Len"));
+    if (i % 2) REQUIRE(send_all(fd, "POST /api/runs HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Len"));
   }
   std::this_thread::sleep_for(100ms);
   const long rss_held = server.rss_kib();
@@ -249,7 +249,7 @@ TEST_CASE("a subscriber that stops reading is dropped after the write timeout wi
   // The stalled subscriber: a 4 KiB receive window, and it never reads.
   const int stalled = connect_raw(server.port(), 4096);
   REQUIRE(stalled >= 0);
-  REQUIRE(send_all(stalled, "GET /api/runs/" + id + "/events HTTP/1.1\r\nHost: x\r\n\r\n"));
+  REQUIRE(send_all(stalled, "GET /api/runs/" + id + "/events HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n"));
   // A reading subscriber alongside it gets every event.
   const auto start = Clock::now();
   const SseStream reader = read_events(server.port(), id);

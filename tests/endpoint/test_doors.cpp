@@ -68,9 +68,8 @@ httplib::Headers bearer(const std::string& token) { return {{"Authorization", "B
 TEST_CASE("a refused request's body is never read as the next request: one answer, Connection: close, closed") {
   ServerProcess server({"--token", kToken, "--read-token", kReadToken});
   const int port = server.port();
-  const std::string own_origin = "Origin: http://127.0.0.1:" + std::to_string(port) + "\r\n";
   struct Case {
-    const char* what;
+    std::string what;
     std::string request;
     int status;
   };
@@ -84,7 +83,7 @@ TEST_CASE("a refused request's body is never read as the next request: one answe
       {"an unknown API path (404)", post_smuggling("/api/nothing-here", "Authorization: Bearer " + std::string(kToken) + "\r\n"), 404},
       {"a form-encoded body (415)",
        "POST /api/paths/preview HTTP/1.1\r\nHost: 127.0.0.1\r\nAuthorization: Bearer " + std::string(kToken) + "\r\n" +
-           own_origin + "Content-Type: application/x-www-form-urlencoded\r\nContent-Length: " +
+           "Content-Type: application/x-www-form-urlencoded\r\nContent-Length: " +
            std::to_string(kSmuggled.size()) + "\r\n\r\n" + kSmuggled, 415},
   };
   for (const Case& c : cases) {
@@ -106,7 +105,7 @@ TEST_CASE("ambiguous framing is a 400 and the connection is closed") {
   const std::string start = "POST /api/paths/preview HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n";
   const std::string body = "{}";
   struct Case {
-    const char* what;
+    std::string what;
     std::string request;
   };
   const std::vector<Case> cases = {
@@ -197,7 +196,7 @@ TEST_CASE("without a token, a Host outside the allow-list is a 403 (DNS rebindin
   ServerProcess open({"--allowed-host", "dash.lab.example"});
   const std::string port = std::to_string(open.port());
   auto client = open.client();
-  for (const std::string host : {"evil.example", "evil.example:" + port, "127.evil.example", "localhost.evil.example"}) {
+  for (const std::string& host : std::vector<std::string>{"evil.example", "evil.example:" + port, "127.evil.example", "localhost.evil.example"}) {
     CAPTURE(host);
     auto refused = client->Get("/api/runs", {{"Host", host}});
     REQUIRE(refused);
@@ -206,7 +205,7 @@ TEST_CASE("without a token, a Host outside the allow-list is a 403 (DNS rebindin
     REQUIRE(deleted);
     CHECK(deleted->status == 403);
   }
-  for (const std::string host : {"localhost:" + port, "127.0.0.1:" + port, "[::1]:" + port, "dash.lab.example:" + port,
+  for (const std::string& host : std::vector<std::string>{"localhost:" + port, "127.0.0.1:" + port, "[::1]:" + port, "dash.lab.example:" + port,
                                  "DASH.lab.example", "192.0.2.7:" + port}) {
     CAPTURE(host);
     auto allowed = client->Get("/api/runs", {{"Host", host}});

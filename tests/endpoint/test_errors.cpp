@@ -232,12 +232,12 @@ TEST_CASE("a request without Content-Length is answered at once: 405 for a wrong
   for (const char* method : {"PUT", "PATCH", "POST"}) {
     CAPTURE(method);
     const std::string response = raw_exchange(
-        server.port(), std::string(method) + " /api/health HTTP/1.1\r\nHost: test\r\nConnection: close\r\n\r\n");
+        server.port(), std::string(method) + " /api/health HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n");
     CHECK(response.rfind("HTTP/1.1 405", 0) == 0);
     CHECK(response.find("Allow: GET\r\n") != std::string::npos);
   }
   const std::string post = raw_exchange(
-      server.port(), "POST /api/runs HTTP/1.1\r\nHost: test\r\nConnection: close\r\n\r\n");
+      server.port(), "POST /api/runs HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n");
   CHECK(post.rfind("HTTP/1.1 411", 0) == 0);
   CHECK(post.find("needs a Content-Length header") != std::string::npos);
   CHECK(server.stop(SIGTERM, 2s));
@@ -278,16 +278,15 @@ TEST_CASE("the queue is capped: 503 beyond --max-queued") {
   CHECK(server.stop(SIGTERM, 2s));
 }
 
-TEST_CASE("bodies are read whatever their Content-Type up to the limit, other types are 415") {
+TEST_CASE("JSON bodies are read up to the limit, other types (form-encoded included) are 415") {
   ServerProcess server;
   auto client = server.client();
-  // 300 torque pairs padded with JSON whitespace to 500 KB, sent as `curl -d @file` sends it.
+  // 300 torque pairs padded with JSON whitespace to 500 KB.
   json body = {{"sample_time", 0.1}, {"trajectory", {{"duration", 30.0}}}, {"torques", json::array()}};
   for (int k = 0; k < 300; ++k) body["torques"].push_back({0.0123456789, -0.0123456789});
   std::string text = body.dump();
   text += std::string(500 * 1000 - text.size(), ' ');
-  for (const char* type : {"application/x-www-form-urlencoded", "application/json",
-                           "application/json; charset=utf-8", "application/merge-patch+json"}) {
+  for (const char* type : {"application/json", "application/json; charset=utf-8", "application/merge-patch+json"}) {
     CAPTURE(type);
     auto res = client->Post("/api/simulate", text, type);
     REQUIRE(res);
@@ -302,17 +301,15 @@ TEST_CASE("bodies are read whatever their Content-Type up to the limit, other ty
     check_error(res, {413, nullptr});
     CHECK(body_json(res)["error"] == "request body too large (the limit is 1048576 bytes)");
   }
-  // Neither JSON nor form-encoded: 415 naming the header; the connection serves on.
-  for (const char* type : {"text/plain", "multipart/form-data; boundary=x", "application/xml"}) {
+  // Not JSON: 415 naming the header. Form-encoded, text/plain and multipart bodies are what a
+  // page on another site can send without a preflight (issue 29): never read as JSON.
+  for (const char* type : {"application/x-www-form-urlencoded", "text/plain", "multipart/form-data; boundary=x",
+                           "application/xml"}) {
     CAPTURE(type);
     auto res = client->Post("/api/runs", "{}", type);
     check_error(res, {415, "Content-Type"});
     CHECK(body_json(res)["error"].get<std::string>().find(std::string("Content-Type ") + type) == 0);
   }
-  // A form-encoded body is JSON text, never form fields taken for query parameters.
-  auto form = client->Post("/api/runs", "a=1&b=2", "application/x-www-form-urlencoded");
-  check_error(form, {400, nullptr});
-  CHECK(body_json(form)["error"].get<std::string>().rfind("malformed JSON", 0) == 0);
   CHECK(client->Get("/api/health")->status == 200);
   CHECK(server.stop(SIGTERM, 2s));
 }

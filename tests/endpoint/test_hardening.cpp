@@ -103,26 +103,26 @@ TEST_CASE("paths and headers that are not UTF-8 get valid JSON error documents")
 TEST_CASE("a URI over 8 KiB is 414 and a header block over 32 KiB is 431, as JSON") {
   ServerProcess server;
   const std::string long_path = "/api/health?pad=" + std::string(9000, 'a');
-  auto [uri_status, uri_body] = raw_request(server.port(), "GET " + long_path + " HTTP/1.1\r\nHost: x\r\n\r\n");
+  auto [uri_status, uri_body] = raw_request(server.port(), "GET " + long_path + " HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n");
   CHECK(uri_status == 414);
   CHECK(is_error_document(strict_json(uri_body)));
 
   std::string headers;
   for (int i = 0; i < 40; ++i) headers += "X-Pad-" + std::to_string(i) + ": " + std::string(1000, 'b') + "\r\n";
-  auto [block_status, block_body] = raw_request(server.port(), "GET /api/health HTTP/1.1\r\nHost: x\r\n" + headers + "\r\n");
+  auto [block_status, block_body] = raw_request(server.port(), "GET /api/health HTTP/1.1\r\nHost: 127.0.0.1\r\n" + headers + "\r\n");
   CHECK(block_status == 431);
   CHECK(is_error_document(strict_json(block_body)));
 
   // One header line beyond httplib's own 8 KiB line limit (which answered a bare 400) fits
   // the block: it is served.
   auto [line_status, line_body] = raw_request(
-      server.port(), "GET /api/health HTTP/1.1\r\nHost: x\r\nConnection: close\r\nX-Big: " +
+      server.port(), "GET /api/health HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\nX-Big: " +
                          std::string(7000, 'c') + "\r\n\r\n");
   CHECK(line_status == 200);
 
   // Limits just below the caps are served.
   auto [ok_status, ok_body] = raw_request(
-      server.port(), "GET /api/runs?label=" + std::string(8000, 'a') + " HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+      server.port(), "GET /api/runs?label=" + std::string(8000, 'a') + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n");
   CHECK(ok_status == 200);
   CHECK(strict_json(ok_body)["runs"].empty());
   // The server is still healthy.
@@ -134,7 +134,7 @@ TEST_CASE("a half-sent request is answered 408 and closed after the read timeout
   const int fd = connect_raw(server.port());
   REQUIRE(fd >= 0);
   const auto start = Clock::now();
-  send_all(fd, "POST /api/runs HTTP/1.1\r\nHost: x\r\nContent-Le");
+  send_all(fd, "POST /api/runs HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Le");
   bool closed = false;
   const std::string response = read_until_close(fd, 5s, &closed);
   const double seconds = std::chrono::duration<double>(Clock::now() - start).count();

@@ -295,7 +295,7 @@ TEST_CASE("study event streams count against --max-streams like run streams") {
   const std::string run = start_run(*client, long_paced());
   const int held = connect_raw(server.port());
   REQUIRE(held >= 0);
-  REQUIRE(send_all(held, "GET /api/runs/" + run + "/events HTTP/1.1\r\nHost: x\r\n\r\n"));
+  REQUIRE(send_all(held, "GET /api/runs/" + run + "/events HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n"));
   std::this_thread::sleep_for(300ms);  // the server has taken the slot
   auto refused = client->Get("/api/studies/" + study + "/events");
   REQUIRE(refused);

@@ -40,13 +40,39 @@ export function showSignIn(reason) {
       <p class="small dim" data-signin-reason></p>
       <label for="signin-token">token</label>
       <input id="signin-token" name="token" type="password" autocomplete="current-password" required>
-      <input type="hidden" name="next">
       <button type="submit">Sign in</button>
     </form>`;
   dialog.querySelector('[data-signin-reason]').textContent = reason ?? '';
-  // Read when the form is sent: the fragment may have changed since the form was shown.
-  dialog.querySelector('form').addEventListener('submit', () => {
-    dialog.querySelector('input[name="next"]').value = returnPath();
+  // Sent by fetch, not as a form navigation: under the page's Referrer-Policy (no-referrer) a
+  // form's POST carries `Origin: null`, which the server refuses as a cross-site write.
+  const form = dialog.querySelector('form');
+  form.addEventListener('submit', async (event) => {
+    event.preventDefault();
+    const next = returnPath();   // read now: the fragment may have changed since the form was shown
+    const body = new URLSearchParams({ token: form.elements.token.value, next });
+    const reasonLine = dialog.querySelector('[data-signin-reason]');
+    let res;
+    try {
+      res = await fetch('/sign-in', { method: 'POST', body });
+    } catch {
+      reasonLine.textContent = 'the server could not be reached';
+      return;
+    }
+    if (!res.ok) {
+      const text = await res.text();
+      reasonLine.textContent = (new DOMParser().parseFromString(text, 'text/html').body.textContent ?? text).trim();
+      form.elements.token.select();
+      return;
+    }
+    // Signed in (the redirect was followed and the cookie set): load the page it interrupted.
+    const here = `${location.pathname}${location.search}`;
+    const target = new URL(next, location.origin);
+    if (`${target.pathname}${target.search}` === here) {
+      location.hash = target.hash;
+      location.reload();
+    } else {
+      location.assign(target.href);
+    }
   });
   document.body.append(dialog);
   dialog.showModal();
