@@ -5,6 +5,7 @@
 
 #include <cerrno>
 #include <cstdio>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -106,6 +107,16 @@ void check_stdout(int earlier = 0) {
   const int error = earlier != 0 ? earlier : errno;
   throw OutputError(std::string("cannot write the output to stdout") +
                     (error != 0 ? std::string(": ") + std::strerror(error) : std::string()));
+}
+
+//! Writes `text` and a newline to stdout and pushes it out; OutputError with the errno text of
+//! the failed write (the same message whichever command wrote it: tune, simulate, study …).
+void print_line(const std::string& text) {
+  errno = 0;
+  std::cout << text << '\n';
+  std::cout.flush();
+  std::fflush(stdout);
+  check_stdout(errno);
 }
 
 int parse_threads(const std::string& text) {
@@ -278,7 +289,7 @@ int run_path_command(int argc, char** argv) {
   if (file.empty()) throw UsageError(std::string("path needs ") + (preview ? "FILE or -" : "FILE.csv or -"));
   const std::string text = read_input(file);
   if (preview) {
-    std::cout << io::path_preview_to_json(io::config_from_json(io::parse_document(text))).dump() << "\n";
+    print_line(io::path_preview_to_json(io::config_from_json(io::parse_document(text))).dump());
     return 0;
   }
   try {
@@ -286,12 +297,14 @@ int run_path_command(int argc, char** argv) {
   } catch (const CsvError& e) {
     throw InputError((file == "-" ? std::string("stdin") : file) + ": " + e.what());
   }
-  config.trajectory.duration = waypoint_duration(path);
+  // A speed that is not a positive number gives no duration (1 / speed): validate names the
+  // speed, not the infinite duration that would follow from it.
+  if (std::isfinite(path.speed) && path.speed > 0) config.trajectory.duration = waypoint_duration(path);
   validate(config);  // the points, times and speed, as a configuration would be refused
   io::json trajectory = io::trajectory_to_json(config.trajectory);
   trajectory.erase("duration");  // the default, the last knot, follows any later edit
   if (trajectory["times"].is_null()) trajectory.erase("times");
-  std::cout << trajectory.dump() << "\n";
+  print_line(trajectory.dump());
   return 0;
 }
 
@@ -311,7 +324,7 @@ int run(int argc, char** argv) {
     ControllerKind kind = ControllerKind::cdnc;
     std::optional<TrajectoryKind> trajectory;
     for (int i = 2; i < argc; ++i) {
-      if (auto name = flag_value(argc, argv, i, "--kind", "cdnc, kanayama or ramsete")) {
+      if (auto name = flag_value(argc, argv, i, "--kind", "cdnc, kanayama, ramsete or mpc")) {
         kind = io::kind_from_string(*name, "--kind");
       } else if (auto path = flag_value(argc, argv, i, "--trajectory", "paper, circle, figure_eight or waypoints")) {
         trajectory = io::trajectory_kind_from_string(*path, "--trajectory");
@@ -321,12 +334,12 @@ int run(int argc, char** argv) {
     }
     Config config = default_config(kind);
     if (trajectory) use_trajectory_kind(config, *trajectory);
-    std::cout << io::config_to_json(config).dump(2) << "\n";
+    print_line(io::config_to_json(config).dump(2));
     return 0;
   }
   if (command == "simulate" && argc == 3) {
     const auto request = io::simulate_request_from_json(io::parse_document(read_input(argv[2])));
-    std::cout << io::result_to_json(request, io::run(request)).dump() << "\n";
+    print_line(io::result_to_json(request, io::run(request)).dump());
     return 0;
   }
   if (command == "study") return run_study_command(argc, argv);
@@ -350,7 +363,7 @@ int run(int argc, char** argv) {
     if (path.empty()) throw UsageError(command + " needs FILE or -");
     const io::json doc = io::parse_document(read_input(path));
     if (command == "tune") {
-      std::cout << io::result_to_json(tune(io::config_from_json(doc), {}, options)).dump() << "\n";
+      print_line(io::result_to_json(tune(io::config_from_json(doc), {}, options)).dump());
       return 0;
     }
     io::json controllers = io::json::array();
@@ -360,8 +373,7 @@ int run(int argc, char** argv) {
       warnings = result.warnings;
       controllers.push_back(io::compare_entry_to_json(result));
     }
-    std::cout << io::json{{"controllers", std::move(controllers)}, {"warnings", io::warnings_to_json(warnings)}}.dump()
-              << "\n";
+    print_line(io::json{{"controllers", std::move(controllers)}, {"warnings", io::warnings_to_json(warnings)}}.dump());
     return 0;
   }
   throw UsageError("unknown command or arguments: " + command);

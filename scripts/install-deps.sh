@@ -11,6 +11,8 @@ test_packages=(chromium podman buildah runc debootstrap curl python3-jsonschema
                # the Python client's tests: a venv, an offline pip install, the notebook example
                python3-venv python3-pip python3-setuptools python3-wheel python3-nbconvert
                python3-ipykernel python3-pandas python3-matplotlib
+               # the client's annotations: mypy --strict (tests/client, client.types)
+               mypy
                # tests/golden: SciPy's L-BFGS-B checks the MPC plans (check_mpc.py)
                python3-scipy
 

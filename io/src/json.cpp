@@ -1,5 +1,6 @@
 #include "cdnc/io/json.hpp"
 #include "json_read.hpp"
+#include "cdnc/io/integer.hpp"
 #include "cdnc/io/text.hpp"
 
 #include <algorithm>
@@ -22,30 +23,10 @@ std::string join(const std::string& path, const std::string& key) {
   return path.empty() ? key : path + "." + key;
 }
 
-std::string integer_text(double bound) { return std::to_string(static_cast<long long>(bound)); }
-
-//! An integer, also when written as 20.0; `lo`/`hi` guard the conversion (validate() states a
-//! narrower range where there is one). Integer literals are compared exactly: 2^53 + 1 is not
-//! 2^53. `lo` and `hi` must be integers of magnitude at most 2^53.
+//! The one integer rule (integer.hpp), within `lo`/`hi` (validate() states a narrower range
+//! where there is one).
 long long read_integer(const json& value, const std::string& field, double lo, double hi) {
-  const auto out_of_range = [&] {
-    return ConfigError(field, field + " must be an integer in [" + integer_text(lo) + ", " +
-                                  integer_text(hi) + "], got " + value.dump());
-  };
-  if (value.is_number_integer()) {
-    if (value.is_number_unsigned()) {
-      const auto u = value.get<unsigned long long>();
-      if (hi < 0 || u > static_cast<unsigned long long>(hi)) throw out_of_range();
-      return static_cast<long long>(u);
-    }
-    const auto i = value.get<long long>();
-    if (i < static_cast<long long>(lo) || i > static_cast<long long>(hi)) throw out_of_range();
-    return i;
-  }
-  const double number = read_double(value, field);
-  if (number != std::floor(number)) throw ConfigError(field, field + " must be an integer, got " + value.dump());
-  if (number < lo || number > hi) throw out_of_range();
-  return static_cast<long long>(number);
+  return io::read_integer(value, field, static_cast<std::int64_t>(lo), static_cast<std::int64_t>(hi));
 }
 
 int read_int(const json& value, const std::string& field) {

@@ -3,7 +3,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
+#include "cdnc/io/integer.hpp"
 #include "cdnc/io/json.hpp"
 
 namespace cdnc::io {
@@ -123,22 +125,13 @@ Study study_from_json(const json& doc, const std::vector<std::string>& extra_key
     throw ConfigError("base", "base is missing: a configuration with \"weights\"");
   }
   if (doc.contains("trials")) {
-    const json& t = doc["trials"];
-    if (!t.is_number_integer() && !(t.is_number() && t.get<double>() == std::floor(t.get<double>()))) {
-      wrong_type("trials", "an integer", t);
-    }
-    const double n = t.get<double>();
-    study.trials = n < 0 ? -1 : n > kMaxStudyTrials ? kMaxStudyTrials + 1 : static_cast<int>(n);
+    // Beyond the cap by one, so that validate() says the range.
+    study.trials = static_cast<int>(
+        std::clamp<std::int64_t>(read_integer(doc["trials"], "trials", -kMaxExactInteger, kMaxExactInteger),
+                                 std::numeric_limits<int>::min(), kMaxStudyTrials + 1));
   }
   if (doc.contains("seed")) {
-    const json& s = doc["seed"];
-    if (s.is_number_unsigned()) {
-      study.seed = s.get<std::uint64_t>();
-    } else if (s.is_number_integer() && s.get<long long>() >= 0) {
-      study.seed = static_cast<std::uint64_t>(s.get<long long>());
-    } else {
-      throw ConfigError("seed", "seed must be a non-negative integer, got " + s.dump());
-    }
+    study.seed = static_cast<std::uint64_t>(read_integer(doc["seed"], "seed", 0, kMaxExactInteger));
   }
   if (doc.contains("variations")) {
     const json& vs = doc["variations"];
@@ -157,6 +150,38 @@ Study study_from_json(const json& doc, const std::vector<std::string>& extra_key
   }
   if (doc.contains("base") || !base_optional) validate(study);
   return study;
+}
+
+static const char* distribution_name(Distribution distribution) {
+  switch (distribution) {
+    case Distribution::uniform: return "uniform";
+    case Distribution::normal: return "normal";
+    case Distribution::choice: return "choice";
+  }
+  return "uniform";
+}
+
+ordered study_to_json(const Study& study) {
+  ordered base = ordered::parse(config_to_json(study.base).dump());
+  // A tuned study of a kind without default weights has none (its trials tune their own).
+  if (study.weights.size() > 0) base["weights"] = ordered::parse(weights_to_json(study.weights).dump());
+  ordered variations = ordered::array();
+  for (const Variation& v : study.variations) {
+    ordered entry = ordered::object();
+    entry["field"] = to_string(v.field);
+    entry[distribution_name(v.distribution)] = v.parameters;
+    variations.push_back(std::move(entry));
+  }
+  ordered failure = ordered::object();
+  for (const FailureLimit& f : study.failure) failure[std::string(kMetricNames[f.metric])] = f.limit;
+  ordered doc = ordered::object();
+  doc["base"] = std::move(base);
+  doc["trials"] = study.trials;
+  doc["seed"] = study.seed;
+  doc["variations"] = std::move(variations);
+  doc["failure"] = std::move(failure);
+  doc["tune"] = study.tune;
+  return doc;
 }
 
 ordered trial_to_json(const Study& study, const TrialResult& trial) {
@@ -191,8 +216,12 @@ TrialRecord trial_record_from_json(const ordered& line, std::vector<std::string>
   auto fail = [&](const std::string& what) -> void { throw ConfigError(where, where + ": " + what); };
   if (!line.is_object()) fail("a trial line must be a JSON object");
   TrialRecord record;
-  if (!line.contains("trial") || !line["trial"].is_number_integer()) fail("\"trial\" must be an integer");
-  record.trial = line["trial"].get<int>();
+  if (!line.contains("trial")) fail("\"trial\" is missing");
+  try {
+    record.trial = static_cast<int>(read_integer(line["trial"], "trial", 0, kMaxStudyTrials - 1));
+  } catch (const ConfigError& e) {
+    fail(e.what());
+  }
   if (!line.contains("failed") || !line["failed"].is_boolean()) fail("\"failed\" must be true or false");
   record.failed = line["failed"].get<bool>();
   if (!line.contains("values") || !line["values"].is_object()) fail("\"values\" must be an object");

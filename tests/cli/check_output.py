@@ -42,13 +42,26 @@ for args, stdin in cases:
           and "cannot write the output to stdout: No space left on device" in out.stderr,
           f"{out.returncode} {out.stderr}")
 
+with tempfile.NamedTemporaryFile("w", suffix=".csv") as points:
+    points.write("x,y\n0,0\n2,0\n3,1\n")
+    points.flush()
+    for speed in ("-1", "0"):
+        out = run(["path", "--speed", speed, points.name])
+        first = out.stderr.splitlines()[0] if out.stderr else ""
+        check(f"path --speed {speed} names the speed first, not an infinite duration",
+              out.returncode == 2 and "speed" in first and "inf" not in out.stderr, out.stderr)
+    out = to_full(["path", points.name])
+    check("cdnc path >/dev/full -> exit 1 with the errno text", out.returncode == 1
+          and "cannot write the output to stdout: No space left on device" in out.stderr,
+          f"{out.returncode} {out.stderr}")
+
 out = run(["--version"])
 check("--version prints the version", out.returncode == 0 and out.stdout.startswith("cdnc ")
       and out.stdout.strip().split(" ")[1].count(".") == 2, out.stdout + out.stderr)
 
 out = run(["config", "--kind"])
 check("config --kind without a value names it", out.returncode == 2
-      and "--kind needs a value (cdnc, kanayama or ramsete)" in out.stderr, out.stderr)
+      and "--kind needs a value (cdnc, kanayama, ramsete or mpc)" in out.stderr, out.stderr)
 out = run(["config", "--kind=nope"])
 check("config --kind=nope names the kinds", out.returncode == 2 and "--kind" in out.stderr
       and "kanayama" in out.stderr, out.stderr)

@@ -9,3 +9,16 @@ foreach(check api examples)
             $<TARGET_FILE:cdnc-server> $<TARGET_FILE:cdnc> ${PROJECT_SOURCE_DIR}/web)
   set_tests_properties(client.${check} PROPERTIES LABELS client TIMEOUT 600)
 endforeach()
+
+# The client's annotations, checked as a user's type checker would (Debian's mypy, --strict): a
+# public method without types, or a type that lies, fails the suite.
+find_program(CDNC_MYPY mypy)
+if(CDNC_MYPY)
+  add_test(NAME client.types
+    COMMAND ${CDNC_MYPY} --strict --cache-dir ${CMAKE_CURRENT_BINARY_DIR}/mypy-cache
+            ${PROJECT_SOURCE_DIR}/clients/python/src/cdnc_client)
+else()
+  # Not skipped: a machine without mypy fails this test and says how to get it.
+  add_test(NAME client.types COMMAND sh -c "echo 'mypy not found: scripts/install-deps.sh test'; exit 1")
+endif()
+set_tests_properties(client.types PROPERTIES LABELS client TIMEOUT 300)

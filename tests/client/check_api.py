@@ -388,6 +388,8 @@ def stubbed():
             return 200, {}, {"status": "ok", "version": "stub"}
         if path == "/api/private":
             return 401, {"WWW-Authenticate": "Bearer"}, {"error": "a bearer token is required", "field": "Authorization"}
+        if path == "/api/readonly":
+            return 403, {}, {"error": "a read-only token cannot start runs", "field": "Authorization"}
         if path == "/api/boom":
             return 500, {}, {"error": "internal error", "field": None}
         if path == "/api/runs" and method == "POST":
@@ -468,10 +470,108 @@ def stubbed():
               len([s for s in stub.seen if s[1] == "/api/busy"]) == 6, e)
         e = raises(lambda: Client(stub.url)._json("GET", "/api/private"), cdnc_client.Unauthorized)
         check("a 401 raises Unauthorized", isinstance(e, cdnc_client.Unauthorized) and e.status == 401, e)
+        e = raises(lambda: Client(stub.url)._json("GET", "/api/readonly"), cdnc_client.Forbidden)
+        check("a 403 raises Forbidden, not Unauthorized", isinstance(e, cdnc_client.Forbidden) and
+              not isinstance(e, cdnc_client.Unauthorized) and e.status == 403, e)
         e = raises(lambda: Client(stub.url)._json("GET", "/api/boom"), cdnc_client.ApiError)
         check("a 500 raises ApiError, not swallowed", type(e) is cdnc_client.ApiError and e.status == 500, e)
     finally:
         stub.close()
+
+
+def typed(c, port):
+    """The client models what the server sends: every event type of a run of each kind and of a
+    study is a class of its own whose fields hold every key of its data, and every property of
+    the OpenAPI schemas the client parses is a field of its class; ConfigError.errors,
+    config(trajectory=), the preview's column order and the study's request and warnings."""
+    import dataclasses
+    seen = {}  # event type -> set of data keys
+    online = {"pso": {"particles": 3, "iterations": 2}, "trajectory": {"duration": 2.0},
+              "tuning": {"horizon": 3, "warmup_iterations": 2}}
+    runs = [c.start_run(online), c.start_run(TINY),
+            c.start_run({"controller": {"kind": "mpc"}, "tuning": {"mode": "offline"},
+                         "pso": {"particles": 2, "iterations": 1}, "trajectory": {"duration": 2.0}})]
+    for run_id in runs:
+        for e in c.events(run_id):
+            seen.setdefault(e.type, set()).update(e.raw if hasattr(e, "raw") else {})
+            check_generic = type(e) is cdnc_client.Event
+            if check_generic:
+                seen.setdefault("<generic>", set()).add(e.type)
+    study_id = c.start_study({"run": runs[1], "trials": 2,
+                              "variations": [{"field": "robot.mass", "uniform": [9, 11]}]})
+    for e in c.study_events(study_id):
+        seen.setdefault(e.type, set()).update(e.raw if hasattr(e, "raw") else {})
+    unknown = sorted(t for t in seen if t not in cdnc_client.EVENT_TYPES)
+    check("every event type the server sends has a class (none arrives as a generic Event)", not unknown, unknown)
+    unmodelled = {t: sorted(keys - {f.name for f in dataclasses.fields(cdnc_client.EVENT_TYPES[t])})
+                  for t, keys in seen.items() if t in cdnc_client.EVENT_TYPES}
+    unmodelled = {t: k for t, k in unmodelled.items() if k}
+    check("every field of every event is a field of its class", not unmodelled, unmodelled)
+    check("plan and prediction events arrive typed",
+          {"plan", "prediction", "sample", "status", "done", "trial"} <= set(seen), sorted(seen))
+
+    schemas = c.openapi()["components"]["schemas"]
+    classes = {"RunDetail": cdnc_client.Run, "RunSummary": cdnc_client.Run,
+               "StudyDetail": cdnc_client.Study, "StudyEntry": cdnc_client.Study,
+               "TuningResult": cdnc_client.Result, "SimulationResult": cdnc_client.Result,
+               "Metrics": cdnc_client.Metrics, "TrialLine": cdnc_client.Trial,
+               "Plan": cdnc_client.Plan, "Prediction": cdnc_client.Prediction,
+               "PathPreview": cdnc_client.PathPreview}
+    controller = schemas["Controllers"]["properties"]["controllers"]["items"]
+    missing = {}
+    for name, cls in classes.items():
+        names = {f.name for f in dataclasses.fields(cls)}
+        absent = sorted(set(schemas[name].get("properties", {})) - names)
+        if absent:
+            missing[name] = absent
+    controller_fields = {f.name for f in dataclasses.fields(cdnc_client.Controller)}
+    absent = sorted(set(controller.get("properties", {})) - controller_fields)
+    if absent:
+        missing["Controllers.controllers[]"] = absent
+    error_fields = set(schemas["Error"]["properties"]) - {"error", "field", "errors", "status"}
+    if error_fields:
+        missing["Error"] = sorted(error_fields)
+    check("every property of the OpenAPI schemas the client parses is a field of its class", not missing, missing)
+    plain = set(schemas) - set(classes) - {"Controllers", "Error"}
+    check("the schemas without a class are the ones the client leaves as dicts", plain <= {
+        "Config", "ConfigFields", "RunRequest", "SimulateRequest", "RunStatus", "Sample", "Samples",
+        "Iterations", "RunList", "SwarmRecord", "Swarm", "StudyRequest", "StudySummary", "StudyList",
+        "Path", "Warning", "Warnings"}, sorted(plain))
+
+    e = raises(lambda: c.start_run({"pso": {"particles": 0, "iterations": -1}}), ConfigError)
+    check("ConfigError.errors lists every invalid field", isinstance(e, ConfigError) and
+          [x["field"] for x in e.errors] == ["pso.particles", "pso.iterations"], getattr(e, "errors", e))
+    circle = c.config(trajectory="circle")
+    check("config(trajectory=)", circle["trajectory"]["kind"] == "circle", circle.get("trajectory"))
+    preview = c.preview_path({"kind": "circle"})
+    check("the preview's columns come in the server's documented order",
+          tuple(preview.samples.names) == cdnc_client.PREVIEW_COLUMNS, preview.samples.names)
+    run = c.wait(runs[0], timeout=60)
+    check("Run.warnings and Done.warnings are there", run.warnings == [] and
+          next(e for e in c.events(runs[0]) if e.type == "done").warnings == [], run.warnings)
+    study = c.wait_study(c.start_study({"run": runs[0], "trials": 1, "tune": False}), timeout=120)
+    check("a study of an on-line run with tune false carries a warning", study.warnings and
+          study.warnings[0]["field"] == "tune", study.warnings)
+    tuned = c.wait_study(c.start_study({"run": runs[0], "trials": 1}), timeout=120)
+    check("a study of an on-line run re-tunes by default", tuned.tune is True and tuned.warnings == [],
+          (tuned.tune, tuned.warnings))
+    again = c.wait_study(c.start_study(tuned.request), timeout=120)
+    check("Study.request posted again gives the same trials",
+          [t.raw for t in c.trials(again.id)] == [t.raw for t in c.trials(tuned.id)])
+
+
+def resumed_done(c):
+    """Resuming a finished run at or after its last id answers its done again: the client ends
+    cleanly with it (no retries, no ConnectionFailed)."""
+    run_id = c.start_run(TINY)
+    events = list(c.events(run_id))
+    last = events[-1].id
+    for cursor in (last, last + 1, last + 100):
+        began = time.monotonic()
+        got = list(c.events(run_id, last_event_id=cursor))
+        check(f"events(last_event_id={cursor - last:+d} past the done) yields the done and ends",
+              len(got) == 1 and isinstance(got[0], Done) and got[0].status == "done" and
+              time.monotonic() - began < 5, got)
 
 
 def coverage(c):
@@ -507,6 +607,8 @@ def main():
         section("events", lambda: events(c, server.port))
         section("busy", busy)
         section("stubbed", stubbed)
+        section("typed", lambda: typed(c, server.port))
+        section("resumed_done", lambda: resumed_done(c))
         section("coverage", lambda: coverage(c))
     finally:
         server.stop()

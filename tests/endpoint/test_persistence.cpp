@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <thread>
 
 #include "server_process.hpp"
 
@@ -270,4 +271,64 @@ TEST_CASE("compare groups survive a restart: listed by ?group=, and never handed
     REQUIRE(wait_for_status(*client, id.get<std::string>(), {"done"}) == "done");
   }
   CHECK(server.stop(SIGTERM, 2s));
+}
+
+TEST_CASE("after kill -9 a client that resumes from its last id gets the interrupted status and done, ids above it") {
+  TempDir data;
+  const std::vector<std::string> args = {"--data-dir", data.path};
+  json fast = long_paced();
+  fast["realtime_factor"] = 20.0;  // 200 events a second: some are always newer than the store
+  std::string running, finished;
+  std::uint64_t seen = 0;
+  std::vector<std::string> finished_events;
+  {
+    ServerProcess server(args);
+    auto client = server.client();
+    finished = start_run(*client, online_small());
+    REQUIRE(wait_for_status(*client, finished, {"done"}) == "done");
+    finished_events = replay(server.port(), finished);
+    running = start_run(*client, fast);
+    REQUIRE(wait_for_status(*client, running, {"running"}) == "running");
+    // A live subscriber, cut off by the kill.
+    SseStream live;
+    std::thread reader([&] { live = read_events(server.port(), running); });
+    std::this_thread::sleep_for(1500ms);
+    CHECK(server.stop(SIGKILL, 2s));
+    reader.join();
+    CHECK_FALSE(live.saw_done);
+    REQUIRE(live.events.size() > 10);
+    seen = live.events.back().id;
+  }
+  ServerProcess server(args);
+  // The reconnecting client: Last-Event-ID is the last id it read.
+  const SseStream resumed = read_events(server.port(), running, {{"Last-Event-ID", std::to_string(seen)}});
+  REQUIRE(resumed.status == 200);
+  REQUIRE(resumed.saw_done);
+  REQUIRE(resumed.events.size() >= 2);
+  const SseEvent& status = resumed.events[resumed.events.size() - 2];
+  CHECK(status.event == "status");
+  CHECK(status.data["status"] == "interrupted");
+  CHECK(status.id > seen);
+  CHECK(resumed.events.back().event == "done");
+  CHECK(resumed.events.back().id > seen);
+  CHECK(resumed.events.back().data["status"] == "interrupted");
+
+  // At or after a finished run's last id: its done again, and the stream ends.
+  const std::uint64_t last = resumed.events.back().id;
+  for (const std::uint64_t cursor : {last, last + 1, last + 1000}) {
+    CAPTURE(cursor);
+    const SseStream again = read_events(server.port(), running, {{"Last-Event-ID", std::to_string(cursor)}});
+    REQUIRE(again.status == 200);
+    CHECK(again.saw_done);
+    REQUIRE(again.events.size() == 1);
+    CHECK(again.events[0].event == "done");
+    CHECK(again.events[0].id == last);
+  }
+  const std::uint64_t done_id = std::stoull(finished_events.back().substr(0, finished_events.back().find('|')));
+  const SseStream done_again =
+      read_events(server.port(), finished, {{"Last-Event-ID", std::to_string(done_id)}}, SIZE_MAX, "?only=status");
+  REQUIRE(done_again.events.size() == 1);
+  CHECK(done_again.events[0].event == "done");
+  CHECK(done_again.events[0].data["status"] == "done");
+  CHECK(server.stop(SIGTERM, 5s));
 }

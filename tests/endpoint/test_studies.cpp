@@ -616,3 +616,98 @@ TEST_CASE("a study takes any done run: one read back from the store, before and 
   CHECK(labelled["runs"][0]["id"] == oldest);
   CHECK(server.stop(SIGTERM, 5s));
 }
+
+TEST_CASE("a study of a run tuned on-line re-tunes by default; tune false only with a warning") {
+  ServerProcess server;
+  auto client = server.client();
+  const std::string run = start_run(*client, online_small());
+  REQUIRE(wait_for_status(*client, run, {"done"}) == "done");
+  json body = small_study(2);
+  body.erase("base");
+  body["run"] = run;
+  const json tuned = wait_until_final(*client, start_study(*client, body));
+  CHECK(tuned["status"] == "done");
+  CHECK(tuned["tune"] == true);
+  CHECK(tuned["request"]["tune"] == true);
+  CHECK(tuned["warnings"] == json::array());
+
+  body["tune"] = false;
+  const json fixed = wait_until_final(*client, start_study(*client, body));
+  CHECK(fixed["status"] == "done");
+  CHECK(fixed["tune"] == false);
+  REQUIRE(fixed["warnings"].size() >= 1);
+  CHECK(fixed["warnings"][0]["field"] == "tune");
+  const std::string message = fixed["warnings"][0]["message"];
+  CHECK(message.find("run " + run + "'s last weights, fixed over the whole path") != std::string::npos);
+
+  // An offline run's weights are the tuned controller: its study simulates them by default.
+  const std::string offline = start_run(*client, offline_small());
+  REQUIRE(wait_for_status(*client, offline, {"done"}) == "done");
+  body.erase("tune");
+  body["run"] = offline;
+  const json plain = wait_until_final(*client, start_study(*client, body));
+  CHECK(plain["tune"] == false);
+  CHECK(plain["warnings"] == json::array());
+  CHECK(server.stop(SIGTERM, 5s));
+}
+
+TEST_CASE("a study's request posted again gives the same trials, byte for byte") {
+  ServerProcess server;
+  auto client = server.client();
+  const std::string run = start_run(*client, online_small());
+  REQUIRE(wait_for_status(*client, run, {"done"}) == "done");
+  json from_run = small_study(3);
+  from_run.erase("base");
+  from_run["run"] = run;
+  for (const json& body : {small_study(6), from_run}) {
+    CAPTURE(body.dump());
+    const std::string first = start_study(*client, body);
+    const json done = wait_until_final(*client, first);
+    REQUIRE(done["status"] == "done");
+    const json request = done["request"];
+    // The distributions as given, not only the fields' names.
+    CHECK(request["variations"].size() == body["variations"].size());
+    CHECK(request["variations"][0] == body["variations"][0]);
+    CHECK(request["seed"] == 4);
+    CHECK(request["trials"] == body["trials"]);
+    CHECK_FALSE(request.contains("run"));
+    const std::string again = start_study(*client, request);
+    const json redone = wait_until_final(*client, again);
+    REQUIRE(redone["status"] == "done");
+    CHECK(redone["request"] == request);
+    CHECK(get_text(*client, "/api/studies/" + again + "/trials") ==
+          get_text(*client, "/api/studies/" + first + "/trials"));
+    CHECK(redone["summary"] == done["summary"]);
+  }
+  CHECK(server.stop(SIGTERM, 5s));
+}
+
+TEST_CASE("a study's integers follow the one rule: integers or exact integral floats up to 2^53") {
+  ServerProcess server;
+  auto client = server.client();
+  json body = small_study(2);
+  body["seed"] = 3.0;
+  body["trials"] = 2.0;
+  const json done = wait_until_final(*client, start_study(*client, body));
+  CHECK(done["seed"] == 3);
+  CHECK(done["trials"] == 2);
+  body["seed"] = json::parse("18446744073709551615");
+  check_400(client->Post("/api/studies", body.dump(), "application/json"), "seed",
+            "seed must be an integer in [0, 9007199254740992], got 18446744073709551615");
+  body["seed"] = json::parse("9007199254740993.0");
+  check_400(client->Post("/api/studies", body.dump(), "application/json"), "seed",
+            "got the float 9007199254740992: a float of 2^53 or more is not exact");
+  body["seed"] = 1;
+  body["base"]["pso"]["seed"] = json::parse("9007199254740993.0");
+  check_400(client->Post("/api/studies", body.dump(), "application/json"), "base.pso.seed",
+            "not exact; write it without a decimal point");
+  body["base"]["pso"].erase("seed");
+  body["trials"] = 2.5;
+  check_400(client->Post("/api/studies", body.dump(), "application/json"), "trials",
+            "trials must be an integer, got 2.5");
+  body["trials"] = 2;
+  body.erase("base");
+  body["run"] = 1.5;
+  check_400(client->Post("/api/studies", body.dump(), "application/json"), "run", "run must be an integer");
+  CHECK(server.stop(SIGTERM, 5s));
+}

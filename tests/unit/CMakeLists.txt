@@ -23,6 +23,7 @@ add_executable(cdnc_unit_tests
   test_json.cpp
   test_study.cpp
   test_study_json.cpp
+  test_integer.cpp
   test_text.cpp
   test_mpc.cpp
   test_mpc_kind.cpp

@@ -4,6 +4,7 @@
 #include "api/views.hpp"
 
 // cdnc headers before <httplib.h>: httplib pulls in <resolv.h>, whose macros break Eigen.
+#include "cdnc/io/integer.hpp"
 #include "cdnc/io/json.hpp"
 #include "cdnc/io/study_json.hpp"
 #include "http/event_stream.hpp"
@@ -45,8 +46,17 @@ std::pair<Config, Weights> done_run_parameters(const Run& run, const std::string
 }
 
 
-//! `"run": ID` instead of `base`: that finished run's configuration and weights.
-Study study_from_request(const json& doc, const RunManager& runs, std::optional<std::string>& source) {
+//! Whether a run's weights are those of its last sample of an on-line tuning (its kind tunes
+//! on-line; the mpc entry of an on-line comparison runs untuned).
+bool tuned_online(const Config& config) {
+  return config.tuning.mode == TuningMode::online && config.controller.kind != ControllerKind::mpc;
+}
+
+//! `"run": ID` instead of `base`: that finished run's configuration and weights. A run tuned
+//! on-line re-tunes each trial unless `"tune": false`, which is taken with a warning: its weights
+//! are those of the run's last sample, and held fixed over the whole path they say little.
+Study study_from_request(const json& doc, const RunManager& runs, std::optional<std::string>& source,
+                         std::vector<Warning>& warnings) {
   // `run` is listed among the fields whether or not it is given.
   if (!doc.contains("run")) return io::study_from_json(doc, {"run"});
   if (doc.contains("base")) throw ConfigError("run", "give either base or run, not both");
@@ -54,8 +64,8 @@ Study study_from_request(const json& doc, const RunManager& runs, std::optional<
   std::string id;
   if (ref.is_string()) {
     id = ref.get<std::string>();
-  } else if (ref.is_number_unsigned()) {
-    id = std::to_string(ref.get<std::uint64_t>());
+  } else if (ref.is_number()) {
+    id = std::to_string(io::read_integer(ref, "run", 1, io::kMaxExactInteger));
   } else {
     throw ConfigError("run", "run must be a run id (\"3\" or 3), got " + ref.dump());
   }
@@ -69,6 +79,17 @@ Study study_from_request(const json& doc, const RunManager& runs, std::optional<
   }
   Study study = io::study_from_json(doc, {"run"}, /*base_optional=*/true);
   std::tie(study.base, study.weights) = done_run_parameters(*run, id);
+  if (tuned_online(study.base)) {
+    if (!doc.contains("tune")) {
+      study.tune = true;
+    } else if (!study.tune) {
+      warnings.push_back(
+          {"tune", "tune is false: each trial simulates run " + id +
+                       "'s last weights, fixed over the whole path, but the run tuned its weights "
+                       "on-line, sample by sample; these trials do not measure the tuned controller "
+                       "(leave tune out, or true, to re-tune each trial as the run did)"});
+    }
+  }
   validate(study);
   source = id;
   return study;
@@ -88,8 +109,9 @@ void install_study_routes(const AddRoute& add, const ApiContext& api) {
 
   add("POST", "/api/studies", [studies, &runs](const httplib::Request& req, httplib::Response& res) {
     std::optional<std::string> source;
-    const Study study = study_from_request(parse_body(req), runs, source);
-    auto job = studies->submit(study, source);
+    std::vector<Warning> warnings;
+    const Study study = study_from_request(parse_body(req), runs, source, warnings);
+    auto job = studies->submit(study, source, std::move(warnings));
     res.set_header("Location", "/api/studies/" + job->id());
     send_json(res, 201, {{"id", job->id()}, {"status", to_string(job->snapshot().status)}});
   });

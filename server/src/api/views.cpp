@@ -92,6 +92,8 @@ json study_detail(const StudyJob& job, const StudySnapshot& s) {
   doc["base"] = io::config_to_json(study.base);
   doc["warnings"] = io::warnings_to_json(job.base_warnings());
   doc["weights"] = io::weights_to_json(study.weights);
+  // The document the study was made from, every field given: posted again, the same trials.
+  doc["request"] = json::parse(io::study_to_json(study).dump());
   doc["started"] = timestamp_or_null(s.started);
   doc["finished"] = timestamp_or_null(s.finished);
   doc["error"] = s.error.empty() ? json(nullptr) : json(s.error);

@@ -1,6 +1,8 @@
 // The event logs of runs and studies (events.hpp): SSE formatting, cursors and the closing events.
 #include "jobs/events.hpp"
 
+#include <algorithm>
+
 namespace cdnc::server {
 
 const char* to_string(EventType type) {
@@ -46,17 +48,24 @@ std::string status_events(std::string_view text) {
 }
 
 std::uint64_t EventLog::append(EventType type, std::string_view data) {
-  std::uint64_t id = 0;
+  // Subscribers are woken by mark_stored, when the event may be sent.
+  std::lock_guard lock(mutex_);
+  if (closed_) return 0;
+  const std::uint64_t id = events_.size() + 1;
+  events_.push_back(format_event(id, type, data));
+  return id;
+}
+
+void EventLog::mark_stored(std::uint64_t count) {
   bool wake = false;
   {
     std::lock_guard lock(mutex_);
-    if (closed_) return 0;
-    id = events_.size() + 1;
-    events_.push_back(format_event(id, type, data));
-    wake = waiting_ > 0;
+    count = std::min<std::uint64_t>(count, events_.size());
+    if (count <= stored_) return;
+    stored_ = count;
+    wake = waiting_ > 0 || complete_locked();
   }
   if (wake) appended_.notify_all();
-  return id;
 }
 
 bool EventLog::close(std::string_view status_data, std::string_view done_data) {
@@ -67,7 +76,7 @@ bool EventLog::close(std::string_view status_data, std::string_view done_data) {
     events_.push_back(format_event(events_.size() + 1, EventType::done, done_data));
     closed_ = true;
   }
-  appended_.notify_all();
+  appended_.notify_all();  // wait_closed; subscribers wait on for mark_stored
   return true;
 }
 
@@ -75,26 +84,34 @@ EventLog::Batch EventLog::read_after(std::uint64_t cursor, std::chrono::millisec
                                      std::chrono::steady_clock::time_point not_before,
                                      std::size_t max_bytes) const {
   std::unique_lock lock(mutex_);
-  const auto news = [&] { return closed_ || events_.size() > cursor; };
+  const auto news = [&] { return complete_locked() || stored_ > cursor; };
   if (!news()) {
     ++waiting_;
     appended_.wait_for(lock, timeout, news);
     --waiting_;
   }
-  if (!closed_ && events_.size() > cursor) {
-    appended_.wait_until(lock, not_before, [&] { return closed_; });
+  if (!complete_locked() && stored_ > cursor) {
+    appended_.wait_until(lock, not_before, [&] { return complete_locked(); });
   }
   Batch batch;
   batch.last_id = cursor;
-  while (batch.last_id < events_.size() && (batch.text.empty() || batch.text.size() < max_bytes)) {
+  if (complete_locked() && cursor >= events_.size() && !events_.empty()) {
+    // Resumed at or after the last id (a client that saw the done event, or ids of a server
+    // that crashed before storing them): the done event again, and the stream ends.
+    batch.text = events_.back();
+    batch.finished = true;
+    return batch;
+  }
+  while (batch.last_id < stored_ && (batch.text.empty() || batch.text.size() < max_bytes)) {
     batch.text += events_[batch.last_id];
     ++batch.last_id;
   }
-  batch.finished = closed_ && batch.last_id >= events_.size();
+  batch.finished = complete_locked() && batch.last_id >= events_.size();
   return batch;
 }
 
-EventLog::EventLog(std::vector<std::string> events) : events_(std::move(events)), closed_(true) {}
+EventLog::EventLog(std::vector<std::string> events)
+    : events_(std::move(events)), stored_(events_.size()), closed_(true) {}
 
 std::vector<std::string> EventLog::events_after(std::uint64_t count) const {
   std::lock_guard lock(mutex_);

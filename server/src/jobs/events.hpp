@@ -4,6 +4,11 @@
 //  - An append-only log that every subscriber reads from its own cursor, so a slow or late
 //    subscriber loses nothing and never holds up the job or the others.
 //  - Events are kept formatted as sent ("id: …\nevent: …\ndata: …\n\n"), as the store keeps them.
+//  - A subscriber is sent only the events the store already holds (mark_stored): after a crash
+//    the `interrupted` status and `done` that recovery appends to the stored log then carry ids
+//    above every id that was ever sent, so a client that resumes from its last id gets them.
+//  - A subscriber that resumes at or after a closed log's last id gets its `done` event again,
+//    so it ends the way a subscriber that read the whole log does.
 
 #include <chrono>
 #include <condition_variable>
@@ -39,6 +44,9 @@ class EventLog {
   //! A closed log of stored events (formatted as format_event made them).
   explicit EventLog(std::vector<std::string> events);
 
+  //! The store holds the first `count` events: subscribers may be sent them now.
+  void mark_stored(std::uint64_t count);
+
   //! What a subscriber at `cursor` (the last id it has) gets next.
   struct Batch {
     std::string text;          ///< formatted events after the cursor (possibly none)
@@ -52,7 +60,7 @@ class EventLog {
   //! sees both) and closes the log; false if it was already closed.
   bool close(std::string_view status_data, std::string_view done_data);
 
-  //! The events after `cursor` (at most `max_bytes` of them, at least one if any), waiting up
+  //! The stored events after `cursor` (at most `max_bytes` of them, at least one if any), waiting up
   //! to `timeout` for one to arrive. Once one is there, it waits on until `not_before` (or the
   //! log closes) for more: a subscriber that sets it to its last write + an interval gets one
   //! batch an interval however fast events come, and each event at once after a quiet spell.
@@ -73,7 +81,10 @@ class EventLog {
   mutable std::mutex mutex_;
   mutable std::condition_variable appended_;
   std::vector<std::string> events_; ///< formatted; events_[i] has id i + 1
+  std::uint64_t stored_ = 0;        ///< events_[0, stored_) are in the store: they may be sent
   bool closed_ = false;
+  //! Closed and every event stored: a subscriber past the last one is done.
+  bool complete_locked() const { return closed_ && stored_ >= events_.size(); }
   //! Subscribers waiting for a first new event. An append wakes only them: one that gathers a
   //! batch until its `not_before` is woken by close() alone, so a run appending hundreds of
   //! events a second does not wake every stream hundreds of times.

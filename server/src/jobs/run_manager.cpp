@@ -240,6 +240,9 @@ void RunManager::begin_stop() {
   }
   queued_.notify_all();
   for (auto& run : runs) cancel(run);
+  // Streams send only stored events: the cancelled runs' final ones are stored at once, within
+  // the moment a stopping server gives its streams to end.
+  table_.flush();
   // Studies end like runs: cancelled, their streams closed with the final events.
   for (auto& w : work) w->cancel();
 }
@@ -327,6 +330,7 @@ JobTable<Run>::Hooks RunManager::table_hooks() {
   hooks.stored = [](const WriteBatch& batch, std::size_t index, Run& run) {
     const RunWrite& w = batch.runs[index];
     run.stored_events_ += w.events.items.size();
+    run.events_.mark_stored(run.stored_events_);  // now they may be sent
     if (w.record.result) run.stored_result_ = true;
   };
   hooks.load = [this](std::uint64_t id) -> std::shared_ptr<Run> {

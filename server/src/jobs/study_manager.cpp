@@ -46,11 +46,18 @@ std::string done_data(RunStatus status, int completed, int failed, const std::st
 // ---------------------------------------------------------------------------------------------
 // StudyJob
 
+namespace {
+std::vector<Warning> joined(std::vector<Warning> first, const std::vector<Warning>& then) {
+  first.insert(first.end(), then.begin(), then.end());
+  return first;
+}
+}  // namespace
+
 StudyJob::StudyJob(std::string id, Study study, std::optional<std::string> source_run,
-                   std::weak_ptr<StudyManager> manager)
+                   std::weak_ptr<StudyManager> manager, std::vector<Warning> notes)
     : id_(std::move(id)),
       study_(std::move(study)),
-      base_warnings_(make_run_grid(study_.base).warnings),
+      base_warnings_(joined(std::move(notes), make_run_grid(study_.base).warnings)),
       source_run_(std::move(source_run)),
       manager_(std::move(manager)) {
   state_.id = id_;
@@ -187,12 +194,13 @@ void StudyManager::recover() {
   table_.enforce_cap(kCapMessage);
 }
 
-std::shared_ptr<StudyJob> StudyManager::submit(const Study& study, std::optional<std::string> source_run) {
+std::shared_ptr<StudyJob> StudyManager::submit(const Study& study, std::optional<std::string> source_run,
+                                               std::vector<Warning> notes) {
   std::uint64_t number = 0;
   auto job = table_.add([&](std::uint64_t id) {
     number = id;
     auto made = std::make_shared<StudyJob>(std::to_string(id), study, std::move(source_run),
-                                           weak_from_this());
+                                           weak_from_this(), std::move(notes));
     std::lock_guard job_lock(made->mutex_);
     made->events_.append(EventType::status, status_data(made->state_, study.trials));
     return made;
@@ -238,6 +246,9 @@ bool StudyManager::cancel(const std::shared_ptr<StudyJob>& job) {
     job->finish_locked(RunStatus::cancelled);
   }
   table_.touch(job);
+  // Streams send only stored events: store the final ones now, not a batch later (a stopping
+  // server gives its streams a moment to end).
+  table_.flush();
   spdlog::info("study {} cancelled", job->id());
   return true;
 }
@@ -344,6 +355,7 @@ JobTable<StudyJob>::Hooks StudyManager::table_hooks() {
   hooks.stored = [](const WriteBatch& batch, std::size_t index, StudyJob& job) {
     const StudyWrite& w = batch.studies[index];
     job.stored_events_ += w.events.items.size();
+    job.events_.mark_stored(job.stored_events_);  // now they may be sent
     job.stored_lines_ += w.trials.items.size();
     job.stored_paths_ += w.paths.items.size();
   };

@@ -56,15 +56,18 @@ class StudyJob final : public QueuedWork,
                        public TableEntry,
                        public std::enable_shared_from_this<StudyJob> {
  public:
+  //! `notes`: warnings of the request (a study of an on-line run with tune false), listed
+  //! before the base's reference feasibility warnings.
   StudyJob(std::string id, Study study, std::optional<std::string> source_run,
-           std::weak_ptr<StudyManager> manager);
+           std::weak_ptr<StudyManager> manager, std::vector<Warning> notes = {});
   //! A study read back from the store: its documents and parts as they were served.
   StudyJob(const StudyRecord& record, std::vector<std::string> events, std::string trial_lines,
            const std::string& paths);
 
   const std::string& id() const { return id_; }
   const Study& study() const { return study_; }
-  //! The base's reference feasibility warnings (PATHS.md), worked out once at submission.
+  //! The request's warnings, then the base's reference feasibility warnings (PATHS.md), worked
+  //! out once at submission.
   const std::vector<Warning>& base_warnings() const { return base_warnings_; }
   //! The run whose configuration and weights the study took (`"run": ID`), if any.
   const std::optional<std::string>& source_run() const { return source_run_; }
@@ -131,7 +134,8 @@ class StudyManager : public std::enable_shared_from_this<StudyManager> {
 
   //! Queues a validated study with the runs and stores it. Throws QueueFull beyond
   //! --max-queued queued runs and studies, StoreError if it cannot be stored.
-  std::shared_ptr<StudyJob> submit(const Study& study, std::optional<std::string> source_run);
+  std::shared_ptr<StudyJob> submit(const Study& study, std::optional<std::string> source_run,
+                                   std::vector<Warning> notes = {});
   //! The study with this id (of this process or from the store), or null.
   std::shared_ptr<StudyJob> find(const std::string& id) const;
   //! Newest first.

@@ -8,18 +8,20 @@
 
 from .client import DEFAULT_URL, LEFT_OUT, OPERATIONS, Client
 from .errors import (ApiError, Busy, CdncError, ConfigError, Conflict, ConnectionFailed,
-                     NotFound, Unauthorized)
-from .events import Done, Event, Iteration, Sample, Status, Swarm, TrialEvent
-from .models import (COLUMNS, FINAL_STATUSES, Columns, Comparison, Controller, Metrics, Result,
-                     Run, Study, Trial, trials_frame)
+                     Forbidden, NotFound, Unauthorized)
+from .events import (EVENT_TYPES, AnyEvent, Done, Event, Iteration, Plan, Prediction, Sample,
+                     Status, Swarm, TrialEvent)
+from .models import (COLUMNS, FINAL_STATUSES, PREVIEW_COLUMNS, Columns, Comparison, Controller,
+                     Metrics, PathPreview, Result, Run, Study, Trial, trials_frame)
 
 __version__ = "0.1.0"
 
 __all__ = [
     "Client", "DEFAULT_URL", "OPERATIONS", "LEFT_OUT",
     "CdncError", "ApiError", "ConfigError", "NotFound", "Conflict", "Busy", "Unauthorized",
-    "ConnectionFailed",
-    "Event", "Status", "Sample", "Iteration", "Swarm", "TrialEvent", "Done",
-    "COLUMNS", "FINAL_STATUSES", "Columns", "Metrics", "Result", "Run", "Comparison",
-    "Controller", "Study", "Trial", "trials_frame",
+    "Forbidden", "ConnectionFailed",
+    "Event", "Status", "Sample", "Iteration", "Swarm", "Plan", "Prediction", "TrialEvent", "Done",
+    "AnyEvent", "EVENT_TYPES",
+    "COLUMNS", "PREVIEW_COLUMNS", "FINAL_STATUSES", "Columns", "Metrics", "Result", "Run",
+    "Comparison", "Controller", "Study", "Trial", "PathPreview", "trials_frame",
 ]

@@ -14,10 +14,16 @@ import time
 import urllib.error
 import urllib.parse
 import urllib.request
+from typing import IO, Any, Dict, Iterable, Iterator, List, Mapping, Optional, Sequence, Union
 
 from . import errors
-from .events import parse_stream, typed_event
-from .models import Columns, Comparison, Controller, Result, Run, Study, Trial, _from
+from .events import AnyEvent, Done, parse_stream, typed_event
+from .models import (Comparison, Controller, PathPreview, Result, Run, Study, Trial, _from)
+
+#: A run or study id as the methods take it: 7, "7", or a Run or Study.
+Id = Union[int, str, Run, Study]
+#: A (partial) configuration or study document.
+Document = Mapping[str, Any]
 
 DEFAULT_URL = "http://127.0.0.1:8080"
 
@@ -68,8 +74,9 @@ class Client:
     max_reconnects  how many reconnections in a row an event stream tries without new events
     """
 
-    def __init__(self, base_url=DEFAULT_URL, token=None, timeout=30.0, retries=3,
-                 max_retry_wait=30.0, max_reconnects=5, reconnect_delay=0.5):
+    def __init__(self, base_url: str = DEFAULT_URL, token: Optional[str] = None,
+                 timeout: float = 30.0, retries: int = 3, max_retry_wait: float = 30.0,
+                 max_reconnects: int = 5, reconnect_delay: float = 0.5) -> None:
         self.base_url = base_url.rstrip("/")
         self.token = token if token is not None else (os.environ.get("CDNC_TOKEN") or None)
         self.timeout = timeout
@@ -84,16 +91,18 @@ class Client:
         local = host in ("localhost", "::1") or host.startswith("127.")
         self._opener = urllib.request.build_opener(*([urllib.request.ProxyHandler({})] if local else []))
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return f"Client({self.base_url!r})"
 
     # ---- transport ----
 
-    def _url(self, path, query=None):
+    def _url(self, path: str, query: Optional[Mapping[str, Any]] = None) -> str:
         query = {k: v for k, v in (query or {}).items() if v is not None}
         return self.base_url + path + ("?" + urllib.parse.urlencode(query) if query else "")
 
-    def _open(self, method, path, body=None, query=None, headers=None, timeout=None, retry=True):
+    def _open(self, method: str, path: str, body: Any = None,
+              query: Optional[Mapping[str, Any]] = None, headers: Optional[Mapping[str, str]] = None,
+              timeout: Optional[float] = None, retry: bool = True) -> Any:
         """The open response of a 2xx answer, retrying 503s (unless not `retry`); raises for
         everything else."""
         url = self._url(path, query)
@@ -121,7 +130,7 @@ class Client:
                 raise errors.ConnectionFailed(url, reason) from None  # the reason is in the message
 
     @staticmethod
-    def _error(e, url):
+    def _error(e: urllib.error.HTTPError, url: str) -> errors.ApiError:
         text = e.read().decode("utf-8", "replace")
         try:
             doc = json.loads(text)
@@ -141,41 +150,49 @@ class Client:
             return errors.Busy(503, message, field, url, doc, retry_after)
         return errors.error_for(e.code, message, field, url, doc)
 
-    def _read(self, method, path, body=None, query=None, timeout=None, retry=True):
+    def _read(self, method: str, path: str, body: Any = None,
+              query: Optional[Mapping[str, Any]] = None, timeout: Optional[float] = None,
+              retry: bool = True) -> bytes:
         url = self._url(path, query)
         with self._open(method, path, body, query, timeout=timeout, retry=retry) as res:
             try:
                 payload = res.read()
             except (http.client.HTTPException, OSError) as e:
                 raise errors.ConnectionFailed(url, e) from e
-            return payload
+            return bytes(payload)
 
-    def _json(self, method, path, body=None, query=None, timeout=None, retry=True):
+    def _json(self, method: str, path: str, body: Any = None,
+              query: Optional[Mapping[str, Any]] = None, timeout: Optional[float] = None,
+              retry: bool = True) -> Any:
         return json.loads(self._read(method, path, body, query, timeout, retry))
 
-    def _text(self, path):
+    def _text(self, path: str) -> str:
         return self._read("GET", path).decode("utf-8")
 
     # ---- service and configuration ----
 
-    def health(self):
+    def health(self) -> Dict[str, Any]:
         """{"status": "ok", "version": …} while the server runs."""
-        return self._json("GET", "/api/health")
+        doc: Dict[str, Any] = self._json("GET", "/api/health")
+        return doc
 
-    def openapi(self):
+    def openapi(self) -> Dict[str, Any]:
         """The server's OpenAPI 3.1 document (a dict)."""
-        return self._json("GET", "/api/openapi.json")
+        doc: Dict[str, Any] = self._json("GET", "/api/openapi.json")
+        return doc
 
-    def metrics(self):
+    def metrics(self) -> str:
         """The Prometheus metrics, as the exposition text."""
         return self._text("/metrics")
 
-    def config(self, kind=None):
+    def config(self, kind: Optional[str] = None, trajectory: Optional[str] = None) -> Dict[str, Any]:
         """The default configuration (a dict), or that of controller `kind` (cdnc, kanayama,
-        ramsete, mpc) with its PSO box filled in."""
-        return self._json("GET", "/api/config", query={"kind": kind})
+        ramsete, mpc) with its PSO box filled in, and/or of trajectory kind `trajectory`
+        (paper, circle, figure8, waypoints) with that kind's fields."""
+        doc: Dict[str, Any] = self._json("GET", "/api/config", query={"kind": kind, "trajectory": trajectory})
+        return doc
 
-    def preview_path(self, trajectory, **config):
+    def preview_path(self, trajectory: Document, **config: Any) -> PathPreview:
         """The reference a trajectory gives, without a run: {"samples": {"t", "x_ref", "y_ref",
         "theta_ref", "v_ref", "omega_ref", "wheel_right_ref", "wheel_left_ref"} (a Columns),
         "duration", "sample_time", "warnings": [{"field", "message"}]}.
@@ -186,18 +203,17 @@ class Client:
         """
         body = dict(config)
         body["trajectory"] = dict(trajectory)
-        doc = self._json("POST", "/api/paths/preview", body)
-        doc["samples"] = Columns(doc["samples"])
-        return doc
+        return PathPreview.parse(self._json("POST", "/api/paths/preview", body))
 
-    def controllers(self):
+    def controllers(self) -> List[Controller]:
         """The controller kinds: a list of Controller (parameters, units, defaults, box)."""
         doc = self._json("GET", "/api/controllers")
         return [_from(Controller, c) for c in doc["controllers"]]
 
     # ---- simulations and runs ----
 
-    def simulate(self, config=None, weights=None, torques=None):
+    def simulate(self, config: Optional[Document] = None, weights: Optional[Sequence[float]] = None,
+                 torques: Optional[Sequence[Sequence[float]]] = None) -> Result:
         """One simulation, answered at once: a Result.
 
         `config` is a partial configuration (it merges over the defaults); `weights` (closed
@@ -210,20 +226,21 @@ class Client:
             body["torques"] = [list(pair) for pair in torques]
         return Result.parse(self._json("POST", "/api/simulate", body))
 
-    def start_run(self, config=None, label=None, realtime_factor=None):
+    def start_run(self, config: Optional[Document] = None, label: Optional[str] = None,
+                  realtime_factor: Optional[float] = None) -> str:
         """Queues a tuning run and returns its id (a string). `label` tags it for runs(label=)."""
         body = dict(config or {})
         if label is not None:
             body["label"] = label
         if realtime_factor is not None:
             body["realtime_factor"] = realtime_factor
-        return self._json("POST", "/api/runs", body)["id"]
+        return str(self._json("POST", "/api/runs", body)["id"])
 
-    def run(self, run_id):
+    def run(self, run_id: Id) -> Run:
         """The run's status, configuration and, once done, tuned weights: a Run."""
         return Run.parse(self._json("GET", f"/api/runs/{_id(run_id)}"))
 
-    def wait(self, run_id, timeout=None, poll=0.25):
+    def wait(self, run_id: Id, timeout: Optional[float] = None, poll: float = 0.25) -> Run:
         """Waits until the run is final (done, failed, cancelled, interrupted) and returns it.
 
         Uses the server's long poll (?wait=S) and falls back to polling every `poll` seconds
@@ -239,7 +256,7 @@ class Client:
             # ?wait= takes whole seconds: under one second left, a plain request keeps the timeout
             if self._long_poll and (remaining is None or remaining >= 1):
                 seconds = LONG_POLL_SECONDS if remaining is None else min(LONG_POLL_SECONDS, int(remaining))
-                began = time.monotonic()
+                began: Optional[float] = time.monotonic()
                 try:
                     run = Run.parse(self._json("GET", path, query={"wait": seconds},
                                                timeout=self.timeout + seconds, retry=False))
@@ -263,19 +280,20 @@ class Client:
                     return run
                 time.sleep(_pause(poll, deadline))
 
-    def result(self, run_id):
+    def result(self, run_id: Id) -> Result:
         """The tuning result of a done run (Conflict while it is not done)."""
         return Result.parse(self._json("GET", f"/api/runs/{_id(run_id)}/result"))
 
-    def result_csv(self, run_id):
+    def result_csv(self, run_id: Id) -> str:
         """The result's samples as CSV text (the header, then one row per sample)."""
         return self._text(f"/api/runs/{_id(run_id)}/result.csv")
 
-    def cancel(self, run_id):
+    def cancel(self, run_id: Id) -> Run:
         """Cancels a queued or running run and returns it (Conflict if it is already final)."""
         return Run.parse(self._json("DELETE", f"/api/runs/{_id(run_id)}"))
 
-    def runs(self, limit=None, before=None, group=None, label=None):
+    def runs(self, limit: Optional[int] = None, before: Optional[Union[int, str]] = None,
+             group: Optional[int] = None, label: Optional[str] = None) -> Iterator[Run]:
         """Every run, newest first, as Run summaries, fetching pages as the iteration needs them.
 
         limit   runs per page (the server's default 100, at most 1000): not a total; take the
@@ -291,7 +309,7 @@ class Client:
             if before is None:
                 return
 
-    def compare(self, config=None, label=None):
+    def compare(self, config: Optional[Document] = None, label: Optional[str] = None) -> Comparison:
         """Starts one run per controller kind on one configuration: a Comparison (group, runs).
         `label` tags the three runs, as for start_run."""
         body = dict(config or {})
@@ -300,7 +318,7 @@ class Client:
         doc = self._json("POST", "/api/compare", body)
         return Comparison(group=doc["group"], runs=list(doc["runs"]), raw=doc)
 
-    def events(self, run_id, last_event_id=None):
+    def events(self, run_id: Id, last_event_id: Optional[Union[int, str]] = None) -> Iterator[AnyEvent]:
         """The run's events as they arrive (Status, Sample, Iteration, Swarm, … and Done last).
 
         A dropped connection is resumed with Last-Event-ID; the iteration ends after Done.
@@ -310,15 +328,15 @@ class Client:
 
     # ---- studies ----
 
-    def start_study(self, doc):
+    def start_study(self, doc: Document) -> str:
         """Queues a robustness study (the study document, with `base` or `run`); returns its id."""
-        return self._json("POST", "/api/studies", dict(doc))["id"]
+        return str(self._json("POST", "/api/studies", dict(doc))["id"])
 
-    def study(self, study_id):
+    def study(self, study_id: Id) -> Study:
         """The study: status, progress, what it varies and, once done, its summary."""
         return Study.parse(self._json("GET", f"/api/studies/{_id(study_id)}"))
 
-    def wait_study(self, study_id, timeout=None, poll=0.25):
+    def wait_study(self, study_id: Id, timeout: Optional[float] = None, poll: float = 0.25) -> Study:
         """Polls until the study is final and returns it; TimeoutError after `timeout` s."""
         deadline = None if timeout is None else time.monotonic() + timeout
         while True:
@@ -329,32 +347,33 @@ class Client:
                 raise TimeoutError(f"study {study_id} did not finish within {timeout} s")
             time.sleep(_pause(poll, deadline))
 
-    def studies(self):
+    def studies(self) -> List[Study]:
         """Every study, newest first (a list of Study entries)."""
         return [Study.parse(d) for d in self._json("GET", "/api/studies")["studies"]]
 
-    def cancel_study(self, study_id):
+    def cancel_study(self, study_id: Id) -> Study:
         """Cancels a queued or running study and returns it (Conflict if already final)."""
         return Study.parse(self._json("DELETE", f"/api/studies/{_id(study_id)}"))
 
-    def trials(self, study_id):
+    def trials(self, study_id: Id) -> List[Trial]:
         """The trials reported so far, in trial order: a list of Trial."""
         text = self._text(f"/api/studies/{_id(study_id)}/trials")
         return [Trial.parse(json.loads(line)) for line in text.splitlines() if line.strip()]
 
-    def study_paths(self, study_id):
+    def study_paths(self, study_id: Id) -> Dict[int, List[List[Optional[float]]]]:
         """{trial: [[x, y], …]} for trials 0–99 so far, each decimated to at most 150 points."""
         doc = self._json("GET", f"/api/studies/{_id(study_id)}/paths")
         return {p["trial"]: p["path"] for p in doc["paths"]}
 
-    def study_events(self, study_id, last_event_id=None):
+    def study_events(self, study_id: Id,
+                     last_event_id: Optional[Union[int, str]] = None) -> Iterator[AnyEvent]:
         """The study's events as they arrive (Status, TrialEvent, Done last), resumed like
         events()."""
         return self._events(f"/api/studies/{_id(study_id)}/events", last_event_id)
 
     # ---- event streams ----
 
-    def _events(self, path, last_event_id):
+    def _events(self, path: str, last_event_id: Optional[Union[int, str]]) -> Iterator[AnyEvent]:
         last = None if last_event_id is None else int(last_event_id)
         failures = 0
         while True:
@@ -371,12 +390,16 @@ class Client:
                 time.sleep(self.reconnect_delay)
                 continue
             progressed = False
+            cause: Any
             try:
                 with res:
                     for event_id, event_type, data in parse_stream(res):
                         number = int(event_id) if event_id is not None else None
-                        if number is not None and last is not None and number <= last:
+                        if (number is not None and last is not None and number <= last
+                                and event_type != "done"):
                             continue  # sent again after a reconnection: already yielded
+                        # A done at or below `last`: the server's answer to a resume at or
+                        # after a finished stream's last id (the iteration had not seen it).
                         event = typed_event(number, event_type, json.loads(data))
                         if number is not None:
                             last = number
@@ -393,12 +416,12 @@ class Client:
                 raise self._gave_up(url, cause)
             time.sleep(self.reconnect_delay if failures else 0)
 
-    def _gave_up(self, url, cause):
+    def _gave_up(self, url: str, cause: Any) -> errors.ConnectionFailed:
         return errors.ConnectionFailed(url, f"{cause} ({self.max_reconnects} reconnections without "
                                             "a new event)")
 
 
-def _id(value):
+def _id(value: Id) -> str:
     """A run or study id for a path: 7, "7", a Run or a Study → "7"; anything else is refused."""
     text = str(getattr(value, "id", value))
     if not text.isdigit():
@@ -406,7 +429,7 @@ def _id(value):
     return text
 
 
-def _pause(poll, deadline):
+def _pause(poll: float, deadline: Optional[float]) -> float:
     if deadline is None:
         return poll
     return max(0.0, min(poll, deadline - time.monotonic()))

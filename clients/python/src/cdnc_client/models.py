@@ -6,12 +6,23 @@ lost. Times are ISO 8601 UTC strings as the server writes them; units are those 
 """
 
 from dataclasses import dataclass, field, fields
-from typing import Any, Dict, List, Optional
+from typing import Any, Dict, Iterable, List, Mapping, Optional, Type, TypeVar
+
+#: A JSON document as decoded: what `raw` holds.
+JsonDict = Dict[str, Any]
+#: A reference feasibility warning or a request's warning: {"field", "message"}.
+Warning = Dict[str, str]
+
+_T = TypeVar("_T")
 
 #: The sample columns, in the CSV's order (t [s], x, y [m], theta [rad], v [m/s], omega, wheel
 #: speeds [rad/s], torques [N·m], the reference pose, the errors e_x, e_y [m], e_theta [rad], cost).
 COLUMNS = ("t", "x", "y", "theta", "v", "omega", "wheel_right", "wheel_left", "tau_right",
            "tau_left", "x_ref", "y_ref", "theta_ref", "e_x", "e_y", "e_theta", "cost")
+
+#: The path preview's columns, in the order the server documents them (GET /api/paths/preview).
+PREVIEW_COLUMNS = ("t", "x_ref", "y_ref", "theta_ref", "v_ref", "omega_ref", "wheel_right_ref",
+                   "wheel_left_ref")
 
 #: The statuses after which a run or a study no longer changes.
 FINAL_STATUSES = frozenset({"done", "failed", "cancelled", "interrupted"})
@@ -20,37 +31,48 @@ PANDAS_HINT = ("to_frame() needs pandas, which is optional: pip install pandas "
                "(on Debian: apt install python3-pandas)")
 
 
-def _from(cls, doc):
+def _from(cls: Type[_T], doc: Optional[Mapping[str, Any]]) -> _T:
     """An instance of dataclass `cls` from the keys of `doc` it has; the document kept in raw."""
-    doc = doc or {}
+    doc = dict(doc or {})
     names = {f.name for f in fields(cls)} - {"raw"}
-    return cls(**{k: v for k, v in doc.items() if k in names}, raw=doc)
+    made: _T = cls(**{k: v for k, v in doc.items() if k in names}, raw=doc)  # type: ignore[call-arg]
+    return made
 
 
-def _frame(columns):
+def _frame(columns: Mapping[str, Any]) -> Any:
     try:
-        import pandas
+        import pandas  # type: ignore[import]
     except ImportError as e:
         raise ImportError(PANDAS_HINT) from e
     return pandas.DataFrame(dict(columns))
 
 
-class Columns(dict):
-    """Columns by name, each a list of equal length (`samples["x"]`); `None` stands for NaN."""
+class Columns(Dict[str, List[Any]]):
+    """Columns by name, each a list of equal length (`samples["x"]`); `None` stands for NaN.
+    The columns come in the order the server documents (COLUMNS, PREVIEW_COLUMNS), not the
+    alphabetical order of its JSON keys."""
 
-    def __len__(self):  # the number of rows, not of columns
+    def __len__(self) -> int:  # the number of rows, not of columns
         return len(next(iter(self.values()), []))
 
     @property
-    def names(self):
+    def names(self) -> List[str]:
         return list(self.keys())
 
-    def rows(self):
+    def rows(self) -> List[Dict[str, Any]]:
         """The rows, each a dict of column → value."""
         keys = list(self.keys())
         return [dict(zip(keys, row)) for row in zip(*self.values())]
 
-    def to_frame(self):
+    @classmethod
+    def ordered(cls, doc: Optional[Mapping[str, List[Any]]], order: Iterable[str]) -> "Columns":
+        """The columns of `doc`, those named in `order` first and in that order, then the rest."""
+        doc = doc or {}
+        columns = cls({k: doc[k] for k in order if k in doc})
+        columns.update((k, v) for k, v in doc.items() if k not in columns)
+        return columns
+
+    def to_frame(self) -> Any:
         """A pandas DataFrame of the columns (pandas is optional; ImportError says how to get it)."""
         return _frame(self)
 
@@ -70,7 +92,7 @@ class Metrics:
     raw: Dict[str, Any] = field(default_factory=dict, repr=False)
 
     @classmethod
-    def parse(cls, doc):
+    def parse(cls, doc: Optional[Mapping[str, Any]]) -> Optional["Metrics"]:
         return None if doc is None else _from(cls, doc)
 
 
@@ -92,26 +114,24 @@ class Result:
     swarm: Optional[Columns] = None        # best/mean/worst_fitness, diversity, best_weights
     kind: Optional[str] = None
     # what the reference asks beyond the robot: [{"field", "message"}], [] when none applies
-    warnings: List[Dict[str, str]] = field(default_factory=list)
+    warnings: List[Warning] = field(default_factory=list)
     plans: Optional[List[Dict[str, Any]]] = field(default=None, repr=False)
-    predictions: Optional[List[List[List[float]]]] = field(default=None, repr=False)
+    predictions: Optional[List[List[List[Optional[float]]]]] = field(default=None, repr=False)
     raw: Dict[str, Any] = field(default_factory=dict, repr=False)
 
     @classmethod
-    def parse(cls, doc):
-        def cols(key):
+    def parse(cls, doc: Mapping[str, Any]) -> "Result":
+        def cols(key: str) -> Optional[Columns]:
             return None if doc.get(key) is None else Columns(doc[key])
-        samples = doc.get("samples") or {}
         # the server's keys come sorted; the CSV's column order reads better in a table
-        ordered = Columns({k: samples[k] for k in COLUMNS if k in samples})
-        ordered.update((k, v) for k, v in samples.items() if k not in ordered)
+        ordered = Columns.ordered(doc.get("samples"), COLUMNS)
         return cls(samples=ordered, mse=doc.get("mse"),
                    metrics=Metrics.parse(doc.get("metrics")), outcome=doc.get("outcome"),
                    weights=doc.get("weights"), iterations=cols("iterations"), swarm=cols("swarm"),
                    kind=doc.get("kind"), warnings=doc.get("warnings") or [], plans=doc.get("plans"),
-                   predictions=doc.get("predictions"), raw=doc)
+                   predictions=doc.get("predictions"), raw=dict(doc))
 
-    def to_frame(self):
+    def to_frame(self) -> Any:
         """The samples as a pandas DataFrame, a column per name of COLUMNS (pandas is optional)."""
         return _frame(self.samples)
 
@@ -136,16 +156,18 @@ class Run:
     outcome: Optional[str] = None
     error: Optional[str] = None
     metrics: Optional[Metrics] = None
+    # what the reference asks beyond the robot: [{"field", "message"}] (the detail only)
+    warnings: Optional[List[Warning]] = None
     raw: Dict[str, Any] = field(default_factory=dict, repr=False)
 
     @classmethod
-    def parse(cls, doc):
+    def parse(cls, doc: Mapping[str, Any]) -> "Run":
         run = _from(cls, doc)
         run.metrics = Metrics.parse(doc.get("metrics"))
         return run
 
     @property
-    def is_final(self):
+    def is_final(self) -> bool:
         """True once the run no longer changes (done, failed, cancelled or interrupted)."""
         return self.status in FINAL_STATUSES
 
@@ -194,14 +216,20 @@ class Study:
     weights: Optional[List[Optional[float]]] = None
     error: Optional[str] = None
     summary: Optional[Dict[str, Any]] = field(default=None, repr=False)
+    # the request's warnings (tune false for a run tuned on-line), then the base's reference
+    # feasibility warnings (the detail only)
+    warnings: Optional[List[Warning]] = None
+    # the document the study was made from, every field given: start_study(study.request)
+    # gives the same trials, byte for byte (the detail only)
+    request: Optional[Dict[str, Any]] = field(default=None, repr=False)
     raw: Dict[str, Any] = field(default_factory=dict, repr=False)
 
     @classmethod
-    def parse(cls, doc):
+    def parse(cls, doc: Mapping[str, Any]) -> "Study":
         return _from(cls, doc)
 
     @property
-    def is_final(self):
+    def is_final(self) -> bool:
         return self.status in FINAL_STATUSES
 
 
@@ -218,16 +246,42 @@ class Trial:
     raw: Dict[str, Any] = field(default_factory=dict, repr=False)
 
     @classmethod
-    def parse(cls, doc):
+    def parse(cls, doc: Mapping[str, Any]) -> "Trial":
         trial = _from(cls, doc)
         trial.metrics = Metrics.parse(doc.get("metrics"))
         return trial
 
 
-def trials_frame(trials):
+@dataclass
+class PathPreview:
+    """POST /api/paths/preview: the reference a trajectory gives, without a run. `samples` holds
+    PREVIEW_COLUMNS in that order; `warnings` what the reference asks beyond the robot."""
+    samples: Columns
+    duration: float                 # [s]
+    sample_time: float              # [s]
+    warnings: List[Warning] = field(default_factory=list)
+    raw: Dict[str, Any] = field(default_factory=dict, repr=False)
+
+    @classmethod
+    def parse(cls, doc: Mapping[str, Any]) -> "PathPreview":
+        return cls(samples=Columns.ordered(doc.get("samples"), PREVIEW_COLUMNS),
+                   duration=doc["duration"], sample_time=doc["sample_time"],
+                   warnings=doc.get("warnings") or [], raw=dict(doc))
+
+    def __getitem__(self, key: str) -> Any:
+        """preview["samples"], preview["warnings"] …: the dict this used to be."""
+        if key == "samples":
+            return self.samples
+        return self.raw[key]
+
+    def get(self, key: str, default: Any = None) -> Any:
+        return self[key] if key == "samples" or key in self.raw else default
+
+
+def trials_frame(trials: Iterable[Trial]) -> Any:
     """The trials as a pandas DataFrame: trial, outcome, failed, one column per varied value and
     one per metric (pandas is optional)."""
-    rows = []
+    rows: List[Dict[str, Any]] = []
     for t in trials:
         row = {"trial": t.trial, "outcome": t.outcome, "failed": t.failed}
         row.update(t.values)

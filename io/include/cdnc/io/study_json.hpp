@@ -18,6 +18,11 @@ namespace cdnc::io {
 Study study_from_json(const nlohmann::json& doc, const std::vector<std::string>& extra_keys = {},
                       bool base_optional = false);
 
+//! The study as a document study_from_json reads back to the same study: {"base": {configuration
+//! + "weights"}, "trials", "seed", "variations", "failure", "tune"}, every field given. Posting it
+//! again gives the same trials, byte for byte.
+nlohmann::ordered_json study_to_json(const Study& study);
+
 //! One trial line: {"trial", "values": {field: value}, "outcome", "failed", "metrics"}.
 nlohmann::ordered_json trial_to_json(const Study& study, const TrialResult& trial);
 //! trial_to_json(...).dump(): the bytes every shard prints for this trial.
