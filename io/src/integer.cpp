@@ -50,8 +50,7 @@ std::int64_t read_integer(const nlohmann::json& value, const std::string& field,
   }
   if (std::fabs(number) >= static_cast<double>(kMaxExactInteger)) {
     throw ConfigError(field, field + " must be an integer in [" + std::to_string(lo) + ", " +
-                                 std::to_string(hi) + "] written exactly, got the float " +
-                                 number_text(value) +
+                                 std::to_string(hi) + "], got the float " + number_text(value) +
                                  ": a float of 2^53 or more is not exact; write it without a decimal point");
   }
   const auto i = static_cast<std::int64_t>(number);

@@ -190,11 +190,17 @@ TEST_CASE("Last-Event-ID resumes after that id") {
       }
     }
   }
-  // Resuming after the last event: nothing more, the stream just closes.
-  const SseStream after_all =
-      read_events(server.port(), id, {{"Last-Event-ID", std::to_string(full.events.size())}});
-  CHECK(after_all.status == 200);
-  CHECK(after_all.events.empty());
+  // Resuming at or after the last event: its done again, then the stream closes (a client that
+  // saw the end, or holds ids a crashed server never kept, ends as one that read it all).
+  for (const std::uint64_t after : {full.events.size(), full.events.size() + 7}) {
+    CAPTURE(after);
+    const SseStream after_all = read_events(server.port(), id, {{"Last-Event-ID", std::to_string(after)}});
+    CHECK(after_all.status == 200);
+    REQUIRE(after_all.events.size() == 1);
+    CHECK(after_all.saw_done);
+    CHECK(after_all.events[0].id == full.events.size());
+    CHECK(after_all.events[0].raw == full.events.back().raw);
+  }
   CHECK(server.stop(SIGTERM, 2s));
 }
 

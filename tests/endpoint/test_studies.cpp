@@ -617,7 +617,7 @@ TEST_CASE("a study takes any done run: one read back from the store, before and 
   CHECK(server.stop(SIGTERM, 5s));
 }
 
-TEST_CASE("a study of a run tuned on-line re-tunes by default; tune false only with a warning") {
+TEST_CASE("a study of a run tuned on-line re-tunes by default, tune false only with a warning") {
   ServerProcess server;
   auto client = server.client();
   const std::string run = start_run(*client, online_small());

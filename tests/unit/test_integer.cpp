@@ -35,10 +35,10 @@ const std::vector<Row> kRows = {
     {"18446744073709551615", 0, k53, false, 0,
      "f must be an integer in [0, 9007199254740992], got 18446744073709551615"},
     {"9007199254740993.0", 0, k53, false, 0,
-     "f must be an integer in [0, 9007199254740992] written exactly, got the float 9007199254740992: a float "
+     "f must be an integer in [0, 9007199254740992], got the float 9007199254740992: a float "
      "of 2^53 or more is not exact; write it without a decimal point"},
     {"1e300", 0, k53, false, 0,
-     "f must be an integer in [0, 9007199254740992] written exactly, got the float 1e+300: a float of 2^53 "
+     "f must be an integer in [0, 9007199254740992], got the float 1e+300: a float of 2^53 "
      "or more is not exact; write it without a decimal point"},
     {"-1", 0, k53, false, 0, "f must be an integer in [0, 9007199254740992], got -1"},
     {"11", 0, 10, false, 0, "f must be an integer in [0, 10], got 11"},

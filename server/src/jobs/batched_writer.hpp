@@ -1,8 +1,8 @@
 #pragma once
 // The store writer of a job table (private to cdnc_server):
 //
-//  - One thread writes the jobs marked changed, in batches, gathering for up to 100 ms unless
-//    someone waits for the write.
+//  - One thread writes the jobs marked changed, in batches, gathering for up to `gather` (100 ms
+//    unless told otherwise) unless someone waits for the write.
 //  - A failed batch is retried after a second; stop() writes what is left.
 //  - A job marked again while its batch is being written goes into the next batch.
 
@@ -24,8 +24,9 @@ class BatchedWriter {
  public:
   using Changes = std::map<std::uint64_t, std::shared_ptr<Job>>;
   //! write(changes) stores one batch or throws; on_failure(e) logs a batch that threw.
-  BatchedWriter(std::function<void(Changes)> write, std::function<void(const std::exception&)> on_failure)
-      : write_(std::move(write)), on_failure_(std::move(on_failure)) {}
+  BatchedWriter(std::function<void(Changes)> write, std::function<void(const std::exception&)> on_failure,
+                std::chrono::milliseconds gather = std::chrono::milliseconds{100})
+      : write_(std::move(write)), on_failure_(std::move(on_failure)), gather_(gather) {}
   ~BatchedWriter() { stop(); }
   BatchedWriter(const BatchedWriter&) = delete;
   BatchedWriter& operator=(const BatchedWriter&) = delete;
@@ -65,7 +66,6 @@ class BatchedWriter {
   }
 
  private:
-  static constexpr std::chrono::milliseconds kInterval{100};  ///< a batch gathers this long
   static constexpr std::chrono::milliseconds kRetry{1000};    ///< after a failed write
 
   void loop() {
@@ -73,7 +73,9 @@ class BatchedWriter {
     for (;;) {
       wanted_.wait(lock, [&] { return stop_ || !changed_.empty() || requested_ > done_; });
       // Gather more changes for a while unless a request waits or the server stops.
-      if (!urgent_ && !stop_) wanted_.wait_for(lock, kInterval, [&] { return urgent_ || stop_; });
+      if (!urgent_ && !stop_ && gather_.count() > 0) {
+        wanted_.wait_for(lock, gather_, [&] { return urgent_ || stop_; });
+      }
       const bool stopping = stop_;
       Changes changed = std::move(changed_);
       changed_.clear();
@@ -99,6 +101,7 @@ class BatchedWriter {
 
   const std::function<void(Changes)> write_;
   const std::function<void(const std::exception&)> on_failure_;
+  const std::chrono::milliseconds gather_;  ///< a batch gathers this long
   std::mutex mutex_;
   std::condition_variable wanted_;
   std::condition_variable written_;

@@ -79,6 +79,9 @@ class JobTable {
     bool hide_at_once = true;
     //! Called after a batch stored some job's final state (further retention).
     std::function<void()> after_final;
+    //! How long a batch gathers changes (BatchedWriter): event streams send only stored
+    //! events, so this is also how late at most a computed event goes out.
+    std::chrono::milliseconds gather{100};
   };
 
   JobTable(JobStore& store, int max_finished, Hooks hooks)
@@ -89,7 +92,8 @@ class JobTable {
                 [this](const std::exception& e) {
                   spdlog::error("cannot write {} to {}: {}", hooks_.plural, store_.location(),
                                 e.what());
-                }) {}
+                },
+                hooks_.gather) {}
 
   //! The writer's thread: after recover().
   void start() { writer_.start(); }

@@ -338,6 +338,9 @@ JobTable<Run>::Hooks RunManager::table_hooks() {
     if (!record) return nullptr;
     return std::make_shared<Run>(*record, store_.events(id));
   };
+  // Streams send only stored events: a batch gathers no longer than a stream would
+  // (--event-interval, at most the writer's 100 ms).
+  hooks.gather = std::min(config_.event_interval, std::chrono::milliseconds{100});
   hooks.is_final = [](const Run& run) { return is_final(run.snapshot().status); };
   hooks.after_final = [this] { enforce_retention(); };
   return hooks;

@@ -366,6 +366,9 @@ JobTable<StudyJob>::Hooks StudyManager::table_hooks() {
                                       store_.study_part(id, StudyPart::trials),
                                       store_.study_part(id, StudyPart::paths));
   };
+  // Streams send only stored events: a batch gathers no longer than a stream would
+  // (--event-interval, at most the writer's 100 ms).
+  hooks.gather = std::min(config_.event_interval, std::chrono::milliseconds{100});
   hooks.is_final = [](const StudyJob& job) { return is_final(job.snapshot().status); };
   hooks.hide_at_once = false;
   hooks.after_final = [this] {
