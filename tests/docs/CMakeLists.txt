@@ -16,3 +16,11 @@ add_test(NAME docs.readme
   COMMAND ${CDNC_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_readme.py ${PROJECT_SOURCE_DIR}
           $<TARGET_FILE:cdnc-server> ${PROJECT_SOURCE_DIR}/web)
 set_tests_properties(docs.readme PROPERTIES LABELS docs TIMEOUT 120)
+
+# The figures the docs quote for a configuration (MSEs, RMS errors, stream sizes, the compare
+# answer, the studies' medians), measured again with this build by scripts/docs_figures.py: a
+# figure that drifted fails, naming the doc, the figure and both values (`--write` mends them).
+add_test(NAME docs.figures
+  COMMAND ${CDNC_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/docs_figures.py
+          $<TARGET_FILE:cdnc> $<TARGET_FILE:cdnc-server> ${PROJECT_SOURCE_DIR}/web --root ${PROJECT_SOURCE_DIR})
+set_tests_properties(docs.figures PROPERTIES LABELS docs TIMEOUT 900)
