@@ -35,6 +35,8 @@ endif()
 find_package(Threads REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# pagmo2 (Debian libpagmo-dev): the optimisers beside the swarm (core/src/tuning/pagmo_search.cpp).
+find_package(Pagmo REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(io)

@@ -11,6 +11,7 @@
 #include <iostream>
 #include <iterator>
 #include <atomic>
+#include <chrono>
 #include <sstream>
 #include <optional>
 #include <string>
@@ -20,6 +21,7 @@
 #include <unistd.h>
 
 #include "cdnc/io/json.hpp"
+#include "cdnc/io/optimizers_json.hpp"
 #include "cdnc/io/study_json.hpp"
 
 namespace {
@@ -43,6 +45,11 @@ const char* kUsage = R"(usage:
   cdnc study [--shard I/N] [--threads N] FILE|-
                                     run a robustness study: one JSON line per trial
   cdnc study-summary                read trial lines on stdin, print the summary
+  cdnc optimizers [--seeds LIST] [--optimizers LIST] [--threads N] [--shard I/N] FILE|-
+                                    tune FILE once per optimiser and seed at equal budgets,
+                                    print per optimiser the final MSE quartiles, best so far
+                                    against evaluations and evaluations per second
+  cdnc optimizers-summary           read optimizer run lines on stdin, print the summary
   cdnc path [--speed V] [--closed] [--interpolation cubic|linear] FILE.csv|-
                                     read a CSV path (x,y or t,x,y lines), print its trajectory
   cdnc path --preview FILE|-        print a configuration's reference and its warnings, no run
@@ -61,6 +68,11 @@ compare prints {"controllers": [{"kind", "weights", "mse", "metrics", "outcome"}
 study prints {"trial", "values", "outcome", "failed", "metrics"} per trial, in trial order;
 --shard I/N runs the trials whose index is I mod N (0 <= I < N): the lines of all N shards,
 sorted by trial, are byte for byte those of the whole study.
+optimizers (--seeds 1-15, --optimizers pso,cmaes,xnes,sade by default) prints {"grid",
+"optimizers": [{"optimizer", "runs", "mse": {"q1", "median", "q3"}, "rms_position",
+"evaluations", "evaluations_per_second", "final_mse", "curve": {"q1", "median", "q3"}}]};
+with --shard I/N it prints one JSON line per run instead (runs I, I+N, ... of the optimiser-major
+order), which optimizers-summary turns into the same summary.
 path prints {"kind": "waypoints", "points": [[x, y], ...], ...} to paste as "trajectory" (a bad
 line names its number); path --preview prints {"samples": {"t", "x_ref", "y_ref", "theta_ref",
 "v_ref", "omega_ref", "wheel_right_ref", "wheel_left_ref"}, "warnings": [{"field", "message"}]}.
@@ -236,6 +248,66 @@ int run_summary_command() {
   return 0;
 }
 
+//! `cdnc optimizers`: every (optimiser, seed) run of FILE's configuration, timed here (the
+//! core keeps no clock), then the summary, or with --shard the run lines of one shard.
+int run_optimizers_command(int argc, char** argv) {
+  using namespace cdnc;
+  TuningOptions options;
+  std::string path;
+  std::vector<std::uint64_t> seeds = io::seeds_from_list("1-15", "--seeds");
+  std::vector<OptimizerKind> optimizers = io::optimizers_from_list("pso,cmaes,xnes,sade", "--optimizers");
+  std::optional<std::pair<int, int>> shard;
+  for (int i = 2; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (auto threads = flag_value(argc, argv, i, "--threads", kThreadsValue)) {
+      options.threads = parse_threads(*threads);
+    } else if (auto list = flag_value(argc, argv, i, "--seeds", "seeds like 1-15 or 1,4,9-12")) {
+      seeds = io::seeds_from_list(*list, "--seeds");
+    } else if (auto names = flag_value(argc, argv, i, "--optimizers", "a list like pso,cmaes,xnes,sade")) {
+      optimizers = io::optimizers_from_list(*names, "--optimizers");
+    } else if (auto part = flag_value(argc, argv, i, "--shard", "I/N")) {
+      shard = parse_shard(*part);
+    } else if (path.empty() && (arg == "-" || arg[0] != '-')) {
+      path = arg;
+    } else {
+      throw UsageError("unexpected argument " + arg);
+    }
+  }
+  if (path.empty()) throw UsageError("optimizers needs FILE or -");
+  const Config base = io::config_from_json(io::parse_document(read_input(path)));
+  // Every run's configuration is refused before the first one starts.
+  for (OptimizerKind optimizer : optimizers) validate_for_tuning(optimizer_config(base, optimizer, seeds.front()));
+  const int total = static_cast<int>(optimizers.size() * seeds.size());
+  const int first = shard ? shard->first : 0, step = shard ? shard->second : 1;
+  ProgressBar progress(first < total ? (total - first + step - 1) / step : 0);
+  std::vector<OptimizerRun> runs;
+  for (int index = first; index < total; index += step) {
+    const OptimizerKind optimizer = optimizers[static_cast<std::size_t>(index) / seeds.size()];
+    const std::uint64_t seed = seeds[static_cast<std::size_t>(index) % seeds.size()];
+    const auto start = std::chrono::steady_clock::now();
+    const TuningResult result = tune(optimizer_config(base, optimizer, seed), {}, options);
+    OptimizerRun run = optimizer_run(result, seed);
+    run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (shard) {
+      std::cout << io::optimizer_run_to_json(run).dump() << '\n';
+      check_stdout();
+    } else {
+      runs.push_back(std::move(run));
+    }
+    progress.advance();
+  }
+  if (!shard) std::cout << io::optimizer_summary_to_json(summarise_optimizer_runs(runs)).dump() << "\n";
+  return 0;
+}
+
+int run_optimizers_summary_command() {
+  using namespace cdnc;
+  const std::string text{std::istreambuf_iterator<char>(std::cin), std::istreambuf_iterator<char>()};
+  std::cout << io::optimizer_summary_to_json(summarise_optimizer_runs(io::optimizer_runs_from_lines(text))).dump()
+            << "\n";
+  return 0;
+}
+
 //! A number of --speed: the whole word, finite (the range is validate's).
 double parse_speed(const std::string& text) {
   std::size_t used = 0;
@@ -332,6 +404,8 @@ int run(int argc, char** argv) {
   if (command == "study") return run_study_command(argc, argv);
   if (command == "path") return run_path_command(argc, argv);
   if (command == "study-summary" && argc == 2) return run_summary_command();
+  if (command == "optimizers") return run_optimizers_command(argc, argv);
+  if (command == "optimizers-summary" && argc == 2) return run_optimizers_summary_command();
   if (command == "tune" || command == "compare") {
     TuningOptions options;
     std::string path;

@@ -14,6 +14,8 @@ add_library(cdnc_core
   src/controllers/ramsete.cpp
   src/controllers/scorecard.cpp
   src/plant/simulation.cpp
+  src/tuning/optimizer_study.cpp
+  src/tuning/pagmo_search.cpp
   src/tuning/sample_search.cpp
   src/tuning/swarm.cpp
   src/tuning/task_pool.cpp
@@ -24,7 +26,7 @@ add_library(cdnc_core
 add_library(cdnc::core ALIAS cdnc_core)
 target_include_directories(cdnc_core PUBLIC include PRIVATE src)
 target_compile_features(cdnc_core PUBLIC cxx_std_20)
-target_link_libraries(cdnc_core PRIVATE cdnc_warnings PUBLIC Threads::Threads Eigen3::Eigen)
+target_link_libraries(cdnc_core PRIVATE cdnc_warnings Pagmo::pagmo PUBLIC Threads::Threads Eigen3::Eigen)
 # Same numbers on every SIMD path and thread count: no fused multiply-add where one path would
 # contract and another not (the batch kernels do each lane's arithmetic in the scalar order).
 target_compile_options(cdnc_core PRIVATE -ffp-contract=off)

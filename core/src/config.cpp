@@ -35,7 +35,9 @@ constexpr int kMaxSolverIterations = 1000;  ///< MPC's iterations a sample
 constexpr double kMaxPsoInertia = 2.0;
 constexpr double kMaxPsoAcceleration = 10.0;  ///< c1 and c2
 constexpr double kMaxVelocityClamp = 10.0;    ///< a fraction of the box's width
-constexpr double kParameterBox = 1e3;         ///< |pso.lower|, |pso.upper| of the kinds without a box of their own
+constexpr double kParameterBox = 1e3;
+constexpr int kMaxEvaluations = 10000000;     ///< tuning.evaluations
+constexpr int kMaxPopulation = 1000;          ///< tuning.<optimiser>.population         ///< |pso.lower|, |pso.upper| of the kinds without a box of their own
 
 //! Collects every rule a configuration breaks, so that one answer names them all. A field is
 //! reported once: its first broken rule.
@@ -88,6 +90,48 @@ class Checks {
   std::vector<FieldError> errors_;
 };
 
+//! A pagmo rate: in [0, 1], or exactly −1 (pagmo derives it).
+void check_rate(Checks& check, const std::string& field, double value, bool zero_allowed) {
+  if (value == -1) return;
+  if (std::isfinite(value) && (zero_allowed ? value >= 0 : value > 0) && value <= 1) return;
+  check.fail(field, field + " must be " + (zero_allowed ? "between 0 and 1" : "greater than 0 and at most 1") +
+                        ", or -1 (pagmo's automatic value), got " + format(value));
+}
+
+//! The optimiser's settings and the budget (tuning.optimizer, tuning.evaluations, tuning.<name>).
+void check_optimizer(Checks& check, const Config& c) {
+  const TuningParams& t = c.tuning;
+  check.int_between("tuning.cmaes.population", t.cmaes.population, 5, kMaxPopulation);
+  check.positive_at_most("tuning.cmaes.sigma0", t.cmaes.sigma0, 1.0);
+  check_rate(check, "tuning.cmaes.cc", t.cmaes.cc, true);
+  check_rate(check, "tuning.cmaes.cs", t.cmaes.cs, true);
+  check_rate(check, "tuning.cmaes.c1", t.cmaes.c1, true);
+  check_rate(check, "tuning.cmaes.cmu", t.cmaes.cmu, true);
+  check.int_between("tuning.xnes.population", t.xnes.population, 4, kMaxPopulation);
+  check_rate(check, "tuning.xnes.sigma0", t.xnes.sigma0, false);
+  check_rate(check, "tuning.xnes.eta_mu", t.xnes.eta_mu, false);
+  check_rate(check, "tuning.xnes.eta_sigma", t.xnes.eta_sigma, false);
+  check_rate(check, "tuning.xnes.eta_b", t.xnes.eta_b, false);
+  check.int_between("tuning.sade.population", t.sade.population, 7, kMaxPopulation);
+  check.int_between("tuning.sade.variant", t.sade.variant, 1, 18);
+  check.int_between("tuning.sade.variant_adptv", t.sade.variant_adptv, 1, 2);
+  if (t.evaluations != 0) {
+    // At least one generation (one PSO iteration) of the configured optimiser's population.
+    const int population = population_size(c);
+    if (t.evaluations < population || t.evaluations > kMaxEvaluations) {
+      check.fail("tuning.evaluations",
+                 "tuning.evaluations must be 0 (pso.particles × pso.iterations) or between the population size " +
+                     std::to_string(population) + " of tuning.optimizer " + to_string(t.optimizer) + " and " +
+                     std::to_string(kMaxEvaluations) + ", got " + std::to_string(t.evaluations));
+    }
+  }
+  if (t.optimizer != OptimizerKind::pso && c.controller.kind == ControllerKind::mpc) {
+    check.fail("tuning.optimizer", std::string("tuning.optimizer must be pso for controller.kind mpc, got ") +
+                                       to_string(t.optimizer) + " (pagmo's optimisers score through the batch "
+                                       "kernels, which do not run MPC)");
+  }
+}
+
 void check_mpc(Checks& check, const MpcSettings& m) {
   if (!(m.discount > 0 && m.discount <= 1)) {
     check.fail("controller.mpc.discount",
@@ -106,9 +150,26 @@ int sample_count(const Config& config) {
   return static_cast<int>(std::lround(config.trajectory.duration / config.sample_time));
 }
 
+long long tuning_budget(const Config& config) {
+  return config.tuning.evaluations > 0
+             ? config.tuning.evaluations
+             : static_cast<long long>(config.pso.particles) * config.pso.iterations;
+}
+
+int population_size(const Config& config) {
+  switch (config.tuning.optimizer) {
+    case OptimizerKind::pso: return config.pso.particles;
+    case OptimizerKind::cmaes: return config.tuning.cmaes.population;
+    case OptimizerKind::xnes: return config.tuning.xnes.population;
+    case OptimizerKind::sade: return config.tuning.sade.population;
+  }
+  return config.pso.particles;
+}
+
 double tuning_work(const Config& config) {
   const double samples = config.trajectory.duration / config.sample_time;
-  const double evaluations = static_cast<double>(config.pso.particles) * (config.pso.iterations + 1.0);
+  // Pso's own count (particles × (iterations + 1)) when no budget is set: the cap as it was.
+  const double evaluations = static_cast<double>(population_size(config)) + static_cast<double>(tuning_budget(config));
   if (config.tuning.mode == TuningMode::online) {
     const double warmup = static_cast<double>(config.pso.particles) *
                           std::max(0, config.tuning.warmup_iterations - config.pso.iterations);
@@ -224,6 +285,7 @@ std::vector<FieldError> validation_errors(const Config& c) {
   for (int i = 0; i < kCostTerms; ++i) {
     check.between(indexed("tuning.cost_weights", i), t.cost_weights[i], 0.0, kMaxQuantity);
   }
+  check_optimizer(check, c);
   check.between("scorecard.settle_time", c.scorecard.settle_time, 0.0, kMaxQuantity);
   return check.take();
 }
@@ -313,6 +375,16 @@ const char* to_string(TrajectoryKind kind) {
     case TrajectoryKind::circle: return "circle";
     case TrajectoryKind::figure_eight: return "figure_eight";
     case TrajectoryKind::waypoints: return "waypoints";
+  }
+  return "?";
+}
+
+const char* to_string(OptimizerKind kind) {
+  switch (kind) {
+    case OptimizerKind::pso: return "pso";
+    case OptimizerKind::cmaes: return "cmaes";
+    case OptimizerKind::xnes: return "xnes";
+    case OptimizerKind::sade: return "sade";
   }
   return "?";
 }

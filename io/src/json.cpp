@@ -112,6 +112,12 @@ FieldReader number_into(double& target) {
 FieldReader int_into(int& target) {
   return [&target](const json& v, const std::string& f) { target = read_int(v, f); };
 }
+FieldReader bool_into(bool& target) {
+  return [&target](const json& v, const std::string& f) {
+    if (!v.is_boolean()) wrong_type(f, "true or false", v);
+    target = v.get<bool>();
+  };
+}
 FieldReader object_into(FieldTable table) {
   return [table = std::move(table)](const json& v, const std::string& f) { read_object(v, f, table); };
 }
@@ -292,6 +298,27 @@ void read_config(const json& doc, Config& c, const std::vector<std::string>& ext
       {"cost_weights", [&](const json& v, const std::string& f) {
          c.tuning.cost_weights = read_numbers<kCostTerms>(v, f);
        }},
+      {"optimizer", [&](const json& v, const std::string& f) {
+         c.tuning.optimizer = read_choice(
+             v, f, {OptimizerKind::pso, OptimizerKind::cmaes, OptimizerKind::xnes, OptimizerKind::sade});
+       }},
+      {"evaluations", int_into(c.tuning.evaluations)},
+      {"cmaes", object_into({{"population", int_into(c.tuning.cmaes.population)},
+                             {"sigma0", number_into(c.tuning.cmaes.sigma0)},
+                             {"cc", number_into(c.tuning.cmaes.cc)},
+                             {"cs", number_into(c.tuning.cmaes.cs)},
+                             {"c1", number_into(c.tuning.cmaes.c1)},
+                             {"cmu", number_into(c.tuning.cmaes.cmu)},
+                             {"force_bounds", bool_into(c.tuning.cmaes.force_bounds)}})},
+      {"xnes", object_into({{"population", int_into(c.tuning.xnes.population)},
+                            {"sigma0", number_into(c.tuning.xnes.sigma0)},
+                            {"eta_mu", number_into(c.tuning.xnes.eta_mu)},
+                            {"eta_sigma", number_into(c.tuning.xnes.eta_sigma)},
+                            {"eta_b", number_into(c.tuning.xnes.eta_b)},
+                            {"force_bounds", bool_into(c.tuning.xnes.force_bounds)}})},
+      {"sade", object_into({{"population", int_into(c.tuning.sade.population)},
+                            {"variant", int_into(c.tuning.sade.variant)},
+                            {"variant_adptv", int_into(c.tuning.sade.variant_adptv)}})},
   };
   const FieldTable top = {
       {"robot", object_into(std::move(robot))},
@@ -530,7 +557,28 @@ json config_to_json(const Config& c) {
         {"discount", c.tuning.discount},
         {"first_weight", c.tuning.first_weight},
         {"horizon_cost_weights", c.tuning.horizon_cost_weights},
-        {"cost_weights", c.tuning.cost_weights}}},
+        {"cost_weights", c.tuning.cost_weights},
+        {"optimizer", to_string(c.tuning.optimizer)},
+        {"evaluations", c.tuning.evaluations},
+        {"cmaes",
+         {{"population", c.tuning.cmaes.population},
+          {"sigma0", c.tuning.cmaes.sigma0},
+          {"cc", c.tuning.cmaes.cc},
+          {"cs", c.tuning.cmaes.cs},
+          {"c1", c.tuning.cmaes.c1},
+          {"cmu", c.tuning.cmaes.cmu},
+          {"force_bounds", c.tuning.cmaes.force_bounds}}},
+        {"xnes",
+         {{"population", c.tuning.xnes.population},
+          {"sigma0", c.tuning.xnes.sigma0},
+          {"eta_mu", c.tuning.xnes.eta_mu},
+          {"eta_sigma", c.tuning.xnes.eta_sigma},
+          {"eta_b", c.tuning.xnes.eta_b},
+          {"force_bounds", c.tuning.xnes.force_bounds}}},
+        {"sade",
+         {{"population", c.tuning.sade.population},
+          {"variant", c.tuning.sade.variant},
+          {"variant_adptv", c.tuning.sade.variant_adptv}}}}},
       {"scorecard", {{"settle_time", c.scorecard.settle_time}}},
   };
 }

@@ -157,6 +157,15 @@ json result_to_json(const TuningResult& result) {
               {"outcome", to_string(result.outcome)},
               {"warnings", warnings_to_json(result.warnings)}};
   if (!result.plans.empty()) doc["plans"] = plans_to_json(result.plans);
+  // The budget spent, for the optimisers beside the swarm (a PSO result stays byte for byte
+  // what it was: `cdnc optimizers` reports PSO's evaluations too).
+  if (result.optimizer != OptimizerKind::pso) {
+    doc["optimizer"] = to_string(result.optimizer);
+    doc["evaluations"] = result.evaluations;
+    json spent = json::array();
+    for (const IterationRecord& record : result.iterations) spent.push_back(record.evaluations);
+    doc["iterations"]["evaluations"] = std::move(spent);
+  }
   if (!result.predictions.empty() && result.prediction_horizon > 0) {
     json list = json::array();
     const std::size_t h = static_cast<std::size_t>(result.prediction_horizon);

@@ -89,6 +89,41 @@ struct PsoParams {
 
 enum class TuningMode { offline, online };
 
+//! The optimiser that tunes the parameters (docs/tuning.md, "Optimisers"): the paper's PSO, or
+//! one of pagmo2's. Every one spends the same budget (tuning_budget) and evaluates through the
+//! same batch kernels.
+enum class OptimizerKind { pso, cmaes, xnes, sade };
+
+//! pagmo::cmaes's settings (tuning.cmaes); −1 lets pagmo derive a rate from the population and
+//! dimension, as in pagmo. The run's seed is pso.seed.
+struct CmaesSettings {
+  int population = 20;       ///< λ, candidates a generation, 5 … 1000 (pagmo needs at least 5)
+  double sigma0 = 0.3;       ///< initial step size, a fraction of each dimension's box width, (0, 1]
+  double cc = -1;            ///< time horizon of the evolution path, [0, 1] or −1 (automatic)
+  double cs = -1;            ///< time horizon of the step-size path, [0, 1] or −1
+  double c1 = -1;            ///< rank-one learning rate, [0, 1] or −1
+  double cmu = -1;           ///< rank-μ learning rate, [0, 1] or −1
+  bool force_bounds = true;  ///< clip candidates to the box (pagmo's force_bounds)
+};
+
+//! pagmo::xnes's settings (tuning.xnes); −1 lets pagmo derive a rate.
+struct XnesSettings {
+  int population = 20;       ///< candidates a generation, 4 … 1000
+  double sigma0 = -1;        ///< initial step size, a fraction of the box width, (0, 1] or −1 (pagmo's automatic)
+  double eta_mu = -1;        ///< learning rate of the mean, (0, 1] or −1
+  double eta_sigma = -1;     ///< learning rate of the step size, (0, 1] or −1
+  double eta_b = -1;         ///< learning rate of the covariance shape, (0, 1] or −1
+  bool force_bounds = true;  ///< clip candidates to the box
+};
+
+//! pagmo::sade's settings (tuning.sade): self-adaptive differential evolution.
+struct SadeSettings {
+  int population = 20;   ///< individuals, 7 … 1000 (pagmo needs at least 7)
+  int variant = 2;       ///< pagmo's mutation variant 1 … 18 (2: DE/rand/1/exp)
+  int variant_adptv = 1; ///< 1: jDE, 2: iDE (pagmo's adaptation of F and CR)
+};
+
+
 struct TuningParams {
   TuningMode mode = TuningMode::online;
   int horizon = 20; ///< samples predicted per fitness evaluation (online)
@@ -116,6 +151,17 @@ struct TuningParams {
   //! predicted c(k+j) by these, times cost_weights [1]; all 1 is MODEL.md's. The default keeps
   //! the robot on the path while the first weight and the discount chase the wheel speeds.
   std::array<double, kCostTerms> horizon_cost_weights = {50, 50, 5, 1, 1};
+  //! Which optimiser tunes (pso: the paper's swarm, bit for bit; docs/tuning.md).
+  OptimizerKind optimizer = OptimizerKind::pso;
+  //! The search budget: fitness evaluations of new candidates a run (offline) or a sample
+  //! (online); 0 = pso.particles × pso.iterations. Scoring the initial population (or, online,
+  //! re-scoring the remembered one and the incumbent) comes on top, the same way for every
+  //! optimiser; the sample-0 warm-up gets pso.particles × warmup_iterations. TuningResult
+  //! reports what was spent.
+  int evaluations = 0;
+  CmaesSettings cmaes; ///< optimizer cmaes
+  XnesSettings xnes;   ///< optimizer xnes
+  SadeSettings sade;   ///< optimizer sade
 };
 
 //! The real plant's sensors (PLANT.md, `plant.sensing`): what the controller sees at t_k.
@@ -242,5 +288,12 @@ void validate_for_comparison(const Config& config);
 
 const char* to_string(TrajectoryKind kind);
 const char* to_string(TuningMode mode);
+const char* to_string(OptimizerKind kind);
+
+//! Search evaluations a run (offline) or a sample (online) gets: tuning.evaluations, or
+//! pso.particles × pso.iterations when that is 0.
+long long tuning_budget(const Config& config);
+//! Population size of the configured optimiser (pso.particles for pso).
+int population_size(const Config& config);
 
 }  // namespace cdnc

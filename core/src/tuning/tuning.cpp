@@ -15,6 +15,7 @@
 #include "cdnc/tuning/task_pool.hpp"
 #include "kernels/horizon_batch.hpp"
 #include "plant/plant_loop.hpp"
+#include "tuning/pagmo_search.hpp"
 #include "tuning/sample_search.hpp"
 
 namespace cdnc {
@@ -27,6 +28,13 @@ std::uint64_t real_plant_substeps(const Config& config, const SimulationResult& 
   std::uint64_t advanced = run.samples.size();
   if (run.outcome == Outcome::completed && advanced > 0) --advanced;
   return advanced * static_cast<std::uint64_t>(config.substeps);
+}
+
+//! A candidate's values as a controller's parameters.
+Weights weights_of(const std::vector<double>& values) {
+  Weights w(static_cast<int>(values.size()));
+  for (int d = 0; d < w.size(); ++d) w[d] = values[static_cast<std::size_t>(d)];
+  return w;
 }
 
 bool cancelled(const TuningOptions& options) {
@@ -113,6 +121,32 @@ void record_swarm(TuningResult& result, const TuningObserver& observer, const Sw
   if (observer.on_swarm) observer.on_swarm(result.swarm.back());
 }
 
+//! The real-plant run of an offline search's result.weights, into `result` (rows, MSE,
+//! outcome, scorecard, substeps); progress runs from steps / episodes to 1.
+void run_tuned_offline(const Config& config, const RunGrid& grid, const TuningObserver& observer,
+                       const TuningOptions& options, int steps, double episodes, TuningResult& result) {
+  const int samples = grid.samples;
+  ControllerMemory memory;
+  SimulationResult run = detail::run_real_plant(
+      config, options.plant_robot ? *options.plant_robot : config.robot, grid, samples,
+      [&](int k, const RobotState& state, const TrackingError& error) -> std::optional<Torques> {
+        if (cancelled(options)) return std::nullopt;
+        return requested_torques(config, result.weights, control_input(grid.reference, k, state, error),
+                                 memory);
+      },
+      [&, taken = 0](const Sample& row) mutable {
+        ++taken;
+        if (observer.on_sample) {
+          observer.on_sample(row, (steps + static_cast<double>(taken) / samples) / episodes);
+        }
+      });
+  result.substeps += real_plant_substeps(config, run);
+  result.samples = std::move(run.samples);
+  result.mse = run.mse;
+  result.outcome = run.outcome;
+  result.metrics = run.metrics;
+}
+
 TuningResult tune_offline(const Config& config, const TuningObserver& observer,
                           const TuningOptions& options) {
   const RunGrid grid = make_run_grid(config);
@@ -138,6 +172,7 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
   std::vector<std::uint64_t> advances(static_cast<std::size_t>(pool.threads()), 0);
   score(pool, simd, swarm.position, nullptr, fitness, advances, run_episodes);
   update_bests(swarm, fitness);
+  result.evaluations = static_cast<std::uint64_t>(pso.particles);
   // The reported best MSE is eq. 21 unweighted, whatever cost_weights shape the fitness. The
   // plant and laws are the kernel's arithmetic (plant_lanes.hpp), so with cost_weights all 1
   // it is the swarm's best fitness bit for bit, and never rises.
@@ -156,7 +191,8 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
       result.substeps += real_plant_substeps(config, run);
       best_mse = run.outcome == Outcome::completed ? run.mse : kInf;
     }
-    const IterationRecord record{iteration, best_mse};
+    result.evaluations = static_cast<std::uint64_t>(pso.particles) * (static_cast<std::uint64_t>(iteration) + 1);
+    const IterationRecord record{iteration, best_mse, result.evaluations};
     result.iterations.push_back(record);
     if (observer.on_iteration) observer.on_iteration(record, iteration / episodes);
     record_swarm(result, observer, swarm, pso, iteration, 0.0);
@@ -165,26 +201,7 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
   result.weights = swarm.global_best();
   for (std::uint64_t a : advances) result.substeps += a * static_cast<std::uint64_t>(config.substeps);
   if (result.outcome == Outcome::cancelled) return result;
-  const int samples = grid.samples;
-  ControllerMemory memory;
-  SimulationResult run = detail::run_real_plant(
-      config, options.plant_robot ? *options.plant_robot : config.robot, grid, samples,
-      [&](int k, const RobotState& state, const TrackingError& error) -> std::optional<Torques> {
-        if (cancelled(options)) return std::nullopt;
-        return requested_torques(config, result.weights, control_input(grid.reference, k, state, error),
-                                 memory);
-      },
-      [&, taken = 0](const Sample& row) mutable {
-        ++taken;
-        if (observer.on_sample) {
-          observer.on_sample(row, (pso.iterations + static_cast<double>(taken) / samples) / episodes);
-        }
-      });
-  result.substeps += real_plant_substeps(config, run);
-  result.samples = std::move(run.samples);
-  result.mse = run.mse;
-  result.outcome = run.outcome;
-  result.metrics = run.metrics;
+  run_tuned_offline(config, grid, observer, options, pso.iterations, episodes, result);
   return result;
 }
 
@@ -300,6 +317,7 @@ TuningResult tune_offline_scalar(const Config& config, const TuningObserver& obs
   result.swarm.reserve(static_cast<std::size_t>(pso.iterations));
   score_all(nullptr);
   update_bests(swarm, fitness);
+  result.evaluations = static_cast<std::uint64_t>(pso.particles);
   std::optional<Weights> scored;  // the weights best_mse belongs to
   double best_mse = kInf;
   std::uint64_t substeps = 0;
@@ -316,7 +334,8 @@ TuningResult tune_offline_scalar(const Config& config, const TuningObserver& obs
       substeps += real_plant_substeps(config, run);
       best_mse = run.outcome == Outcome::completed ? run.mse : kInf;
     }
-    const IterationRecord record{iteration, best_mse};
+    result.evaluations = static_cast<std::uint64_t>(pso.particles) * (static_cast<std::uint64_t>(iteration) + 1);
+    const IterationRecord record{iteration, best_mse, result.evaluations};
     result.iterations.push_back(record);
     if (observer.on_iteration) observer.on_iteration(record, iteration / episodes);
     record_swarm(result, observer, swarm, pso, iteration, 0.0);
@@ -328,6 +347,7 @@ TuningResult tune_offline_scalar(const Config& config, const TuningObserver& obs
     return result;
   }
   TuningResult run = run_mpc(config, swarm.global_best(), observer, options, pso.iterations / episodes);
+  run.evaluations = result.evaluations;
   run.iterations = std::move(result.iterations);
   run.swarm = std::move(result.swarm);
   run.substeps += substeps;
@@ -374,12 +394,14 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
         const detail::SearchRounds rounds{k == 0 ? config.tuning.warmup_iterations : pso.iterations,
                                           config.tuning.rescatter ? pso.iterations : 0, k > 0};
         if (!search.run(pool, simd, problem, rounds, options.cancel, advances)) return std::nullopt;
+        // Every personal best rescored, then each iteration's particles.
+        result.evaluations += static_cast<std::uint64_t>(pso.particles) * (static_cast<std::uint64_t>(rounds.iterations) + 1);
         const Weights best = swarm.global_best();
         // Reported as eq. 21's plain mean over the horizon, whatever shapes the fitness: the
         // kernels add up the plain costs alongside (the best's prediction ran to its end).
         const double best_mse = shaped.is_plain() ? swarm.global_best_fitness()
                                                   : search.global_best_plain_total() / horizon;
-        result.iterations.push_back({k + 1, best_mse});
+        result.iterations.push_back({k + 1, best_mse, result.evaluations});
         record_swarm(result, observer, swarm, pso, k + 1, k * config.sample_time);
         result.weights = best;
         const std::size_t first = result.predictions.size();
@@ -404,16 +426,217 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
   return result;
 }
 
+
+// pagmo's optimisers (tuning.optimizer cmaes, xnes, sade): the same runs as the swarm's, the
+// search being detail::PagmoSearch, whose every fitness the batch kernels compute.
+
+//! The population's record for the observer and the result, as record_swarm.
+void record_population(TuningResult& result, const TuningObserver& observer, const detail::PagmoSearch& search,
+                       int iteration, double t) {
+  const detail::PopulationSpread spread = search.spread();
+  result.swarm.push_back({iteration, t, spread.best, spread.mean, spread.worst, spread.diversity,
+                          weights_of(search.incumbent())});
+  if (observer.on_swarm) observer.on_swarm(result.swarm.back());
+}
+
+//! Streams that score `count` candidates: no more than the pool, the lanes' share or the slots.
+int candidate_streams(const TaskPool& pool, SimdPath simd, int count, std::size_t slots) {
+  const int lanes = simd_lanes(simd);
+  return std::max(1, std::min({pool.threads(), (count + lanes - 1) / lanes, static_cast<int>(slots)}));
+}
+
+TuningResult tune_offline_pagmo(const Config& config, const TuningObserver& observer, const TuningOptions& options) {
+  const RunGrid grid = make_run_grid(config);
+  const int population = population_size(config);
+  PoolChoice choice(options, population);
+  TaskPool& pool = choice.get(options);
+  const SimdPath simd = supported_simd(options.simd);
+  const detail::EpisodeProblem problem{&config, &grid};
+  const int dimensions = config.pso.lower.size();
+  std::vector<std::uint64_t> advances(static_cast<std::size_t>(pool.threads()), 0);
+  const detail::BatchFitness evaluate = [&](const double* xs, int count, double* fitness, double* plain) {
+    std::atomic<int> next{0};
+    const detail::HorizonBatch batch{xs, dimensions, nullptr, fitness, count, &next};
+    pool.run(candidate_streams(pool, simd, count, advances.size()),
+             [&](int stream) { detail::evaluate_episodes(simd, problem, batch, advances[stream]); });
+    for (int i = 0; i < count; ++i) {
+      fitness[i] = detail::comparable(fitness[i]);
+      if (plain != nullptr) plain[i] = fitness[i];
+    }
+  };
+  const long long budget = tuning_budget(config);
+  const int generations = static_cast<int>(budget / population);
+  const double episodes = generations + 1.0;
+
+  TuningResult result;
+  result.warnings = grid.warnings;
+  if (observer.on_warnings) observer.on_warnings(grid.warnings);
+  result.iterations.reserve(static_cast<std::size_t>(generations));
+  result.swarm.reserve(static_cast<std::size_t>(generations));
+  detail::PagmoSearch search(config);
+  search.start(evaluate);
+  std::optional<Weights> scored;  // the weights best_mse belongs to
+  double best_mse = kInf;
+  int generation = 0;
+  const bool done = search.evolve(budget, evaluate, [&] { return cancelled(options); }, [&] {
+    ++generation;
+    const Weights best = weights_of(search.incumbent());
+    if (scored != best) {
+      // Eq. 21 unweighted, whatever cost_weights shape the fitness (as the swarm's record).
+      scored = best;
+      const SimulationResult run = simulate(config, grid, best);
+      result.substeps += real_plant_substeps(config, run);
+      best_mse = run.outcome == Outcome::completed ? run.mse : kInf;
+    }
+    const IterationRecord record{generation, best_mse, search.evaluations()};
+    result.iterations.push_back(record);
+    if (observer.on_iteration) observer.on_iteration(record, generation / episodes);
+    record_population(result, observer, search, generation, 0.0);
+  });
+  result.weights = weights_of(search.incumbent());
+  result.evaluations = search.evaluations();
+  result.lone_evaluations = search.misses();
+  for (std::uint64_t a : advances) result.substeps += a * static_cast<std::uint64_t>(config.substeps);
+  if (!done) {
+    result.outcome = Outcome::cancelled;
+    return result;
+  }
+  run_tuned_offline(config, grid, observer, options, generations, episodes, result);
+  return result;
+}
+
+//! The candidates of one batch as the horizon kernels' queue: all there from the start, each
+//! claimed once by whichever thread asks first, the plain total kept beside the fitness.
+class CandidateQueue final : public detail::ParticleQueue {
+ public:
+  CandidateQueue(const double* xs, int dimensions, int count, double* fitness, double* plain)
+      : xs_(xs), dimensions_(dimensions), count_(count), fitness_(fitness), plain_(plain) {}
+  Status claim(int /*stream*/, Claim& claim) override {
+    const int p = next_.fetch_add(1, std::memory_order_relaxed);
+    if (p >= count_) return Status::finished;
+    claim.particle = p;
+    claim.dimensions = dimensions_;
+    claim.weights = xs_ + static_cast<std::ptrdiff_t>(p) * dimensions_;
+    claim.bound = kInf;  // a candidate has no personal best to beat
+    return Status::claimed;
+  }
+  void report(int particle, double fitness, double plain_total) override {
+    fitness_[particle] = detail::comparable(fitness);
+    if (plain_ != nullptr) plain_[particle] = plain_total;
+  }
+  void idle(std::uint32_t /*seen*/) override {}  // never called: a claim succeeds or finishes
+
+ private:
+  const double* xs_;
+  int dimensions_, count_;
+  double* fitness_;
+  double* plain_;
+  std::atomic<int> next_{0};
+};
+
+TuningResult tune_online_pagmo(const Config& config, const TuningObserver& observer, const TuningOptions& options) {
+  const int horizon = config.tuning.horizon;
+  const RunGrid grid = make_run_grid(config, horizon);
+  const Reference& ref = grid.reference;
+  const int samples = grid.samples;
+  const PredictionModel model(config.robot, config.sample_time, config.substeps);
+  Config sized = config;  // online_threads counts pso.particles: the population here
+  sized.pso.particles = population_size(config);
+  const int useful = online_threads(sized, sized.pso.particles);
+  PoolChoice choice(options, useful);
+  TaskPool& pool = choice.get(options);
+  const detail::HorizonShaping shaped = detail::HorizonShaping::of(config.tuning);
+  const SimdPath simd = supported_simd(options.simd);
+  const int dimensions = config.pso.lower.size();
+  std::vector<std::uint64_t> advances(
+      static_cast<std::size_t>(std::min({useful, pool.threads(), kMaxSearchThreads})), 0);
+  detail::HorizonProblem problem;  // the sample's, set before its search
+  const detail::BatchFitness evaluate = [&](const double* xs, int count, double* fitness, double* plain) {
+    CandidateQueue queue(xs, dimensions, count, fitness, plain);
+    pool.run(candidate_streams(pool, simd, count, advances.size()),
+             [&](int stream) { detail::evaluate_queue(simd, problem, queue, stream, advances[stream]); });
+  };
+  const long long budget = tuning_budget(config);
+  const long long warmup = static_cast<long long>(config.pso.particles) * config.tuning.warmup_iterations;
+
+  TuningResult result;
+  result.warnings = grid.warnings;
+  if (observer.on_warnings) observer.on_warnings(grid.warnings);
+  result.iterations.reserve(static_cast<std::size_t>(samples));
+  result.swarm.reserve(static_cast<std::size_t>(samples));
+  result.prediction_horizon = horizon;
+  result.predictions.reserve(static_cast<std::size_t>(samples) * horizon);
+  detail::PagmoSearch search(config);
+  ControllerMemory memory;  // of the real run
+  SimulationResult run = detail::run_real_plant(
+      config, options.plant_robot ? *options.plant_robot : config.robot, grid, samples,
+      [&](int k, const RobotState& state, const TrackingError& error) -> std::optional<Torques> {
+        if (cancelled(options)) return std::nullopt;
+        problem = detail::HorizonProblem{&config, &model, &ref, k, state, Heading::of(state.theta),
+                                         error, memory, shaped};
+        // The state has moved since the last sample: the population and the incumbent are
+        // scored afresh; the optimiser's own state (mean, step size, covariance; sade's F and
+        // CR) is carried over by pagmo's memory.
+        if (k == 0) {
+          search.start(evaluate);
+        } else {
+          search.rescore(evaluate);
+        }
+        if (!search.evolve(k == 0 ? warmup : budget, evaluate, [&] { return cancelled(options); }, {})) {
+          return std::nullopt;
+        }
+        const Weights best = weights_of(search.incumbent());
+        const double best_mse = shaped.is_plain() ? search.incumbent_fitness() : search.incumbent_plain() / horizon;
+        result.iterations.push_back({k + 1, best_mse, search.evaluations()});
+        record_population(result, observer, search, k + 1, k * config.sample_time);
+        result.weights = best;
+        const std::size_t first = result.predictions.size();
+        predict_path(config, model, ref, k, state, best, memory, result.predictions);
+        if (observer.on_prediction) {
+          observer.on_prediction(k * config.sample_time, result.predictions.data() + first, horizon);
+        }
+        return requested_torques(config, best, control_input(ref, k, state, error), memory);
+      },
+      [&](const Sample& row) {
+        if (observer.on_sample) {
+          observer.on_sample(row, static_cast<double>(result.iterations.size()) / samples);
+        }
+      });
+  result.evaluations = search.evaluations();
+  result.lone_evaluations = search.misses();
+  for (std::uint64_t a : advances) result.substeps += a * static_cast<std::uint64_t>(config.substeps);
+  result.substeps += real_plant_substeps(config, run);
+  result.substeps += static_cast<std::uint64_t>(result.predictions.size()) * config.substeps;
+  result.samples = std::move(run.samples);
+  result.mse = run.mse;
+  result.outcome = run.outcome;
+  result.metrics = run.metrics;
+  return result;
+}
+
 }  // namespace
 
 TuningResult tune(const Config& config, const TuningObserver& observer, const TuningOptions& options) {
   validate_for_tuning(config);
-  TuningResult result = config.tuning.mode == TuningMode::online ? tune_online(config, observer, options)
-                        : config.controller.kind == ControllerKind::mpc
-                            ? tune_offline_scalar(config, observer, options)
-                            : tune_offline(config, observer, options);
+  TuningResult result;
+  if (config.tuning.optimizer != OptimizerKind::pso) {
+    result = config.tuning.mode == TuningMode::online ? tune_online_pagmo(config, observer, options)
+                                                      : tune_offline_pagmo(config, observer, options);
+  } else if (config.tuning.evaluations > 0) {
+    // The budget as PSO iterations: whole iterations of the swarm (validation keeps one at least).
+    Config budgeted = config;
+    budgeted.pso.iterations = static_cast<int>(config.tuning.evaluations / config.pso.particles);
+    budgeted.tuning.evaluations = 0;
+    result = tune(budgeted, observer, options);
+  } else {
+    result = config.tuning.mode == TuningMode::online ? tune_online(config, observer, options)
+             : config.controller.kind == ControllerKind::mpc
+                 ? tune_offline_scalar(config, observer, options)
+                 : tune_offline(config, observer, options);
+  }
   result.kind = config.controller.kind;
   result.mode = config.tuning.mode;
+  result.optimizer = config.tuning.optimizer;
   return result;
 }
 

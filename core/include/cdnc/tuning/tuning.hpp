@@ -16,9 +16,11 @@ namespace cdnc {
 
 //! Offline: one entry per PSO iteration, the best-so-far MSE (never increasing).
 //! Online: one entry per sample, the best particle's predicted mean cost over the horizon.
+//! Any optimiser: offline one entry per generation (a PSO iteration is one), online per sample.
 struct IterationRecord {
   int iteration = 0; ///< 1-based
   double best_mse = 0;
+  std::uint64_t evaluations = 0; ///< fitness evaluations spent up to and including this entry
 };
 
 //! The swarm's state after one offline PSO iteration, or after one online sample's search.
@@ -94,6 +96,12 @@ struct TuningResult {
   //! k+1 … k+H (what it expected to happen), flat: sample k's are [k·H, (k+1)·H). Else empty.
   std::vector<PlanPoint> predictions;
   int prediction_horizon = 0; ///< H of `predictions`
+  OptimizerKind optimizer = OptimizerKind::pso; ///< tuning.optimizer
+  //! Fitness evaluations spent: candidates scored, initial population and re-scoring included
+  //! (docs/tuning.md, "The budget"); PSO counts every particle scored.
+  std::uint64_t evaluations = 0;
+  //! pagmo optimisers: candidates that had to be scored alone (pagmo_search.hpp); else 0.
+  std::uint64_t lone_evaluations = 0;
 };
 
 //! Runs the configured tuning. The result is bit for bit the same for any `threads`.
