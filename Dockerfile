@@ -50,6 +50,7 @@ RUN apt-get update \
     && apt-get install -y --no-install-recommends \
          cmake g++ make pkg-config \
          libcpp-httplib-dev nlohmann-json3-dev libspdlog-dev libsqlite3-dev libeigen3-dev \
+         libpagmo-dev \
     && apt-get clean && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY . .
@@ -63,9 +64,10 @@ RUN cmake -S /src -B /build -DCMAKE_BUILD_TYPE=Release -DCMAKE_INSTALL_PREFIX=/u
 # ---- runtime ---------------------------------------------------------------------------------
 FROM debian:bookworm-slim
 # Runtime libraries only (ldd on the binaries: httplib pulls libssl3, libbrotli1 and zlib1g,
-# spdlog libfmt9; libstdc++6 and libgcc-s1 are in the base image).
+# spdlog libfmt9, pagmo libtbb12 and libboost-serialization1.74.0; libstdc++6 and libgcc-s1
+# are in the base image).
 RUN apt-get update \
-    && apt-get install -y --no-install-recommends libcpp-httplib0.11 libspdlog1.10 libsqlite3-0 \
+    && apt-get install -y --no-install-recommends libcpp-httplib0.11 libspdlog1.10 libsqlite3-0 libpagmo8 \
     && apt-get clean && rm -rf /var/lib/apt/lists/* \
     && useradd --uid 10001 --user-group --home-dir /nonexistent --no-create-home \
          --shell /usr/sbin/nologin cdnc \

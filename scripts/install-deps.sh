@@ -4,7 +4,7 @@
 #   scripts/install-deps.sh test    the above plus Chromium, podman and friends (to test)
 set -euo pipefail
 
-build_packages=(cmake g++ make pkg-config libcpp-httplib-dev nlohmann-json3-dev libspdlog-dev libeigen3-dev
+build_packages=(cmake g++ make pkg-config libcpp-httplib-dev nlohmann-json3-dev libspdlog-dev libeigen3-dev libpagmo-dev
                 libsqlite3-dev doctest-dev nodejs npm python3)
 test_packages=(chromium podman buildah runc debootstrap curl python3-jsonschema
                python3-prometheus-client openssl clang-14 libclang-rt-14-dev slurm-wlm munge python3-yaml

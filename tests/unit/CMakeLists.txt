@@ -19,6 +19,7 @@ add_executable(cdnc_unit_tests
   test_swarm.cpp
   test_task_pool.cpp
   test_tuning.cpp
+  test_optimizers.cpp
   test_simd.cpp
   test_json.cpp
   test_study.cpp
