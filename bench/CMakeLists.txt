@@ -10,3 +10,8 @@ target_include_directories(cdnc_bench PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 add_executable(cdnc_scalar_port scalar_port.cpp)
 target_compile_features(cdnc_scalar_port PRIVATE cxx_std_17)
 target_link_libraries(cdnc_scalar_port PRIVATE cdnc_warnings)
+
+# A program, not a test: each optimiser's overhead outside the batch kernels (docs/tuning.md,
+# "Optimisers compared").
+add_executable(cdnc_optimizer_bench optimizer_bench.cpp)
+target_link_libraries(cdnc_optimizer_bench PRIVATE cdnc::core cdnc_warnings)

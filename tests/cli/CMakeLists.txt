@@ -9,3 +9,5 @@ add_test(NAME cli.output
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_output.py $<TARGET_FILE:cdnc>)
 add_test(NAME cli.path
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_path.py $<TARGET_FILE:cdnc>)
+add_test(NAME cli.optimizers
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_optimizers.py $<TARGET_FILE:cdnc>)

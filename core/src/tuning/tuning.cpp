@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -36,6 +37,19 @@ Weights weights_of(const std::vector<double>& values) {
   for (int d = 0; d < w.size(); ++d) w[d] = values[static_cast<std::size_t>(d)];
   return w;
 }
+
+//! Adds the wall time of its life to `seconds` (the kernels' share of a run, TuningResult).
+class KernelClock {
+ public:
+  explicit KernelClock(double& seconds) : seconds_(seconds), start_(std::chrono::steady_clock::now()) {}
+  ~KernelClock() { seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count(); }
+  KernelClock(const KernelClock&) = delete;
+  KernelClock& operator=(const KernelClock&) = delete;
+
+ private:
+  double& seconds_;
+  std::chrono::steady_clock::time_point start_;
+};
 
 bool cancelled(const TuningOptions& options) {
   return options.cancel != nullptr && options.cancel->load(std::memory_order_relaxed);
@@ -168,9 +182,13 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
   auto run_episodes = [&](const detail::HorizonBatch& batch, std::uint64_t& advanced) {
     detail::evaluate_episodes(simd, problem, batch, advanced);
   };
+  double kernel_seconds = 0;
   // The samples the episodes advanced, in one slot per thread so that no two threads share one.
   std::vector<std::uint64_t> advances(static_cast<std::size_t>(pool.threads()), 0);
-  score(pool, simd, swarm.position, nullptr, fitness, advances, run_episodes);
+  {
+    KernelClock clock(kernel_seconds);
+    score(pool, simd, swarm.position, nullptr, fitness, advances, run_episodes);
+  }
   update_bests(swarm, fitness);
   result.evaluations = static_cast<std::uint64_t>(pso.particles);
   // The reported best MSE is eq. 21 unweighted, whatever cost_weights shape the fitness. The
@@ -183,8 +201,10 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
       result.outcome = Outcome::cancelled;
       break;
     }
-    iterate(swarm, pso, random, draws, fitness,
-            [&] { score(pool, simd, swarm.position, swarm.best_fitness.data(), fitness, advances, run_episodes); });
+    iterate(swarm, pso, random, draws, fitness, [&] {
+      KernelClock clock(kernel_seconds);
+      score(pool, simd, swarm.position, swarm.best_fitness.data(), fitness, advances, run_episodes);
+    });
     if (scored != swarm.global_best()) {
       scored = swarm.global_best();
       const SimulationResult run = simulate(config, grid, *scored);
@@ -199,6 +219,7 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
   }
 
   result.weights = swarm.global_best();
+  result.kernel_seconds = kernel_seconds;
   for (std::uint64_t a : advances) result.substeps += a * static_cast<std::uint64_t>(config.substeps);
   if (result.outcome == Outcome::cancelled) return result;
   run_tuned_offline(config, grid, observer, options, pso.iterations, episodes, result);
@@ -454,7 +475,9 @@ TuningResult tune_offline_pagmo(const Config& config, const TuningObserver& obse
   const detail::EpisodeProblem problem{&config, &grid};
   const int dimensions = config.pso.lower.size();
   std::vector<std::uint64_t> advances(static_cast<std::size_t>(pool.threads()), 0);
+  double kernel_seconds = 0;
   const detail::BatchFitness evaluate = [&](const double* xs, int count, double* fitness, double* plain) {
+    KernelClock clock(kernel_seconds);
     std::atomic<int> next{0};
     const detail::HorizonBatch batch{xs, dimensions, nullptr, fitness, count, &next};
     pool.run(candidate_streams(pool, simd, count, advances.size()),
@@ -496,6 +519,7 @@ TuningResult tune_offline_pagmo(const Config& config, const TuningObserver& obse
   result.weights = weights_of(search.incumbent());
   result.evaluations = search.evaluations();
   result.lone_evaluations = search.misses();
+  result.kernel_seconds = kernel_seconds;
   for (std::uint64_t a : advances) result.substeps += a * static_cast<std::uint64_t>(config.substeps);
   if (!done) {
     result.outcome = Outcome::cancelled;
@@ -551,7 +575,9 @@ TuningResult tune_online_pagmo(const Config& config, const TuningObserver& obser
   std::vector<std::uint64_t> advances(
       static_cast<std::size_t>(std::min({useful, pool.threads(), kMaxSearchThreads})), 0);
   detail::HorizonProblem problem;  // the sample's, set before its search
+  double kernel_seconds = 0;
   const detail::BatchFitness evaluate = [&](const double* xs, int count, double* fitness, double* plain) {
+    KernelClock clock(kernel_seconds);
     CandidateQueue queue(xs, dimensions, count, fitness, plain);
     pool.run(candidate_streams(pool, simd, count, advances.size()),
              [&](int stream) { detail::evaluate_queue(simd, problem, queue, stream, advances[stream]); });
@@ -604,6 +630,7 @@ TuningResult tune_online_pagmo(const Config& config, const TuningObserver& obser
       });
   result.evaluations = search.evaluations();
   result.lone_evaluations = search.misses();
+  result.kernel_seconds = kernel_seconds;
   for (std::uint64_t a : advances) result.substeps += a * static_cast<std::uint64_t>(config.substeps);
   result.substeps += real_plant_substeps(config, run);
   result.substeps += static_cast<std::uint64_t>(result.predictions.size()) * config.substeps;

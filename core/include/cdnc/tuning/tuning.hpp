@@ -102,6 +102,10 @@ struct TuningResult {
   std::uint64_t evaluations = 0;
   //! pagmo optimisers: candidates that had to be scored alone (pagmo_search.hpp); else 0.
   std::uint64_t lone_evaluations = 0;
+  //! Wall time inside the batch kernels' calls [s], for the optimiser-overhead benchmark
+  //! (bench/optimizer_bench.cpp): pagmo optimisers and offline PSO; 0 for online PSO, whose
+  //! moves run inside the kernels' claims. Like MPC's solve time, not deterministic.
+  double kernel_seconds = 0;
 };
 
 //! Runs the configured tuning. The result is bit for bit the same for any `threads`.
