@@ -17,6 +17,7 @@ add_library(cdnc_server
   src/api/runs.cpp
   src/api/simulate.cpp
   src/api/studies.cpp
+  src/api/optimizers.cpp
   src/api/views.cpp
   src/http/access.cpp
   src/http/connection_server.cpp

@@ -105,6 +105,8 @@ def main(binary, web_root):
             return status, payload
 
         for method, pattern in sorted(live):
+            if pattern.startswith("/api/optimizers"):
+                continue  # check_optimizers.py: a comparison of its own, validated against these schemas
             path = pattern.replace("{id}", study if pattern.startswith("/api/studies/") else done)
             body = {} if method == "POST" else None
             if (method, pattern) == ("POST", "/api/studies"):

@@ -61,6 +61,7 @@ std::shared_ptr<const ApiRoutes> install_api(httplib::Server& http, const ApiCon
   install_controller_routes(add);
   install_compare_route(add, context.runs);
   install_study_routes(add, context);
+  install_optimizer_routes(add, context);
   install_metrics_route(*api, http, context);
   install_docs_routes(*api, http, context.config.web_root);
   install_unmatched(http, api);

@@ -4,6 +4,7 @@
 //  - runs.cpp (/api/runs), compare.cpp (/api/compare), studies.cpp (/api/studies),
 //    controllers.cpp (/api/controllers), config.cpp (/api/health, /api/config),
 //    paths.cpp (/api/paths/preview), simulate.cpp (/api/simulate), metrics.cpp (/metrics),
+//    optimizers.cpp (/api/optimizers),
 //    docs.cpp (/api/openapi.json, /api/docs and the static files).
 //  - A route maps a request to the job managers' calls and their errors to status codes; every
 //    JSON conversion goes through cdnc::io and views.hpp, every answer through http/routing.hpp.
@@ -51,6 +52,8 @@ void install_controller_routes(const AddRoute& add);
 void install_compare_route(const AddRoute& add, RunManager& runs);
 //! The study manager lives as long as the routes.
 void install_study_routes(const AddRoute& add, const ApiContext& api);
+//! /api/optimizers: optimiser comparisons run as work in the runs' queue (kept in memory).
+void install_optimizer_routes(const AddRoute& add, const ApiContext& api);
 //! /metrics is not guarded: it takes any query, as Prometheus scrapers may add one.
 void install_metrics_route(ApiRoutes& routes, httplib::Server& http, const ApiContext& api);
 //! /api/openapi.json and /api/docs from the web root (404 naming the file if missing).
