@@ -49,6 +49,8 @@ foreach(_dir IN LISTS _cdnc_mujoco_includes)
   endif()
 endforeach()
 set_target_properties(mujoco::mujoco PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_cdnc_mujoco_existing}")
+# pagmo2 (Debian libpagmo-dev): the optimisers beside the swarm (core/src/tuning/pagmo_search.cpp).
+find_package(Pagmo REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(io)

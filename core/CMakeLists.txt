@@ -16,6 +16,8 @@ add_library(cdnc_core
   src/plant/simulation.cpp
   src/plant/mujoco_engine.cpp
   src/plant/real_plant.cpp
+  src/tuning/optimizer_study.cpp
+  src/tuning/pagmo_search.cpp
   src/tuning/sample_search.cpp
   src/tuning/swarm.cpp
   src/tuning/task_pool.cpp
@@ -26,7 +28,7 @@ add_library(cdnc_core
 add_library(cdnc::core ALIAS cdnc_core)
 target_include_directories(cdnc_core PUBLIC include PRIVATE src)
 target_compile_features(cdnc_core PUBLIC cxx_std_20)
-target_link_libraries(cdnc_core PRIVATE cdnc_warnings mujoco::mujoco PUBLIC Threads::Threads Eigen3::Eigen)
+target_link_libraries(cdnc_core PRIVATE cdnc_warnings mujoco::mujoco Pagmo::pagmo PUBLIC Threads::Threads Eigen3::Eigen)
 
 # Engine mujoco's model (models/differential_drive.xml) is compiled into the library: the core
 # reads no files at run time. Editing the XML re-runs CMake, which regenerates the header.
