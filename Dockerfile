@@ -46,10 +46,13 @@ RUN --mount=type=secret,id=npm_ca \
 
 # ---- build: compile cdnc-server and cdnc -----------------------------------------------------
 FROM debian:bookworm-slim AS build
+# libgl-dev and libopengl-dev only because libmujoco-dev's CMake config calls
+# find_dependency(OpenGL) without depending on them; nothing here links OpenGL.
 RUN apt-get update \
     && apt-get install -y --no-install-recommends \
          cmake g++ make pkg-config \
          libcpp-httplib-dev nlohmann-json3-dev libspdlog-dev libsqlite3-dev libeigen3-dev libmujoco-dev \
+         libgl-dev libopengl-dev \
     && apt-get clean && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY . .

@@ -4,8 +4,10 @@
 #   scripts/install-deps.sh test    the above plus Chromium, podman and friends (to test)
 set -euo pipefail
 
+# libmujoco-dev's CMake config calls find_dependency(OpenGL) (for MuJoCo's viewer, which cdnc does
+# not use) without the package depending on it: libgl-dev and libopengl-dev let it configure.
 build_packages=(cmake g++ make pkg-config libcpp-httplib-dev nlohmann-json3-dev libspdlog-dev libeigen3-dev
-                libsqlite3-dev libmujoco-dev doctest-dev nodejs npm python3)
+                libsqlite3-dev libmujoco-dev libgl-dev libopengl-dev doctest-dev nodejs npm python3)
 test_packages=(chromium podman buildah runc debootstrap curl python3-jsonschema
                python3-prometheus-client openssl clang-14 libclang-rt-14-dev slurm-wlm munge python3-yaml
                # the Python client's tests: a venv, an offline pip install, the notebook example
