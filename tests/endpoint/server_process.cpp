@@ -410,4 +410,8 @@ json long_paced() {
           {"realtime_factor", 1.0}};
 }
 
+json long_busy() {
+  return {{"tuning", {{"mode", "offline"}}}, {"pso", {{"particles", 100}, {"iterations", 3000}}}};
+}
+
 }  // namespace endpoint

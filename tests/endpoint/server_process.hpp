@@ -147,5 +147,8 @@ std::string wait_for_status(httplib::Client& client, const std::string& id,
 json offline_small();  ///< 20 samples (2 s at Ts 0.1), 4 particles, 3 iterations
 json online_small();   ///< 10 samples, 3 particles, 2 iterations, horizon 3
 json long_paced();     ///< 600 samples paced at real time: a minute, unless cancelled
+//! An offline tuning of minutes at full speed, cancelled within milliseconds: what holds one of
+//! the --max-runs workers (a paced run has a slot of its own and holds none).
+json long_busy();
 
 }  // namespace endpoint

@@ -270,11 +270,11 @@ TEST_CASE("a finished run cannot be cancelled and has no result until done") {
 TEST_CASE("the queue is capped: 503 beyond --max-queued") {
   ServerProcess server({"--max-runs", "1", "--max-queued", "1"});
   auto client = server.client();
-  const std::string running = start_run(*client, long_paced());
+  const std::string running = start_run(*client, long_busy());
   REQUIRE(wait_for_status(*client, running, {"running"}) == "running");
-  const std::string queued = start_run(*client, long_paced());
+  const std::string queued = start_run(*client, long_busy());
   CHECK(wait_for_status(*client, queued, {"queued"}) == "queued");
-  check_error(client->Post("/api/runs", long_paced().dump(), "application/json"), {503, nullptr});
+  check_error(client->Post("/api/runs", long_busy().dump(), "application/json"), {503, nullptr});
   CHECK(server.stop(SIGTERM, 2s));
 }
 

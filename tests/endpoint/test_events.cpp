@@ -255,7 +255,7 @@ TEST_CASE("an idle stream gets keep-alive comments") {
   // One worker busy with a long run: the second stays queued, and its stream is idle.
   ServerProcess server({"--max-runs", "1"});
   auto client = server.client();
-  const std::string busy = start_run(*client, long_paced());
+  const std::string busy = start_run(*client, long_busy());
   const std::string idle = start_run(*client, online_small());
   REQUIRE(wait_for_status(*client, idle, {"queued"}) == "queued");
 

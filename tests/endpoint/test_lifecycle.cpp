@@ -53,9 +53,9 @@ TEST_CASE("DELETE cancels a running run within 100 ms and its stream ends with d
 TEST_CASE("runs beyond --max-runs queue, and cancelling frees the slot for the next") {
   ServerProcess server({"--max-runs", "1"});
   auto client = server.client();
-  const std::string first = start_run(*client, long_paced());
+  const std::string first = start_run(*client, long_busy());
   REQUIRE(wait_for_status(*client, first, {"running"}) == "running");
-  const std::string second = start_run(*client, long_paced());
+  const std::string second = start_run(*client, long_busy());
   const std::string third = start_run(*client, online_small());
   std::this_thread::sleep_for(100ms);
   CHECK(body_json(client->Get("/api/runs/" + second))["status"] == "queued");
@@ -165,4 +165,26 @@ TEST_CASE("--help describes the flags and a bad flag is an error") {
   // Past 250 ms a stream could gather longer than the stop deadline allows.
   const std::string slow = std::string(CDNC_SERVER_BIN) + " --event-interval 251 2>/dev/null";
   CHECK(WEXITSTATUS(std::system(slow.c_str())) == 2);
+}
+
+TEST_CASE("pacing holds no worker: a one-iteration run beside two 0.2x viewers finishes in under 5 s") {
+  ServerProcess server;  // the default two workers
+  auto client = server.client();
+  json paced = json::object();  // the dashboard's default run, watched at 0.2x: ten minutes
+  paced["realtime_factor"] = 0.2;
+  const std::string first = start_run(*client, paced);
+  const std::string second = start_run(*client, paced);
+  REQUIRE(wait_for_status(*client, first, {"running"}) == "running");
+  REQUIRE(wait_for_status(*client, second, {"running"}) == "running");
+  const auto posted = Clock::now();
+  const std::string quick = start_run(*client, {{"tuning", {{"mode", "offline"}}}, {"pso", {{"iterations", 1}}}});
+  REQUIRE(wait_for_status(*client, quick, {"done"}, 5s) == "done");
+  const double seconds = std::chrono::duration<double>(Clock::now() - posted).count();
+  CHECK_MESSAGE(seconds < 5.0, "the one-iteration run took " << seconds << " s");
+  // The paced runs still run at their pace, and a DELETE still stops them.
+  CHECK(body_json(client->Get("/api/runs/" + first))["status"] == "running");
+  REQUIRE(client->Delete("/api/runs/" + first));
+  REQUIRE(client->Delete("/api/runs/" + second));
+  CHECK(body_json(client->Get("/api/runs/" + second))["status"] == "cancelled");
+  CHECK(server.stop(SIGTERM, 2s));
 }

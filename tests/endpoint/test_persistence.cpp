@@ -96,7 +96,7 @@ TEST_CASE("a server killed mid-run comes back with its runs, the unfinished ones
     // A cancelled run is finished too.
     finished.push_back(start_run(*client, long_paced()));
     REQUIRE(client->Delete("/api/runs/" + finished.back()));
-    running = start_run(*client, long_paced());
+    running = start_run(*client, long_busy());  // holds the one worker: `queued` waits
     queued = start_run(*client, online_small());  // one run at a time: this one waits
     REQUIRE(wait_for_status(*client, running, {"running"}) == "running");
     CHECK(wait_for_status(*client, queued, {"queued"}) == "queued");
@@ -147,10 +147,10 @@ TEST_CASE("a server killed mid-run comes back with its runs, the unfinished ones
     for (std::size_t i = 0; i < stream.events.size(); ++i) CHECK(stream.events[i].id == i + 1);
     CHECK(client->Get("/api/runs/" + id + "/result")->status == 409);
   }
-  // The running run had published samples before the kill: they are replayed.
+  // The running run had published iterations before the kill: they are replayed.
   int samples = 0;
   const auto running_events = read_events(server.port(), running).events;
-  for (const auto& e : running_events) samples += e.event == "sample";
+  for (const auto& e : running_events) samples += e.event == "iteration";
   CHECK(samples > 0);
 
   // New ids never reuse old ones.

@@ -460,8 +460,8 @@ TEST_CASE("SIGTERM ends an open study stream with its done event, and the study 
 TEST_CASE("studies and runs share the worker slots and the queue cap, first come first served") {
   ServerProcess server({"--max-runs", "1", "--max-queued", "2"});
   auto client = server.client();
-  // The one slot: a paced run of a minute.
-  const std::string paced = start_run(*client, long_paced());
+  // The one slot: a run of minutes at full speed (a paced run would have a slot of its own).
+  const std::string paced = start_run(*client, long_busy());
   REQUIRE(wait_for_status(*client, paced, {"running"}) == "running");
   const std::string study = start_study(*client, small_study(20));
   const std::string run = start_run(*client, online_small());
@@ -492,7 +492,7 @@ TEST_CASE("studies and runs share the worker slots and the queue cap, first come
   CHECK(doc["started"].get<std::string>() >= paced_doc["finished"].get<std::string>());
   CHECK(run_doc["started"].get<std::string>() >= doc["finished"].get<std::string>());
   // A cancelled queued study gives its place back.
-  const std::string blocker = start_run(*client, long_paced());
+  const std::string blocker = start_run(*client, long_busy());
   REQUIRE(wait_for_status(*client, blocker, {"running"}) == "running");
   const std::string a = start_study(*client, small_study(3));
   const std::string b = start_study(*client, small_study(3));

@@ -24,7 +24,7 @@ double seconds_between(std::chrono::system_clock::time_point from,
 }
 
 //! realtime_factor: sample k goes out no earlier than (t_k − t_first) / factor after the first.
-//! The pacing happens in the run's worker, so it holds the worker slot meanwhile.
+//! The pacing happens in the run's own thread (a paced slot, RunManager::work), not a worker.
 class Pacer {
  public:
   explicit Pacer(double factor) : factor_(factor) {}

@@ -279,7 +279,52 @@ void RunManager::stop() {
   for (auto& worker : workers_) {
     if (worker.joinable()) worker.join();
   }
+  std::list<PacedThread> paced;
+  {
+    std::lock_guard lock(mutex_);
+    paced.swap(paced_);
+  }
+  for (auto& p : paced) p.thread.join();
   table_.stop();
+}
+
+std::size_t RunManager::paced_slots() const {
+  return static_cast<std::size_t>(std::max(8, 4 * config_.max_concurrent_runs));
+}
+
+bool RunManager::paced_entry(const QueueEntry& entry) {
+  return entry.run && entry.run->realtime_factor() > 0;
+}
+
+std::deque<RunManager::QueueEntry>::iterator RunManager::next_entry_locked() {
+  // First come, first served, but a paced run waits only for a paced slot, never for a worker.
+  return std::find_if(queue_.begin(), queue_.end(), [&](const QueueEntry& e) {
+    return !paced_entry(e) || paced_running_ < paced_slots();
+  });
+}
+
+void RunManager::start_paced_locked(std::shared_ptr<Run> run) {
+  // Join the paced threads that have ended (their runs are final) before adding one.
+  for (auto it = paced_.begin(); it != paced_.end();) {
+    if (it->ended->load()) {
+      it->thread.join();
+      it = paced_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  ++paced_running_;
+  auto ended = std::make_shared<std::atomic<bool>>(false);
+  paced_.push_back({std::thread([this, run = std::move(run), ended] {
+                      execute(run);
+                      {
+                        std::lock_guard lock(mutex_);
+                        --paced_running_;
+                        ended->store(true);
+                      }
+                      queued_.notify_all();  // a paced run may wait for this slot
+                    }),
+                    ended});
 }
 
 void RunManager::work() {
@@ -287,10 +332,17 @@ void RunManager::work() {
     QueueEntry next;
     {
       std::unique_lock lock(mutex_);
-      queued_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
+      queued_.wait(lock, [&] { return stopping_ || next_entry_locked() != queue_.end(); });
       if (stopping_) return;
-      next = std::move(queue_.front());
-      queue_.pop_front();
+      const auto it = next_entry_locked();
+      next = std::move(*it);
+      queue_.erase(it);
+      if (paced_entry(next)) {
+        // A paced run sleeps between its samples most of the time: it gets a thread of its own
+        // (one of paced_slots()), and this worker takes the next entry at once.
+        start_paced_locked(std::move(next.run));
+        continue;
+      }
       if (next.work) running_work_.push_back(next.work);
     }
     if (next.run) {

@@ -14,6 +14,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <list>
 #include <functional>
 #include <map>
 #include <memory>
@@ -286,6 +287,20 @@ class RunManager {
     std::shared_ptr<QueuedWork> work;
   };
   std::deque<QueueEntry> queue_;
+  //! Paced runs (realtime_factor > 0) run on threads of their own, not on the --max-runs
+  //! workers: they sleep between samples, and a worker they held would hold up every run
+  //! queued behind them (two 0.2x viewers would block a one-iteration script run for minutes).
+  struct PacedThread {
+    std::thread thread;
+    std::shared_ptr<std::atomic<bool>> ended;
+  };
+  std::list<PacedThread> paced_;
+  std::size_t paced_running_ = 0;
+  //! How many paced runs execute at once: max(8, 4 × --max-runs); more wait in the queue.
+  std::size_t paced_slots() const;
+  static bool paced_entry(const QueueEntry& entry);
+  std::deque<QueueEntry>::iterator next_entry_locked();
+  void start_paced_locked(std::shared_ptr<Run> run);
   std::vector<std::shared_ptr<QueuedWork>> running_work_; ///< work a worker has taken
   std::mutex trimmer_mutex_;
   std::function<bool()> trimmer_;
