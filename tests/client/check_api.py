@@ -361,11 +361,17 @@ def busy():
         check("a 503 with Retry-After is retried (capped wait), then raises Busy",
               isinstance(e, Busy) and e.retry_after == 5 and count == 3 and
               time.monotonic() - began < 3, (e, count))
-        queued = c.start_run(TINY)  # waits behind the live run: the queue is now full
+        # the paced run has a slot of its own: a run at full speed holds the one worker
+        blocker = c.start_run({"tuning": {"mode": "offline"}, "pso": {"particles": 100, "iterations": 3000}})
+        deadline = time.monotonic() + 10
+        while c.run(blocker).status != "running" and time.monotonic() < deadline:
+            time.sleep(0.02)
+        queued = c.start_run(TINY)  # waits behind the blocker: the queue is now full
         e = raises(lambda: Client(c.base_url, retries=0).start_run(TINY), Busy)
         check("a full queue raises Busy, with the server's Retry-After", isinstance(e, Busy) and
               e.retry_after == 5 and "queue" in e.message, e)
         c.cancel(queued)
+        c.cancel(blocker)
         c.cancel(live)
         holder.close()
     finally:
