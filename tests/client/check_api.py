@@ -580,6 +580,37 @@ def resumed_done(c):
               time.monotonic() - began < 5, got)
 
 
+def crash():
+    """kill -9 mid-run, a restart on the same data directory, and a client that resumes from the
+    last id it read: it gets the interrupted status and done, ids above that one, and ends."""
+    import tempfile
+    with tempfile.TemporaryDirectory() as data:
+        server = Server(SERVER, WEB, "--data-dir", data)
+        try:
+            c = Client(f"http://127.0.0.1:{server.port}")
+            run_id = c.start_run({"trajectory": {"duration": 60.0}, "pso": {"particles": 2, "iterations": 1},
+                                  "tuning": {"horizon": 2, "warmup_iterations": 2}}, realtime_factor=20.0)
+            last = None
+            for e in c.events(run_id):
+                last = e.id
+                if e.type == "sample" and e.raw.get("t", 0) >= 2.0:
+                    break
+            server.process.kill()  # SIGKILL: no chance to store what is in memory
+            server.process.wait()
+        finally:
+            server.stop()
+        again = Server(SERVER, WEB, "--data-dir", data)
+        try:
+            began = time.monotonic()
+            got = list(Client(f"http://127.0.0.1:{again.port}", max_reconnects=1).events(run_id, last_event_id=last))
+            check("after kill -9 a resumed client gets interrupted and done, ids above its last, and ends",
+                  len(got) >= 2 and isinstance(got[-1], Done) and got[-1].status == "interrupted" and
+                  got[-2].type == "status" and all(e.id > last for e in got) and
+                  time.monotonic() - began < 5, [(e.id, e.type) for e in got] + [last])
+        finally:
+            again.stop()
+
+
 def coverage(c):
     """Every operation of the server's OpenAPI document has a client method that called it."""
     doc = c.openapi()
@@ -615,6 +646,7 @@ def main():
         section("stubbed", stubbed)
         section("typed", lambda: typed(c, server.port))
         section("resumed_done", lambda: resumed_done(c))
+        section("crash", crash)
         section("coverage", lambda: coverage(c))
     finally:
         server.stop()
