@@ -40,6 +40,7 @@ QUOTES = [
     ("docs/api.md", '# 201 {{"group":1,"runs":[{compare.ids}]}}'),
     ("docs/api.md", "# RMS position p50: {sweep.p50_cm} cm"),
     ("docs/api.md", "path: the median RMS position is then {sweep.fixed_p50_m} m, and the study's `warnings`"),
+    ("docs/studies.md", "10,000 default on-line tuned trials are {study.work_1e4} substeps"),
     ("clients/python/examples/first_sweep.ipynb", "The cell prints `RMS position p50: {notebook.p50_cm} cm`."),
 ]
 
@@ -73,8 +74,22 @@ def study_p50_cm(base, body):
     return f"{doc['summary']['metrics']['rms_position']['p50'] * 100:.1f}"
 
 
+def scientific(value):
+    """3.26e11 as the docs write it: 3.3·10¹¹."""
+    exponent = len(str(int(value))) - 1
+    digits = "".join("⁰¹²³⁴⁵⁶⁷⁸⁹"[int(d)] for d in str(exponent))
+    return f"{value / 10 ** exponent:.1f}·10{digits}"
+
+
+def trial_work(cdnc):
+    """RK4 substeps of one default on-line tuned trial, as the study's work cap counts them."""
+    out = subprocess.run([cdnc, "study", "-"], input=json.dumps({"base": {}, "trials": 100000, "tune": True}),
+                         capture_output=True, text=True, timeout=60)
+    return int(re.search(r"100000 trials × (\d+)\)", out.stderr).group(1))
+
+
 def measure(cdnc, server_binary, web_root):
-    figures = {}
+    figures = {"study.work_1e4": scientific(10000 * trial_work(cdnc))}
     # Compare controllers on the default settings (online tuning, seed 1): the dashboard's button.
     for entry in cli(cdnc, "compare", {})["controllers"]:
         kind, metrics = entry["kind"], entry["metrics"]
