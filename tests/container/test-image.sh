@@ -274,6 +274,16 @@ get "$base_url/api/runs/$kept_id/result"
 kept_result=$(md5sum <"$work/body")
 if [[ $code == 200 ]]; then pass "run $kept_id done before the restart"; else fail "run $kept_id result gave $code"; fi
 
+# Engine mujoco in the image (docs/plant.md): MuJoCo's runtime library is there and drives a run.
+code=$(curl -sS --max-time 30 -o "$work/body" -w '%{http_code}' -H 'Content-Type: application/json' \
+  -d '{"controller": {"kind": "kanayama"}, "trajectory": {"duration": 8}, "plant": {"engine": "mujoco"}}' \
+  "$base_url/api/simulate" 2>"$work/curl.err") || code=000
+if [[ $code == 200 ]] && grep -q '"outcome":"completed"' "$work/body" && grep -q 'plant.engine mujoco' "$work/body"; then
+  pass "POST /api/simulate on engine mujoco completed in the image"
+else
+  fail "POST /api/simulate on engine mujoco gave $code: $(head -c 300 "$work/body")"
+fi
+
 uid=$(podman exec "$container" id -u 2>&1)
 if [[ $uid =~ ^[0-9]+$ && $uid -ne 0 ]]; then
   pass "podman exec id -u is $uid (not root)"

@@ -24,3 +24,10 @@ add_test(NAME docs.figures
   COMMAND ${CDNC_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/docs_figures.py
           $<TARGET_FILE:cdnc> $<TARGET_FILE:cdnc-server> ${PROJECT_SOURCE_DIR}/web --root ${PROJECT_SOURCE_DIR})
 set_tests_properties(docs.figures PROPERTIES LABELS docs TIMEOUT 900)
+
+# docs/plant.md's scorecard of the four kinds on four plants is what this build prints
+# (scripts/plant_table.py check; `scripts/plant_table.py table` writes it).
+add_test(NAME docs.plant
+  COMMAND ${CDNC_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/plant_table.py --cdnc $<TARGET_FILE:cdnc>
+          check ${PROJECT_SOURCE_DIR}/docs/plant.md)
+set_tests_properties(docs.plant PROPERTIES LABELS docs TIMEOUT 300)

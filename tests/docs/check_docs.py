@@ -19,7 +19,7 @@ import urllib.parse
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "api"))
 from cdnc_server import Server  # noqa: E402
 
-CONFIG_ROOTS = ("robot", "pso", "tuning", "trajectory", "controller", "disturbance", "initial_pose",
+CONFIG_ROOTS = ("robot", "pso", "tuning", "trajectory", "controller", "disturbance", "initial_pose", "plant",
                 "scorecard")
 MAX_IMAGE_BYTES = 300 * 1024
 # The options of Slurm's sbatch that the docs of studies name (deploy/slurm/submit.sh).

@@ -51,6 +51,21 @@ const GROUPS = [
     { key: 'disturbance.amplitude', label: 'Disturbance A', unit: 'm/s, rad/s' },
     { key: 'disturbance.frequency', label: 'Disturbance f', unit: 'rad/s' },
   ] },
+  // The robot that is driven (docs/plant.md): the controllers and the tuner keep the nominal
+  // robot above. An empty real-robot value is the nominal one (sent as null).
+  { legend: 'Plant (the real robot)', fields: [
+    { key: 'plant.engine', label: 'Engine', options: [['model', 'model (MODEL.md)'], ['mujoco', 'MuJoCo physics']] },
+    { key: 'plant.sensing.position_noise', label: 'Position noise σ', unit: 'm', min: 0 },
+    { key: 'plant.sensing.heading_noise', label: 'Heading noise σ', unit: 'rad', min: 0 },
+    { key: 'plant.sensing.latency', label: 'Sensing latency', unit: 's', min: 0 },
+    { key: 'plant.actuator.latency', label: 'Motor latency', unit: 's', min: 0 },
+    { key: 'plant.actuator.time_constant', label: 'Motor lag T', unit: 's', min: 0 },
+    { key: 'plant.robot.mass', label: 'Real mass', unit: 'kg (empty: nominal)', nullable: true },
+    { key: 'plant.robot.wheel_radius', label: 'Real wheel radius', unit: 'm (empty: nominal)', nullable: true },
+    { key: 'plant.substeps', label: 'Plant substeps', unit: 'a sample (latencies on its grid)', int: true,
+      when: (v) => v['plant.engine'] === 'model' },
+    { key: 'plant.mujoco.friction', label: 'Friction μ', min: 0, when: (v) => v['plant.engine'] === 'mujoco' },
+  ] },
   { legend: 'Playback', fields: [
     { key: 'realtime_factor', label: 'Speed', unit: '× real time (0 = max)', min: 0 },
   ] },
@@ -324,7 +339,7 @@ export class SettingsForm {
   fill(config, realtimeFactor = DEFAULT_REALTIME_FACTOR) {
     for (const f of FIELDS) {
       const v = f.key === 'realtime_factor' ? realtimeFactor : get(config, f.key);
-      if (v !== undefined) this.inputs[f.key].value = String(v);
+      if (v !== undefined) this.inputs[f.key].value = v === null ? '' : String(v);
     }
     this.boxes.clear();
     this.boxKind = null;
@@ -408,6 +423,7 @@ export class SettingsForm {
       if (f.key === 'controller.kind' && !(perKind && this.kindsKnown)) continue;   // compare, or a server without kinds
       const raw = this.inputs[f.key].value.trim();
       if (f.options) { set(body, f.key, f.bool ? raw === 'true' : raw); continue; }
+      if (f.nullable && raw === '') { set(body, f.key, null); continue; }
       const n = parseNumber(raw, { integer: f.int });
       if (n.error) errors.push({ field: f.key, message: n.error });
       else set(body, f.key, n.value);
@@ -441,6 +457,7 @@ export class SettingsForm {
       if (f.key === 'realtime_factor' || (f.when && !f.when(v))) continue;
       const raw = v[f.key].trim();
       if (f.options) set(config, f.key, f.bool ? raw === 'true' : raw);
+      else if (f.nullable && raw === '') set(config, f.key, null);
       else {
         const n = parseNumber(raw);
         if (!n.error) set(config, f.key, n.value);

@@ -7,6 +7,9 @@ import { desiredPath, plannedSampleCount, referenceAt } from './reference.js';
 export const COLUMNS = ['t', 'x', 'y', 'theta', 'v', 'omega', 'wheel_right', 'wheel_left', 'tau_right',
   'tau_left', 'x_ref', 'y_ref', 'theta_ref', 'e_x', 'e_y', 'e_theta', 'cost'];
 export const DERIVED = ['v_r', 'omega_r', 'wheel_right_ref', 'wheel_left_ref'];
+//! What the controller saw and what the motors applied (docs/plant.md): in a run's samples only
+//! when its plant makes them differ; null where a sample has none.
+export const PLANT_COLUMNS = ['x_meas', 'y_meas', 'theta_meas', 'v_meas', 'omega_meas', 'tau_right_applied', 'tau_left_applied'];
 export const TERMINAL = new Set(['done', 'failed', 'cancelled', 'interrupted']);
 //! A finished run whose settled RMS position error passes this has not tracked the path [m].
 export const TRACKING_FAILED_RMS = 1.0;
@@ -65,11 +68,17 @@ function nearestIndex(xs, x, tol) {
   return xs.length && Math.abs(xs[lo] - x) <= tol ? lo : -1;
 }
 
+//! Whether the run's sensor was noisy (a sensing σ above 0): fig. 4a then draws what it measured.
+export function noisySensing(run) {
+  const s = run?.config?.plant?.sensing ?? {};
+  return ['position_noise', 'heading_noise', 'velocity_noise'].some((k) => s[k] > 0);
+}
+
 export class Run {
   constructor(id, config) {
     this.id = id;
     this.config = config;
-    this.cols = Object.fromEntries([...COLUMNS, ...DERIVED].map((c) => [c, []]));
+    this.cols = Object.fromEntries([...COLUMNS, ...DERIVED, ...PLANT_COLUMNS].map((c) => [c, []]));
     this.iter = { iteration: [], best_mse: [] };
     // The swarm series (SSE `swarm`): x is t [s] online, the PSO iteration offline.
     this.swarm = { x: [], best: [], mean: [], worst: [], diversity: [], weights: [] };
@@ -156,6 +165,7 @@ export class Run {
   addSample(row) {
     const c = this.cols;
     for (const name of COLUMNS) c[name].push(Number.isFinite(row[name]) ? row[name] : null);
+    for (const name of PLANT_COLUMNS) c[name].push(Number.isFinite(row[name]) ? row[name] : null);
     const k = c.t.length - 1;
     const ref = referenceAt(this.config, row, null);
     for (const name of DERIVED) c[name].push(ref ? ref[name] : null);

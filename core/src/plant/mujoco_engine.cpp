@@ -96,7 +96,7 @@ std::string MujocoEngine::model_xml(const RobotParams& robot, const MujocoParams
   // Each wheel a thin disc: about its axle m r²/2, about a diameter m r²/4; its yaw inertia
   // about the robot's centre adds m (L/2)² (parallel axes).
   const double wheel_spin = m_w * r * r / 2, wheel_diametral = m_w * r * r / 4;
-  const double chassis_inertia = robot.inertia - 2 * (wheel_diametral + m_w * half_track * half_track);
+  const double chassis_inertia = robot.inertia - mujoco_wheels_yaw_inertia(robot, m_w);  // config.cpp checks it
   if (!(chassis_mass > 0)) {
     throw std::invalid_argument("plant.mujoco.wheel_mass: two wheels of " + number(m_w) +
                                 " kg leave no mass to the chassis of a " + number(robot.mass) +

@@ -15,6 +15,7 @@ export const COLOR = {
   right: '#2a9d3a',
   left: '#8e44ad',
   cost: '#b03a2e',
+  measured: 'rgba(31, 111, 180, 0.35)',  // the actual path's blue, faint: the sensor's dots
 };
 //! Colours of the shown runs, by position: blue, vermilion, green, purple (told apart by
 //! colour-blind viewers too; Okabe–Ito's vermilion keeps clear of the single-run orange reference).

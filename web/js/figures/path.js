@@ -6,7 +6,7 @@ import uPlot from '../../vendor/uPlot.esm.js';
 import { COLOR, MULTI_REF_DASH, MULTI_REF_GREYS, PREDICTION_COLOR, PREDICTION_DASH, REF_DASH, runColor, runName } from './colors.js';
 import { referenceGroups, seriesOpts } from './series.js';
 import { runCounts } from './telemetry.js';
-import { sampleAt } from '../run.js';
+import { noisySensing, sampleAt } from '../run.js';
 
 //! Scales x and y so that one metre is as long on screen in both directions (fig. 4a).
 function equalAxes(u, bounds) {
@@ -59,6 +59,24 @@ function drawPose(u, x, y, theta, color, size) {
   ctx.restore();
 }
 
+//! What a noisy sensor reported (x_meas, y_meas), faint dots: uPlot's two-dimensional mode draws
+//! no points of its own, so the figure's draw hook paints them.
+function drawMeasured(u, run) {
+  const xs = run.cols.x_meas, ys = run.cols.y_meas;
+  const ctx = u.ctx, r = 2 * uPlot.pxRatio;
+  ctx.save();
+  ctx.fillStyle = COLOR.measured;
+  ctx.beginPath();
+  for (let k = 0; k < xs.length; k++) {
+    if (xs[k] === null || ys[k] === null) continue;
+    const px = u.valToPos(xs[k], 'x', true), py = u.valToPos(ys[k], 'y', true);
+    ctx.moveTo(px + r, py);
+    ctx.arc(px, py, r, 0, 2 * Math.PI);
+  }
+  ctx.fill();
+  ctx.restore();
+}
+
 //! The predicted path `p` ({path, index}) of `run`, dashed from the robot's pose at that sample.
 function drawPrediction(u, run, p, color = PREDICTION_COLOR) {
   const k = p.index;
@@ -100,6 +118,7 @@ export function pathFigure() {
   const poseHook = (u) => {
     // Over a shown run the route being edited brings its own reference (the preview draws it as the desired path).
     editor?.draw(u, { reference: Boolean(shown[0]?.id) });
+    if (shown.length === 1 && noisySensing(shown[0])) drawMeasured(u, shown[0]);
     for (const q of predicted) drawPrediction(u, q.run, q.p, q.color);
     // The current run's triangle last, on top.
     for (let i = shown.length - 1; i >= 0; i--) {
@@ -121,6 +140,12 @@ export function pathFigure() {
       data.push(run ? [run.cols.x, run.cols.y] : [[], []]);
       series.push({ ...seriesOpts('desired x_r, y_r', COLOR.reference, { ref: true }), facets: facets() });
       data.push(run ? [run.desired.x, run.desired.y] : [[], []]);
+      if (noisySensing(run)) {
+        // What the noisy sensor reported, faint dots beside the real path (no line: samples).
+        series.push({ ...seriesOpts('measured x, y (the sensor)', COLOR.measured, { points: true }), facets: facets(),
+          width: 0, measured: true });
+        data.push([run.cols.x_meas, run.cols.y_meas]);
+      }
     } else {
       runs.forEach((run, i) => {
         series.push({ ...seriesOpts(`x, y · ${runName(run)}`, runColor(run, i)), facets: facets() });
@@ -134,7 +159,7 @@ export function pathFigure() {
         data.push([g.run.desired.x, g.run.desired.y]);
       }
     }
-    for (const s of series.slice(1)) s.paths = uPlot.paths.linear();
+    for (const s of series.slice(1)) s.paths = s.measured ? () => null : uPlot.paths.linear();
     let bounds = bboxOf(data.slice(1));
     // While a route is edited on the preview by clicks, the view only grows (a click must not
     // move the plot under the pointer); a route replaced (example, CSV, clear, a reopened run) or

@@ -92,6 +92,36 @@ export function mountControls(settings, render) {
     }
   }
 
+  // The same settings on both engines (docs/plant.md): what the gap between MODEL.md's plant
+  // and MuJoCo's does to this controller, side by side in the scorecard.
+  async function compareEngines() {
+    const body = await checkedBody(settings);
+    if (!body) return;
+    const refocus = keepFocusOnStop(el.compareEngines);
+    el.compareEngines.disabled = true;
+    el.start.disabled = true;
+    try {
+      const bodies = ['model', 'mujoco'].map((engine) => {
+        const b = structuredClone(body);
+        b.plant = { ...(b.plant ?? {}), engine };
+        return b;
+      });
+      const created = [];
+      for (const b of bodies) created.push(await api.startRun(b));   // in order: model first
+      const runs = await Promise.all(created.map((c) => loadRun(String(c.id))));
+      for (const run of runs) state.started.add(run);
+      show(runs[0], runs.slice(1));
+      toLiveFigures();
+      refreshRuns();
+    } catch (err) {
+      reportError('start the engine comparison', err);
+    } finally {
+      el.compareEngines.disabled = false;
+      render();
+      refocus();
+    }
+  }
+
   async function stop() {
     const targets = shownActive();
     if (!targets.length) return;
@@ -109,5 +139,6 @@ export function mountControls(settings, render) {
 
   el.form.addEventListener('submit', start);
   el.compare.addEventListener('click', compare);
+  el.compareEngines.addEventListener('click', compareEngines);
   el.stop.addEventListener('click', stop);
 }

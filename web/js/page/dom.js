@@ -7,6 +7,7 @@ export const el = {
   form: $('[data-form]'),
   start: $('[data-action="start"]'),
   compare: $('[data-action="compare"]'),
+  compareEngines: $('[data-action="compare-engines"]'),
   stop: $('[data-action="stop"]'),
   reset: $('[data-action="reset"]'),
   overlayPrevious: $('[data-overlay-previous]'),
