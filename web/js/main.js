@@ -196,7 +196,13 @@ setRunHooks({
 });
 
 //! Shows what the address names: Back and Forward (history entries), a link, an edited address.
-async function followAddress() {
+let following = Promise.resolve();
+function followAddress() {
+  // popstate and hashchange both fire for one change of the address: one after the other.
+  following = following.then(showAddress, showAddress);
+  return following;
+}
+async function showAddress() {
   const view = readHash();
   const want = idsOf();
   if (want !== state.shown.map((r) => r.id).join(',')) {

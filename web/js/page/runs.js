@@ -40,9 +40,17 @@ async function finished(run) {
   refreshRuns();
 }
 
-//! A Run for an id, with the config the server actually uses (defaults merged in).
-export async function loadRun(id) {
-  if (state.runs.has(id)) return state.runs.get(id);
+//! A Run for an id, with the config the server actually uses (defaults merged in). Calls for
+//! the same id while its detail is on its way share one Run (an address change fires both
+//! popstate and hashchange): a second Run would never be followed.
+const loading = new Map();
+export function loadRun(id) {
+  if (state.runs.has(id)) return Promise.resolve(state.runs.get(id));
+  if (!loading.has(id)) loading.set(id, fetchRun(id).finally(() => loading.delete(id)));
+  return loading.get(id);
+}
+
+async function fetchRun(id) {
   const info = await api.getRun(id);
   const run = new Run(id, info.config ?? state.defaults);
   run.absorb(info, { finalStatus: false });  // follow() streams it to its end
