@@ -1,10 +1,11 @@
 // The study view: a robustness study (Monte Carlo over the robot, the start and the disturbance)
-// of the form's configuration and the last finished run of its kind, drawn live as the trials
+// of the done run on screen (by its id: `"run": ID`) or, with none, of the form's configuration
+// (checked as Start checks it), drawn live as the trials
 // arrive over /api/studies/{id}/events: a histogram of a metric with its failure limit, the
 // metric against a varied field, and the x–y paths of the first 100 trials over the reference.
 // Events only fill arrays; drawing happens on the next animation frame.
 //
-// What a trial runs follows the run it is prefilled from. An online-tuned run's weights change at
+// What a trial runs follows the run (or form) it is prefilled from. An online-tuned run's weights change at
 // every sample (the swarm re-tunes as the robot moves): no one sample's weights are its
 // controller, so every trial tunes afresh online (`tune: true`).
 // An offline-tuned run (or none: a baseline's textbook gains) has one set of weights: every trial
