@@ -213,6 +213,8 @@ test('Compare controllers starts one run per kind with the form\'s settings and 
 
   // Live: part-way through, the figures already hold samples of the runs, and not all are done.
   await page.waitForFunction(() => window.cdnc.shown.some((r) => r.length > 5), null, { timeout: 30000 });
+  // The figures draw on the next animation frame after the samples arrive (two frames: drawn).
+  await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
   const mid = await page.evaluate(() => window.cdnc.shown.map((r) => ({ n: r.length, status: r.status })));
   assert.ok(mid.some((r) => r.status !== 'done'), `still streaming: ${JSON.stringify(mid)}`);
   const midFig = (await seriesByFigure())['6a'];

@@ -50,8 +50,8 @@ export class Timeline {
     const end = done ? Math.max(...runs.map((r) => r.cols.t[r.sampleCount - 1] ?? 0)) : 0;
     const key = done ? runs.map((r) => `${r.id}:${r.sampleCount}`).join(',') : '';
     if (done !== this.active) this.setActive(done);
-    this.root.dataset.runs = key;
     if (key === this.key) return;
+    this.root.dataset.runs = key;
     this.key = key;
     this.end = end;
     // Time moves sample by sample (the figures have nothing between samples): the finest sample time shown.

@@ -39,7 +39,7 @@ export class Figures {
     for (const id of ['swarm', 'weights']) {
       const panel = this.items[id]?.panel;
       const slot = panel?.querySelector('[data-nothing-why]');
-      if (!slot) continue;
+      if (!slot || slot.textContent === (why ?? '') && panel.dataset.nothing) continue;   // unchanged: no DOM writes a frame
       slot.hidden = !why;
       slot.textContent = why ?? '';
       panel.dataset.nothing = why ? 'true' : 'false';
