@@ -215,6 +215,15 @@ for (const [size, viewport] of SIZES) {
         const covered = bar.top <= 1 ? bar.bottom : 0;    // the timeline stuck at the top
         assert.ok(fig.bottom <= strip.top + 1 && fig.top >= covered - 1,
           `the tapped figure (${fig.top}–${fig.bottom}) is between the timeline (${covered}) and the strip (${strip.top})`);
+        // 4a in small in the strip: the plan stays in view from any figure.
+        const mini = await page.$eval('[data-mini-4a]', (c) => {
+          const r = c.getBoundingClientRect();
+          const { data } = c.getContext('2d').getImageData(0, 0, c.width, c.height);
+          let inked = 0;
+          for (let p = 0; p < data.length; p += 4) if (data[p] + data[p + 1] + data[p + 2] < 600) inked++;
+          return { visible: r.width > 50 && r.height > 50 && r.bottom <= innerHeight + 1, drawn: Number(c.dataset.drawn ?? 0), inked };
+        });
+        assert.ok(mini.visible && mini.drawn > 0 && mini.inked > 200, `figure 4a in small beside the pinned time: ${JSON.stringify(mini)}`);
         await harness.shot(page, 'truth-strip-phone');
         await page.click('[data-inspect] [data-action="close-inspect"]');
         assert.equal(await page.evaluate(() => document.querySelector('[data-figure="4a"]').dataset.predictionAt ?? null), null,

@@ -43,6 +43,21 @@ function keepAboveStrip(panel) {
     else if (r.top < top) window.scrollBy({ top: r.top - top, behavior: 'instant' });
   });
 }
+//! On a phone, the strip of a pinned time shows figure 4a in small (its canvas as drawn: the
+//! path, the poses at that time, every run's plan), so that the plan stays in view from any figure.
+const mini = $('[data-mini-4a]');
+function drawMini(u) {
+  if (!phone() || document.body.dataset.pinned !== 'true' || !u) return;
+  const ctx = mini.getContext('2d');
+  const src = u.ctx.canvas;
+  const { left, top, width, height } = u.bbox;       // the plot area, canvas px
+  const side = Math.max(width, height);
+  ctx.fillStyle = '#fff';
+  ctx.fillRect(0, 0, mini.width, mini.height);
+  ctx.drawImage(src, left + (width - side) / 2, top + (height - side) / 2, side, side, 0, 0, mini.width, mini.height);
+  mini.dataset.drawn = String(Number(mini.dataset.drawn ?? 0) + 1);
+}
+figures.items['4a'].onDraw = drawMini;
 figures.onInspect = (x, axis, pinned, panel) => {
   if (pinned) keepAboveStrip(panel);
   // With the timeline shown, a click on a time moves the timeline there (everything follows).

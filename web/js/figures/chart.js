@@ -56,7 +56,7 @@ export class Figure {
         const i = u.cursor.idx;
         if (this.axis && i != null && u.data[0][i] != null) this.onInspect?.(u.data[0][i], this.axis, pinned);
       };
-      opts.hooks = { ...(opts.hooks ?? {}), draw: [...(opts.hooks?.draw ?? []), (u) => this.drawMarker(u), () => countDraw(this.panel)],
+      opts.hooks = { ...(opts.hooks ?? {}), draw: [...(opts.hooks?.draw ?? []), (u) => this.drawMarker(u), () => countDraw(this.panel), (u) => this.onDraw?.(u)],
         setCursor: [...(opts.hooks?.setCursor ?? []), (u) => inspect(u, false)],
         ready: [...(opts.hooks?.ready ?? []), (u) => u.over.addEventListener('click', () => inspect(u, true))] };
       this.afterData = d.afterData;
