@@ -10,6 +10,9 @@ nominal model). Every figure is the real robot's.
     scripts/plant_table.py [--cdnc ...] latency [--sample-time 0.4] [--json OUT]
                                     RMS position against sensing latency 0 ... 0.4 s, every kind
     scripts/plant_table.py figure IN.json [IN2.json] OUT.png   draws the latency sweeps
+    scripts/plant_table.py latency-table IN.json [IN2.json]    their figures, as Markdown
+
+The sweeps behind docs/plant.md are docs/data/plant-latency-ts*.json.
 
 docs/plant.md's tables are this script's output, pasted between its markers; tests/docs checks
 that they still are (--check FILE).
@@ -99,6 +102,25 @@ def figure(inputs, out):
     fig.savefig(out, dpi=90)
 
 
+def latency_table(inputs):
+    """RMS position [cm] of each kind at each latency, one column a sweep's sample time."""
+    sweeps = []
+    for path in inputs:
+        with open(path) as f:
+            sweeps.append(json.load(f))
+    head = "| latency [s] | " + " | ".join("%s, Ts %g s" % (KIND_NAMES[k].split(" ")[0], s["sample_time"])
+                                        for s in sweeps for k in KIND_NAMES) + " |"
+    lines = [head, "|---" * (1 + len(sweeps) * len(KIND_NAMES)) + "|"]
+    for i, lat in enumerate(sweeps[0]["latency"]):
+        cells = []
+        for s in sweeps:
+            for k in KIND_NAMES:
+                v = s["rms_position"][k][i]
+                cells.append("diverged" if v is None else "%.1f" % (100 * v))
+        lines.append("| %g | %s |" % (lat, " | ".join(cells)))
+    return "\n".join(lines)
+
+
 def check(path, cdnc, jobs):
     with open(path, encoding="utf-8") as f:
         text = f.read()
@@ -125,6 +147,8 @@ def main():
     lat.add_argument("--json")
     fig = sub.add_parser("figure")
     fig.add_argument("paths", nargs="+")
+    lt = sub.add_parser("latency-table")
+    lt.add_argument("paths", nargs="+")
     chk = sub.add_parser("check")
     chk.add_argument("doc")
     args = parser.parse_args()
@@ -140,6 +164,8 @@ def main():
             print(text)
     elif args.what == "figure":
         figure(args.paths[:-1], args.paths[-1])
+    elif args.what == "latency-table":
+        print(latency_table(args.paths))
     else:
         sys.exit(check(args.doc, args.cdnc, args.jobs))
 
