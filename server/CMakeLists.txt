@@ -5,6 +5,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_package(spdlog REQUIRED)
 find_package(SQLite3 REQUIRED)
+find_package(OpenSSL REQUIRED)  # the TLS cipher suites are set on the SSL_CTX (http_server.cpp)
 
 add_library(cdnc_server
   src/api/api.cpp
@@ -41,6 +42,7 @@ target_include_directories(cdnc_server PUBLIC include PRIVATE src)
 target_compile_features(cdnc_server PUBLIC cxx_std_20)
 target_compile_definitions(cdnc_server PRIVATE CDNC_VERSION="${PROJECT_VERSION}")
 target_link_libraries(cdnc_server
+  PRIVATE OpenSSL::SSL
   PUBLIC cdnc::io spdlog::spdlog Threads::Threads
   PRIVATE PkgConfig::HTTPLIB SQLite::SQLite3 cdnc_warnings)
 

@@ -3,6 +3,7 @@
 #include <pthread.h>
 #include <signal.h>
 #include <sys/resource.h>
+#include <sys/stat.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -264,6 +265,9 @@ void raise_open_file_limit(const ServerConfig& config) {
 int main(int argc, char** argv) {
   const ServerConfig config = parse_flags(argc, argv);
   raise_open_file_limit(config);
+  // The data directory and database hold every configuration and result: 0700 / 0600, the
+  // SQLite journal files included (they are created later, under this mask).
+  ::umask(077);
 
   // Signals are taken by sigwait() below: block them before any thread starts so that every
   // thread inherits the mask. A client that goes away must not kill the process either.

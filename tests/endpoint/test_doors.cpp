@@ -5,9 +5,12 @@
 #include <doctest/doctest.h>
 #include <poll.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <filesystem>
+#include <random>
 #include <thread>
 
 #include "server_process.hpp"
@@ -332,4 +335,125 @@ TEST_CASE("answers written by the connection front carry the security headers") 
   auto health = client->Get("/api/health");
   REQUIRE(health);
   CHECK(health->get_header_value("Cache-Control") == "no-store");
+}
+
+TEST_CASE("a comparison counts as the runs it starts against --max-runs-per-minute") {
+  ServerProcess server({"--max-runs-per-minute", "5", "--max-runs", "1"});
+  auto client = server.client();
+  const json small = {{"trajectory", {{"duration", 2.0}}}, {"tuning", {{"mode", "offline"}}},
+                      {"pso", {{"particles", 2}, {"iterations", 1}}}};
+  auto compare = client->Post("/api/compare", small.dump(), "application/json");
+  REQUIRE(compare);
+  CHECK(compare->status == 201);  // four runs
+  auto fifth = client->Post("/api/runs", small.dump(), "application/json");
+  REQUIRE(fifth);
+  CHECK(fifth->status == 201);
+  auto sixth = client->Post("/api/runs", small.dump(), "application/json");
+  REQUIRE(sixth);
+  CHECK(sixth->status == 429);
+}
+
+TEST_CASE("the MPC's O(H^3) solve counts in the work cap: a long horizon is refused at submission") {
+  ServerProcess server;
+  auto client = server.client();
+  const json heavy = {{"controller", {{"kind", "mpc"}}}, {"tuning", {{"horizon", 1000}}}, {"trajectory", {{"duration", 40.0}}}};
+  const auto started = Clock::now();
+  auto simulate = client->Post("/api/simulate", heavy.dump(), "application/json");
+  REQUIRE(simulate);
+  CHECK(simulate->status == 400);
+  CHECK(body_json(simulate)["field"] == "tuning.horizon");
+  CHECK(Clock::now() - started < 2s);
+  auto run = client->Post("/api/runs", json{{"controller", {{"kind", "mpc"}}}, {"tuning", {{"horizon", 1000}, {"mode", "offline"}}}}.dump(),
+                          "application/json");
+  REQUIRE(run);
+  CHECK(run->status == 400);
+}
+
+TEST_CASE("a symbolic link out of the web root is not followed") {
+  ServerProcess server;
+  const std::string web = server.dir() + "/web";
+  REQUIRE(::symlink("../secret.txt", (web + "/leak.txt").c_str()) == 0);
+  REQUIRE(::symlink("..", (web + "/up").c_str()) == 0);
+  auto client = server.client();
+  for (const char* path : {"/leak.txt", "/up/secret.txt"}) {
+    CAPTURE(path);
+    auto leak = client->Get(path);
+    REQUIRE(leak);
+    CHECK(leak->status == 404);
+    CHECK(leak->body.find("TOP SECRET") == std::string::npos);
+  }
+  auto page = client->Get("/index.html");
+  REQUIRE(page);
+  CHECK(page->status == 200);
+}
+
+TEST_CASE("the data directory and database are the server user's alone (0700 / 0600)") {
+  char pattern[] = "/tmp/cdnc-modes-XXXXXX";
+  REQUIRE(mkdtemp(pattern) != nullptr);
+  const std::string data = std::string(pattern) + "/data";
+  {
+    ServerProcess server({"--data-dir", data});
+    auto client = server.client();
+    start_run(*client, offline_small());
+  }
+  struct stat dir_stat {}, db_stat {};
+  REQUIRE(::stat(data.c_str(), &dir_stat) == 0);
+  REQUIRE(::stat((data + "/runs.sqlite3").c_str(), &db_stat) == 0);
+  CHECK((dir_stat.st_mode & 0777) == 0700);
+  CHECK((db_stat.st_mode & 0777) == 0600);
+  std::filesystem::remove_all(pattern);
+}
+
+TEST_CASE("framing mutations: a request the strict reading finds ambiguous is answered once and closed") {
+  // A seeded fuzz of the framing headers (the mutations of issue 29's door 1): duplicated and
+  // conflicting lengths, lengths that are not digits, Transfer-Encoding beside or instead of a
+  // length, header lines ending in a bare LF or CR, folded lines, control bytes. Each request is
+  // followed on the connection by a smuggled GET. Whatever the server answers, never a 5xx; and
+  // where a strict reading (RFC 9112: one length of digits, or chunked alone, CRLF lines) finds
+  // the framing ambiguous, the smuggled GET must never be answered.
+  ServerProcess server;
+  const int port = server.port();
+  std::mt19937 random(20261224);
+  const std::vector<std::string> lengths = {"2", "02", "abc", "", "+2", "-1", "2, 2", "0x2", "99999999999999999999", "2 2"};
+  const std::vector<std::string> encodings = {"chunked", "Chunked", "gzip, chunked", "chunked, gzip", "identity", ""};
+  const std::vector<std::string> endings = {"\r\n", "\n", "\r\n "};
+  const int cases = sanitized_build() ? 60 : 300;
+  int ambiguous = 0, answered_once = 0;
+  for (int i = 0; i < cases; ++i) {
+    std::string headers;
+    bool strict_ok = true;
+    int length_headers = 0, encoding_headers = 0;
+    const int n = 1 + static_cast<int>(random() % 3);
+    for (int h = 0; h < n; ++h) {
+      const std::string ending = endings[random() % endings.size()];
+      if (ending != "\r\n") strict_ok = false;
+      if (random() % 2) {
+        const std::string value = lengths[random() % lengths.size()];
+        ++length_headers;
+        if (value.empty() || value.find_first_not_of("0123456789") != std::string::npos) strict_ok = false;
+        headers += (random() % 2 ? "Content-Length: " : "content-length: ") + value + ending;
+      } else {
+        const std::string value = encodings[random() % encodings.size()];
+        ++encoding_headers;
+        if (value != "chunked" && value != "Chunked") strict_ok = false;
+        headers += "Transfer-Encoding: " + value + ending;
+      }
+    }
+    if (length_headers > 1 || encoding_headers > 1 || (length_headers && encoding_headers)) strict_ok = false;
+    const std::string body = encoding_headers ? "2\r\n{}\r\n0\r\n\r\n" : "{}";
+    const std::string request = "POST /api/paths/preview HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n" +
+                                headers + "\r\n" + body + kSmuggled;
+    CAPTURE(request);
+    const Exchange answer = exchange(port, request, 2s);
+    CHECK(answer.status < 500);
+    if (!strict_ok) {
+      ++ambiguous;
+      CHECK(answer.responses <= 1);
+      if (answer.responses == 1 && answer.closed) ++answered_once;
+    }
+  }
+  MESSAGE(cases << " framing mutations, " << ambiguous << " ambiguous by the strict reading, " << answered_once
+                << " of those answered once and closed");
+  CHECK(ambiguous > cases / 2);
+  CHECK(answered_once == ambiguous);
 }

@@ -1,6 +1,8 @@
 // Access control (access.hpp): tokens, sessions, the CSRF guard, the throttles and CORS.
 #include "http/access.hpp"
 
+#include "cdnc/controllers/controller_kind.hpp"
+
 #include <algorithm>
 #include <cctype>
 #include <cstdint>
@@ -76,6 +78,11 @@ bool needs_credentials(const std::string& method, const std::string& path) {
   if (path == "/metrics") return true;
   if (path == "/api/health" && (method == "GET" || method == "HEAD")) return false;
   return path == "/api" || path.rfind("/api/", 0) == 0;
+}
+
+//! The runs a request starts, as --max-runs-per-minute counts them: a comparison one per kind.
+std::size_t runs_started(const std::string& path) {
+  return path == "/api/compare" ? kControllerKinds.size() : 1;
 }
 
 //! The routes that queue work, which --max-runs-per-minute counts.
@@ -284,14 +291,17 @@ void AccessControl::record_failure(const std::string& address, Clock::time_point
   times.push_back(now);
 }
 
-long long AccessControl::run_rate_wait(Role role, const std::string& address, Clock::time_point now) {
+long long AccessControl::run_rate_wait(Role role, const std::string& address, std::size_t runs, Clock::time_point now) {
   if (access_.max_runs_per_minute <= 0) return 0;
   std::lock_guard lock(mutex_);
   auto& times = tracked(starts_, std::string(role_name(role)) + " " + address, now);
-  if (prune(times, now) >= static_cast<std::size_t>(access_.max_runs_per_minute)) {
+  // A request that starts several runs needs room for all of them (alone in its minute it may
+  // start them even beyond a smaller limit, or it could never start).
+  const std::size_t held = prune(times, now);
+  if (held > 0 && held + runs > static_cast<std::size_t>(access_.max_runs_per_minute)) {
     return seconds_until_free(times, now);
   }
-  times.push_back(now);
+  times.insert(times.end(), runs, now);
   return 0;
 }
 
@@ -390,7 +400,7 @@ AccessDecision AccessControl::decide(const AccessRequest& request, Clock::time_p
                            "loopback names, IP addresses and --allowed-host");
       }
       if (queues_work(request.method, request.path)) {
-        if (const long long wait = run_rate_wait(Role::full, request.remote_addr, now)) {
+        if (const long long wait = run_rate_wait(Role::full, request.remote_addr, runs_started(request.path), now)) {
           return retry_later("more than " + std::to_string(access_.max_runs_per_minute) +
                                  " runs a minute from this address", wait);
         }
@@ -441,7 +451,7 @@ AccessDecision AccessControl::decide(const AccessRequest& request, Clock::time_p
         return forbidden;
       }
       if (queues_work(request.method, request.path)) {
-        if (const long long wait = run_rate_wait(role, request.remote_addr, now)) {
+        if (const long long wait = run_rate_wait(role, request.remote_addr, runs_started(request.path), now)) {
           AccessDecision slow = retry_later("more than " + std::to_string(access_.max_runs_per_minute) +
                                                 " runs a minute from this address", wait);
           slow.role = role;

@@ -110,7 +110,7 @@ class AccessControl {
   long long throttled_for(const std::string& address, Clock::time_point now);
   void record_failure(const std::string& address, Clock::time_point now);
   //! Seconds to wait when the (role, address) has queued its runs of this minute, or 0.
-  long long run_rate_wait(Role role, const std::string& address, Clock::time_point now);
+  long long run_rate_wait(Role role, const std::string& address, std::size_t runs, Clock::time_point now);
   std::string new_session(Role role, Clock::time_point now);
 
   const AccessConfig access_;

@@ -77,8 +77,10 @@ bool close_after_response_requested();
 void reset_close_after_response();
 
 //! Why a request head as received is refused before httplib parses it, or empty when it is
-//! well formed: a bare CR or LF (not CRLF), a folded header line, a NUL or another control byte.
-//! httplib skips a header line that does not end in CRLF, where a proxy may honour it.
+//! well formed: a bare CR or LF (not CRLF), a folded header line, a NUL or another control byte,
+//! a header name with whitespace, or framing headers that are not one Content-Length of digits
+//! or Transfer-Encoding: chunked alone. httplib skips a header line that does not end in CRLF
+//! and drops one with an empty value, where a proxy may honour either.
 std::string head_framing_problem(std::string_view head);
 
 //! A whole error answer written by the connection front itself: JSON {"error", "field": null},

@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cstring>
 #include <string_view>
@@ -44,6 +45,22 @@ std::string connection_error_response(int status, const std::string& message,
          "\r\nCache-Control: no-store\r\n" + extra_headers + "Connection: close\r\n\r\n" + body;
 }
 
+namespace {
+
+std::string_view trimmed(std::string_view text) {
+  while (!text.empty() && (text.front() == ' ' || text.front() == '\t')) text.remove_prefix(1);
+  while (!text.empty() && (text.back() == ' ' || text.back() == '\t')) text.remove_suffix(1);
+  return text;
+}
+
+bool equals_ignoring_case(std::string_view a, std::string_view b) {
+  return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](char x, char y) {
+           return std::tolower(static_cast<unsigned char>(x)) == std::tolower(static_cast<unsigned char>(y));
+         });
+}
+
+}  // namespace
+
 std::string head_framing_problem(std::string_view head) {
   for (std::size_t i = 0; i < head.size(); ++i) {
     const auto c = static_cast<unsigned char>(head[i]);
@@ -60,6 +77,36 @@ std::string head_framing_problem(std::string_view head) {
       return "a control character in the request head";
     }
   }
+  // The framing headers as sent, before httplib's parser drops or merges any: one
+  // Content-Length of digits, or Transfer-Encoding: chunked alone.
+  int lengths = 0, encodings = 0;
+  std::size_t at = head.find("\r\n");
+  while (at != std::string_view::npos && at + 2 < head.size()) {
+    const std::size_t start = at + 2;
+    const std::size_t end = head.find("\r\n", start);
+    if (end == std::string_view::npos || end == start) break;
+    const std::string_view line = head.substr(start, end - start);
+    at = end;
+    const std::size_t colon = line.find(':');
+    if (colon == std::string_view::npos) return "a header line without a colon";
+    const std::string_view name = line.substr(0, colon);
+    if (name.empty() || name.find_first_of(" \t") != std::string_view::npos) {
+      return "whitespace in a header name or before its colon";
+    }
+    const std::string_view value = trimmed(line.substr(colon + 1));
+    if (equals_ignoring_case(name, "Content-Length")) {
+      ++lengths;
+      if (value.empty() || value.size() > 18 || value.find_first_not_of("0123456789") != std::string_view::npos) {
+        return "Content-Length is not a number of bytes";
+      }
+    } else if (equals_ignoring_case(name, "Transfer-Encoding")) {
+      ++encodings;
+      if (!equals_ignoring_case(value, "chunked")) return "Transfer-Encoding other than chunked";
+    }
+  }
+  if (lengths > 1) return "more than one Content-Length header";
+  if (encodings > 1) return "more than one Transfer-Encoding header";
+  if (lengths && encodings) return "both Content-Length and Transfer-Encoding";
   return {};
 }
 

@@ -134,6 +134,36 @@ std::string framing_problem(const httplib::Request& req) {
   return {};
 }
 
+//! The static mount points (prefix, canonical directory), longest prefix first, as
+//! install_static_files() lays them out: the web root at /, docs/ and examples/ beside it.
+std::vector<std::pair<std::string, std::filesystem::path>> static_mounts(const std::string& web_root) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path root = fs::canonical(web_root, ec);
+  if (ec) return {};
+  std::vector<std::pair<std::string, fs::path>> mounts;
+  for (const char* name : {"docs", "examples"}) {
+    const fs::path dir = fs::canonical(root.parent_path() / name, ec);
+    if (!ec) mounts.emplace_back(std::string("/") + name + "/", dir);
+  }
+  mounts.emplace_back("/", root);
+  return mounts;
+}
+
+//! A static path whose file is a symbolic link (or lies under one) that leads out of its mount.
+bool leaves_mount(const std::vector<std::pair<std::string, std::filesystem::path>>& mounts, const std::string& path) {
+  namespace fs = std::filesystem;
+  for (const auto& [prefix, dir] : mounts) {
+    if (path.rfind(prefix, 0) != 0) continue;
+    std::error_code ec;
+    const fs::path real = fs::canonical(dir / path.substr(prefix.size()), ec);
+    if (ec) return false;  // no such file: the file handler's 404
+    const auto [end, ignored] = std::mismatch(dir.begin(), dir.end(), real.begin(), real.end());
+    return end != dir.end();
+  }
+  return false;
+}
+
 //! Plain error answer of the pre-routing checks: JSON under /api, text elsewhere.
 void answer_error(const httplib::Request& req, httplib::Response& res, int status, const std::string& message) {
   if (is_api(req.path) || req.path == "/metrics") {
@@ -199,6 +229,12 @@ std::unique_ptr<httplib::Server> make_transport(const ServerConfig& config) {
   https->set_read_timeout(std::chrono::duration_cast<std::chrono::seconds>(config.read_timeout).count(), 0);
   https->set_write_timeout(std::chrono::duration_cast<std::chrono::seconds>(config.write_timeout).count(), 0);
   https->set_keep_alive_timeout(std::chrono::duration_cast<std::chrono::seconds>(config.keep_alive_timeout).count());
+  // Forward secrecy only: TLS 1.2 with ECDHE key exchange and AEAD ciphers, or TLS 1.3.
+  SSL_CTX* context = https->ssl_context();
+  SSL_CTX_set_min_proto_version(context, TLS1_2_VERSION);
+  if (SSL_CTX_set_cipher_list(context, "ECDHE+AESGCM:ECDHE+CHACHA20") != 1) {
+    throw std::invalid_argument("cannot restrict TLS 1.2 to ECDHE cipher suites");
+  }
   return https;
 }
 
@@ -331,7 +367,8 @@ HttpServer::HttpServer(const ServerConfig& config)
 
   const auto api = install_api(http, ApiContext{*runs_, *store_, config_, open_streams_, *metrics_});
   *api_table = api;
-  http.set_pre_routing_handler([api, access = access_, max_body = config_.max_body_bytes](
+  http.set_pre_routing_handler([api, access = access_, max_body = config_.max_body_bytes,
+                                 mounts = static_mounts(config_.web_root)](
                                    const httplib::Request& req, httplib::Response& res) {
     request_start = SteadyClock::now();
     reset_close_after_response();
@@ -355,6 +392,12 @@ HttpServer::HttpServer(const ServerConfig& config)
       return httplib::Server::HandlerResponse::Handled;
     }
     for (const auto& [name, value] : decision.headers) res.set_header(name, value);
+    // httplib's file handler follows symbolic links: one that leads out of the web root is
+    // answered as a file that is not there.
+    if ((req.method == "GET" || req.method == "HEAD") && !is_api(req.path) && leaves_mount(mounts, req.path)) {
+      answer_error(req, res, 404, "not found: " + req.path);
+      return httplib::Server::HandlerResponse::Handled;
+    }
 
     // The session: its role for the page, and sign-out.
     if (req.path == "/api/session") {

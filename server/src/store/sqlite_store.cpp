@@ -407,7 +407,15 @@ std::unique_ptr<JobStore> open_sqlite_store(const std::string& data_dir) {
   if (!fs::is_directory(data_dir, ec)) {
     throw StoreError("data directory " + data_dir + " is not a directory");
   }
+  // Only the server's user reads runs (a directory or database made by an older version was
+  // 0755 / 0644).
+  fs::permissions(data_dir, fs::perms::owner_all, fs::perm_options::replace, ec);
   const std::string path = (fs::path(data_dir) / "runs.sqlite3").string();
+  for (const char* suffix : {"", "-wal", "-shm", "-journal"}) {
+    if (fs::exists(path + suffix, ec)) {
+      fs::permissions(path + suffix, fs::perms::owner_read | fs::perms::owner_write, fs::perm_options::replace, ec);
+    }
+  }
   return std::make_unique<SqliteStore>(path);
 }
 
