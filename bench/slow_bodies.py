@@ -6,7 +6,7 @@ send a POST head (Content-Length: 100000, one byte of body) to a static path, an
 path no route takes, without a token, then times 50 health requests on fresh connections and
 prints the median and worst. Every socket is closed and the server stopped at the end.
 
-    bench/slow_bodies.py build/server/cdnc-server [--connections 1000]
+    bench/slow_bodies.py build/server/cdnc-server [--connections 1000] [--paths /index.html]
 """
 import argparse
 import os
@@ -39,6 +39,8 @@ def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("server")
     parser.add_argument("--connections", type=int, default=1000)
+    parser.add_argument("--paths", default="/index.html,/api/runs,/api/nothing",
+                        help="comma-separated paths the heads go to, in turn")
     args = parser.parse_args()
     soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)
     resource.setrlimit(resource.RLIMIT_NOFILE, (hard, hard))
@@ -58,10 +60,10 @@ def main():
                     break
             if port is None:
                 raise RuntimeError("the server did not start")
-            paths = ["/index.html", "/api/runs", "/api/nothing"]
+            paths = args.paths.split(",")
             for i in range(args.connections):
                 s = socket.create_connection(("127.0.0.1", port), timeout=10)
-                s.sendall(f"POST {paths[i % 3]} HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
+                s.sendall(f"POST {paths[i % len(paths)]} HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
                           "Content-Length: 100000\r\n\r\n{".encode())
                 sockets.append(s)
             time.sleep(0.5)
