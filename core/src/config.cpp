@@ -139,9 +139,12 @@ double tuning_work(const Config& config) {
     return (samples * evaluations + warmup) * config.tuning.horizon * config.substeps;
   }
   if (config.controller.kind == ControllerKind::mpc) {
-    // An MPC episode solves at every sample (mpc_work: the horizon's predictions and the
-    // O(H³) step of each solver iteration, the worst case of max_iterations + 1).
-    return (evaluations + 1.0) * mpc_work(config);
+    // An MPC episode solves at every sample: each solver iteration predicts the horizon once
+    // (the worst case: max_iterations of them, and the solution's own pass). The O(H³) step of
+    // each iteration is bounded per episode by validate() (mpc_work, kMaxMpcWork), not here:
+    // counted here at its worst case it would refuse the default MPC tuning job.
+    const double per_sample = (config.controller.mpc.max_iterations + 1.0) * config.tuning.horizon;
+    return (evaluations + 1.0) * samples * per_sample * config.substeps;
   }
   return (evaluations + 1.0) * samples * config.substeps;
 }

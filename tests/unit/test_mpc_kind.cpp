@@ -86,6 +86,22 @@ TEST_CASE("mpc kind: controller.mpc is validated with the configuration, online 
   CHECK(field_of_error(c, validate) == "pso.upper[3]: q_w's upper bound (pso.upper[3]) must be between 0 and 100, got 200");
 }
 
+TEST_CASE("mpc kind: the work model counts the O(H^3) solve, and validate() caps it") {
+  Config c = default_config(ControllerKind::mpc);
+  CHECK_NOTHROW(validate(c));
+  const double at_20 = mpc_work(c);
+  c.tuning.horizon = 40;
+  // Twice the horizon: more than twice the work (the cubic term), at most eight times.
+  CHECK(mpc_work(c) > 2.5 * at_20);
+  CHECK(mpc_work(c) <= 8.0 * at_20);
+  c.tuning.horizon = 1000;
+  CHECK(field_of_error(c, validate).rfind("tuning.horizon: the MPC would do the work of ", 0) == 0);
+  c = default_config(ControllerKind::mpc);
+  c.trajectory.duration = 40000.0;  // 100 000 samples at the default horizon
+  CHECK(field_of_error(c, validate).rfind("tuning.horizon: ", 0) == 0);
+  CHECK(mpc_work(default_config(ControllerKind::kanayama)) == 0);
+}
+
 TEST_CASE("mpc kind: the law dispatch and the kernels refuse it rather than run another law") {
   Config c = default_config(ControllerKind::mpc);
   ControllerMemory memory;
