@@ -330,6 +330,22 @@ def tls(binary, web_root):
                 answer = b""
             plain.close()
             check(not answer.startswith(b"HTTP/1.1 200"), f"plain HTTP on the TLS port answered: {answer[:40]!r}")
+            # TLS 1.2 offers forward secrecy only (issue 29): an RSA or DHE key exchange is refused.
+            for suite, accepted in (("ECDHE-RSA-AES128-GCM-SHA256", True), ("AES128-SHA", False),
+                                    ("AES256-GCM-SHA384", False), ("DHE-RSA-AES128-GCM-SHA256", False)):
+                tls12 = ssl.create_default_context(cafile=cert)
+                tls12.maximum_version = ssl.TLSVersion.TLSv1_2
+                try:
+                    tls12.set_ciphers(suite)
+                except ssl.SSLError:
+                    continue  # this client's OpenSSL no longer offers the suite at all
+                try:
+                    with socket.create_connection(("127.0.0.1", server.port), timeout=10) as raw:
+                        with tls12.wrap_socket(raw, server_hostname="localhost") as wrapped:
+                            got = wrapped.cipher()[0]
+                    check(accepted and got == suite, f"TLS 1.2 with {suite} was accepted")
+                except ssl.SSLError:
+                    check(not accepted, f"TLS 1.2 with {suite} was refused")
         finally:
             server.stop()
         bad = subprocess.run([binary, "--tls-cert", key, "--tls-key", key, "--data-dir", ""],
