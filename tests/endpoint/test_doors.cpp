@@ -235,6 +235,9 @@ TEST_CASE("a write whose Origin is not the server's own nor a --cors-origin is a
   CHECK(post({{"Origin", "http://evil.example"}}) == 403);
   CHECK(post({{"Origin", "null"}}) == 403);
   CHECK(post({{"Origin", own}}) == 200);
+  // Behind a proxy that terminates TLS the page's origin is https:// with this server's Host.
+  CHECK(post({{"Origin", "https://127.0.0.1:" + std::to_string(open.port())}}) == 200);
+  CHECK(post({{"Origin", "http://127.0.0.1:1"}}) == 403);  // another port is another origin
   CHECK(post({{"Origin", "http://friend.example"}}) == 200);
   CHECK(post({}) == 200);  // curl and scripts send no Origin
   // What a page on another site can send without a preflight is never read as JSON.

@@ -237,9 +237,16 @@ std::optional<Role> AccessControl::session_role(const std::string& cookie, Clock
 }
 
 bool AccessControl::same_origin(const AccessRequest& request) const {
-  const std::string own = std::string(tls_ ? "https://" : "http://") + lower(request.host);
-  if (!request.origin.empty()) return lower(request.origin) == own;
-  if (!request.referer.empty()) return lower(origin_of(request.referer)) == own;
+  // Either scheme with this server's Host: behind a proxy that terminates TLS the browser's
+  // origin is https:// while this server speaks plain HTTP (tls_ is false). The host and port
+  // are what a page elsewhere cannot claim.
+  const std::string host = lower(request.host);
+  const auto own = [&](const std::string& origin) {
+    const std::string o = lower(origin);
+    return !host.empty() && (o == "https://" + host || (!tls_ && o == "http://" + host));
+  };
+  if (!request.origin.empty()) return own(request.origin);
+  if (!request.referer.empty()) return own(origin_of(request.referer));
   return false;
 }
 
