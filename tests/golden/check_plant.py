@@ -24,6 +24,7 @@ import sys
 sys.dont_write_bytecode = True
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import plant_model as pm  # noqa: E402
+from check_simulate import torque_list  # noqa: E402
 
 TOL = 1e-9
 W_GENTLE = [0.8, 0.1, 0.5, 0.6, 0.1, 0.4, 0.9, 0.1, 0.6,
@@ -34,14 +35,7 @@ WAYPOINTS = {"kind": "waypoints", "points": [[0, 0], [1.5, 0.4], [3, 0], [4, 1.2
 
 
 def torques(n, scale):
-    out, s = [], 7
-    for _ in range(n):
-        pair = []
-        for _ in range(2):
-            s = (1103515245 * s + 12345) % (1 << 31)
-            pair.append(round(scale * (2.0 * s / (1 << 31) - 1.0), 6))
-        out.append(pair)
-    return out
+    return torque_list(n, scale, 7)
 
 
 # (name, configuration, weights, torques): every kind, every path, every plant step of PLANT.md.
