@@ -65,7 +65,15 @@ def table(cdnc, jobs):
     return "\n".join(lines)
 
 
-def latency_sweep(cdnc, sample_time, jobs):
+def tune(cdnc, config):
+    out = subprocess.run([cdnc, "tune", "--threads", "1", "-"], input=json.dumps(config), text=True,
+                         capture_output=True, check=True)
+    return json.loads(out.stdout)
+
+
+def latency_sweep(cdnc, sample_time, jobs, horizon=None, kinds=None):
+    """With `kinds`, each kind tuned on line by `cdnc tune` with tuning.horizon = `horizon`
+    (the MPC's own horizon too, were it listed); else `cdnc compare` with the defaults."""
     latencies = [round(0.04 * i, 2) for i in range(11)]
     # The models' step stays near MODEL.md's 0.04 s; the plant's is 0.01 s at every control rate,
     # so that each latency is on its grid.
@@ -73,6 +81,16 @@ def latency_sweep(cdnc, sample_time, jobs):
     plant_substeps = round(sample_time / 0.01)
     configs = [{"sample_time": sample_time, "substeps": substeps,
                 "plant": {"substeps": plant_substeps, "sensing": {"latency": lat}}} for lat in latencies]
+    if kinds:
+        for c in configs:
+            c["tuning"] = {"horizon": horizon}
+        jobs_list = [(kind, c) for c in configs for kind in kinds]
+        with concurrent.futures.ThreadPoolExecutor(jobs) as pool:
+            runs = list(pool.map(lambda job: tune(cdnc, dict(job[1], controller={"kind": job[0]})), jobs_list))
+        results = [{kind: runs[i * len(kinds) + j] for j, kind in enumerate(kinds)} for i in range(len(configs))]
+        return {"sample_time": sample_time, "horizon": horizon, "latency": latencies,
+                "rms_position": {kind: [r[kind]["metrics"]["rms_position"] if r[kind]["outcome"] == "completed"
+                                        else None for r in results] for kind in kinds}}
     with concurrent.futures.ThreadPoolExecutor(jobs) as pool:
         results = list(pool.map(lambda c: compare(cdnc, c), configs))
     return {"sample_time": sample_time, "latency": latencies,
@@ -94,7 +112,8 @@ def figure(inputs, out):
                     ms=3, label=KIND_NAMES[kind], color=colours[kind])
         ax.set_yscale("log")
         ax.set_xlabel("sensing latency [s]")
-        ax.set_title("sample_time %g s" % sweep["sample_time"])
+        ax.set_title("sample_time %g s" % sweep["sample_time"] +
+                     (", horizon %d samples" % sweep["horizon"] if sweep.get("horizon") else ""))
         ax.grid(True, which="both", alpha=0.3)
     axes[0][0].set_ylabel("RMS position after 10 s [cm]")
     axes[0][-1].legend(fontsize=8)
@@ -108,13 +127,15 @@ def latency_table(inputs):
     for path in inputs:
         with open(path) as f:
             sweeps.append(json.load(f))
-    head = "| latency [s] | " + " | ".join("%s, Ts %g s" % (KIND_NAMES[k].split(" ")[0], s["sample_time"])
-                                        for s in sweeps for k in KIND_NAMES) + " |"
-    lines = [head, "|---" * (1 + len(sweeps) * len(KIND_NAMES)) + "|"]
+    def name(s, k):
+        h = ", H %d" % s["horizon"] if s.get("horizon") else ""
+        return "%s, Ts %g s%s" % (KIND_NAMES[k].split(" ")[0], s["sample_time"], h)
+    head = "| latency [s] | " + " | ".join(name(s, k) for s in sweeps for k in s["rms_position"]) + " |"
+    lines = [head, "|---" * (1 + sum(len(s["rms_position"]) for s in sweeps)) + "|"]
     for i, lat in enumerate(sweeps[0]["latency"]):
         cells = []
         for s in sweeps:
-            for k in KIND_NAMES:
+            for k in s["rms_position"]:
                 v = s["rms_position"][k][i]
                 cells.append("diverged" if v is None else "%.1f" % (100 * v))
         lines.append("| %g | %s |" % (lat, " | ".join(cells)))
@@ -145,6 +166,8 @@ def main():
     lat = sub.add_parser("latency")
     lat.add_argument("--sample-time", type=float, default=0.4)
     lat.add_argument("--json")
+    lat.add_argument("--horizon", type=int, help="tuning.horizon [samples] (with --kinds)")
+    lat.add_argument("--kinds", help="kinds to tune one by one, e.g. cdnc,kanayama,ramsete")
     fig = sub.add_parser("figure")
     fig.add_argument("paths", nargs="+")
     lt = sub.add_parser("latency-table")
@@ -155,7 +178,8 @@ def main():
     if args.what == "table":
         print(table(args.cdnc, args.jobs))
     elif args.what == "latency":
-        sweep = latency_sweep(args.cdnc, args.sample_time, args.jobs)
+        sweep = latency_sweep(args.cdnc, args.sample_time, args.jobs, args.horizon,
+                              args.kinds.split(",") if args.kinds else None)
         text = json.dumps(sweep, indent=1)
         if args.json:
             with open(args.json, "w") as f:

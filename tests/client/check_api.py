@@ -542,7 +542,8 @@ def typed(c, port):
     check("the schemas without a class are the ones the client leaves as dicts", plain <= {
         "Config", "ConfigFields", "RunRequest", "SimulateRequest", "RunStatus", "Sample", "Samples",
         "Iterations", "RunList", "SwarmRecord", "Swarm", "StudyRequest", "StudySummary", "StudyList",
-        "Path", "Warning", "Warnings"}, sorted(plain))
+        "Path", "Warning", "Warnings", "OptimizerRequest", "OptimizerComparison", "OptimizerRun",
+        "OptimizerSummary"}, sorted(plain))
 
     e = raises(lambda: c.start_run({"pso": {"particles": 0, "iterations": -1}}), ConfigError)
     check("ConfigError.errors lists every invalid field", isinstance(e, ConfigError) and

@@ -57,6 +57,12 @@ OPERATIONS = {
 #: Operations deliberately without a method, and why.
 LEFT_OUT = {
     "docs": "an HTML page (Swagger UI) for people; openapi() returns the document it renders",
+    # The optimiser comparison (docs/tuning.md) is a batch job with its own page; scripts run it
+    # as `cdnc optimizers` (or on Slurm), whose lines a dict reader takes as they are.
+    "startOptimizerComparison": "a batch job with a page of its own: `cdnc optimizers`, or the route itself",
+    "listOptimizerComparisons": "a batch job with a page of its own: `cdnc optimizers`, or the route itself",
+    "getOptimizerComparison": "a batch job with a page of its own: `cdnc optimizers`, or the route itself",
+    "cancelOptimizerComparison": "a batch job with a page of its own: `cdnc optimizers`, or the route itself",
 }
 
 #: The longest single ?wait= long poll (seconds); wait() repeats it until its own timeout.

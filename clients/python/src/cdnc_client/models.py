@@ -113,6 +113,9 @@ class Result:
     iterations: Optional[Columns] = None   # iteration, best_mse
     swarm: Optional[Columns] = None        # best/mean/worst_fitness, diversity, best_weights
     kind: Optional[str] = None
+    # tuning.optimizer (pso, cmaes, xnes, sade) and the fitness evaluations it spent (docs/tuning.md)
+    optimizer: Optional[str] = None
+    evaluations: Optional[int] = None
     # what the reference asks beyond the robot: [{"field", "message"}], [] when none applies
     warnings: List[Warning] = field(default_factory=list)
     plans: Optional[List[Dict[str, Any]]] = field(default=None, repr=False)
@@ -128,7 +131,8 @@ class Result:
         return cls(samples=ordered, mse=doc.get("mse"),
                    metrics=Metrics.parse(doc.get("metrics")), outcome=doc.get("outcome"),
                    weights=doc.get("weights"), iterations=cols("iterations"), swarm=cols("swarm"),
-                   kind=doc.get("kind"), warnings=doc.get("warnings") or [], plans=doc.get("plans"),
+                   kind=doc.get("kind"), optimizer=doc.get("optimizer"), evaluations=doc.get("evaluations"),
+                   warnings=doc.get("warnings") or [], plans=doc.get("plans"),
                    predictions=doc.get("predictions"), raw=dict(doc))
 
     def to_frame(self) -> Any:
