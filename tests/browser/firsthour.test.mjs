@@ -47,14 +47,16 @@ async function axe(state) {
 
 test('idle: accessible, and the scorecard has its place before any run', async () => {
   await axe('idle');
-  const before = await page.evaluate(() => document.querySelector('[data-figure="4a"]').getBoundingClientRect().top);
+  // In the page, not the viewport: clicking Start may scroll it into view.
+  const top = () => page.evaluate(() => document.querySelector('[data-figure="4a"]').getBoundingClientRect().top + window.scrollY);
+  const before = await top();
   assert.ok(await page.isVisible('[data-scorecard]'), 'the scorecard is laid out before the first run');
   // A short run at full speed: the figure under the scorecard must not move when it starts or ends.
   await harness.setFields(page, { 'trajectory.duration': 8, realtime_factor: 0 });
   await page.click('[data-action="start"]');
   await page.waitForFunction(() => window.cdnc.current?.status === 'done' && window.cdnc.current.metrics, null, { timeout: 30000 });
   await harness.shot(page, 'firsthour-after-short-run');
-  const afterTop = await page.evaluate(() => document.querySelector('[data-figure="4a"]').getBoundingClientRect().top);
+  const afterTop = await top();
   assert.ok(Math.abs(afterTop - before) <= 2, `figure 4a stays put (${before} → ${afterTop} px)`);
 });
 
