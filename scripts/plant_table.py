@@ -116,7 +116,7 @@ def figure(inputs, out):
                      (", horizon %d samples" % sweep["horizon"] if sweep.get("horizon") else ""))
         ax.grid(True, which="both", alpha=0.3)
     axes[0][0].set_ylabel("RMS position after 10 s [cm]")
-    axes[0][-1].legend(fontsize=8)
+    axes[0][0].legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(out, dpi=90)
 
