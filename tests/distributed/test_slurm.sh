@@ -126,3 +126,26 @@ ls "$D"/out/cdnc-study-*_{0,1,2,3}.log >/dev/null 2>&1 || fail "the job array's 
 cmp "$D/whole.jsonl" "$D/out/trials.jsonl" || fail "the merged shards differ from the unsharded study"
 cmp "$D/whole-summary.json" "$D/out/summary.json" || fail "the merge job's summary differs from the unsharded summary"
 echo "PASS: $SHARDS array tasks + merge job = the unsharded study, byte for byte ($(wc -c < "$D/out/trials.jsonl") bytes)"
+
+# ---- an optimiser comparison (`cdnc optimizers`), as a job array and its summary job ----------
+cat > "$D/optimizers.json" <<'JSON'
+{"controller": {"kind": "kanayama"}, "trajectory": {"duration": 8},
+ "pso": {"particles": 8, "iterations": 3},
+ "tuning": {"mode": "offline", "cmaes": {"population": 8}, "xnes": {"population": 8}, "sade": {"population": 8}}}
+JSON
+"$CDNC" optimizers --threads 1 --seeds 1-3 "$D/optimizers.json" > "$D/optimizers-whole.json" \
+  || fail "cdnc optimizers failed"
+summary_job=$(CDNC="$CDNC" THREADS=1 SEEDS=1-3 timeout 300 "$ROOT/deploy/slurm/submit-optimizers.sh" \
+                "$D/optimizers.json" "$D/opt" 3 --wait) \
+  || fail "the optimizer Slurm jobs failed: $(cat "$D"/opt/*.log 2>/dev/null | tail -20)"
+[ "$(wc -l < "$D/opt/runs.jsonl")" -eq 12 ] || fail "the shards hold $(wc -l < "$D/opt/runs.jsonl") runs, not 12"
+# Everything but the wall clock's evaluations per second is the unsharded run's.
+/usr/bin/python3 - "$D/optimizers-whole.json" "$D/opt/summary.json" <<'PY' || fail "the Slurm summary differs from the unsharded one"
+import json, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:3])
+for s in (a, b):
+    for o in s["optimizers"]:
+        o.pop("evaluations_per_second")
+sys.exit(0 if a == b else 1)
+PY
+echo "PASS: 3 array tasks + summary job $summary_job = the unsharded optimizer comparison"

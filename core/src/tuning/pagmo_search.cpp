@@ -229,7 +229,7 @@ bool PagmoSearch::evolve(long long budget, const BatchFitness& evaluate, const s
     // The real generation, answered from the batch.
     o.mode = Oracle::Mode::replay;
     o.next = 0;
-    std::visit([&](auto& algorithm) { s.population = algorithm.evolve(s.population); }, s.algorithm);
+    std::visit([&](auto& algorithm) { s.population = algorithm.evolve(std::move(s.population)); }, s.algorithm);
     if (on_generation) on_generation();
   }
   return true;
