@@ -44,7 +44,7 @@ test('the study view: prefilled, started, drawn live, done', async () => {
   // A finished Kanayama run whose tuned gains the study must take.
   const created = await (await fetch(`${base}/api/runs`, {
     method: 'POST', headers: { 'Content-Type': 'application/json' },
-    body: JSON.stringify({ controller: { kind: 'kanayama' }, trajectory: { duration: 8 }, tuning: { mode: 'offline' },
+    body: JSON.stringify({ controller: { kind: 'kanayama' }, trajectory: { duration: 40 }, tuning: { mode: 'offline' },
       pso: { particles: 4, iterations: 2 } }),
   })).json();
   for (let i = 0; i < 200; i++) {
@@ -60,19 +60,37 @@ test('the study view: prefilled, started, drawn live, done', async () => {
   assert.equal(await page.isVisible('[data-study]'), false, 'the study view starts hidden');
   await harness.setFields(page, { 'controller.kind': 'kanayama' });
   await harness.setFields(page, { 'trajectory.duration': 40, 'robot.mass': 12 });
+  // No run on screen: a study of the form's settings (issue 32: not the newest run on the server).
   await page.click('[data-action="open-study"]');
   await page.waitForSelector('[data-study]:not([hidden])');
-  await page.waitForFunction(() => document.querySelector('[data-study-doc]').value.length > 0);
+  await page.waitForFunction(() => document.querySelector('[data-study]').dataset.ready === 'true');
+  const formDoc = JSON.parse(await page.inputValue('[data-study-doc]'));
+  assert.equal(formDoc.run, undefined);
+  assert.equal(formDoc.base.controller.kind, 'kanayama');
+  assert.equal(formDoc.base.trajectory.duration, 40, 'the form\'s configuration');
+  assert.equal(formDoc.base.weights, undefined, 'no weights of another run');
+  const formVariations = Object.fromEntries(formDoc.variations.map((v) => [v.field, v.uniform]));
+  assert.deepEqual(formVariations['robot.mass'], [8.4, 15.6]);          // 12 ± 30 %
+  // The form tunes online (its default mode): so does every trial, as Start would run it.
+  assert.equal(formDoc.tune, true);
+  assert.equal(await page.textContent('[data-study-mode]'),
+    'The form\'s settings (kanayama, no done run on screen). Every trial re-tunes the kanayama online, as the form says ("tune": true): 200 trials.');
+
+  // The run on screen: studied by its id, its configuration and weights.
+  await page.evaluate((id) => { location.hash = `#run=${id}`; }, String(created.id));
+  await page.waitForFunction((id) => window.cdnc.current?.id === id && window.cdnc.current.status === 'done', String(created.id));
+  await page.click('[data-action="open-study"]');
+  await page.waitForFunction((id) => document.querySelector('[data-study-mode]').dataset.source === id, String(created.id));
   const doc = JSON.parse(await page.inputValue('[data-study-doc]'));
   assert.equal(doc.trials, 200);
-  assert.deepEqual(doc.base.weights, run.weights, 'the last finished run\'s weights');
+  assert.equal(doc.run, String(created.id), 'the run on screen, by its id');
+  assert.equal(doc.base, undefined, 'the server takes the run\'s configuration and weights');
   // An offline-tuned run has one set of weights: every trial runs them, and the panel says so.
   assert.equal(doc.tune, undefined);
-  assert.equal(await page.textContent('[data-study-mode]'), `Every trial runs the fixed weights of run ${created.id} (tuned offline): 200 trials.`);
-  assert.equal(doc.base.controller.kind, 'kanayama');
-  assert.equal(doc.base.trajectory.duration, 40, 'the form\'s configuration');
+  assert.equal(await page.textContent('[data-study-mode]'),
+    `Run ${created.id} on screen (kanayama), by its id: its configuration and weights. Every trial runs its fixed weights (tuned offline): 200 trials.`);
   const byField = Object.fromEntries(doc.variations.map((v) => [v.field, v.uniform]));
-  assert.deepEqual(byField['robot.mass'], [8.4, 15.6]);          // 12 ± 30 %
+  assert.deepEqual(byField['robot.mass'], [7, 13]);              // the run's 10 ± 30 %
   assert.deepEqual(byField['robot.inertia'], [0.238, 0.442]);    // 0.34 ± 30 %
   assert.deepEqual(byField['initial_pose.x'], [-0.1, 0.5]);      // 0.2 ± 0.3
   assert.deepEqual(byField['initial_pose.y'], [-0.3, 0.3]);
@@ -113,6 +131,27 @@ test('the study view: prefilled, started, drawn live, done', async () => {
   assert.ok(await pixelsNear('study-hist', '#1f6fb4') > 100, 'histogram bars');
   // Red: the failure limit line (a few hundred pixels) and, stacked under the blue, the failed
   // part of each bar (issue 24: bars were all blue when every trial failed).
+  // The "failure limit" label stays clear of its own line: its box beside the line, its text in the box.
+  const label = await page.evaluate(() => {
+    const panel = document.querySelector('[data-figure="study-hist"]');
+    const canvas = panel.querySelector('canvas');
+    const x = Number(panel.dataset.limitX);
+    const [x0, x1, top] = panel.dataset.limitLabel.split(',').map(Number);
+    const band = Math.round(16 * devicePixelRatio);   // the label's row, under the plot's top
+    const { data, width } = canvas.getContext('2d').getImageData(0, Math.round(top), canvas.width, band);
+    // Red pixels (the text) inside the label's white box: a label drawn off its box (as uPlot's
+    // right alignment drew it, over its line) leaves the box empty.
+    let inside = 0;
+    for (let y = 0; y < band; y++) {
+      for (let c = Math.ceil(x0); c <= Math.floor(x1); c++) {
+        const p = (y * width + c) * 4;
+        if (data[p + 3] > 200 && data[p] > 150 && data[p + 1] < 110 && data[p + 2] < 110) inside++;
+      }
+    }
+    return { x, x0, x1, inside };
+  });
+  assert.ok(label.x1 < label.x || label.x0 > label.x, `the label's box is beside the line: ${JSON.stringify(label)}`);
+  assert.ok(label.inside > 30, `the label's text is inside its box, clear of the line: ${JSON.stringify(label)}`);
   const red = await pixelsNear('study-hist', '#c0392b');
   console.log(`# histogram: ${red} red pixels`);
   assert.ok(red > 1500, `failed trials in red in the histogram (${red} red pixels)`);

@@ -8,6 +8,7 @@ add_executable(cdnc_unit_tests
   test_waypoints.cpp
   test_feasibility.cpp
   test_robot.cpp
+  test_mujoco_engine.cpp
   test_controller_kind.cpp
   test_controller.cpp
   test_cdnc_network.cpp
@@ -24,9 +25,11 @@ add_executable(cdnc_unit_tests
   test_json.cpp
   test_study.cpp
   test_study_json.cpp
+  test_integer.cpp
   test_text.cpp
   test_mpc.cpp
   test_mpc_kind.cpp
+  test_real_plant.cpp
 )
 target_link_libraries(cdnc_unit_tests PRIVATE cdnc::io doctest::doctest cdnc_warnings)
 # test_simd.cpp tests the batch kernels' internals.

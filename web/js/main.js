@@ -9,17 +9,19 @@ import { SettingsForm } from './form.js';
 import { Inspector } from './inspect.js';
 import { PathEditor } from './paths.js';
 import { Run } from './run.js';
+import { showSession } from './signin.js';
 import { Scorecard } from './scorecard.js';
 import { StudyView } from './study.js';
-import { mountControls } from './page/controls.js';
+import { checkedBody, mountControls } from './page/controls.js';
 import { exposeDebugHandle } from './page/debug.js';
 import { $, el } from './page/dom.js';
 import { markShown, refreshRuns, setPastRunActions } from './page/past-runs.js';
 import { mountDownloads, renderDownloads } from './page/downloads.js';
 import { reportError, setErrorForm } from './page/errors.js';
 import { renderRunPanel, renderShown } from './page/panel.js';
-import { readHash } from './page/routing.js';
-import { adoptRunning, open, openGroup, openMany, show } from './page/runs.js';
+import { idsOf, readHash, writeHash } from './page/routing.js';
+import { Timeline } from './timeline.js';
+import { adoptRunning, open, openGroup, openMany, setRunHooks, show, showNone } from './page/runs.js';
 import { requestDraw, setDraw } from './page/scheduler.js';
 import { current, state } from './page/state.js';
 
@@ -27,25 +29,75 @@ const settings = new SettingsForm(el.form);
 const figures = new Figures(document.querySelector('main.figures'));   // the study view has its own
 const scorecard = new Scorecard($('[data-scorecard]'));
 const inspector = new Inspector($('[data-inspect]'), figures.names);
-figures.onInspect = (x, axis, pinned) => {
+//! On a phone, the strip of a pinned time covers the bottom of the screen: the tapped figure is
+//! brought above it.
+const phone = () => window.matchMedia('(max-width: 900px)').matches;
+function keepAboveStrip(panel) {
+  if (!panel || !phone()) return;
+  requestAnimationFrame(() => {
+    const strip = document.querySelector('[data-inspect]').getBoundingClientRect();
+    const bar = document.querySelector('[data-timeline]').getBoundingClientRect();
+    const top = bar.top <= 1 ? bar.bottom + 4 : 0;         // the timeline, stuck at the top
+    const r = panel.getBoundingClientRect();
+    const room = Math.min(window.innerHeight, strip.top) - 4;
+    if (r.bottom > room) window.scrollBy({ top: Math.min(r.bottom - room, r.top - top), behavior: 'instant' });
+    else if (r.top < top) window.scrollBy({ top: r.top - top, behavior: 'instant' });
+  });
+}
+figures.onInspect = (x, axis, pinned, panel) => {
+  if (pinned) keepAboveStrip(panel);
+  // With the timeline shown, a click on a time moves the timeline there (everything follows).
+  if (pinned && axis === 'time' && timeline.active) { timeline.pause(false); timeline.set(x, true); return; }
   inspector.pick(current(), x, axis, pinned);
-  figures.showPrediction(current(), inspector.at);   // the pinned time while pinned
+  if (pinned) figures.setTime(axis === 'time' ? x : null);   // the pinned time stays drawn
+  figures.showPrediction(state.shown, inspector.at);   // the pinned time while pinned
+};
+//! The time every view shows: the timeline's, else the pinned one, else none.
+function markedTime() {
+  if (state.time != null) return state.time;
+  return inspector.pinned && inspector.at?.axis === 'time' ? inspector.at.x : null;
+}
+const timeline = new Timeline($('[data-timeline]'), {
+  onTime: (t, { final }) => {
+    state.time = t;
+    if (t != null) inspector.pick(current(), t, 'time', true);
+    else inspector.release();
+    figures.setTime(markedTime());
+    scorecard.setTime(t);
+    figures.showPrediction(state.shown, inspector.at);
+    if (final) writeHash(state.shown, { t, push: false });
+  },
+});
+inspector.onRelease = () => {
+  if (state.time != null) { state.time = null; timeline.time = null; timeline.render(); scorecard.setTime(null); writeHash(state.shown, { push: false }); }
+  figures.setTime(null);
+  figures.showPrediction(state.shown, null);
 };
 const pathEditor = new PathEditor(settings.pathRoot, {
   onChange: () => { updatePreview(); figures.items['4a'].u?.redraw(false, false); },
   onReference: () => updatePreview(),
 });
 settings.pathEditor = pathEditor;
+// An example says how it is driven (Closed, speed, interpolation); a new route is driven whole.
+pathEditor.onOptions = (options, how) => settings.setRouteOptions(options, how);
+pathEditor.onWholeRoute = () => { settings.followRoute(); updatePreview(); pathEditor.schedulePreview(); };
+$('[data-figure="4a"] [data-action="fit"]').addEventListener('click', () => {
+  figures.items['4a'].describe.fit();
+  requestDraw();
+});
 // A preview is of the form's route, robot and sample time (they shape the warnings).
 pathEditor.shape = () => {
   if (!state.defaults) return {};
   const config = settings.draft(state.defaults);
   return { trajectory: config.trajectory, sample_time: config.sample_time, robot: config.robot };
 };
+pathEditor.setStatusElement($('[data-figure="4a"] [data-route-status]'));
 pathEditor.attach(document.querySelector('[data-figure="4a"] .plot'), () => figures.items['4a'].u);
 figures.setPathEditor(pathEditor);
-const study = new StudyView($('[data-study]'), { settings, defaults: () => state.defaults });
+const study = new StudyView($('[data-study]'), { settings, defaults: () => state.defaults, current,
+  check: () => checkedBody(settings, { dryRun: true }) });
 setErrorForm(settings);
+settings.inputs['trajectory.kind'].addEventListener('change', () => pathEditor.renderStatus());
 
 //! The run panel, the downloads, the key of the shown runs and the marks in the past-runs list.
 function renderPage() {
@@ -58,8 +110,9 @@ function renderPage() {
 setDraw(() => {
   figures.update(state.shown.length ? state.shown : [state.preview]);
   scorecard.update(state.shown);
+  timeline.update(state.shown);
   inspector.render(current());
-  figures.showPrediction(current(), inspector.at);
+  figures.showPrediction(state.shown, inspector.at);
   renderPage();
 });
 setPastRunActions({ open, openGroup, render: renderPage });
@@ -69,6 +122,7 @@ mountDownloads(figures, scorecard);
 //! The empty run of the form's settings that the figures draw before any run.
 function updatePreview() {
   if (!state.defaults) return;
+  settings.syncDuration();
   try {
     state.preview = new Run('', settings.draft(state.defaults));
     // A route: the server's reference once it has answered, the points themselves until then.
@@ -97,6 +151,16 @@ settings.inputs['trajectory.kind'].addEventListener('change', async () => {
     }
   } else pathEditor.schedulePreview();
 });
+//! Picking a kind loads its mode and PSO defaults, so no valid pick leads to a refusal.
+settings.inputs['controller.kind'].addEventListener('change', async () => {
+  const kind = settings.kind;
+  if (!settings.kindChanged) return;    // the same kind picked again: nothing to load
+  try {
+    const config = await api.defaultConfig(kind);
+    if (settings.kind === kind) settings.applyKind(config);
+  } catch { /* An older server has no per-kind defaults: the form keeps its values (MPC's mode is set offline). */ }
+  updatePreview();
+});
 // Speed, interpolation, closed, duration, robot or sample time change the route's reference too.
 el.form.addEventListener('change', (e) => {
   if (pathEditor.active && e.target?.dataset?.field) pathEditor.schedulePreview();
@@ -114,15 +178,47 @@ el.reset.addEventListener('click', async () => {
   updatePreview();
 });
 el.refreshRuns.addEventListener('click', refreshRuns);
+
+// ---- the address is the page ----------------------------------------------------------------------
+
+//! A run opened alone (from the list or the address) puts its configuration in the form, its
+//! route included, so that Start runs what is shown (the playback speed stays the user's).
+function refill(run) {
+  const c = run.config;
+  if (!c?.trajectory) return;
+  settings.fill(c, settings.inputs.realtime_factor.value);
+  if (c.trajectory.kind === 'waypoints') pathEditor.setPoints(c.trajectory.points ?? [], c.trajectory.times ?? null);
+  updatePreview();
+}
+setRunHooks({
+  opened: refill,
+  // Other runs shown: the timeline's time starts afresh unless the address brings one.
+  shownChanged: () => { if (state.time != null) { state.time = null; timeline.time = null; scorecard.setTime(null); figures.setTime(null); } },
+});
+
+//! Shows what the address names: Back and Forward (history entries), a link, an edited address.
+async function followAddress() {
+  const view = readHash();
+  const want = idsOf();
+  if (want !== state.shown.map((r) => r.id).join(',')) {
+    if (!want) showNone({ push: false });
+    else if (view.ids) await openMany(view.ids, view.slots, { push: false });
+    else await open(view.id, false, { push: false });
+  }
+  timeline.follow(view?.t ?? null);
+}
+window.addEventListener('hashchange', followAddress);
+window.addEventListener('popstate', followAddress);
 el.runsFilter.addEventListener('change', refreshRuns);
 el.openStudy.addEventListener('click', () => study.open());
 el.clearCompare.addEventListener('click', () => { if (current()) show(current()); });
 
 // ---- start-up -----------------------------------------------------------------------------------
 
-const handle = exposeDebugHandle({ figures, pathEditor, scorecard, study });
+const handle = exposeDebugHandle({ figures, pathEditor, scorecard, study, timeline });
 
 handle.ready = (async () => {
+  showSession();   // the role and sign-out (a server with a token); read role: writes disabled
   api.health().then((h) => {
     el.health.textContent = `server ${h.version ?? ''} · ${h.status}`;
     el.health.className = 'health ok';
@@ -142,13 +238,11 @@ handle.ready = (async () => {
     updatePreview();
     pathEditor.loadExamples();
   } catch (err) {
-    reportError('could not load the default configuration', err);
+    reportError('load the default configuration', err);
   }
   requestDraw();
   await refreshRuns();
-  const view = readHash();
-  if (view?.ids) await openMany(view.ids, view.slots);
-  else if (view?.id) await open(view.id, false);
+  await followAddress();
   await adoptRunning();
   document.body.dataset.ready = 'true';
 })();

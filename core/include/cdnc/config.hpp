@@ -258,12 +258,18 @@ class ConfigError : public std::invalid_argument {
 inline constexpr int kMaxSamples = 100000;
 inline constexpr double kMaxSimulationSubsteps = 2e7;  ///< samples × substeps of one run
 inline constexpr double kMaxTuningSubsteps = 2e9;      ///< RK4 substeps of one tuning job
+//! The MPC's work in one simulation (mpc_work), in RK4 substeps, its worst case (every solve
+//! runs max_iterations): the cap of a tuning job.
+inline constexpr double kMaxMpcWork = 2e9;
 
 //! Number of samples N = round(duration / sample_time).
 int sample_count(const Config& config);
 
 //! RK4 substeps a tuning job of this configuration integrates (its cost, for the work cap).
 double tuning_work(const Config& config);
+//! The work of kind mpc's solver over one simulation, in RK4 substeps: the horizon's
+//! predictions and the dense O(H³) Gauss-Newton step of every iteration; 0 for other kinds.
+double mpc_work(const Config& config);
 
 //! Throws ConfigError(field) unless `count` is the kind's parameter count; the message reads
 //! "weights must have 5 values for controller.kind kanayama, got 17".
@@ -286,8 +292,28 @@ void validate_for_tuning(const Config& config);
 //! tuning.mode online is accepted (the comparison runs MPC with its default weights then).
 void validate_for_comparison(const Config& config);
 
+//! The robot that is driven: config.robot with config.plant.robot's values where set.
+RobotParams real_robot(const Config& config);
+
+//! The same configuration with the plant at its defaults: the nominal robot driven as MODEL.md
+//! says. What the tuner's own episodes drive (offline fitness and its best-so-far record).
+Config with_model_plant(Config config);
+
+//! RK4 substeps a sample of engine model's real plant: plant.substeps, else substeps.
+int plant_substeps(const Config& config);
+
+//! Yaw inertia of engine mujoco's two wheels about the chassis's centre [kg·m²]: thin discs of
+//! `wheel_mass` and the robot's wheel radius at ±track_width/2. The chassis carries the rest
+//! of `robot.inertia`.
+double mujoco_wheels_yaw_inertia(const RobotParams& robot, double wheel_mass);
+
+//! Largest seed a JSON reader can hold exactly (2⁵³).
+inline constexpr std::uint64_t kMaxSeed = 9007199254740992ULL;
+
 const char* to_string(TrajectoryKind kind);
 const char* to_string(TuningMode mode);
+const char* to_string(PlantEngine engine);
+const char* to_string(MujocoIntegrator integrator);
 const char* to_string(OptimizerKind kind);
 
 //! Search evaluations a run (offline) or a sample (online) gets: tuning.evaluations, or

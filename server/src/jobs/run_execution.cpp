@@ -24,7 +24,7 @@ double seconds_between(std::chrono::system_clock::time_point from,
 }
 
 //! realtime_factor: sample k goes out no earlier than (t_k − t_first) / factor after the first.
-//! The pacing happens in the run's worker, so it holds the worker slot meanwhile.
+//! The pacing happens in the run's own thread (a paced slot, RunManager::work), not a worker.
 class Pacer {
  public:
   explicit Pacer(double factor) : factor_(factor) {}
@@ -83,13 +83,14 @@ TuningObserver RunManager::observer_of(const std::shared_ptr<Run>& run) {
   auto data = std::make_shared<std::string>();
 
   TuningObserver observer;
-  observer.on_sample = [this, run, report_progress, pacer, data](const Sample& sample, double progress) {
+  observer.on_sample = [this, run, report_progress, pacer, data,
+                        columns = plant_columns(run->config())](const Sample& sample, double progress) {
     if (const auto due = pacer->due(sample.t)) {
       std::unique_lock lock(run->mutex_);
       run->cancelled_.wait_until(lock, *due, [&] { return run->cancel_.load(); });
     }
     data->clear();
-    io::append_sample_json(*data, sample);
+    io::append_sample_json(*data, sample, columns);
     {
       std::lock_guard lock(run->mutex_);
       run->publish_locked(EventType::sample, *data);

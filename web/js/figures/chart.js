@@ -5,6 +5,13 @@ import uPlot from '../../vendor/uPlot.esm.js';
 import { figurePng } from './png.js';
 import { countDraw, report } from './telemetry.js';
 
+//! A series' legend swatch style: dotted for short dashes, dashed for long, else solid.
+export function legendDash(u, i) {
+  const dash = u.series[i]?.dash;
+  if (!Array.isArray(dash) || !dash.length) return 'solid';
+  return dash[0] <= 3 ? 'dotted' : 'dashed';
+}
+
 //! One chart in one panel; `describe(runs)` returns its series, data and axes.
 export class Figure {
   constructor(panel, describe) {
@@ -13,6 +20,7 @@ export class Figure {
     this.describe = describe;
     this.u = null;
     this.signature = '';
+    this.marker = null;       // x [s] of the pinned time or the timeline, drawn as a line on time figures
     new ResizeObserver(() => this.resize()).observe(this.plotEl);
   }
 
@@ -41,12 +49,14 @@ export class Figure {
       this.u?.destroy();
       this.signature = d.signature;
       const opts = { ...this.size(), ...d.opts };
+      // The legend's swatches show each line's dashes (τ_l dashed beside τ_r solid), as the PNG does.
+      opts.legend = { ...(opts.legend ?? {}), markers: { ...(opts.legend?.markers ?? {}), dash: legendDash } };
       // Hovering reports the x under the cursor, a click pins it (Figures.onInspect).
       const inspect = (u, pinned) => {
         const i = u.cursor.idx;
         if (this.axis && i != null && u.data[0][i] != null) this.onInspect?.(u.data[0][i], this.axis, pinned);
       };
-      opts.hooks = { ...(opts.hooks ?? {}), draw: [...(opts.hooks?.draw ?? []), () => countDraw(this.panel)],
+      opts.hooks = { ...(opts.hooks ?? {}), draw: [...(opts.hooks?.draw ?? []), (u) => this.drawMarker(u), () => countDraw(this.panel)],
         setCursor: [...(opts.hooks?.setCursor ?? []), (u) => inspect(u, false)],
         ready: [...(opts.hooks?.ready ?? []), (u) => u.over.addEventListener('click', () => inspect(u, true))] };
       this.afterData = d.afterData;
@@ -58,6 +68,31 @@ export class Figure {
     this.afterData?.(this.u);
     this.drawnRuns = (d.drawn ?? runs).filter((r) => r?.id);
     report(this.panel, d.counts);
+  }
+
+  //! Sets the marked time (null: none) and redraws: the line stays when the pointer leaves.
+  setMarker(x) {
+    if (x === this.marker) return;
+    this.marker = x;
+    if (x == null) delete this.panel.dataset.marker; else this.panel.dataset.marker = String(x);
+    this.u?.redraw(false, false);
+  }
+
+  //! The marked time as a solid grey line over a time figure's plot.
+  drawMarker(u) {
+    if (this.marker == null || this.axis !== 'time') return;
+    const x = u.valToPos(this.marker, 'x', true);
+    if (!(x >= u.bbox.left && x <= u.bbox.left + u.bbox.width)) return;
+    const ctx = u.ctx;
+    ctx.save();
+    ctx.setLineDash([]);          // uPlot leaves the last series' dash set
+    ctx.strokeStyle = '#111827';
+    ctx.lineWidth = 1.5 * (devicePixelRatio || 1);
+    ctx.beginPath();
+    ctx.moveTo(x, u.bbox.top);
+    ctx.lineTo(x, u.bbox.top + u.bbox.height);
+    ctx.stroke();
+    ctx.restore();
   }
 
   //! The runs this figure draws now (the swarm and weights figures: the current run only).

@@ -96,6 +96,7 @@ struct TuningResult {
   //! k+1 … k+H (what it expected to happen), flat: sample k's are [k·H, (k+1)·H). Else empty.
   std::vector<PlanPoint> predictions;
   int prediction_horizon = 0; ///< H of `predictions`
+  PlantColumns columns;       ///< which of PLANT.md's columns `samples` carry
   OptimizerKind optimizer = OptimizerKind::pso; ///< tuning.optimizer
   //! Fitness evaluations spent: candidates scored, initial population and re-scoring included
   //! (docs/tuning.md, "The budget"); PSO counts every particle scored.
