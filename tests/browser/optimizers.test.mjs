@@ -39,7 +39,7 @@ const pixelsNear = (selector, hex, tol = 90) => page.evaluate(({ selector, hex, 
 test('the optimiser page: a comparison posted, polled to done, its table and figures drawn', async () => {
   await page.goto(`${base}/`);
   await page.click('a[href="optimizers.html"]');
-  await page.waitForSelector('[data-optimizer-form]');
+  await page.waitForSelector('body[data-ready="true"]', { timeout: 20000 });  // the module has taken the form
   await page.selectOption('#opt-mode', 'offline');
   await page.selectOption('#opt-kind', 'kanayama');
   await page.fill('#opt-seeds', '1-2');
@@ -61,6 +61,7 @@ test('the optimiser page: a comparison posted, polled to done, its table and fig
   }
   // Reloading the address shows the same comparison again.
   await page.reload();
+  await page.waitForSelector('body[data-ready="true"]', { timeout: 20000 });
   await page.waitForFunction(() => /: done/.test(document.querySelector('[data-optimizer-status]').textContent));
   assert.equal(await page.$$eval('[data-optimizer-table] tbody tr', (trs) => trs.length), 2);
   await harness.shot(page, 'optimizers', true);

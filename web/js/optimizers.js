@@ -59,3 +59,5 @@ async function start(event) {
 $('[data-optimizer-form]').addEventListener('submit', start);
 const id = new URLSearchParams(location.search).get('id');
 if (id) follow(id).catch((e) => { $('[data-optimizer-status]').textContent = e.message; });
+// The form works from here on (a submit before would reload the page): tests wait for it.
+document.body.dataset.ready = 'true';
