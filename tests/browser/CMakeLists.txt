@@ -121,6 +121,15 @@ set_tests_properties(browser.truth PROPERTIES
 # The form's Plant section (issue 28): its fields in the run, 4a's measured dots, Model vs MuJoCo.
 add_test(NAME browser.plant
   COMMAND ${NODE_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/plant.test.mjs
+          --server $<TARGET_FILE:cdnc-server>
+          --web-root ${PROJECT_SOURCE_DIR}/web
+          --artifacts ${PROJECT_SOURCE_DIR}/test-artifacts/browser
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(browser.plant PROPERTIES
+  LABELS browser
+  TIMEOUT 240
+  RUN_SERIAL TRUE)
+
 # The optimiser comparison page (issue 33): posted, polled, table and figures.
 add_test(NAME browser.optimizers
   COMMAND ${NODE_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/optimizers.test.mjs
@@ -128,7 +137,6 @@ add_test(NAME browser.optimizers
           --web-root ${PROJECT_SOURCE_DIR}/web
           --artifacts ${PROJECT_SOURCE_DIR}/test-artifacts/browser
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(browser.plant PROPERTIES
 set_tests_properties(browser.optimizers PROPERTIES
   LABELS browser
   TIMEOUT 240
