@@ -35,7 +35,7 @@ endif()
 find_package(Threads REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-# MuJoCo 2.2.2 (Debian's libmujoco-dev): engine `mujoco` of the real plant (shared/spec/PLANT.md).
+# MuJoCo 2.2.2 (Debian's libmujoco-dev): engine `mujoco` of the real plant (docs/spec/PLANT.md).
 find_package(mujoco REQUIRED)
 # Debian's package config names /usr/include/libqhull_r/ among the target's include directories,
 # a directory only libqhull-dev provides (libmujoco-dev does not depend on it) and that MuJoCo's

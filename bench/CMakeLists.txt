@@ -4,7 +4,7 @@ target_link_libraries(cdnc_bench PRIVATE cdnc::core cdnc_warnings)
 # The batch kernel's entry points are internal to the core library.
 target_include_directories(cdnc_bench PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 
-# A program, not a test: a straightforward single-file scalar port of shared/spec/MODEL.md's
+# A program, not a test: a straightforward single-file scalar port of docs/spec/MODEL.md's
 # on-line tuning (standard library only), the yardstick of the README's benchmark table;
 # bench/port_compare.py times it against `cdnc tune`.
 add_executable(cdnc_scalar_port scalar_port.cpp)

@@ -1,4 +1,4 @@
-// cdnc_scalar_port: a straightforward scalar port of shared/spec/MODEL.md's on-line PSO tuning,
+// cdnc_scalar_port: a straightforward scalar port of docs/spec/MODEL.md's on-line PSO tuning,
 // written from MODEL.md (and the paper's eqs. 8–20 it cites) alone, as the yardstick that the
 // README's benchmark table measures the project against.
 //

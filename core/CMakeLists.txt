@@ -22,6 +22,7 @@ add_library(cdnc_core
   src/tuning/swarm.cpp
   src/tuning/task_pool.cpp
   src/tuning/tuning.cpp
+  src/tuning/pagmo_tuning.cpp
   src/study/study.cpp
   src/controllers/mpc.cpp
 )

@@ -1,5 +1,5 @@
 <!--
-  The real robot of engine `mujoco` (shared/spec/PLANT.md, "Engine mujoco"), an MJCF template for
+  The real robot of engine `mujoco` (docs/spec/PLANT.md, "Engine mujoco"), an MJCF template for
   MuJoCo 2.2.2. The build embeds this file into the core library (core/CMakeLists.txt) and
   MujocoEngine (core/src/plant/mujoco_engine.cpp) fills each placeholder (a name in braces) with the real robot's
   values and plant.mujoco's settings, then loads it once from memory. Nothing reads it at run time.

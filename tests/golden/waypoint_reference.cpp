@@ -1,4 +1,4 @@
-// Test driver for check_waypoints.py: the C++ waypoint reference of shared/spec/PATHS.md as
+// Test driver for check_waypoints.py: the C++ waypoint reference of docs/spec/PATHS.md as
 // JSON, until `trajectory.kind: "waypoints"` reaches the configuration and the CLI.
 //
 //   cdnc_waypoint_reference < cases.json   one answer per case, as a JSON array on stdout

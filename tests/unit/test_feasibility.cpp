@@ -1,4 +1,4 @@
-// Feasibility warnings of shared/spec/PATHS.md: data, with the largest value and its time.
+// Feasibility warnings of docs/spec/PATHS.md: data, with the largest value and its time.
 #include <doctest/doctest.h>
 
 #include <string>

@@ -1,4 +1,4 @@
-// Engine mujoco (shared/spec/PLANT.md): MuJoCo 2.2.2 driven open loop against MODEL.md's plant.
+// Engine mujoco (docs/spec/PLANT.md): MuJoCo 2.2.2 driven open loop against MODEL.md's plant.
 
 #include <doctest/doctest.h>
 

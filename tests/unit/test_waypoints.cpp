@@ -1,4 +1,4 @@
-// The waypoint reference of shared/spec/PATHS.md against values worked by hand.
+// The waypoint reference of docs/spec/PATHS.md against values worked by hand.
 #include <doctest/doctest.h>
 
 #include <cmath>

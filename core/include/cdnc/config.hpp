@@ -1,5 +1,5 @@
 #pragma once
-// Every parameter of a run, with the defaults and units of shared/spec/MODEL.md ("paper" preset).
+// Every parameter of a run, with the defaults and units of docs/spec/MODEL.md ("paper" preset).
 // Plain structs: fill them in, call validate() once at the boundary, then hand them to the core.
 
 #include <array>
@@ -40,7 +40,7 @@ struct TrajectoryParams {
   double radius = 1.0;     ///< circle radius R [m]
   double amplitude = 1.0;  ///< figure-eight amplitude A [m]
   double period = 60.0;    ///< circle and figure-eight period P [s]
-  WaypointPath waypoints;  ///< kind waypoints: the user's path (shared/spec/PATHS.md)
+  WaypointPath waypoints;  ///< kind waypoints: the user's path (docs/spec/PATHS.md)
   //! The kind-specific fields a document named ("radius", "points", …), so that validate()
   //! refuses those of another kind; C++ callers that set fields directly leave it empty.
   std::vector<std::string> named;

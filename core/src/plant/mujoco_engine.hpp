@@ -1,5 +1,5 @@
 #pragma once
-// Engine mujoco (shared/spec/PLANT.md): the real robot integrated by MuJoCo 2.2.2 from the MJCF
+// Engine mujoco (docs/spec/PLANT.md): the real robot integrated by MuJoCo 2.2.2 from the MJCF
 // template core/models/differential_drive.xml, embedded in the library at build time.
 
 #include <memory>

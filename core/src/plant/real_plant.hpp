@@ -1,5 +1,5 @@
 #pragma once
-// The robot that is driven (shared/spec/PLANT.md), behind one small interface the sample loop
+// The robot that is driven (docs/spec/PLANT.md), behind one small interface the sample loop
 // calls: measure what the controller sees, hand it the command, advance one sample. Inside:
 // the sensor (latency on the plant's step grid, Gaussian noise), the motors (a delay line and
 // an exact first-order lag) and the engine (MODEL.md's RK4 with the real robot's values, or

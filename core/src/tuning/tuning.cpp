@@ -1,164 +1,35 @@
 #include "cdnc/tuning/tuning.hpp"
 
-#include <algorithm>
-#include <atomic>
-#include <chrono>
-#include <cmath>
-#include <cstdint>
-#include <limits>
-#include <optional>
-#include <thread>
-
-#include "cdnc/controllers/mpc.hpp"
-#include "cdnc/plant/prediction.hpp"
-#include "cdnc/kernels/simd.hpp"
-#include "cdnc/tuning/swarm.hpp"
-#include "cdnc/tuning/task_pool.hpp"
-#include "kernels/horizon_batch.hpp"
-#include "plant/plant_loop.hpp"
-#include "tuning/pagmo_search.hpp"
-#include "tuning/sample_search.hpp"
+#include "tuning/tuning_parts.hpp"
 
 namespace cdnc {
+namespace detail::tuning_parts {
+
+//! What the global best expects at sample k: the positions at k+1 … k+H of the horizon its
+//! fitness was scored on (the disturbance-free model, the controller's memory carried along),
+//! predicted once more by the scalar model for the record. The search's kernels score every
+//! particle but keep no paths; this one prediction a sample costs 1/(particles · iterations)
+//! of the search.
+//! Appends the H positions to `path` (reserved by the caller: no allocation).
+void predict_path(const Config& config, const PredictionModel& model, const Reference& ref, int k,
+                  const RobotState& start, const Weights& weights, ControllerMemory memory,
+                  std::vector<PlanPoint>& path) {
+  const int horizon = config.tuning.horizon;
+  RobotState state = start;
+  Heading heading = Heading::of(state.theta);
+  for (int j = 0; j < horizon; ++j) {
+    const TrackingError error = tracking_error(ref, k + j, state, heading.cos, heading.sin);
+    const Torques tau = control(config, weights, control_input(ref, k + j, state, error), memory);
+    model.advance(state, heading, tau);
+    path.push_back({state.x, state.y});
+  }
+}
+
+}  // namespace detail::tuning_parts
+
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
-
-//! RK4 substeps of a real-plant run: it advances after every row but a completed run's last.
-std::uint64_t real_plant_substeps(const Config&, const SimulationResult& run) {
-  return static_cast<std::uint64_t>(run.plant_steps);
-}
-
-//! A candidate's values as a controller's parameters.
-Weights weights_of(const std::vector<double>& values) {
-  Weights w(static_cast<int>(values.size()));
-  for (int d = 0; d < w.size(); ++d) w[d] = values[static_cast<std::size_t>(d)];
-  return w;
-}
-
-//! Adds the wall time of its life to `seconds` (the kernels' share of a run, TuningResult).
-class KernelClock {
- public:
-  explicit KernelClock(double& seconds) : seconds_(seconds), start_(std::chrono::steady_clock::now()) {}
-  ~KernelClock() { seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count(); }
-  KernelClock(const KernelClock&) = delete;
-  KernelClock& operator=(const KernelClock&) = delete;
-
- private:
-  double& seconds_;
-  std::chrono::steady_clock::time_point start_;
-};
-
-bool cancelled(const TuningOptions& options) {
-  return options.cancel != nullptr && options.cancel->load(std::memory_order_relaxed);
-}
-
-//! The threads asked for (0 means one per hardware thread), at most `useful`.
-int thread_count(const TuningOptions& options, int useful) {
-  int threads = options.threads > 0 ? options.threads
-                                    : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  return std::clamp(threads, 1, std::max(1, useful));
-}
-
-//! Substeps an online PSO iteration must integrate (particles × horizon × substeps) for each
-//! thread beyond the first. The threads meet at the end of every iteration, and a hand-off
-//! costs tens of microseconds when the two cores are not both running this process (a busy
-//! machine, a VM's vCPUs): the default search (20 × 20 × 10 = 4,000 substeps, a few µs an
-//! iteration) ran 1.04× faster on two threads for 1.9× the CPU, an offline iteration (1.2
-//! million substeps) 1.5× faster. From 250,000 (a quarter of a millisecond) the hand-offs
-//! cost a few per cent. docs/benchmarks.md has the figures.
-constexpr double kOnlineSubstepsPerExtraThread = 250000;
-
-//! Threads an online sample's search uses, at most `available`: one, and another for each
-//! kOnlineSubstepsPerExtraThread an iteration integrates. A result never depends on it.
-int online_threads(const Config& config, int available) {
-  const double per_iteration = static_cast<double>(config.pso.particles) * config.tuning.horizon * config.substeps;
-  const double pays = 1 + std::floor(per_iteration / kOnlineSubstepsPerExtraThread);
-  return static_cast<int>(std::clamp(pays, 1.0, static_cast<double>(std::max(1, available))));
-}
-
-//! The shared pool of the options (leased for the run), or one of this run's own.
-struct PoolChoice {
-  PoolChoice(const TuningOptions& options, int useful) {
-    if (options.pool == nullptr) {
-      own.emplace(thread_count(options, useful));
-    } else {
-      lease.emplace(*options.pool);
-    }
-  }
-  TaskPool& get(const TuningOptions& options) { return own ? *own : *options.pool; }
-  std::optional<TaskPool> own;
-  std::optional<TaskPool::Lease> lease;
-};
-
-//! One offline PSO iteration. The draws and the moves run on this thread (a few hundred
-//! operations). Then score() fills fitness[p] for every particle's new position, with the
-//! particle's personal best as its bound, and each particle is offered its score in order.
-template <class Score>
-void iterate(Swarm& swarm, const PsoParams& pso, Random& random, std::vector<double>& draws,
-             std::vector<double>& fitness, Score&& score) {
-  draw_move(swarm.size(), swarm.dimensions(), random, draws);
-  move_swarm(swarm, pso, draws);
-  fitness.resize(static_cast<std::size_t>(swarm.size()));
-  score();
-  update_bests(swarm, fitness);  // score() made NaN comparable
-}
-
-//! The fitness of the particles in the columns of `weights` by a batch kernel,
-//! evaluate(batch, advances). `bounds` is null or holds one bound per particle. Each thread
-//! runs one stream of lanes, and a lane claims the next particle as soon as it frees up. A particle's fitness depends only on its weights and bound, never on
-//! which lane or thread scored it. `advances` needs a slot for each of the pool's threads.
-template <class Evaluate>
-void score(TaskPool& pool, SimdPath simd, const Swarm::Matrix& weights, const double* bounds,
-           std::vector<double>& fitness, std::vector<std::uint64_t>& advances, Evaluate&& evaluate) {
-  const int particles = static_cast<int>(weights.cols());
-  fitness.resize(static_cast<std::size_t>(particles));
-  std::atomic<int> next{0};
-  const detail::HorizonBatch batch{weights.data(), static_cast<int>(weights.rows()), bounds,
-                                   fitness.data(), particles, &next};
-  const int lanes = simd_lanes(simd);
-  const int streams = std::min({pool.threads(), (particles + lanes - 1) / lanes,
-                                static_cast<int>(advances.size())});
-  pool.run(streams, [&](int stream) { evaluate(batch, advances[stream]); });
-  for (double& f : fitness) f = detail::comparable(f);
-}
-
-//! The swarm's record for the observer and the result; `result.swarm` was reserved, so this
-//! allocates nothing.
-void record_swarm(TuningResult& result, const TuningObserver& observer, const Swarm& swarm,
-                  const PsoParams& pso, int iteration, double t) {
-  const SwarmSpread spread = swarm_spread(swarm, pso);
-  result.swarm.push_back({iteration, t, spread.best, spread.mean, spread.worst, spread.diversity,
-                          swarm.global_best()});
-  if (observer.on_swarm) observer.on_swarm(result.swarm.back());
-}
-
-//! The real-plant run of an offline search's result.weights, into `result` (rows, MSE,
-//! outcome, scorecard, substeps); progress runs from steps / episodes to 1.
-void run_tuned_offline(const Config& config, const RunGrid& grid, const TuningObserver& observer,
-                       const TuningOptions& options, int steps, double episodes, TuningResult& result) {
-  const int samples = grid.samples;
-  ControllerMemory memory;
-  SimulationResult run = detail::run_real_plant(
-      config, options.plant_robot ? *options.plant_robot : real_robot(config), grid, samples,
-      [&](int k, const RobotState& state, const TrackingError& error) -> std::optional<Torques> {
-        if (cancelled(options)) return std::nullopt;
-        return requested_torques(config, result.weights, control_input(grid.reference, k, state, error),
-                                 memory);
-      },
-      [&, taken = 0](const Sample& row) mutable {
-        ++taken;
-        if (observer.on_sample) {
-          observer.on_sample(row, (steps + static_cast<double>(taken) / samples) / episodes);
-        }
-      });
-  result.substeps += real_plant_substeps(config, run);
-  result.samples = std::move(run.samples);
-  result.columns = run.columns;
-  result.mse = run.mse;
-  result.outcome = run.outcome;
-  result.metrics = run.metrics;
-}
+using namespace detail::tuning_parts;
 
 TuningResult tune_offline(const Config& config, const TuningObserver& observer,
                           const TuningOptions& options) {
@@ -226,25 +97,6 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
   return result;
 }
 
-//! What the global best expects at sample k: the positions at k+1 … k+H of the horizon its
-//! fitness was scored on (the disturbance-free model, the controller's memory carried along),
-//! predicted once more by the scalar model for the record. The search's kernels score every
-//! particle but keep no paths; this one prediction a sample costs 1/(particles · iterations)
-//! of the search.
-//! Appends the H positions to `path` (reserved by the caller: no allocation).
-void predict_path(const Config& config, const PredictionModel& model, const Reference& ref, int k,
-                  const RobotState& start, const Weights& weights, ControllerMemory memory,
-                  std::vector<PlanPoint>& path) {
-  const int horizon = config.tuning.horizon;
-  RobotState state = start;
-  Heading heading = Heading::of(state.theta);
-  for (int j = 0; j < horizon; ++j) {
-    const TrackingError error = tracking_error(ref, k + j, state, heading.cos, heading.sin);
-    const Torques tau = control(config, weights, control_input(ref, k + j, state, error), memory);
-    model.advance(state, heading, tau);
-    path.push_back({state.x, state.y});
-  }
-}
 
 //! The closed-loop MPC run of `weights` as a TuningResult: rows, plans (each reported to
 //! on_plan, then its row to on_sample with progress from `progress_start` to 1) and scorecard.
@@ -451,200 +303,6 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
   return result;
 }
 
-
-// pagmo's optimisers (tuning.optimizer cmaes, xnes, sade): the same runs as the swarm's, the
-// search being detail::PagmoSearch, whose every fitness the batch kernels compute.
-
-//! The population's record for the observer and the result, as record_swarm.
-void record_population(TuningResult& result, const TuningObserver& observer, const detail::PagmoSearch& search,
-                       int iteration, double t) {
-  const detail::PopulationSpread spread = search.spread();
-  result.swarm.push_back({iteration, t, spread.best, spread.mean, spread.worst, spread.diversity,
-                          weights_of(search.incumbent())});
-  if (observer.on_swarm) observer.on_swarm(result.swarm.back());
-}
-
-//! Streams that score `count` candidates: no more than the pool, the lanes' share or the slots.
-int candidate_streams(const TaskPool& pool, SimdPath simd, int count, std::size_t slots) {
-  const int lanes = simd_lanes(simd);
-  return std::max(1, std::min({pool.threads(), (count + lanes - 1) / lanes, static_cast<int>(slots)}));
-}
-
-TuningResult tune_offline_pagmo(const Config& config, const TuningObserver& observer, const TuningOptions& options) {
-  const RunGrid grid = make_run_grid(config);
-  const int population = population_size(config);
-  PoolChoice choice(options, population);
-  TaskPool& pool = choice.get(options);
-  const SimdPath simd = supported_simd(options.simd);
-  const detail::EpisodeProblem problem{&config, &grid};
-  const int dimensions = config.pso.lower.size();
-  std::vector<std::uint64_t> advances(static_cast<std::size_t>(pool.threads()), 0);
-  double kernel_seconds = 0;
-  const detail::BatchFitness evaluate = [&](const double* xs, int count, double* fitness, double* plain) {
-    KernelClock clock(kernel_seconds);
-    std::atomic<int> next{0};
-    const detail::HorizonBatch batch{xs, dimensions, nullptr, fitness, count, &next};
-    pool.run(candidate_streams(pool, simd, count, advances.size()),
-             [&](int stream) { detail::evaluate_episodes(simd, problem, batch, advances[stream]); });
-    for (int i = 0; i < count; ++i) {
-      fitness[i] = detail::comparable(fitness[i]);
-      if (plain != nullptr) plain[i] = fitness[i];
-    }
-  };
-  const long long budget = tuning_budget(config);
-  const int generations = static_cast<int>(budget / population);
-  const double episodes = generations + 1.0;
-
-  TuningResult result;
-  result.warnings = grid.warnings;
-  if (observer.on_warnings) observer.on_warnings(grid.warnings);
-  result.iterations.reserve(static_cast<std::size_t>(generations));
-  result.swarm.reserve(static_cast<std::size_t>(generations));
-  detail::PagmoSearch search(config);
-  search.start(evaluate);
-  std::optional<Weights> scored;  // the weights best_mse belongs to
-  double best_mse = kInf;
-  int generation = 0;
-  const bool done = search.evolve(budget, evaluate, [&] { return cancelled(options); }, [&] {
-    ++generation;
-    const Weights best = weights_of(search.incumbent());
-    if (scored != best) {
-      // Eq. 21 unweighted, whatever cost_weights shape the fitness (as the swarm's record).
-      scored = best;
-      const SimulationResult run = simulate(with_model_plant(config), grid, best);  // the tuner's view
-      result.substeps += real_plant_substeps(config, run);
-      best_mse = run.outcome == Outcome::completed ? run.mse : kInf;
-    }
-    const IterationRecord record{generation, best_mse, search.evaluations()};
-    result.iterations.push_back(record);
-    if (observer.on_iteration) observer.on_iteration(record, generation / episodes);
-    record_population(result, observer, search, generation, 0.0);
-  });
-  result.weights = weights_of(search.incumbent());
-  result.evaluations = search.evaluations();
-  result.lone_evaluations = search.misses();
-  result.kernel_seconds = kernel_seconds;
-  for (std::uint64_t a : advances) result.substeps += a * static_cast<std::uint64_t>(config.substeps);
-  if (!done) {
-    result.outcome = Outcome::cancelled;
-    return result;
-  }
-  run_tuned_offline(config, grid, observer, options, generations, episodes, result);
-  return result;
-}
-
-//! The candidates of one batch as the horizon kernels' queue: all there from the start, each
-//! claimed once by whichever thread asks first, the plain total kept beside the fitness.
-class CandidateQueue final : public detail::ParticleQueue {
- public:
-  CandidateQueue(const double* xs, int dimensions, int count, double* fitness, double* plain)
-      : xs_(xs), dimensions_(dimensions), count_(count), fitness_(fitness), plain_(plain) {}
-  Status claim(int /*stream*/, Claim& claim) override {
-    const int p = next_.fetch_add(1, std::memory_order_relaxed);
-    if (p >= count_) return Status::finished;
-    claim.particle = p;
-    claim.dimensions = dimensions_;
-    claim.weights = xs_ + static_cast<std::ptrdiff_t>(p) * dimensions_;
-    claim.bound = kInf;  // a candidate has no personal best to beat
-    return Status::claimed;
-  }
-  void report(int particle, double fitness, double plain_total) override {
-    fitness_[particle] = detail::comparable(fitness);
-    if (plain_ != nullptr) plain_[particle] = plain_total;
-  }
-  void idle(std::uint32_t /*seen*/) override {}  // never called: a claim succeeds or finishes
-
- private:
-  const double* xs_;
-  int dimensions_, count_;
-  double* fitness_;
-  double* plain_;
-  std::atomic<int> next_{0};
-};
-
-TuningResult tune_online_pagmo(const Config& config, const TuningObserver& observer, const TuningOptions& options) {
-  const int horizon = config.tuning.horizon;
-  const RunGrid grid = make_run_grid(config, horizon);
-  const Reference& ref = grid.reference;
-  const int samples = grid.samples;
-  const PredictionModel model(config.robot, config.sample_time, config.substeps);
-  Config sized = config;  // online_threads counts pso.particles: the population here
-  sized.pso.particles = population_size(config);
-  const int useful = online_threads(sized, sized.pso.particles);
-  PoolChoice choice(options, useful);
-  TaskPool& pool = choice.get(options);
-  const detail::HorizonShaping shaped = detail::HorizonShaping::of(config.tuning);
-  const SimdPath simd = supported_simd(options.simd);
-  const int dimensions = config.pso.lower.size();
-  std::vector<std::uint64_t> advances(
-      static_cast<std::size_t>(std::min({useful, pool.threads(), kMaxSearchThreads})), 0);
-  detail::HorizonProblem problem;  // the sample's, set before its search
-  double kernel_seconds = 0;
-  const detail::BatchFitness evaluate = [&](const double* xs, int count, double* fitness, double* plain) {
-    KernelClock clock(kernel_seconds);
-    CandidateQueue queue(xs, dimensions, count, fitness, plain);
-    pool.run(candidate_streams(pool, simd, count, advances.size()),
-             [&](int stream) { detail::evaluate_queue(simd, problem, queue, stream, advances[stream]); });
-  };
-  const long long budget = tuning_budget(config);
-  const long long warmup = static_cast<long long>(config.pso.particles) * config.tuning.warmup_iterations;
-
-  TuningResult result;
-  result.warnings = grid.warnings;
-  if (observer.on_warnings) observer.on_warnings(grid.warnings);
-  result.iterations.reserve(static_cast<std::size_t>(samples));
-  result.swarm.reserve(static_cast<std::size_t>(samples));
-  result.prediction_horizon = horizon;
-  result.predictions.reserve(static_cast<std::size_t>(samples) * horizon);
-  detail::PagmoSearch search(config);
-  ControllerMemory memory;  // of the real run
-  SimulationResult run = detail::run_real_plant(
-      config, options.plant_robot ? *options.plant_robot : real_robot(config), grid, samples,
-      [&](int k, const RobotState& state, const TrackingError& error) -> std::optional<Torques> {
-        if (cancelled(options)) return std::nullopt;
-        problem = detail::HorizonProblem{&config, &model, &ref, k, state, Heading::of(state.theta),
-                                         error, memory, shaped};
-        // The state has moved since the last sample: the population and the incumbent are
-        // scored afresh; the optimiser's own state (mean, step size, covariance; sade's F and
-        // CR) is carried over by pagmo's memory.
-        if (k == 0) {
-          search.start(evaluate);
-        } else {
-          search.rescore(evaluate);
-        }
-        if (!search.evolve(k == 0 ? warmup : budget, evaluate, [&] { return cancelled(options); }, {})) {
-          return std::nullopt;
-        }
-        const Weights best = weights_of(search.incumbent());
-        const double best_mse = shaped.is_plain() ? search.incumbent_fitness() : search.incumbent_plain() / horizon;
-        result.iterations.push_back({k + 1, best_mse, search.evaluations()});
-        record_population(result, observer, search, k + 1, k * config.sample_time);
-        result.weights = best;
-        const std::size_t first = result.predictions.size();
-        predict_path(config, model, ref, k, state, best, memory, result.predictions);
-        if (observer.on_prediction) {
-          observer.on_prediction(k * config.sample_time, result.predictions.data() + first, horizon);
-        }
-        return requested_torques(config, best, control_input(ref, k, state, error), memory);
-      },
-      [&](const Sample& row) {
-        if (observer.on_sample) {
-          observer.on_sample(row, static_cast<double>(result.iterations.size()) / samples);
-        }
-      });
-  result.evaluations = search.evaluations();
-  result.lone_evaluations = search.misses();
-  result.kernel_seconds = kernel_seconds;
-  for (std::uint64_t a : advances) result.substeps += a * static_cast<std::uint64_t>(config.substeps);
-  result.substeps += real_plant_substeps(config, run);
-  result.substeps += static_cast<std::uint64_t>(result.predictions.size()) * config.substeps;
-  result.samples = std::move(run.samples);
-  result.columns = run.columns;
-  result.mse = run.mse;
-  result.outcome = run.outcome;
-  result.metrics = run.metrics;
-  return result;
-}
 
 }  // namespace
 

@@ -1,5 +1,5 @@
 #pragma once
-// The controller kinds (shared/spec/BASELINES.md) and what the API and PSO need to know of
+// The controller kinds (docs/spec/BASELINES.md) and what the API and PSO need to know of
 // each: its parameter names and units, default values and default search box.
 
 #include <array>

@@ -1,5 +1,5 @@
 #pragma once
-// What a reference asks of the robot that it cannot do (shared/spec/PATHS.md, "Feasibility").
+// What a reference asks of the robot that it cannot do (docs/spec/PATHS.md, "Feasibility").
 // Warnings are data, never a refusal: the run goes ahead and the caller shows them.
 
 #include <string>

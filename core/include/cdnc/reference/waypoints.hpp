@@ -1,5 +1,5 @@
 #pragma once
-// The user's own path (shared/spec/PATHS.md, `trajectory.kind: "waypoints"`):
+// The user's own path (docs/spec/PATHS.md, `trajectory.kind: "waypoints"`):
 // - WaypointPath: the fields as the user gives them (points, times or speed, interpolation,
 //   closed), plain data with PATHS.md's defaults; validate_waypoints() checks them.
 // - WaypointSpline: the knots and the spline of x(t) and y(t) through them, built once per run

@@ -1,0 +1,199 @@
+#include "tuning/tuning_parts.hpp"
+
+namespace cdnc::detail::tuning_parts {
+
+// pagmo's optimisers (tuning.optimizer cmaes, xnes, sade): the same runs as the swarm's, the
+// search being detail::PagmoSearch, whose every fitness the batch kernels compute.
+
+//! The population's record for the observer and the result, as record_swarm.
+void record_population(TuningResult& result, const TuningObserver& observer, const detail::PagmoSearch& search,
+                       int iteration, double t) {
+  const detail::PopulationSpread spread = search.spread();
+  result.swarm.push_back({iteration, t, spread.best, spread.mean, spread.worst, spread.diversity,
+                          weights_of(search.incumbent())});
+  if (observer.on_swarm) observer.on_swarm(result.swarm.back());
+}
+
+//! Streams that score `count` candidates: no more than the pool, the lanes' share or the slots.
+int candidate_streams(const TaskPool& pool, SimdPath simd, int count, std::size_t slots) {
+  const int lanes = simd_lanes(simd);
+  return std::max(1, std::min({pool.threads(), (count + lanes - 1) / lanes, static_cast<int>(slots)}));
+}
+
+TuningResult tune_offline_pagmo(const Config& config, const TuningObserver& observer, const TuningOptions& options) {
+  const RunGrid grid = make_run_grid(config);
+  const int population = population_size(config);
+  PoolChoice choice(options, population);
+  TaskPool& pool = choice.get(options);
+  const SimdPath simd = supported_simd(options.simd);
+  const detail::EpisodeProblem problem{&config, &grid};
+  const int dimensions = config.pso.lower.size();
+  std::vector<std::uint64_t> advances(static_cast<std::size_t>(pool.threads()), 0);
+  double kernel_seconds = 0;
+  const detail::BatchFitness evaluate = [&](const double* xs, int count, double* fitness, double* plain) {
+    KernelClock clock(kernel_seconds);
+    std::atomic<int> next{0};
+    const detail::HorizonBatch batch{xs, dimensions, nullptr, fitness, count, &next};
+    pool.run(candidate_streams(pool, simd, count, advances.size()),
+             [&](int stream) { detail::evaluate_episodes(simd, problem, batch, advances[stream]); });
+    for (int i = 0; i < count; ++i) {
+      fitness[i] = detail::comparable(fitness[i]);
+      if (plain != nullptr) plain[i] = fitness[i];
+    }
+  };
+  const long long budget = tuning_budget(config);
+  const int generations = static_cast<int>(budget / population);
+  const double episodes = generations + 1.0;
+
+  TuningResult result;
+  result.warnings = grid.warnings;
+  if (observer.on_warnings) observer.on_warnings(grid.warnings);
+  result.iterations.reserve(static_cast<std::size_t>(generations));
+  result.swarm.reserve(static_cast<std::size_t>(generations));
+  detail::PagmoSearch search(config);
+  search.start(evaluate);
+  std::optional<Weights> scored;  // the weights best_mse belongs to
+  double best_mse = kInf;
+  int generation = 0;
+  const bool done = search.evolve(budget, evaluate, [&] { return cancelled(options); }, [&] {
+    ++generation;
+    const Weights best = weights_of(search.incumbent());
+    if (scored != best) {
+      // Eq. 21 unweighted, whatever cost_weights shape the fitness (as the swarm's record).
+      scored = best;
+      const SimulationResult run = simulate(with_model_plant(config), grid, best);  // the tuner's view
+      result.substeps += real_plant_substeps(config, run);
+      best_mse = run.outcome == Outcome::completed ? run.mse : kInf;
+    }
+    const IterationRecord record{generation, best_mse, search.evaluations()};
+    result.iterations.push_back(record);
+    if (observer.on_iteration) observer.on_iteration(record, generation / episodes);
+    record_population(result, observer, search, generation, 0.0);
+  });
+  result.weights = weights_of(search.incumbent());
+  result.evaluations = search.evaluations();
+  result.lone_evaluations = search.misses();
+  result.kernel_seconds = kernel_seconds;
+  for (std::uint64_t a : advances) result.substeps += a * static_cast<std::uint64_t>(config.substeps);
+  if (!done) {
+    result.outcome = Outcome::cancelled;
+    return result;
+  }
+  run_tuned_offline(config, grid, observer, options, generations, episodes, result);
+  return result;
+}
+
+//! The candidates of one batch as the horizon kernels' queue: all there from the start, each
+//! claimed once by whichever thread asks first, the plain total kept beside the fitness.
+class CandidateQueue final : public detail::ParticleQueue {
+ public:
+  CandidateQueue(const double* xs, int dimensions, int count, double* fitness, double* plain)
+      : xs_(xs), dimensions_(dimensions), count_(count), fitness_(fitness), plain_(plain) {}
+  Status claim(int /*stream*/, Claim& claim) override {
+    const int p = next_.fetch_add(1, std::memory_order_relaxed);
+    if (p >= count_) return Status::finished;
+    claim.particle = p;
+    claim.dimensions = dimensions_;
+    claim.weights = xs_ + static_cast<std::ptrdiff_t>(p) * dimensions_;
+    claim.bound = kInf;  // a candidate has no personal best to beat
+    return Status::claimed;
+  }
+  void report(int particle, double fitness, double plain_total) override {
+    fitness_[particle] = detail::comparable(fitness);
+    if (plain_ != nullptr) plain_[particle] = plain_total;
+  }
+  void idle(std::uint32_t /*seen*/) override {}  // never called: a claim succeeds or finishes
+
+ private:
+  const double* xs_;
+  int dimensions_, count_;
+  double* fitness_;
+  double* plain_;
+  std::atomic<int> next_{0};
+};
+
+TuningResult tune_online_pagmo(const Config& config, const TuningObserver& observer, const TuningOptions& options) {
+  const int horizon = config.tuning.horizon;
+  const RunGrid grid = make_run_grid(config, horizon);
+  const Reference& ref = grid.reference;
+  const int samples = grid.samples;
+  const PredictionModel model(config.robot, config.sample_time, config.substeps);
+  Config sized = config;  // online_threads counts pso.particles: the population here
+  sized.pso.particles = population_size(config);
+  const int useful = online_threads(sized, sized.pso.particles);
+  PoolChoice choice(options, useful);
+  TaskPool& pool = choice.get(options);
+  const detail::HorizonShaping shaped = detail::HorizonShaping::of(config.tuning);
+  const SimdPath simd = supported_simd(options.simd);
+  const int dimensions = config.pso.lower.size();
+  std::vector<std::uint64_t> advances(
+      static_cast<std::size_t>(std::min({useful, pool.threads(), kMaxSearchThreads})), 0);
+  detail::HorizonProblem problem;  // the sample's, set before its search
+  double kernel_seconds = 0;
+  const detail::BatchFitness evaluate = [&](const double* xs, int count, double* fitness, double* plain) {
+    KernelClock clock(kernel_seconds);
+    CandidateQueue queue(xs, dimensions, count, fitness, plain);
+    pool.run(candidate_streams(pool, simd, count, advances.size()),
+             [&](int stream) { detail::evaluate_queue(simd, problem, queue, stream, advances[stream]); });
+  };
+  const long long budget = tuning_budget(config);
+  const long long warmup = static_cast<long long>(config.pso.particles) * config.tuning.warmup_iterations;
+
+  TuningResult result;
+  result.warnings = grid.warnings;
+  if (observer.on_warnings) observer.on_warnings(grid.warnings);
+  result.iterations.reserve(static_cast<std::size_t>(samples));
+  result.swarm.reserve(static_cast<std::size_t>(samples));
+  result.prediction_horizon = horizon;
+  result.predictions.reserve(static_cast<std::size_t>(samples) * horizon);
+  detail::PagmoSearch search(config);
+  ControllerMemory memory;  // of the real run
+  SimulationResult run = detail::run_real_plant(
+      config, options.plant_robot ? *options.plant_robot : real_robot(config), grid, samples,
+      [&](int k, const RobotState& state, const TrackingError& error) -> std::optional<Torques> {
+        if (cancelled(options)) return std::nullopt;
+        problem = detail::HorizonProblem{&config, &model, &ref, k, state, Heading::of(state.theta),
+                                         error, memory, shaped};
+        // The state has moved since the last sample: the population and the incumbent are
+        // scored afresh; the optimiser's own state (mean, step size, covariance; sade's F and
+        // CR) is carried over by pagmo's memory.
+        if (k == 0) {
+          search.start(evaluate);
+        } else {
+          search.rescore(evaluate);
+        }
+        if (!search.evolve(k == 0 ? warmup : budget, evaluate, [&] { return cancelled(options); }, {})) {
+          return std::nullopt;
+        }
+        const Weights best = weights_of(search.incumbent());
+        const double best_mse = shaped.is_plain() ? search.incumbent_fitness() : search.incumbent_plain() / horizon;
+        result.iterations.push_back({k + 1, best_mse, search.evaluations()});
+        record_population(result, observer, search, k + 1, k * config.sample_time);
+        result.weights = best;
+        const std::size_t first = result.predictions.size();
+        predict_path(config, model, ref, k, state, best, memory, result.predictions);
+        if (observer.on_prediction) {
+          observer.on_prediction(k * config.sample_time, result.predictions.data() + first, horizon);
+        }
+        return requested_torques(config, best, control_input(ref, k, state, error), memory);
+      },
+      [&](const Sample& row) {
+        if (observer.on_sample) {
+          observer.on_sample(row, static_cast<double>(result.iterations.size()) / samples);
+        }
+      });
+  result.evaluations = search.evaluations();
+  result.lone_evaluations = search.misses();
+  result.kernel_seconds = kernel_seconds;
+  for (std::uint64_t a : advances) result.substeps += a * static_cast<std::uint64_t>(config.substeps);
+  result.substeps += real_plant_substeps(config, run);
+  result.substeps += static_cast<std::uint64_t>(result.predictions.size()) * config.substeps;
+  result.samples = std::move(run.samples);
+  result.columns = run.columns;
+  result.mse = run.mse;
+  result.outcome = run.outcome;
+  result.metrics = run.metrics;
+  return result;
+}
+
+}  // namespace cdnc::detail::tuning_parts
