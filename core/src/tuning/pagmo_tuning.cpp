@@ -188,11 +188,7 @@ TuningResult tune_online_pagmo(const Config& config, const TuningObserver& obser
   for (std::uint64_t a : advances) result.substeps += a * static_cast<std::uint64_t>(config.substeps);
   result.substeps += real_plant_substeps(config, run);
   result.substeps += static_cast<std::uint64_t>(result.predictions.size()) * config.substeps;
-  result.samples = std::move(run.samples);
-  result.columns = run.columns;
-  result.mse = run.mse;
-  result.outcome = run.outcome;
-  result.metrics = run.metrics;
+  adopt_run(result, std::move(run));
   return result;
 }
 

@@ -123,11 +123,7 @@ TuningResult run_mpc(const Config& config, const Weights& weights, const TuningO
   result.weights = weights;
   result.substeps = real_plant_substeps(config, mpc.run) +
                     mpc.predicted_samples * static_cast<std::uint64_t>(config.substeps);
-  result.samples = std::move(mpc.run.samples);
-  result.columns = mpc.run.columns;
-  result.mse = mpc.run.mse;
-  result.outcome = mpc.run.outcome;
-  result.metrics = mpc.run.metrics;
+  adopt_run(result, std::move(mpc.run));
   result.plans = std::move(mpc.plans);
   result.warnings = std::move(mpc.run.warnings);
   return result;
@@ -295,11 +291,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
   for (std::uint64_t a : advances) result.substeps += a * static_cast<std::uint64_t>(config.substeps);
   result.substeps += real_plant_substeps(config, run);
   result.substeps += static_cast<std::uint64_t>(result.predictions.size()) * config.substeps;
-  result.samples = std::move(run.samples);
-  result.columns = run.columns;
-  result.mse = run.mse;
-  result.outcome = run.outcome;
-  result.metrics = run.metrics;
+  adopt_run(result, std::move(run));
   return result;
 }
 

@@ -135,6 +135,15 @@ inline void record_swarm(TuningResult& result, const TuningObserver& observer, c
   if (observer.on_swarm) observer.on_swarm(result.swarm.back());
 }
 
+//! The tuned run's rows, columns, MSE, outcome and scorecard into `result`, in one place.
+inline void adopt_run(TuningResult& result, SimulationResult&& run) {
+  result.samples = std::move(run.samples);
+  result.columns = run.columns;
+  result.mse = run.mse;
+  result.outcome = run.outcome;
+  result.metrics = run.metrics;
+}
+
 //! The real-plant run of an offline search's result.weights, into `result` (rows, MSE,
 //! outcome, scorecard, substeps); progress runs from steps / episodes to 1.
 inline void run_tuned_offline(const Config& config, const RunGrid& grid, const TuningObserver& observer,
@@ -155,11 +164,7 @@ inline void run_tuned_offline(const Config& config, const RunGrid& grid, const T
         }
       });
   result.substeps += real_plant_substeps(config, run);
-  result.samples = std::move(run.samples);
-  result.columns = run.columns;
-  result.mse = run.mse;
-  result.outcome = run.outcome;
-  result.metrics = run.metrics;
+  adopt_run(result, std::move(run));
 }
 
 //! What the global best expects at sample k: the positions at k+1 … k+H of the horizon its
