@@ -5,7 +5,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_package(spdlog REQUIRED)
 find_package(SQLite3 REQUIRED)
-find_package(OpenSSL REQUIRED)  # the TLS cipher suites are set on the SSL_CTX (http_server.cpp)
+find_package(OpenSSL REQUIRED)  # the TLS cipher suites are set on the SSL_CTX (tls_transport.cpp)
 
 add_library(cdnc_server
   src/api/api.cpp
@@ -26,6 +26,7 @@ add_library(cdnc_server
   src/http/head_waiter.cpp
   src/http/http_server.cpp
   src/http/routing.cpp
+  src/http/tls_transport.cpp
   src/jobs/events.cpp
   src/jobs/run.cpp
   src/jobs/run_execution.cpp

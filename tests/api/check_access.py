@@ -321,6 +321,37 @@ def tls(binary, web_root):
             check(https("GET", "/api/runs", {"Authorization": f"Bearer {FULL}"})[0] == 200, "HTTPS with the token")
             status, headers = https("GET", f"/?token={FULL}")
             check(status == 303 and "Secure" in headers.get("Set-Cookie", ""), "no Secure cookie over TLS")
+            # A refused request's body is never parsed as the next request over TLS either
+            # (issue 29, door 1): one answer, then the server ends the connection. The body goes
+            # in the head's TLS record, and in a record of its own a moment later.
+            smuggled = b"GET /api/health HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n"
+            head = (b"POST /api/runs HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
+                    b"Content-Length: " + str(len(smuggled)).encode() + b"\r\n\r\n")
+            for split in (False, True):
+                served = server.text().count("GET /api/health ")
+                raw = socket.create_connection(("127.0.0.1", server.port), timeout=10)
+                with context.wrap_socket(raw, server_hostname="localhost") as wrapped:
+                    start = time.monotonic()
+                    if split:
+                        wrapped.sendall(head)
+                        time.sleep(0.3)
+                        wrapped.sendall(smuggled)
+                    else:
+                        wrapped.sendall(head + smuggled)
+                    answer = b""
+                    try:
+                        while chunk := wrapped.recv(65536):
+                            answer += chunk
+                    except (ConnectionResetError, ssl.SSLError):
+                        pass
+                    elapsed = time.monotonic() - start
+                where = "apart from" if split else "with"
+                answers = re.findall(rb"(?m)^HTTP/1\.1 (\d+)", answer)
+                check(answers == [b"401"], f"TLS, a body {where} the head: answers {answers}")
+                check(elapsed < 3, f"TLS, a body {where} the head: the connection stayed open {elapsed:.1f} s")
+                time.sleep(0.2)
+                check(server.text().count("GET /api/health ") == served,
+                      f"TLS, a body {where} the head: the smuggled request was served")
             # Plain HTTP on the TLS port gets no HTTP answer.
             plain = socket.create_connection(("127.0.0.1", server.port), timeout=10)
             plain.sendall(b"GET /api/health HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")

@@ -69,7 +69,8 @@ struct ConnectionLimits {
 //! Asks the connection front to close the connection once the response being written on this
 //! thread is out, and to discard (for at most kLinger) whatever the client still sends: a
 //! refused request's unread body must never be read as the next request. The response should
-//! say `Connection: close`. On the TLS transport (httplib's own loop) only the header is sent.
+//! say `Connection: close`. On the TLS transport (httplib's own loop) the post-routing handler
+//! ends the connection through end_tls_connection_after_response (tls_transport.hpp).
 void close_after_response();
 //! Whether close_after_response() was called for the request being served on this thread.
 bool close_after_response_requested();

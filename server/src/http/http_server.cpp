@@ -11,6 +11,7 @@
 #include "http/access.hpp"
 #include "http/connection_server.hpp"
 #include "http/routing.hpp"
+#include "http/tls_transport.hpp"
 #include "jobs/run_manager.hpp"
 #include "store/job_store.hpp"
 
@@ -43,9 +44,6 @@ using SteadyClock = std::chrono::steady_clock;
 //! every kDrainPoll whether they are done.
 constexpr std::chrono::milliseconds kStreamDrain{300};
 constexpr std::chrono::milliseconds kDrainPoll{5};
-//! Under TLS (httplib's own pool, a thread a connection) at most this many threads beyond
-//! --http-threads go to event streams, whatever --max-streams says.
-constexpr int kMaxTlsStreamThreads = 256;
 
 //! When the request being served on this thread arrived (httplib serves a request, its
 //! handlers and its logger on one thread).
@@ -214,28 +212,11 @@ void answer_refused(const httplib::Request& req, httplib::Response& res, const A
   }
 }
 
-//! HTTPS through cpp-httplib's OpenSSL server, or the connection front of connection_server.hpp.
+//! HTTPS through cpp-httplib's OpenSSL server (tls_transport.hpp), or the connection front of
+//! connection_server.hpp.
 std::unique_ptr<httplib::Server> make_transport(const ServerConfig& config) {
   if (config.tls_cert.empty()) return std::make_unique<ConnectionServer>(limits_from(config));
-  auto https = std::make_unique<httplib::SSLServer>(config.tls_cert.c_str(), config.tls_key.c_str());
-  if (!https->is_valid()) {
-    throw std::invalid_argument("cannot serve HTTPS with --tls-cert " + config.tls_cert + " and --tls-key " +
-                             config.tls_key + ": not a readable PEM certificate and matching key");
-  }
-  // The library's own pool: a thread a connection, an event stream included.
-  const auto threads = static_cast<std::size_t>(config.http_threads) +
-                       static_cast<std::size_t>(std::min(config.max_streams, kMaxTlsStreamThreads));
-  https->new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
-  https->set_read_timeout(std::chrono::duration_cast<std::chrono::seconds>(config.read_timeout).count(), 0);
-  https->set_write_timeout(std::chrono::duration_cast<std::chrono::seconds>(config.write_timeout).count(), 0);
-  https->set_keep_alive_timeout(std::chrono::duration_cast<std::chrono::seconds>(config.keep_alive_timeout).count());
-  // Forward secrecy only: TLS 1.2 with ECDHE key exchange and AEAD ciphers, or TLS 1.3.
-  SSL_CTX* context = https->ssl_context();
-  SSL_CTX_set_min_proto_version(context, TLS1_2_VERSION);
-  if (SSL_CTX_set_cipher_list(context, "ECDHE+AESGCM:ECDHE+CHACHA20") != 1) {
-    throw std::invalid_argument("cannot restrict TLS 1.2 to ECDHE cipher suites");
-  }
-  return https;
+  return make_tls_transport(config);
 }
 
 ConnectionLimits limits_from(const ServerConfig& config) {
@@ -307,6 +288,9 @@ HttpServer::HttpServer(const ServerConfig& config)
   auto api_table = std::make_shared<std::shared_ptr<const ApiRoutes>>();
   http.set_logger([metrics = metrics_, api_table](const httplib::Request& req,
                                                   const httplib::Response& res) {
+    // httplib logs a response once it is written: a connection that must not serve another
+    // request ends here over TLS (the plain transport ends it in connection_server.cpp).
+    if (close_after_response_requested()) end_tls_connection_after_response();
     double ms = 0;
     if (request_start) {
       ms = std::chrono::duration<double, std::milli>(SteadyClock::now() - *request_start).count();
