@@ -100,6 +100,8 @@ def route_matrix(binary, web_root):
     server = Server(binary, web_root, "--token", FULL, "--read-token", READ, "--auth-failures", "100000")
     try:
         for method, path in operations(web_root):
+            if path == "/sign-in":
+                continue  # a public form that trades a token for a session: sessions() below
             public = method == "GET" and path == "/api/health"
             status, headers, text = call(server, method, path, body=body_for(path))
             if public:
@@ -111,7 +113,9 @@ def route_matrix(binary, web_root):
             status, headers, _ = call(server, method, path, token="wrong", body=body_for(path))
             check(status == 401, f"{method} {path} with a wrong token: {status}, want 401")
             status, _, _ = call(server, method, path, token=READ, body=body_for(path))
-            if method in ("POST", "DELETE"):
+            if (method, path) == ("DELETE", "/api/session"):
+                check(status == 204, f"sign-out with the read token: {status}, want 204 (any role may sign out)")
+            elif method in ("POST", "DELETE"):
                 check(status == 403, f"{method} {path} with the read token: {status}, want 403")
             else:
                 check(status not in (401, 403, 429), f"{method} {path} with the read token: {status}")

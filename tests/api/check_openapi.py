@@ -113,6 +113,8 @@ def main(binary, web_root):
                 body = study_body
             if (method, pattern) in {("DELETE", "/api/studies/{id}"), ("GET", "/api/studies/{id}/events")}:
                 continue  # below
+            if (method, pattern) == ("POST", "/sign-in"):
+                continue  # a form that answers 303 with a cookie: check_access.py's sessions
             if (method, pattern) == ("DELETE", "/api/runs/{id}"):
                 continue  # below, on a run of its own
             if (method, pattern) == ("POST", "/api/simulate"):

@@ -68,6 +68,7 @@ def installed():
 
 def service(c):
     check("health", c.health()["status"] == "ok")
+    check("session", c.session() == {"role": "full", "auth": False})
     doc = c.openapi()
     check("openapi", doc["openapi"].startswith("3.") and "/api/runs" in doc["paths"])
     check("metrics", "cdnc_build_info" in c.metrics())

@@ -48,7 +48,8 @@ Handler guarded(Handler handler, std::vector<std::string> query) {
 
 }  // namespace
 
-std::shared_ptr<const ApiRoutes> install_api(httplib::Server& http, const ApiContext& context) {
+std::shared_ptr<const ApiRoutes> install_api(httplib::Server& http, const ApiContext& context,
+                                             const std::function<void(const AddRoute&)>& own_routes) {
   auto api = std::make_shared<ApiRoutes>();
   const AddRoute add{[&http, api](const char* method, const std::string& pattern,
                                    std::vector<std::string> query, Handler handler) {
@@ -64,6 +65,7 @@ std::shared_ptr<const ApiRoutes> install_api(httplib::Server& http, const ApiCon
   install_optimizer_routes(add, context);
   install_metrics_route(*api, http, context);
   install_docs_routes(*api, http, context.config.web_root);
+  if (own_routes) own_routes(add);
   install_unmatched(http, api);
   return api;
 }

@@ -12,6 +12,7 @@
 //    one registry.
 
 #include <atomic>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -41,7 +42,10 @@ struct ApiContext {
 };
 
 //! Registers every route of the API and the catch-alls that answer 405 or 404 under /api.
-std::shared_ptr<const ApiRoutes> install_api(httplib::Server& http, const ApiContext& api);
+//! `own_routes` adds the assembly's routes (the session's, which answer from access control)
+//! into the same registry, before the catch-alls.
+std::shared_ptr<const ApiRoutes> install_api(httplib::Server& http, const ApiContext& api,
+                                             const std::function<void(const AddRoute&)>& own_routes = {});
 
 // One per resource file.
 void install_config_routes(const AddRoute& add);

@@ -349,7 +349,18 @@ HttpServer::HttpServer(const ServerConfig& config)
         send_error(res, 500, kInternalErrorMessage);
       });
 
-  const auto api = install_api(http, ApiContext{*runs_, *store_, config_, open_streams_, *metrics_});
+  // The session: its role for the page (decided before routing), and sign-out.
+  const auto session_routes = [access = access_](const AddRoute& add) {
+    add("GET", "/api/session", [access](const httplib::Request&, httplib::Response& res) {
+      send_json(res, 200, {{"role", role_name(request_role)}, {"auth", access->enabled()}});
+    });
+    add("DELETE", "/api/session", [access](const httplib::Request& req, httplib::Response& res) {
+      res.set_header("Set-Cookie", access->sign_out(req.get_header_value("Cookie")));
+      res.status = 204;
+    });
+  };
+  const auto api =
+      install_api(http, ApiContext{*runs_, *store_, config_, open_streams_, *metrics_}, session_routes);
   *api_table = api;
   http.set_pre_routing_handler([api, access = access_, max_body = config_.max_body_bytes,
                                  mounts = static_mounts(config_.web_root)](
@@ -381,20 +392,6 @@ HttpServer::HttpServer(const ServerConfig& config)
     if ((req.method == "GET" || req.method == "HEAD") && !is_api(req.path) && leaves_mount(mounts, req.path)) {
       answer_error(req, res, 404, "not found: " + req.path);
       return httplib::Server::HandlerResponse::Handled;
-    }
-
-    // The session: its role for the page, and sign-out.
-    if (req.path == "/api/session") {
-      if (req.method == "GET" || req.method == "HEAD") {
-        send_json(res, 200, {{"role", role_name(decision.role)}, {"auth", access->enabled()}});
-        return httplib::Server::HandlerResponse::Handled;
-      }
-      if (req.method == "DELETE") {
-        res.set_header("Set-Cookie", access->sign_out(req.get_header_value("Cookie")));
-        res.status = 204;
-        if (carries_body(req)) close_after_response();
-        return httplib::Server::HandlerResponse::Handled;
-      }
     }
 
     // A request with a body that no route takes is answered now, not after its body: else a
@@ -442,6 +439,7 @@ HttpServer::HttpServer(const ServerConfig& config)
 
   // Sign-in by POST (the dashboard's form): the token goes in the body, never in a URL that a
   // proxy's access log keeps. `next` is where to go back to (a shared #runs=… link).
+  spdlog::debug("route POST /sign-in");
   http.Post("/sign-in", [access = access_](const httplib::Request& req, httplib::Response& res) {
     const AccessDecision decision =
         access->sign_in(form_field(req.body, "token"), req.remote_addr, form_field(req.body, "next"));

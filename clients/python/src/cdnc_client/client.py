@@ -31,6 +31,7 @@ DEFAULT_URL = "http://127.0.0.1:8080"
 #: every operation of the server's document is here or in LEFT_OUT.
 OPERATIONS = {
     "health": "health",
+    "getSession": "session",
     "getConfig": "config",
     "previewPath": "preview_path",
     "listControllers": "controllers",
@@ -57,6 +58,9 @@ OPERATIONS = {
 #: Operations deliberately without a method, and why.
 LEFT_OUT = {
     "docs": "an HTML page (Swagger UI) for people; openapi() returns the document it renders",
+    # The browser's session: a script sends its token as a Bearer header on every request.
+    "signIn": "the dashboard's sign-in form; a script sends Authorization: Bearer instead",
+    "signOut": "ends a browser session; a script's Bearer token has no session to end",
     # The optimiser comparison (docs/tuning.md) is a batch job with its own page; scripts run it
     # as `cdnc optimizers` (or on Slurm), whose lines a dict reader takes as they are.
     "startOptimizerComparison": "a batch job with a page of its own: `cdnc optimizers`, or the route itself",
@@ -180,6 +184,12 @@ class Client:
     def health(self) -> Dict[str, Any]:
         """{"status": "ok", "version": …} while the server runs."""
         doc: Dict[str, Any] = self._json("GET", "/api/health")
+        return doc
+
+    def session(self) -> Dict[str, Any]:
+        """{"role": "read" | "full", "auth": bool}: what this client's token may do, and whether
+        the server asks for a token at all."""
+        doc: Dict[str, Any] = self._json("GET", "/api/session")
         return doc
 
     def openapi(self) -> Dict[str, Any]:
