@@ -3,6 +3,11 @@
 // on line and Kanayama off line. Median over --runs runs, one thread (the kernels' share does
 // not depend on it). Online PSO moves its particles inside the kernels' claims, so its overhead
 // is not separable: it is printed as "–" (its time is the yardstick instead).
+// For the pagmo optimisers the time outside the kernels is split into pagmo's own generations
+// (sampling and update: the algorithm's inherent cost), the recording passes (the price of
+// batching an algorithm that takes no bfe, pagmo_search.hpp) and the rest (re-scoring set-up,
+// records, the plant, the tuned run); "floor" is the share that pagmo's generations alone would
+// leave with nothing else outside the kernels, generations / (generations + kernels).
 //   cdnc_optimizer_bench [--runs N] [--optimizers pso,cmaes,xnes,sade]
 
 #include <algorithm>
@@ -52,8 +57,8 @@ int main(int argc, char** argv) {
   const Setting settings[] = {{"cdnc online", ControllerKind::cdnc, TuningMode::online},
                               {"cdnc offline", ControllerKind::cdnc, TuningMode::offline},
                               {"kanayama offline", ControllerKind::kanayama, TuningMode::offline}};
-  std::printf("%-17s %-6s %10s %10s %10s %12s\n", "setting", "optim.", "wall [s]", "kernels [s]", "overhead",
-              "evaluations");
+  std::printf("%-17s %-6s %9s %9s %9s %9s %9s %9s %7s %12s\n", "setting", "optim.", "wall [s]", "kernels",
+              "pagmo", "recording", "rest", "overhead", "floor", "evaluations");
   TuningOptions options;
   options.threads = 1;
   for (const Setting& setting : settings) {
@@ -61,7 +66,7 @@ int main(int argc, char** argv) {
       Config config = default_config(setting.kind);
       config.tuning.mode = setting.mode;
       config.tuning.optimizer = optimizer;
-      std::vector<double> wall, kernels, shares;
+      std::vector<double> wall, kernels, shares, generations, recordings, floors;
       std::uint64_t evaluations = 0;
       for (int r = 0; r < runs; ++r) {
         const auto start = std::chrono::steady_clock::now();
@@ -70,13 +75,25 @@ int main(int argc, char** argv) {
         wall.push_back(seconds);
         kernels.push_back(result.kernel_seconds);
         shares.push_back(1 - result.kernel_seconds / seconds);
+        generations.push_back(result.generation_seconds);
+        recordings.push_back(result.recording_seconds);
+        const double inherent = result.generation_seconds + result.kernel_seconds;
+        floors.push_back(inherent > 0 ? result.generation_seconds / inherent : 0.0);
         evaluations = result.evaluations;
       }
       const bool separable = !(optimizer == OptimizerKind::pso && setting.mode == TuningMode::online);
-      char overhead[32] = "–";
+      char overhead[32] = "–", floor[32] = "–", pagmo[32] = "–", recording[32] = "–", rest[32] = "–";
       if (separable) std::snprintf(overhead, sizeof overhead, "%.1f %%", 100 * median(shares));
-      std::printf("%-17s %-6s %10.3f %10.3f %10s %12llu\n", setting.name, to_string(optimizer), median(wall),
-                  median(kernels), overhead, static_cast<unsigned long long>(evaluations));
+      if (optimizer != OptimizerKind::pso) {
+        std::snprintf(floor, sizeof floor, "%.0f %%", 100 * median(floors));
+        std::snprintf(pagmo, sizeof pagmo, "%.3f", median(generations));
+        std::snprintf(recording, sizeof recording, "%.3f", median(recordings));
+        std::snprintf(rest, sizeof rest, "%.3f",
+                      median(wall) - median(kernels) - median(generations) - median(recordings));
+      }
+      std::printf("%-17s %-6s %9.3f %9.3f %9s %9s %9s %9s %7s %12llu\n", setting.name, to_string(optimizer),
+                  median(wall), median(kernels), pagmo, recording, rest, overhead, floor,
+                  static_cast<unsigned long long>(evaluations));
     }
   }
   return 0;

@@ -1,6 +1,7 @@
 #include "tuning/pagmo_search.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -36,7 +37,12 @@ struct Oracle {
   std::vector<double> fitness, plain;
   std::size_t next = 0;  ///< the replay's next candidate
   std::size_t expected = 0;  ///< candidates a generation (the population's size)
+  //! Whether the recording stops the copy at the generation's last candidate (cmaes, xnes: the
+  //! update it skips costs more than the throw) or lets it finish (sade: a throw through
+  //! pagmo's frames costs more than its selection).
+  bool stop_at_last = true;
   std::uint64_t evaluations = 0, misses = 0;
+  double lone_seconds = 0;  ///< inside the replay's lone scoring
   std::vector<double> incumbent;
   double incumbent_fitness = kInf;
   double incumbent_plain = kInf;
@@ -54,7 +60,7 @@ struct Oracle {
     if (mode == Mode::record) {
       recorded.insert(recorded.end(), x.begin(), x.end());
       // The generation's last candidate: the copy's update would be wasted work.
-      if (recorded.size() >= expected * static_cast<std::size_t>(dimensions)) throw Recorded{};
+      if (stop_at_last && recorded.size() >= expected * static_cast<std::size_t>(dimensions)) throw Recorded{};
       return kInf;
     }
     const auto d = static_cast<std::size_t>(dimensions);
@@ -65,7 +71,9 @@ struct Oracle {
     } else {
       ++misses;
       ++evaluations;
+      const auto start = std::chrono::steady_clock::now();
       (*evaluate)(x.data(), 1, &f, &p);
+      lone_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       if (f != f) f = kInf;
     }
     ++next;
@@ -85,6 +93,10 @@ struct KernelProblem {
 };
 
 using Algorithm = std::variant<pagmo::cmaes, pagmo::xnes, pagmo::sade>;
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
 
 //! pagmo's seeds are 32 bits: both halves of pso.seed count.
 unsigned pagmo_seed(std::uint64_t seed) { return static_cast<unsigned>(seed ^ (seed >> 32)); }
@@ -127,6 +139,7 @@ struct PagmoSearch::Impl {
   pagmo::population population;
   int size = 0;
   std::uint64_t seed = 1;
+  double generation_seconds = 0, recording_seconds = 0;
 
   explicit Impl(const Config& config)
       : oracle(make_oracle(config)),
@@ -134,7 +147,9 @@ struct PagmoSearch::Impl {
         problem(KernelProblem{oracle}),
         population(problem, 0u, 0u),
         size(population_size(config)),
-        seed(config.pso.seed) {}
+        seed(config.pso.seed) {
+    oracle->stop_at_last = config.tuning.optimizer != OptimizerKind::sade;
+  }
 
   //! A population of the candidates xs (one after another) with their scores, offered to the
   //! incumbent.
@@ -169,6 +184,8 @@ double PagmoSearch::incumbent_fitness() const { return impl_->oracle->incumbent_
 double PagmoSearch::incumbent_plain() const { return impl_->oracle->incumbent_plain; }
 std::uint64_t PagmoSearch::evaluations() const { return impl_->oracle->evaluations; }
 std::uint64_t PagmoSearch::misses() const { return impl_->oracle->misses; }
+double PagmoSearch::generation_seconds() const { return impl_->generation_seconds - impl_->oracle->lone_seconds; }
+double PagmoSearch::recording_seconds() const { return impl_->recording_seconds; }
 
 void PagmoSearch::start(const BatchFitness& evaluate) {
   Oracle& o = *impl_->oracle;
@@ -217,6 +234,7 @@ bool PagmoSearch::evolve(long long budget, const BatchFitness& evaluate, const s
     o.mode = Oracle::Mode::record;
     o.recorded.clear();
     o.expected = static_cast<std::size_t>(s.size);
+    auto start = std::chrono::steady_clock::now();
     try {
       std::visit([&](const auto& algorithm) {
         auto copy = algorithm;
@@ -225,11 +243,14 @@ bool PagmoSearch::evolve(long long budget, const BatchFitness& evaluate, const s
     } catch (const Recorded&) {
       // the normal way out: the copy stops at its generation's last candidate
     }
+    s.recording_seconds += seconds_since(start);
     s.score(evaluate, o.recorded, o.fitness, o.plain);
     // The real generation, answered from the batch.
     o.mode = Oracle::Mode::replay;
     o.next = 0;
+    start = std::chrono::steady_clock::now();
     std::visit([&](auto& algorithm) { s.population = algorithm.evolve(std::move(s.population)); }, s.algorithm);
+    s.generation_seconds += seconds_since(start);
     if (on_generation) on_generation();
   }
   return true;

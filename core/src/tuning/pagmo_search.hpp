@@ -67,6 +67,10 @@ class PagmoSearch {
   PopulationSpread spread() const;
   std::uint64_t evaluations() const;  ///< every fitness computed, rescoring included
   std::uint64_t misses() const;       ///< candidates scored alone (see above)
+  //! Wall time [s] of pagmo's own generations (the real pass, less any candidate scored alone)
+  //! and of the recording passes, for the overhead benchmark (bench/optimizer_bench.cpp).
+  double generation_seconds() const;
+  double recording_seconds() const;
 
  private:
   struct Impl;

@@ -74,6 +74,8 @@ TuningResult tune_offline_pagmo(const Config& config, const TuningObserver& obse
   result.evaluations = search.evaluations();
   result.lone_evaluations = search.misses();
   result.kernel_seconds = kernel_seconds;
+  result.generation_seconds = search.generation_seconds();
+  result.recording_seconds = search.recording_seconds();
   for (std::uint64_t a : advances) result.substeps += a * static_cast<std::uint64_t>(config.substeps);
   if (!done) {
     result.outcome = Outcome::cancelled;
@@ -185,6 +187,8 @@ TuningResult tune_online_pagmo(const Config& config, const TuningObserver& obser
   result.evaluations = search.evaluations();
   result.lone_evaluations = search.misses();
   result.kernel_seconds = kernel_seconds;
+  result.generation_seconds = search.generation_seconds();
+  result.recording_seconds = search.recording_seconds();
   for (std::uint64_t a : advances) result.substeps += a * static_cast<std::uint64_t>(config.substeps);
   result.substeps += real_plant_substeps(config, run);
   result.substeps += static_cast<std::uint64_t>(result.predictions.size()) * config.substeps;

@@ -107,6 +107,10 @@ struct TuningResult {
   //! (bench/optimizer_bench.cpp): pagmo optimisers and offline PSO; 0 for online PSO, whose
   //! moves run inside the kernels' claims. Like MPC's solve time, not deterministic.
   double kernel_seconds = 0;
+  //! pagmo optimisers, for the same benchmark: wall time [s] of pagmo's own generations (its
+  //! sampling and update) and of the recording passes (pagmo_search.hpp); else 0.
+  double generation_seconds = 0;
+  double recording_seconds = 0;
 };
 
 //! Runs the configured tuning. The result is bit for bit the same for any `threads`.
