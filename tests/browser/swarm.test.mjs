@@ -1,7 +1,8 @@
 // Browser test of the swarm views (issue 12): the `swarm` figure (fitness band of the personal
 // bests, log scale, and the diversity on a second axis), the `weights` figure (the driving global
 // best, one named line per parameter), both live; and the side panel that shows, for a time picked
-// in any time-axis figure, the weights at that sample and the swarm's state there.
+// in any time-axis figure, the weights at that sample and the swarm's state there; a run tuned by
+// a pagmo optimiser (issue 33) shows its population under its own name, with the same figures.
 //
 //   node tests/browser/swarm.test.mjs --server build/server/cdnc-server --web-root web
 //
@@ -174,6 +175,58 @@ test('a kanayama run names its five gains', async () => {
   await page.waitForFunction(() => Number(document.querySelector('[data-inspect]').dataset.index) === 25, null, { timeout: 3000 });
   assert.deepEqual((await panel()).weights.map((w) => w[0]), ['k_x', 'k_y', 'k_theta', 'k_v', 'k_omega']);
   await shot('swarm-kanayama-1400', true);
+});
+
+test('a CMA-ES run shows its population named for what it is; the PSO words stay PSO\'s', async () => {
+  const title = () => page.textContent('[data-figure="swarm"] [data-caption-title]');
+  assert.equal(await title(), 'Swarm · fitness of the personal bests and diversity', 'a PSO run: the swarm');
+  // 5 × 4 = 20 evaluations a sample: one generation of CMA-ES's default population of 20.
+  const id = await startRun({ ...SHORT, 'pso.iterations': 4, 'tuning.optimizer': 'cmaes', realtime_factor: 0 });
+  await waitDone(id);
+  await page.waitForFunction((n) => document.querySelector('[data-figure="swarm"]').dataset.points === String(n), SAMPLES);
+  const doc = await getJson(`/api/runs/${id}/result`);
+  assert.equal(doc.optimizer, 'cmaes');
+  const swarm = await drawn('swarm');
+  assert.deepEqual(swarm.labels, ['worst', 'mean', 'best', 'diversity']);
+  assert.deepEqual(swarm.data[3], doc.swarm.best_fitness.map((v) => (v > 0 ? v : null)));
+  assert.equal(await title(), 'Population (CMA-ES) · fitness of the incumbent and the population, and diversity');
+  const caption = await page.textContent('[data-figure="swarm"] figcaption');
+  assert.match(caption, /incumbent/);
+  assert.doesNotMatch(caption, /swarm|particle|personal best/i, 'no swarm words for a CMA-ES population');
+  assert.match(await page.textContent('[data-figure="weights"] figcaption'), /the incumbent that drives each sample/);
+  await hoverAt('5', doc.swarm.t[10]);
+  await page.waitForFunction(() => Number(document.querySelector('[data-inspect]').dataset.index) === 10, null, { timeout: 3000 });
+  const p = await panel();
+  assert.match(p.at, /sample 10 · CMA-ES population/);
+  assert.deepEqual(p.state, { best_fitness: doc.swarm.best_fitness[10], mean_fitness: doc.swarm.mean_fitness[10],
+    worst_fitness: doc.swarm.worst_fitness[10], diversity: doc.swarm.diversity[10] }, 'the same keys and figures as a swarm');
+  const terms = await page.$$eval('[data-inspect-swarm] dt', (dts) => dts.map((d) => d.textContent));
+  assert.deepEqual(terms, ['incumbent fitness', 'population mean fitness', 'population worst fitness', 'diversity']);
+  await shot('swarm-cmaes-population-1400');
+
+  // Off line: its generations.
+  const off = await startRun({ ...SHORT, 'tuning.mode': 'offline', 'pso.iterations': 12, 'tuning.optimizer': 'cmaes', realtime_factor: 0 });
+  await waitDone(off);
+  const offDoc = await getJson(`/api/runs/${off}/result`);
+  const generations = offDoc.swarm.iteration.length;
+  assert.ok(generations >= 2, `${generations} generations`);
+  await page.waitForFunction((n) => Number(document.querySelector('[data-figure="swarm"]').dataset.points) === n, generations);
+  assert.match(await page.textContent('[data-figure="swarm"] figcaption'), /per CMA-ES generation/);
+  const axis = await page.evaluate(() => window.cdnc.figures.items.swarm.u.axes[0].label);
+  assert.equal(axis, 'CMA-ES generation');
+  await hoverAt('swarm', 2);
+  await page.waitForFunction(() => Number(document.querySelector('[data-inspect]').dataset.index) === 1, null, { timeout: 3000 });
+  assert.match((await panel()).at, /^CMA-ES generation 2$/);
+
+  // Back to PSO: the swarm's words again, and the form sends no optimiser for it.
+  await harness.setFields(page, { 'tuning.optimizer': 'pso' });
+  const [request] = await Promise.all([
+    page.waitForRequest((r) => r.url().endsWith('/api/runs') && r.method() === 'POST'),
+    startRun({ ...SHORT, realtime_factor: 0 }),
+  ]);
+  assert.equal(JSON.parse(request.postData()).tuning.optimizer, undefined, 'a PSO run\'s request is as it was');
+  await page.waitForFunction(() => window.cdnc.current?.status === 'done', null, { timeout: 60000 });
+  await page.waitForFunction(() => document.querySelector('[data-figure="swarm"] [data-caption-title]').textContent.startsWith('Swarm'));
 });
 
 test('the console has no errors', async () => {

@@ -37,10 +37,13 @@ const GROUPS = [
     { key: 'trajectory.interpolation', label: 'Interpolation', options: [['cubic', 'cubic spline'], ['linear', 'linear']], when: waypoints },
     { key: 'trajectory.closed', label: 'Closed (laps)', options: [['false', 'no'], ['true', 'yes']], bool: true, when: waypoints },
   ] },
-  { legend: 'Controller and tuning (PSO)', fields: [
+  { legend: 'Controller and tuning', fields: [
     { key: 'controller.kind', label: 'Controller', options: [['cdnc', KIND_LABEL.cdnc]] },
     { key: 'tuning.mode', label: 'Mode', options: [['online', 'online'], ['offline', 'offline']] },
     { key: 'tuning.horizon', label: 'Horizon', unit: 'samples', int: true, when: (v) => v['tuning.mode'] === 'online' },
+    // tuning.optimizer (docs/tuning.md): sent only when not pso, so a PSO run's request is as it was.
+    { key: 'tuning.optimizer', label: 'Optimiser', options: [['pso', 'PSO (the paper\'s swarm)'], ['cmaes', 'CMA-ES'], ['xnes', 'xNES'], ['sade', 'SaDE']],
+      omit: 'pso', when: (v) => v['controller.kind'] !== 'mpc' },
     { key: 'pso.particles', label: 'Particles', int: true },
     { key: 'pso.iterations', label: 'Iterations', unit: 'per step', int: true },
     { key: 'pso.seed', label: 'Seed', int: true },
@@ -422,7 +425,7 @@ export class SettingsForm {
       if (f.when && !f.when(v)) continue;          // hidden parameters keep the server's value
       if (f.key === 'controller.kind' && !(perKind && this.kindsKnown)) continue;   // compare, or a server without kinds
       const raw = this.inputs[f.key].value.trim();
-      if (f.options) { set(body, f.key, f.bool ? raw === 'true' : raw); continue; }
+      if (f.options) { if (raw !== f.omit) set(body, f.key, f.bool ? raw === 'true' : raw); continue; }
       if (f.nullable && raw === '') { set(body, f.key, null); continue; }
       const n = parseNumber(raw, { integer: f.int });
       if (n.error) errors.push({ field: f.key, message: n.error });

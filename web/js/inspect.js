@@ -1,6 +1,8 @@
 // The side panel that shows, for a time (or offline PSO iteration) picked in any figure, the
-// weights that drove the robot there and the swarm's state: hovering shows it, a click pins it
+// weights that drove the robot there and the swarm's (or a pagmo optimiser's population's) state: hovering shows it, a click pins it
 // (until "unpin" or another click). The numbers come from the run's `swarm` events.
+
+import { searchWords } from './run.js';
 
 const fmt = (v) => (v == null || !Number.isFinite(v) ? '–' : Math.abs(v) >= 1e4 || (v !== 0 && Math.abs(v) < 1e-3) ? v.toExponential(3) : v.toPrecision(4));
 
@@ -21,7 +23,7 @@ export class Inspector {
     root.querySelector('[data-action="close-inspect"]')?.addEventListener('click', release);
     // On a touch screen there is no hover: a tap picks and pins.
     if (window.matchMedia?.('(hover: none)').matches) {
-      this.hint.textContent = 'Tap a time in any figure to see the weights that drove the robot there and the swarm\'s state.';
+      this.hint.textContent = 'Tap a time in any figure to see the weights that drove the robot there and the search\'s state (the swarm\'s, or the optimiser\'s population).';
     }
     this.signature = '';
   }
@@ -110,18 +112,27 @@ export class Inspector {
       return;
     }
     const k = offline ? null : Math.round(w.x[index] / (run.config?.sample_time ?? 1));
+    // The swarm's words for PSO (as they always were); a pagmo optimiser's population by its name.
+    const words = searchWords(run);
+    const pso = words.optimizer === 'pso';
+    const step = pso ? 'iteration' : 'generation';
     this.heading.textContent = at.axis === 'time'
-      ? (offline ? `t = ${fmt(at.x)} s · tuned offline: final weights (iteration ${w.x[index]})` : `t = ${fmt(w.x[index])} s · sample ${k}`)
-      : `PSO iteration ${w.x[index]}`;
+      ? (offline ? `t = ${fmt(at.x)} s · tuned offline: final weights (${step} ${w.x[index]})`
+        : `t = ${fmt(w.x[index])} s · sample ${k}${pso ? '' : ` · ${words.state}`}`)
+      : `${words.step} ${w.x[index]}`;
     this.root.dataset.x = String(w.x[index]);
-    const rows = [['best fitness', w.best[index]], ['mean fitness', w.mean[index]], ['worst fitness', w.worst[index]],
-      ['diversity', w.diversity[index]]];
-    this.state.replaceChildren(...rows.flatMap(([name, value]) => {
+    this.root.dataset.search = words.optimizer;
+    // The keys (data-key) stay the swarm record's fields whatever the words.
+    const rows = pso
+      ? [['best fitness', w.best[index]], ['mean fitness', w.mean[index]], ['worst fitness', w.worst[index]], ['diversity', w.diversity[index]]]
+      : [['incumbent fitness', w.best[index], 'best_fitness'], ['population mean fitness', w.mean[index], 'mean_fitness'],
+        ['population worst fitness', w.worst[index], 'worst_fitness'], ['diversity', w.diversity[index]]];
+    this.state.replaceChildren(...rows.flatMap(([name, value, key]) => {
       const dt = document.createElement('dt');
       dt.textContent = name;
       const dd = document.createElement('dd');
       dd.textContent = fmt(value);
-      dd.dataset.key = name.replace(' ', '_');
+      dd.dataset.key = key ?? name.replace(' ', '_');
       dd.dataset.value = String(value);
       return [dt, dd];
     }));

@@ -39,6 +39,23 @@ export function tuningLabel(kind, mode) {
   return mode === 'offline' ? 'tuned offline' : 'tuned online';
 }
 
+//! pagmo's optimisers by their usual names (tuning.optimizer, docs/tuning.md).
+export const OPTIMIZER_LABEL = { pso: 'PSO', cmaes: 'CMA-ES', xnes: 'xNES', sade: 'SaDE' };
+
+//! What searched `run`'s weights, in the words of the swarm views (figure, caption, side panel):
+//! the paper's swarm (tuning.optimizer pso, the default: the words as they always were), or a
+//! pagmo optimiser's population, whose best is the incumbent and whose steps are generations.
+export function searchWords(run) {
+  const optimizer = run?.config?.tuning?.optimizer ?? 'pso';
+  const name = OPTIMIZER_LABEL[optimizer];
+  if (optimizer === 'pso' || !name) {
+    return { optimizer: 'pso', title: 'Swarm · fitness of the personal bests and diversity', members: 'personal bests',
+      best: 'global best', step: 'PSO iteration', state: 'swarm' };
+  }
+  return { optimizer, title: `Population (${name}) · fitness of the incumbent and the population, and diversity`,
+    members: 'population', best: 'incumbent', step: `${name} generation`, state: `${name} population` };
+}
+
 //! Why the swarm and weights figures have nothing to draw for `run`, or null when they do (or may yet).
 export function noSwarmReason(run) {
   if (!run?.id || run.swarm.x.length) return null;
