@@ -134,11 +134,6 @@ void check_optimizer(Checks& check, const Config& c) {
                      std::to_string(kMaxEvaluations) + ", got " + std::to_string(t.evaluations));
     }
   }
-  if (t.optimizer != OptimizerKind::pso && c.controller.kind == ControllerKind::mpc) {
-    check.fail("tuning.optimizer", std::string("tuning.optimizer must be pso for controller.kind mpc, got ") +
-                                       to_string(t.optimizer) + " (pagmo's optimisers score through the batch "
-                                       "kernels, which do not run MPC)");
-  }
 }
 
 void check_mpc(Checks& check, const MpcSettings& m) {

@@ -165,10 +165,40 @@ TEST_CASE("the optimisers' settings are validated, each message naming its field
   automatic.tuning.xnes.sigma0 = -1;
   CHECK(fields_of(automatic).empty());
 
+  // Kind mpc (off line, as it is always tuned) takes every optimiser: its episodes are the
+  // batch's fitness (pagmo_tuning.cpp).
   Config mpc = default_config(ControllerKind::mpc);
   mpc.tuning.optimizer = OptimizerKind::sade;
-  CHECK_THROWS_WITH_AS(validate(mpc), doctest::Contains("tuning.optimizer must be pso for controller.kind mpc"),
-                       ConfigError);
+  CHECK(fields_of(mpc).empty());
+}
+
+TEST_CASE("kind mpc off line: each pagmo optimiser scores MPC episodes in batches, the same bits on 1 and 2 threads") {
+  for (OptimizerKind optimizer : kPagmo) {
+    CAPTURE(to_string(optimizer));
+    Config c = default_config(ControllerKind::mpc);
+    c.trajectory.duration = 4;  // 10 samples
+    c.pso.particles = 8;
+    c.pso.iterations = 2;  // 16 evaluations: two generations of 8
+    c.tuning.optimizer = optimizer;
+    c.tuning.cmaes.population = 8;
+    c.tuning.xnes.population = 8;
+    c.tuning.sade.population = 8;
+    TuningOptions one, two;
+    one.threads = 1;
+    two.threads = 2;
+    const TuningResult a = tune(c, {}, one);
+    const TuningResult b = tune(c, {}, two);
+    CHECK(a.outcome == Outcome::completed);
+    CHECK(a.evaluations == 8 + 16);
+    CHECK(a.iterations.size() == 2);
+    CHECK(a.swarm.size() == 2);
+    CHECK(a.samples.size() == 10);
+    CHECK_FALSE(a.plans.empty());  // the closed-loop MPC run of the incumbent, with its plans
+    CHECK(a.weights == b.weights);
+    CHECK(same_bits(a, b));
+    // The result's weights are the search's incumbent, the best of every episode scored.
+    CHECK(a.weights == a.swarm.back().best_weights);
+  }
 }
 
 TEST_CASE("the optimiser and its settings are read from and written to JSON") {

@@ -30,7 +30,7 @@ TuningResult tune_offline_pagmo(const Config& config, const TuningObserver& obse
   const int dimensions = config.pso.lower.size();
   std::vector<std::uint64_t> advances(static_cast<std::size_t>(pool.threads()), 0);
   double kernel_seconds = 0;
-  const detail::BatchFitness evaluate = [&](const double* xs, int count, double* fitness, double* plain) {
+  const detail::BatchFitness episodes_kernel = [&](const double* xs, int count, double* fitness, double* plain) {
     KernelClock clock(kernel_seconds);
     std::atomic<int> next{0};
     const detail::HorizonBatch batch{xs, dimensions, nullptr, fitness, count, &next};
@@ -41,13 +41,33 @@ TuningResult tune_offline_pagmo(const Config& config, const TuningObserver& obse
       if (plain != nullptr) plain[i] = fitness[i];
     }
   };
+  // Kind mpc: the batch kernels do not run it; a candidate's fitness is one scalar MPC episode
+  // (as PSO's tune_offline_scalar scores a particle, with no personal best to stop at), the
+  // batch's candidates spread over the pool. RK4 substeps are counted in `mpc_substeps`.
+  const bool mpc = config.controller.kind == ControllerKind::mpc;
+  const Config model = with_model_plant(config);
+  std::vector<std::uint64_t> mpc_substeps(static_cast<std::size_t>(pool.threads()), 0);
+  const detail::BatchFitness mpc_episodes = [&](const double* xs, int count, double* fitness, double* plain) {
+    KernelClock clock(kernel_seconds);
+    std::atomic<int> next{0};
+    pool.run(std::max(1, std::min(pool.threads(), count)), [&](int stream) {
+      for (int i = next++; i < count; i = next++) {
+        const Weights w = weights_of(xs + static_cast<std::ptrdiff_t>(i) * dimensions, dimensions);
+        fitness[i] = detail::comparable(mpc_episode(config, model, grid, w, kInf, options, mpc_substeps[stream]));
+        if (plain != nullptr) plain[i] = fitness[i];
+      }
+    });
+  };
+  const detail::BatchFitness& evaluate = mpc ? mpc_episodes : episodes_kernel;
   const long long budget = tuning_budget(config);
   const int generations = static_cast<int>(budget / population);
   const double episodes = generations + 1.0;
 
   TuningResult result;
-  result.warnings = grid.warnings;
-  if (observer.on_warnings) observer.on_warnings(grid.warnings);
+  if (!mpc) {  // run_mpc reports MPC's warnings, before its first sample
+    result.warnings = grid.warnings;
+    if (observer.on_warnings) observer.on_warnings(grid.warnings);
+  }
   result.iterations.reserve(static_cast<std::size_t>(generations));
   result.swarm.reserve(static_cast<std::size_t>(generations));
   detail::PagmoSearch search(config);
@@ -61,7 +81,7 @@ TuningResult tune_offline_pagmo(const Config& config, const TuningObserver& obse
     if (scored != best) {
       // Eq. 21 unweighted, whatever cost_weights shape the fitness (as the swarm's record).
       scored = best;
-      const SimulationResult run = simulate(with_model_plant(config), grid, best);  // the tuner's view
+      const SimulationResult run = simulate(model, grid, best);  // the tuner's view
       result.substeps += real_plant_substeps(config, run);
       best_mse = run.outcome == Outcome::completed ? run.mse : kInf;
     }
@@ -77,9 +97,23 @@ TuningResult tune_offline_pagmo(const Config& config, const TuningObserver& obse
   result.generation_seconds = search.generation_seconds();
   result.recording_seconds = search.recording_seconds();
   for (std::uint64_t a : advances) result.substeps += a * static_cast<std::uint64_t>(config.substeps);
+  for (std::uint64_t s : mpc_substeps) result.substeps += s;
   if (!done) {
     result.outcome = Outcome::cancelled;
     return result;
+  }
+  if (mpc) {
+    // The closed-loop MPC run of the incumbent, as PSO's MPC tuning ends.
+    TuningResult run = run_mpc(config, result.weights, observer, options, generations / episodes);
+    run.evaluations = result.evaluations;
+    run.lone_evaluations = result.lone_evaluations;
+    run.kernel_seconds = result.kernel_seconds;
+    run.generation_seconds = search.generation_seconds();
+    run.recording_seconds = search.recording_seconds();
+    run.iterations = std::move(result.iterations);
+    run.swarm = std::move(result.swarm);
+    run.substeps += result.substeps;
+    return run;
   }
   run_tuned_offline(config, grid, observer, options, generations, episodes, result);
   return result;

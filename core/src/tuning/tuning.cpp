@@ -97,6 +97,9 @@ TuningResult tune_offline(const Config& config, const TuningObserver& observer,
   return result;
 }
 
+}  // namespace
+
+namespace detail::tuning_parts {
 
 //! The closed-loop MPC run of `weights` as a TuningResult: rows, plans (each reported to
 //! on_plan, then its row to on_sample with progress from `progress_start` to 1) and scorecard.
@@ -129,6 +132,35 @@ TuningResult run_mpc(const Config& config, const Weights& weights, const TuningO
   return result;
 }
 
+//! One episode: MPC with these weights on the model (the nominal robot, with the disturbance);
+//! the run stops once its weighted cost reaches the bound (a particle's personal best, so it
+//! cannot improve on it). Its fitness: the cost_weights-weighted mean of the cost terms, +∞
+//! once past the bound or diverged.
+double mpc_episode(const Config& config, const Config& model, const RunGrid& grid, const Weights& weights,
+                   double bound, const TuningOptions& options, std::uint64_t& substeps) {
+  const auto& cost_weights = config.tuning.cost_weights;
+  const double total_bound = bound * grid.samples;
+  double total = 0;
+  std::atomic<bool> stop{false};
+  MpcRunHooks hooks;
+  hooks.cancel = &stop;
+  int k = 0;
+  hooks.on_sample = [&](const Sample& row, const MpcPlan&, double) {
+    const TrackingError error{row.e_x, row.e_y, row.e_theta};
+    const auto terms = cost_terms(grid.reference, k++, error, {row.wheel_right, row.wheel_left});
+    for (int i = 0; i < kCostTerms; ++i) total += cost_weights[i] * terms[i];
+    if (total >= total_bound || cancelled(options)) stop.store(true, std::memory_order_relaxed);
+  };
+  const MpcRunResult run = simulate_mpc(model, mpc_params(weights, config.controller.mpc), config.robot, hooks);
+  substeps += real_plant_substeps(config, run.run) + run.predicted_samples * static_cast<std::uint64_t>(config.substeps);
+  if (run.run.outcome != Outcome::completed || total >= total_bound) return kInf;
+  return total / grid.samples;
+}
+
+}  // namespace detail::tuning_parts
+
+namespace {
+
 //! Offline tuning for the kinds the batch kernels cannot run (mpc): PSO as tune_offline does
 //! it, each particle's fitness one scalar MPC episode (the cost_weights-weighted mean of the
 //! cost terms, +∞ once past the particle's personal best or diverged), the particles spread
@@ -147,29 +179,8 @@ TuningResult tune_offline_scalar(const Config& config, const TuningObserver& obs
   const double episodes = pso.iterations + 1.0;
   std::vector<std::uint64_t> work(static_cast<std::size_t>(pool.threads()), 0);  // one slot per thread
 
-  // One episode: MPC with these weights on the model (the nominal robot, with the
-  // disturbance); the run stops once its weighted
-  // cost reaches the bound (a particle's personal best, so it cannot improve on it).
   auto episode = [&](const Weights& weights, double bound, std::uint64_t& substeps) {
-    const auto& cost_weights = config.tuning.cost_weights;
-    const double total_bound = bound * grid.samples;
-    double total = 0;
-    std::atomic<bool> stop{false};
-    MpcRunHooks hooks;
-    hooks.cancel = &stop;
-    int k = 0;
-    hooks.on_sample = [&](const Sample& row, const MpcPlan&, double) {
-      const TrackingError error{row.e_x, row.e_y, row.e_theta};
-      const auto terms = cost_terms(grid.reference, k++, error, {row.wheel_right, row.wheel_left});
-      for (int i = 0; i < kCostTerms; ++i) total += cost_weights[i] * terms[i];
-      if (total >= total_bound || cancelled(options)) stop.store(true, std::memory_order_relaxed);
-    };
-    const MpcRunResult run = simulate_mpc(model, mpc_params(weights, config.controller.mpc),
-                                          config.robot, hooks);
-    substeps += real_plant_substeps(config, run.run) +
-                run.predicted_samples * static_cast<std::uint64_t>(config.substeps);
-    if (run.run.outcome != Outcome::completed || total >= total_bound) return kInf;
-    return total / grid.samples;
+    return mpc_episode(config, model, grid, weights, bound, options, substeps);
   };
   auto score_all = [&](const double* bounds) {
     const int particles = swarm.size();

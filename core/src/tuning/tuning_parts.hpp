@@ -38,6 +38,13 @@ inline Weights weights_of(const std::vector<double>& values) {
   return w;
 }
 
+//! `count` values from `values` as a controller's parameters.
+inline Weights weights_of(const double* values, int count) {
+  Weights w(count);
+  for (int d = 0; d < count; ++d) w[d] = values[d];
+  return w;
+}
+
 //! Adds the wall time of its life to `seconds` (the kernels' share of a run, TuningResult).
 class KernelClock {
  public:
@@ -176,6 +183,18 @@ inline void run_tuned_offline(const Config& config, const RunGrid& grid, const T
 void predict_path(const Config& config, const PredictionModel& model, const Reference& ref, int k,
                   const RobotState& start, const Weights& weights, ControllerMemory memory,
                   std::vector<PlanPoint>& path);
+
+//! The closed-loop MPC run of `weights` as a TuningResult: rows, plans (each reported to
+//! on_plan, then its row to on_sample with progress from `progress_start` to 1) and scorecard.
+//! Cancelling keeps the rows so far (tuning.cpp).
+TuningResult run_mpc(const Config& config, const Weights& weights, const TuningObserver& observer,
+                     const TuningOptions& options, double progress_start);
+
+//! One offline MPC episode of `weights` on `model` (with_model_plant(config)): the
+//! cost_weights-weighted mean of the cost terms over `grid`'s samples, +∞ once past `bound`
+//! (whose total it stops at) or diverged; adds its RK4 substeps to `substeps` (tuning.cpp).
+double mpc_episode(const Config& config, const Config& model, const RunGrid& grid, const Weights& weights,
+                   double bound, const TuningOptions& options, std::uint64_t& substeps);
 
 //! pagmo's optimisers (tuning.optimizer cmaes, xnes, sade): pagmo_tuning.cpp.
 TuningResult tune_offline_pagmo(const Config& config, const TuningObserver& observer, const TuningOptions& options);
