@@ -106,13 +106,16 @@ struct CmaesSettings {
   bool force_bounds = true;  ///< clip candidates to the box (pagmo's force_bounds)
 };
 
-//! pagmo::xnes's settings (tuning.xnes); −1 lets pagmo derive a rate.
+//! pagmo::xnes's settings (tuning.xnes); −1 lets pagmo derive a rate. pagmo's own values (σ0 0.5,
+//! η_μ 1, η_σ = η_B ≈ 0.05 for 17 weights) lose the robot on line at most seeds; the defaults
+//! below, slower rates from a narrower start, were chosen on seeds 101–110 and checked on
+//! 201–215 (docs/tuning.md, "xNES's defaults").
 struct XnesSettings {
   int population = 20;       ///< candidates a generation, 4 … 1000
-  double sigma0 = -1;        ///< initial step size, a fraction of the box width, (0, 1] or −1 (pagmo's automatic)
-  double eta_mu = -1;        ///< learning rate of the mean, (0, 1] or −1
-  double eta_sigma = -1;     ///< learning rate of the step size, (0, 1] or −1
-  double eta_b = -1;         ///< learning rate of the covariance shape, (0, 1] or −1
+  double sigma0 = 0.1;       ///< initial step size, a fraction of the box width, (0, 1] or −1 (pagmo's automatic, 0.5)
+  double eta_mu = 0.5;       ///< learning rate of the mean, (0, 1] or −1 (pagmo: 1)
+  double eta_sigma = 0.005;  ///< learning rate of the step size, (0, 1] or −1 (pagmo's automatic)
+  double eta_b = 0.001;      ///< learning rate of the covariance shape, (0, 1] or −1 (pagmo's automatic)
   bool force_bounds = true;  ///< clip candidates to the box
 };
 
