@@ -7,7 +7,8 @@
 // (sampling and update: the algorithm's inherent cost), the recording passes (the price of
 // batching an algorithm that takes no bfe, pagmo_search.hpp) and the rest (re-scoring set-up,
 // records, the plant, the tuned run); "floor" is the share that pagmo's generations alone would
-// leave with nothing else outside the kernels, generations / (generations + kernels).
+// leave with nothing else outside the kernels, generations / (generations + kernels). Every
+// column is the median over the runs of that run's figure.
 //   cdnc_optimizer_bench [--runs N] [--optimizers pso,cmaes,xnes,sade]
 
 #include <algorithm>
@@ -66,7 +67,7 @@ int main(int argc, char** argv) {
       Config config = default_config(setting.kind);
       config.tuning.mode = setting.mode;
       config.tuning.optimizer = optimizer;
-      std::vector<double> wall, kernels, shares, generations, recordings, floors;
+      std::vector<double> wall, kernels, shares, generations, recordings, rests, floors;
       std::uint64_t evaluations = 0;
       for (int r = 0; r < runs; ++r) {
         const auto start = std::chrono::steady_clock::now();
@@ -77,6 +78,7 @@ int main(int argc, char** argv) {
         shares.push_back(1 - result.kernel_seconds / seconds);
         generations.push_back(result.generation_seconds);
         recordings.push_back(result.recording_seconds);
+        rests.push_back(seconds - result.kernel_seconds - result.generation_seconds - result.recording_seconds);
         const double inherent = result.generation_seconds + result.kernel_seconds;
         floors.push_back(inherent > 0 ? result.generation_seconds / inherent : 0.0);
         evaluations = result.evaluations;
@@ -88,8 +90,7 @@ int main(int argc, char** argv) {
         std::snprintf(floor, sizeof floor, "%.0f %%", 100 * median(floors));
         std::snprintf(pagmo, sizeof pagmo, "%.3f", median(generations));
         std::snprintf(recording, sizeof recording, "%.3f", median(recordings));
-        std::snprintf(rest, sizeof rest, "%.3f",
-                      median(wall) - median(kernels) - median(generations) - median(recordings));
+        std::snprintf(rest, sizeof rest, "%.3f", median(rests));
       }
       std::printf("%-17s %-6s %9.3f %9.3f %9s %9s %9s %9s %7s %12llu\n", setting.name, to_string(optimizer),
                   median(wall), median(kernels), pagmo, recording, rest, overhead, floor,

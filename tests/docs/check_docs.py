@@ -97,7 +97,7 @@ def main():
         "bench": help_flags([bench]) if bench != "-" else None,
     }
     # The project's scripts, each by the name a code span calls it.
-    for script in ("scripts/tuning_table.py", "scripts/controller_table.py", "bench/api_bench.py",
+    for script in ("scripts/tuning_table.py", "scripts/controller_table.py", "scripts/optimizer_table.py", "bench/api_bench.py",
                    "bench/port_compare.py"):
         flags[os.path.basename(script)] = help_flags([sys.executable, os.path.join(root, script)])
     flags["check_baselines.py"] = {"--screen"}
