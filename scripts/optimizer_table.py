@@ -3,7 +3,7 @@
 
 For each setting (the CDNC on line, the paper's; the CDNC off line; Kanayama off line; MPC off
 line at a reduced budget) every optimiser tunes the default configuration once per seed (1-15 by
-default; MPC 1-5 at 100 evaluations, see MPC_SEEDS) with the same budget, pso.particles x
+default; MPC too, at 100 evaluations, see MPC_EVALUATIONS) with the same budget, pso.particles x
 pso.iterations evaluations a run (off line) or a sample (on line), or the setting's
 tuning.evaluations. Prints the Markdown table of docs/tuning.md ("Optimisers compared") and its
 verdict. The summaries behind docs/tuning.md are docs/data/optimizers-SETTING.json (--save DATA
@@ -31,10 +31,10 @@ import subprocess
 import sys
 
 # MPC's episodes are scalar solves (about 0.1 s each here, none stopped early for a pagmo
-# candidate): the full budget of 520 a run on 15 seeds and 4 optimisers would take hours on this
+# candidate): the full budget of 520 a run on 15 seeds and 4 optimisers would take over an hour on this
 # machine, so its row runs at a reduced budget, the same for every optimiser.
 MPC_EVALUATIONS = 100
-MPC_SEEDS = "1-5"
+MPC_SEEDS = "1-15"
 SETTINGS = (
     ("cdnc_online", "CDNC, on line (the paper's)", {}, None),
     ("cdnc_offline", "CDNC, off line", {"tuning": {"mode": "offline"}}, None),
@@ -261,8 +261,11 @@ def main():
         print(text)
         return
     if args.xnes:
-        data = xnes_runs(args.cdnc, threads)
-        XNES_DATA.write_text(json.dumps(data, indent=1) + "\n")
+        if args.load:  # the stored runs, rendered again
+            data = json.loads(XNES_DATA.read_text())
+        else:
+            data = xnes_runs(args.cdnc, threads)
+            XNES_DATA.write_text(json.dumps(data, indent=1) + "\n")
         text = xnes_table(data)
         if args.write:
             DOC.write_text(replace_between(DOC.read_text(), XNES_BEGIN, XNES_END, text))

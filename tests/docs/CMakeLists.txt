@@ -31,3 +31,10 @@ add_test(NAME docs.plant
   COMMAND ${CDNC_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/plant_table.py --cdnc $<TARGET_FILE:cdnc>
           check ${PROJECT_SOURCE_DIR}/docs/plant.md)
 set_tests_properties(docs.plant PROPERTIES LABELS docs TIMEOUT 300)
+
+# docs/tuning.md's optimiser tables (the comparison, xNES's defaults, the overhead) are what the
+# stored runs in docs/data render, and each setting's first seed runs again to the same final
+# MSEs with this build (scripts/optimizer_table.py --check).
+add_test(NAME docs.optimizers
+  COMMAND ${CDNC_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/optimizer_table.py --cdnc $<TARGET_FILE:cdnc> --check)
+set_tests_properties(docs.optimizers PROPERTIES LABELS docs TIMEOUT 900)
