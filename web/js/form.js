@@ -43,7 +43,7 @@ const GROUPS = [
     { key: 'tuning.horizon', label: 'Horizon', unit: 'samples', int: true, when: (v) => v['tuning.mode'] === 'online' },
     // tuning.optimizer (docs/tuning.md): sent only when not pso, so a PSO run's request is as it was.
     { key: 'tuning.optimizer', label: 'Optimiser', options: [['pso', 'PSO (the paper\'s swarm)'], ['cmaes', 'CMA-ES'], ['xnes', 'xNES'], ['sade', 'SaDE']],
-      omit: 'pso', when: (v) => v['controller.kind'] !== 'mpc' },
+      omit: 'pso' },
     { key: 'pso.particles', label: 'Particles', int: true },
     { key: 'pso.iterations', label: 'Iterations', unit: 'per step', int: true },
     { key: 'pso.seed', label: 'Seed', int: true },
