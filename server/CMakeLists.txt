@@ -26,6 +26,7 @@ add_library(cdnc_server
   src/http/head_waiter.cpp
   src/http/http_server.cpp
   src/http/routing.cpp
+  src/http/stream_loop.cpp
   src/jobs/events.cpp
   src/jobs/run.cpp
   src/jobs/run_execution.cpp

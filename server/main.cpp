@@ -27,6 +27,7 @@
 namespace {
 
 using cdnc::server::ServerConfig;
+using cdnc::server::kMaxStreamsLimit;
 
 //! After SIGTERM, cdnc-server exits when every thread is done or this much later, whichever
 //! comes first. What may remain then is an idle keep-alive connection (httplib waits for its
@@ -61,8 +62,9 @@ void print_help(const ServerConfig& d) {
       "  --http-threads N       worker threads for requests other than event streams\n"
       "                         (default %d; made on demand, retired when idle)\n"
       "  --max-body-bytes N     request bodies of at most N bytes; beyond, 413 (default %zu)\n"
-      "  --max-streams N        open event streams at most; beyond, 503 with Retry-After\n"
-      "                         (default %d; each holds a thread of its own)\n"
+      "  --max-streams N        open event streams and long polls at most (1 ... 20000);\n"
+      "                         beyond, 503 with Retry-After (default %d; one epoll thread\n"
+      "                         holds them; under TLS each holds a thread, at most 256)\n"
       "  --read-timeout SECONDS a request head must arrive within this, an idle connection\n"
       "                         is closed after it (default %.0f)\n"
       "  --body-timeout SECONDS a request's body must arrive within this after its head\n"
@@ -175,7 +177,7 @@ ServerConfig parse_flags(int argc, char** argv) {
     } else if (flag == "--max-body-bytes") {
       config.max_body_bytes = static_cast<std::size_t>(parse_int(flag, value(), 1024, 1 << 30));
     } else if (flag == "--max-streams") {
-      config.max_streams = parse_int(flag, value(), 1, 100000);
+      config.max_streams = parse_int(flag, value(), 1, kMaxStreamsLimit);
     } else if (flag == "--read-timeout") {
       config.read_timeout = std::chrono::milliseconds(
           static_cast<long long>(parse_seconds(flag, value()) * 1000.0));

@@ -5,6 +5,7 @@
 
 // cdnc headers before <httplib.h>: httplib pulls in <resolv.h>, whose macros break Eigen.
 #include "cdnc/io/json.hpp"
+#include "http/connection_server.hpp"
 #include "http/event_stream.hpp"
 #include "integers.hpp"
 #include "jobs/run_manager.hpp"
@@ -17,8 +18,9 @@ namespace {
 
 using io::json;
 
-//! Long polls and event streams each hold an HTTP thread: a long poll (GET /api/runs/{id}?wait=)
-//! counts against --max-streams as a stream does. `wait` is at most this many seconds.
+//! A long poll (GET /api/runs/{id}?wait=) waits on the StreamLoop as a stream does (on the TLS
+//! transport it holds a thread) and counts against --max-streams as a stream does. `wait` is at
+//! most this many seconds.
 constexpr std::uint64_t kMaxWaitSeconds = 60;
 
 //! GET /api/runs pages: this many runs unless ?limit= says otherwise, and at most kMaxPageSize.
@@ -113,12 +115,27 @@ void install_run_routes(const AddRoute& add, const ApiContext& api) {
         if (!run) return;
         if (wait > 0 && !is_final(run->snapshot().status)) {
           if (!take_stream_slot(res, config, open_streams)) return;
+          const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(wait);
+          const EventLog& log = run->events();
+          // The plain transport: the StreamLoop answers once the log closes, without a thread.
+          // (A HEAD gets no body to wait for.)
+          if (req.method != "HEAD") {
+            StreamSpec spec;
+            spec.hold = hold_stream_slot(run, open_streams);
+            spec.log = &log;
+            spec.name = "run " + run->id() + " (long poll)";
+            spec.until = until;
+            spec.answer = [run] { return served_text(run_detail(*run)); };
+            if (hand_long_poll_to_loop(res, spec, "application/json")) return;
+            spec = {};  // the slot is taken again below
+            ++open_streams;
+          }
           struct Slot {
             std::atomic<int>& open;
             ~Slot() { --open; }
           } slot{open_streams};
           // The log closes with the final status (and at shutdown, which cancels every run).
-          run->events().wait_closed(std::chrono::steady_clock::now() + std::chrono::seconds(wait));
+          log.wait_closed(until);
         }
         send_json(res, 200, run_detail(*run));
       });

@@ -50,6 +50,14 @@ class ConnectionStream : public httplib::Stream {
 
   const std::string& head() const { return head_; }
 
+  //! From now on, writes are kept instead of sent (a long poll's head: hand_long_poll_to_loop).
+  void capture_writes() { capturing_ = true; }
+  //! What was kept; writes are sent again from now on.
+  std::string take_captured() {
+    capturing_ = false;
+    return std::move(captured_);
+  }
+
   //! Reads exactly the head's bytes (already buffered); false if the connection broke.
   bool load_head(std::size_t head_bytes) {
     head_.resize(head_bytes);
@@ -102,6 +110,10 @@ class ConnectionStream : public httplib::Stream {
   //! Waits at most the write timeout for room, then writes what fits. httplib calls this
   //! until everything is written, so a peer that reads nothing fails it after the timeout.
   ssize_t write(const char* ptr, size_t size) override {
+    if (capturing_) {
+      captured_.append(ptr, size);
+      return static_cast<ssize_t>(size);
+    }
     for (;;) {
       if (!wait_for(socket_, POLLOUT, limits_.write_timeout)) return -1;
       const ssize_t n = ::send(socket_, ptr, size, MSG_NOSIGNAL | MSG_DONTWAIT);
@@ -142,7 +154,22 @@ class ConnectionStream : public httplib::Stream {
   const SteadyTime body_deadline_;
   std::string head_;
   std::size_t head_offset_ = 0;
+  bool capturing_ = false;
+  std::string captured_;
 };
+
+//! The request a worker is serving on this thread through ConnectionServer::serve, and what its
+//! handler handed to the StreamLoop (hand_stream_to_loop, hand_long_poll_to_loop).
+struct Serving {
+  ConnectionStream* stream = nullptr;
+  std::shared_ptr<StreamSpec> offered;  ///< a stream or long poll the handler set up
+  bool long_poll = false;
+  bool handed = false;  ///< httplib wrote the head and called the provider: the loop's now
+};
+thread_local Serving* serving = nullptr;
+
+//! The stand-in length of a long poll's captured head (hand_long_poll_to_loop).
+constexpr std::string_view kStandInLength = "\r\nContent-Length: 1\r\n";
 
 //! A request from a string, the response into a string: for prime_library().
 class MemoryStream : public httplib::Stream {
@@ -180,6 +207,33 @@ class InlineTaskQueue : public httplib::TaskQueue {
 };
 
 }  // namespace
+
+bool hand_stream_to_loop(httplib::Response& res, StreamSpec& spec) {
+  if (serving == nullptr) return false;
+  serving->offered = std::make_shared<StreamSpec>(std::move(spec));
+  serving->long_poll = false;
+  // httplib calls the provider after writing the head (never for HEAD, nor once stopping).
+  res.set_chunked_content_provider("text/event-stream", [](std::size_t, httplib::DataSink&) {
+    if (serving != nullptr) serving->handed = true;
+    return false;  // httplib stops here; ConnectionServer::serve passes the socket on
+  });
+  return true;
+}
+
+bool hand_long_poll_to_loop(httplib::Response& res, StreamSpec& spec, const std::string& content_type) {
+  if (serving == nullptr) return false;
+  serving->offered = std::make_shared<StreamSpec>(std::move(spec));
+  serving->long_poll = true;
+  // The next write on this connection is the head (no 100-continue: a GET).
+  serving->stream->capture_writes();
+  // A provider of a known length: httplib then neither chunks nor compresses the body.
+  res.status = 200;
+  res.set_content_provider(1, content_type, [](std::size_t, std::size_t, httplib::DataSink&) {
+    if (serving != nullptr) serving->handed = true;
+    return false;
+  });
+  return true;
+}
 
 void close_after_response() { close_requested = true; }
 bool close_after_response_requested() { return close_requested; }
@@ -293,6 +347,9 @@ ConnectionServer::ConnectionServer(const ConnectionLimits& limits)
         if (!workers_.submit([this, socket, head_bytes, served] { serve(socket, head_bytes, served); })) {
           close_socket(socket);
         }
+      }),
+      streams_(limits_.write_timeout, [this](int socket, int served) {
+        waiter_.add(socket, limits_.keep_alive_timeout, served);  // closes it once stopped
       }) {
   new_task_queue = [] { return new InlineTaskQueue; };
   // httplib sets these as SO_RCVTIMEO / SO_SNDTIMEO on each accepted socket; the streams
@@ -335,7 +392,8 @@ void ConnectionServer::after_bind() {
 
 void ConnectionServer::shutdown_connections() {
   waiter_.stop();
-  workers_.shutdown();
+  workers_.shutdown();  // a last worker may still hand a stream to the loop
+  streams_.stop();
 }
 
 bool ConnectionServer::process_and_close_socket(socket_t sock) {
@@ -348,8 +406,10 @@ void ConnectionServer::serve(int socket, std::size_t head_bytes, int served) {
   bool keep = false;
   bool linger = false;
   close_requested = false;
+  Serving state;
   try {
     ConnectionStream stream(socket, limits_);
+    state.stream = &stream;
     if (stream.load_head(head_bytes)) {
       if (const std::string problem = head_framing_problem(stream.head()); !problem.empty()) {
         const std::string response = connection_error_response(400, problem, limits_.extra_headers);
@@ -359,9 +419,38 @@ void ConnectionServer::serve(int socket, std::size_t head_bytes, int served) {
       } else {
         const bool close_connection = served + 1 >= limits_.max_requests_per_connection || stopping();
         bool connection_closed = false;
+        serving = &state;
         const bool ok = process_request(stream, close_connection, connection_closed, nullptr);
+        serving = nullptr;
         linger = close_requested;
-        keep = ok && !connection_closed && !close_connection && !stopping() && !linger;
+        const bool reusable = !connection_closed && !close_connection && !stopping() && !linger;
+        if (state.offered && state.handed) {
+          // The head is out (or captured): the rest of the response is the StreamLoop's.
+          std::string head = state.long_poll ? stream.take_captured() : std::string();
+          close_requested = false;
+          streams_.add(socket, std::move(*state.offered), reusable, served + 1, std::move(head),
+                       std::string(kStandInLength));
+          return;
+        }
+        if (state.offered && state.long_poll) {
+          // Not handed over (httplib stopping): answer now, on this thread.
+          std::string head = stream.take_captured();
+          const std::string body = state.offered->answer();
+          const std::size_t at = head.find(kStandInLength);
+          if (at != std::string::npos) {
+            head.replace(at, kStandInLength.size(),
+                         "\r\nContent-Length: " + std::to_string(body.size()) + "\r\n");
+            head += body;
+            for (std::size_t sent = 0; sent < head.size();) {
+              const ssize_t n = stream.write(head.data() + sent, head.size() - sent);
+              if (n <= 0) break;
+              sent += static_cast<std::size_t>(n);
+            }
+          }
+          keep = false;
+        } else {
+          keep = ok && reusable;
+        }
       }
     }
   } catch (const std::exception& e) {
@@ -369,6 +458,8 @@ void ConnectionServer::serve(int socket, std::size_t head_bytes, int served) {
   } catch (...) {
     spdlog::error("connection: unknown exception");
   }
+  serving = nullptr;
+  state.offered.reset();  // a stream not handed over (HEAD, stopping) frees its slot
   close_requested = false;
   if (keep) {
     waiter_.add(socket, limits_.keep_alive_timeout, served + 1);  // closes it once stopped

@@ -12,8 +12,10 @@
 //    whose head is not complete within the read timeout (408 if it had sent anything), and
 //    hands a connection to a worker only once its whole head is in the socket buffer.
 //  - WorkerPool: threads made on demand up to a cap, retired after a while idle. A worker
-//    serves one request (an event stream holds its worker until the stream ends), then gives
-//    the connection back to the HeadWaiter for its next request.
+//    serves one request, then gives the connection back to the HeadWaiter for its next request.
+//  - StreamLoop (stream_loop.hpp): an event stream or a long poll leaves its worker once its
+//    response head is written; one epoll thread holds them all, and gives each connection back
+//    to the HeadWaiter when its response is complete.
 //  - ConnectionStream: the httplib::Stream a worker reads and writes through: reads never
 //    block longer than the read timeout nor past the request's deadline, writes never longer
 //    than the write timeout (a subscriber that stops reading is dropped after it).
@@ -34,14 +36,17 @@
 #include <utility>
 #include <vector>
 
+#include "http/stream_loop.hpp"
+
 namespace cdnc::server {
 
 using std::chrono::milliseconds;
 using SteadyTime = std::chrono::steady_clock::time_point;
 
-//! Worker threads at most when nothing sets them: the default --max-streams (1000) plus the
-//! default --http-threads (128). HttpServer sets the cap from the configuration.
-inline constexpr std::size_t kDefaultMaxThreads = 1000 + 128;
+//! Worker threads at most when nothing sets them: the default --http-threads (128). Event
+//! streams and long polls hold none (the StreamLoop has them). HttpServer sets the cap from the
+//! configuration.
+inline constexpr std::size_t kDefaultMaxThreads = 128;
 //! A connection answered with an error and shut down for writing is read and discarded for at
 //! most this long, so that the client reads the answer before its socket is reset.
 inline constexpr std::chrono::seconds kLinger{2};
@@ -75,6 +80,23 @@ void close_after_response();
 bool close_after_response_requested();
 //! Forgets a request of an earlier request on this thread (httplib's own TLS loop reuses it).
 void reset_close_after_response();
+
+//! The one place that works around cpp-httplib 0.11.4, which keeps a connection on the thread
+//! that serves it until the response is complete and cannot hand a socket back. On the plain
+//! transport (ConnectionServer) these turn `res` into a response whose head httplib writes as
+//! usual (status, the security and access headers, the post-routing ones) and whose body the
+//! StreamLoop writes afterwards: a content provider that, called once the head is out, notes
+//! the hand-off on this thread and stops httplib, so that ConnectionServer::serve passes the
+//! socket to the loop instead of back to the HeadWaiter. False on the TLS transport (httplib's
+//! own loop), where the caller serves the response on its thread; `spec` is then untouched.
+//!
+//! An event stream: text/event-stream, chunked (httplib never compresses that type).
+bool hand_stream_to_loop(httplib::Response& res, StreamSpec& spec);
+//! A long poll (spec.answer and spec.until set): `content_type`, its head captured rather than
+//! written (with a stand-in Content-Length, so that httplib neither chunks nor compresses it),
+//! and written by the loop, with the answer's length, once the log is closed or `until` passes.
+//! A HEAD request must not be handed over (it gets no body).
+bool hand_long_poll_to_loop(httplib::Response& res, StreamSpec& spec, const std::string& content_type);
 
 //! Why a request head as received is refused before httplib parses it, or empty when it is
 //! well formed: a bare CR or LF (not CRLF), a folded header line, a NUL or another control byte,
@@ -185,13 +207,15 @@ class ConnectionServer : public httplib::Server {
   //! Call after binding: widens the listen backlog (httplib's is 5, and a burst of connections
   //! would overflow it: the kernel drops SYNs, which clients retry only after a second).
   void after_bind();
-  //! After listen_after_bind() has returned: closes the waiting connections and joins the
-  //! workers (event streams end at their next chunk once the server is stopped).
+  //! After listen_after_bind() has returned: closes the waiting connections, joins the
+  //! workers and ends the event streams and long polls still open.
   void shutdown_connections();
 
   const ConnectionLimits& limits() const { return limits_; }
   std::size_t worker_threads() const { return workers_.threads(); }
   std::size_t waiting_connections() const { return waiter_.size(); }
+  //! Event streams and long polls on the StreamLoop.
+  std::size_t loop_streams() const { return streams_.size(); }
 
  private:
   //! Called by httplib's accept loop (through an inline task queue) for each new socket.
@@ -209,6 +233,7 @@ class ConnectionServer : public httplib::Server {
   const ConnectionLimits limits_;
   WorkerPool workers_;
   HeadWaiter waiter_;
+  StreamLoop streams_;  ///< after waiter_: it gives connections back to it
 };
 
 }  // namespace cdnc::server

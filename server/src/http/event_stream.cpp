@@ -6,6 +6,7 @@
 
 // cdnc headers before <httplib.h>: httplib pulls in <resolv.h>, whose macros break Eigen.
 #include "cdnc/io/json.hpp"
+#include "http/connection_server.hpp"
 
 #include <httplib.h>
 #include <spdlog/spdlog.h>
@@ -14,24 +15,25 @@ namespace cdnc::server {
 
 namespace {
 
-//! One subscriber: the log it reads (kept alive through `owner`) and its cursor. Counted while
-//! it lives (httplib keeps it until the response is destroyed).
-struct StreamState {
-  //! Takes over a slot already counted in `open` (see serve_event_log).
-  StreamState(std::shared_ptr<const void> o, const EventLog& l, std::string n, std::uint64_t c,
-              std::atomic<int>& open)
-      : owner(std::move(o)), log(l), name(std::move(n)), cursor(c), open_streams(open) {}
-  ~StreamState() { --open_streams; }
-  StreamState(const StreamState&) = delete;
-  StreamState& operator=(const StreamState&) = delete;
-
+//! A --max-streams slot taken by take_stream_slot(), and the log's owner: both released when the
+//! stream ends (the StreamLoop, or httplib on the TLS transport, destroys it).
+struct StreamHold {
+  StreamHold(std::shared_ptr<const void> o, std::atomic<int>& open) : owner(std::move(o)), open_streams(open) {}
+  ~StreamHold() { --open_streams; }
+  StreamHold(const StreamHold&) = delete;
+  StreamHold& operator=(const StreamHold&) = delete;
   std::shared_ptr<const void> owner;
+  std::atomic<int>& open_streams;
+};
+
+//! One subscriber with a thread of its own (the TLS transport): its cursor and times.
+struct ThreadedStream {
+  std::shared_ptr<StreamHold> hold;
   const EventLog& log;
   std::string name;
   std::uint64_t cursor = 0;
   std::chrono::steady_clock::time_point last_write;  ///< of anything, keep-alive comments too
   std::chrono::steady_clock::time_point last_events; ///< of the last batch of events
-  std::atomic<int>& open_streams;
 };
 
 }  // namespace
@@ -58,8 +60,7 @@ std::uint64_t resume_cursor(const httplib::Request& req) {
 
 bool take_stream_slot(httplib::Response& res, const ServerConfig& config,
                       std::atomic<int>& open_streams) {
-  // Each open stream or long poll holds a worker thread; past the cap a client is told to come
-  // back rather than left waiting.
+  // Past the cap a client is told to come back rather than left waiting.
   if (open_streams.fetch_add(1) < config.max_streams) return true;
   --open_streams;
   res.set_header("Retry-After", std::to_string(kRetryAfterSeconds));
@@ -78,29 +79,47 @@ bool status_only(const httplib::Request& req) {
   return true;
 }
 
+std::shared_ptr<const void> hold_stream_slot(std::shared_ptr<const void> owner,
+                                             std::atomic<int>& open_streams) {
+  return std::make_shared<StreamHold>(std::move(owner), open_streams);
+}
+
 void serve_event_log(httplib::Response& res, std::shared_ptr<const void> owner, const EventLog& log,
                      std::string name, std::uint64_t cursor, const ServerConfig& config,
                      std::atomic<int>& open_streams, bool only_status) {
   if (!take_stream_slot(res, config, open_streams)) return;
-  auto state = std::make_shared<StreamState>(std::move(owner), log, std::move(name), cursor,
-                                             open_streams);
-  state->last_write = std::chrono::steady_clock::now();
+  auto hold = std::make_shared<StreamHold>(std::move(owner), open_streams);
   res.set_header("Cache-Control", "no-cache");
   res.set_header("X-Accel-Buffering", "no");
+  StreamSpec spec;
+  spec.hold = hold;
+  spec.log = &log;
+  spec.name = name;
+  spec.cursor = cursor;
+  spec.only_status = only_status;
+  spec.event_interval = config.event_interval;
+  spec.keep_alive_interval = config.keep_alive_interval;
+  // The plain transport: after the head, the StreamLoop writes the stream without a thread.
+  if (hand_stream_to_loop(res, spec)) return;
+
+  // The TLS transport (httplib's own loop): the stream holds a pool thread for its life. The
+  // provider returns at least every --stream-poll so that httplib can notice stop(); it writes
+  // whatever the log holds past this subscriber's cursor, at most once an interval (the `done`
+  // event at once), as the StreamLoop does.
+  auto state = std::make_shared<ThreadedStream>(ThreadedStream{hold, log, std::move(name), cursor, {}, {}});
+  hold.reset();
+  spec = {};
+  state->last_write = std::chrono::steady_clock::now();
   const auto poll = config.stream_poll;
   const auto keep_alive = config.keep_alive_interval;
   const auto interval = config.event_interval;
-  // The provider returns at least every `poll` so that httplib can notice stop(); it writes
-  // whatever the log holds past this subscriber's cursor, at most once an `interval` (the
-  // `done` event at once): a write per event would wake this thread and the client hundreds
-  // of times a second, on the cores the run computes with.
   res.set_chunked_content_provider(
       "text/event-stream",
       [state, poll, keep_alive, interval, only_status](std::size_t, httplib::DataSink& sink) {
-        auto batch = state->log.read_after(state->cursor, poll, state->last_events + interval);
+        auto batch = state->log.read_after(state->cursor, poll, state->last_events + interval,
+                                           EventLog::kMaxBatchBytes, only_status);
         const auto now = std::chrono::steady_clock::now();
         // Filtered, a batch may hold nothing to send: the cursor moves past it all the same.
-        if (only_status) batch.text = status_events(batch.text);
         if (batch.last_id > state->cursor) {
           state->cursor = batch.last_id;
           state->last_events = now;

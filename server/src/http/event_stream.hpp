@@ -5,8 +5,10 @@
 //    nothing and never holds up the job or the others; Last-Event-ID resumes it.
 //  - Writes are batched (at most one per --event-interval, `done` at once) and an idle stream
 //    gets a keep-alive comment.
-//  - Streams and long polls each hold a thread, so they share the --max-streams cap: past it
-//    a client gets 503 with Retry-After instead of waiting.
+//  - On the plain transport a stream is written by the StreamLoop (stream_loop.hpp) after its
+//    head, without a thread; on the TLS transport it holds one of httplib's pool threads.
+//  - Streams and long polls share the --max-streams cap: past it a client gets 503 with
+//    Retry-After instead of waiting.
 
 #include <atomic>
 #include <cstdint>
@@ -30,6 +32,10 @@ std::uint64_t resume_cursor(const httplib::Request& req);
 //! Takes one of the --max-streams slots that event streams and long polls share, or answers 503
 //! with Retry-After; the caller decrements open_streams when it is done with the slot.
 bool take_stream_slot(httplib::Response& res, const ServerConfig& config, std::atomic<int>& open_streams);
+
+//! What keeps a slot that take_stream_slot() took, and `owner`, until it is destroyed.
+std::shared_ptr<const void> hold_stream_slot(std::shared_ptr<const void> owner,
+                                             std::atomic<int>& open_streams);
 
 //! `?only=status` of an event stream: true for status and done events alone (a cheap way to
 //! follow a run's progress and end); ConfigError naming `only` for any other value.

@@ -43,9 +43,6 @@ using SteadyClock = std::chrono::steady_clock;
 //! every kDrainPoll whether they are done.
 constexpr std::chrono::milliseconds kStreamDrain{300};
 constexpr std::chrono::milliseconds kDrainPoll{5};
-//! Under TLS (httplib's own pool, a thread a connection) at most this many threads beyond
-//! --http-threads go to event streams, whatever --max-streams says.
-constexpr int kMaxTlsStreamThreads = 256;
 
 //! When the request being served on this thread arrived (httplib serves a request, its
 //! handlers and its logger on one thread).
@@ -247,10 +244,9 @@ ConnectionLimits limits_from(const ServerConfig& config) {
   for (const auto& [name, value] : security_headers(!config.tls_cert.empty())) {
     limits.extra_headers += name + ": " + value + "\r\n";
   }
-  // Streams are capped at max_streams by their route, so http_threads always remain for the
-  // short requests.
-  limits.max_threads = static_cast<std::size_t>(config.max_streams) +
-                       static_cast<std::size_t>(config.http_threads);
+  // Event streams and long polls leave their worker once their head is out (the StreamLoop
+  // holds them): the workers are for requests alone.
+  limits.max_threads = static_cast<std::size_t>(config.http_threads);
   return limits;
 }
 

@@ -27,6 +27,14 @@ struct AccessConfig {
   int max_sessions_per_token = 64;  ///< sign-ins kept per token; a new one drops the oldest
 };
 
+//! --max-streams at most: what the StreamLoop (one epoll thread) has been measured to hold on a
+//! 2-core machine with short requests still answered at once, 10,000 streams (bench/streams),
+//! and a margin. Each stream is also a descriptor: the open-file limit must hold them.
+inline constexpr int kMaxStreamsLimit = 20000;
+//! Under TLS (httplib's own pool, a thread a connection) at most this many threads beyond
+//! --http-threads go to event streams and long polls, whatever --max-streams says.
+inline constexpr int kMaxTlsStreamThreads = 256;
+
 //! Hardware threads, at least 1.
 int hardware_cores();
 
@@ -42,14 +50,17 @@ struct ServerConfig {
   std::string data_dir = "data";       ///< the runs' SQLite database; empty = memory only
   int tuning_threads = 0;              ///< threads of the one tuning pool all runs share; 0 = cores
   int http_threads = 128;              ///< worker threads for requests other than event streams
-  int max_streams = 1000;              ///< open event streams at most; beyond, 503 + Retry-After
+  int max_streams = 1000;              ///< open event streams and long polls at most (1 …
+                                       ///< kMaxStreamsLimit); beyond, 503 + Retry-After
   std::chrono::milliseconds read_timeout{5000};  ///< a request head must arrive within this
   std::chrono::milliseconds write_timeout{5000}; ///< a client that reads nothing for this is dropped
   std::chrono::milliseconds keep_alive_timeout{5000}; ///< idle time between requests on a connection
   std::size_t max_body_bytes = 1 << 20; ///< larger request bodies get 413
   std::chrono::milliseconds body_timeout{10000}; ///< a request's body must arrive within this
   std::chrono::milliseconds keep_alive_interval{15000}; ///< SSE comment on idle streams
-  std::chrono::milliseconds stream_poll{100}; ///< how often a stream checks for shutdown
+  //! How often a stream with a thread of its own (TLS) checks for shutdown; the StreamLoop's
+  //! streams do not poll.
+  std::chrono::milliseconds stream_poll{100};
   //! An event stream writes at most once per interval: the events of a busy run go out in
   //! batches, an event after a quiet spell at once, `done` always at once; 0 = every event
   //! as it comes.
