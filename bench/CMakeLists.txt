@@ -15,3 +15,9 @@ target_link_libraries(cdnc_scalar_port PRIVATE cdnc_warnings)
 # "Optimisers compared").
 add_executable(cdnc_optimizer_bench optimizer_bench.cpp)
 target_link_libraries(cdnc_optimizer_bench PRIVATE cdnc::core cdnc_warnings)
+
+# A program, not a test: cdnc-server holding N live event streams, its health latency, RSS per
+# stream and threads beside them (docs/benchmarks.md, "Event streams").
+add_executable(cdnc_streams_bench streams.cpp)
+target_compile_features(cdnc_streams_bench PRIVATE cxx_std_20)
+target_link_libraries(cdnc_streams_bench PRIVATE Threads::Threads cdnc_warnings)
