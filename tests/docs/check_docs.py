@@ -4,8 +4,8 @@ usage: check_docs.py REPO_ROOT CDNC CDNC_SERVER CDNC_BENCH|- WEB_ROOT
 
 - Every relative link in README.md and docs/*.md names a file of the repository, and its
   `#anchor` a heading of that file (GitHub's slugs); every image exists and is under 300 KB.
-- Every `--flag` in a code span or block that runs `cdnc`, `cdnc-server`, `scripts/run.sh` or
-  `cdnc_bench` is one that the program's `--help` lists.
+- Every `--flag` in a code span or block that runs `cdnc`, `cdnc-server`, `scripts/run.sh`,
+  `cdnc_bench` or `cdnc_streams_bench` is one that the program's `--help` lists.
 - Every configuration field named in a code span (`robot.mass`, `tuning.horizon`, ...) is a field
   of `GET /api/config` for some controller kind, or of `GET /api/config?trajectory=waypoints`.
 """
@@ -95,6 +95,9 @@ def main():
         "cdnc": help_flags([cdnc]),
         "server": help_flags([server_binary]),
         "bench": help_flags([bench]) if bench != "-" else None,
+        # Built beside cdnc_bench (bench/streams.cpp).
+        "streams_bench": help_flags([os.path.join(os.path.dirname(bench), "cdnc_streams_bench")])
+        if bench != "-" else None,
     }
     # The project's scripts, each by the name a code span calls it.
     for script in ("scripts/tuning_table.py", "scripts/controller_table.py", "bench/api_bench.py",
@@ -140,6 +143,8 @@ def main():
                 pass  # another program's flags, or a test program's (doctest's, a golden driver's)
             elif re.search(r"\bcdnc_bench\b", code):
                 owner = "bench"
+            elif re.search(r"\bcdnc_streams_bench\b", code):
+                owner = "streams_bench"
             elif re.search(r"\bcdnc-server\b|scripts/run\.sh", code):
                 owner = "server"
             elif re.search(r"(^|[\s/])cdnc\s", code):

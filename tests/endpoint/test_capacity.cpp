@@ -10,6 +10,7 @@
 #include <cmath>
 #include <ctime>
 #include <cstdio>
+#include <fstream>
 #include <thread>
 
 #include "server_process.hpp"
@@ -29,7 +30,8 @@ struct Sockets {
 //! Drains every socket of `fds` on a thread of its own until stopped; counts what arrived.
 class Drainer {
  public:
-  explicit Drainer(const std::vector<int>& fds) : fds_(fds), received_(fds.size()), closed_(fds.size()) {
+  explicit Drainer(const std::vector<int>& fds)
+      : fds_(fds), received_(fds.size()), tails_(fds.size()), closed_(fds.size()) {
     thread_ = std::thread([this] { run(); });
   }
   ~Drainer() { stop(); }
@@ -37,11 +39,13 @@ class Drainer {
     stop_ = true;
     if (thread_.joinable()) thread_.join();
   }
-  //! Sockets whose bytes so far contain `text`.
+  //! Sockets whose first bytes, or last ones, contain `text`.
   std::size_t containing(const std::string& text) {
     std::lock_guard lock(mutex_);
     std::size_t n = 0;
-    for (const auto& r : received_) n += r.find(text) != std::string::npos;
+    for (std::size_t i = 0; i < received_.size(); ++i) {
+      n += received_[i].find(text) != std::string::npos || tails_[i].find(text) != std::string::npos;
+    }
     return n;
   }
   std::size_t closed() {
@@ -65,6 +69,9 @@ class Drainer {
         if (n > 0) {
           // Keep the head and the first events only: enough to check, bounded in memory.
           if (received_[i].size() < 4096) received_[i].append(buffer, static_cast<std::size_t>(n));
+          // …and the last ones: how a stream ended.
+          tails_[i].append(buffer, static_cast<std::size_t>(n));
+          if (tails_[i].size() > 8192) tails_[i].erase(0, tails_[i].size() - 4096);
         } else if (n == 0 || (errno != EAGAIN && errno != EINTR)) {
           closed_[i] = true;
           pfds[i].fd = -1;  // poll ignores it from now on
@@ -76,6 +83,7 @@ class Drainer {
   std::vector<int> fds_;
   std::mutex mutex_;
   std::vector<std::string> received_;
+  std::vector<std::string> tails_;
   std::vector<bool> closed_;
   std::atomic<bool> stop_{false};
   std::thread thread_;
@@ -276,5 +284,65 @@ TEST_CASE("a subscriber that stops reading is dropped after the write timeout wi
               "(4 s of paced samples); the reading subscriber got %zu events in %.2f s; the "
               "stalled one had %zu bytes buffered\n",
               stalled_run_seconds, control_seconds, reader.events.size(), reader_seconds, got.size());
+  std::fflush(stdout);
+}
+
+namespace {
+
+//! The server's thread count (/proc/PID/status).
+long server_threads(const ServerProcess& server) {
+  std::ifstream in("/proc/" + std::to_string(server.pid()) + "/status");
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("Threads:", 0) == 0) return std::stol(line.substr(8));
+  }
+  return -1;
+}
+
+}  // namespace
+
+TEST_CASE("streams and long polls hold no thread each: 300 of them beside --http-threads 8, health answers, and each ends as it should") {
+  REQUIRE(raise_open_file_limit() > 1000);
+  const int streams = 150;
+  const int polls = 150;
+  ServerProcess server({"--http-threads", "8", "--max-streams", std::to_string(streams + polls)});
+  auto client = server.client();
+  const std::string id = start_run(*client, long_paced());
+  const long threads_before = server_threads(server);
+
+  Sockets sockets;
+  for (int i = 0; i < streams + polls; ++i) {
+    const int fd = connect_raw(server.port());
+    REQUIRE(fd >= 0);
+    sockets.fds.push_back(fd);
+    const std::string path = i < streams ? "/api/runs/" + id + "/events" : "/api/runs/" + id + "?wait=30";
+    REQUIRE(send_all(fd, "GET " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n"));
+  }
+  Drainer drainer(sockets.fds);
+  CHECK(eventually([&] { return drainer.containing("event: sample") == static_cast<std::size_t>(streams); },
+                   timing_asserted() ? 30s : 120s));
+  // Every slot is taken (streams and polls alike): the next is refused at once.
+  CHECK(eventually([&] {
+    auto refused = server.client(5s)->Get("/api/runs/" + id + "/events");
+    return refused && refused->status == 503;
+  }, 10s));
+  // No thread per stream or poll: at most the 8 workers beyond what the idle server had.
+  const long threads_held = server_threads(server);
+  CHECK(threads_held <= threads_before + 8 + 2);
+  const std::vector<double> latencies = request_latencies(server.port(), "/api/health", 50);
+  CHECK(latencies.size() == 50);
+  CHECK_TIMING(percentile(latencies, 99) < latency_budget_ms(), "p99 " << percentile(latencies, 99) << " ms");
+  CHECK(drainer.containing("Content-Length") == 0);  // no poll has answered yet
+
+  // Cancelling the run ends both: each stream with done and its last chunk, each poll with the
+  // cancelled document, its Content-Length filled in.
+  client->Delete("/api/runs/" + id);
+  CHECK(eventually([&] { return drainer.containing("event: done") == static_cast<std::size_t>(streams); }, 20s));
+  CHECK(eventually([&] { return drainer.containing("\"status\":\"cancelled\"") == static_cast<std::size_t>(streams + polls); }, 20s));
+  CHECK(drainer.containing("0\r\n\r\n") >= static_cast<std::size_t>(streams));
+  CHECK(drainer.containing("Content-Length: ") == static_cast<std::size_t>(polls));
+  CHECK(drainer.closed() == 0);  // the connections stay open for their next request
+  std::printf("[capacity] %d event streams and %d long polls held with --http-threads 8: %ld server "
+              "threads (%ld before), health p99 %.1f ms\n",
+              streams, polls, threads_held, threads_before, percentile(latencies, 99));
   std::fflush(stdout);
 }

@@ -35,7 +35,7 @@ target_link_libraries(cdnc_unit_tests PRIVATE cdnc::io doctest::doctest cdnc_war
 # test_simd.cpp tests the batch kernels' internals.
 target_include_directories(cdnc_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 target_compile_options(cdnc_unit_tests PRIVATE -Wno-psabi)
-doctest_discover_tests(cdnc_unit_tests TEST_PREFIX "unit.")
+doctest_discover_tests(cdnc_unit_tests TEST_PREFIX "unit." PROPERTIES LABELS unit)
 
 # The server's parts in-process (its EventLog and StreamLoop): private to cdnc_server, so the test
 # includes its src/ and links the library.
@@ -43,5 +43,5 @@ if(CDNC_BUILD_SERVER)
   add_executable(cdnc_server_unit_tests main.cpp test_event_log.cpp)
   target_link_libraries(cdnc_server_unit_tests PRIVATE cdnc_server doctest::doctest cdnc_warnings)
   target_include_directories(cdnc_server_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
-  doctest_discover_tests(cdnc_server_unit_tests TEST_PREFIX "unit.server.")
+  doctest_discover_tests(cdnc_server_unit_tests TEST_PREFIX "unit.server." PROPERTIES LABELS unit)
 endif()
