@@ -319,6 +319,23 @@ def tls(binary, web_root):
             check(headers.get("Strict-Transport-Security", "").startswith("max-age="), "no HSTS over TLS")
             check(https("GET", "/api/runs")[0] == 401, "HTTPS without a token")
             check(https("GET", "/api/runs", {"Authorization": f"Bearer {FULL}"})[0] == 200, "HTTPS with the token")
+            # An event stream and a long poll over TLS: httplib's own pool serves them on a thread
+            # each (the stream loop serves plain HTTP only), and they end as on plain HTTP.
+            conn = http.client.HTTPSConnection("127.0.0.1", server.port, context=context, timeout=30)
+            conn.request("POST", "/api/runs", body=json.dumps({"trajectory": {"duration": 2.0}, "realtime_factor": 0}),
+                         headers={"Authorization": f"Bearer {FULL}", "Content-Type": "application/json"})
+            res = conn.getresponse()
+            run = json.loads(res.read())
+            check(res.status == 201, f"HTTPS POST /api/runs: {res.status}")
+            conn.request("GET", f"/api/runs/{run['id']}/events?only=status", headers={"Authorization": f"Bearer {FULL}"})
+            res = conn.getresponse()
+            stream = res.read().decode()
+            check(res.status == 200 and "event: done" in stream and "event: sample" not in stream,
+                  f"HTTPS event stream: {res.status} {stream[-200:]!r}")
+            conn.request("GET", f"/api/runs/{run['id']}?wait=5", headers={"Authorization": f"Bearer {FULL}"})
+            res = conn.getresponse()
+            check(res.status == 200 and json.loads(res.read())["status"] == "done", "HTTPS long poll")
+            conn.close()
             status, headers = https("GET", f"/?token={FULL}")
             check(status == 303 and "Secure" in headers.get("Set-Cookie", ""), "no Secure cookie over TLS")
             # Plain HTTP on the TLS port gets no HTTP answer.
