@@ -165,6 +165,9 @@ TEST_CASE("--help describes the flags and a bad flag is an error") {
   // Past 250 ms a stream could gather longer than the stop deadline allows.
   const std::string slow = std::string(CDNC_SERVER_BIN) + " --event-interval 251 2>/dev/null";
   CHECK(WEXITSTATUS(std::system(slow.c_str())) == 2);
+  // More streams than the stream loop is measured to hold (10,000 and a margin) are refused.
+  const std::string many = std::string(CDNC_SERVER_BIN) + " --max-streams 20001 2>/dev/null";
+  CHECK(WEXITSTATUS(std::system(many.c_str())) == 2);
 }
 
 TEST_CASE("pacing holds no worker: a one-iteration run beside two 0.2x viewers finishes in under 5 s") {
