@@ -500,7 +500,8 @@ bool HttpServer::listen() {
 
 void HttpServer::stop() {
   // Cancelling closes every run's log, so each stream writes its last events and ends by
-  // itself; httplib's stop() would otherwise cut them at their next poll.
+  // itself (and each long poll answers); the stream loop would otherwise cut them when the
+  // connections shut down (on TLS, httplib's stop() at their next poll).
   runs_->begin_stop();
   const auto deadline = SteadyClock::now() + kStreamDrain;
   while (open_streams_.load() > 0 && SteadyClock::now() < deadline) {
