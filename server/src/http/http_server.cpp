@@ -228,10 +228,9 @@ ConnectionLimits limits_from(const ServerConfig& config) {
   for (const auto& [name, value] : security_headers(!config.tls_cert.empty())) {
     limits.extra_headers += name + ": " + value + "\r\n";
   }
-  // Streams are capped at max_streams by their route, so http_threads always remain for the
-  // short requests.
-  limits.max_threads = static_cast<std::size_t>(config.max_streams) +
-                       static_cast<std::size_t>(config.http_threads);
+  // Event streams and long polls leave their worker once their head is out (the StreamLoop
+  // holds them): the workers are for requests alone.
+  limits.max_threads = static_cast<std::size_t>(config.http_threads);
   return limits;
 }
 
@@ -486,7 +485,8 @@ bool HttpServer::listen() {
 
 void HttpServer::stop() {
   // Cancelling closes every run's log, so each stream writes its last events and ends by
-  // itself; httplib's stop() would otherwise cut them at their next poll.
+  // itself (and each long poll answers); the stream loop would otherwise cut them when the
+  // connections shut down (on TLS, httplib's stop() at their next poll).
   runs_->begin_stop();
   const auto deadline = SteadyClock::now() + kStreamDrain;
   while (open_streams_.load() > 0 && SteadyClock::now() < deadline) {

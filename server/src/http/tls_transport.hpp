@@ -18,11 +18,8 @@ class Server;
 
 namespace cdnc::server {
 
-//! The most event streams the TLS transport holds (a thread each in httplib's pool).
-inline constexpr int kMaxTlsStreamThreads = 256;
-
 //! An httplib::SSLServer for --tls-cert / --tls-key: TLS 1.2 with forward secrecy or TLS 1.3,
-//! --http-threads plus min(--max-streams, kMaxTlsStreamThreads) threads, the configured timeouts.
+//! --http-threads plus min(--max-streams, kMaxTlsStreamThreads (server_config.hpp)) threads, the configured timeouts.
 //! std::invalid_argument naming the flags when the certificate or key cannot be used.
 std::unique_ptr<httplib::Server> make_tls_transport(const ServerConfig& config);
 
