@@ -27,6 +27,7 @@ add_library(cdnc_server
   src/http/http_server.cpp
   src/http/routing.cpp
   src/jobs/events.cpp
+  src/jobs/job_table.cpp
   src/jobs/run.cpp
   src/jobs/run_execution.cpp
   src/jobs/run_manager.cpp

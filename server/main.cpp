@@ -99,7 +99,7 @@ void print_help(const ServerConfig& d) {
       "  --version              print the version and exit\n"
       "  -h, --help             print this help and exit\n",
       d.host.c_str(), d.port, cdnc::server::default_web_root().c_str(), cdnc::server::hardware_cores(),
-      d.max_queued_runs, d.max_finished_runs, d.max_data_mb, d.data_dir.c_str(), d.http_threads,
+      d.max_queued_jobs, d.max_finished_jobs, d.max_data_mb, d.data_dir.c_str(), d.http_threads,
       d.max_body_bytes, d.max_streams, std::chrono::duration<double>(d.read_timeout).count(),
       std::chrono::duration<double>(d.body_timeout).count(),
       std::chrono::duration<double>(d.write_timeout).count(),
@@ -161,9 +161,9 @@ ServerConfig parse_flags(int argc, char** argv) {
     } else if (flag == "--max-runs") {
       config.max_concurrent_runs = parse_int(flag, value(), 1, 256);
     } else if (flag == "--max-queued") {
-      config.max_queued_runs = parse_int(flag, value(), 0, 10000);
+      config.max_queued_jobs = parse_int(flag, value(), 0, 10000);
     } else if (flag == "--max-finished") {
-      config.max_finished_runs = parse_int(flag, value(), 0, 1000000);
+      config.max_finished_jobs = parse_int(flag, value(), 0, 1000000);
     } else if (flag == "--max-data-mb") {
       config.max_data_mb = parse_int(flag, value(), 0, 1 << 20);
     } else if (flag == "--data-dir") {

@@ -60,7 +60,10 @@ ServerProcess::ServerProcess(const std::vector<std::string>& args) {
   write_file(fs::path(dir_) / "secret.txt", "TOP SECRET\n");
   log_path_ = dir_ + "/server.log";
 
-  std::vector<std::string> argv_strings = {CDNC_SERVER_BIN, "--host", "127.0.0.1", "--port", "0",
+  // CDNC_TEST_SERVER_BIN runs the tests against another build's binary (to check that a test
+  // fails on the code it was written to catch).
+  const char* other_bin = std::getenv("CDNC_TEST_SERVER_BIN");
+  std::vector<std::string> argv_strings = {other_bin && *other_bin ? other_bin : CDNC_SERVER_BIN, "--host", "127.0.0.1", "--port", "0",
                                            "--web-root", web.string(), "--keep-alive", "0.2",
                                            "--data-dir", ""};
   argv_strings.insert(argv_strings.end(), args.begin(), args.end());

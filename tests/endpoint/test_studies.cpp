@@ -5,6 +5,8 @@
 #include <signal.h>
 #include <sys/wait.h>
 
+#include <algorithm>
+#include <atomic>
 #include <filesystem>
 #include <sstream>
 #include <thread>
@@ -709,5 +711,51 @@ TEST_CASE("a study's integers follow the one rule: integers or exact integral fl
   body.erase("base");
   body["run"] = 1.5;
   check_400(client->Post("/api/studies", body.dump(), "application/json"), "run", "run must be an integer");
+  CHECK(server.stop(SIGTERM, 5s));
+}
+
+TEST_CASE("concurrent POSTs take at most --max-runs + --max-queued places, runs and studies alike") {
+  // The queue's places are reserved under the lock that checks the cap: 60 POSTs at once (runs
+  // and studies, into a store whose writes take time) are accepted at most 1 + 5 times, and
+  // every refusal is a 503. Before, the cap was checked, the lock released for the store's
+  // write, and the job queued after it, so concurrent POSTs got past the cap.
+  TempDir data;
+  ServerProcess server({"--max-runs", "1", "--max-queued", "5", "--data-dir", data.path});
+  auto client = server.client();
+  // The one slot is taken first, so that every accepted POST below waits in the queue.
+  const std::string blocker = start_run(*client, long_busy());
+  REQUIRE(wait_for_status(*client, blocker, {"running"}) == "running");
+  constexpr int kPosts = 60;
+  std::vector<int> statuses(kPosts, 0);
+  std::vector<std::thread> posters;
+  std::atomic<int> ready{0};
+  for (int i = 0; i < kPosts; ++i) {
+    posters.emplace_back([&, i] {
+      auto own = server.client(30s);
+      const bool study = i % 3 == 2;
+      const std::string body = study ? long_study().dump() : long_busy().dump();
+      ++ready;
+      while (ready.load() < kPosts) std::this_thread::yield();
+      auto res = own->Post(study ? "/api/studies" : "/api/runs", body, "application/json");
+      statuses[static_cast<std::size_t>(i)] = res ? res->status : -1;
+    });
+  }
+  for (auto& t : posters) t.join();
+  const int accepted = static_cast<int>(std::count(statuses.begin(), statuses.end(), 201));
+  const int refused = static_cast<int>(std::count(statuses.begin(), statuses.end(), 503));
+  MESSAGE("accepted " << accepted << " of " << kPosts << " concurrent POSTs, refused " << refused);
+  CHECK(accepted + refused == kPosts);
+  // The blocker runs for minutes: nothing left the queue meanwhile.
+  CHECK(accepted == 5);
+  const json runs = body_json(client->Get("/api/runs?limit=100"));
+  int queued = 0;
+  for (const json& run : runs["runs"]) queued += run["status"] == "queued" ? 1 : 0;
+  const json studies = body_json(client->Get("/api/studies"));
+  CAPTURE(studies.dump());
+  for (const json& study : studies["studies"]) {
+    queued += study["status"] == "queued" ? 1 : 0;
+  }
+  CAPTURE(runs.dump());
+  CHECK(queued == accepted);
   CHECK(server.stop(SIGTERM, 5s));
 }

@@ -88,12 +88,14 @@ class Comparison final : public QueuedWork {
   }
 
   //! Final at once: a running worker stops at the core's next check and keeps the status.
-  void cancel() override {
+  bool cancel() override {
     cancel_.store(true);
     std::lock_guard lock(mutex_);
     if (status_ == ComparisonStatus::queued || status_ == ComparisonStatus::running) {
       status_ = ComparisonStatus::cancelled;
+      return true;
     }
+    return false;
   }
 
   bool final() const {

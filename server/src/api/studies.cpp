@@ -71,8 +71,8 @@ Study study_from_request(const json& doc, const RunManager& runs, std::optional<
   }
   const auto run = runs.find(id);
   if (!run) throw ConfigError("run", not_found_message("run", id));
-  const RunStatus status = run->snapshot().status;
-  if (status != RunStatus::done) {
+  const JobStatus status = run->snapshot().status;
+  if (status != JobStatus::done) {
     throw ConfigError("run", "run " + id + " is " + to_string(status) +
                                  ": a study takes the weights of a done run" +
                                  (is_final(status) ? "" : " (wait until it is done)"));
@@ -105,7 +105,7 @@ void install_study_routes(const AddRoute& add, const ApiContext& api) {
   StudyViews views{
       [](const StudyJob& job, const StudySnapshot& s) { return served_text(study_entry(job, s)); },
       [](const StudyJob& job, const StudySnapshot& s) { return served_text(study_detail(job, s)); }};
-  auto studies = std::make_shared<StudyManager>(api.config, runs, api.store, std::move(views));
+  auto studies = std::make_shared<StudyManager>(runs, api.store, std::move(views));
 
   add("POST", "/api/studies", [studies, &runs](const httplib::Request& req, httplib::Response& res) {
     std::optional<std::string> source;

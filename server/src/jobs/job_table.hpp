@@ -1,23 +1,24 @@
 #pragma once
-// The one job table of runs and studies (private to cdnc_server), written once over both:
+// The one job table of runs and studies (private to cdnc_server):
 //
-//  - Ids are handed out once (1, 2, …) and never reused; the next one is kept in the store.
+//  - Ids are handed out once per kind (run 1, 2, …; study 1, 2, …) and never reused; the next
+//    ones are kept in the store.
 //  - A job of this process is *active* until the store holds its final state. Then it is
 //    *finished* (its id kept here) and stays a while in memory (*recent*), so that a client that
 //    just watched it end reads it without a trip to the store. Any other job is read back from
 //    the store when asked for.
-//  - Retention: the finished jobs beyond --max-finished are deleted once stored, oldest first,
-//    and for runs hidden at once (those whose final state is not stored yet count too);
-//    drop_oldest() serves --max-data-mb.
-//  - Writes: a job marked changed (touch) goes into the store writer's next batch. What a batch
-//    holds of a job, and what a job read back from the store looks like, are its manager's
-//    (Hooks): the bookkeeping around them is here.
+//  - One retention policy over both kinds (enforce_retention, on the writer's thread after a
+//    batch stored a final state): per kind, the finished jobs beyond --max-finished are hidden
+//    as soon as they end (a client that saw a job finish sees the cap applied) and deleted once
+//    stored, oldest first; beyond --max-data-mb the oldest finished study goes first, then the
+//    oldest finished run. No lock is held across the store's I/O.
+//  - One recovery (recover): the jobs the store holds unfinished become interrupted.
+//  - Writes: a job marked changed (touch) goes into the store writer's next batch, runs and
+//    studies in one transaction. What a batch holds of a job is the job's own (Job::add_changes).
 
-#include <algorithm>
-#include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <deque>
-#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -26,255 +27,110 @@
 #include <utility>
 #include <vector>
 
-#include <spdlog/spdlog.h>
-
-#include "integers.hpp"
 #include "jobs/batched_writer.hpp"
-#include "store/job_store.hpp"
+#include "jobs/job.hpp"
 
 namespace cdnc::server {
 
-template <class Job>
-class JobTable;
+class JobStore;
 
-//! What the table keeps in a job: whether the store writer has its last changes.
-class TableEntry {
- private:
-  template <class Job>
-  friend class JobTable;
-  std::atomic<bool> dirty_{false};  ///< changed since the writer last looked
+struct RetentionLimits {
+  int max_finished = 1000;       ///< finished jobs kept per kind (--max-finished)
+  std::size_t max_data_bytes = 0;  ///< stored bytes kept, 0: no cap (--max-data-mb)
 };
 
-//! Records the ids of a job table's kind in a batch: the next id to hand out, the jobs to delete.
-struct BatchIds {
-  std::uint64_t WriteBatch::*next_id;
-  std::vector<std::uint64_t> WriteBatch::*removed;
-};
-inline constexpr BatchIds kRunIds{&WriteBatch::next_id, &WriteBatch::removed};
-inline constexpr BatchIds kStudyIds{&WriteBatch::next_study_id, &WriteBatch::removed_studies};
-
-//! Job: a Run or a StudyJob (deriving from TableEntry, with an id() string).
-template <class Job>
 class JobTable {
  public:
-  using Changes = std::map<std::uint64_t, std::shared_ptr<Job>>;
+  //! `gather`: how long a batch gathers changes (BatchedWriter). Event streams send only stored
+  //! events, so this is also how late at most a computed event goes out.
+  JobTable(JobStore& store, RetentionLimits limits, std::chrono::milliseconds gather);
+  ~JobTable();
+  JobTable(const JobTable&) = delete;
+  JobTable& operator=(const JobTable&) = delete;
 
-  //! What differs between runs and studies.
-  struct Hooks {
-    std::string noun;             ///< "run" or "study", for the log
-    std::string plural;           ///< "runs" or "studies"
-    BatchIds ids;                 ///< where a batch takes this kind's ids
-    std::size_t recent = 16;      ///< finished jobs kept in memory after the store has them
-    //! Adds the job's changes since its last write to the batch (as its last entry of this
-    //! kind); returns whether the state written is final.
-    std::function<bool(WriteBatch&, std::uint64_t id, Job&)> add_changes;
-    //! The batch is stored: the job's entry, `index`-th of this kind, is in the store.
-    std::function<void(const WriteBatch&, std::size_t index, Job&)> stored;
-    //! The job as the store holds it, or null.
-    std::function<std::shared_ptr<Job>(std::uint64_t id)> load;
-    //! Whether the job has reached a final status (stored or not yet).
-    std::function<bool(const Job&)> is_final;
-    //! Whether the finished jobs beyond the cap are hidden as soon as a job ends (runs), or
-    //! only once the writer drops them (studies, whose list reads the store).
-    bool hide_at_once = true;
-    //! Called after a batch stored some job's final state (further retention).
-    std::function<void()> after_final;
-    //! How long a batch gathers changes (BatchedWriter): event streams send only stored
-    //! events, so this is also how late at most a computed event goes out.
-    std::chrono::milliseconds gather{100};
-  };
-
-  JobTable(JobStore& store, int max_finished, Hooks hooks)
-      : store_(store),
-        max_finished_(static_cast<std::size_t>(std::max(max_finished, 0))),
-        hooks_(std::move(hooks)),
-        writer_([this](Changes changed) { write_changes(std::move(changed)); },
-                [this](const std::exception& e) {
-                  spdlog::error("cannot write {} to {}: {}", hooks_.plural, store_.location(),
-                                e.what());
-                },
-                hooks_.gather) {}
-
+  //! Takes the store's jobs over: queued or running ones (the previous process did not finish
+  //! them) become interrupted, ids go on after the largest stored, and retention applies.
+  //! Before start(). Throws StoreError.
+  void recover();
   //! The writer's thread: after recover().
-  void start() { writer_.start(); }
+  void start();
   //! Writes what is left and ends the writer's thread (idempotent).
-  void stop() { writer_.stop(); }
+  void stop();
 
-  //! Takes the store's jobs over: ids from `next_id` on, `finished` those whose final state is
-  //! stored (oldest first).
-  void recovered(std::uint64_t next_id, const std::vector<std::uint64_t>& finished) {
+  //! Hands out the next id of `kind` and keeps `make(number)` (a shared_ptr to a Job of that
+  //! kind) active under it.
+  template <class Make>
+  auto add(JobKind kind, Make&& make) {
     std::lock_guard lock(mutex_);
-    next_id_ = std::max<std::uint64_t>({next_id_, next_id, 1});
-    finished_.insert(finished.begin(), finished.end());
-  }
-
-  //! Hands out the next id and keeps `make(id)` active under it.
-  std::shared_ptr<Job> add(const std::function<std::shared_ptr<Job>(std::uint64_t)>& make) {
-    std::lock_guard lock(mutex_);
-    const std::uint64_t number = next_id_++;
+    Kind& k = kinds_[static_cast<std::size_t>(kind)];
+    const std::uint64_t number = k.next_id++;
     auto job = make(number);
-    active_.emplace(number, job);
+    job->table_ = this;
+    k.active.emplace(number, job);
     return job;
   }
-  //! Forgets an active job that was never queued (its id stays taken).
-  void forget(std::uint64_t number) {
-    std::lock_guard lock(mutex_);
-    active_.erase(number);
-  }
-  std::uint64_t next_id() const {
-    std::lock_guard lock(mutex_);
-    return next_id_;
-  }
+  std::uint64_t next_id(JobKind kind) const;
 
   //! The job with this id, or null (unknown, hidden by the cap, or dropped).
-  std::shared_ptr<Job> find(const std::string& id) const {
-    const std::uint64_t number = parse_id(id);
-    if (number == 0) return nullptr;
-    {
-      std::lock_guard lock(mutex_);
-      const auto over = over_cap_locked();
-      if (std::find(over.begin(), over.end(), number) != over.end()) return nullptr;
-      if (auto it = active_.find(number); it != active_.end()) return it->second;
-      for (const auto& job : recent_) {
-        if (job->id() == id) return job;
-      }
-    }
-    auto job = hooks_.load(number);
-    if (!job) return nullptr;
-    std::lock_guard lock(mutex_);
-    remember_locked(job);
-    return job;
-  }
+  std::shared_ptr<Job> find(JobKind kind, const std::string& id) const;
 
-  //! Calls f(active jobs by id, ids hidden by the cap) under the table's lock.
+  using Active = std::map<std::uint64_t, std::shared_ptr<Job>>;
+  //! Calls f(active jobs of `kind` by id, hidden(id) → whether the cap hides it) under the
+  //! table's lock.
   template <class F>
-  void read(F&& f) const {
+  void read(JobKind kind, F&& f) const {
     std::lock_guard lock(mutex_);
-    f(static_cast<const Changes&>(active_), over_cap_locked());
+    const Kind& k = kinds_[static_cast<std::size_t>(kind)];
+    f(static_cast<const Active&>(k.active), [&k](std::uint64_t id) { return hidden_locked(k, id); });
   }
-  //! The active jobs now.
-  std::vector<std::shared_ptr<Job>> active() const {
-    std::lock_guard lock(mutex_);
-    std::vector<std::shared_ptr<Job>> jobs;
-    for (const auto& [id, job] : active_) jobs.push_back(job);
-    return jobs;
-  }
+  //! The active jobs now (both kinds).
+  std::vector<std::shared_ptr<Job>> active() const;
 
   //! Marks a job changed for the writer (cheap when it is already marked).
-  void touch(const std::shared_ptr<Job>& job) {
-    if (job->dirty_.exchange(true)) return;
-    writer_.mark(parse_id(job->id()), job);
-  }
+  void touch(const std::shared_ptr<Job>& job);
   //! Writes the changed jobs now and waits until the store has them; false if that failed.
   bool flush() { return writer_.flush_and_wait(); }
 
-  //! Drops the finished jobs beyond --max-finished whose final state is stored, oldest first.
-  void enforce_cap(const char* why) {
-    std::vector<std::uint64_t> over;
-    {
-      std::lock_guard lock(mutex_);
-      over = over_cap_locked();
-      // Only jobs whose final state is stored: the others are dropped once it is.
-      over.erase(std::remove_if(over.begin(), over.end(),
-                                [&](std::uint64_t id) { return !finished_.count(id); }),
-                 over.end());
-    }
-    drop(std::move(over), why);
-  }
-  //! Drops the oldest finished job (for --max-data-mb); false if there is none.
-  bool drop_oldest(const char* why) {
-    std::uint64_t oldest = 0;
-    {
-      std::lock_guard lock(mutex_);
-      if (finished_.empty()) return false;
-      oldest = *finished_.begin();
-    }
-    drop({oldest}, why);
-    return true;
-  }
+  //! Applies --max-finished and --max-data-mb now; the writer's thread calls it after a batch
+  //! that stored a final state.
+  void enforce_retention();
+
+  const std::string& location() const { return location_; }
 
  private:
-  //! One batch: every changed job's record and new parts. Jobs whose final state it stored
-  //! leave the active set.
-  void write_changes(Changes changed) {
-    if (changed.empty()) return;
-    WriteBatch batch;
-    std::vector<bool> finals;
-    for (auto& [id, job] : changed) {
-      job->dirty_ = false;  // before reading: a change from now on marks it again
-      finals.push_back(hooks_.add_changes(batch, id, *job));
-    }
-    batch.*hooks_.ids.next_id = next_id();
-    try {
-      store_.write(batch);
-    } catch (...) {
-      // Nothing was written: every job is written whole on the next try.
-      for (auto& [id, job] : changed) touch(job);
-      throw;
-    }
-    bool any_final = false;
-    std::size_t i = 0;
-    for (auto& [id, job] : changed) {
-      hooks_.stored(batch, i, *job);
-      if (finals[i]) {
-        any_final = true;
-        std::lock_guard lock(mutex_);
-        finished_.insert(id);
-        if (active_.erase(id) > 0) remember_locked(job);
-      }
-      ++i;
-    }
-    if (any_final && hooks_.after_final) hooks_.after_final();
+  using Changes = BatchedWriter<Job>::Changes;
+  struct Kind {
+    Active active;                             ///< not yet stored in a final state, by id
+    std::deque<std::shared_ptr<Job>> recent;   ///< finished, newest use last
+    std::set<std::uint64_t> finished;          ///< finished ids whose final state is stored
+    //! finished, and those of this process that reached a final status the writer has not
+    //! stored yet: what --max-finished counts.
+    std::set<std::uint64_t> ended;
+    //! The ids in `ended` below this one are over the cap (0: none). Kept as `ended` changes,
+    //! so a lookup neither copies nor sorts.
+    std::uint64_t keep_from = 0;
+    std::uint64_t next_id = 1;
+    std::size_t recent_cap = 16;
+  };
+  static bool hidden_locked(const Kind& k, std::uint64_t id) { return id < k.keep_from && k.ended.count(id); }
+  void ended_changed_locked(Kind& k);
+  static std::uint64_t key(JobKind kind, std::uint64_t number) {
+    return number << 1 | static_cast<std::uint64_t>(kind);
   }
 
-  void drop(std::vector<std::uint64_t> ids, const char* why) {
-    if (ids.empty()) return;
-    WriteBatch batch;
-    batch.*hooks_.ids.next_id = next_id();
-    batch.*hooks_.ids.removed = ids;
-    store_.write(batch);
-    std::lock_guard lock(mutex_);
-    for (std::uint64_t id : ids) {
-      finished_.erase(id);
-      active_.erase(id);
-      spdlog::info("{} {} dropped ({})", hooks_.noun, id, why);
-    }
-    recent_.erase(std::remove_if(recent_.begin(), recent_.end(),
-                                 [&](const std::shared_ptr<Job>& job) {
-                                   return std::find(ids.begin(), ids.end(), parse_id(job->id())) !=
-                                          ids.end();
-                                 }),
-                  recent_.end());
-  }
-
-  //! Finished jobs beyond --max-finished, oldest first. Those of this process that reached a
-  //! final status the writer has not stored yet count: a client that saw a job finish sees the
-  //! cap applied.
-  std::vector<std::uint64_t> over_cap_locked() const {
-    std::vector<std::uint64_t> finished(finished_.begin(), finished_.end());
-    for (const auto& [id, job] : active_) {
-      if (hooks_.hide_at_once && !finished_.count(id) && hooks_.is_final(*job)) finished.push_back(id);
-    }
-    if (finished.size() <= max_finished_) return {};
-    std::sort(finished.begin(), finished.end());
-    finished.resize(finished.size() - max_finished_);
-    return finished;
-  }
-
-  void remember_locked(std::shared_ptr<Job> job) const {
-    recent_.push_back(std::move(job));
-    if (recent_.size() > hooks_.recent) recent_.pop_front();
-  }
+  void write_changes(Changes changed);
+  //! Deletes these finished jobs of `kind` from the store, then from the table (no lock held
+  //! across the store's write).
+  void drop(JobKind kind, std::vector<std::uint64_t> ids, const char* why);
+  std::shared_ptr<Job> load(JobKind kind, std::uint64_t number) const;
+  void remember_locked(Kind& k, std::shared_ptr<Job> job) const;
 
   JobStore& store_;
-  const std::size_t max_finished_;
-  const Hooks hooks_;
+  const RetentionLimits limits_;
+  const std::string location_;
 
   mutable std::mutex mutex_;
-  Changes active_;                                   ///< not yet stored in a final state, by id
-  mutable std::deque<std::shared_ptr<Job>> recent_;  ///< finished, newest use last
-  std::set<std::uint64_t> finished_;                 ///< ids of the finished jobs in the store
-  std::uint64_t next_id_ = 1;
+  mutable Kind kinds_[kJobKinds];
 
   BatchedWriter<Job> writer_;  ///< last: it stops (writing what is left) before the rest goes
 };

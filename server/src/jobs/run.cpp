@@ -12,43 +12,6 @@ namespace cdnc::server {
 
 using io::json;
 
-const char* to_string(RunStatus status) {
-  switch (status) {
-    case RunStatus::queued: return "queued";
-    case RunStatus::running: return "running";
-    case RunStatus::done: return "done";
-    case RunStatus::failed: return "failed";
-    case RunStatus::cancelled: return "cancelled";
-    case RunStatus::interrupted: return "interrupted";
-  }
-  return "unknown";
-}
-
-std::optional<RunStatus> run_status_from(const std::string& name) {
-  for (RunStatus s : {RunStatus::queued, RunStatus::running, RunStatus::done, RunStatus::failed,
-                      RunStatus::cancelled, RunStatus::interrupted}) {
-    if (name == to_string(s)) return s;
-  }
-  return std::nullopt;
-}
-
-bool is_final(RunStatus status) {
-  return status == RunStatus::done || status == RunStatus::failed ||
-         status == RunStatus::cancelled || status == RunStatus::interrupted;
-}
-
-json interrupt_documents(std::string& entry, std::string& detail, const char* error) {
-  json list_entry = json::parse(entry);
-  json was = json::parse(detail);
-  json now = was;
-  list_entry["status"] = now["status"] = to_string(RunStatus::interrupted);
-  now["finished"] = iso8601_utc(std::chrono::system_clock::now());
-  now["error"] = error;
-  entry = list_entry.dump();
-  detail = now.dump();
-  return was;
-}
-
 void validate_realtime_factor(double factor, const Config& config) {
   if (!std::isfinite(factor) || factor < 0 || factor > kMaxRealtimeFactor) {
     throw ConfigError("realtime_factor",
@@ -68,24 +31,27 @@ void validate_realtime_factor(double factor, const Config& config) {
 // ---------------------------------------------------------------------------------------------
 // Run
 
-Run::Run(std::string id, Config config, double realtime_factor, std::optional<std::uint64_t> group,
-         std::string label)
-    : id_(std::move(id)),
+Run::Run(std::uint64_t number, Config config, double realtime_factor, std::optional<std::uint64_t> group,
+         std::string label, const RunViews& views, RunFigures& figures)
+    : Job(JobKind::run, number),
       config_(std::move(config)),
       realtime_factor_(realtime_factor),
       group_(group),
-      label_(std::move(label)) {
-  state_.id = id_;
+      label_(std::move(label)),
+      views_(&views),
+      figures_(&figures) {
+  state_.id = id();
   state_.created = std::chrono::system_clock::now();
+  std::lock_guard lock(mutex_);
+  publish_status_locked();
 }
 
 Run::Run(const RunRecord& record, std::vector<std::string> events)
-    : id_(std::to_string(record.id)),
+    : Job(JobKind::run, record.id, std::move(events)),
       realtime_factor_(0),
-      events_(std::move(events)),
       stored_(std::make_shared<const RunRecord>(record)) {
-  state_.id = id_;
-  state_.status = run_status_from(record.status).value_or(RunStatus::interrupted);
+  state_.id = id();
+  state_.status = job_status_from(record.status).value_or(JobStatus::interrupted);
   stored_events_ = events_.size();
   stored_result_ = true;
 }
@@ -113,7 +79,7 @@ RunSnapshot Run::snapshot() const {
 
 std::shared_ptr<const TuningResult> Run::result() const {
   std::lock_guard lock(mutex_);
-  return state_.status == RunStatus::done ? result_ : nullptr;
+  return state_.status == JobStatus::done ? result_ : nullptr;
 }
 
 void Run::publish_locked(EventType type, const std::string& data) {
@@ -121,7 +87,7 @@ void Run::publish_locked(EventType type, const std::string& data) {
   events_.append(type, data);
 }
 
-std::string run_status_data(RunStatus status, double progress) {
+std::string run_status_data(JobStatus status, double progress) {
   return json{{"status", to_string(status)}, {"progress", io::number_or_null(progress)}}.dump();
 }
 
@@ -129,16 +95,46 @@ void Run::publish_status_locked() {
   events_.append(EventType::status, run_status_data(state_.status, state_.progress));
 }
 
-void Run::finish_locked(RunStatus status) {
+void Run::finish_locked(JobStatus status) {
   state_.status = status;
   state_.finished = std::chrono::system_clock::now();
-  if (status == RunStatus::done) state_.progress = 1.0;
+  if (status == JobStatus::done) state_.progress = 1.0;
   json done{{"status", to_string(status)},
             {"mse", state_.mse ? io::number_or_null(*state_.mse) : json(nullptr)},
             {"metrics", state_.metrics ? io::metrics_to_json(*state_.metrics) : json(nullptr)},
             {"warnings", io::warnings_to_json(state_.warnings)}};
   if (!state_.error.empty()) done["error"] = state_.error;
   events_.close(run_status_data(state_.status, state_.progress), done.dump());
+}
+
+// ---------------------------------------------------------------------------------------------
+// What a run writes to the store (the job table's writer thread)
+
+bool Run::add_changes(WriteBatch& batch) {
+  RunWrite w;
+  const RunSnapshot state = snapshot();
+  w.record.id = number();
+  w.record.status = to_string(state.status);
+  w.record.final = is_final(state.status);
+  w.record.summary = views_->summary(*this);
+  w.record.detail = views_->detail(*this);
+  // A final status is set and the log closed under one lock: the events read now are all.
+  w.events.first = stored_events_ + 1;
+  w.events.items = events_.events_after(stored_events_);
+  if (state.status == JobStatus::done && !stored_result_) {
+    w.record.result = result_document();
+    w.record.csv = result_csv();
+  }
+  batch_index_ = batch.runs.size();
+  batch.runs.push_back(std::move(w));
+  return is_final(state.status);
+}
+
+void Run::stored(const WriteBatch& batch) {
+  const RunWrite& w = batch.runs[batch_index_];
+  stored_events_ += w.events.items.size();
+  events_.mark_stored(stored_events_);  // now they may be sent
+  if (w.record.result) stored_result_ = true;
 }
 
 }  // namespace cdnc::server

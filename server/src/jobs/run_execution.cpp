@@ -50,41 +50,43 @@ class Pacer {
 
 }  // namespace
 
-bool RunManager::start(const std::shared_ptr<Run>& run) {
+bool Run::start() {
+  std::chrono::system_clock::time_point created, started;
   {
-    std::lock_guard lock(run->mutex_);
-    if (run->state_.status != RunStatus::queued) return false;  // cancelled meanwhile
-    run->state_.status = RunStatus::running;
-    run->state_.started = std::chrono::system_clock::now();
-    run->publish_status_locked();
+    std::lock_guard lock(mutex_);
+    if (state_.status != JobStatus::queued) return false;  // cancelled meanwhile
+    state_.status = JobStatus::running;
+    created = state_.created;
+    started = state_.started = std::chrono::system_clock::now();
+    publish_status_locked();
   }
-  table_.touch(run);
-  spdlog::info("run {} running (waited {:.3f} s)", run->id(),
-               seconds_between(run->state_.created, run->state_.started));
+  changed();
+  spdlog::info("run {} running (waited {:.3f} s)", id(), seconds_between(created, started));
   return true;
 }
 
-TuningObserver RunManager::observer_of(const std::shared_ptr<Run>& run) {
-  // Progress goes out as a status event at every whole percent, not at every sample (the
-  // caller holds the run's mutex).
-  auto report_progress = [run](double progress) {
-    progress = std::clamp(progress, 0.0, 1.0);
-    run->state_.progress = progress;
-    const int percent = static_cast<int>(std::floor(progress * 100.0));
-    if (percent > run->reported_percent_) {
-      run->reported_percent_ = percent;
-      if (!is_final(run->state_.status)) run->publish_status_locked();
-    }
-  };
-  auto pacer = std::make_shared<Pacer>(run->realtime_factor());
+void Run::report_progress_locked(double progress) {
+  progress = std::clamp(progress, 0.0, 1.0);
+  state_.progress = progress;
+  const int percent = static_cast<int>(std::floor(progress * 100.0));
+  if (percent > reported_percent_) {
+    reported_percent_ = percent;
+    if (!is_final(state_.status)) publish_status_locked();
+  }
+}
+
+TuningObserver Run::observer() {
+  // The callbacks hold the run: they may outlive this call (the core keeps them while it runs).
+  auto run = std::static_pointer_cast<Run>(shared_from_this());
+  auto pacer = std::make_shared<Pacer>(realtime_factor());
   // The events' data are written into one buffer, formatted as the JSON views would write
   // them but without building a JSON tree (see io::append_sample_json). The observer's calls
   // come from the run's worker, one at a time.
   auto data = std::make_shared<std::string>();
 
   TuningObserver observer;
-  observer.on_sample = [this, run, report_progress, pacer, data,
-                        columns = plant_columns(run->config())](const Sample& sample, double progress) {
+  observer.on_sample = [run, pacer, data,
+                        columns = plant_columns(config())](const Sample& sample, double progress) {
     if (const auto due = pacer->due(sample.t)) {
       std::unique_lock lock(run->mutex_);
       run->cancelled_.wait_until(lock, *due, [&] { return run->cancel_.load(); });
@@ -94,26 +96,26 @@ TuningObserver RunManager::observer_of(const std::shared_ptr<Run>& run) {
     {
       std::lock_guard lock(run->mutex_);
       run->publish_locked(EventType::sample, *data);
-      report_progress(progress);
+      run->report_progress_locked(progress);
     }
-    table_.touch(run);
+    run->changed();
   };
-  observer.on_iteration = [this, run, report_progress, data](const IterationRecord& record, double progress) {
+  observer.on_iteration = [run, data](const IterationRecord& record, double progress) {
     *data =
         json{{"iteration", record.iteration}, {"best_mse", io::number_or_null(record.best_mse)}}
             .dump();
     {
       std::lock_guard lock(run->mutex_);
       run->publish_locked(EventType::iteration, *data);
-      report_progress(progress);
+      run->report_progress_locked(progress);
     }
-    table_.touch(run);
+    run->changed();
   };
   observer.on_warnings = [run](const std::vector<Warning>& warnings) {
     std::lock_guard lock(run->mutex_);
     run->state_.warnings = warnings;
   };
-  observer.on_swarm = [run, data, mode = run->config().tuning.mode](const SwarmRecord& record) {
+  observer.on_swarm = [run, data, mode = config().tuning.mode](const SwarmRecord& record) {
     data->clear();
     io::append_swarm_record_json(*data, record, mode);
     std::lock_guard lock(run->mutex_);
@@ -121,14 +123,11 @@ TuningObserver RunManager::observer_of(const std::shared_ptr<Run>& run) {
   };
   // kind mpc: each sample's plan, with its solve time (not in the stored result: it is the
   // one figure of a run that is not deterministic).
-  observer.on_plan = [this, run, data](const MpcPlan& plan, double seconds) {
+  observer.on_plan = [run, data](const MpcPlan& plan, double seconds) {
     json doc = io::plan_to_json(plan);
     doc["solve_seconds"] = seconds;
     *data = doc.dump();
-    {
-      std::lock_guard lock(solve_times_mutex_);
-      solve_times_.observe(seconds);
-    }
+    run->figures_->observe_solve(seconds);
     std::lock_guard lock(run->mutex_);
     run->publish_locked(EventType::plan, *data);
   };
@@ -140,58 +139,57 @@ TuningObserver RunManager::observer_of(const std::shared_ptr<Run>& run) {
   return observer;
 }
 
-void RunManager::finish(const std::shared_ptr<Run>& run, std::shared_ptr<TuningResult> result,
-                        const std::string& error) {
+void Run::finish(std::shared_ptr<TuningResult> result, const std::string& error) {
   RunSnapshot final_state;
   {
-    std::lock_guard lock(run->mutex_);
-    if (is_final(run->state_.status)) return;  // cancelled by a request; already published
+    std::lock_guard lock(mutex_);
+    if (is_final(state_.status)) return;  // cancelled by a request; already published
     if (!result) {
       // Could not run: the core threw (bad input it found late, or a bug). What happened to a
       // run that ran (cancelled by the core, diverged) is in its outcome instead.
-      run->state_.error = error.empty() ? "unknown error" : error;
-      run->finish_locked(RunStatus::failed);
+      state_.error = error.empty() ? "unknown error" : error;
+      finish_locked(JobStatus::failed);
     } else {
-      run->state_.outcome = result->outcome;
+      state_.outcome = result->outcome;
       if (result->outcome == Outcome::cancelled) {
-        run->finish_locked(RunStatus::cancelled);
+        finish_locked(JobStatus::cancelled);
       } else {
-        run->state_.mse = result->mse;
-        run->state_.weights = result->weights;
-        run->state_.metrics = result->metrics;
-        run->result_ = result;
-        run->finish_locked(RunStatus::done);
+        state_.mse = result->mse;
+        state_.weights = result->weights;
+        state_.metrics = result->metrics;
+        result_ = result;
+        finish_locked(JobStatus::done);
       }
     }
-    final_state = run->state_;
+    final_state = state_;
   }
-  table_.touch(run);
-  spdlog::info("run {} {} in {:.3f} s{}", run->id(), to_string(final_state.status),
+  changed();
+  spdlog::info("run {} {} in {:.3f} s{}", id(), to_string(final_state.status),
                seconds_between(final_state.started, final_state.finished),
-               final_state.status == RunStatus::failed
+               final_state.status == JobStatus::failed
                    ? ": " + final_state.error
                    : (final_state.mse ? fmt::format(", mse {:.6g} ({})", *final_state.mse,
                                                     to_string(*final_state.outcome))
                                       : std::string()));
 }
 
-void RunManager::execute(const std::shared_ptr<Run>& run) {
-  if (!start(run)) return;
-  const TuningObserver observer = observer_of(run);
+void Run::execute(TaskPool& pool) {
+  if (!start()) return;
+  const TuningObserver callbacks = observer();
   TuningOptions options;
-  options.pool = &pool_;
-  options.cancel = &run->cancel_;
+  options.pool = &pool;
+  options.cancel = &cancel_;
   std::shared_ptr<TuningResult> result;
   std::string error;
   try {
     // A group is a comparison: its mpc entry runs untuned when the comparison is online.
-    result = std::make_shared<TuningResult>(run->group() ? run_comparison_entry(run->config(), observer, options)
-                                                         : tune(run->config(), observer, options));
-    substeps_ += result->substeps;
+    result = std::make_shared<TuningResult>(group() ? run_comparison_entry(config(), callbacks, options)
+                                                    : tune(config(), callbacks, options));
+    figures_->substeps += result->substeps;
   } catch (const std::exception& e) {
     error = e.what();
   }
-  finish(run, std::move(result), error);
+  finish(std::move(result), error);
 }
 
 }  // namespace cdnc::server

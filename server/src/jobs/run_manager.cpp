@@ -1,6 +1,6 @@
-// The run manager (run_manager.hpp): recovery, submission, the workers' queue shared with studies,
-// cancellation, and how runs are written to the job table and kept. A run's execution is
-// run_execution.cpp.
+// The run manager (run_manager.hpp): submission in the one order (places reserved, stored, then
+// queued), the workers' one queue, cancellation and stopping. A run's execution is
+// run_execution.cpp; what a run writes to the store is run.cpp; the table is job_table.cpp.
 #include "jobs/run_manager.hpp"
 
 #include <spdlog/spdlog.h>
@@ -24,24 +24,24 @@ using io::json;
 // ---------------------------------------------------------------------------------------------
 // RunManager
 
-namespace {
-
-//! Finished runs kept in memory after the store has them, so that a client that just watched a
-//! run finish reads its result without a trip to the store.
-constexpr std::size_t kRecentRuns = 16;
-constexpr const char* kCapMessage = "finished runs are capped by --max-finished";
-constexpr const char* kInterruptedError =
-    "the server stopped before the run finished (it was killed or crashed)";
-
-}  // namespace
-
 RunManager::RunManager(const ServerConfig& config, JobStore& store, RunViews views)
     : config_(resolved(config)),
       store_(store),
       views_(std::move(views)),
       pool_(config_.tuning_threads),
-      table_(store_, config_.max_finished_runs, table_hooks()) {
-  recover();
+      // Streams send only stored events: a batch gathers no longer than a stream would
+      // (--event-interval, at most the writer's 100 ms).
+      table_(store_,
+             {config_.max_finished_jobs, static_cast<std::size_t>(config_.max_data_mb) << 20},
+             std::min(config_.event_interval, std::chrono::milliseconds{100})) {
+  table_.recover();
+  // Compare groups are not reused either: the next one follows the largest stored.
+  for (const RunRecord& record : store_.list(0, std::numeric_limits<std::int64_t>::max())) {
+    const json group = json::parse(record.summary).value("group", json(nullptr));
+    if (group.is_number_unsigned()) {
+      next_group_ = std::max(next_group_, group.get<std::uint64_t>() + 1);
+    }
+  }
   table_.start();
   workers_.reserve(static_cast<std::size_t>(config_.max_concurrent_runs));
   for (int i = 0; i < config_.max_concurrent_runs; ++i) workers_.emplace_back([this] { work(); });
@@ -51,101 +51,70 @@ RunManager::~RunManager() { stop(); }
 
 std::string RunManager::store_location() const { return store_.location(); }
 
-void RunManager::recover() {
-  std::uint64_t next_id = std::max<std::uint64_t>(store_.next_id(), 1);
-  WriteBatch batch;
-  for (std::uint64_t id : store_.unfinished()) {
-    auto record = store_.load(id);
-    if (!record) continue;
-    const std::uint64_t events = store_.events(id).size();
-    next_id = std::max(next_id, id + 1);
-    const std::string was = record->status;
-    const json stored =
-        interrupt_documents(record->summary, record->detail, kInterruptedError).value("progress", json(0.0));
-    const double progress = stored.is_number() ? stored.get<double>() : std::nan("");
-    record->status = to_string(RunStatus::interrupted);
-    record->final = true;
-    RunWrite write{*record, {events + 1, {}}};
-    write.events.items.push_back(format_event(events + 1, EventType::status,
-                                              run_status_data(RunStatus::interrupted, progress)));
-    write.events.items.push_back(format_event(events + 2, EventType::done,
-                                        json{{"status", to_string(RunStatus::interrupted)},
-                                             {"mse", nullptr},
-                                             {"error", kInterruptedError}}
-                                            .dump()));
-    batch.runs.push_back(std::move(write));
-    spdlog::warn("run {} was {} when the server stopped: now interrupted", id, was);
-  }
-  batch.next_id = next_id;
-  store_.write(batch);
-  // Compare groups are not reused either: the next one follows the largest stored.
-  for (const RunRecord& record : store_.list(0, std::numeric_limits<std::int64_t>::max())) {
-    const json group = json::parse(record.summary).value("group", json(nullptr));
-    if (group.is_number_unsigned()) {
-      next_group_ = std::max(next_group_, group.get<std::uint64_t>() + 1);
-    }
-  }
-  table_.recovered(next_id, store_.finished());
-  enforce_retention();
-  spdlog::info("runs kept in {}: {} finished, next id {}", store_.location(),
-               store_.finished().size(), next_id);
-}
-
 std::shared_ptr<Run> RunManager::submit(const Config& config, double realtime_factor,
                                        const std::string& label) {
-  return submit_group_impl({config}, realtime_factor, false, label).front();
+  auto runs = submit_jobs(JobKind::run, 1, [&](std::uint64_t number) {
+    return std::make_shared<Run>(number, config, realtime_factor, std::nullopt, label, views_, figures_);
+  });
+  return runs.front();
 }
 
 std::vector<std::shared_ptr<Run>> RunManager::submit_group(const std::vector<Config>& configs,
                                                            double realtime_factor,
                                                            const std::string& label) {
-  return submit_group_impl(configs, realtime_factor, true, label);
-}
-
-std::vector<std::shared_ptr<Run>> RunManager::submit_group_impl(const std::vector<Config>& configs,
-                                                                double realtime_factor,
-                                                                bool grouped,
-                                                                const std::string& label) {
   std::vector<std::shared_ptr<Run>> runs;
   {
     std::lock_guard lock(mutex_);
-    if (stopping_) throw ShuttingDown();
-    if (static_cast<int>(queue_.size() + configs.size()) > config_.max_queued_runs) {
-      const std::string group_size =
-          configs.size() > 1 ? ", and this group needs " + std::to_string(configs.size()) : std::string();
-      throw QueueFull("too many queued runs (at most " + std::to_string(config_.max_queued_runs) +
-                      group_size + "); try again when one has started");
-    }
-    const std::optional<std::uint64_t> group =
-        grouped ? std::optional<std::uint64_t>(next_group_++) : std::nullopt;
+    reserve_locked(configs.size(), true);
+    const std::uint64_t group = next_group_++;
     for (const Config& config : configs) {
-      runs.push_back(table_.add([&](std::uint64_t number) {
-        auto run = std::make_shared<Run>(std::to_string(number), config, realtime_factor, group, label);
-        std::lock_guard run_lock(run->mutex_);
-        run->publish_status_locked();
-        return run;
+      runs.push_back(table_.add(JobKind::run, [&](std::uint64_t number) {
+        return std::make_shared<Run>(number, config, realtime_factor, group, label, views_, figures_);
       }));
     }
   }
-  for (const auto& run : runs) table_.touch(run);
-  // The runs are in the store (and their ids taken for good) before anyone hears of them.
-  if (!table_.flush()) {
-    for (const auto& run : runs) cancel(run);
-    throw StoreError("cannot store the run in " + store_.location() + " (see the server log)");
+  enqueue_stored({runs.begin(), runs.end()}, {runs.begin(), runs.end()});
+  return runs;
+}
+
+void RunManager::reserve_locked(std::size_t count, bool runs) {
+  if (stopping_) throw ShuttingDown();
+  if (queue_.size() + reserved_ + count > static_cast<std::size_t>(config_.max_queued_jobs)) {
+    const std::string group_size =
+        count > 1 ? ", and this group needs " + std::to_string(count) : std::string();
+    throw QueueFull(std::string(runs ? "too many queued runs" : "too many queued runs and studies") + " (at most " +
+                    std::to_string(config_.max_queued_jobs) + group_size +
+                    "); try again when one has started");
   }
+  reserved_ += count;
+}
+
+void RunManager::enqueue_stored(const std::vector<std::shared_ptr<Job>>& jobs,
+                                const std::vector<std::shared_ptr<QueuedWork>>& work) {
+  for (const auto& job : jobs) table_.touch(job);
+  // The jobs are in the store (and their ids taken for good) before anyone hears of them.
+  const bool stored = table_.flush();
   {
     std::lock_guard lock(mutex_);
-    for (const auto& run : runs) queue_.push_back({run, nullptr});
+    reserved_ -= jobs.size();
+    if (stored) queue_.insert(queue_.end(), work.begin(), work.end());
   }
-  for (const auto& run : runs) {
+  if (!stored) {
+    for (const auto& job : jobs) job->cancel();
+    const std::string what = jobs.size() == 1 ? noun(jobs.front()->kind()) : plural(jobs.front()->kind());
+    throw StoreError("cannot store the " + what + " in " + store_.location() + " (see the server log)");
+  }
+  for (const auto& job : jobs) {
     queued_.notify_one();
-    const Config& config = run->config();
-    spdlog::info("run {} queued ({}, {}, {} particles, {} iterations, {} samples, realtime_factor {}{})",
-                 run->id(), to_string(config.controller.kind), to_string(config.tuning.mode),
-                 config.pso.particles, config.pso.iterations, sample_count(config), realtime_factor,
-                 run->group() ? fmt::format(", group {}", *run->group()) : std::string());
+    if (const auto* run = dynamic_cast<const Run*>(job.get())) {
+      const Config& config = run->config();
+      spdlog::info("run {} queued ({}, {}, {} particles, {} iterations, {} samples, realtime_factor {}{})",
+                   run->id(), to_string(config.controller.kind), to_string(config.tuning.mode),
+                   config.pso.particles, config.pso.iterations, sample_count(config),
+                   run->realtime_factor(),
+                   run->group() ? fmt::format(", group {}", *run->group()) : std::string());
+    }
   }
-  return runs;
 }
 
 void SolveTimes::observe(double seconds) {
@@ -156,20 +125,32 @@ void SolveTimes::observe(double seconds) {
 }
 
 SolveTimes RunManager::solve_times() const {
-  std::lock_guard lock(solve_times_mutex_);
-  return solve_times_;
+  std::lock_guard lock(figures_.solve_times_mutex);
+  return *figures_.solve_times;
 }
 
-std::shared_ptr<Run> RunManager::find(const std::string& id) const { return table_.find(id); }
+RunFigures::RunFigures() : solve_times(std::make_unique<SolveTimes>()) {}
+RunFigures::~RunFigures() = default;
+
+void RunFigures::observe_solve(double seconds) {
+  std::lock_guard lock(solve_times_mutex);
+  solve_times->observe(seconds);
+}
+
+std::shared_ptr<Run> RunManager::find(const std::string& id) const {
+  return std::static_pointer_cast<Run>(table_.find(JobKind::run, id));
+}
 
 std::vector<RunListing> RunManager::page(std::uint64_t before, std::size_t limit) const {
   std::vector<RunListing> listing;
   auto records = store_.list(before, limit);
-  table_.read([&](const JobTable<Run>::Changes& active, const std::vector<std::uint64_t>& over) {
+  table_.read(JobKind::run, [&](const JobTable::Active& active, auto hidden) {
     for (auto& record : records) {
-      if (std::find(over.begin(), over.end(), record.id) != over.end()) continue;
+      if (hidden(record.id)) continue;
       RunListing entry;
-      if (auto it = active.find(record.id); it != active.end()) entry.live = it->second;
+      if (auto it = active.find(record.id); it != active.end()) {
+        entry.live = std::static_pointer_cast<Run>(it->second);
+      }
       if (!entry.live) entry.summary = std::move(record.summary);
       listing.push_back(std::move(entry));
     }
@@ -179,19 +160,19 @@ std::vector<RunListing> RunManager::page(std::uint64_t before, std::size_t limit
 
 RunCounts RunManager::counts() const {
   RunCounts counts;
-  for (RunStatus s : {RunStatus::queued, RunStatus::running, RunStatus::done, RunStatus::failed,
-                      RunStatus::cancelled, RunStatus::interrupted}) {
+  for (JobStatus s : {JobStatus::queued, JobStatus::running, JobStatus::done, JobStatus::failed,
+                      JobStatus::cancelled, JobStatus::interrupted}) {
     counts.by_status[to_string(s)] = 0;
   }
   std::set<std::uint64_t> live;
   {
     std::lock_guard lock(mutex_);
-    counts.queued = static_cast<std::size_t>(
-        std::count_if(queue_.begin(), queue_.end(), [](const QueueEntry& e) { return e.run != nullptr; }));
+    counts.queued = static_cast<std::size_t>(std::count_if(
+        queue_.begin(), queue_.end(), [](const auto& w) { return dynamic_cast<const Run*>(w.get()) != nullptr; }));
   }
-  table_.read([&](const JobTable<Run>::Changes& active, const std::vector<std::uint64_t>&) {
+  table_.read(JobKind::run, [&](const JobTable::Active& active, auto) {
     for (const auto& [id, run] : active) {
-      ++counts.by_status[to_string(run->snapshot().status)];
+      ++counts.by_status[to_string(run->status())];
       live.insert(id);
     }
   });
@@ -201,77 +182,56 @@ RunCounts RunManager::counts() const {
   return counts;
 }
 
-bool RunManager::cancel(const std::shared_ptr<Run>& run) {
-  RunStatus previous{};
-  {
-    std::lock_guard lock(run->mutex_);
-    previous = run->state_.status;
-    if (is_final(previous)) return false;
-    run->cancel_ = true;
-    run->finish_locked(RunStatus::cancelled);
-  }
-  run->cancelled_.notify_all();
-  if (previous == RunStatus::queued) {
-    std::lock_guard lock(mutex_);
-    queue_.erase(std::remove_if(queue_.begin(), queue_.end(),
-                                [&](const QueueEntry& e) { return e.run == run; }),
-                 queue_.end());
-  }
-  table_.touch(run);
-  spdlog::info("run {} cancelled (was {})", run->id(), to_string(previous));
+bool RunManager::cancel(const std::shared_ptr<Job>& job) {
+  const JobStatus previous = job->status();
+  if (!job->cancel()) return false;
+  withdraw(job);
+  // Streams send only stored events: a study's final ones are stored now, not a batch later
+  // (a stopping server gives its streams a moment to end; begin_stop flushes the runs').
+  if (job->kind() == JobKind::study) table_.flush();
+  spdlog::info("{} {} cancelled (was {})", noun(job->kind()), job->id(), to_string(previous));
   return true;
 }
 
 void RunManager::begin_stop() {
-  std::vector<std::shared_ptr<Run>> runs;
-  std::vector<std::shared_ptr<QueuedWork>> work = {};
+  std::vector<std::shared_ptr<Job>> jobs;
+  std::vector<std::shared_ptr<QueuedWork>> work;
   {
     std::lock_guard lock(mutex_);
     if (stopping_) return;
     stopping_ = true;
-    runs = table_.active();
-    for (auto& entry : queue_) {
-      if (entry.work) work.push_back(std::move(entry.work));
-    }
-    queue_.erase(std::remove_if(queue_.begin(), queue_.end(),
-                                [](const QueueEntry& e) { return e.run == nullptr; }),
-                 queue_.end());
+    jobs = table_.active();
+    work.assign(queue_.begin(), queue_.end());
     work.insert(work.end(), running_work_.begin(), running_work_.end());
+    queue_.clear();
   }
   queued_.notify_all();
-  for (auto& run : runs) cancel(run);
-  // Streams send only stored events: the cancelled runs' final ones are stored at once, within
+  for (auto& job : jobs) {
+    if (job->cancel()) spdlog::info("{} {} cancelled (the server is stopping)", noun(job->kind()), job->id());
+  }
+  // Streams send only stored events: the cancelled jobs' final ones are stored at once, within
   // the moment a stopping server gives its streams to end.
   table_.flush();
-  // Studies end like runs: cancelled, their streams closed with the final events.
+  // Other work (comparisons) ends cancelled too.
   for (auto& w : work) w->cancel();
 }
 
 void RunManager::submit_work(std::shared_ptr<QueuedWork> work) {
   {
     std::lock_guard lock(mutex_);
-    if (stopping_) throw ShuttingDown();
-    if (static_cast<int>(queue_.size()) >= config_.max_queued_runs) {
-      throw QueueFull("too many queued runs and studies (at most " +
-                      std::to_string(config_.max_queued_runs) + "); try again when one has started");
-    }
-    queue_.push_back({nullptr, std::move(work)});
+    reserve_locked(1, false);
+    --reserved_;
+    queue_.push_back(std::move(work));
   }
   queued_.notify_one();
 }
 
 bool RunManager::withdraw(const std::shared_ptr<QueuedWork>& work) {
   std::lock_guard lock(mutex_);
-  const auto it = std::find_if(queue_.begin(), queue_.end(),
-                               [&](const QueueEntry& e) { return e.work == work; });
+  const auto it = std::find(queue_.begin(), queue_.end(), work);
   if (it == queue_.end()) return false;
   queue_.erase(it);
   return true;
-}
-
-void RunManager::set_data_trimmer(std::function<bool()> trimmer) {
-  std::lock_guard lock(trimmer_mutex_);
-  trimmer_ = std::move(trimmer);
 }
 
 void RunManager::stop() {
@@ -292,18 +252,14 @@ std::size_t RunManager::paced_slots() const {
   return static_cast<std::size_t>(std::max(8, 4 * config_.max_concurrent_runs));
 }
 
-bool RunManager::paced_entry(const QueueEntry& entry) {
-  return entry.run && entry.run->realtime_factor() > 0;
-}
-
-std::deque<RunManager::QueueEntry>::iterator RunManager::next_entry_locked() {
+std::deque<std::shared_ptr<QueuedWork>>::iterator RunManager::next_entry_locked() {
   // First come, first served, but a paced run waits only for a paced slot, never for a worker.
-  return std::find_if(queue_.begin(), queue_.end(), [&](const QueueEntry& e) {
-    return !paced_entry(e) || paced_running_ < paced_slots();
+  return std::find_if(queue_.begin(), queue_.end(), [&](const std::shared_ptr<QueuedWork>& w) {
+    return !w->paced() || paced_running_ < paced_slots();
   });
 }
 
-void RunManager::start_paced_locked(std::shared_ptr<Run> run) {
+void RunManager::start_paced_locked(std::shared_ptr<QueuedWork> work) {
   // Join the paced threads that have ended (their runs are final) before adding one.
   for (auto it = paced_.begin(); it != paced_.end();) {
     if (it->ended->load()) {
@@ -315,8 +271,8 @@ void RunManager::start_paced_locked(std::shared_ptr<Run> run) {
   }
   ++paced_running_;
   auto ended = std::make_shared<std::atomic<bool>>(false);
-  paced_.push_back({std::thread([this, run = std::move(run), ended] {
-                      execute(run);
+  paced_.push_back({std::thread([this, work = std::move(work), ended] {
+                      work->execute(pool_);
                       {
                         std::lock_guard lock(mutex_);
                         --paced_running_;
@@ -329,7 +285,7 @@ void RunManager::start_paced_locked(std::shared_ptr<Run> run) {
 
 void RunManager::work() {
   for (;;) {
-    QueueEntry next;
+    std::shared_ptr<QueuedWork> next;
     {
       std::unique_lock lock(mutex_);
       queued_.wait(lock, [&] { return stopping_ || next_entry_locked() != queue_.end(); });
@@ -337,77 +293,17 @@ void RunManager::work() {
       const auto it = next_entry_locked();
       next = std::move(*it);
       queue_.erase(it);
-      if (paced_entry(next)) {
+      if (next->paced()) {
         // A paced run sleeps between its samples most of the time: it gets a thread of its own
         // (one of paced_slots()), and this worker takes the next entry at once.
-        start_paced_locked(std::move(next.run));
+        start_paced_locked(std::move(next));
         continue;
       }
-      if (next.work) running_work_.push_back(next.work);
+      running_work_.push_back(next);
     }
-    if (next.run) {
-      execute(next.run);
-      continue;
-    }
-    next.work->execute(pool_);
+    next->execute(pool_);
     std::lock_guard lock(mutex_);
-    running_work_.erase(std::find(running_work_.begin(), running_work_.end(), next.work));
-  }
-}
-
-JobTable<Run>::Hooks RunManager::table_hooks() {
-  JobTable<Run>::Hooks hooks;
-  hooks.noun = "run";
-  hooks.plural = "runs";
-  hooks.ids = kRunIds;
-  hooks.recent = kRecentRuns;
-  hooks.add_changes = [this](WriteBatch& batch, std::uint64_t id, Run& run) {
-    RunWrite w;
-    const RunSnapshot state = run.snapshot();
-    w.record.id = id;
-    w.record.status = to_string(state.status);
-    w.record.final = is_final(state.status);
-    w.record.summary = views_.summary(run);
-    w.record.detail = views_.detail(run);
-    // A final status is set and the log closed under one lock: the events read now are all.
-    w.events.first = run.stored_events_ + 1;
-    w.events.items = run.events_.events_after(run.stored_events_);
-    if (state.status == RunStatus::done && !run.stored_result_) {
-      w.record.result = run.result_document();
-      w.record.csv = run.result_csv();
-    }
-    batch.runs.push_back(std::move(w));
-    return is_final(state.status);
-  };
-  hooks.stored = [](const WriteBatch& batch, std::size_t index, Run& run) {
-    const RunWrite& w = batch.runs[index];
-    run.stored_events_ += w.events.items.size();
-    run.events_.mark_stored(run.stored_events_);  // now they may be sent
-    if (w.record.result) run.stored_result_ = true;
-  };
-  hooks.load = [this](std::uint64_t id) -> std::shared_ptr<Run> {
-    auto record = store_.load(id);
-    if (!record) return nullptr;
-    return std::make_shared<Run>(*record, store_.events(id));
-  };
-  // Streams send only stored events: a batch gathers no longer than a stream would
-  // (--event-interval, at most the writer's 100 ms).
-  hooks.gather = std::min(config_.event_interval, std::chrono::milliseconds{100});
-  hooks.is_final = [](const Run& run) { return is_final(run.snapshot().status); };
-  hooks.after_final = [this] { enforce_retention(); };
-  return hooks;
-}
-
-void RunManager::enforce_retention() {
-  table_.enforce_cap(kCapMessage);
-  const std::size_t max_bytes = static_cast<std::size_t>(config_.max_data_mb) << 20;
-  while (max_bytes > 0 && store_.data_bytes() > max_bytes) {
-    {
-      // Finished studies go first (README, "Robustness studies").
-      std::lock_guard lock(trimmer_mutex_);
-      if (trimmer_ && trimmer_()) continue;
-    }
-    if (!table_.drop_oldest("stored runs are capped by --max-data-mb")) break;
+    running_work_.erase(std::find(running_work_.begin(), running_work_.end(), next));
   }
 }
 

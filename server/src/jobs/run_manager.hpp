@@ -30,6 +30,7 @@
 
 #include "cdnc/config.hpp"
 #include "jobs/events.hpp"
+#include "jobs/job.hpp"
 #include "jobs/job_table.hpp"
 #include "cdnc/server/server_config.hpp"
 #include "cdnc/tuning/task_pool.hpp"
@@ -37,23 +38,8 @@
 
 namespace cdnc::server {
 
-//! `interrupted`: the server stopped without a chance to finish the run (killed, crashed, power
-//! cut); a run found queued or running in the store at start becomes interrupted.
-enum class RunStatus { queued, running, done, failed, cancelled, interrupted };
-
-const char* to_string(RunStatus status);
-//! The status of this name, or nullopt.
-std::optional<RunStatus> run_status_from(const std::string& name);
-//! done, failed, cancelled and interrupted are final.
-bool is_final(RunStatus status);
-
 //! A run's status event: {"progress", "status"}.
-std::string run_status_data(RunStatus status, double progress);
-
-//! Recovery, for runs and studies alike: the stored documents of a job the previous process did
-//! not finish, rewritten as interrupted (`status` in both, `finished` now and `error` in the
-//! detail; the rest says what was last known). Returns the detail as it was stored.
-nlohmann::json interrupt_documents(std::string& entry, std::string& detail, const char* error);
+std::string run_status_data(JobStatus status, double progress);
 
 class JobStore;
 struct RunRecord;
@@ -68,7 +54,7 @@ void validate_realtime_factor(double factor, const Config& config);
 //! A consistent copy of a run's state.
 struct RunSnapshot {
   std::string id;
-  RunStatus status = RunStatus::queued;
+  JobStatus status = JobStatus::queued;
   double progress = 0;  ///< [0, 1]
   std::chrono::system_clock::time_point created, started, finished; ///< started/finished: 0 if not yet
   std::optional<double> mse;      ///< once done
@@ -79,17 +65,30 @@ struct RunSnapshot {
   std::vector<Warning> warnings;  ///< the reference's feasibility warnings, once it has started
 };
 
-class RunManager;
+struct RunViews;
+struct SolveTimes;
 
-class Run : public TableEntry {
+//! What the runs of this process add up to (/metrics): kept by the manager, added to by each
+//! run's execution.
+struct RunFigures {
+  std::atomic<std::uint64_t> substeps{0};  ///< RK4 substeps integrated
+  mutable std::mutex solve_times_mutex;
+  std::unique_ptr<SolveTimes> solve_times;  ///< of the MPC solves
+  RunFigures();
+  ~RunFigures();
+  void observe_solve(double seconds);
+};
+
+class Run final : public Job {
  public:
-  Run(std::string id, Config config, double realtime_factor,
-      std::optional<std::uint64_t> group = std::nullopt, std::string label = {});
+  //! A run of this process: `views` render its stored documents, `figures` gather its counts
+  //! (both outlive it).
+  Run(std::uint64_t number, Config config, double realtime_factor, std::optional<std::uint64_t> group,
+      std::string label, const RunViews& views, RunFigures& figures);
   //! A finished run read back from the store: its documents and events as they were served.
   Run(const RunRecord& record, std::vector<std::string> events);
-  ~Run();
+  ~Run() override;
 
-  const std::string& id() const { return id_; }
   const Config& config() const { return config_; }
   ControllerKind kind() const { return config_.controller.kind; }
   //! The compare group the run belongs to (POST /api/compare), if any.
@@ -97,7 +96,6 @@ class Run : public TableEntry {
   //! The client's label (POST /api/runs `label`), "" if none; a stored run's is in its documents.
   const std::string& label() const { return label_; }
   double realtime_factor() const { return realtime_factor_; }
-  const EventLog& events() const { return events_; }
 
   RunSnapshot snapshot() const;
   //! The tuning result, only once the run is done (null for a run read from the store).
@@ -109,33 +107,44 @@ class Run : public TableEntry {
   //! as stored); null for a run of this process.
   const RunRecord* stored() const { return stored_.get(); }
 
- private:
-  friend class RunManager;
+  // QueuedWork: the run on a worker (run_execution.cpp), in three steps: start() (false if it
+  // was cancelled meanwhile), the core with observer()'s callbacks, finish() (the outcome or
+  // the error as its final status).
+  void execute(TaskPool& pool) override;
+  bool paced() const override { return realtime_factor_ > 0; }
 
+  // Job: the store writer's side.
+  bool add_changes(WriteBatch& batch) override;
+  void stored(const WriteBatch& batch) override;
+
+ private:
+  JobStatus status_locked() const override { return state_.status; }
+  void finish_locked(JobStatus status) override;
   //! Appends an event unless the run has reached a final status (caller holds mutex_).
   void publish_locked(EventType type, const std::string& data);
   void publish_status_locked();
-  //! Sets a final status, publishes it and closes the log (caller holds mutex_).
-  void finish_locked(RunStatus status);
+  //! Progress goes out as a status event at every whole percent (caller holds mutex_).
+  void report_progress_locked(double progress);
+  bool start();
+  TuningObserver observer();
+  void finish(std::shared_ptr<TuningResult> result, const std::string& error);
 
-  const std::string id_;
   const Config config_;
   const double realtime_factor_;
   const std::optional<std::uint64_t> group_;
   const std::string label_;
-  std::atomic<bool> cancel_{false};
+  const RunViews* const views_ = nullptr;  ///< null for a run read from the store
+  RunFigures* const figures_ = nullptr;
 
-  mutable std::mutex mutex_;
-  std::condition_variable cancelled_; ///< wakes a pacing worker
   RunSnapshot state_;
   std::shared_ptr<const TuningResult> result_;
   int reported_percent_ = -1;
-  EventLog events_;
   std::shared_ptr<const RunRecord> stored_;
 
   // The store writer's side (its thread only).
   std::uint64_t stored_events_ = 0; ///< events already in the store
   bool stored_result_ = false;      ///< result and CSV already in the store
+  std::size_t batch_index_ = 0;     ///< its entry in the batch being written
 };
 
 //! How the API renders a run (api/views.cpp); the store keeps these documents.
@@ -168,20 +177,7 @@ struct SolveTimes {
   void observe(double seconds);
 };
 
-//! Work other than a run (a robustness study, study_manager.cpp) that waits in the runs' queue,
-//! counts against --max-queued and takes one of the --max-runs worker slots while it runs, so
-//! that studies and runs share the workers and the caps.
-class QueuedWork {
- public:
-  virtual ~QueuedWork() = default;
-  //! Does the work on a run worker, with the tuning pool the runs share; returns once it is
-  //! done or cancelled.
-  virtual void execute(TaskPool& pool) = 0;
-  //! Cancels it; begin_stop() calls it for queued and running work alike. Any thread.
-  virtual void cancel() = 0;
-};
-
-//! POST /api/runs beyond ServerConfig::max_queued_runs.
+//! POST /api/runs (or /api/studies, /api/optimizers) beyond ServerConfig::max_queued_jobs.
 class QueueFull : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
@@ -194,10 +190,13 @@ class ShuttingDown : public std::runtime_error {
   ShuttingDown() : std::runtime_error("the server is shutting down") {}
 };
 
+//! The workers and their one queue of jobs (runs, studies) and other work (comparisons), and
+//! the one job table that keeps runs and studies in the store.
 class RunManager {
  public:
-  //! Takes the runs of `store` over: queued or running ones (the previous process did not
-  //! finish them) become interrupted. Throws StoreError if the store fails meanwhile.
+  //! Takes the runs and studies of `store` over (JobTable::recover): queued or running ones (the
+  //! previous process did not finish them) become interrupted. Throws StoreError if the store
+  //! fails meanwhile.
   RunManager(const ServerConfig& config, JobStore& store, RunViews views);
   ~RunManager();
   RunManager(const RunManager&) = delete;
@@ -211,6 +210,26 @@ class RunManager {
   std::vector<std::shared_ptr<Run>> submit_group(const std::vector<Config>& configs,
                                                  double realtime_factor,
                                                  const std::string& label = {});
+  //! Queues `count` jobs of `kind` made by make(number) (a shared_ptr to the job), in the order
+  //! every job follows: their places in the queue are reserved under the lock that checks
+  //! --max-queued, they are stored (their ids taken for good), and only then queued. Throws
+  //! QueueFull, ShuttingDown once stopping, or StoreError (the jobs end cancelled).
+  template <class Make>
+  auto submit_jobs(JobKind kind, std::size_t count, Make&& make) {
+    using Ptr = decltype(make(std::uint64_t{}));
+    std::vector<Ptr> jobs;
+    {
+      std::lock_guard lock(mutex_);
+      reserve_locked(count, kind == JobKind::run);
+      for (std::size_t i = 0; i < count; ++i) {
+        jobs.push_back(table_.add(kind, [&](std::uint64_t number) { return make(number); }));
+      }
+    }
+    std::vector<std::shared_ptr<QueuedWork>> work(jobs.begin(), jobs.end());
+    std::vector<std::shared_ptr<Job>> stored(jobs.begin(), jobs.end());
+    enqueue_stored(stored, work);
+    return jobs;
+  }
 
   //! The run with this id, or null (unknown or dropped).
   std::shared_ptr<Run> find(const std::string& id) const;
@@ -219,74 +238,54 @@ class RunManager {
   //! Runs per status (in the store) and the queue's length.
   RunCounts counts() const;
   //! RK4 substeps integrated by the runs of this process.
-  std::uint64_t substeps() const { return substeps_.load(); }
+  std::uint64_t substeps() const { return figures_.substeps.load(); }
   //! Adds substeps integrated elsewhere (POST /api/simulate).
-  void add_substeps(std::uint64_t n) { substeps_ += n; }
+  void add_substeps(std::uint64_t n) { figures_.substeps += n; }
   //! The MPC solve times of the runs of this process so far.
   SolveTimes solve_times() const;
   //! Where the runs are kept ("memory" or the database file).
   std::string store_location() const;
+  //! The one table of runs and studies.
+  JobTable& jobs() { return table_; }
+  const JobTable& jobs() const { return table_; }
 
-  //! Cancels a queued or running run: its status is `cancelled` on return, its stream gets
-  //! the final events at once, and a running worker stops at the core's next check (between
-  //! samples or iterations). False if the run had already reached a final status.
-  bool cancel(const std::shared_ptr<Run>& run);
+  //! Cancels a queued or running job (Job::cancel) and gives its place in the queue back; a
+  //! study's final events are stored at once. False if it had already reached a final status.
+  bool cancel(const std::shared_ptr<Job>& job);
 
-  //! Cancels every run and stops taking new ones; returns at once.
+  //! Cancels every job and queued work, and stops taking new ones; returns at once.
   void begin_stop();
   //! begin_stop(), then waits for the workers and writes what the store does not have yet.
   void stop();
 
-  //! Queues work beside the runs (first come, first served). Throws QueueFull, or ShuttingDown
-  //! once stopping.
+  //! Queues work that is not stored (an optimiser comparison) beside the jobs, first come,
+  //! first served. Throws QueueFull, or ShuttingDown once stopping.
   void submit_work(std::shared_ptr<QueuedWork> work);
   //! Takes work out of the queue; false if a worker has it already (or it was not queued).
   bool withdraw(const std::shared_ptr<QueuedWork>& work);
 
-  //! Called while the store is over --max-data-mb, before a run is dropped: drops something
-  //! else (the oldest finished study) and returns true, or returns false if it has nothing.
-  //! An empty function removes it; set_data_trimmer waits for a call in progress.
-  void set_data_trimmer(std::function<bool()> trimmer);
-  //! Applies --max-finished and --max-data-mb now (after another writer stored something).
-  void trim_store() { enforce_retention(); }
-
   const ServerConfig& config() const { return config_; }
 
  private:
-  std::vector<std::shared_ptr<Run>> submit_group_impl(const std::vector<Config>& configs,
-                                                      double realtime_factor, bool grouped,
-                                                      const std::string& label);
+  //! Reserves `count` places in the queue, or throws QueueFull (its message speaking of runs or
+  //! of runs and studies) / ShuttingDown (caller holds mutex_).
+  void reserve_locked(std::size_t count, bool runs);
+  //! Stores the jobs, then turns their reserved places into queue entries.
+  void enqueue_stored(const std::vector<std::shared_ptr<Job>>& jobs,
+                      const std::vector<std::shared_ptr<QueuedWork>>& work);
   void work();
-  //! A worker's run, in three steps: start() (false if it was cancelled meanwhile), the core
-  //! with observer_of()'s callbacks, finish() (the outcome or the error as its final status).
-  void execute(const std::shared_ptr<Run>& run);
-  bool start(const std::shared_ptr<Run>& run);
-  //! The callbacks that publish the run's events and progress, paced by its realtime_factor.
-  TuningObserver observer_of(const std::shared_ptr<Run>& run);
-  void finish(const std::shared_ptr<Run>& run, std::shared_ptr<TuningResult> result,
-              const std::string& error);
-  //! The table's hooks: how a run is written to the store and read back.
-  JobTable<Run>::Hooks table_hooks();
-  //! Drops the oldest finished runs beyond the limits.
-  void enforce_retention();
-  void recover();
 
   const ServerConfig config_;
   JobStore& store_;
   const RunViews views_;
   TaskPool pool_;
-  std::atomic<std::uint64_t> substeps_{0};
-  mutable std::mutex solve_times_mutex_;
-  SolveTimes solve_times_;
+  RunFigures figures_;
 
   mutable std::mutex mutex_;
   std::condition_variable queued_;
-  //! A run, or other work (a study).
-  struct QueueEntry {
-    std::shared_ptr<Run> run;
-    std::shared_ptr<QueuedWork> work;
-  };
-  std::deque<QueueEntry> queue_;
+  std::deque<std::shared_ptr<QueuedWork>> queue_;
+  //! Places taken by submissions being stored: they count against --max-queued with queue_.
+  std::size_t reserved_ = 0;
   //! Paced runs (realtime_factor > 0) run on threads of their own, not on the --max-runs
   //! workers: they sleep between samples, and a worker they held would hold up every run
   //! queued behind them (two 0.2x viewers would block a one-iteration script run for minutes).
@@ -298,17 +297,14 @@ class RunManager {
   std::size_t paced_running_ = 0;
   //! How many paced runs execute at once: max(8, 4 × --max-runs); more wait in the queue.
   std::size_t paced_slots() const;
-  static bool paced_entry(const QueueEntry& entry);
-  std::deque<QueueEntry>::iterator next_entry_locked();
-  void start_paced_locked(std::shared_ptr<Run> run);
+  std::deque<std::shared_ptr<QueuedWork>>::iterator next_entry_locked();
+  void start_paced_locked(std::shared_ptr<QueuedWork> work);
   std::vector<std::shared_ptr<QueuedWork>> running_work_; ///< work a worker has taken
-  std::mutex trimmer_mutex_;
-  std::function<bool()> trimmer_;
   std::uint64_t next_group_ = 1;
   bool stopping_ = false;
   std::vector<std::thread> workers_;
 
-  JobTable<Run> table_;  ///< last: its writer stops (writing what is left) before the rest goes
+  JobTable table_;  ///< last: its writer stops (writing what is left) before the rest goes
 };
 
 }  // namespace cdnc::server

@@ -15,14 +15,14 @@ namespace {
 using nlohmann::json;
 using nlohmann::ordered_json;
 
-//! Finished studies kept in memory after the store has them (a study's lines can be megabytes).
-constexpr std::size_t kRecentStudies = 4;
-constexpr const char* kInterruptedError =
-    "the server stopped before the study finished (it was killed or crashed)";
-constexpr const char* kCapMessage = "finished studies are capped by --max-finished";
-constexpr const char* kDataCapMessage = "stored runs and studies are capped by --max-data-mb";
+std::string status_data(const StudySnapshot& s, int trials) {
+  return study_status_data(s.status, trials > 0 ? static_cast<double>(s.completed) / trials : 0.0,
+                           s.completed, s.failed);
+}
 
-std::string status_data(RunStatus status, double progress, int completed, int failed) {
+}  // namespace
+
+std::string study_status_data(JobStatus status, double progress, int completed, int failed) {
   return json{{"status", to_string(status)},
               {"progress", progress},
               {"completed", completed},
@@ -30,18 +30,11 @@ std::string status_data(RunStatus status, double progress, int completed, int fa
       .dump();
 }
 
-std::string status_data(const StudySnapshot& s, int trials) {
-  return status_data(s.status, trials > 0 ? static_cast<double>(s.completed) / trials : 0.0,
-                     s.completed, s.failed);
-}
-
-std::string done_data(RunStatus status, int completed, int failed, const std::string& error) {
+std::string study_done_data(JobStatus status, int completed, int failed, const std::string& error) {
   json done{{"status", to_string(status)}, {"completed", completed}, {"failed", failed}};
   if (!error.empty()) done["error"] = error;
   return done.dump();
 }
-
-}  // namespace
 
 // ---------------------------------------------------------------------------------------------
 // StudyJob
@@ -53,23 +46,25 @@ std::vector<Warning> joined(std::vector<Warning> first, const std::vector<Warnin
 }
 }  // namespace
 
-StudyJob::StudyJob(std::string id, Study study, std::optional<std::string> source_run,
-                   std::weak_ptr<StudyManager> manager, std::vector<Warning> notes)
-    : id_(std::move(id)),
+StudyJob::StudyJob(std::uint64_t number, Study study, std::optional<std::string> source_run,
+                   std::shared_ptr<const StudyViews> views, std::vector<Warning> notes)
+    : Job(JobKind::study, number),
       study_(std::move(study)),
       base_warnings_(joined(std::move(notes), make_run_grid(study_.base).warnings)),
       source_run_(std::move(source_run)),
-      manager_(std::move(manager)) {
-  state_.id = id_;
+      views_(std::move(views)) {
+  state_.id = id();
   state_.created = std::chrono::system_clock::now();
+  std::lock_guard lock(mutex_);
+  events_.append(EventType::status, status_data(state_, study_.trials));
 }
 
 StudyJob::StudyJob(const StudyRecord& record, std::vector<std::string> events, std::string trial_lines,
                    const std::string& paths)
-    : id_(std::to_string(record.id)), events_(std::move(events)),
+    : Job(JobKind::study, record.id, std::move(events)),
       stored_(std::make_shared<const StudyRecord>(record)) {
-  state_.id = id_;
-  state_.status = run_status_from(record.status).value_or(RunStatus::interrupted);
+  state_.id = id();
+  state_.status = job_status_from(record.status).value_or(JobStatus::interrupted);
   lines_.push_back(std::move(trial_lines));
   for (std::string& entry : split_lines(paths)) {
     if (!entry.empty() && entry.back() == '\n') entry.pop_back();
@@ -103,18 +98,10 @@ std::string StudyJob::paths_document() const {
   return text + "]}";
 }
 
-void StudyJob::execute(TaskPool& pool) {
-  if (auto manager = manager_.lock()) manager->execute(shared_from_this(), pool);
-}
-
-void StudyJob::cancel() {
-  if (auto manager = manager_.lock()) manager->cancel(shared_from_this());
-}
-
-void StudyJob::finish_locked(RunStatus status) {
+void StudyJob::finish_locked(JobStatus status) {
   state_.status = status;
   state_.finished = std::chrono::system_clock::now();
-  if (status == RunStatus::done) {
+  if (status == JobStatus::done) {
     std::vector<std::string> fields;
     for (const Variation& v : study_.variations) fields.emplace_back(to_string(v.field));
     state_.summary = std::make_shared<const ordered_json>(io::summary_to_json(summarize(fields, records_)));
@@ -123,259 +110,151 @@ void StudyJob::finish_locked(RunStatus status) {
   records_.clear();
   records_.shrink_to_fit();
   events_.close(status_data(state_, study_.trials),
-                done_data(status, state_.completed, state_.failed, state_.error));
+                study_done_data(status, state_.completed, state_.failed, state_.error));
+}
+
+// ---------------------------------------------------------------------------------------------
+// A study on a worker
+
+void StudyJob::execute(TaskPool& pool) {
+  {
+    std::lock_guard lock(mutex_);
+    if (is_final(state_.status)) return;
+    state_.status = JobStatus::running;
+    state_.started = std::chrono::system_clock::now();
+    events_.append(EventType::status, status_data(state_, study_.trials));
+  }
+  changed();
+  spdlog::info("study {} running: {} trials", id(), study_.trials);
+  StudyOptions options;
+  options.pool = &pool;  // the runs' pool: a study and the runs share the cores
+  options.cancel = &cancel_;
+  options.path_trials = kStudyPathTrials;
+  options.path_points = kStudyPathPoints;
+  try {
+    const bool complete = run_study(study_, options, [&](const TrialResult& trial) { record_trial(trial); });
+    std::lock_guard lock(mutex_);
+    if (!is_final(state_.status)) finish_locked(complete ? JobStatus::done : JobStatus::cancelled);
+  } catch (const std::exception& e) {
+    std::lock_guard lock(mutex_);
+    state_.error = e.what();
+    if (!is_final(state_.status)) finish_locked(JobStatus::failed);
+  }
+  changed();
+  const StudySnapshot s = snapshot();
+  spdlog::info("study {} {}: {} of {} trials, {} failed", id(), to_string(s.status), s.completed,
+               study_.trials, s.failed);
+}
+
+void StudyJob::record_trial(const TrialResult& trial) {
+  ordered_json line = io::trial_to_json(study_, trial);
+  std::string text = line.dump();
+  std::string event_text = text;
+  std::string path_entry;
+  if (!trial.path.empty()) {
+    const json path = io::path_to_json(trial.path);
+    line["path"] = path;
+    event_text = line.dump();
+    path_entry = json{{"trial", trial.trial}, {"path", path}}.dump();
+  }
+  {
+    std::lock_guard lock(mutex_);
+    if (is_final(state_.status)) return;
+    TrialRecord record;
+    record.trial = trial.trial;
+    record.values = trial.values;
+    record.failed = trial.failed;
+    for (std::size_t m = 0; m < kMetricNames.size(); ++m) {
+      record.metrics[m] = metric_value(trial.metrics, static_cast<int>(m));
+    }
+    records_.push_back(std::move(record));
+    lines_.push_back(std::move(text) + "\n");
+    if (!path_entry.empty()) path_entries_.push_back(std::move(path_entry));
+    ++state_.completed;
+    if (trial.failed) ++state_.failed;
+    events_.append(EventType::trial, event_text);
+    const int percent = state_.completed * 100 / study_.trials;
+    if (percent > reported_percent_) {
+      reported_percent_ = percent;
+      events_.append(EventType::status, status_data(state_, study_.trials));
+    }
+  }
+  changed();
+}
+
+// ---------------------------------------------------------------------------------------------
+// What a study writes to the store (the job table's writer thread)
+
+bool StudyJob::add_changes(WriteBatch& batch) {
+  StudyWrite w;
+  StudySnapshot state;
+  {
+    // One lock: the documents, events, lines and paths agree (every change is made under it).
+    std::lock_guard lock(mutex_);
+    state = state_;
+    w.events.first = stored_events_ + 1;
+    w.events.items = events_.events_after(stored_events_);
+    w.trials.first = stored_lines_ + 1;
+    w.trials.items.assign(lines_.begin() + static_cast<std::ptrdiff_t>(stored_lines_), lines_.end());
+    w.paths.first = stored_paths_ + 1;
+    for (std::size_t i = stored_paths_; i < path_entries_.size(); ++i) {
+      w.paths.items.push_back(path_entries_[i] + "\n");
+    }
+  }
+  w.record.id = number();
+  w.record.status = to_string(state.status);
+  w.record.final = is_final(state.status);
+  w.record.entry = views_->entry(*this, state);
+  w.record.detail = views_->detail(*this, state);
+  const bool final = w.record.final;
+  batch_index_ = batch.studies.size();
+  batch.studies.push_back(std::move(w));
+  return final;
+}
+
+void StudyJob::stored(const WriteBatch& batch) {
+  const StudyWrite& w = batch.studies[batch_index_];
+  stored_events_ += w.events.items.size();
+  events_.mark_stored(stored_events_);  // now they may be sent
+  stored_lines_ += w.trials.items.size();
+  stored_paths_ += w.paths.items.size();
 }
 
 // ---------------------------------------------------------------------------------------------
 // StudyManager
 
-StudyManager::StudyManager(const ServerConfig& config, RunManager& runs, JobStore& store, StudyViews views)
-    : config_(resolved(config)),
-      runs_(runs),
-      store_(store),
-      views_(std::move(views)),
-      table_(store_, config_.max_finished_runs, table_hooks()) {
-  recover();
-  table_.start();
-  // Under --max-data-mb the oldest finished study goes before any run.
-  runs_.set_data_trimmer([this] { return table_.drop_oldest(kDataCapMessage); });
-}
-
-StudyManager::~StudyManager() {
-  runs_.set_data_trimmer({});
-  // A study still queued (the runs were not stopped) ends cancelled; a running one cannot be
-  // here, its worker holds the manager.
-  for (const auto& job : table_.active()) {
-    runs_.withdraw(job);
-    job->cancel_ = true;
-    {
-      std::lock_guard lock(job->mutex_);
-      if (!is_final(job->state_.status)) job->finish_locked(RunStatus::cancelled);
-    }
-    table_.touch(job);
-  }
-  table_.stop();
-}
-
-void StudyManager::recover() {
-  std::uint64_t next_id = std::max<std::uint64_t>(store_.next_study_id(), 1);
-  std::vector<std::uint64_t> finished;
-  WriteBatch batch;
-  for (const StudyRecord& listed : store_.studies()) {
-    next_id = std::max(next_id, listed.id + 1);
-    if (listed.final) {
-      finished.push_back(listed.id);
-      continue;
-    }
-    auto record = store_.load_study(listed.id);
-    if (!record) continue;
-    const std::uint64_t events = split_events(store_.study_part(listed.id, StudyPart::events)).size();
-    const std::string was = record->status;
-    const json stored = interrupt_documents(record->entry, record->detail, kInterruptedError);
-    const int completed = stored.value("completed", 0);
-    const int failed = stored.value("failed", 0);
-    const double progress = stored.value("progress", 0.0);
-    record->status = to_string(RunStatus::interrupted);
-    record->final = true;
-    StudyWrite write;
-    write.record = *record;
-    write.events.first = events + 1;
-    write.events.items.push_back(format_event(
-        events + 1, EventType::status, status_data(RunStatus::interrupted, progress, completed, failed)));
-    write.events.items.push_back(format_event(
-        events + 2, EventType::done, done_data(RunStatus::interrupted, completed, failed, kInterruptedError)));
-    batch.studies.push_back(std::move(write));
-    finished.push_back(listed.id);
-    spdlog::warn("study {} was {} when the server stopped: now interrupted", listed.id, was);
-  }
-  batch.next_study_id = next_id;
-  store_.write(batch);
-  table_.recovered(next_id, finished);
-  table_.enforce_cap(kCapMessage);
-}
+StudyManager::StudyManager(RunManager& runs, JobStore& store, StudyViews views)
+    : runs_(runs), store_(store), views_(std::make_shared<const StudyViews>(std::move(views))) {}
 
 std::shared_ptr<StudyJob> StudyManager::submit(const Study& study, std::optional<std::string> source_run,
                                                std::vector<Warning> notes) {
-  std::uint64_t number = 0;
-  auto job = table_.add([&](std::uint64_t id) {
-    number = id;
-    auto made = std::make_shared<StudyJob>(std::to_string(id), study, std::move(source_run),
-                                           weak_from_this(), std::move(notes));
-    std::lock_guard job_lock(made->mutex_);
-    made->events_.append(EventType::status, status_data(made->state_, study.trials));
-    return made;
-  });
-  try {
-    runs_.submit_work(job);  // QueueFull, or the server is stopping
-  } catch (...) {
-    table_.forget(number);
-    throw;
-  }
-  // The study is in the store (and its id taken for good) before anyone hears of it.
-  table_.touch(job);
-  if (!table_.flush()) {
-    cancel(job);
-    throw StoreError("cannot store the study in " + store_.location() + " (see the server log)");
-  }
+  // Stored, then queued, as a run is (RunManager::submit_jobs).
+  auto job = runs_.submit_jobs(JobKind::study, 1, [&](std::uint64_t number) {
+                    return std::make_shared<StudyJob>(number, study, std::move(source_run), views_,
+                                                      std::move(notes));
+                  }).front();
   spdlog::info("study {} queued: {} trials, {} variations{}", job->id(), study.trials,
                study.variations.size(), study.tune ? ", tuned" : "");
   return job;
 }
 
-std::shared_ptr<StudyJob> StudyManager::find(const std::string& id) const { return table_.find(id); }
+std::shared_ptr<StudyJob> StudyManager::find(const std::string& id) const {
+  return std::static_pointer_cast<StudyJob>(runs_.jobs().find(JobKind::study, id));
+}
 
 std::vector<StudyListing> StudyManager::list() const {
   auto records = store_.studies();
   std::map<std::uint64_t, StudyListing> all;
   for (auto& record : records) all[record.id].entry = std::move(record.entry);
-  table_.read([&](const JobTable<StudyJob>::Changes& active, const std::vector<std::uint64_t>&) {
-    for (const auto& [id, job] : active) all[id].live = job;
+  runs_.jobs().read(JobKind::study, [&](const JobTable::Active& active, auto hidden) {
+    for (const auto& [id, job] : active) all[id].live = std::static_pointer_cast<StudyJob>(job);
+    // The finished studies beyond --max-finished are hidden from the list as from a lookup.
+    for (auto it = all.begin(); it != all.end();) it = hidden(it->first) ? all.erase(it) : std::next(it);
   });
   std::vector<StudyListing> out;
   out.reserve(all.size());
   for (auto it = all.rbegin(); it != all.rend(); ++it) out.push_back(std::move(it->second));
   return out;
-}
-
-bool StudyManager::cancel(const std::shared_ptr<StudyJob>& job) {
-  runs_.withdraw(job);
-  job->cancel_.store(true);
-  {
-    std::lock_guard job_lock(job->mutex_);
-    if (is_final(job->state_.status)) return false;
-    job->finish_locked(RunStatus::cancelled);
-  }
-  table_.touch(job);
-  // Streams send only stored events: store the final ones now, not a batch later (a stopping
-  // server gives its streams a moment to end).
-  table_.flush();
-  spdlog::info("study {} cancelled", job->id());
-  return true;
-}
-
-void StudyManager::execute(const std::shared_ptr<StudyJob>& job, TaskPool& pool) {
-  {
-    std::lock_guard lock(job->mutex_);
-    if (is_final(job->state_.status)) return;
-    job->state_.status = RunStatus::running;
-    job->state_.started = std::chrono::system_clock::now();
-    job->events_.append(EventType::status, status_data(job->state_, job->study_.trials));
-  }
-  table_.touch(job);
-  spdlog::info("study {} running: {} trials", job->id(), job->study_.trials);
-  StudyOptions options;
-  options.pool = &pool;  // the runs' pool: a study and the runs share the cores
-  options.cancel = &job->cancel_;
-  options.path_trials = kStudyPathTrials;
-  options.path_points = kStudyPathPoints;
-  try {
-    const bool complete = run_study(job->study_, options, [&](const TrialResult& trial) {
-      ordered_json line = io::trial_to_json(job->study_, trial);
-      std::string text = line.dump();
-      std::string event_text = text;
-      std::string path_entry;
-      if (!trial.path.empty()) {
-        const json path = io::path_to_json(trial.path);
-        line["path"] = path;
-        event_text = line.dump();
-        path_entry = json{{"trial", trial.trial}, {"path", path}}.dump();
-      }
-      {
-        std::lock_guard lock(job->mutex_);
-        if (is_final(job->state_.status)) return;
-        TrialRecord record;
-        record.trial = trial.trial;
-        record.values = trial.values;
-        record.failed = trial.failed;
-        for (std::size_t m = 0; m < kMetricNames.size(); ++m) {
-          record.metrics[m] = metric_value(trial.metrics, static_cast<int>(m));
-        }
-        job->records_.push_back(std::move(record));
-        job->lines_.push_back(std::move(text) + "\n");
-        if (!path_entry.empty()) job->path_entries_.push_back(std::move(path_entry));
-        ++job->state_.completed;
-        if (trial.failed) ++job->state_.failed;
-        job->events_.append(EventType::trial, event_text);
-        const int percent = job->state_.completed * 100 / job->study_.trials;
-        if (percent > job->reported_percent_) {
-          job->reported_percent_ = percent;
-          job->events_.append(EventType::status, status_data(job->state_, job->study_.trials));
-        }
-      }
-      table_.touch(job);
-    });
-    std::lock_guard lock(job->mutex_);
-    if (!is_final(job->state_.status)) job->finish_locked(complete ? RunStatus::done : RunStatus::cancelled);
-  } catch (const std::exception& e) {
-    std::lock_guard lock(job->mutex_);
-    job->state_.error = e.what();
-    if (!is_final(job->state_.status)) job->finish_locked(RunStatus::failed);
-  }
-  table_.touch(job);
-  const StudySnapshot s = job->snapshot();
-  spdlog::info("study {} {}: {} of {} trials, {} failed", job->id(), to_string(s.status), s.completed,
-               job->study_.trials, s.failed);
-}
-
-// ---------------------------------------------------------------------------------------------
-// How a study is written to the store and read back (the job table's hooks).
-
-JobTable<StudyJob>::Hooks StudyManager::table_hooks() {
-  JobTable<StudyJob>::Hooks hooks;
-  hooks.noun = "study";
-  hooks.plural = "studies";
-  hooks.ids = kStudyIds;
-  hooks.recent = kRecentStudies;
-  hooks.add_changes = [this](WriteBatch& batch, std::uint64_t id, StudyJob& job) {
-    StudyWrite w;
-    StudySnapshot state;
-    {
-      // One lock: the documents, events, lines and paths agree (every change is made under it).
-      std::lock_guard lock(job.mutex_);
-      state = job.state_;
-      w.events.first = job.stored_events_ + 1;
-      w.events.items = job.events_.events_after(job.stored_events_);
-      w.trials.first = job.stored_lines_ + 1;
-      w.trials.items.assign(job.lines_.begin() + static_cast<std::ptrdiff_t>(job.stored_lines_),
-                            job.lines_.end());
-      w.paths.first = job.stored_paths_ + 1;
-      for (std::size_t i = job.stored_paths_; i < job.path_entries_.size(); ++i) {
-        w.paths.items.push_back(job.path_entries_[i] + "\n");
-      }
-    }
-    w.record.id = id;
-    w.record.status = to_string(state.status);
-    w.record.final = is_final(state.status);
-    w.record.entry = views_.entry(job, state);
-    w.record.detail = views_.detail(job, state);
-    const bool final = w.record.final;
-    batch.studies.push_back(std::move(w));
-    return final;
-  };
-  hooks.stored = [](const WriteBatch& batch, std::size_t index, StudyJob& job) {
-    const StudyWrite& w = batch.studies[index];
-    job.stored_events_ += w.events.items.size();
-    job.events_.mark_stored(job.stored_events_);  // now they may be sent
-    job.stored_lines_ += w.trials.items.size();
-    job.stored_paths_ += w.paths.items.size();
-  };
-  hooks.load = [this](std::uint64_t id) -> std::shared_ptr<StudyJob> {
-    auto record = store_.load_study(id);
-    if (!record) return nullptr;
-    return std::make_shared<StudyJob>(*record, split_events(store_.study_part(id, StudyPart::events)),
-                                      store_.study_part(id, StudyPart::trials),
-                                      store_.study_part(id, StudyPart::paths));
-  };
-  // Streams send only stored events: a batch gathers no longer than a stream would
-  // (--event-interval, at most the writer's 100 ms).
-  hooks.gather = std::min(config_.event_interval, std::chrono::milliseconds{100});
-  hooks.is_final = [](const StudyJob& job) { return is_final(job.snapshot().status); };
-  hooks.hide_at_once = false;
-  hooks.after_final = [this] {
-    table_.enforce_cap(kCapMessage);
-    runs_.trim_store();  // --max-data-mb over runs and studies together
-  };
-  return hooks;
 }
 
 }  // namespace cdnc::server

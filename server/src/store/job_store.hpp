@@ -24,7 +24,7 @@ namespace cdnc::server {
 //! One run as stored. Documents are JSON text as served.
 struct RunRecord {
   std::uint64_t id = 0;
-  std::string status;   ///< RunStatus name
+  std::string status;   ///< JobStatus name
   bool final = false;   ///< the status is final (done, failed, cancelled, interrupted)
   std::string summary;  ///< GET /api/runs entry
   std::string detail;   ///< GET /api/runs/{id}
@@ -49,7 +49,7 @@ struct RunWrite {
 //! One study as stored. Documents are JSON text as served.
 struct StudyRecord {
   std::uint64_t id = 0;
-  std::string status;  ///< RunStatus name
+  std::string status;  ///< JobStatus name
   bool final = false;
   std::string entry;   ///< GET /api/studies entry
   std::string detail;  ///< GET /api/studies/{id} (with the summary once done)

@@ -35,8 +35,10 @@ struct ServerConfig {
   int port = 8080;                     ///< 0 = any free port (printed on stdout)
   std::string web_root;                ///< static files at `/`; empty = the bundled web/ dir
   int max_concurrent_runs = 0;         ///< worker threads; 0 = one per hardware core
-  int max_queued_runs = 64;            ///< POST /api/runs answers 503 beyond this many queued
-  int max_finished_runs = 1000;        ///< finished runs kept; the oldest is dropped first
+  int max_queued_jobs = 64;            ///< --max-queued: queued runs, studies and comparisons at
+                                       ///< most; a POST beyond answers 503
+  int max_finished_jobs = 1000;        ///< --max-finished: finished runs kept, and as many
+                                       ///< finished studies; the oldest is dropped first
   int max_data_mb = 1024;              ///< stored runs at most this many MiB; the oldest finished
                                        ///< is dropped first; 0 = no limit
   std::string data_dir = "data";       ///< the runs' SQLite database; empty = memory only
