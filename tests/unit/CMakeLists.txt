@@ -35,4 +35,18 @@ target_link_libraries(cdnc_unit_tests PRIVATE cdnc::io doctest::doctest cdnc_war
 # test_simd.cpp tests the batch kernels' internals.
 target_include_directories(cdnc_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 target_compile_options(cdnc_unit_tests PRIVATE -Wno-psabi)
-doctest_discover_tests(cdnc_unit_tests TEST_PREFIX "unit.")
+doctest_discover_tests(cdnc_unit_tests TEST_PREFIX "unit." PROPERTIES LABELS unit)
+
+# The server's parts in-process (JobTable, BatchedWriter, AccessControl): they link the server's
+# library and include its private rooms (server/src), so they build with the server only.
+if(TARGET cdnc_server)
+  add_executable(cdnc_server_unit_tests
+    main.cpp
+    server/test_access.cpp
+    server/test_batched_writer.cpp
+    server/test_job_table.cpp
+  )
+  target_link_libraries(cdnc_server_unit_tests PRIVATE cdnc_server doctest::doctest cdnc_warnings)
+  target_include_directories(cdnc_server_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
+  doctest_discover_tests(cdnc_server_unit_tests TEST_PREFIX "unit.server." PROPERTIES LABELS unit)
+endif()

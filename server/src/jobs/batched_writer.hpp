@@ -5,6 +5,7 @@
 //    unless told otherwise) unless someone waits for the write.
 //  - A failed batch is retried after a second; stop() writes what is left.
 //  - A job marked again while its batch is being written goes into the next batch.
+//  - Unit tests: tests/unit/server/test_batched_writer.cpp.
 
 #include <chrono>
 #include <condition_variable>
@@ -84,7 +85,8 @@ class BatchedWriter {
       lock.unlock();
       bool failed = false;
       try {
-        write_(std::move(changed));
+        // A flush or a stop with nothing marked writes nothing (but still answers the flush).
+        if (!changed.empty()) write_(std::move(changed));
       } catch (const std::exception& e) {
         failed = true;
         on_failure_(e);
