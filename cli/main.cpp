@@ -411,7 +411,7 @@ int run(int argc, char** argv) {
   }
   if (command == "simulate" && argc == 3) {
     const auto request = io::simulate_request_from_json(io::parse_document(read_input(argv[2])));
-    print_line(io::result_to_json(request, io::run(request)).dump());
+    print_line(io::result_to_json(request, simulate(request)).dump());
     return 0;
   }
   if (command == "study") return run_study_command(argc, argv);

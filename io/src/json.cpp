@@ -481,11 +481,6 @@ SimulateRequest simulate_request_from_json(const json& doc, const std::vector<st
   return request;
 }
 
-SimulationResult run(const SimulateRequest& request) {
-  return request.weights ? simulate(request.config, *request.weights)
-                         : simulate_open_loop(request.config, *request.torques);
-}
-
 json weights_to_json(const Weights& weights) { return numbers_to_json(weights); }
 
 std::vector<Config> compare_configs_from_json(const json& doc, const std::vector<std::string>& extra_keys) {

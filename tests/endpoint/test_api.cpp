@@ -66,6 +66,34 @@ TEST_CASE("GET /api/config returns the default configuration with every field") 
   CHECK(server.stop(SIGTERM, 2s));
 }
 
+TEST_CASE("POST /api/simulate takes one of the --max-runs worker slots, as a run does") {
+  ServerProcess server({"--max-runs", "1"});
+  auto client = server.client();
+  const json body = {{"controller", {{"kind", "kanayama"}}}, {"trajectory", {{"duration", 2.0}}}};
+  auto free = client->Post("/api/simulate", body.dump(), "application/json");
+  REQUIRE(free);
+  CHECK(free->status == 200);
+  // The one worker runs a job: no slot for a simulation, a 503 the client may retry.
+  const std::string busy = start_run(*client, long_busy());
+  REQUIRE(wait_for_status(*client, busy, {"running"}) == "running");
+  auto refused = client->Post("/api/simulate", body.dump(), "application/json");
+  REQUIRE(refused);
+  CHECK(refused->status == 503);
+  CHECK(refused->has_header("Retry-After"));
+  CHECK(body_json(refused)["error"].get<std::string>().find("--max-runs 1") != std::string::npos);
+  REQUIRE(client->Delete("/api/runs/" + busy));
+  // The slot comes back once the worker has stopped the run (at the core's next check).
+  int status = 0;
+  for (const auto until = Clock::now() + 10s; Clock::now() < until && status != 200;) {
+    auto again = client->Post("/api/simulate", body.dump(), "application/json");
+    REQUIRE(again);
+    status = again->status;
+    if (status != 200) std::this_thread::sleep_for(50ms);
+  }
+  CHECK(status == 200);
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
 TEST_CASE("POST /api/simulate runs closed and open loop") {
   ServerProcess server;
   auto client = server.client();

@@ -90,15 +90,15 @@ TEST_CASE("simulate requests take weights or torques") {
   CHECK(field_of(request(R"({"torques": [[0, 0]], "weights": []})")).rfind("torques: give either", 0) == 0);
   const auto r = io::simulate_request_from_json(io::parse_document(R"({"torques": [[0.1, 0.2], [0.3, 0.4]]})"));
   REQUIRE(r.torques);
-  CHECK(io::run(r).samples.size() == 2);
+  CHECK(simulate(r).samples.size() == 2);
   const auto too_many = io::simulate_request_from_json(io::parse_document(
       R"({"trajectory": {"duration": 0.8}, "torques": [[0, 0], [0, 0], [0, 0]]})"));
-  CHECK(field_of([&] { io::run(too_many); }) == "torques: torques must have at most 2 pairs (one a sample), got 3");
+  CHECK(field_of([&] { simulate(too_many); }) == "torques: torques must have at most 2 pairs (one a sample), got 3");
 }
 
 TEST_CASE("results as columns and CSV") {
   const auto request = io::simulate_request_from_json(io::parse_document(R"({"torques": [[0.1, 0.2], [0.3, 0.4]]})"));
-  const SimulationResult result = io::run(request);
+  const SimulationResult result = simulate(request);
   const json doc = io::result_to_json(result);
   CHECK(doc["samples"].size() == 17);
   CHECK(doc["samples"]["tau_left"][1] == 0.4);
@@ -159,7 +159,7 @@ TEST_CASE("simulate requests: weights of the kind's length, baselines default to
   CHECK(*k.weights == Weights{1, 4, 2, 2.5, 2.5});
   const auto r = request(R"({"controller": {"kind": "ramsete"}, "weights": [1, 0.5, 2, 2]})");
   CHECK(*r.weights == Weights{1, 0.5, 2, 2});
-  const json doc = io::result_to_json(io::run(k));
+  const json doc = io::result_to_json(simulate(k));
   CHECK(doc["metrics"]["mse"] == doc["mse"]);
   for (const char* key : {"mse", "rms_position", "max_position", "rms_heading", "iae_position", "effort",
                           "saturated", "wheel_limited"}) {
@@ -172,7 +172,7 @@ TEST_CASE("simulate requests: weights of the kind's length, baselines default to
 TEST_CASE("the settled figures are null when no sample is settled") {
   const auto request = io::simulate_request_from_json(
       io::parse_document(R"({"controller": {"kind": "ramsete"}, "trajectory": {"duration": 4}})"));
-  const json metrics = io::result_to_json(io::run(request))["metrics"];
+  const json metrics = io::result_to_json(simulate(request))["metrics"];
   CHECK(metrics["rms_position"].is_null());
   CHECK(metrics["max_position"].is_null());
   CHECK(metrics["rms_heading"].is_null());

@@ -250,7 +250,7 @@ TEST_CASE("mpc kind in JSON: controller.mpc read and written, plans and weights 
       io::parse_document(R"({"controller": {"kind": "mpc"}, "trajectory": {"duration": 4}})"));
   REQUIRE(request.weights);
   CHECK(*request.weights == mpc_weights(MpcParams{}));
-  const auto doc = io::result_to_json(request, io::run(request));
+  const auto doc = io::result_to_json(request, simulate(request));
   CHECK(doc["weights"] == io::json{40, 20, 0, 1, 0});
   REQUIRE(doc["plans"].size() == 10);
   const auto& plan = doc["plans"][2];
@@ -261,7 +261,7 @@ TEST_CASE("mpc kind in JSON: controller.mpc read and written, plans and weights 
   CHECK(plan["iterations"].is_number_integer());
   // Other kinds name their weights too, and have no plans.
   const auto k = io::simulate_request_from_json(io::parse_document(R"({"controller": {"kind": "kanayama"}})"));
-  const auto kdoc = io::result_to_json(k, io::run(k));
+  const auto kdoc = io::result_to_json(k, simulate(k));
   CHECK(kdoc["weights"] == io::json{1, 4, 2, 2.5, 2.5});
   CHECK_FALSE(kdoc.contains("plans"));
 }

@@ -73,6 +73,11 @@ SimulationResult simulate(const Config& config, const Weights& weights) {
   return simulate(config, make_run_grid(config), weights);
 }
 
+SimulationResult simulate(const SimulationRequest& request) {
+  return request.weights ? simulate(request.config, *request.weights)
+                         : simulate_open_loop(request.config, *request.torques);
+}
+
 SimulationResult simulate_open_loop(const Config& config, const std::vector<Torques>& torques) {
   validate(config);
   const RunGrid grid = make_run_grid(config);

@@ -56,7 +56,7 @@ std::shared_ptr<const ApiRoutes> install_api(httplib::Server& http, const ApiCon
   }};
   install_config_routes(add);
   install_path_routes(add);
-  install_simulate_route(add, context.runs, context.config.max_concurrent_runs);
+  install_simulate_route(add, context.runs);
   install_run_routes(add, context);
   install_controller_routes(add);
   install_compare_route(add, context.runs);

@@ -47,7 +47,7 @@ std::shared_ptr<const ApiRoutes> install_api(httplib::Server& http, const ApiCon
 void install_config_routes(const AddRoute& add);
 void install_path_routes(const AddRoute& add);
 //! `slots`: simulations computed at once at most (--max-runs); beyond, 503 with Retry-After.
-void install_simulate_route(const AddRoute& add, RunManager& runs, int slots);
+void install_simulate_route(const AddRoute& add, RunManager& runs);
 void install_run_routes(const AddRoute& add, const ApiContext& api);
 void install_controller_routes(const AddRoute& add);
 void install_compare_route(const AddRoute& add, RunManager& runs);

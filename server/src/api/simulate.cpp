@@ -2,7 +2,9 @@
 // no store); its RK4 substeps count in /metrics beside the runs'. It counts as a run where a
 // run is limited: its configuration passes the same validation and work caps (the MPC's
 // O(H³) solve included, config.cpp), --max-runs-per-minute counts it (access.cpp), and at most
-// --max-runs simulations compute at once (beyond, 503 with Retry-After).
+// --max-runs jobs compute at once, simulations included: a simulation takes one of the run
+// workers' slots (RunManager::try_take_slot) while it computes on its request thread, and is a
+// 503 with Retry-After when none is free.
 #include "api/api.hpp"
 
 // cdnc headers before <httplib.h>: httplib pulls in <resolv.h>, whose macros break Eigen.
@@ -11,27 +13,23 @@
 
 #include <httplib.h>
 
-#include <algorithm>
-#include <atomic>
 #include <memory>
+#include <string>
 
 namespace cdnc::server {
 
-void install_simulate_route(const AddRoute& add, RunManager& runs, int slots) {
-  auto busy = std::make_shared<std::atomic<int>>(0);
-  add("POST", "/api/simulate", [&runs, busy, slots](const httplib::Request& req, httplib::Response& res) {
+void install_simulate_route(const AddRoute& add, RunManager& runs) {
+  add("POST", "/api/simulate", [&runs](const httplib::Request& req, httplib::Response& res) {
     const io::SimulateRequest request = io::simulate_request_from_json(parse_body(req));
-    if (busy->fetch_add(1) >= std::max(1, slots)) {
-      busy->fetch_sub(1);
+    // One of the run workers' slots, held while it computes on this thread.
+    const auto slot = runs.try_take_slot();
+    if (!slot) {
       res.set_header("Retry-After", std::to_string(kRetryAfterSeconds));
-      send_error(res, 503, "every simulation slot is busy (--max-runs " + std::to_string(slots) + "); try again later");
+      send_error(res, 503, "every run worker is busy (--max-runs " + std::to_string(runs.config().max_concurrent_runs) +
+                               "; a simulation takes one as a run does); try again later");
       return;
     }
-    struct Release {
-      std::atomic<int>& count;
-      ~Release() { count.fetch_sub(1); }
-    } release{*busy};
-    const auto result = io::run(request);
+    const auto result = simulate(request);
     if (result.samples.size() > 1) runs.add_substeps((result.samples.size() - 1) *
                                                  static_cast<std::uint64_t>(request.config.substeps));
     send_json(res, 200, io::result_to_json(request, result));

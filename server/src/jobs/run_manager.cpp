@@ -234,6 +234,21 @@ bool RunManager::withdraw(const std::shared_ptr<QueuedWork>& work) {
   return true;
 }
 
+std::shared_ptr<void> RunManager::try_take_slot() {
+  std::lock_guard lock(mutex_);
+  if (stopping_) return nullptr;
+  if (running_work_.size() + leased_ >= static_cast<std::size_t>(config_.max_concurrent_runs)) return nullptr;
+  if (std::any_of(queue_.begin(), queue_.end(), [](const auto& w) { return !w->paced(); })) return nullptr;
+  ++leased_;
+  return std::shared_ptr<void>(static_cast<void*>(this), [this](void*) {
+    {
+      std::lock_guard release(mutex_);
+      --leased_;
+    }
+    queued_.notify_all();  // a queued job may take the slot now
+  });
+}
+
 void RunManager::stop() {
   begin_stop();
   for (auto& worker : workers_) {
@@ -253,9 +268,12 @@ std::size_t RunManager::paced_slots() const {
 }
 
 std::deque<std::shared_ptr<QueuedWork>>::iterator RunManager::next_entry_locked() {
-  // First come, first served, but a paced run waits only for a paced slot, never for a worker.
+  // First come, first served, but a paced run waits only for a paced slot, never for a worker;
+  // other work waits while the slots are leased (try_take_slot).
+  const bool worker_free =
+      running_work_.size() + leased_ < static_cast<std::size_t>(config_.max_concurrent_runs);
   return std::find_if(queue_.begin(), queue_.end(), [&](const std::shared_ptr<QueuedWork>& w) {
-    return !w->paced() || paced_running_ < paced_slots();
+    return w->paced() ? paced_running_ < paced_slots() : worker_free;
   });
 }
 

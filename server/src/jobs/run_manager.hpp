@@ -264,6 +264,12 @@ class RunManager {
   //! Takes work out of the queue; false if a worker has it already (or it was not queued).
   bool withdraw(const std::shared_ptr<QueuedWork>& work);
 
+  //! One of the --max-runs worker slots, taken by work done on another thread (POST
+  //! /api/simulate, on its request thread): while the lease lives, one worker fewer takes jobs
+  //! from the queue. Null when no slot is free (workers run jobs, other leases hold the rest,
+  //! or a job waits in the queue for a slot: queued jobs come first), or once stopping.
+  std::shared_ptr<void> try_take_slot();
+
   const ServerConfig& config() const { return config_; }
 
  private:
@@ -300,6 +306,7 @@ class RunManager {
   std::deque<std::shared_ptr<QueuedWork>>::iterator next_entry_locked();
   void start_paced_locked(std::shared_ptr<QueuedWork> work);
   std::vector<std::shared_ptr<QueuedWork>> running_work_; ///< work a worker has taken
+  std::size_t leased_ = 0;  ///< worker slots held by try_take_slot()
   std::uint64_t next_group_ = 1;
   bool stopping_ = false;
   std::vector<std::thread> workers_;

@@ -5,6 +5,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string_view>
 #include <vector>
 
@@ -139,6 +140,18 @@ SimulationResult simulate(const Config& config, const RunGrid& grid, const Weigh
 //! Open loop: one [τ_r, τ_l] pair a sample (saturated at ±torque_limit like the controller's),
 //! as many samples as pairs. Throws ConfigError (field `torques`) for more pairs than N.
 SimulationResult simulate_open_loop(const Config& config, const std::vector<Torques>& torques);
+
+//! One simulation as POST /api/simulate and `cdnc simulate` ask for it: a configuration plus
+//! either `weights` (closed loop) or `torques` (open loop, [τ_r, τ_l] a sample).
+struct SimulationRequest {
+  Config config;
+  std::optional<Weights> weights;
+  std::optional<std::vector<Torques>> torques;
+};
+
+//! Runs a request: simulate(config, *weights) when it has weights, else
+//! simulate_open_loop(config, *torques).
+SimulationResult simulate(const SimulationRequest& request);
 
 //! Weighted episode cost of a closed-loop run: Σ_k Σ_i cost_weights_i · term_i(k), stopping as
 //! soon as it reaches `bound` (returns +∞ then, or when the state diverges). Adds the samples it

@@ -46,18 +46,12 @@ json reference_to_json(const Reference& reference, double sample_time, int sampl
 json path_preview_to_json(const Config& config);
 
 //! A configuration plus either `weights` (the kind's parameter count of numbers) or `torques`
-//! ([[τ_r, τ_l], …]). For a baseline kind with neither, the kind's default gains.
-struct SimulateRequest {
-  Config config;
-  std::optional<Weights> weights;
-  std::optional<std::vector<Torques>> torques;
-};
+//! ([[τ_r, τ_l], …]), run by the core's simulate(SimulationRequest). For a baseline kind with
+//! neither, the kind's default gains.
+using SimulateRequest = SimulationRequest;
 
 SimulateRequest simulate_request_from_json(const json& doc,
                                            const std::vector<std::string>& extra_keys = {});
-
-//! Runs a simulate request (closed or open loop).
-SimulationResult run(const SimulateRequest& request);
 
 //! One sample as an object of the 17 columns.
 json sample_to_json(const Sample& sample, PlantColumns extra = {});
