@@ -3,8 +3,8 @@
 // run is limited: its configuration passes the same validation and work caps (the MPC's
 // O(H³) solve included, config.cpp), --max-runs-per-minute counts it (access.cpp), and at most
 // --max-runs jobs compute at once, simulations included: a simulation takes one of the run
-// workers' slots (RunManager::try_take_slot) while it computes on its request thread, and is a
-// 503 with Retry-After when none is free.
+// workers' slots (RunManager::take_slot) while it computes on its request thread, waiting up to
+// 2 s for one, and is a 503 with Retry-After when none came free.
 #include "api/api.hpp"
 
 // cdnc headers before <httplib.h>: httplib pulls in <resolv.h>, whose macros break Eigen.
@@ -13,16 +13,23 @@
 
 #include <httplib.h>
 
+#include <chrono>
 #include <memory>
 #include <string>
 
 namespace cdnc::server {
 
+namespace {
+//! How long a simulation waits for a worker slot before its 503.
+constexpr std::chrono::milliseconds kSlotWait{2000};
+}  // namespace
+
 void install_simulate_route(const AddRoute& add, RunManager& runs) {
   add("POST", "/api/simulate", [&runs](const httplib::Request& req, httplib::Response& res) {
     const io::SimulateRequest request = io::simulate_request_from_json(parse_body(req));
-    // One of the run workers' slots, held while it computes on this thread.
-    const auto slot = runs.try_take_slot();
+    // One of the run workers' slots, held while it computes on this thread; a moment's wait
+    // for one (a cancelled run lets go of its slot at the core's next check).
+    const auto slot = runs.take_slot(kSlotWait);
     if (!slot) {
       res.set_header("Retry-After", std::to_string(kRetryAfterSeconds));
       send_error(res, 503, "every run worker is busy (--max-runs " + std::to_string(runs.config().max_concurrent_runs) +

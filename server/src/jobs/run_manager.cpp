@@ -206,6 +206,7 @@ void RunManager::begin_stop() {
     queue_.clear();
   }
   queued_.notify_all();
+  slot_freed_.notify_all();
   for (auto& job : jobs) {
     if (job->cancel()) spdlog::info("{} {} cancelled (the server is stopping)", noun(job->kind()), job->id());
   }
@@ -234,11 +235,13 @@ bool RunManager::withdraw(const std::shared_ptr<QueuedWork>& work) {
   return true;
 }
 
-std::shared_ptr<void> RunManager::try_take_slot() {
-  std::lock_guard lock(mutex_);
-  if (stopping_) return nullptr;
-  if (running_work_.size() + leased_ >= static_cast<std::size_t>(config_.max_concurrent_runs)) return nullptr;
-  if (std::any_of(queue_.begin(), queue_.end(), [](const auto& w) { return !w->paced(); })) return nullptr;
+std::shared_ptr<void> RunManager::take_slot(std::chrono::milliseconds wait) {
+  std::unique_lock lock(mutex_);
+  const auto free = [&] {
+    return running_work_.size() + leased_ < static_cast<std::size_t>(config_.max_concurrent_runs) &&
+           std::none_of(queue_.begin(), queue_.end(), [](const auto& w) { return !w->paced(); });
+  };
+  if (!slot_freed_.wait_for(lock, wait, [&] { return stopping_ || free(); }) || stopping_) return nullptr;
   ++leased_;
   return std::shared_ptr<void>(static_cast<void*>(this), [this](void*) {
     {
@@ -246,6 +249,7 @@ std::shared_ptr<void> RunManager::try_take_slot() {
       --leased_;
     }
     queued_.notify_all();  // a queued job may take the slot now
+    slot_freed_.notify_all();
   });
 }
 
@@ -269,7 +273,7 @@ std::size_t RunManager::paced_slots() const {
 
 std::deque<std::shared_ptr<QueuedWork>>::iterator RunManager::next_entry_locked() {
   // First come, first served, but a paced run waits only for a paced slot, never for a worker;
-  // other work waits while the slots are leased (try_take_slot).
+  // other work waits while the slots are leased (take_slot).
   const bool worker_free =
       running_work_.size() + leased_ < static_cast<std::size_t>(config_.max_concurrent_runs);
   return std::find_if(queue_.begin(), queue_.end(), [&](const std::shared_ptr<QueuedWork>& w) {
@@ -320,8 +324,11 @@ void RunManager::work() {
       running_work_.push_back(next);
     }
     next->execute(pool_);
-    std::lock_guard lock(mutex_);
-    running_work_.erase(std::find(running_work_.begin(), running_work_.end(), next));
+    {
+      std::lock_guard lock(mutex_);
+      running_work_.erase(std::find(running_work_.begin(), running_work_.end(), next));
+    }
+    slot_freed_.notify_all();
   }
 }
 

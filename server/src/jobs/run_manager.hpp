@@ -266,9 +266,11 @@ class RunManager {
 
   //! One of the --max-runs worker slots, taken by work done on another thread (POST
   //! /api/simulate, on its request thread): while the lease lives, one worker fewer takes jobs
-  //! from the queue. Null when no slot is free (workers run jobs, other leases hold the rest,
-  //! or a job waits in the queue for a slot: queued jobs come first), or once stopping.
-  std::shared_ptr<void> try_take_slot();
+  //! from the queue. A slot is free when no worker runs a job in it, no other lease holds it
+  //! and no job waits in the queue for one (queued jobs come first). Waits up to `wait` for one
+  //! (a cancelled run frees its slot at the core's next check); null if none came free, or
+  //! once stopping.
+  std::shared_ptr<void> take_slot(std::chrono::milliseconds wait);
 
   const ServerConfig& config() const { return config_; }
 
@@ -289,6 +291,7 @@ class RunManager {
 
   mutable std::mutex mutex_;
   std::condition_variable queued_;
+  std::condition_variable slot_freed_;  ///< a worker or a lease let go of its slot
   std::deque<std::shared_ptr<QueuedWork>> queue_;
   //! Places taken by submissions being stored: they count against --max-queued with queue_.
   std::size_t reserved_ = 0;
@@ -306,7 +309,7 @@ class RunManager {
   std::deque<std::shared_ptr<QueuedWork>>::iterator next_entry_locked();
   void start_paced_locked(std::shared_ptr<QueuedWork> work);
   std::vector<std::shared_ptr<QueuedWork>> running_work_; ///< work a worker has taken
-  std::size_t leased_ = 0;  ///< worker slots held by try_take_slot()
+  std::size_t leased_ = 0;  ///< worker slots held by take_slot()
   std::uint64_t next_group_ = 1;
   bool stopping_ = false;
   std::vector<std::thread> workers_;
