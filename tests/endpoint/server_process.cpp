@@ -77,9 +77,9 @@ ServerProcess::ServerProcess(const std::vector<std::string>& args) {
   posix_spawn_file_actions_addopen(&actions, 1, log_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
                                    0644);
   posix_spawn_file_actions_adddup2(&actions, 1, 2);
-  const int spawned = posix_spawn(&pid_, CDNC_SERVER_BIN, &actions, nullptr, argv.data(), environ);
+  const int spawned = posix_spawn(&pid_, argv_strings.front().c_str(), &actions, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
-  REQUIRE_MESSAGE(spawned == 0, "cannot start " CDNC_SERVER_BIN);
+  REQUIRE_MESSAGE(spawned == 0, "cannot start " << argv_strings.front());
 
   // The server logs "listening on http://127.0.0.1:<port>" once bound.
   const std::regex listening(R"(listening on http://127\.0\.0\.1:(\d+))");
