@@ -1,12 +1,15 @@
 #pragma once
-// Tuning runs (private to cdnc_server):
+// Tuning runs and the workers every job shares (private to cdnc_server):
 //
-//  - A fixed set of worker threads takes runs (and studies, QueuedWork) from one queue, first
-//    come first served, and every run shares one TaskPool.
-//  - A run has a status, an event log that its streams read, and a cancel flag the core checks.
-//  - Every run is kept in the JobStore through the job table (job_table.hpp), whose writer
-//    batches the changes, so the tuning threads never wait for a disk. Finished runs are served
-//    from the store, and the oldest are dropped beyond --max-finished or --max-data-mb.
+//  - A fixed set of worker threads takes QueuedWork (runs, studies, optimiser comparisons) from
+//    one queue, first come first served, and all of it shares one TaskPool. A submission takes
+//    its places in the queue under the lock that checks --max-queued, is stored, and only then
+//    queued (submit_jobs). POST /api/simulate leases a worker slot (take_slot).
+//  - A run is a Job (job.hpp): a status, an event log that its streams read, and a cancel flag
+//    the core checks; its execution is its own (run_execution.cpp).
+//  - Runs and studies are kept in the JobStore through the one job table (job_table.hpp), whose
+//    writer batches the changes, so the tuning threads never wait for a disk. Finished jobs are
+//    served from the store, and the oldest are dropped beyond --max-finished or --max-data-mb.
 
 #include <array>
 #include <atomic>
