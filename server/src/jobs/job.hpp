@@ -78,7 +78,8 @@ class Job : public QueuedWork, public std::enable_shared_from_this<Job> {
   Job(const Job&) = delete;
   Job& operator=(const Job&) = delete;
 
-  JobKind kind() const { return kind_; }
+  //! Run or study (a Run's kind() is its controller kind).
+  JobKind job_kind() const { return kind_; }
   std::uint64_t number() const { return number_; }
   const std::string& id() const { return id_; }
   const EventLog& events() const { return events_; }

@@ -258,11 +258,11 @@ void JobTable::touch(const std::shared_ptr<Job>& job) {
   if (job->final()) {
     // Counted by --max-finished at once, before the writer stores its final state.
     std::lock_guard lock(mutex_);
-    Kind& k = kinds_[static_cast<std::size_t>(job->kind())];
+    Kind& k = kinds_[static_cast<std::size_t>(job->job_kind())];
     if (k.active.count(job->number()) && k.ended.insert(job->number()).second) ended_changed_locked(k);
   }
   if (job->dirty_.exchange(true)) return;
-  writer_.mark(key(job->kind(), job->number()), job);
+  writer_.mark(key(job->job_kind(), job->number()), job);
 }
 
 void JobTable::write_changes(Changes changed) {

@@ -101,7 +101,7 @@ void RunManager::enqueue_stored(const std::vector<std::shared_ptr<Job>>& jobs,
   }
   if (!stored) {
     for (const auto& job : jobs) job->cancel();
-    const std::string what = jobs.size() == 1 ? noun(jobs.front()->kind()) : plural(jobs.front()->kind());
+    const std::string what = jobs.size() == 1 ? noun(jobs.front()->job_kind()) : plural(jobs.front()->job_kind());
     throw StoreError("cannot store the " + what + " in " + store_.location() + " (see the server log)");
   }
   for (const auto& job : jobs) {
@@ -188,8 +188,8 @@ bool RunManager::cancel(const std::shared_ptr<Job>& job) {
   withdraw(job);
   // Streams send only stored events: a study's final ones are stored now, not a batch later
   // (a stopping server gives its streams a moment to end; begin_stop flushes the runs').
-  if (job->kind() == JobKind::study) table_.flush();
-  spdlog::info("{} {} cancelled (was {})", noun(job->kind()), job->id(), to_string(previous));
+  if (job->job_kind() == JobKind::study) table_.flush();
+  spdlog::info("{} {} cancelled (was {})", noun(job->job_kind()), job->id(), to_string(previous));
   return true;
 }
 
@@ -208,7 +208,7 @@ void RunManager::begin_stop() {
   queued_.notify_all();
   slot_freed_.notify_all();
   for (auto& job : jobs) {
-    if (job->cancel()) spdlog::info("{} {} cancelled (the server is stopping)", noun(job->kind()), job->id());
+    if (job->cancel()) spdlog::info("{} {} cancelled (the server is stopping)", noun(job->job_kind()), job->id());
   }
   // Streams send only stored events: the cancelled jobs' final ones are stored at once, within
   // the moment a stopping server gives its streams to end.
