@@ -14,7 +14,8 @@ queued, and a restart: recovery (interrupted), lists, and the next ids. Each ser
 127.0.0.1 on a free port, with its own data directory, and is stopped before the script ends.
 Masked: ISO 8601 times, the elapsed seconds of an MPC solve, the status in a 201 (whether a
 worker took the job before the answer was written is a race), and the progress and event ids of
-the one run killed while running (how far it got depends on the machine).
+the one run killed while running (how far it got depends on the machine; of its status
+events only the last two, those recovery wrote, are recorded).
 """
 
 import http.client
@@ -91,8 +92,11 @@ def main():
     binary = sys.argv[1]
     out = []
 
-    def record(server, method, path, body=None, masks=()):
+    def record(server, method, path, body=None, masks=(), last_events=0):
         status, ctype, data = server.request(method, path, body)
+        if last_events:
+            # Only the last events: how many came before depends on the machine.
+            data = "\n\n".join(data.split("\n\n")[-last_events - 1:])
         text = mask(data)
         if method == "POST" and status == 201:
             # Whether the worker took a job before the answer was written is a race.
@@ -156,7 +160,7 @@ def main():
         try:
             record(server, "GET", "/api/runs", masks=progress)
             record(server, "GET", "/api/runs/2", masks=progress)
-            record(server, "GET", "/api/runs/2/events?only=status", masks=events)
+            record(server, "GET", "/api/runs/2/events?only=status", masks=events, last_events=2)
             record(server, "GET", "/api/runs/3")
             record(server, "GET", "/api/runs/3/events")
             record(server, "GET", "/api/studies")
