@@ -7,6 +7,8 @@ recordings are equal:
     scripts/api_answers.py OLD/cdnc-server > old.txt
     scripts/api_answers.py build/server/cdnc-server > new.txt
     diff old.txt new.txt
+    scripts/api_answers.py OLD/cdnc-server build/server/cdnc-server > across.txt  # restart on
+    diff old.txt across.txt                                # the new build: today's files read
 
 The scenario: a run and a study to done (detail, events, result, CSV, lists), a group, 404s,
 a 409, a 503 beyond --max-queued, then SIGKILL with a run running and a run and a study
@@ -90,6 +92,9 @@ class Server:
 
 def main():
     binary = sys.argv[1]
+    # A second binary restarts on the first one's data directory: the store's files are read
+    # across builds (the same schema).
+    restart_binary = sys.argv[2] if len(sys.argv) > 2 else binary
     out = []
 
     def record(server, method, path, body=None, masks=(), last_events=0):
@@ -156,7 +161,7 @@ def main():
         # sent) depends on the machine.
         progress = [(r'"progress":0\.0[0-9][0-9.eE+-]*', '"progress":#'), (r'"progress":0\.[1-9][0-9.eE+-]*', '"progress":#')]
         events = [*progress, (r'id: \d+', 'id: #')]
-        server = Server(binary, data_dir)
+        server = Server(restart_binary, data_dir)
         try:
             record(server, "GET", "/api/runs", masks=progress)
             record(server, "GET", "/api/runs/2", masks=progress)
