@@ -29,6 +29,7 @@ add_library(cdnc_server
   src/http/stream_loop.cpp
   src/http/tls_transport.cpp
   src/jobs/events.cpp
+  src/jobs/job_table.cpp
   src/jobs/run.cpp
   src/jobs/run_execution.cpp
   src/jobs/run_manager.cpp

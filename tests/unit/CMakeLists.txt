@@ -37,10 +37,17 @@ target_include_directories(cdnc_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/core/sr
 target_compile_options(cdnc_unit_tests PRIVATE -Wno-psabi)
 doctest_discover_tests(cdnc_unit_tests TEST_PREFIX "unit." PROPERTIES LABELS unit)
 
-# The server's parts in-process (its EventLog and StreamLoop): private to cdnc_server, so the test
-# includes its src/ and links the library.
-if(CDNC_BUILD_SERVER)
-  add_executable(cdnc_server_unit_tests main.cpp test_event_log.cpp)
+# The server's parts in-process (EventLog, StreamLoop, JobTable, BatchedWriter, AccessControl):
+# private to cdnc_server, so the tests include its src/ and link the library; they build with
+# the server only.
+if(TARGET cdnc_server)
+  add_executable(cdnc_server_unit_tests
+    main.cpp
+    server/test_access.cpp
+    server/test_batched_writer.cpp
+    server/test_event_log.cpp
+    server/test_job_table.cpp
+  )
   target_link_libraries(cdnc_server_unit_tests PRIVATE cdnc_server doctest::doctest cdnc_warnings)
   target_include_directories(cdnc_server_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
   doctest_discover_tests(cdnc_server_unit_tests TEST_PREFIX "unit.server." PROPERTIES LABELS unit)
