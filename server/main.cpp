@@ -69,6 +69,8 @@ void print_help(const ServerConfig& d) {
       "                         is closed after it (default %.0f)\n"
       "  --body-timeout SECONDS a request's body must arrive within this after its head\n"
       "                         (default %.0f)\n"
+      "  --simulate-timeout SECONDS a POST /api/simulate computes at most this long, then\n"
+      "                         answers 503 (default %.0f; `cdnc simulate` has none)\n"
       "  --write-timeout SECONDS a client that takes nothing for this long is dropped, an\n"
       "                         event stream that stopped reading included (default %.0f)\n"
       "  --keep-alive SECONDS   comment sent on idle event streams (default %.0f)\n"
@@ -104,6 +106,7 @@ void print_help(const ServerConfig& d) {
       d.max_queued_jobs, d.max_finished_jobs, d.max_data_mb, d.data_dir.c_str(), d.http_threads,
       d.max_body_bytes, d.max_streams, std::chrono::duration<double>(d.read_timeout).count(),
       std::chrono::duration<double>(d.body_timeout).count(),
+      std::chrono::duration<double>(d.simulate_timeout).count(),
       std::chrono::duration<double>(d.write_timeout).count(),
       std::chrono::duration<double>(d.keep_alive_interval).count(),
       static_cast<int>(d.event_interval.count()),
@@ -183,6 +186,9 @@ ServerConfig parse_flags(int argc, char** argv) {
           static_cast<long long>(parse_seconds(flag, value()) * 1000.0));
     } else if (flag == "--body-timeout") {
       config.body_timeout = std::chrono::milliseconds(
+          static_cast<long long>(parse_seconds(flag, value()) * 1000.0));
+    } else if (flag == "--simulate-timeout") {
+      config.simulate_timeout = std::chrono::milliseconds(
           static_cast<long long>(parse_seconds(flag, value()) * 1000.0));
     } else if (flag == "--write-timeout") {
       config.write_timeout = std::chrono::milliseconds(

@@ -94,6 +94,29 @@ TEST_CASE("POST /api/simulate takes one of the --max-runs worker slots, as a run
   CHECK(server.stop(SIGTERM, 2s));
 }
 
+TEST_CASE("POST /api/simulate has a deadline (--simulate-timeout): a 503 naming it, the slot given back") {
+  ServerProcess server({"--max-runs", "1", "--simulate-timeout", "0.5"});
+  auto client = server.client();
+  // Some seconds of MPC solves (20,000 samples), well inside the work cap.
+  const json slow = {{"controller", {{"kind", "mpc"}}}, {"trajectory", {{"duration", 2000.0}}}};
+  const auto start = Clock::now();
+  auto stopped = client->Post("/api/simulate", slow.dump(), "application/json");
+  const auto took = Clock::now() - start;
+  REQUIRE(stopped);
+  CHECK(stopped->status == 503);
+  CHECK_FALSE(stopped->has_header("Retry-After"));  // the same request would time out again
+  const std::string error = body_json(stopped)["error"].get<std::string>();
+  CHECK(error.find("--simulate-timeout 0.5 s") != std::string::npos);
+  CHECK(error.find("cdnc simulate") != std::string::npos);
+  CHECK(took < 10s);
+  // The worker slot is free again at once: a short simulation is answered.
+  const json quick = {{"controller", {{"kind", "kanayama"}}}, {"trajectory", {{"duration", 2.0}}}};
+  auto next = client->Post("/api/simulate", quick.dump(), "application/json");
+  REQUIRE(next);
+  CHECK(next->status == 200);
+  CHECK(server.stop(SIGTERM, 2s));
+}
+
 TEST_CASE("POST /api/simulate runs closed and open loop") {
   ServerProcess server;
   auto client = server.client();

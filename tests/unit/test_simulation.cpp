@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "cdnc/controllers/mpc.hpp"
 #include "cdnc/plant/simulation.hpp"
 
 using namespace cdnc;
@@ -118,7 +119,6 @@ TEST_CASE("golden closed-loop series: fixed weights, default configuration") {
 TEST_CASE("reference figures of BASELINES.md: textbook gains on the default configuration") {
   for (auto [kind_, mse] : {std::pair{ControllerKind::kanayama, 0.4010}, {ControllerKind::ramsete, 0.3177}}) {
     const ControllerKind kind = kind_;
-    CAPTURE(to_string(kind));
     const Config config = default_config(kind);
     const SimulationResult run = simulate(config, *controller_info(kind).defaults);
     CHECK(run.outcome == Outcome::completed);
@@ -138,7 +138,6 @@ TEST_CASE("simulate refuses weights of another kind's length") {
 
 TEST_CASE("a baseline's episode cost is its simulate MSE") {
   for (ControllerKind kind : {ControllerKind::kanayama, ControllerKind::ramsete}) {
-    CAPTURE(to_string(kind));
     Config config = default_config(kind);
     config.trajectory.duration = 20;
     const RunGrid grid = make_run_grid(config);
@@ -146,4 +145,28 @@ TEST_CASE("a baseline's episode cost is its simulate MSE") {
     const double mse = simulate(config, grid, gains).mse;
     CHECK(episode_cost(config, grid, gains, INFINITY) == doctest::Approx(mse).epsilon(1e-12));
   }
+}
+
+TEST_CASE("a request's stop hook ends the run at that sample, cancelled, the rows before it kept") {
+  for (const ControllerKind kind : {ControllerKind::cdnc, ControllerKind::mpc}) {
+    SimulationRequest request;
+    request.config = default_config(kind);
+    request.config.trajectory.duration = 8.0;
+    request.weights = kind == ControllerKind::mpc ? mpc_weights(MpcParams{}) : kSomeWeights;
+    const SimulationResult whole = simulate(request);
+    REQUIRE(whole.outcome == Outcome::completed);
+    int asked = 0;
+    request.stop = [&asked] { return ++asked > 5; };
+    const SimulationResult cut = simulate(request);
+    CHECK(cut.outcome == Outcome::cancelled);
+    REQUIRE(cut.samples.size() == 5);
+    for (std::size_t k = 0; k < cut.samples.size(); ++k) CHECK(cut.samples[k].x == whole.samples[k].x);
+  }
+  // The open loop asks it too.
+  SimulationRequest open;
+  open.torques = std::vector<Torques>(10, Torques{0.1, 0.1});
+  open.stop = [] { return true; };
+  const SimulationResult none = simulate(open);
+  CHECK(none.outcome == Outcome::cancelled);
+  CHECK(none.samples.empty());
 }

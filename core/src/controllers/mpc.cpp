@@ -366,6 +366,7 @@ MpcRunResult simulate_mpc(const Config& config, const MpcParams& params, const R
       config, plant, grid, grid.samples,
       [&](int k, const RobotState& state, const TrackingError&) -> std::optional<Torques> {
         if (hooks.cancel != nullptr && hooks.cancel->load(std::memory_order_relaxed)) return std::nullopt;
+        if (hooks.stop && hooks.stop()) return std::nullopt;
         const auto start = std::chrono::steady_clock::now();
         solver.solve(grid.reference, k, state, plan);
         const std::chrono::duration<double> took = std::chrono::steady_clock::now() - start;

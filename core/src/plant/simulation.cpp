@@ -49,12 +49,17 @@ SimulationResult simulate(const Config& config, const RunGrid& grid, const Weigh
   return simulate(config, grid, weights, real_robot(config));
 }
 
-SimulationResult simulate(const Config& config, const RunGrid& grid, const Weights& weights,
-                          const RobotParams& plant) {
+namespace {
+
+//! The closed loop of simulate(), asking `stop` (when set) once a sample.
+SimulationResult simulate_until(const Config& config, const RunGrid& grid, const Weights& weights,
+                                const RobotParams& plant, const std::function<bool()>& stop) {
   if (config.controller.kind == ControllerKind::mpc) {
     // No per-sample law: MPC solves at every sample (its reference runs H samples past N, so
     // it builds its own grid; the disturbance is the same table).
-    MpcRunResult mpc = simulate_mpc(config, mpc_params(weights, config.controller.mpc), plant);
+    MpcRunHooks hooks;
+    hooks.stop = stop;
+    MpcRunResult mpc = simulate_mpc(config, mpc_params(weights, config.controller.mpc), plant, hooks);
     mpc.run.plans = std::move(mpc.plans);
     return std::move(mpc.run);
   }
@@ -62,23 +67,15 @@ SimulationResult simulate(const Config& config, const RunGrid& grid, const Weigh
   return detail::run_real_plant(
       config, plant, grid, grid.samples,
       [&](int k, const RobotState& state, const TrackingError& error) -> std::optional<Torques> {
+        if (stop && stop()) return std::nullopt;
         return requested_torques(config, weights, control_input(grid.reference, k, state, error), memory);
       },
       [](const Sample&) {});
 }
 
-SimulationResult simulate(const Config& config, const Weights& weights) {
-  validate(config);
-  require_parameter_count("weights", config.controller.kind, weights.size());
-  return simulate(config, make_run_grid(config), weights);
-}
-
-SimulationResult simulate(const SimulationRequest& request) {
-  return request.weights ? simulate(request.config, *request.weights)
-                         : simulate_open_loop(request.config, *request.torques);
-}
-
-SimulationResult simulate_open_loop(const Config& config, const std::vector<Torques>& torques) {
+//! The open loop of simulate_open_loop(), asking `stop` (when set) once a sample.
+SimulationResult open_loop_until(const Config& config, const std::vector<Torques>& torques,
+                                 const std::function<bool()>& stop) {
   validate(config);
   const RunGrid grid = make_run_grid(config);
   if (static_cast<int>(torques.size()) > grid.samples) {
@@ -88,9 +85,35 @@ SimulationResult simulate_open_loop(const Config& config, const std::vector<Torq
   return detail::run_real_plant(
       config, real_robot(config), grid, static_cast<int>(torques.size()),
       [&](int k, const RobotState&, const TrackingError&) -> std::optional<Torques> {
+        if (stop && stop()) return std::nullopt;
         return torques[k];  // run_real_plant applies the actuator limit
       },
       [](const Sample&) {});
+}
+
+}  // namespace
+
+SimulationResult simulate(const Config& config, const RunGrid& grid, const Weights& weights,
+                          const RobotParams& plant) {
+  return simulate_until(config, grid, weights, plant, {});
+}
+
+SimulationResult simulate(const Config& config, const Weights& weights) {
+  validate(config);
+  require_parameter_count("weights", config.controller.kind, weights.size());
+  return simulate(config, make_run_grid(config), weights);
+}
+
+SimulationResult simulate(const SimulationRequest& request) {
+  if (!request.weights) return open_loop_until(request.config, *request.torques, request.stop);
+  validate(request.config);
+  require_parameter_count("weights", request.config.controller.kind, request.weights->size());
+  return simulate_until(request.config, make_run_grid(request.config), *request.weights,
+                        real_robot(request.config), request.stop);
+}
+
+SimulationResult simulate_open_loop(const Config& config, const std::vector<Torques>& torques) {
+  return open_loop_until(config, torques, {});
 }
 
 double episode_cost(const Config& config, const RunGrid& grid, const Weights& weights,

@@ -193,6 +193,11 @@ bool RunManager::cancel(const std::shared_ptr<Job>& job) {
   return true;
 }
 
+bool RunManager::stopping() const {
+  std::lock_guard lock(mutex_);
+  return stopping_;
+}
+
 void RunManager::begin_stop() {
   std::vector<std::shared_ptr<Job>> jobs;
   std::vector<std::shared_ptr<QueuedWork>> work;

@@ -276,6 +276,8 @@ class RunManager {
   std::shared_ptr<void> take_slot(std::chrono::milliseconds wait);
 
   const ServerConfig& config() const { return config_; }
+  //! begin_stop() has been called: work on a request thread (a simulation) should end now.
+  bool stopping() const;
 
  private:
   //! Reserves `count` places in the queue, or throws QueueFull (its message speaking of runs or

@@ -127,6 +127,8 @@ struct MpcRunResult {
 struct MpcRunHooks {
   std::function<void(const Sample&, const MpcPlan&, double solve_seconds)> on_sample;
   const std::atomic<bool>* cancel = nullptr;
+  //! Asked once a sample besides `cancel`: true cancels the run there (a caller's deadline).
+  std::function<bool()> stop;
 };
 
 //! Closed loop: MPC with `params` (H = config.tuning.horizon) drives the real plant (with the

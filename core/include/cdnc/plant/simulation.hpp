@@ -147,10 +147,13 @@ struct SimulationRequest {
   Config config;
   std::optional<Weights> weights;
   std::optional<std::vector<Torques>> torques;
+  //! Asked once a sample, before its torques: true ends the run there with Outcome::cancelled,
+  //! the samples before it kept (a caller's deadline or shutdown). Empty: the run goes to its end.
+  std::function<bool()> stop;
 };
 
 //! Runs a request: simulate(config, *weights) when it has weights, else
-//! simulate_open_loop(config, *torques).
+//! simulate_open_loop(config, *torques); either stops early when request.stop says so.
 SimulationResult simulate(const SimulationRequest& request);
 
 //! Weighted episode cost of a closed-loop run: Σ_k Σ_i cost_weights_i · term_i(k), stopping as

@@ -59,6 +59,8 @@ struct ServerConfig {
   std::chrono::milliseconds keep_alive_timeout{5000}; ///< idle time between requests on a connection
   std::size_t max_body_bytes = 1 << 20; ///< larger request bodies get 413
   std::chrono::milliseconds body_timeout{10000}; ///< a request's body must arrive within this
+  //! A POST /api/simulate computes for at most this long, then answers 503 (`cdnc simulate` has no limit).
+  std::chrono::milliseconds simulate_timeout{60000};
   std::chrono::milliseconds keep_alive_interval{15000}; ///< SSE comment on idle streams
   //! How often a stream with a thread of its own (TLS) checks for shutdown; the StreamLoop's
   //! streams do not poll.
