@@ -120,6 +120,12 @@ def main(binary, web_root):
         conn.request("GET", f"/api/runs/{paced}/events")
         res = conn.getresponse()
         res.read1(64)
+        # The stream's first bytes may be the run's `queued` status: the paced worker starts it
+        # a moment later (a sanitizer build, a busy machine), so wait for `running`.
+        for _ in range(200):
+            if json.loads(server.request("GET", f"/api/runs/{paced}")[2])["status"] == "running":
+                break
+            time.sleep(0.05)
         during = scrape(server)
         assert samples(during["cdnc_event_streams_open"])[0].value == 1
         assert {s.labels["status"]: s.value for s in samples(during["cdnc_runs"])}["running"] == 1
