@@ -152,12 +152,15 @@ void StreamLoop::loop() {
     auto now = SteadyClock::now();
     for (int i = 0; i < n; ++i) {
       const epoll_event& event = events[static_cast<std::size_t>(i)];
-      if (event.data.u64 == 0) {
+      // epoll_event is packed on x86-64: its 64-bit data is misaligned, so it is copied out
+      // before anything takes a reference to it (UBSan reports the binding).
+      const std::uint64_t key = event.data.u64;
+      if (key == 0) {
         std::uint64_t count;
         [[maybe_unused]] const auto r = ::read(wake_, &count, sizeof count);
         continue;
       }
-      const auto found = streams_.find(event.data.u64);
+      const auto found = streams_.find(key);
       if (found == streams_.end()) continue;
       Stream& stream = *found->second;
       bool gone = (event.events & (EPOLLERR | EPOLLHUP | EPOLLRDHUP)) != 0;
