@@ -20,6 +20,18 @@ int candidate_streams(const TaskPool& pool, SimdPath simd, int count, std::size_
   return std::max(1, std::min({pool.threads(), (count + lanes - 1) / lanes, static_cast<int>(slots)}));
 }
 
+//! What a search cost, into its result: evaluations, kernel and pagmo time, the substeps of the
+//! episodes each stream advanced.
+void count_search(TuningResult& result, const detail::PagmoSearch& search, double kernel_seconds,
+                  const std::vector<std::uint64_t>& advances, const Config& config) {
+  result.evaluations = search.evaluations();
+  result.lone_evaluations = search.misses();
+  result.kernel_seconds = kernel_seconds;
+  result.generation_seconds = search.generation_seconds();
+  result.recording_seconds = search.recording_seconds();
+  for (std::uint64_t a : advances) result.substeps += a * static_cast<std::uint64_t>(config.substeps);
+}
+
 TuningResult tune_offline_pagmo(const Config& config, const TuningObserver& observer, const TuningOptions& options) {
   const RunGrid grid = make_run_grid(config);
   const int population = population_size(config);
@@ -91,12 +103,7 @@ TuningResult tune_offline_pagmo(const Config& config, const TuningObserver& obse
     record_population(result, observer, search, generation, 0.0);
   });
   result.weights = weights_of(search.incumbent());
-  result.evaluations = search.evaluations();
-  result.lone_evaluations = search.misses();
-  result.kernel_seconds = kernel_seconds;
-  result.generation_seconds = search.generation_seconds();
-  result.recording_seconds = search.recording_seconds();
-  for (std::uint64_t a : advances) result.substeps += a * static_cast<std::uint64_t>(config.substeps);
+  count_search(result, search, kernel_seconds, advances, config);
   for (std::uint64_t s : mpc_substeps) result.substeps += s;
   if (!done) {
     result.outcome = Outcome::cancelled;
@@ -205,25 +212,14 @@ TuningResult tune_online_pagmo(const Config& config, const TuningObserver& obser
         const double best_mse = shaped.is_plain() ? search.incumbent_fitness() : search.incumbent_plain() / horizon;
         result.iterations.push_back({k + 1, best_mse, search.evaluations()});
         record_population(result, observer, search, k + 1, k * config.sample_time);
-        result.weights = best;
-        const std::size_t first = result.predictions.size();
-        predict_path(config, model, ref, k, state, best, memory, result.predictions);
-        if (observer.on_prediction) {
-          observer.on_prediction(k * config.sample_time, result.predictions.data() + first, horizon);
-        }
-        return requested_torques(config, best, control_input(ref, k, state, error), memory);
+        return act_on_best(config, model, ref, k, state, error, best, memory, result, observer);
       },
       [&](const Sample& row) {
         if (observer.on_sample) {
           observer.on_sample(row, static_cast<double>(result.iterations.size()) / samples);
         }
       });
-  result.evaluations = search.evaluations();
-  result.lone_evaluations = search.misses();
-  result.kernel_seconds = kernel_seconds;
-  result.generation_seconds = search.generation_seconds();
-  result.recording_seconds = search.recording_seconds();
-  for (std::uint64_t a : advances) result.substeps += a * static_cast<std::uint64_t>(config.substeps);
+  count_search(result, search, kernel_seconds, advances, config);
   result.substeps += real_plant_substeps(config, run);
   result.substeps += static_cast<std::uint64_t>(result.predictions.size()) * config.substeps;
   adopt_run(result, std::move(run));

@@ -286,13 +286,7 @@ TuningResult tune_online(const Config& config, const TuningObserver& observer,
                                                   : search.global_best_plain_total() / horizon;
         result.iterations.push_back({k + 1, best_mse, result.evaluations});
         record_swarm(result, observer, swarm, pso, k + 1, k * config.sample_time);
-        result.weights = best;
-        const std::size_t first = result.predictions.size();
-        predict_path(config, model, ref, k, state, best, memory, result.predictions);
-        if (observer.on_prediction) {
-          observer.on_prediction(k * config.sample_time, result.predictions.data() + first, horizon);
-        }
-        return requested_torques(config, best, control_input(ref, k, state, error), memory);
+        return act_on_best(config, model, ref, k, state, error, best, memory, result, observer);
       },
       [&](const Sample& row) {
         if (observer.on_sample) {

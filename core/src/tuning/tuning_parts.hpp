@@ -184,6 +184,20 @@ void predict_path(const Config& config, const PredictionModel& model, const Refe
                   const RobotState& start, const Weights& weights, ControllerMemory memory,
                   std::vector<PlanPoint>& path);
 
+//! The end of an on-line sample once the search has its best: `best` becomes the run's weights,
+//! its predicted path is recorded and announced (on_prediction), and its torques are requested.
+inline Torques act_on_best(const Config& config, const PredictionModel& model, const Reference& ref, int k,
+                           const RobotState& state, const TrackingError& error, const Weights& best,
+                           ControllerMemory& memory, TuningResult& result, const TuningObserver& observer) {
+  result.weights = best;
+  const std::size_t first = result.predictions.size();
+  predict_path(config, model, ref, k, state, best, memory, result.predictions);
+  if (observer.on_prediction) {
+    observer.on_prediction(k * config.sample_time, result.predictions.data() + first, config.tuning.horizon);
+  }
+  return requested_torques(config, best, control_input(ref, k, state, error), memory);
+}
+
 //! The closed-loop MPC run of `weights` as a TuningResult: rows, plans (each reported to
 //! on_plan, then its row to on_sample with progress from `progress_start` to 1) and scorecard.
 //! Cancelling keeps the rows so far (tuning.cpp).
