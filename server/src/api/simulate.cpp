@@ -36,7 +36,7 @@ std::string format_seconds(std::chrono::milliseconds duration) {
 
 void install_simulate_route(const AddRoute& add, RunManager& runs) {
   add("POST", "/api/simulate", [&runs](const httplib::Request& req, httplib::Response& res) {
-    const io::SimulateRequest request = io::simulate_request_from_json(parse_body(req));
+    io::SimulateRequest request = io::simulate_request_from_json(parse_body(req));
     // One of the run workers' slots, held while it computes on this thread; a moment's wait
     // for one (a cancelled run lets go of its slot at the core's next check).
     const auto slot = runs.take_slot(kSlotWait);
@@ -47,9 +47,8 @@ void install_simulate_route(const AddRoute& add, RunManager& runs) {
       return;
     }
     const auto deadline = std::chrono::steady_clock::now() + runs.config().simulate_timeout;
-    io::SimulateRequest bounded = request;
-    bounded.stop = [&runs, deadline] { return std::chrono::steady_clock::now() >= deadline || runs.stopping(); };
-    const auto result = simulate(bounded);
+    request.stop = [&runs, deadline] { return std::chrono::steady_clock::now() >= deadline || runs.stopping(); };
+    const auto result = simulate(request);
     if (result.samples.size() > 1) runs.add_substeps((result.samples.size() - 1) *
                                                  static_cast<std::uint64_t>(request.config.substeps));
     if (result.outcome == Outcome::cancelled) {

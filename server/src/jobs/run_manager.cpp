@@ -193,10 +193,7 @@ bool RunManager::cancel(const std::shared_ptr<Job>& job) {
   return true;
 }
 
-bool RunManager::stopping() const {
-  std::lock_guard lock(mutex_);
-  return stopping_;
-}
+bool RunManager::stopping() const { return stopping_.load(); }
 
 void RunManager::begin_stop() {
   std::vector<std::shared_ptr<Job>> jobs;

@@ -316,7 +316,9 @@ class RunManager {
   std::vector<std::shared_ptr<QueuedWork>> running_work_; ///< work a worker has taken
   std::size_t leased_ = 0;  ///< worker slots held by take_slot()
   std::uint64_t next_group_ = 1;
-  bool stopping_ = false;
+  //! Written under mutex_ (the workers wait on it); atomic so that stopping(), asked once a
+  //! sample by a simulation, reads it without the lock.
+  std::atomic<bool> stopping_ = false;
   std::vector<std::thread> workers_;
 
   JobTable table_;  ///< last: its writer stops (writing what is left) before the rest goes
